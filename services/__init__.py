@@ -1,0 +1,1 @@
+"""Thin service shells over the Understudy core: retrieval, trainer, agent proxy."""

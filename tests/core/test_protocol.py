@@ -1,0 +1,222 @@
+"""The protocol parser on every real line, on the samples, and on random garbage."""
+
+from __future__ import annotations
+
+import contextlib
+import gzip
+import math
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import shared_path
+from understudy.protocol import (
+    Command,
+    Hear,
+    Init,
+    ProtocolError,
+    See,
+    SenseBody,
+    ServerParam,
+    Unknown,
+    clean,
+    format_command,
+    parse_command,
+    parse_line,
+    parse_message,
+    parse_see,
+)
+from understudy.scene import ObjectType
+
+
+def _lines(path: Path) -> list[str]:
+    with gzip.open(path, "rt") as f:
+        return [line.rstrip("\n") for line in f]
+
+
+def test_every_real_log_line_parses(krislet_logs: list[Path], rcss19_logs: list[Path]) -> None:
+    assert krislet_logs and rcss19_logs
+    failures = []
+    for path in [*krislet_logs, *rcss19_logs]:
+        for i, line in enumerate(_lines(path), 1):
+            try:
+                parse_line(line, "Carleton")
+            except ProtocolError as e:
+                failures.append(f"{path.name}:{i}: {e}")
+    assert failures == []
+
+
+def test_every_protocol_sample_parses() -> None:
+    samples = sorted(shared_path("protocol-samples").glob("v*_*.txt"))
+    assert len(samples) >= 5
+    kinds: set[str] = set()
+    for path in samples:
+        for line in path.read_text().splitlines():
+            _t, _port, message = line.split(None, 2)
+            m = parse_message(message)
+            assert not isinstance(m, Unknown), message[:80]
+            kinds.add(type(m).__name__)
+    assert {"Init", "ServerParam", "SenseBody", "See", "Hear", "PlayerType"} <= kinds
+
+
+def test_commands_round_trip_on_real_logs(krislet_logs: list[Path]) -> None:
+    seen = set()
+    for line in _lines(krislet_logs[0]):
+        item = parse_line(line, "Carleton")
+        if isinstance(item, Command):
+            assert parse_command(format_command(item)) == item
+            seen.add(item.kind)
+    assert {"init", "move", "dash", "turn"} <= seen
+
+
+def test_see_objects_by_type_and_name() -> None:
+    s = parse_see(
+        '(see 7 ((b) 5.5 -3 0.1 -0.2) ((g r) 40 2) ((f p r c) 30 -4) ((l b) 20 -80)'
+        ' ((p "A" 2 goalie) 10 20 0 0 30 10) ((p "B" 4) 12 -20) ((p "A") 30 1) ((p) 40 2)'
+        " ((B) 1 150) ((F) 2 -170) ((P) 1.5 100))",
+        team="A",
+    )
+    assert s.time == 7
+    got = [(o.type, o.name, o.team, o.unum, o.goalie, o.close) for o in s.objects]
+    assert got == [
+        (ObjectType.BALL, "b", None, None, False, False),
+        (ObjectType.GOAL, "g r", None, None, False, False),
+        (ObjectType.FLAG, "f p r c", None, None, False, False),
+        (ObjectType.LINE, "l b", None, None, False, False),
+        (ObjectType.TEAMMATE, "p", "A", 2, True, False),
+        (ObjectType.OPPONENT, "p", "B", 4, False, False),
+        (ObjectType.TEAMMATE, "p", "A", None, False, False),
+        (ObjectType.UNKNOWN, "p", None, None, False, False),
+        (ObjectType.BALL, "b", None, None, False, True),
+        (ObjectType.FLAG, "F", None, None, False, True),
+        (ObjectType.UNKNOWN, "P", None, None, False, True),
+    ]
+    ball, teammate = s.objects[0], s.objects[4]
+    assert (ball.dist_change, ball.dir_change) == (0.1, -0.2)
+    assert (teammate.body_dir, teammate.head_dir) == (30.0, 10.0)
+    assert ball.x == pytest.approx(5.5 * math.cos(math.radians(-3)))
+    assert ball.y == pytest.approx(5.5 * math.sin(math.radians(-3)))
+
+
+def test_v5_long_names_and_unquoted_teams() -> None:
+    s = parse_see("(see 0 ((flag r t) 64.1 -41) ((goal r) 48.9 -9) ((ball) 3 0)"
+                  " ((player TeamB 2) 5.5 -42 0 0 0 29) ((line r) 48.4 90))", team="TeamA")
+    assert [(o.type, o.name) for o in s.objects] == [
+        (ObjectType.FLAG, "f r t"), (ObjectType.GOAL, "g r"), (ObjectType.BALL, "b"),
+        (ObjectType.OPPONENT, "p"), (ObjectType.LINE, "l r")]
+
+
+def test_v13_pointing_and_tackle_flags() -> None:
+    s = parse_see('(see 3 ((p "A" 2) 10 20 0 0 30 10 45 t) ((p "B" 3) 20 5 k) ((p "B" 4) 9 1 60))',
+                  team="A")
+    a, b, c = s.objects
+    assert (a.point_dir, a.flag) == (45.0, "t")
+    assert (b.distance, b.flag) == (20.0, "k")
+    assert c.point_dir == 60.0
+
+
+def test_negative_zero_and_nul_padding() -> None:
+    s = parse_see(clean(b"(see 0 ((b) -0 -0))\x00\x00\x00"))
+    assert s.objects[0].distance == 0.0
+
+
+@pytest.mark.parametrize(
+    ("text", "position"),
+    [
+        ("(see 1 ((b) 1 2)", 16),
+        ("(see 1 ((b) 1 x))", 7),
+        ("(see 1 ((zz) 1 2))", 9),
+        ("(see 1 ((b) 1 2 3))", 11),
+        ("(see x)", 0),
+    ],
+)
+def test_malformed_see_names_the_position(text: str, position: int) -> None:
+    with pytest.raises(ProtocolError) as err:
+        parse_see(text)
+    assert err.value.position == position
+    assert "position" in str(err.value)
+
+
+def test_error_is_located_with_source_and_line() -> None:
+    with pytest.raises(ProtocolError) as err:
+        parse_message("(init l)")
+    e = err.value.located(source="x.lsf", line=12)
+    assert "x.lsf, line 12" in str(e)
+
+
+def test_server_messages_typed() -> None:
+    assert parse_message("(init r 3 before_kick_off)") == Init("r", 3, "before_kick_off")
+    assert parse_message("(hear 0 referee kick_off_l)") == Hear(0, "referee", "kick_off_l")
+    assert parse_message('(hear 12 -30 our 3 "hi")') == Hear(12, "player", '"hi"', -30.0)
+    sb = parse_message("(sense_body 5 (view_mode high normal) (stamina 8000 1) (speed 0.2 3)"
+                       " (arm (movable 0) (expires 0)))")
+    assert isinstance(sb, SenseBody)
+    assert sb.view_mode == ("high", "normal")
+    assert sb.number("stamina") == 8000.0
+    assert sb.values["arm.movable"] == (0.0,)
+    sp = parse_message('(server_param (goal_width 14.02)(game_log_dir "./"))')
+    assert isinstance(sp, ServerParam)
+    assert sp.values == {"goal_width": 14.02, "game_log_dir": "./"}
+    assert isinstance(parse_message("(see 0)"), See)
+    assert parse_message("(fancy_new 1 2)") == Unknown("fancy_new", "(fancy_new 1 2)")
+
+
+def test_commands_typed_and_formatted() -> None:
+    assert parse_command("(init Team (version 9) (goalie))") == Command(
+        "init", ("Team", 9.0, True))
+    assert format_command(Command("init", ("Team", 19.0, False))) == "(init Team (version 19))"
+    assert parse_command("(dash 100 30)") == Command("dash", (100.0, 30.0))
+    assert parse_command("(change_view wide high)") == Command("change_view", ("wide", "high"))
+    assert parse_command('(say "hello")') == Command("say", ('"hello"',))
+    assert parse_command("(bye)").text() == "(bye)"
+    for bad in ("(dash)", "(dash x)", "(kick 1)", "(fly 1)", "(turn 1 2)", "dash 1"):
+        with pytest.raises(ProtocolError):
+            parse_command(bad)
+
+
+_atoms = st.sampled_from(["see", "0", "12", "-3.5", "(", ")", "((b)", "((f c)", "(p", '"T"',
+                          "k", "t", " ", "1e5", "-0", "x", "\x00", '"', "((p \"A\" 2)"])
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.lists(_atoms, max_size=30).map("".join))
+def test_random_messages_raise_only_protocol_error(text: str) -> None:
+    for parse in (parse_see, parse_message, parse_command, parse_line):
+        with contextlib.suppress(ProtocolError):
+            parse(text)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.data())
+def test_mutated_real_messages_raise_only_protocol_error(data: st.DataObject) -> None:
+    base = data.draw(st.sampled_from([
+        "(see 0 ((f c) 57.4 -30) ((b) 3.3 4 0.1 0) ((p \"Carleton\" 2) 5.5 -42 0 0 0 29))",
+        "(sense_body 0 (view_mode high normal) (stamina 8000 1) (speed 0 0))",
+        "(init Carleton (version 9))", "(dash 603.0)", "(hear 0 referee kick_off_l)",
+        "(server_param (goal_width 14.02)(half_time 300))",
+    ]))
+    i = data.draw(st.integers(0, len(base)))
+    j = data.draw(st.integers(i, min(len(base), i + 5)))
+    junk = data.draw(st.text(max_size=4))
+    text = base[:i] + junk + base[j:]
+    with contextlib.suppress(ProtocolError):
+        parse_line(text, "Carleton")
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.tuples(
+            st.sampled_from(["b", "g l", "f c", "f p l t", "l r", 'p "T" 3', "p", "P"]),
+            st.floats(0, 120, allow_nan=False).map(lambda v: round(v, 1)),
+            st.integers(-180, 180),
+        ),
+        max_size=12,
+    )
+)
+def test_see_values_survive_formatting(objs: list[tuple[str, float, int]]) -> None:
+    text = "(see 5 " + " ".join(f"(({n}) {d} {a})" for n, d, a in objs) + ")"
+    s = parse_see(text, team="T")
+    assert [(o.distance, o.direction) for o in s.objects] == [(d, float(a)) for _n, d, a in objs]

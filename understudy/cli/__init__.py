@@ -1,0 +1,1 @@
+"""The `understudy` command line: one subcommand group per job."""

@@ -1,0 +1,146 @@
+"""Cases from a log: each command paired with the most recent see before it.
+
+The policy is explicit because players differ: Krislet acts on its own 200 ms timer, so some sees
+get no command and some get several.
+
+- `Pairing.EACH_COMMAND` (the default): every action command becomes a case with the latest see
+  before it; a see followed by two commands gives two cases.
+- `Pairing.FIRST_COMMAND`: only the first action command after each see counts; later commands
+  before the next see are dropped (counted as `commands_dropped`).
+
+Commands before the first see have no scene and make no case (`commands_without_see`). Only
+commands that act on the world (ACTION_KINDS) pair; `init`, `bye`, `sense_body` and the like never
+do. Which of the action kinds a learner keeps is the caller's choice (`kinds`).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Collection, Iterable, Iterator
+from dataclasses import dataclass, field
+from enum import StrEnum
+from pathlib import Path
+
+from understudy.case import Case, PlayerId
+from understudy.lsf import LogEntry, LogReader
+from understudy.protocol import ACTION_KINDS, Command, See
+
+__all__ = ["LogSummary", "Pairing", "cases_from_entries", "read_cases", "summarise"]
+
+
+class Pairing(StrEnum):
+    EACH_COMMAND = "each-command"
+    FIRST_COMMAND = "first-command"
+
+
+@dataclass
+class LogSummary:
+    """What a log holds; `to_json()` is the stable shape of `understudy logs summary --json`."""
+
+    path: str
+    player: PlayerId | None = None
+    messages: Counter[str] = field(default_factory=Counter)
+    sees: int = 0
+    commands: Counter[str] = field(default_factory=Counter)
+    cases: int = 0
+    sees_without_command: int = 0
+    commands_without_see: int = 0
+    commands_dropped: int = 0
+    malformed: int = 0
+    malformed_lines: list[int] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "path": self.path,
+            "player": None if self.player is None else {"team": self.player.team,
+                                                        "unum": self.player.unum},
+            "messages": dict(self.messages),
+            "sees": self.sees,
+            "commands": dict(self.commands),
+            "cases": self.cases,
+            "sees_without_command": self.sees_without_command,
+            "commands_without_see": self.commands_without_see,
+            "malformed": self.malformed,
+            "malformed_lines": self.malformed_lines[:10],
+        }
+
+
+def cases_from_entries(
+    entries: Iterable[LogEntry],
+    summary: LogSummary,
+    *,
+    pairing: Pairing = Pairing.EACH_COMMAND,
+    kinds: Collection[str] | None = None,
+) -> Iterator[Case]:
+    """Pair commands with sees, counting into `summary` as it goes."""
+    last: LogEntry | None = None
+    answered = True  # whether the latest see has had a command
+    wanted = set(ACTION_KINDS if kinds is None else kinds)
+    for e in entries:
+        item = e.item
+        if isinstance(item, Command):
+            summary.messages[item.kind] += 1
+            summary.commands[item.kind] += 1
+            if item.kind not in ACTION_KINDS:
+                continue
+            if last is None:
+                summary.commands_without_see += 1
+                continue
+            if answered and pairing is Pairing.FIRST_COMMAND:
+                summary.commands_dropped += 1
+                continue
+            answered = True
+            if item.kind not in wanted:
+                continue
+            assert isinstance(last.item, See)
+            summary.cases += 1
+            yield Case(last.item.scene, item, last.text, summary.path, last.line)
+        else:
+            kind = type(item).__name__
+            if isinstance(item, See):
+                kind = "see"
+                summary.sees += 1
+                if not answered:
+                    summary.sees_without_command += 1
+                last, answered = e, False
+            summary.messages[_KIND_NAMES.get(kind, kind)] += 1
+    if last is not None and not answered:
+        summary.sees_without_command += 1
+
+
+_KIND_NAMES = {
+    "Init": "init", "Reconnect": "reconnect", "ServerParam": "server_param",
+    "PlayerParam": "player_param", "PlayerType": "player_type",
+    "ChangePlayerType": "change_player_type", "SenseBody": "sense_body", "Hear": "hear",
+    "Ok": "ok", "ErrorMessage": "error", "WarningMessage": "warning",
+}
+
+
+def read_cases(
+    path: str | Path,
+    *,
+    pairing: Pairing = Pairing.EACH_COMMAND,
+    kinds: Collection[str] | None = None,
+) -> tuple[list[Case], LogSummary]:
+    """Every case of one log, and its summary."""
+    reader = LogReader(path)
+    summary = LogSummary(str(path))
+    cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds))
+    _finish(summary, reader)
+    return cases, summary
+
+
+def summarise(path: str | Path, *, pairing: Pairing = Pairing.EACH_COMMAND) -> LogSummary:
+    """The summary of one log, without keeping its cases."""
+    reader = LogReader(path)
+    summary = LogSummary(str(path))
+    for _ in cases_from_entries(reader, summary, pairing=pairing):
+        pass
+    _finish(summary, reader)
+    return summary
+
+
+def _finish(summary: LogSummary, reader: LogReader) -> None:
+    summary.player = reader.player
+    summary.malformed = len(reader.errors)
+    summary.malformed_lines = reader.malformed_lines

@@ -1,0 +1,62 @@
+"""The rcssserver protocol (versions 5 to 19): server messages, client commands, see messages."""
+
+from understudy.protocol.commands import (
+    ACTION_KINDS,
+    COMMAND_KINDS,
+    Command,
+    format_command,
+    parse_command,
+)
+from understudy.protocol.errors import ProtocolError
+from understudy.protocol.lines import is_command, parse_line
+from understudy.protocol.messages import (
+    ChangePlayerType,
+    ErrorMessage,
+    Hear,
+    Init,
+    Message,
+    Ok,
+    PlayerParam,
+    PlayerType,
+    Reconnect,
+    See,
+    SenseBody,
+    ServerParam,
+    Unknown,
+    WarningMessage,
+    message_kind,
+    parse_message,
+)
+from understudy.protocol.see import parse_see
+from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr
+
+__all__ = [
+    "ACTION_KINDS",
+    "COMMAND_KINDS",
+    "ChangePlayerType",
+    "Command",
+    "ErrorMessage",
+    "Hear",
+    "Init",
+    "Message",
+    "Ok",
+    "PlayerParam",
+    "PlayerType",
+    "ProtocolError",
+    "Reconnect",
+    "See",
+    "SenseBody",
+    "ServerParam",
+    "Unknown",
+    "WarningMessage",
+    "clean",
+    "format_command",
+    "format_sexpr",
+    "is_command",
+    "message_kind",
+    "parse_command",
+    "parse_line",
+    "parse_message",
+    "parse_see",
+    "parse_sexpr",
+]
