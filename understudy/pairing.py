@@ -52,8 +52,9 @@ class LogSummary:
     def to_json(self) -> dict[str, object]:
         return {
             "path": self.path,
-            "player": None if self.player is None else {"team": self.player.team,
-                                                        "unum": self.player.unum},
+            "player": None
+            if self.player is None
+            else {"team": self.player.team, "unum": self.player.unum},
             "messages": dict(self.messages),
             "sees": self.sees,
             "commands": dict(self.commands),
@@ -109,10 +110,17 @@ def cases_from_entries(
 
 
 _KIND_NAMES = {
-    "Init": "init", "Reconnect": "reconnect", "ServerParam": "server_param",
-    "PlayerParam": "player_param", "PlayerType": "player_type",
-    "ChangePlayerType": "change_player_type", "SenseBody": "sense_body", "Hear": "hear",
-    "Ok": "ok", "ErrorMessage": "error", "WarningMessage": "warning",
+    "Init": "init",
+    "Reconnect": "reconnect",
+    "ServerParam": "server_param",
+    "PlayerParam": "player_param",
+    "PlayerType": "player_type",
+    "ChangePlayerType": "change_player_type",
+    "SenseBody": "sense_body",
+    "Hear": "hear",
+    "Ok": "ok",
+    "ErrorMessage": "error",
+    "WarningMessage": "warning",
 }
 
 

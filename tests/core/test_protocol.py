@@ -73,7 +73,7 @@ def test_commands_round_trip_on_real_logs(krislet_logs: list[Path]) -> None:
 
 def test_see_objects_by_type_and_name() -> None:
     s = parse_see(
-        '(see 7 ((b) 5.5 -3 0.1 -0.2) ((g r) 40 2) ((f p r c) 30 -4) ((l b) 20 -80)'
+        "(see 7 ((b) 5.5 -3 0.1 -0.2) ((g r) 40 2) ((f p r c) 30 -4) ((l b) 20 -80)"
         ' ((p "A" 2 goalie) 10 20 0 0 30 10) ((p "B" 4) 12 -20) ((p "A") 30 1) ((p) 40 2)'
         " ((B) 1 150) ((F) 2 -170) ((P) 1.5 100))",
         team="A",
@@ -101,16 +101,24 @@ def test_see_objects_by_type_and_name() -> None:
 
 
 def test_v5_long_names_and_unquoted_teams() -> None:
-    s = parse_see("(see 0 ((flag r t) 64.1 -41) ((goal r) 48.9 -9) ((ball) 3 0)"
-                  " ((player TeamB 2) 5.5 -42 0 0 0 29) ((line r) 48.4 90))", team="TeamA")
+    s = parse_see(
+        "(see 0 ((flag r t) 64.1 -41) ((goal r) 48.9 -9) ((ball) 3 0)"
+        " ((player TeamB 2) 5.5 -42 0 0 0 29) ((line r) 48.4 90))",
+        team="TeamA",
+    )
     assert [(o.type, o.name) for o in s.objects] == [
-        (ObjectType.FLAG, "f r t"), (ObjectType.GOAL, "g r"), (ObjectType.BALL, "b"),
-        (ObjectType.OPPONENT, "p"), (ObjectType.LINE, "l r")]
+        (ObjectType.FLAG, "f r t"),
+        (ObjectType.GOAL, "g r"),
+        (ObjectType.BALL, "b"),
+        (ObjectType.OPPONENT, "p"),
+        (ObjectType.LINE, "l r"),
+    ]
 
 
 def test_v13_pointing_and_tackle_flags() -> None:
-    s = parse_see('(see 3 ((p "A" 2) 10 20 0 0 30 10 45 t) ((p "B" 3) 20 5 k) ((p "B" 4) 9 1 60))',
-                  team="A")
+    s = parse_see(
+        '(see 3 ((p "A" 2) 10 20 0 0 30 10 45 t) ((p "B" 3) 20 5 k) ((p "B" 4) 9 1 60))', team="A"
+    )
     a, b, c = s.objects
     assert (a.point_dir, a.flag) == (45.0, "t")
     assert (b.distance, b.flag) == (20.0, "k")
@@ -150,8 +158,10 @@ def test_server_messages_typed() -> None:
     assert parse_message("(init r 3 before_kick_off)") == Init("r", 3, "before_kick_off")
     assert parse_message("(hear 0 referee kick_off_l)") == Hear(0, "referee", "kick_off_l")
     assert parse_message('(hear 12 -30 our 3 "hi")') == Hear(12, "player", '"hi"', -30.0)
-    sb = parse_message("(sense_body 5 (view_mode high normal) (stamina 8000 1) (speed 0.2 3)"
-                       " (arm (movable 0) (expires 0)))")
+    sb = parse_message(
+        "(sense_body 5 (view_mode high normal) (stamina 8000 1) (speed 0.2 3)"
+        " (arm (movable 0) (expires 0)))"
+    )
     assert isinstance(sb, SenseBody)
     assert sb.view_mode == ("high", "normal")
     assert sb.number("stamina") == 8000.0
@@ -164,8 +174,7 @@ def test_server_messages_typed() -> None:
 
 
 def test_commands_typed_and_formatted() -> None:
-    assert parse_command("(init Team (version 9) (goalie))") == Command(
-        "init", ("Team", 9.0, True))
+    assert parse_command("(init Team (version 9) (goalie))") == Command("init", ("Team", 9.0, True))
     assert format_command(Command("init", ("Team", 19.0, False))) == "(init Team (version 19))"
     assert parse_command("(dash 100 30)") == Command("dash", (100.0, 30.0))
     assert parse_command("(change_view wide high)") == Command("change_view", ("wide", "high"))
@@ -176,8 +185,29 @@ def test_commands_typed_and_formatted() -> None:
             parse_command(bad)
 
 
-_atoms = st.sampled_from(["see", "0", "12", "-3.5", "(", ")", "((b)", "((f c)", "(p", '"T"',
-                          "k", "t", " ", "1e5", "-0", "x", "\x00", '"', "((p \"A\" 2)"])
+_atoms = st.sampled_from(
+    [
+        "see",
+        "0",
+        "12",
+        "-3.5",
+        "(",
+        ")",
+        "((b)",
+        "((f c)",
+        "(p",
+        '"T"',
+        "k",
+        "t",
+        " ",
+        "1e5",
+        "-0",
+        "x",
+        "\x00",
+        '"',
+        '((p "A" 2)',
+    ]
+)
 
 
 @settings(max_examples=400, deadline=None)
@@ -191,12 +221,18 @@ def test_random_messages_raise_only_protocol_error(text: str) -> None:
 @settings(max_examples=300, deadline=None)
 @given(st.data())
 def test_mutated_real_messages_raise_only_protocol_error(data: st.DataObject) -> None:
-    base = data.draw(st.sampled_from([
-        "(see 0 ((f c) 57.4 -30) ((b) 3.3 4 0.1 0) ((p \"Carleton\" 2) 5.5 -42 0 0 0 29))",
-        "(sense_body 0 (view_mode high normal) (stamina 8000 1) (speed 0 0))",
-        "(init Carleton (version 9))", "(dash 603.0)", "(hear 0 referee kick_off_l)",
-        "(server_param (goal_width 14.02)(half_time 300))",
-    ]))
+    base = data.draw(
+        st.sampled_from(
+            [
+                '(see 0 ((f c) 57.4 -30) ((b) 3.3 4 0.1 0) ((p "Carleton" 2) 5.5 -42 0 0 0 29))',
+                "(sense_body 0 (view_mode high normal) (stamina 8000 1) (speed 0 0))",
+                "(init Carleton (version 9))",
+                "(dash 603.0)",
+                "(hear 0 referee kick_off_l)",
+                "(server_param (goal_width 14.02)(half_time 300))",
+            ]
+        )
+    )
     i = data.draw(st.integers(0, len(base)))
     j = data.draw(st.integers(i, min(len(base), i + 5)))
     junk = data.draw(st.text(max_size=4))

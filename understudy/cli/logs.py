@@ -25,15 +25,24 @@ def summary(
     if as_json:
         typer.echo(json.dumps([r.to_json() for r in results], indent=2))
         return
-    table = Table("log", "player", "messages", "sees", "commands", "cases", "sees w/o cmd",
-                  "malformed")
+    table = Table(
+        "log", "player", "messages", "sees", "commands", "cases", "sees w/o cmd", "malformed"
+    )
     for r in results:
         cmds = ", ".join(f"{k} {v}" for k, v in sorted(r.commands.items()))
-        table.add_row(Path(r.path).name, str(r.player), str(sum(r.messages.values())),
-                      str(r.sees), cmds, str(r.cases), str(r.sees_without_command),
-                      str(r.malformed))
+        table.add_row(
+            Path(r.path).name,
+            str(r.player),
+            str(sum(r.messages.values())),
+            str(r.sees),
+            cmds,
+            str(r.cases),
+            str(r.sees_without_command),
+            str(r.malformed),
+        )
     Console().print(table)
     for r in results:
         if r.malformed:
-            typer.echo(f"{r.path}: {r.malformed} malformed lines, first: {r.malformed_lines[:5]}",
-                       err=True)
+            typer.echo(
+                f"{r.path}: {r.malformed} malformed lines, first: {r.malformed_lines[:5]}", err=True
+            )

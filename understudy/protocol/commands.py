@@ -70,8 +70,19 @@ _SHAPES: Final[dict[str, tuple[str, ...]]] = {
 COMMAND_KINDS: Final = frozenset({*_SHAPES, "init", "reconnect"})
 """Every command kind the parser knows."""
 
-ACTION_KINDS: Final = ("dash", "turn", "kick", "turn_neck", "catch", "tackle", "move", "say",
-                       "change_view", "pointto", "attentionto")
+ACTION_KINDS: Final = (
+    "dash",
+    "turn",
+    "kick",
+    "turn_neck",
+    "catch",
+    "tackle",
+    "move",
+    "say",
+    "change_view",
+    "pointto",
+    "attentionto",
+)
 """The commands that act in the world (what an imitator may answer with)."""
 
 
@@ -80,7 +91,8 @@ def _number(atom: str, text: str) -> float:
         v = float(atom)
     except ValueError:
         raise ProtocolError(
-            f"expected a number, got {atom!r}", text, max(0, text.find(atom))) from None
+            f"expected a number, got {atom!r}", text, max(0, text.find(atom))
+        ) from None
     if not math.isfinite(v):
         raise ProtocolError(f"non-finite number {atom!r}", text, max(0, text.find(atom)))
     return v
@@ -102,8 +114,11 @@ def _parse_init(tree: list[SExpr], text: str) -> Command:
     version = 3.0  # the server's default when the client names none
     goalie = False
     for part in tree[2:]:
-        if isinstance(part, list) and len(part) == 2 and part[0] == "version" and isinstance(
-            part[1], str
+        if (
+            isinstance(part, list)
+            and len(part) == 2
+            and part[0] == "version"
+            and isinstance(part[1], str)
         ):
             version = _number(part[1], text)
         elif part == ["goalie"]:
@@ -142,7 +157,9 @@ def parse_command(text: str) -> Command:
         raise ProtocolError(
             f"{kind} takes {' or '.join(repr(s) for s in shapes)} (n number, w word),"
             f" got {shape!r}",
-            text, 0)
+            text,
+            0,
+        )
     pairs = zip(words, shape, strict=True)
     args: tuple[Arg, ...] = tuple(_number(w, text) if s == "n" else w for w, s in pairs)
     return Command(kind, args)

@@ -17,8 +17,21 @@ from understudy.protocol.messages import Message, message_kind, parse_message
 
 __all__ = ["is_command", "parse_line"]
 
-_SERVER_ONLY = frozenset({"see", "hear", "server_param", "player_param", "player_type",
-                          "change_player_type", "ok", "error", "warning", "think", "fullstate"})
+_SERVER_ONLY = frozenset(
+    {
+        "see",
+        "hear",
+        "server_param",
+        "player_param",
+        "player_type",
+        "change_player_type",
+        "ok",
+        "error",
+        "warning",
+        "think",
+        "fullstate",
+    }
+)
 
 
 def is_command(text: str) -> bool:

@@ -142,8 +142,19 @@ class Unknown:
 
 
 Message = (
-    Init | Reconnect | ServerParam | PlayerParam | PlayerType | ChangePlayerType | SenseBody | See
-    | Hear | Ok | ErrorMessage | WarningMessage | Unknown
+    Init
+    | Reconnect
+    | ServerParam
+    | PlayerParam
+    | PlayerType
+    | ChangePlayerType
+    | SenseBody
+    | See
+    | Hear
+    | Ok
+    | ErrorMessage
+    | WarningMessage
+    | Unknown
 )
 
 
@@ -166,8 +177,12 @@ def parse_params(tree: list[SExpr], text: str) -> dict[str, ParamValue]:
         return {str(i): _value(str(p)) for i, p in enumerate(tree)}
     out: dict[str, ParamValue] = {}
     for part in tree:
-        if not (isinstance(part, list) and len(part) == 2 and isinstance(part[0], str)
-                and isinstance(part[1], str)):
+        if not (
+            isinstance(part, list)
+            and len(part) == 2
+            and isinstance(part[0], str)
+            and isinstance(part[1], str)
+        ):
             at = max(0, text.find(format_sexpr(part)))
             raise ProtocolError("expected (name value)", text, at)
         out[part[0]] = _value(part[1])
@@ -183,8 +198,9 @@ def _int(atom: SExpr, text: str) -> int:
     raise ProtocolError(f"expected an integer, got {format_sexpr(atom)!r}", text, 0)
 
 
-def _flatten(prefix: str, parts: list[SExpr], out: dict[str, tuple[ParamValue, ...]],
-             text: str) -> None:
+def _flatten(
+    prefix: str, parts: list[SExpr], out: dict[str, tuple[ParamValue, ...]], text: str
+) -> None:
     atoms: list[ParamValue] = []
     for p in parts:
         if isinstance(p, str):

@@ -25,8 +25,17 @@ _HEAD: Final = re.compile(r"\s*\(see\s+(-?\d+)")
 _ITEM: Final = re.compile(r"\s*\(\(([^()]*)\)([-+0-9.eE \ttk]*)\)")
 _END: Final = re.compile(r"\s*\)\s*\Z")
 
-_LONG: Final = {"ball": "b", "goal": "g", "flag": "f", "line": "l", "player": "p",
-                "Ball": "B", "Goal": "G", "Flag": "F", "Player": "P"}
+_LONG: Final = {
+    "ball": "b",
+    "goal": "g",
+    "flag": "f",
+    "line": "l",
+    "player": "p",
+    "Ball": "B",
+    "Goal": "G",
+    "Flag": "F",
+    "Player": "P",
+}
 
 # name text -> (type, canonical name, team, unum, goalie, close). Player types are resolved per
 # call from the team; here a player is UNKNOWN with its team.
@@ -139,40 +148,194 @@ def parse_see(text: str, team: str | None = None) -> Scene:
             if oteam is not None and team is not None:
                 typ = ObjectType.TEAMMATE if oteam == team else ObjectType.OPPONENT
             if n == 1:
-                obj = new(SeenObject, (typ, canon, None, vals[0], None, None, None, None,
-                                 oteam, unum, goalie, close, None, flag))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        None,
+                        vals[0],
+                        None,
+                        None,
+                        None,
+                        None,
+                        oteam,
+                        unum,
+                        goalie,
+                        close,
+                        None,
+                        flag,
+                    ),
+                )
             elif n == 2:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], None, None, None, None,
-                                 oteam, unum, goalie, close, None, flag))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        None,
+                        None,
+                        None,
+                        None,
+                        oteam,
+                        unum,
+                        goalie,
+                        close,
+                        None,
+                        flag,
+                    ),
+                )
             elif n == 3:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], None, None, None, None,
-                                 oteam, unum, goalie, close, vals[2], flag))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        None,
+                        None,
+                        None,
+                        None,
+                        oteam,
+                        unum,
+                        goalie,
+                        close,
+                        vals[2],
+                        flag,
+                    ),
+                )
             elif n == 4:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], vals[2], vals[3], None, None,
-                                 oteam, unum, goalie, close, None, flag))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        vals[2],
+                        vals[3],
+                        None,
+                        None,
+                        oteam,
+                        unum,
+                        goalie,
+                        close,
+                        None,
+                        flag,
+                    ),
+                )
             elif n == 6:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], vals[2], vals[3], vals[4],
-                                 vals[5], oteam, unum, goalie, close, None, flag))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        vals[2],
+                        vals[3],
+                        vals[4],
+                        vals[5],
+                        oteam,
+                        unum,
+                        goalie,
+                        close,
+                        None,
+                        flag,
+                    ),
+                )
             elif n == 7:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], vals[2], vals[3], vals[4],
-                                 vals[5], oteam, unum, goalie, close, vals[6], flag))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        vals[2],
+                        vals[3],
+                        vals[4],
+                        vals[5],
+                        oteam,
+                        unum,
+                        goalie,
+                        close,
+                        vals[6],
+                        flag,
+                    ),
+                )
             else:
                 raise ProtocolError(f"a player takes 1-7 values, not {n}", text, im.start(2))
         else:
             if flag is not None:
                 raise ProtocolError("only players carry a t/k flag", text, im.start(2))
             if n == 2:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], None, None, None, None,
-                                 None, None, False, close, None, None))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        False,
+                        close,
+                        None,
+                        None,
+                    ),
+                )
             elif n == 4:
-                obj = new(SeenObject, (typ, canon, vals[0], vals[1], vals[2], vals[3], None, None,
-                                 None, None, False, close, None, None))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        vals[0],
+                        vals[1],
+                        vals[2],
+                        vals[3],
+                        None,
+                        None,
+                        None,
+                        None,
+                        False,
+                        close,
+                        None,
+                        None,
+                    ),
+                )
             elif n == 1:
-                obj = new(SeenObject, (typ, canon, None, vals[0], None, None, None, None,
-                                 None, None, False, close, None, None))
+                obj = new(
+                    SeenObject,
+                    (
+                        typ,
+                        canon,
+                        None,
+                        vals[0],
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        None,
+                        False,
+                        close,
+                        None,
+                        None,
+                    ),
+                )
             else:
-                raise ProtocolError(f"{typ.label} takes 1, 2 or 4 values, not {n}", text,
-                                    im.start(2))
+                raise ProtocolError(
+                    f"{typ.label} takes 1, 2 or 4 values, not {n}", text, im.start(2)
+                )
         objects.append(obj)
         pos = im.end()
     if _END.match(text, pos) is None:

@@ -1,0 +1,105 @@
+"""How faithful an imitation is: accuracy, per-action precision/recall/F1, the global F.
+
+The paper's global F is the mean of the per-action F-measures over the action kinds, so a learner
+that ignores a rare kind (Krislet kicks in 0.3% of its commands) is penalised even when its
+accuracy looks high.
+
+>>> m = score(["dash", "dash", "turn", "kick"], ["dash", "turn", "turn", "dash"])
+>>> round(m.accuracy, 3), round(m.global_f, 3)
+(0.5, 0.389)
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = ["ActionScore", "Metrics", "global_f_batch", "score"]
+
+
+@dataclass(frozen=True, slots=True)
+class ActionScore:
+    precision: float
+    recall: float
+    f1: float
+    support: int  # how many test cases have this kind
+
+
+@dataclass(frozen=True, slots=True)
+class Metrics:
+    accuracy: float
+    global_f: float
+    per_action: dict[str, ActionScore]
+    confusion: dict[str, dict[str, int]]  # actual kind -> predicted kind -> count
+    count: int
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "accuracy": self.accuracy,
+            "global_f": self.global_f,
+            "per_action": {
+                k: {"precision": v.precision, "recall": v.recall, "f1": v.f1, "support": v.support}
+                for k, v in self.per_action.items()
+            },
+            "confusion": self.confusion,
+        }
+
+
+def _f1(p: float, r: float) -> float:
+    return 2 * p * r / (p + r) if p + r > 0 else 0.0
+
+
+def score(actual: Sequence[str], predicted: Sequence[str]) -> Metrics:
+    """Score predicted action kinds against the actual ones.
+
+    The global F averages over the kinds present in the test set (`actual`): a kind only ever
+    predicted counts against precision elsewhere but gets no F of its own.
+    """
+    if len(actual) != len(predicted):
+        raise ValueError("one prediction per test case")
+    n = len(actual)
+    kinds = sorted(set(actual))
+    labels = sorted(set(actual) | set(predicted))
+    confusion = {a: dict.fromkeys(labels, 0) for a in kinds}
+    for a, p in zip(actual, predicted, strict=True):
+        confusion[a][p] += 1
+    per: dict[str, ActionScore] = {}
+    for k in kinds:
+        c = confusion[k][k]
+        t = sum(1 for p in predicted if p == k)
+        s = sum(confusion[k].values())
+        prec = c / t if t else 0.0
+        rec = c / s if s else 0.0
+        per[k] = ActionScore(prec, rec, _f1(prec, rec), s)
+    correct = sum(1 for a, p in zip(actual, predicted, strict=True) if a == p)
+    gf = float(np.mean([v.f1 for v in per.values()])) if per else 0.0
+    return Metrics(correct / n if n else 0.0, gf, per, confusion, n)
+
+
+def global_f_batch(
+    actual: npt.NDArray[np.integer], predicted: npt.NDArray[np.integer], n_kinds: int
+) -> npt.NDArray[np.float64]:
+    """The global F of many predictions at once: `predicted` is (P, T) kind codes for P
+    candidates over T test cases, `actual` is (T,); kinds absent from `actual` get no F.
+
+    >>> global_f_batch(np.array([0, 0, 1, 2]), np.array([[0, 1, 1, 0]]), 3).round(3)
+    array([0.389])
+    """
+    actual = np.asarray(actual)
+    predicted = np.atleast_2d(predicted)
+    support = np.bincount(actual, minlength=n_kinds).astype(np.float64)
+    present = support > 0
+    p = predicted.shape[0]
+    offs = (np.arange(p) * n_kinds)[:, None]
+    chosen = np.bincount((predicted + offs).ravel(), minlength=p * n_kinds).reshape(p, n_kinds)
+    hit = predicted == actual[None, :]
+    correct = np.bincount((np.where(hit, predicted, 0) + offs)[hit], minlength=p * n_kinds)
+    correct = correct.reshape(p, n_kinds).astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        prec = np.where(chosen > 0, correct / chosen, 0.0)
+        rec = np.where(support > 0, correct / support, 0.0)
+        f = np.where(prec + rec > 0, 2 * prec * rec / (prec + rec), 0.0)
+    return np.asarray(f[:, present].mean(axis=1) if present.any() else np.zeros(p))

@@ -1,0 +1,208 @@
+"""Scene similarity, the reference: one pair of scenes at a time, written to be obviously right.
+
+`type_distances(query, case)` gives one term per object type; a scene distance is their weighted
+sum, `D = Σ_t w_t D_t`. Because the terms do not depend on the weights, the vectorised index and
+the GA compute them once and reweigh for free. The vectorised index (`understudy.index`) is
+checked against this module.
+
+Positions are egocentric Cartesian, `(r cos θ, r sin θ)`. Objects that carry a unique name (the
+ball, goals, flags, lines) match by name; players match within their type (teammate, opponent,
+unknown), greedily or optimally. Unnamed close objects `(F)`/`(G)` and objects sent without a
+distance (low view quality) take no part.
+
+Two forms (a setting, chosen by measurement; see `understudy evaluate`):
+
+- `Form.SUMMED`, the paper's: `D_t` = Σ Euclidean distances of matched pairs + a penalty
+  `p(r) = penalty / (1 + r / falloff)` for every object left unmatched on either side, `r` its
+  distance from the viewer: a missing object close by costs more than one far away.
+- `Form.BOUNDED`: each matched pair has similarity `1 / (1 + d)`; an unmatched object has
+  similarity `1 - 1 / (1 + r / falloff)` (0 close by, towards 1 far away; `falloff=0` makes every
+  unmatched object count 0); `D_t = 1 - mean similarity` over the pairs and unmatched objects of
+  the type, and 0 when neither scene holds one. Every term lies in [0, 1], so no type can swamp
+  the others by sheer count, which the summed form suffers from with 20-odd flags in view.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+import numpy as np
+import numpy.typing as npt
+from scipy.optimize import linear_sum_assignment
+
+from understudy.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
+
+__all__ = [
+    "PLAYER_TYPES",
+    "Form",
+    "Matching",
+    "Similarity",
+    "greedy_pairs",
+    "optimal_pairs",
+    "scene_distance",
+    "type_distances",
+]
+
+PLAYER_TYPES = (ObjectType.TEAMMATE, ObjectType.OPPONENT, ObjectType.UNKNOWN)
+NAMED_TYPES = (ObjectType.BALL, ObjectType.GOAL, ObjectType.FLAG, ObjectType.LINE)
+
+
+class Matching(StrEnum):
+    GREEDY = "greedy"
+    OPTIMAL = "optimal"
+
+
+class Form(StrEnum):
+    SUMMED = "summed"
+    BOUNDED = "bounded"
+
+
+@dataclass(frozen=True, slots=True)
+class Similarity:
+    """How two scenes are compared: the form, the player matching, the unmatched penalty."""
+
+    form: Form = Form.BOUNDED
+    matching: Matching = Matching.GREEDY
+    penalty: float = 10.0  # SUMMED only: the penalty of an unmatched object at the viewer
+    falloff: float = 1.0  # the distance (m) at which the unmatched penalty has halved
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.penalty) and self.penalty >= 0):
+            raise ValueError("penalty must be finite and non-negative")
+        if not (math.isfinite(self.falloff) and self.falloff >= 0):
+            raise ValueError("falloff must be finite and non-negative")
+
+    def unmatched_cost(self, r: float) -> float:
+        """What leaving an object at distance r unmatched costs, in the form's units."""
+        if self.form is Form.SUMMED:
+            return self.penalty / (1.0 + r / self.falloff) if self.falloff > 0 else self.penalty
+        return 1.0 / (1.0 + r / self.falloff) if self.falloff > 0 else 1.0
+
+    def pair_cost(self, d: float) -> float:
+        """What matching two objects d metres apart costs, in the form's units."""
+        if self.form is Form.SUMMED:
+            return d
+        return d / (1.0 + d)
+
+
+Point = tuple[float, float]
+
+
+def _xy(o: SeenObject) -> Point:
+    assert o.distance is not None
+    a = math.radians(o.direction)
+    return (o.distance * math.cos(a), o.distance * math.sin(a))
+
+
+def _usable(o: SeenObject) -> bool:
+    return o.distance is not None and (o.type.is_player or o.named)
+
+
+def greedy_pairs(a: list[SeenObject], b: list[SeenObject]) -> list[tuple[int, int]]:
+    """Greedy matching: a's objects by distance to the viewer (ties: message order), each taking
+    the nearest unmatched object of b (ties: the one nearer the viewer, then message order).
+
+    >>> from understudy.protocol import parse_see
+    >>> s = parse_see('(see 0 ((p) 5 0) ((p) 10 0))')
+    >>> t = parse_see('(see 0 ((p) 9 0))')
+    >>> greedy_pairs(list(s.objects), list(t.objects))
+    [(0, 0)]
+    """
+    order_a = sorted(range(len(a)), key=lambda i: (a[i].distance, i))
+    order_b = sorted(range(len(b)), key=lambda j: (b[j].distance, j))
+    pb = {j: _xy(b[j]) for j in order_b}
+    free = list(order_b)
+    pairs = []
+    for i in order_a:
+        if not free:
+            break
+        x, y = _xy(a[i])
+        best = min(free, key=lambda j: math.hypot(x - pb[j][0], y - pb[j][1]))
+        free.remove(best)
+        pairs.append((i, best))
+    return pairs
+
+
+def optimal_pairs(
+    a: list[SeenObject], b: list[SeenObject], sim: Similarity
+) -> list[tuple[int, int]]:
+    """Minimum-cost matching where leaving an object unmatched costs its penalty (padded
+    assignment: each object may pair with a dummy of its own at its unmatched cost)."""
+    m, n = len(a), len(b)
+    if m == 0 or n == 0:
+        return []
+    big = 1e12
+    cost = np.zeros((m + n, n + m))
+    pa, pb = [_xy(o) for o in a], [_xy(o) for o in b]
+    for i in range(m):
+        for j in range(n):
+            cost[i, j] = sim.pair_cost(math.hypot(pa[i][0] - pb[j][0], pa[i][1] - pb[j][1]))
+    cost[:m, n:] = big
+    cost[m:, :n] = big
+    for i in range(m):
+        cost[i, n + i] = sim.unmatched_cost(a[i].distance or 0.0)
+    for j in range(n):
+        cost[m + j, j] = sim.unmatched_cost(b[j].distance or 0.0)
+    rows, cols = linear_sum_assignment(cost)
+    return sorted((int(i), int(j)) for i, j in zip(rows, cols, strict=True) if i < m and j < n)
+
+
+def _term(sim: Similarity, pair_d: list[float], unmatched_r: list[float]) -> float:
+    if sim.form is Form.SUMMED:
+        return sum(pair_d) + sum(sim.unmatched_cost(r) for r in unmatched_r)
+    count = len(pair_d) + len(unmatched_r)
+    if count == 0:
+        return 0.0
+    s = sum(1.0 / (1.0 + d) for d in pair_d) + sum(1.0 - sim.unmatched_cost(r) for r in unmatched_r)
+    return 1.0 - s / count
+
+
+def _named(scene: Scene, t: ObjectType) -> dict[str, SeenObject]:
+    out: dict[str, SeenObject] = {}
+    for o in scene.objects:
+        if o.type == t and _usable(o) and o.name not in out:
+            out[o.name] = o
+    return out
+
+
+def type_distances(
+    query: Scene, case: Scene, sim: Similarity = Similarity()
+) -> npt.NDArray[np.float64]:
+    """The seven per-type distance terms between two scenes (ObjectType order)."""
+    out = np.zeros(len(OBJECT_TYPES))
+    for t in NAMED_TYPES:
+        qa, ca = _named(query, t), _named(case, t)
+        pair_d: list[float] = []
+        unmatched: list[float] = []
+        for name, o in qa.items():
+            c = ca.get(name)
+            if c is None:
+                unmatched.append(o.distance or 0.0)
+            else:
+                (x1, y1), (x2, y2) = _xy(o), _xy(c)
+                pair_d.append(math.hypot(x1 - x2, y1 - y2))
+        unmatched.extend(c.distance or 0.0 for name, c in ca.items() if name not in qa)
+        out[t] = _term(sim, pair_d, unmatched)
+    for t in PLAYER_TYPES:
+        a = [o for o in query.objects if o.type == t and _usable(o)]
+        b = [o for o in case.objects if o.type == t and _usable(o)]
+        pairs = greedy_pairs(a, b) if sim.matching is Matching.GREEDY else optimal_pairs(a, b, sim)
+        pair_d = []
+        for i, j in pairs:
+            (x1, y1), (x2, y2) = _xy(a[i]), _xy(b[j])
+            pair_d.append(math.hypot(x1 - x2, y1 - y2))
+        used_a = {i for i, _ in pairs}
+        used_b = {j for _, j in pairs}
+        unmatched = [o.distance or 0.0 for i, o in enumerate(a) if i not in used_a]
+        unmatched += [o.distance or 0.0 for j, o in enumerate(b) if j not in used_b]
+        out[t] = _term(sim, pair_d, unmatched)
+    return out
+
+
+def scene_distance(
+    query: Scene, case: Scene, weights: npt.ArrayLike, sim: Similarity = Similarity()
+) -> float:
+    """The weighted distance between two scenes: Σ_t w_t D_t."""
+    return float(np.dot(np.asarray(weights, dtype=np.float64), type_distances(query, case, sim)))
