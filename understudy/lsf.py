@@ -8,7 +8,6 @@ skipped, never fatal.
 from __future__ import annotations
 
 import gzip
-import io
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -24,10 +23,11 @@ _GZIP_MAGIC = b"\x1f\x8b"
 
 def open_text(path: str | Path) -> IO[str]:
     """Open a log for reading as text, gunzipping when the content is gzip."""
-    raw = open(path, "rb")  # noqa: SIM115 - handed to the caller
-    head = raw.peek(2)[:2] if isinstance(raw, io.BufferedReader) else b""
-    stream: IO[bytes] = gzip.GzipFile(fileobj=raw) if head == _GZIP_MAGIC else raw  # type: ignore[assignment]
-    return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)
+    with open(path, "rb") as probe:
+        head = probe.read(2)
+    if head == _GZIP_MAGIC:
+        return gzip.open(path, "rt", encoding="utf-8", errors="replace")
+    return open(path, encoding="utf-8", errors="replace")
 
 
 @dataclass(frozen=True, slots=True)

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import sys
+
 import typer
 
 from understudy.cli import logs
+from understudy.cli.argv import expand_multi_value
+from understudy.cli.evaluate import evaluate_command
 
 app = typer.Typer(
     name="understudy",
@@ -13,10 +17,11 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.command("evaluate")(evaluate_command)
 
 
 def main() -> None:
-    app()
+    app(args=expand_multi_value(sys.argv[1:]), prog_name="understudy")
 
 
 if __name__ == "__main__":

@@ -31,8 +31,39 @@ def clean(raw: str | bytes) -> str:
     return raw.replace("\x00", "").strip()
 
 
+# The fast path tokenises in one C-level call; a lone quote is the only character no other
+# alternative takes, and it sends the text to the precise scanner, which locates the error.
+_FAST = re.compile(r'\(|\)|"(?:[^"\\]|\\.)*"|[^\s()"]+|"')
+
+
 def parse_sexpr(text: str) -> SExpr:
     """Parse one complete s-expression; anything after it but white space is an error."""
+    stack: list[list[SExpr]] = []
+    result: SExpr | None = None
+    for tok in _FAST.findall(text):
+        if tok == "(":
+            if result is not None:
+                return _parse_located(text)
+            stack.append([])
+        elif tok == ")":
+            if not stack:
+                return _parse_located(text)
+            done = stack.pop()
+            if stack:
+                stack[-1].append(done)
+            else:
+                result = done
+        elif tok == '"' or not stack:
+            return _parse_located(text)
+        else:
+            stack[-1].append(tok)
+    if stack or result is None:
+        return _parse_located(text)
+    return result
+
+
+def _parse_located(text: str) -> SExpr:
+    """The precise scanner: the same grammar, token by token, so an error names its position."""
     stack: list[list[SExpr]] = []
     result: SExpr | None = None
     pos = 0

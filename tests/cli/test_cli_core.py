@@ -1,0 +1,76 @@
+"""The command line over the core: logs summary and evaluate, as scripts call them."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from tests.conftest import ROOT
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "understudy.cli.main", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+
+
+def test_logs_summary_json(krislet_logs: list[Path]) -> None:
+    r = _run("logs", "summary", str(krislet_logs[0]), str(krislet_logs[1]), "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert len(out) == 2
+    keys = {
+        "path",
+        "player",
+        "messages",
+        "sees",
+        "commands",
+        "cases",
+        "sees_without_command",
+        "malformed",
+        "malformed_lines",
+    }
+    assert keys <= set(out[0])
+    assert out[0]["player"]["team"] in ("Carleton", "University")
+
+
+def test_evaluate_json_with_multi_value_options(krislet_logs: list[Path]) -> None:
+    r = _run(
+        "evaluate",
+        "--train",
+        str(krislet_logs[0]),
+        str(krislet_logs[1]),
+        "--test",
+        str(krislet_logs[2]),
+        "--base-size",
+        "200",
+        "--test-size",
+        "100",
+        "--weights",
+        "expert",
+        "--json",
+    )
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["base_size"] == 200 and out["test_size"] == 100
+    assert set(out) >= {"accuracy", "global_f", "per_action", "confusion"}
+
+
+def test_evaluate_refuses_bad_weights_clearly(krislet_logs: list[Path]) -> None:
+    r = _run(
+        "evaluate",
+        "--train",
+        str(krislet_logs[0]),
+        "--test",
+        str(krislet_logs[1]),
+        "--weights",
+        "1,2",
+    )
+    assert r.returncode != 0
+    assert "weight" in r.stderr.lower()

@@ -1,0 +1,95 @@
+"""The paper's evaluation on the real Krislet logs."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+
+from understudy.evaluate import EvaluationSettings, cross_validate, evaluate, load_cases, sample
+from understudy.expert import expert_agents, expert_entry, expert_weights
+from understudy.weights import TYPE_LABELS, Weights
+
+
+@pytest.fixture(scope="module")
+def krislet_cases() -> tuple[list, list]:
+    from tests.conftest import shared_path
+
+    d = shared_path("krislet-classic", "game1")
+    logs = sorted(d.glob("*.lsf.gz"))
+    train, _ = load_cases(logs[:2])
+    test, _ = load_cases(logs[2:3])
+    return train, test
+
+
+def test_evaluation_figures_are_consistent(krislet_cases: tuple[list, list]) -> None:
+    train, test = krislet_cases
+    ev = evaluate(train, test, Weights.equal(), EvaluationSettings(base_size=300, test_size=200))
+    m = ev.metrics
+    assert (ev.base_size, ev.test_size) == (300, 200)
+    assert sum(sum(r.values()) for r in m.confusion.values()) == 200
+    correct = sum(m.confusion[k].get(k, 0) for k in m.confusion)
+    assert m.accuracy == correct / 200
+    assert set(m.per_action) <= {"dash", "turn", "kick"}
+    j = ev.to_json()
+    assert {"accuracy", "global_f", "per_action", "confusion", "base_size", "test_size"} <= set(j)
+
+
+def test_evaluation_is_reproducible_by_seed(krislet_cases: tuple[list, list]) -> None:
+    train, test = krislet_cases
+    s = EvaluationSettings(base_size=200, test_size=100, seed=4)
+    a = evaluate(train, test, Weights.equal(), s).metrics
+    b = evaluate(train, test, Weights.equal(), s).metrics
+    assert a == b
+
+
+def test_retrieval_beats_chance_on_a_krislet(krislet_cases: tuple[list, list]) -> None:
+    train, test = krislet_cases
+    ev = evaluate(
+        train, test, expert_weights("krislet"), EvaluationSettings(base_size=None, test_size=300)
+    )
+    # a random answer drawn from the training mix would score sum(p_k^2) on average
+    kinds = [c.action.kind for c in train]
+    chance = sum((kinds.count(k) / len(kinds)) ** 2 for k in set(kinds))
+    assert ev.metrics.accuracy > chance + 0.05
+
+
+def test_action_filter_keeps_only_scored_kinds(tmp_path: Path) -> None:
+    log = tmp_path / "t.lsf"
+    log.write_text(
+        "(init T (version 9))\n(see 0 ((b) 1 0))\n(move -5 0)\n(see 0 ((b) 1 0))\n"
+        "(turn_neck 10.0)\n(dash 50.0)\n(see 1 ((b) 2 0))\n(say hi)\n(kick 100.0 0.0)\n"
+    )
+    cases, _ = load_cases([log], actions=None)
+    assert [c.action.kind for c in cases] == ["move", "turn_neck", "dash", "say", "kick"]
+    paper, _ = load_cases([log])
+    assert [c.action.kind for c in paper] == ["dash", "kick"]
+
+
+def test_sample_keeps_stored_order() -> None:
+    items = list(range(100))
+    got = sample(items, 10, random.Random(1))  # type: ignore[arg-type]
+    assert got == sorted(got) and len(set(got)) == 10
+    assert sample(items, None, random.Random(1)) == items  # type: ignore[arg-type]
+
+
+def test_cross_validation_leaves_each_log_out(krislet_logs: list[Path]) -> None:
+    cv = cross_validate(
+        krislet_logs[:3], Weights.equal(), EvaluationSettings(base_size=100, test_size=50)
+    )
+    assert [name for name, _ in cv.folds] == [str(p) for p in krislet_logs[:3]]
+    j = cv.to_json()
+    assert 0 <= j["accuracy_mean"] <= 1 and j["accuracy_std"] >= 0
+    with pytest.raises(ValueError):
+        cross_validate(krislet_logs[:1], Weights.equal())
+
+
+def test_expert_weights_have_reasons_for_every_number() -> None:
+    assert {"krislet", "chaseball", "linerun", "squarerun", "two-role"} <= set(expert_agents())
+    for agent in expert_agents():
+        e = expert_entry(agent)
+        assert set(e.reasoning) == set(TYPE_LABELS)
+        assert sum(e.weights.values) == pytest.approx(1.0)
+    with pytest.raises(ValueError):
+        expert_weights("nobody")

@@ -1,0 +1,81 @@
+"""Reading .lsf logs, identities, pairing policies and summaries on the real data."""
+
+from __future__ import annotations
+
+import gzip
+from pathlib import Path
+
+from understudy.lsf import LogReader, LsfWriter
+from understudy.pairing import Pairing, read_cases, summarise
+
+
+def test_real_log_summary(krislet_logs: list[Path]) -> None:
+    s = summarise(krislet_logs[0])
+    assert s.player is not None and s.player.team in ("Carleton", "University")
+    assert s.player.unum is not None
+    assert s.malformed == 0
+    assert 3000 <= s.sees <= 4000
+    assert s.commands["dash"] > s.commands["turn"] > s.commands.get("kick", 0)
+    # Krislet's 200 ms timer against 150 ms sees: many sees get no command
+    assert s.sees_without_command > 0
+    acting = sum(s.commands[k] for k in ("dash", "turn", "kick", "move"))
+    assert s.cases == acting - s.commands_without_see
+
+
+def test_pairing_policies(krislet_logs: list[Path]) -> None:
+    each, _ = read_cases(krislet_logs[1])
+    first, sf = read_cases(krislet_logs[1], pairing=Pairing.FIRST_COMMAND)
+    assert len(first) + sf.commands_dropped == len(each)
+    for c in each[:200]:
+        assert c.see_text.startswith("(see ")
+        assert c.scene.time >= 0
+    kinds = {c.action.kind for c in each}
+    assert {"dash", "turn"} <= kinds
+    only_kicks, _ = read_cases(krislet_logs[1], kinds=["kick"])
+    assert all(c.action.kind == "kick" for c in only_kicks)
+
+
+def test_command_pairs_with_the_most_recent_see(tmp_path: Path) -> None:
+    log = tmp_path / "p.lsf"
+    log.write_text(
+        "(init T (version 9))\n(init l 3 before_kick_off)\n(move -10 0)\n"
+        "(see 0 ((b) 1 0))\n(see 0 ((b) 2 0))\n(dash 20.0)\n(turn 5.0)\n(see 1 ((b) 3 0))\n"
+        "(sense_body 1 (view_mode high normal))\n"
+    )
+    cases, s = read_cases(log)
+    assert [(c.scene.objects[0].distance, c.action.kind) for c in cases] == [
+        (2.0, "dash"),
+        (2.0, "turn"),
+    ]
+    assert s.commands_without_see == 1  # the move before any see
+    assert s.sees_without_command == 2
+    assert s.player is not None and (s.player.team, s.player.unum, s.player.side) == ("T", 3, "l")
+
+
+def test_malformed_lines_are_reported_and_skipped(tmp_path: Path) -> None:
+    log = tmp_path / "bad.lsf.gz"
+    with gzip.open(log, "wt") as f:
+        f.write(
+            "(init T (version 9))\n(see 0 ((b) 1 0))\n(see 0 ((b) 1 x))\n(dash 1\n"
+            "(dash 10.0)\n\x00\x00\n"
+        )
+    reader = LogReader(log)
+    entries = list(reader)
+    assert len(entries) == 3
+    assert reader.malformed_lines == [3, 4]
+    assert "bad.lsf.gz, line 3" in str(reader.errors[0])
+    cases, s = read_cases(log)
+    assert len(cases) == 1 and s.malformed == 2
+
+
+def test_writer_round_trips_and_strips_padding(tmp_path: Path) -> None:
+    path = tmp_path / "out" / "T_1.lsf"
+    with LsfWriter(path) as w:
+        w.write(b"(init T (version 9))\x00")
+        w.write("(see 0 ((b) 1 0))")
+        w.write("")
+    assert path.read_text() == "(init T (version 9))\n(see 0 ((b) 1 0))\n"
+    gz = tmp_path / "T_2.lsf.gz"
+    with LsfWriter(gz) as w:
+        w.write("(dash 1.0)")
+    assert [e.text for e in LogReader(gz)] == ["(dash 1.0)"]

@@ -1,0 +1,139 @@
+"""The reference similarity: its forms, matchings and penalty behave as documented."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from understudy.protocol import parse_see
+from understudy.scene import ObjectType
+from understudy.similarity import (
+    Form,
+    Matching,
+    Similarity,
+    greedy_pairs,
+    optimal_pairs,
+    scene_distance,
+    type_distances,
+)
+
+SUMMED = Similarity(form=Form.SUMMED, penalty=10.0, falloff=1.0)
+BOUNDED = Similarity(form=Form.BOUNDED, falloff=1.0)
+
+
+def test_identical_scenes_are_at_distance_zero() -> None:
+    s = parse_see('(see 0 ((b) 5 10) ((g r) 30 -5) ((f c) 20 3) ((p "A" 1) 4 40) ((p) 9 -9))', "A")
+    for sim in (SUMMED, BOUNDED, Similarity(matching=Matching.OPTIMAL)):
+        assert np.allclose(type_distances(s, s, sim), 0.0)
+
+
+def test_named_objects_match_by_name() -> None:
+    a = parse_see("(see 0 ((f c) 10 0) ((f c t) 10 90))")
+    b = parse_see("(see 0 ((f c) 10 90) ((f c t) 10 0))")
+    d = type_distances(a, b, SUMMED)
+    # each flag moved from one direction to the other: two chords of a 90 degree turn
+    assert d[ObjectType.FLAG] == pytest.approx(2 * 10 * math.sqrt(2))
+
+
+def test_summed_penalty_falls_with_distance() -> None:
+    empty = parse_see("(see 0)")
+    near = parse_see("(see 0 ((b) 1 0))")
+    far = parse_see("(see 0 ((b) 30 0))")
+    d_near = type_distances(near, empty, SUMMED)[ObjectType.BALL]
+    d_far = type_distances(far, empty, SUMMED)[ObjectType.BALL]
+    assert d_near == pytest.approx(10 / 2)
+    assert d_far == pytest.approx(10 / 31)
+    assert type_distances(empty, near, SUMMED)[ObjectType.BALL] == pytest.approx(d_near)
+
+
+def test_bounded_terms_lie_in_unit_interval() -> None:
+    a = parse_see(
+        '(see 0 ((b) 1 0) ((f c) 3 3) ((f l t) 50 20) ((p "A" 2) 3 4) ((p "B" 1) 8 2))', "A"
+    )
+    b = parse_see('(see 0 ((f c) 60 -40) ((g l) 9 9) ((p "B" 1) 30 20) ((p "B" 3) 1 1))', "A")
+    d = type_distances(a, b, BOUNDED)
+    assert np.all(d >= 0) and np.all(d <= 1)
+    # the ball is missing close by in b: nearly the whole penalty
+    assert d[ObjectType.BALL] == pytest.approx(1 - (1 - 1 / (1 + 1)))
+
+
+def test_bounded_falloff_zero_counts_unmatched_as_zero_similarity() -> None:
+    a = parse_see("(see 0 ((b) 40 0) ((f c) 10 0))")
+    b = parse_see("(see 0 ((f c) 10 0))")
+    d = type_distances(a, b, Similarity(form=Form.BOUNDED, falloff=0.0))
+    assert d[ObjectType.BALL] == 1.0
+    assert d[ObjectType.FLAG] == 0.0
+
+
+def test_greedy_takes_nearest_to_the_viewer_first() -> None:
+    a = list(parse_see("(see 0 ((p) 10 0) ((p) 5 0))").objects)
+    b = list(parse_see("(see 0 ((p) 7 0) ((p) 30 0))").objects)
+    # a's nearer player (index 1, at 5 m) is matched first and takes b's player at 7 m
+    assert greedy_pairs(a, b) == [(1, 0), (0, 1)]
+
+
+def test_greedy_breaks_ties_by_order() -> None:
+    a = list(parse_see("(see 0 ((p) 5 0))").objects)
+    b = list(parse_see("(see 0 ((p) 5 10) ((p) 5 -10))").objects)
+    assert greedy_pairs(a, b) == [(0, 0)]
+
+
+def test_optimal_never_costs_more_than_greedy() -> None:
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+
+        def scene() -> str:
+            n = int(rng.integers(0, 6))
+            return (
+                "(see 0 "
+                + " ".join(
+                    f"((p) {rng.uniform(1, 40):.1f} {int(rng.integers(-45, 45))})" for _ in range(n)
+                )
+                + ")"
+            )
+
+        a, b = parse_see(scene()), parse_see(scene())
+        for form in Form:
+            g = type_distances(a, b, Similarity(form=form, matching=Matching.GREEDY))
+            o = type_distances(a, b, Similarity(form=form, matching=Matching.OPTIMAL))
+            if form is Form.SUMMED:
+                assert o[ObjectType.UNKNOWN] <= g[ObjectType.UNKNOWN] + 1e-9
+
+
+def test_optimal_leaves_far_pairs_unmatched_when_cheaper() -> None:
+    a = list(parse_see("(see 0 ((p) 40 -40))").objects)
+    b = list(parse_see("(see 0 ((p) 40 40))").objects)
+    sim = Similarity(form=Form.SUMMED, penalty=10.0, falloff=1.0)
+    assert optimal_pairs(a, b, sim) == []  # two tiny penalties beat a 51 m pair
+    assert greedy_pairs(a, b) == [(0, 0)]
+
+
+def test_teammates_and_opponents_are_separate_types() -> None:
+    a = parse_see('(see 0 ((p "A" 1) 5 0))', "A")
+    b = parse_see('(see 0 ((p "B" 1) 5 0))', "A")
+    d = type_distances(a, b, SUMMED)
+    assert d[ObjectType.TEAMMATE] > 0 and d[ObjectType.OPPONENT] > 0
+
+
+def test_scene_distance_is_the_weighted_sum() -> None:
+    a = parse_see("(see 0 ((b) 5 0) ((f c) 10 5))")
+    b = parse_see("(see 0 ((b) 6 2) ((f c) 12 0))")
+    w = np.array([0.5, 0, 0.5, 0, 0, 0, 0])
+    assert scene_distance(a, b, w, BOUNDED) == pytest.approx(
+        float(w @ type_distances(a, b, BOUNDED))
+    )
+
+
+def test_unnamed_close_objects_and_direction_only_objects_take_no_part() -> None:
+    a = parse_see("(see 0 ((F) 1 170) ((G) 1 -170) ((b) 40))")
+    b = parse_see("(see 0)")
+    assert np.allclose(type_distances(a, b, SUMMED), 0.0)
+
+
+def test_settings_refuse_nonsense() -> None:
+    with pytest.raises(ValueError):
+        Similarity(penalty=-1)
+    with pytest.raises(ValueError):
+        Similarity(falloff=math.nan)

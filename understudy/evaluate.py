@@ -1,0 +1,164 @@
+"""The paper's evaluation: cases from training logs, a base drawn from them, test cases drawn from
+other logs, and how well k-NN retrieval reproduces the observed actions.
+
+Which commands count: the paper scores kick, dash and turn. `actions` (default those three)
+filters both the base and the test cases, so the `move` before kick-off, `turn_neck`, `say` and
+the like neither become answers nor get scored; `actions=None` keeps every action kind.
+"""
+
+from __future__ import annotations
+
+import random
+from collections.abc import Callable, Collection, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from understudy.case import Case
+from understudy.index import CaseIndex
+from understudy.knn import Selection, select_action
+from understudy.metrics import Metrics, score
+from understudy.pairing import LogSummary, Pairing, read_cases
+from understudy.similarity import Similarity
+from understudy.weights import Weights
+
+__all__ = [
+    "PAPER_ACTIONS",
+    "CrossValidation",
+    "Evaluation",
+    "EvaluationSettings",
+    "cross_validate",
+    "evaluate",
+    "load_cases",
+    "predict",
+    "sample",
+]
+
+PAPER_ACTIONS: tuple[str, ...] = ("kick", "dash", "turn")
+
+
+@dataclass(frozen=True, slots=True)
+class EvaluationSettings:
+    """Everything that decides an evaluation's figures besides the data."""
+
+    base_size: int | None = 350  # None: every training case
+    test_size: int | None = 3000  # None: every test case
+    k: int = 1
+    similarity: Similarity = Similarity()  # noqa: RUF009 - frozen, so sharing is safe
+    selection: Selection = Selection.NEAREST
+    actions: tuple[str, ...] | None = PAPER_ACTIONS
+    pairing: Pairing = Pairing.EACH_COMMAND
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    metrics: Metrics
+    base_size: int
+    test_size: int
+    weights: Weights
+    summaries: list[LogSummary] = field(default_factory=list)
+
+    def to_json(self) -> dict[str, object]:
+        out = self.metrics.to_json()
+        out["base_size"] = self.base_size
+        out["test_size"] = self.test_size
+        out["weights"] = self.weights.to_mapping()
+        return out
+
+
+def load_cases(
+    paths: Sequence[str | Path],
+    *,
+    actions: Collection[str] | None = PAPER_ACTIONS,
+    pairing: Pairing = Pairing.EACH_COMMAND,
+) -> tuple[list[Case], list[LogSummary]]:
+    """Every case of the given logs, in log order, and each log's summary."""
+    cases: list[Case] = []
+    summaries = []
+    for p in paths:
+        c, s = read_cases(p, pairing=pairing, kinds=actions)
+        cases.extend(c)
+        summaries.append(s)
+    return cases, summaries
+
+
+def sample(cases: Sequence[Case], size: int | None, rng: random.Random) -> list[Case]:
+    """A random sample in stored order (all cases when size is None or not smaller)."""
+    if size is None or size >= len(cases):
+        return list(cases)
+    picked = sorted(rng.sample(range(len(cases)), size))
+    return [cases[i] for i in picked]
+
+
+def predict(
+    index: CaseIndex,
+    queries: Sequence[Case],
+    weights: Weights,
+    k: int = 1,
+    selection: Selection = Selection.NEAREST,
+    progress: Callable[[int], None] | None = None,
+) -> list[str]:
+    """The action kind the imitator would choose for each query case."""
+    out = []
+    for i, q in enumerate(queries):
+        nb = index.knn(q.scene, weights, k)
+        out.append(select_action(nb, index.actions, selection).kind)
+        if progress is not None:
+            progress(i + 1)
+    return out
+
+
+def evaluate(
+    train: Sequence[Case],
+    test: Sequence[Case],
+    weights: Weights,
+    settings: EvaluationSettings = EvaluationSettings(),
+    progress: Callable[[int], None] | None = None,
+) -> Evaluation:
+    """Draw the base from `train` and the test cases from `test`, retrieve, and score."""
+    rng = random.Random(settings.seed)
+    base = sample(train, settings.base_size, rng)
+    queries = sample(test, settings.test_size, rng)
+    if not base:
+        raise ValueError("no training cases (check the logs and the action kinds)")
+    if not queries:
+        raise ValueError("no test cases (check the logs and the action kinds)")
+    index = CaseIndex.build([c.scene for c in base], [c.action for c in base], settings.similarity)
+    predicted = predict(index, queries, weights, settings.k, settings.selection, progress)
+    metrics = score([q.action.kind for q in queries], predicted)
+    return Evaluation(metrics, len(base), len(queries), weights)
+
+
+@dataclass(frozen=True)
+class CrossValidation:
+    folds: list[tuple[str, Evaluation]]
+
+    def to_json(self) -> dict[str, object]:
+        acc = np.array([e.metrics.accuracy for _, e in self.folds])
+        gf = np.array([e.metrics.global_f for _, e in self.folds])
+        return {
+            "accuracy_mean": float(acc.mean()),
+            "accuracy_std": float(acc.std()),
+            "global_f_mean": float(gf.mean()),
+            "global_f_std": float(gf.std()),
+            "folds": [{"test_log": name, **e.to_json()} for name, e in self.folds],
+        }
+
+
+def cross_validate(
+    logs: Sequence[str | Path],
+    weights: Weights,
+    settings: EvaluationSettings = EvaluationSettings(),
+    progress: Callable[[int], None] | None = None,
+) -> CrossValidation:
+    """Leave-one-log-out: each log in turn is the test set, the others the training set."""
+    if len(logs) < 2:
+        raise ValueError("cross-validation needs at least two logs")
+    per_log = [load_cases([p], actions=settings.actions, pairing=settings.pairing)[0] for p in logs]
+    folds = []
+    for i, p in enumerate(logs):
+        train = [c for j, cs in enumerate(per_log) if j != i for c in cs]
+        folds.append((str(p), evaluate(train, per_log[i], weights, settings, progress)))
+    return CrossValidation(folds)
