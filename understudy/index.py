@@ -152,9 +152,16 @@ class CaseIndex:
                 out[t] = self._named_term(t, q)
         return out
 
-    def _finish(self, pair_sum: F64, pair_sim: F64, um_cost: F64, um_sim: F64, count: F64) -> F64:
+    def _finish(
+        self, pair_sum: F64, pair_sim: F64, um_cost: F64, um_sim: F64, count: F64, um_count: F64
+    ) -> F64:
         if self.similarity.form is Form.SUMMED:
             return pair_sum + um_cost
+        if self.similarity.form is Form.MATCHED:
+            pairs = count - um_count
+            with np.errstate(invalid="ignore", divide="ignore"):
+                d = 1.0 - pair_sim / pairs
+            return np.where(pairs > 0, d, np.where(um_count > 0, 1.0, 0.0))
         with np.errstate(invalid="ignore", divide="ignore"):
             d = 1.0 - (pair_sim + um_sim) / count
         return np.where(count > 0, d, 0.0)
@@ -185,7 +192,8 @@ class CaseIndex:
             conly, 1.0 - ccost, 0.0
         ).sum(axis=1)
         count = (pair | conly | qonly).sum(axis=1).astype(np.float64)
-        return self._finish(pair_sum, pair_sim, um_cost, um_sim, count)
+        um_count = (conly | qonly).sum(axis=1).astype(np.float64)
+        return self._finish(pair_sum, pair_sim, um_cost, um_sim, count, um_count)
 
     def _player_term(self, t: ObjectType, qpl: F64) -> F64:
         arr, counts = self.players[t]
@@ -222,7 +230,8 @@ class CaseIndex:
         um_cost += np.where(left, cost_c, 0.0).sum(axis=1)
         um_sim += np.where(left, 1.0 - cost_c, 0.0).sum(axis=1)
         count = (np.maximum(counts, len(qpl))).astype(np.float64)
-        return self._finish(pair_sum, pair_sim, um_cost, um_sim, count)
+        um_count = np.abs(counts - len(qpl)).astype(np.float64)
+        return self._finish(pair_sum, pair_sim, um_cost, um_sim, count, um_count)
 
     def _optimal_term(self, t: ObjectType, qpl: F64) -> F64:
         # An assignment per case: exact, but a Python loop; greedy is the real-time choice.
@@ -264,6 +273,7 @@ class CaseIndex:
                 np.array([um_c]),
                 np.array([um_s]),
                 np.array([float(len(pairs) + ua.sum() + ub.sum())]),
+                np.array([float(ua.sum() + ub.sum())]),
             )[0]
         return out
 

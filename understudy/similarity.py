@@ -20,6 +20,9 @@ Two forms (a setting, chosen by measurement; see `understudy evaluate`):
   unmatched object count 0); `D_t = 1 - mean similarity` over the pairs and unmatched objects of
   the type, and 0 when neither scene holds one. Every term lies in [0, 1], so no type can swamp
   the others by sheer count, which the summed form suffers from with 20-odd flags in view.
+- `Form.MATCHED`: like BOUNDED, but the mean runs over the matched pairs alone, so objects seen
+  on one side only do not dilute it; a type with no pair at all is at distance 1 when either
+  scene holds one of it (0 when neither does).
 """
 
 from __future__ import annotations
@@ -57,6 +60,7 @@ class Matching(StrEnum):
 class Form(StrEnum):
     SUMMED = "summed"
     BOUNDED = "bounded"
+    MATCHED = "matched"
 
 
 @dataclass(frozen=True, slots=True)
@@ -152,6 +156,10 @@ def optimal_pairs(
 def _term(sim: Similarity, pair_d: list[float], unmatched_r: list[float]) -> float:
     if sim.form is Form.SUMMED:
         return sum(pair_d) + sum(sim.unmatched_cost(r) for r in unmatched_r)
+    if sim.form is Form.MATCHED:
+        if not pair_d:
+            return 1.0 if unmatched_r else 0.0
+        return 1.0 - sum(1.0 / (1.0 + d) for d in pair_d) / len(pair_d)
     count = len(pair_d) + len(unmatched_r)
     if count == 0:
         return 0.0
