@@ -28,6 +28,7 @@ from understudy.protocol import (
     parse_message,
     parse_see,
 )
+from understudy.protocol.see_reference import parse_see_reference
 from understudy.scene import ObjectType
 
 
@@ -256,3 +257,54 @@ def test_see_values_survive_formatting(objs: list[tuple[str, float, int]]) -> No
     text = "(see 5 " + " ".join(f"(({n}) {d} {a})" for n, d, a in objs) + ")"
     s = parse_see(text, team="T")
     assert [(o.distance, o.direction) for o in s.objects] == [(d, float(a)) for _n, d, a in objs]
+
+
+_names = st.sampled_from(
+    [
+        "b",
+        "B",
+        "g l",
+        "G",
+        "f c",
+        "f p l t",
+        "F",
+        "l r",
+        "ball",
+        "flag r t",
+        "goal l",
+        "line b",
+        'p "T" 3',
+        'p "U" 1 goalie',
+        'p "T"',
+        "p",
+        "P",
+        "player T 2",
+        "f x",
+        'p "T" x',
+        "zz",
+    ]
+)
+_values = st.lists(
+    st.sampled_from(["1", "-0", "12.5", "-3", "1e2", "0.1", "t", "k", "x"]), max_size=8
+).map(" ".join)
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.lists(st.tuples(_names, _values), max_size=8), st.sampled_from([None, "T"]))
+def test_fast_see_parser_equals_the_reference(
+    objs: list[tuple[str, str]], team: str | None
+) -> None:
+    text = "(see 3 " + " ".join(f"(({n}) {v})" for n, v in objs) + ")"
+    try:
+        expected = parse_see_reference(text, team)
+    except ProtocolError:
+        with pytest.raises(ProtocolError):
+            parse_see(text, team)
+        return
+    assert parse_see(text, team) == expected
+
+
+def test_fast_see_parser_equals_the_reference_on_real_sees(krislet_logs: list[Path]) -> None:
+    sees = [line for line in _lines(krislet_logs[0]) if line.startswith("(see")][:500]
+    for text in sees:
+        assert parse_see(text, "Carleton") == parse_see_reference(text, "Carleton")
