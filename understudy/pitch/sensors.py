@@ -29,7 +29,7 @@ def sense_body_message(b: Body, time: int, version: float) -> str:
     >>> from understudy.pitch.world import World
     >>> w = World(); p = w.add_player("A", 9)
     >>> sense_body_message(p, 0, 7)[:68]
-'(sense_body 0 (view_mode high normal) (stamina 8000 1) (speed 0 0) ('
+    '(sense_body 0 (view_mode high normal) (stamina 8000 1) (speed 0 0) ('
     """
     c = b.counts
     speed = quantize(b.speed, 0.01)

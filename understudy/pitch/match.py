@@ -1,0 +1,81 @@
+"""A whole match in one process: the pitch, both teams' agents, their logs and the summary."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from understudy.agents import make_agent
+from understudy.agents.runner import AgentRunner
+from understudy.pitch.params import ServerParams
+from understudy.pitch.server import PitchServer
+from understudy.pitch.world import World
+
+__all__ = ["TeamSpec", "parse_team_spec", "play_match"]
+
+
+@dataclass(frozen=True, slots=True)
+class TeamSpec:
+    """`agent:count`, e.g. `krislet:5`, under a team name."""
+
+    agent: str
+    count: int
+    name: str
+
+
+def parse_team_spec(text: str, name: str) -> TeamSpec:
+    """`krislet:5` -> TeamSpec('krislet', 5, name); ValueError for anything else.
+
+    >>> parse_team_spec('krislet:5', 'TeamA')
+    TeamSpec(agent='krislet', count=5, name='TeamA')
+    """
+    agent, _, count = text.partition(":")
+    n = int(count) if count else 1
+    if not agent or not 1 <= n <= 11:
+        raise ValueError(f"a team is AGENT:COUNT with 1 to 11 players, not {text!r}")
+    return TeamSpec(agent.lower(), n, name)
+
+
+async def play_match(left: TeamSpec, right: TeamSpec, *, cycles: int = 6000,
+                     fast: bool = True, out: Path | None = None, version: int = 9,
+                     seed: int = 0, noise: bool = False) -> dict[str, Any]:
+    """Play `cycles` cycles of simulated time (two halves) and return the summary.
+
+    With `out`, one `.lsf` per player (`Team_unum.lsf`, recorded on the client side) and
+    `summary.json` are written there.
+    """
+    params = ServerParams(half_time=cycles / 20.0)
+    world = World(params, expected_players=left.count + right.count)
+    server = PitchServer(world, port=0, fast=fast, noise=noise, seed=seed)
+    port = await server.start()
+    runners: list[AgentRunner] = []
+    for spec in (left, right):
+        for i in range(spec.count):
+            agent = make_agent(spec.agent, seed=seed * 100 + len(runners))
+            log = out / f"{spec.name}_{i + 1}.lsf" if out is not None else None
+            runners.append(AgentRunner(agent, team=spec.name, port=port, version=version,
+                                       log=log))
+    tasks = []
+    for r in runners:
+        # the left team connects first, so it gets the left side
+        tasks.append(asyncio.ensure_future(r.run()))
+        await asyncio.sleep(0.01)
+    try:
+        summary = await server.run(max_cycles=cycles * 2 + 400)
+        # a last cycle so every player hears time_over
+        await asyncio.sleep(0.05)
+        for r in runners:
+            r.stop()
+        results = await asyncio.gather(*tasks)
+    finally:
+        server.close()
+    logs = {(r.side, r.unum): r.log for r in results}
+    for p in summary["players"]:
+        p["log"] = logs.get((p["side"], p["unum"]))
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    return summary

@@ -1,0 +1,408 @@
+"""The practice pitch on UDP: rcssserver's player protocol over a `World`.
+
+A thin asyncio shell. A client sends `(init Team (version V) [(goalie)])` to the server's port
+and gets its answers from a fresh per-client port, as with rcssserver; every later command goes
+to that port. Each cycle the server steps the world, sends every player its `sense_body`, its
+`see` when one is due and what it heard.
+
+Two clocks:
+
+- real time: a cycle every `simulator_step` ms; up to protocol 17 a see every `send_step` ms
+  (150 ms in normal view, half in narrow, twice in wide, half again in low quality), sent at
+  its offset inside the cycle; from 18, synch see: a see with the sense_body every 1, 2 or 3
+  cycles (narrow, normal, wide).
+- fast (rcssserver's synch mode): after a cycle's messages every client gets `(think)`; the next
+  cycle starts as soon as every client has answered `(done)` (a client that never sends done
+  counts as done once it sent any command that cycle), or after `think_timeout` seconds. Sees
+  keep their simulated timing.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import random
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Any, cast
+
+from understudy.pitch.params import (
+    MAX_VERSION,
+    MIN_VERSION,
+    player_param_message,
+    player_type_message,
+    server_param_message,
+)
+from understudy.pitch.sensors import (
+    change_player_type_message,
+    referee_message,
+    sense_body_message,
+)
+from understudy.pitch.world import Body, CommandRefused, World
+from understudy.protocol import COMMAND_KINDS, Command, ProtocolError, clean, parse_command
+from understudy.protocol.messages import message_kind
+from understudy.vision import VisionParams, see_message
+
+__all__ = ["PitchServer", "split_commands"]
+
+
+def split_commands(text: str) -> list[str]:
+    """The top-level s-expressions of a datagram: a client may send several at once.
+
+    >>> split_commands('(dash 100)(turn_neck 10) junk')
+    ['(dash 100)', '(turn_neck 10)', 'junk']
+    """
+    out: list[str] = []
+    depth = 0
+    start = 0
+    in_str = False
+    for i, ch in enumerate(text):
+        if in_str:
+            if ch == '"':
+                in_str = False
+            continue
+        if ch == '"':
+            in_str = True
+        elif ch == "(":
+            if depth == 0:
+                rest = text[start:i].strip()
+                if rest:
+                    out.append(rest)
+                start = i
+            depth += 1
+        elif ch == ")" and depth > 0:
+            depth -= 1
+            if depth == 0:
+                out.append(text[start:i + 1])
+                start = i + 1
+    rest = text[start:].strip()
+    if rest:
+        out.append(rest)
+    return out
+
+
+@dataclass
+class _Client:
+    body: Body
+    addr: tuple[str, int]
+    transport: asyncio.DatagramTransport
+    version: int
+    next_see_ms: float = 0.0
+    synch_see: bool = False
+    done: bool = False
+    acted: bool = False
+    uses_done: bool = False
+    errors: int = 0
+    connected: bool = True
+    commands: Counter[str] = field(default_factory=Counter)
+
+    def send(self, text: str) -> None:
+        if self.connected:
+            self.transport.sendto(text.encode() + b"\x00", self.addr)
+
+
+class _Endpoint(asyncio.DatagramProtocol):
+    def __init__(self, server: PitchServer, client: _Client | None = None) -> None:
+        self.server = server
+        self.client = client
+        self.transport: asyncio.DatagramTransport | None = None
+
+    def connection_made(self, transport: asyncio.BaseTransport) -> None:
+        self.transport = cast(asyncio.DatagramTransport, transport)
+
+    def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
+        try:
+            if self.client is None:
+                self.server._on_main(data, addr, self)
+            else:
+                self.server._on_client(self.client, data)
+        except Exception as e:  # a bad datagram must never stop the match
+            self.server.internal_errors.append(f"{type(e).__name__}: {e}")
+
+    def error_received(self, exc: Exception) -> None:
+        pass  # an unreachable client: its messages are dropped, the match goes on
+
+
+class PitchServer:
+    """The pitch: bind with `start()`, play with `run()`, read `summary()`."""
+
+    def __init__(self, world: World | None = None, *, host: str = "127.0.0.1",
+                 port: int = 6000, fast: bool = False, think_timeout: float = 0.05,
+                 noise: bool = False, seed: int | None = None) -> None:
+        self.world = world if world is not None else World()
+        self.host = host
+        self.port = port
+        self.fast = fast
+        self.think_timeout = think_timeout
+        self.rng = random.Random(seed) if noise else None
+        if noise and self.world.rng is None:
+            self.world.rng = random.Random(seed)
+        self.clients: dict[tuple[str, int], _Client] = {}
+        self.by_addr: dict[tuple[str, int], _Client] = {}
+        self.records: dict[tuple[str, int], _Client] = {}
+        self.internal_errors: list[str] = []
+        self.garbage = 0
+        self._main: asyncio.DatagramTransport | None = None
+        self._stop = asyncio.Event()
+        self._wake = asyncio.Event()
+        self._sim_ms = 0.0
+        self._connecting: set[tuple[str, int]] = set()
+        self._tasks: set[asyncio.Future[None]] = set()
+
+    async def start(self) -> int:
+        """Bind the server's port (0 picks a free one) and return it."""
+        loop = asyncio.get_running_loop()
+        transport, _ = await loop.create_datagram_endpoint(
+            lambda: _Endpoint(self), local_addr=(self.host, self.port))
+        self._main = transport
+        self.port = transport.get_extra_info("sockname")[1]
+        return self.port
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._wake.set()
+
+    async def run(self, max_cycles: int | None = None) -> dict[str, Any]:
+        """Play until the match ends, `max_cycles` cycles pass, or `stop()`."""
+        if self._main is None:
+            await self.start()
+        loop = asyncio.get_running_loop()
+        step_s = self.world.params.num("simulator_step") / 1000.0
+        next_t = loop.time() + step_s
+        while not self._stop.is_set():
+            if self.fast and self.clients:
+                await self._wait_for_done()
+            else:
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(self._stop.wait(), max(0.0, next_t - loop.time()))
+                next_t += step_s
+            if self._stop.is_set():
+                break
+            self._cycle(loop)
+            if self.world.finished or (max_cycles is not None
+                                       and self.world.cycles >= max_cycles):
+                break
+        if self.world.finished:
+            await asyncio.sleep(0)  # let the last messages go out
+        return self.summary()
+
+    def close(self) -> None:
+        for c in self.records.values():
+            c.transport.close()
+        if self._main is not None:
+            self._main.close()
+
+    # -- the cycle --------------------------------------------------------------------------
+
+    async def _wait_for_done(self) -> None:
+        loop = asyncio.get_running_loop()
+        deadline = loop.time() + self.think_timeout
+        while not self._stop.is_set():
+            if all(c.done or (not c.uses_done and c.acted) for c in self.clients.values()):
+                break
+            left = deadline - loop.time()
+            if left <= 0:
+                break
+            self._wake.clear()
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._wake.wait(), left)
+
+    def _cycle(self, loop: asyncio.AbstractEventLoop) -> None:
+        w = self.world
+        w.step()
+        start_ms = self._sim_ms
+        step_ms = w.params.num("simulator_step")
+        self._sim_ms += step_ms
+        heard: list[str] = []
+        for e in w.events:
+            if e.startswith("change_player_type "):
+                continue
+            heard.append(e)
+        for c in list(self.clients.values()):
+            c.done = c.acted = False
+            for e in w.events:
+                if e.startswith("change_player_type "):
+                    _, side, unum, tid = e.split()
+                    c.send(change_player_type_message(c.body.side, side, int(unum), int(tid)))
+            c.send(sense_body_message(c.body, w.time, c.version))
+            for mode in heard:
+                c.send(referee_message(w.time, mode))
+            for h in c.body.heard:
+                c.send(h)
+            if c.synch_see:
+                interval = {"narrow": 1, "normal": 2, "wide": 3}[c.body.view.width]
+                if w.cycles % interval == 0:
+                    self._send_see(c)
+                continue
+            while c.next_see_ms < start_ms + step_ms:
+                offset = max(0.0, c.next_see_ms - start_ms) / 1000.0
+                c.next_see_ms += self._see_interval(c)
+                if self.fast or offset == 0.0:
+                    self._send_see(c)
+                else:
+                    loop.call_later(offset, self._send_see, c)
+        if self.fast:
+            for c in self.clients.values():
+                c.send("(think)")
+
+    def _see_interval(self, c: _Client) -> float:
+        base = self.world.params.num("send_step")
+        factor = {"narrow": 0.5, "normal": 1.0, "wide": 2.0}[c.body.view.width]
+        if c.body.view.quality == "low":
+            factor *= 0.5
+        return base * factor
+
+    def _send_see(self, c: _Client) -> None:
+        if not c.connected or (c.body.side, c.body.unum) not in self.world.players:
+            return
+        sp = self.world.params
+        vp = VisionParams.for_version(
+            c.version, quantize_step=sp.num("quantize_step"),
+            quantize_step_l=sp.num("quantize_step_l"), visible_angle=sp.num("visible_angle"),
+            visible_distance=sp.num("visible_distance"))
+        c.send(see_message(self.world.snapshot(), (c.body.side, c.body.unum), c.version,
+                           c.body.view, vp, self.rng))
+
+    # -- connecting ------------------------------------------------------------------------
+
+    def _on_main(self, data: bytes, addr: tuple[str, int], ep: _Endpoint) -> None:
+        known = self.by_addr.get(addr)
+        if known is not None:
+            self._on_client(known, data)
+            return
+        text = clean(data)
+        assert ep.transport is not None
+        kind = message_kind(text)
+        if kind not in ("init", "reconnect"):
+            self.garbage += 1
+            ep.transport.sendto(b"(error unknown_command)\x00", addr)
+            return
+        try:
+            cmd = parse_command(text)
+        except ProtocolError:
+            self.garbage += 1
+            ep.transport.sendto(b"(error illegal_command_form)\x00", addr)
+            return
+        if addr in self._connecting:
+            return
+        self._connecting.add(addr)
+        task = asyncio.ensure_future(self._connect(cmd, addr, ep.transport))
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
+        task.add_done_callback(lambda _t: self._connecting.discard(addr))
+
+    async def _connect(self, cmd: Command, addr: tuple[str, int],
+                       main: asyncio.DatagramTransport) -> None:
+        w = self.world
+        team = str(cmd.args[0])
+        try:
+            if cmd.kind == "init":
+                version = int(float(cmd.args[1]))
+                if not MIN_VERSION <= version <= MAX_VERSION:
+                    main.sendto(b"(error illegal_client_version)\x00", addr)
+                    return
+                body = w.add_player(team, version, bool(cmd.args[2]))
+                old = None
+            else:
+                body = w.reconnect(team, int(float(cmd.args[1])))
+                old = self.clients.get((body.side, body.unum))
+                version = old.version if old is not None else int(body.version)
+        except CommandRefused as e:
+            main.sendto(f"(error {e.reason})".encode() + b"\x00", addr)
+            return
+        loop = asyncio.get_running_loop()
+        transport, proto = await loop.create_datagram_endpoint(
+            lambda: _Endpoint(self), local_addr=(self.host, 0))
+        client = _Client(body, addr, transport, version)
+        client.synch_see = version >= 18
+        proto.client = client
+        if old is not None:
+            old.connected = False
+            self.by_addr.pop(old.addr, None)
+            client.commands = old.commands
+            client.errors = old.errors
+        self.clients[(body.side, body.unum)] = client
+        self.records[(body.side, body.unum)] = client
+        self.by_addr[addr] = client
+        if cmd.kind == "init":
+            client.send(f"(init {body.side} {body.unum} {w.play_mode})")
+        else:
+            client.send(f"(reconnect {body.side} {w.play_mode})")
+        client.send(server_param_message(w.params, version))
+        client.send(player_param_message(w.player_params, version))
+        for t in w.types:
+            client.send(player_type_message(t, version))
+        if client.synch_see:
+            client.send("(ok synch_see)")
+        self._wake.set()
+
+    # -- commands ---------------------------------------------------------------------------
+
+    def _on_client(self, c: _Client, data: bytes) -> None:
+        text = clean(data)
+        for part in split_commands(text):
+            self._command(c, part)
+        self._wake.set()
+
+    def _command(self, c: _Client, text: str) -> None:
+        kind = message_kind(text)
+        if kind not in COMMAND_KINDS:
+            c.errors += 1
+            c.send("(error unknown_command)")
+            return
+        try:
+            cmd = parse_command(text)
+        except ProtocolError:
+            c.errors += 1
+            c.send("(error illegal_command_form)")
+            return
+        c.commands[cmd.kind] += 1
+        w = self.world
+        if cmd.kind == "done":
+            c.uses_done = True
+            c.done = True
+            return
+        c.acted = True
+        if cmd.kind == "sense_body":
+            c.send(sense_body_message(c.body, w.time, c.version))
+        elif cmd.kind == "score":
+            c.send(f"(score {w.time} {w.score['l']} {w.score['r']})")
+        elif cmd.kind == "bye":
+            c.connected = False
+            self.clients.pop((c.body.side, c.body.unum), None)
+            w.remove_player(c.body.side, c.body.unum)
+        elif cmd.kind == "synch_see":
+            c.synch_see = True
+            c.send("(ok synch_see)")
+        elif cmd.kind == "compression":
+            c.send(f"(ok compression {int(cmd.numbers[0])})")
+        elif cmd.kind in ("ear", "clang", "gaussian_see", "change_focus"):
+            return
+        else:
+            try:
+                w.command(c.body, cmd)
+            except CommandRefused as e:
+                c.errors += 1
+                c.send(f"(error {e.reason})")
+
+    # -- the result -------------------------------------------------------------------------
+
+    def summary(self) -> dict[str, Any]:
+        """Score, cycles, and per player its command counts and refused commands."""
+        w = self.world
+        players = []
+        for (side, unum), c in sorted(self.records.items()):
+            players.append({"team": c.body.team, "unum": unum, "side": side,
+                            "commands": {k: v for k, v in sorted(c.commands.items())
+                                         if k != "done"}, "errors": c.errors,
+                            "log": None})
+        return {"score": [w.score["l"], w.score["r"]],
+                "teams": [w.teams["l"], w.teams["r"]],
+                "cycles": w.cycles, "time": w.time, "play_mode": w.play_mode,
+                "finished": w.finished, "players": players,
+                "garbage_datagrams": self.garbage,
+                "internal_errors": self.internal_errors[:10]}
+
+    def summary_json(self) -> str:
+        return json.dumps(self.summary(), indent=2)
