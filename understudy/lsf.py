@@ -26,7 +26,11 @@ def open_text(path: str | Path) -> IO[str]:
     """Open a log for reading as text, gunzipping when the content is gzip."""
     raw = open(path, "rb")  # noqa: SIM115 - handed to the caller
     head = raw.peek(2)[:2] if isinstance(raw, io.BufferedReader) else b""
-    stream: IO[bytes] = gzip.GzipFile(fileobj=raw) if head == _GZIP_MAGIC else raw  # type: ignore[assignment]
+    stream: IO[bytes] = raw
+    if head == _GZIP_MAGIC:
+        # gzip.open owns its file, so closing the text stream closes everything
+        raw.close()
+        stream = gzip.open(path, "rb")
     return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)
 
 

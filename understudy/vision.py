@@ -302,7 +302,7 @@ def see_objects(
         if seen is not None:
             out.append(seen)
 
-    out.extend(_lines(me, face, p.quantize_step_l))
+    out.extend(_lines(me, face, p.quantize_step_l, high))
     return out
 
 
@@ -362,21 +362,21 @@ _LINES: Final[Sequence[tuple[str, float, bool]]] = (
 )
 
 
-def _lines(me: PlayerState, face: float, qstep: float) -> list[str]:
+def _lines(me: PlayerState, face: float, qstep: float, high: bool) -> list[str]:
     inside = abs(me.x) < PITCH_HALF_LENGTH and abs(me.y) < PITCH_HALF_WIDTH
     most = 1 if inside else 2
     out: list[str] = []
     for name, c, vertical in _LINES:
         if len(out) >= most:
             break
-        seen = _line(name, c, vertical, me, face, qstep)
+        seen = _line(name, c, vertical, me, face, qstep, high)
         if seen is not None:
             out.append(seen)
     return out
 
 
 def _line(name: str, c: float, vertical: bool, me: PlayerState, face: float,
-          qstep: float) -> str | None:
+          qstep: float, high: bool) -> str | None:
     own = me.x if vertical else me.y
     # the normal points from the line away from the field, or towards the viewer beyond it
     if vertical:
@@ -397,7 +397,9 @@ def _line(name: str, c: float, vertical: bool, me: PlayerState, face: float,
     cross = me.y - offset if vertical else me.x + offset
     if cross < start or cross > stop:
         return None
+    direction = _deg(sight - math.pi / 2) if sight > 0 else _deg(sight + math.pi / 2)
+    if not high:
+        return f"(({name}) {direction})"
     dist = quantize(math.exp(quantize(math.log(abs(to_line / math.cos(sight)) + _EPS), qstep)),
                     0.1)
-    direction = _deg(sight - math.pi / 2) if sight > 0 else _deg(sight + math.pi / 2)
     return f"(({name}) {_num(dist)} {direction})"

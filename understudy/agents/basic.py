@@ -32,6 +32,8 @@ class _Route:
             self.started = True
             first = self.points[0]
             return [Command("move", (first[0], first[1]))]
+        if not p.new_see:
+            return []  # act once per see: a second turn on a stale view would overshoot
         me = locate(p.scene)
         if me is None:
             return [Command("turn", (60.0,))]
@@ -46,7 +48,7 @@ class _Route:
 class LineRun:
     """Run to one end of a line, turn, run back: (-30, 0) to (30, 0) and back, for ever.
 
-    Position comes from the flags it sees; it turns when its heading is more than 15° off the
+    It acts once per see. Position comes from the flags it sees; it turns when its heading is more than 15° off the
     next end, otherwise dashes at 80. Before kick-off it moves to the line's first end.
     """
 
@@ -72,11 +74,13 @@ class SquareRun:
 @dataclass
 class ChaseBall:
     """Follow the ball: turn 60° while it is not seen, turn toward it when more than 10° off,
-    else dash 100 toward it. It never kicks; it just stays on the ball."""
+    else dash 100 toward it, once per see. It never kicks; it just stays on the ball."""
 
     name: str = "chaseball"
 
     def think(self, p: Perception, now_ms: float) -> list[Command]:
+        if not p.new_see:
+            return []
         ball = visible(p.scene, "b")
         if ball is None:
             return [Command("turn", (60.0,))]

@@ -46,6 +46,8 @@ class TwoRoleTeam:
             hx, hy = self.home(p)
             own = (hx, hy) if p.side == "l" else (-hx, -hy)
             return [Command("move", own)]
+        if not p.new_see:
+            return []  # one decision per see
         if p.unum == 1:
             return self._attacker(p)
         return self._defender(p)

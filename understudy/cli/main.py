@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from understudy.cli import logs
+from understudy.cli import logs, pitch
 
 app = typer.Typer(
     name="understudy",
@@ -13,6 +13,9 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.command("pitch")(pitch.pitch)
+app.command("agent")(pitch.agent)
+app.command("match")(pitch.match)
 
 
 def main() -> None:

@@ -129,7 +129,7 @@ class World:
     errors: Counter[tuple[str, int]] = field(default_factory=Counter)
     finished: bool = False
     cycles: int = 0
-    expected_players: int | None = None  # kick off as soon as this many have connected
+    expected_players: int | None = None  # no kick-off before this many have connected
 
     def __post_init__(self) -> None:
         self.types = hetero_player_types(self.params, self.player_params)
@@ -469,9 +469,12 @@ class World:
             self._waiting = 0
             return
         self._waiting += 1
+        # kick_off_wait cycles after the last player joined (and, when a number of players is
+        # expected, once all of them are in) leave time for the `move`s before kick-off
         expected = self.expected_players
-        if (expected is not None and len(self.players) >= expected and not self._second_half) \
-                or self._waiting >= int(self.params.num("kick_off_wait")):
+        if expected is not None and len(self.players) < expected and not self._second_half:
+            return
+        if self._waiting >= int(self.params.num("kick_off_wait")):
             self.kick_off()
 
     def _keep_distance(self) -> None:

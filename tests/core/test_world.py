@@ -1,0 +1,166 @@
+"""The pitch's physics and referee, and the body sense, against the server's rules and samples."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from tests.conftest import shared_path
+from understudy.pitch.params import ServerParams
+from understudy.pitch.sensors import sense_body_message
+from understudy.pitch.world import AFTER_GOAL_CYCLES, World
+from understudy.protocol import Command
+
+
+def started(n_left: int = 1, n_right: int = 1) -> World:
+    w = World(ServerParams(half_time=30))
+    for _ in range(n_left):
+        w.add_player("A", 9)
+    for _ in range(n_right):
+        w.add_player("B", 9)
+    w.kick_off()
+    return w
+
+
+def test_dash_accelerates_by_power_rate_and_effort_then_decays() -> None:
+    w = started()
+    p = w.players[("l", 1)]
+    p.x, p.y = -20.0, 10.0
+    w.command(p, Command("dash", (603.0,)))  # clipped to 100
+    w.step()
+    assert p.vx == pytest.approx(100 * 0.006 * 0.4)
+    assert p.x == pytest.approx(-20.0 + 0.6)
+    assert p.stamina == pytest.approx(8000 - 100 + 45)
+
+
+def test_speed_is_capped_and_turns_shrink_with_speed() -> None:
+    w = started()
+    p = w.players[("l", 1)]
+    p.x, p.y = -20.0, 10.0
+    for _ in range(30):
+        w.command(p, Command("dash", (100.0,)))
+        w.step()
+    assert p.speed / p.type.player_decay <= p.type.player_speed_max + 1e-9
+    speed = p.speed
+    w.command(p, Command("turn", (90.0,)))
+    w.step()
+    assert p.body == pytest.approx(90.0 / (1 + 5.0 * speed))
+
+
+def test_one_body_command_per_cycle_and_neck_limits() -> None:
+    w = started()
+    p = w.players[("l", 1)]
+    w.command(p, Command("turn", (30.0,)))
+    w.command(p, Command("turn", (30.0,)))
+    w.command(p, Command("turn_neck", (120.0,)))
+    w.step()
+    assert p.body == pytest.approx(30.0)
+    assert p.neck == 90.0
+    assert p.counts["turn"] == 1
+
+
+def test_kick_only_in_the_kickable_area_with_the_distance_reduction() -> None:
+    w = started()
+    p = w.players[("l", 1)]
+    p.x, p.y, p.body = -0.8, 0.0, 0.0
+    w.command(p, Command("kick", (100.0, 0.0)))
+    w.step()
+    rate = 0.027 * (1 - 0.25 * (0.8 - 0.3 - 0.085) / 0.7)
+    assert w.ball[2] == pytest.approx(min(rate * 100, 2.7) * 0.94)
+    assert w.play_mode == "play_on"
+    q = w.players[("r", 1)]
+    q.x, q.y = 30.0, 0.0
+    before = list(w.ball)
+    w.command(q, Command("kick", (100.0, 0.0)))
+    w.step()
+    assert w.ball[2] == pytest.approx(before[2] * 0.94)  # too far: no effect
+
+
+def test_ball_decays_and_a_goal_restarts_with_the_other_kick_off() -> None:
+    w = started()
+    w.players[("l", 1)].x = -40.0
+    w.players[("r", 1)].x = 40.0
+    w.ball = [50.0, 0.0, 3.0, 0.0]
+    w.step()
+    assert w.score == {"l": 1, "r": 0}
+    assert w.play_mode == "goal_l_1"
+    time = w.time
+    for _ in range(AFTER_GOAL_CYCLES):
+        w.step()
+        assert w.time == time  # the clock stops during the pause
+    assert w.play_mode == "kick_off_r"
+    assert w.ball[:2] == [0.0, 0.0]
+
+
+def test_ball_out_gives_kick_in_goal_kick_or_corner() -> None:
+    w = started()
+    w.players[("l", 1)].x = -40.0
+    w.players[("r", 1)].x = 40.0
+    w.play_mode = "play_on"
+    w.ball = [10.0, 33.5, 0.0, 1.0]
+    w.step()
+    assert w.play_mode == "kick_in_r"  # nobody touched it: counted as the left side's
+    w.play_mode = "play_on"
+    w.ball = [52.0, 20.0, 1.0, 0.0]
+    w.step()
+    assert w.play_mode == "goal_kick_r"
+
+
+def test_move_only_before_kick_off_and_halves_end() -> None:
+    w = World(ServerParams(half_time=1))  # 10 cycles a half
+    p = w.add_player("A", 9)
+    q = w.add_player("B", 9)
+    w.command(p, Command("move", (-10.0, 5.0)))
+    w.command(q, Command("move", (-10.0, 5.0)))
+    w.step()
+    assert (p.x, p.y) == (-10.0, 5.0)
+    assert (q.x, q.y) == (10.0, -5.0)  # the right side's own frame
+    w.kick_off()
+    w.command(p, Command("move", (-30.0, 0.0)))
+    w.step()
+    assert p.x != -30.0
+    modes = []
+    for _ in range(200):
+        w.step()
+        modes += w.events
+        if w.finished:
+            break
+    assert "half_time" in modes and "time_over" in modes
+    assert w.time == 20
+
+
+def test_stamina_effort_and_recovery_fall_when_exhausted() -> None:
+    w = started()
+    p = w.players[("l", 1)]
+    p.stamina = 1000.0
+    for _ in range(10):
+        w.command(p, Command("dash", (100.0,)))
+        w.step()
+    assert p.effort < 1.0 and p.recovery < 1.0
+
+
+@pytest.mark.parametrize(("version", "sample"), [(7, "v7_TeamA_1.txt"), (9, "v9_TeamA_2.txt"),
+                                                 (15, "v15_TeamA_3.txt"),
+                                                 (19, "v19_TeamA_4.txt")])
+def test_sense_body_equals_the_real_one(version: int, sample: str) -> None:
+    lines = shared_path("protocol-samples", sample).read_text().splitlines()
+    real = next(m.split(None, 2)[2] for m in lines if "(sense_body 0 " in m)
+    w = World()
+    p = w.add_player("A", version)
+    p.neck = 29.0  # the sampling client had turned its neck once and moved once
+    p.counts["turn_neck"] = 1
+    p.counts["move"] = 1
+    assert sense_body_message(p, 0, version) == real
+
+
+def test_no_more_room() -> None:
+    w = World()
+    for _ in range(11):
+        w.add_player("A", 9)
+    with pytest.raises(Exception, match="no_more_team_or_player"):
+        w.add_player("A", 9)
+    w.add_player("B", 9)
+    with pytest.raises(Exception, match="no_more_team_or_player"):
+        w.add_player("C", 9)
+    assert math.isclose(w.players[("l", 2)].x, -6.0)
