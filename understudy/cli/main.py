@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import logs
+from understudy.cli import logs, pitch
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -18,6 +18,9 @@ app = typer.Typer(
 )
 app.add_typer(logs.app, name="logs")
 app.command("evaluate")(evaluate_command)
+app.command("pitch")(pitch.pitch)
+app.command("agent")(pitch.agent)
+app.command("match")(pitch.match)
 
 
 def main() -> None:
