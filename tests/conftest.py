@@ -28,3 +28,26 @@ def krislet_logs() -> list[Path]:
 def rcss19_logs() -> list[Path]:
     d = shared_path("rcss19-krislet-match2", "players")
     return sorted(d.glob("*.lsf.gz"))
+
+
+# Database fixtures (database_url: SQLite and Postgres) live in their own module.
+pytest_plugins = ["tests.databases"]
+
+
+@pytest.fixture(scope="session")
+def small_krislet_logs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
+    """The first 1,500 lines of three real Krislet logs, gzipped (~400 cases each): quick to
+    import."""
+    import gzip
+
+    d = shared_path("krislet-classic")
+    out = tmp_path_factory.mktemp("small-logs")
+    paths = []
+    for src in sorted(d.glob("game1/*.lsf.gz"))[:3]:
+        with gzip.open(src, "rt", encoding="utf-8") as f:
+            lines = [next(f) for _ in range(1500)]
+        dst = out / src.name
+        with gzip.open(dst, "wt", encoding="utf-8") as f:
+            f.writelines(lines)
+        paths.append(dst)
+    return paths

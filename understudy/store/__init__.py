@@ -1,0 +1,1 @@
+"""Storage: case bases, weight sets, teams and imports in SQLite or Postgres."""

@@ -1,0 +1,77 @@
+"""Reading one uploaded or local log into case rows, ready for a bulk insert.
+
+Runs in a worker (thread or process): it only parses, it never touches the database.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import zlib
+from collections.abc import Collection
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from understudy.lsf import LogReader
+from understudy.pairing import LogSummary, Pairing, cases_from_entries
+from understudy.protocol import format_command
+
+__all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]
+
+CaseTuple = tuple[str, str, str | None, str, int]
+"""(kind, command text, viewer team, see text, line): one case as the store keeps it."""
+
+MAX_ERRORS_KEPT = 20
+
+
+@dataclass
+class ParsedLog:
+    path: str
+    sha256: str
+    size: int
+    rows: list[CaseTuple] = field(default_factory=list)
+    summary: LogSummary | None = None
+    errors: list[str] = field(default_factory=list)  # the first malformed lines, described
+    failure: str = ""  # why the file cannot be imported at all, or ""
+
+
+def sha256_of(path: str | Path) -> tuple[str, int]:
+    """The file's SHA-256 (hex) and size in bytes."""
+    h = hashlib.sha256()
+    size = 0
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            h.update(chunk)
+            size += len(chunk)
+    return h.hexdigest(), size
+
+
+def parse_log(
+    path: str | Path,
+    *,
+    pairing: Pairing = Pairing.EACH_COMMAND,
+    kinds: Collection[str] | None = None,
+) -> ParsedLog:
+    """The case rows of one log; a truncated, corrupt or case-less file sets `failure`."""
+    digest, size = sha256_of(path)
+    out = ParsedLog(str(path), digest, size)
+    reader = LogReader(path)
+    summary = LogSummary(str(path))
+    rows = out.rows
+    try:
+        for case in cases_from_entries(reader, summary, pairing=pairing, kinds=kinds):
+            team = reader.player.team if reader.player is not None else None
+            rows.append((case.action.kind, format_command(case.action), team, case.see_text,
+                         case.line))
+    except (EOFError, OSError, zlib.error) as e:
+        out.failure = f"truncated or corrupt file: {e}"
+    summary.player = reader.player
+    summary.malformed = len(reader.errors)
+    summary.malformed_lines = reader.malformed_lines
+    out.summary = summary
+    out.errors = [str(e) for e in reader.errors[:MAX_ERRORS_KEPT]]
+    if not out.failure and not rows:
+        out.failure = (f"no cases in the file ({summary.sees} sees, "
+                       f"{sum(summary.commands.values())} commands, {summary.malformed} "
+                       "malformed lines): not a player's log?")
+    return out
+

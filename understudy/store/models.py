@@ -1,0 +1,140 @@
+"""The database schema: teams and their tokens, case bases, cases, weight sets and imports.
+
+A case row keeps what the log said (the raw see text, the viewer's team, the command text): the
+scene is re-parsed when an index is built, which measured faster end to end than storing and
+decoding a second, parsed encoding (see `understudy.store.loader`).
+"""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from typing import Any
+
+from sqlalchemy import (
+    JSON,
+    BigInteger,
+    DateTime,
+    Float,
+    ForeignKey,
+    Index,
+    Integer,
+    MetaData,
+    String,
+    Text,
+    UniqueConstraint,
+)
+from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
+
+__all__ = ["ApiToken", "Base", "CaseBase", "CaseRow", "ImportRecord", "Team", "WeightSetRow"]
+
+# Named constraints so that migrations (and SQLite batch mode) can refer to them.
+NAMING = {
+    "ix": "ix_%(column_0_label)s",
+    "uq": "uq_%(table_name)s_%(column_0_N_name)s",
+    "ck": "ck_%(table_name)s_%(constraint_name)s",
+    "fk": "fk_%(table_name)s_%(column_0_name)s_%(referred_table_name)s",
+    "pk": "pk_%(table_name)s",
+}
+
+# SQLite autoincrements only INTEGER PRIMARY KEY; Postgres gets a 64-bit id for cases.
+_BigId = BigInteger().with_variant(Integer(), "sqlite")
+
+
+def _now() -> datetime:
+    return datetime.now(UTC)
+
+
+class Base(DeclarativeBase):
+    metadata = MetaData(naming_convention=NAMING)
+
+
+class Team(Base):
+    __tablename__ = "teams"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    name: Mapped[str] = mapped_column(String(64), unique=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class ApiToken(Base):
+    """A team's API token; only its SHA-256 is stored (tokens are 256-bit random, not passwords)."""
+
+    __tablename__ = "api_tokens"
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    token_hash: Mapped[str] = mapped_column(String(64), unique=True)
+    label: Mapped[str] = mapped_column(String(128), default="")
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class CaseBase(Base):
+    __tablename__ = "case_bases"
+    __table_args__ = (UniqueConstraint("team_id", "name"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    name: Mapped[str] = mapped_column(String(128))
+    version: Mapped[int] = mapped_column(Integer, default=0)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class ImportRecord(Base):
+    """One imported log file: where it came from and what it held."""
+
+    __tablename__ = "imports"
+    __table_args__ = (Index("ix_imports_case_base_sha256", "case_base_id", "sha256"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    case_base_id: Mapped[int] = mapped_column(ForeignKey("case_bases.id", ondelete="CASCADE"))
+    file_name: Mapped[str] = mapped_column(String(512))
+    sha256: Mapped[str] = mapped_column(String(64))
+    size: Mapped[int] = mapped_column(BigInteger)
+    player: Mapped[str | None] = mapped_column(String(128), nullable=True)
+    cases: Mapped[int] = mapped_column(Integer)
+    sees: Mapped[int] = mapped_column(Integer)
+    commands: Mapped[int] = mapped_column(Integer)
+    malformed: Mapped[int] = mapped_column(Integer)
+    errors: Mapped[list[str]] = mapped_column(JSON, default=list)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class CaseRow(Base):
+    """A stored case. Its id orders the case base (ties in k-NN go to the case stored first)."""
+
+    __tablename__ = "cases"
+    __table_args__ = (Index("ix_cases_case_base_id_id", "case_base_id", "id"),)
+
+    id: Mapped[int] = mapped_column(_BigId, primary_key=True, autoincrement=True)
+    case_base_id: Mapped[int] = mapped_column(ForeignKey("case_bases.id", ondelete="CASCADE"))
+    import_id: Mapped[int] = mapped_column(
+        ForeignKey("imports.id", ondelete="CASCADE"), index=True)
+    kind: Mapped[str] = mapped_column(String(32))
+    action: Mapped[str] = mapped_column(Text)
+    team: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    see: Mapped[str] = mapped_column(Text)
+    line: Mapped[int] = mapped_column(Integer)
+
+
+class WeightSetRow(Base):
+    """Seven per-type weights (ObjectType order), and where they came from."""
+
+    __tablename__ = "weight_sets"
+    __table_args__ = (UniqueConstraint("team_id", "name"),)
+
+    id: Mapped[int] = mapped_column(Integer, primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    name: Mapped[str] = mapped_column(String(128))
+    ball: Mapped[float] = mapped_column(Float)
+    goal: Mapped[float] = mapped_column(Float)
+    flag: Mapped[float] = mapped_column(Float)
+    line: Mapped[float] = mapped_column(Float)
+    teammate: Mapped[float] = mapped_column(Float)
+    opponent: Mapped[float] = mapped_column(Float)
+    unknown: Mapped[float] = mapped_column(Float)
+    origin: Mapped[str] = mapped_column(String(16))  # equal | expert | trainer
+    job_id: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    metrics: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)

@@ -1,0 +1,117 @@
+"""What the store hands out: small frozen values, never ORM objects."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from datetime import datetime
+from typing import Any
+
+__all__ = [
+    "WEIGHT_COLUMNS",
+    "CaseBaseDetail",
+    "CaseBaseInfo",
+    "Conflict",
+    "FileReport",
+    "ImportFailed",
+    "ImportInfo",
+    "NotFound",
+    "StoreError",
+    "TeamInfo",
+    "WeightSetInfo",
+]
+
+WEIGHT_COLUMNS = ("ball", "goal", "flag", "line", "teammate", "opponent", "unknown")
+"""The weight columns, in ObjectType order."""
+
+
+class StoreError(Exception):
+    """Base of the store's errors; each carries a message fit to show a user."""
+
+
+class NotFound(StoreError):
+    pass
+
+
+class Conflict(StoreError):
+    pass
+
+
+@dataclass(frozen=True, slots=True)
+class TeamInfo:
+    id: int
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class CaseBaseInfo:
+    id: int
+    team_id: int
+    name: str
+    version: int
+    cases: int
+    created_at: datetime
+    updated_at: datetime
+
+
+@dataclass(frozen=True, slots=True)
+class ImportInfo:
+    id: int
+    file_name: str
+    sha256: str
+    size: int
+    player: str | None
+    cases: int
+    sees: int
+    commands: int
+    malformed: int
+    errors: tuple[str, ...]
+    created_at: datetime
+
+
+@dataclass(frozen=True, slots=True)
+class CaseBaseDetail:
+    case_base: CaseBaseInfo
+    kinds: dict[str, int]
+    imports: tuple[ImportInfo, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class WeightSetInfo:
+    name: str
+    values: tuple[float, ...]  # seven, in ObjectType order
+    origin: str
+    job_id: str | None
+    metrics: dict[str, Any] | None
+    updated_at: datetime
+
+
+@dataclass(frozen=True, slots=True)
+class FileReport:
+    """What happened to one file of an import: imported, skipped (a duplicate) or failed."""
+
+    file_name: str
+    status: str
+    sha256: str = ""
+    size: int = 0
+    player: str | None = None
+    cases: int = 0
+    sees: int = 0
+    commands: int = 0
+    malformed: int = 0
+    errors: tuple[str, ...] = ()
+    message: str = ""
+    import_id: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        return {f: getattr(self, f) for f in self.__slots__}
+
+
+@dataclass
+class ImportFailed(StoreError):
+    """An import refused as a whole; nothing was written. `files` says what each file did."""
+
+    message: str
+    files: list[FileReport] = field(default_factory=list)
+
+    def __str__(self) -> str:
+        return self.message
