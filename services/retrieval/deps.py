@@ -1,0 +1,71 @@
+"""Dependency wiring: the store, the index cache, and who is asking (team token or admin)."""
+
+from __future__ import annotations
+
+import hmac
+from typing import Annotated
+
+from fastapi import Depends, HTTPException, Request
+from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+
+from services.retrieval.indexes import IndexCache
+from services.retrieval.metrics import Metrics
+from services.retrieval.settings import Settings
+from understudy.store.records import TeamInfo
+from understudy.store.repository import Store
+
+__all__ = ["Admin", "Indexes", "MetricsDep", "SettingsDep", "StoreDep", "TeamDep"]
+
+_bearer = HTTPBearer(auto_error=False, description="a team token (or the admin token)")
+_UNAUTHORISED = {"WWW-Authenticate": "Bearer"}
+
+
+def _store(request: Request) -> Store:
+    store: Store = request.app.state.store
+    return store
+
+
+def _indexes(request: Request) -> IndexCache:
+    cache: IndexCache = request.app.state.indexes
+    return cache
+
+
+def _settings(request: Request) -> Settings:
+    settings: Settings = request.app.state.settings
+    return settings
+
+
+def _metrics(request: Request) -> Metrics:
+    metrics: Metrics = request.app.state.metrics
+    return metrics
+
+
+StoreDep = Annotated[Store, Depends(_store)]
+Indexes = Annotated[IndexCache, Depends(_indexes)]
+SettingsDep = Annotated[Settings, Depends(_settings)]
+MetricsDep = Annotated[Metrics, Depends(_metrics)]
+Credentials = Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
+
+
+async def _team(store: StoreDep, credentials: Credentials) -> TeamInfo:
+    if credentials is None:
+        raise HTTPException(401, "a team token is needed: Authorization: Bearer <token>",
+                            headers=_UNAUTHORISED)
+    team = await store.team_for_token(credentials.credentials)
+    if team is None:
+        raise HTTPException(401, "unknown token", headers=_UNAUTHORISED)
+    return team
+
+
+async def _admin(settings: SettingsDep, credentials: Credentials) -> None:
+    if settings.admin_token is None:
+        raise HTTPException(403, "no admin token is configured (UNDERSTUDY_ADMIN_TOKEN)")
+    if credentials is None:
+        raise HTTPException(401, "the admin token is needed", headers=_UNAUTHORISED)
+    expected = settings.admin_token.get_secret_value().encode()
+    if not hmac.compare_digest(credentials.credentials.encode(), expected):
+        raise HTTPException(401, "wrong admin token", headers=_UNAUTHORISED)
+
+
+TeamDep = Annotated[TeamInfo, Depends(_team)]
+Admin = Depends(_admin)

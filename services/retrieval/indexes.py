@@ -1,0 +1,137 @@
+"""Indexes in memory: built lazily per (case base, version), swapped in when a newer version is
+built (requests go on being answered from the old one meanwhile), evicted least recently used
+under a memory budget."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import time
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from services.retrieval.metrics import Metrics
+from understudy.index import CaseIndex
+from understudy.similarity import Similarity
+from understudy.store.loader import decode_rows
+from understudy.store.repository import Store
+
+__all__ = ["IndexCache", "LoadedIndex"]
+
+log = logging.getLogger(__name__)
+
+
+@dataclass
+class LoadedIndex:
+    case_base_id: int
+    version: int
+    ids: npt.NDArray[np.int64]  # database id of each indexed case
+    index: CaseIndex
+    variants: dict[Similarity, CaseIndex] = field(default_factory=dict)
+
+    def with_similarity(self, sim: Similarity) -> CaseIndex:
+        """The index under other similarity settings; the arrays do not depend on them."""
+        if sim == self.index.similarity:
+            return self.index
+        v = self.variants.get(sim)
+        if v is None:
+            i = self.index
+            v = self.variants[sim] = CaseIndex(i.named_xy, i.named_present, i.players, i.actions,
+                                               sim)
+        return v
+
+
+class IndexCache:
+    def __init__(self, store: Store, budget_bytes: int, similarity: Similarity,
+                 metrics: Metrics) -> None:
+        self.store = store
+        self.budget_bytes = budget_bytes
+        self.similarity = similarity
+        self.metrics = metrics
+        self._ready: OrderedDict[int, LoadedIndex] = OrderedDict()
+        self._building: dict[int, tuple[int, asyncio.Task[LoadedIndex]]] = {}
+
+    @property
+    def nbytes(self) -> int:
+        return sum(e.index.nbytes for e in self._ready.values())
+
+    async def get(self, case_base_id: int, version: int) -> LoadedIndex:
+        """The index of a case base at `version`, or the older one while the new one builds."""
+        entry = self._ready.get(case_base_id)
+        if entry is not None:
+            self._ready.move_to_end(case_base_id)
+            if entry.version >= version:
+                return entry
+        task = self._start(case_base_id, version)
+        if entry is not None:
+            return entry
+        return await asyncio.shield(task)
+
+    def refresh(self, case_base_id: int, version: int) -> None:
+        """A case base changed: rebuild its index now if one is loaded (else on first use)."""
+        entry = self._ready.get(case_base_id)
+        if entry is not None and entry.version < version:
+            self._start(case_base_id, version)
+
+    def drop(self, case_base_id: int) -> None:
+        """Forget a deleted case base."""
+        self._ready.pop(case_base_id, None)
+        self._forget_metrics(case_base_id)
+
+    async def wait_built(self) -> None:
+        """Wait for every build under way (tests, shutdown)."""
+        for _, t in list(self._building.values()):
+            with contextlib.suppress(Exception):
+                await t
+
+    def _start(self, case_base_id: int, version: int) -> asyncio.Task[LoadedIndex]:
+        running = self._building.get(case_base_id)
+        if running is not None and running[0] >= version:
+            return running[1]
+        task = asyncio.create_task(self._build(case_base_id))
+        self._building[case_base_id] = (version, task)
+        task.add_done_callback(lambda t: self._done(case_base_id, t))
+        return task
+
+    def _done(self, case_base_id: int, task: asyncio.Task[LoadedIndex]) -> None:
+        if self._building.get(case_base_id, (0, None))[1] is task:
+            del self._building[case_base_id]
+        if not task.cancelled() and task.exception() is not None:
+            log.warning("index build for case base %s failed: %s", case_base_id,
+                        task.exception())
+
+    async def _build(self, case_base_id: int) -> LoadedIndex:
+        start = time.perf_counter()
+        version, rows = await self.store.case_rows(case_base_id)
+
+        def build() -> LoadedIndex:
+            loaded = decode_rows(version, rows)
+            index = CaseIndex.build(loaded.scenes, loaded.actions, self.similarity)
+            return LoadedIndex(case_base_id, version, loaded.ids, index)
+
+        entry = await asyncio.to_thread(build)
+        self.metrics.index_build.observe(time.perf_counter() - start)
+        current = self._ready.get(case_base_id)
+        if current is None or current.version < entry.version:
+            self._ready[case_base_id] = entry
+            self._ready.move_to_end(case_base_id)
+            self.metrics.index_cases.labels(str(case_base_id)).set(len(entry.index))
+            self.metrics.index_bytes.labels(str(case_base_id)).set(entry.index.nbytes)
+            self._evict(keep=case_base_id)
+        return entry
+
+    def _evict(self, keep: int) -> None:
+        while self.nbytes > self.budget_bytes and len(self._ready) > 1:
+            victim = next(k for k in self._ready if k != keep)
+            del self._ready[victim]
+            self._forget_metrics(victim)
+            self.metrics.index_evictions.inc()
+
+    def _forget_metrics(self, case_base_id: int) -> None:
+        for g in (self.metrics.index_cases, self.metrics.index_bytes):
+            with contextlib.suppress(KeyError):
+                g.remove(str(case_base_id))

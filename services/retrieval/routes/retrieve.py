@@ -1,0 +1,114 @@
+"""k-NN action queries: the scene in, the chosen action and its neighbours out."""
+
+from __future__ import annotations
+
+import time
+
+from fastapi import APIRouter, HTTPException
+
+from services.retrieval.deps import Indexes, MetricsDep, StoreDep, TeamDep
+from services.retrieval.indexes import LoadedIndex
+from services.retrieval.routes.weight_sets import parse_weights
+from services.retrieval.schemas import (
+    ActionOut,
+    BatchRequest,
+    BatchResponse,
+    NeighbourOut,
+    Problem,
+    RetrieveRequest,
+    RetrieveResponse,
+    _Answer,
+    _Query,
+    _Settings,
+)
+from understudy.index import CaseIndex
+from understudy.knn import select_action
+from understudy.protocol import Command, ProtocolError, parse_see
+from understudy.scene import Scene
+from understudy.similarity import Similarity
+from understudy.store.records import TeamInfo
+from understudy.store.repository import Store
+from understudy.weights import Weights
+
+router = APIRouter(tags=["retrieval"], responses={
+    401: {"model": Problem}, 404: {"model": Problem, "description": "unknown case base or"
+                                   " weight set"},
+    409: {"model": Problem, "description": "the case base holds no cases"},
+    422: {"model": Problem, "description": "a malformed scene, see or setting"}})
+
+
+def _scene(q: _Query) -> Scene:
+    if q.scene is not None:
+        return q.scene.scene()
+    assert q.see is not None
+    try:
+        scene = parse_see(q.see, q.team)
+    except ProtocolError as e:
+        raise HTTPException(422, f"see: {e}") from None
+    if not scene.objects:
+        raise HTTPException(422, "see: the scene holds no objects")
+    return scene
+
+
+async def _weights(s: _Settings, store: Store, team: TeamInfo) -> Weights:
+    if s.weights is None:
+        return Weights.equal()
+    if isinstance(s.weights, str):
+        if s.weights == "equal":
+            return Weights.equal()
+        return Weights((await store.weight_set(team.id, s.weights)).values)
+    return parse_weights(s.weights)
+
+
+def _args(c: Command) -> list[float | str]:
+    return [a if isinstance(a, float | str) else str(a) for a in c.args]
+
+
+async def _prepare(s: _Settings, store: Store, team: TeamInfo, indexes: Indexes
+                   ) -> tuple[LoadedIndex, CaseIndex, Weights]:
+    case_base_id, version = await store.case_base_version(team.id, s.case_base)
+    weights = await _weights(s, store, team)
+    loaded = await indexes.get(case_base_id, version)
+    if len(loaded.index) == 0:
+        raise HTTPException(409, f"case base {s.case_base!r} holds no cases yet")
+    sim = loaded.index.similarity
+    index = loaded.with_similarity(Similarity(sim.form, s.matching, sim.penalty, sim.falloff))
+    return loaded, index, weights
+
+
+def _answer(loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weights,
+            s: _Settings) -> _Answer:
+    neighbours = index.knn(scene, weights, s.k)
+    action = select_action(neighbours, index.actions, s.selection)
+    return _Answer(
+        action=ActionOut(kind=action.kind, args=_args(action), command=action.text()),
+        neighbours=[NeighbourOut(case_id=int(loaded.ids[n.index]), distance=n.distance,
+                                 kind=index.actions[n.index].kind,
+                                 args=_args(index.actions[n.index])) for n in neighbours])
+
+
+@router.post("/retrieve", response_model=RetrieveResponse)
+async def retrieve(body: RetrieveRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
+                   metrics: MetricsDep) -> RetrieveResponse:
+    """The action the case base's player would take in this scene, and the cases that say so."""
+    start = time.perf_counter()
+    scene = _scene(body)
+    loaded, index, weights = await _prepare(body, store, team, indexes)
+    answer = _answer(loaded, index, scene, weights, body)
+    metrics.retrievals.inc()
+    return RetrieveResponse(action=answer.action, neighbours=answer.neighbours,
+                            case_base_version=loaded.version,
+                            elapsed_ms=(time.perf_counter() - start) * 1e3)
+
+
+@router.post("/retrieve/batch", response_model=BatchResponse)
+async def retrieve_batch(body: BatchRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
+                         metrics: MetricsDep) -> BatchResponse:
+    """Many scenes against one case base with the same settings, answered in order."""
+    start = time.perf_counter()
+    scenes = [_scene(q) for q in body.queries]
+    loaded, index, weights = await _prepare(body, store, team, indexes)
+    results = [_answer(loaded, index, s, weights, body) for s in scenes]
+    metrics.retrievals.inc(len(results))
+    return BatchResponse(results=results, case_base_version=loaded.version,
+                         elapsed_ms=(time.perf_counter() - start) * 1e3)

@@ -1,0 +1,52 @@
+"""A team's weight sets: put, get, list, delete."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Path, Response
+
+from services.retrieval.deps import StoreDep, TeamDep
+from services.retrieval.schemas import Problem, WeightSetIn, WeightSetOut
+from understudy.store.records import WeightSetInfo
+from understudy.weights import Weights
+
+router = APIRouter(prefix="/weight-sets", tags=["weight sets"],
+                   responses={401: {"model": Problem}})
+
+NamePath = Path(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+
+
+def _out(w: WeightSetInfo) -> WeightSetOut:
+    return WeightSetOut(name=w.name, weights=Weights(w.values).to_mapping(), origin=w.origin,
+                        job_id=w.job_id, metrics=w.metrics, updated_at=w.updated_at)
+
+
+def parse_weights(raw: list[float] | dict[str, float]) -> Weights:
+    """Weights from a request: seven numbers or numbers by type; 422 for anything else."""
+    try:
+        return Weights.of(raw) if isinstance(raw, list) else Weights.from_mapping(raw)
+    except ValueError as e:
+        raise HTTPException(422, str(e)) from None
+
+
+@router.put("/{name}", response_model=WeightSetOut, responses={422: {"model": Problem}})
+async def put_weight_set(body: WeightSetIn, store: StoreDep, team: TeamDep,
+                         name: str = NamePath) -> WeightSetOut:
+    w = parse_weights(body.weights)
+    return _out(await store.put_weight_set(team.id, name, w.values, origin=body.origin,
+                                           job_id=body.job_id, metrics=body.metrics))
+
+
+@router.get("", response_model=list[WeightSetOut])
+async def list_weight_sets(store: StoreDep, team: TeamDep) -> list[WeightSetOut]:
+    return [_out(w) for w in await store.weight_sets(team.id)]
+
+
+@router.get("/{name}", response_model=WeightSetOut, responses={404: {"model": Problem}})
+async def get_weight_set(name: str, store: StoreDep, team: TeamDep) -> WeightSetOut:
+    return _out(await store.weight_set(team.id, name))
+
+
+@router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
+async def delete_weight_set(name: str, store: StoreDep, team: TeamDep) -> Response:
+    await store.delete_weight_set(team.id, name)
+    return Response(status_code=204)

@@ -1,0 +1,309 @@
+"""Request and response bodies of the retrieval service, with OpenAPI examples."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from understudy.field import FLAGS, GOALS, LINES
+from understudy.knn import Selection
+from understudy.scene import ObjectType, Scene, SeenObject
+from understudy.similarity import Matching
+from understudy.weights import TYPE_LABELS
+
+__all__ = [
+    "ActionOut",
+    "BatchRequest",
+    "BatchResponse",
+    "CaseBaseCreate",
+    "CaseBaseDetailOut",
+    "CaseBaseOut",
+    "FileReportOut",
+    "ImportOut",
+    "NeighbourOut",
+    "ObjectIn",
+    "Problem",
+    "RetrieveRequest",
+    "RetrieveResponse",
+    "SceneIn",
+    "TeamCreate",
+    "TeamOut",
+    "TokenCreate",
+    "TokenOut",
+    "UploadOut",
+    "WeightSetIn",
+    "WeightSetOut",
+]
+
+Name = Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+_LABEL_TYPE = {t.label: t for t in ObjectType}
+_NAMES: dict[ObjectType, frozenset[str]] = {
+    ObjectType.BALL: frozenset({"b"}),
+    ObjectType.GOAL: frozenset({*GOALS, "G"}),
+    ObjectType.FLAG: frozenset({*FLAGS, "F"}),
+    ObjectType.LINE: frozenset(LINES),
+}
+_PLAYER_NAMES = frozenset({"p", "P"})
+Finite = Field(allow_inf_nan=False)
+
+SEE_EXAMPLE = ('(see 12 ((b) 5.5 -3 0.1 0) ((g r) 40.4 12) ((f c) 20.1 -8) '
+               '((p "Carleton" 3) 10 20) ((p "University") 30 -40))')
+WEIGHTS_EXAMPLE: list[Any] = [0.4, 0.18, 0.0, 0.05, 0.37, 0.0, 0.0]
+
+
+class Problem(BaseModel):
+    """An error: what was wrong."""
+
+    detail: Any = Field(examples=["no case base 'krislet'"])
+
+
+class ObjectIn(BaseModel):
+    """One seen object, as the see message gives it (egocentric polar, degrees, metres)."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
+        {"type": "teammate", "name": "p", "distance": 10, "direction": 20, "team": "Carleton",
+         "unum": 3}]})
+
+    type: Literal["ball", "goal", "flag", "line", "teammate", "opponent", "unknown"]
+    name: str = Field(max_length=16, description="b, g r, f c, l t, ... or p for players")
+    distance: float | None = Field(None, ge=0, le=1000, allow_inf_nan=False)
+    direction: float = Field(ge=-360, le=360, allow_inf_nan=False)
+    dist_change: float | None = Field(None, allow_inf_nan=False)
+    dir_change: float | None = Field(None, allow_inf_nan=False)
+    body_dir: float | None = Field(None, allow_inf_nan=False)
+    head_dir: float | None = Field(None, allow_inf_nan=False)
+    point_dir: float | None = Field(None, allow_inf_nan=False)
+    team: str | None = Field(None, max_length=64)
+    unum: int | None = Field(None, ge=1, le=99)
+    goalie: bool = False
+    close: bool = False
+
+    @model_validator(mode="after")
+    def _known_name(self) -> ObjectIn:
+        t = _LABEL_TYPE[self.type]
+        allowed = _PLAYER_NAMES if t.is_player else _NAMES[t]
+        if self.name not in allowed:
+            raise ValueError(f"{self.name!r} is not the name of a {self.type}")
+        return self
+
+    def seen(self) -> SeenObject:
+        return SeenObject(_LABEL_TYPE[self.type], self.name, self.distance, self.direction,
+                          self.dist_change, self.dir_change, self.body_dir, self.head_dir,
+                          self.team, self.unum, self.goalie, self.close, self.point_dir)
+
+
+class SceneIn(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    time: int = Field(0, ge=0, le=10**9)
+    objects: list[ObjectIn] = Field(min_length=1, max_length=256)
+
+    def scene(self) -> Scene:
+        return Scene(self.time, tuple(o.seen() for o in self.objects))
+
+
+class _Query(BaseModel):
+    """A scene: either JSON objects, or the raw see text with the viewer's team name."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    scene: SceneIn | None = None
+    see: str | None = Field(None, min_length=1, max_length=16_384, examples=[SEE_EXAMPLE])
+    team: str | None = Field(None, min_length=1, max_length=64,
+                             description="the viewer's team: tells teammates from opponents",
+                             examples=["Carleton"])
+
+    @model_validator(mode="after")
+    def _one_scene(self) -> _Query:
+        if (self.scene is None) == (self.see is None):
+            raise ValueError("give exactly one of `scene` (JSON objects) and `see` (raw text)")
+        if self.scene is not None and self.team is not None:
+            raise ValueError("`team` goes with `see`; in `scene`, give each player's type")
+        return self
+
+
+class _Settings(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    case_base: str = Field(min_length=1, max_length=128, examples=["krislet"])
+    k: int = Field(5, ge=1, le=64)
+    matching: Matching = Matching.GREEDY
+    weights: str | list[float] | dict[str, float] | None = Field(
+        None, description="a stored weight set's name, seven numbers (ball, goal, flag, line,"
+        " teammate, opponent, unknown), or numbers by type; equal weights when left out",
+        examples=["paper", WEIGHTS_EXAMPLE])
+    selection: Selection = Selection.NEAREST
+
+    @field_validator("weights")
+    @classmethod
+    def _weights_shape(cls, v: Any) -> Any:
+        if isinstance(v, list) and len(v) != len(TYPE_LABELS):
+            raise ValueError(f"seven weights ({', '.join(TYPE_LABELS)}), not {len(v)}")
+        if isinstance(v, list | dict):
+            values = v if isinstance(v, list) else list(v.values())
+            for x in values:
+                if x != x or x in (float("inf"), float("-inf")):
+                    raise ValueError("weights must be finite numbers")
+        return v
+
+
+class RetrieveRequest(_Settings, _Query):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"case_base": "krislet", "see": SEE_EXAMPLE, "team": "Carleton", "k": 5,
+         "matching": "greedy", "weights": WEIGHTS_EXAMPLE, "selection": "nearest"},
+        {"case_base": "krislet", "scene": {"time": 12, "objects": [
+            {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
+            {"type": "flag", "name": "f c", "distance": 20.1, "direction": -8}]}, "k": 3}]})
+
+
+class BatchRequest(_Settings):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"case_base": "krislet", "k": 5, "queries": [
+            {"see": SEE_EXAMPLE, "team": "Carleton"},
+            {"scene": {"objects": [{"type": "ball", "name": "b", "distance": 3,
+                                    "direction": 10}]}}]}]})
+
+    queries: list[_Query] = Field(min_length=1, max_length=1024)
+
+
+class ActionOut(BaseModel):
+    kind: str = Field(examples=["dash"])
+    args: list[float | str] = Field(examples=[[60.0]])
+    command: str = Field(examples=["(dash 60.0)"], description="the text to send the server")
+
+
+class NeighbourOut(BaseModel):
+    case_id: int
+    distance: float
+    kind: str
+    args: list[float | str]
+
+
+class _Answer(BaseModel):
+    action: ActionOut
+    neighbours: list[NeighbourOut]
+
+
+class RetrieveResponse(_Answer):
+    model_config = ConfigDict(json_schema_extra={"examples": [{
+        "action": {"kind": "dash", "args": [60.0], "command": "(dash 60.0)"},
+        "neighbours": [{"case_id": 17, "distance": 0.12, "kind": "dash", "args": [60.0]}],
+        "case_base_version": 3, "elapsed_ms": 0.8}]})
+
+    case_base_version: int
+    elapsed_ms: float
+
+
+class BatchResponse(BaseModel):
+    results: list[_Answer]
+    case_base_version: int
+    elapsed_ms: float
+
+
+class TeamCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    name: str = Name
+
+
+class TeamOut(BaseModel):
+    id: int
+    name: str
+
+
+class TokenCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+    label: str = Field("", max_length=128)
+
+
+class TokenOut(BaseModel):
+    team: str
+    token: str = Field(description="shown once; only its hash is stored")
+
+
+class CaseBaseCreate(BaseModel):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"name": "krislet"}]})
+    name: str = Name
+
+
+class CaseBaseOut(BaseModel):
+    name: str
+    version: int
+    cases: int
+    created_at: datetime
+    updated_at: datetime
+
+
+class ImportOut(BaseModel):
+    id: int
+    file_name: str
+    sha256: str
+    size: int
+    player: str | None
+    cases: int
+    sees: int
+    commands: int
+    malformed: int
+    errors: list[str]
+    created_at: datetime
+
+
+class CaseBaseDetailOut(CaseBaseOut):
+    kinds: dict[str, int] = Field(description="cases per action kind", examples=[{"dash": 9}])
+    imports: list[ImportOut]
+
+
+class FileReportOut(BaseModel):
+    file_name: str
+    status: Literal["imported", "skipped", "failed"]
+    sha256: str
+    size: int
+    player: str | None
+    cases: int
+    sees: int
+    commands: int
+    malformed: int
+    errors: list[str]
+    message: str
+    import_id: int | None
+
+
+class UploadOut(BaseModel):
+    case_base: CaseBaseOut
+    files: list[FileReportOut]
+
+
+class WeightSetIn(BaseModel):
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
+        {"weights": WEIGHTS_EXAMPLE, "origin": "expert"},
+        {"weights": {"ball": 1, "goal": 0.5}, "origin": "trainer", "job_id": "7",
+         "metrics": {"accuracy": 0.81}}]})
+
+    weights: list[float] | dict[str, float] = Field(
+        description="seven numbers in type order, or numbers by type (missing types weigh 0)")
+    origin: Literal["equal", "expert", "trainer"] = "expert"
+    job_id: str | None = Field(None, max_length=64)
+    metrics: dict[str, float] | None = None
+
+    @field_validator("weights")
+    @classmethod
+    def _finite(cls, v: Any) -> Any:
+        return _Settings._weights_shape(v)
+
+    @field_validator("metrics")
+    @classmethod
+    def _finite_metrics(cls, v: dict[str, float] | None) -> dict[str, float] | None:
+        if v is not None and any(x != x or abs(x) == float("inf") for x in v.values()):
+            raise ValueError("metrics must be finite numbers")
+        return v
+
+
+class WeightSetOut(BaseModel):
+    name: str
+    weights: dict[str, float]
+    origin: str
+    job_id: str | None
+    metrics: dict[str, Any] | None
+    updated_at: datetime

@@ -1,0 +1,31 @@
+"""The retrieval service's settings, from `UNDERSTUDY_*` environment variables."""
+
+from __future__ import annotations
+
+from pydantic import Field, SecretStr
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from understudy.similarity import Form
+from understudy.store.engine import DEFAULT_URL
+
+__all__ = ["Settings"]
+
+MiB = 1 << 20
+
+
+class Settings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="UNDERSTUDY_", extra="ignore")
+
+    database_url: str = DEFAULT_URL
+    admin_token: SecretStr | None = Field(
+        default=None,
+        description="creates teams and issues their tokens; admin routes are off without it")
+    host: str = "127.0.0.1"
+    port: int = 8000
+    index_memory_mb: float = Field(default=2048, gt=0,
+                                   description="budget for in-memory indexes (LRU)")
+    max_body_bytes: int = Field(default=1 * MiB, gt=0, description="largest JSON request body")
+    max_upload_bytes: int = Field(default=512 * MiB, gt=0,
+                                  description="largest log upload, all files")
+    max_file_bytes: int = Field(default=128 * MiB, gt=0, description="largest single uploaded log")
+    similarity_form: Form = Form.BOUNDED
