@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from understudy.cli import logs
+from understudy.cli import bench, logs, serve, store
 
 app = typer.Typer(
     name="understudy",
@@ -13,6 +13,12 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.command("import")(store.import_logs)
+app.add_typer(store.casebase_app, name="casebase")
+app.add_typer(store.team_app, name="team")
+app.add_typer(store.db_app, name="db")
+app.add_typer(serve.app, name="serve")
+app.add_typer(bench.app, name="bench")
 
 
 def main() -> None:

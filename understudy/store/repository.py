@@ -305,6 +305,17 @@ class Store:
 
     async def _insert_cases(self, conn: AsyncConnection, case_base_id: int, import_id: int,
                             rows: Sequence[CaseTuple]) -> None:
+        if conn.dialect.driver == "asyncpg":
+            # COPY on the transaction's own connection: ~3x an executemany of INSERTs.
+            raw = await conn.get_raw_connection()
+            pg = raw.driver_connection
+            assert pg is not None
+            await pg.copy_records_to_table(
+                "cases", columns=["case_base_id", "import_id", "kind", "action", "team", "see",
+                                  "line"],
+                records=[(case_base_id, import_id, *r) for r in rows],
+                schema_name=await pg.fetchval("SELECT current_schema()"))
+            return
         for start in range(0, len(rows), _BATCH):
             await conn.execute(insert(_CASES), [
                 {"case_base_id": case_base_id, "import_id": import_id, "kind": k,

@@ -1,0 +1,164 @@
+"""`understudy import`, `casebase`, `team` and `db`: the case-base store from the command line.
+
+Every command takes `--database-url` (default UNDERSTUDY_DATABASE_URL, else SQLite in the current
+folder) and brings the schema up to date first.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import sys
+import time
+from collections.abc import Awaitable, Callable
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import TypeVar
+
+import typer
+
+from understudy.store.engine import DEFAULT_URL, migrate
+from understudy.store.records import FileReport, ImportFailed, StoreError
+from understudy.store.repository import LogFile, Store
+
+__all__ = ["casebase_app", "db_app", "import_logs", "team_app"]
+
+T = TypeVar("T")
+
+DatabaseUrl = typer.Option(None, "--database-url", help="default: UNDERSTUDY_DATABASE_URL, "
+                           f"else {DEFAULT_URL}")
+TeamOpt = typer.Option("local", "--team", help="the team that owns the case base")
+
+casebase_app = typer.Typer(help="List, show and delete case bases.", no_args_is_help=True)
+team_app = typer.Typer(help="Create teams and issue their API tokens.", no_args_is_help=True)
+db_app = typer.Typer(help="The database schema.", no_args_is_help=True)
+
+
+def database_url(option: str | None) -> str:
+    return option or os.environ.get("UNDERSTUDY_DATABASE_URL") or DEFAULT_URL
+
+
+def _run(url: str, job: Callable[[Store], Awaitable[T]]) -> T:
+    migrate(url)
+
+    async def main() -> T:
+        store = Store.from_url(url)
+        try:
+            return await job(store)
+        finally:
+            await store.close()
+
+    try:
+        return asyncio.run(main())
+    except StoreError as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(1) from None
+
+
+def import_logs(
+    logs: list[Path] = typer.Argument(..., exists=True, dir_okay=False, help=".lsf or .lsf.gz"),
+    case_base: str = typer.Option(..., "--case-base", help="created when missing"),
+    team: str = TeamOpt,
+    url: str | None = DatabaseUrl,
+    force: bool = typer.Option(False, "--force", help="import files already imported"),
+    jobs: int = typer.Option(min(2, os.cpu_count() or 1), "--jobs",
+                             help="processes that parse logs"),
+) -> None:
+    """Import player logs into a case base: all of them in one transaction, or none."""
+    start = time.perf_counter()
+
+    def show(r: FileReport) -> None:
+        detail = f"{r.cases} cases" if r.status == "imported" else r.message
+        typer.echo(f"{r.status} {r.file_name}: {detail}")
+        sys.stdout.flush()
+
+    async def job(store: Store) -> list[FileReport]:
+        t = await store.ensure_team(team)
+        cb = await store.ensure_case_base(t.id, case_base)
+        files = [LogFile(p, p.name) for p in logs]
+        if jobs > 1 and len(files) > 1:
+            with ProcessPoolExecutor(jobs) as pool:
+                return await store.import_logs(cb.id, files, force=force, executor=pool,
+                                               progress=show)
+        return await store.import_logs(cb.id, files, force=force, progress=show)
+
+    try:
+        reports = _run(database_url(url), job)
+    except ImportFailed as e:
+        typer.echo(f"error: {e.message}; nothing was imported", err=True)
+        raise typer.Exit(1) from None
+    n = sum(r.cases for r in reports if r.status == "imported")
+    dt = time.perf_counter() - start
+    typer.echo(f"committed {n} cases from {sum(r.status == 'imported' for r in reports)} files "
+               f"into {team}/{case_base} in {dt:.1f} s ({n / dt:,.0f} cases/s)")
+
+
+@casebase_app.command("list")
+def list_case_bases(team: str = TeamOpt, url: str | None = DatabaseUrl,
+                    as_json: bool = typer.Option(False, "--json")) -> None:
+    """A team's case bases: name, version, cases."""
+    async def job(store: Store) -> list[dict[str, object]]:
+        t = await store.team(team)
+        return [{"name": c.name, "version": c.version, "cases": c.cases}
+                for c in await store.case_bases(t.id)]
+
+    rows = _run(database_url(url), job)
+    if as_json:
+        typer.echo(json.dumps(rows))
+        return
+    for r in rows:
+        typer.echo(f"{r['name']}\tversion {r['version']}\t{r['cases']} cases")
+
+
+@casebase_app.command("show")
+def show_case_base(name: str, team: str = TeamOpt, url: str | None = DatabaseUrl) -> None:
+    """A case base: version, cases per action kind, the imported files."""
+    async def job(store: Store) -> dict[str, object]:
+        t = await store.team(team)
+        d = await store.case_base_detail(t.id, name)
+        return {"name": name, "version": d.case_base.version, "cases": d.case_base.cases,
+                "kinds": d.kinds,
+                "imports": [{"file": i.file_name, "sha256": i.sha256, "player": i.player,
+                             "cases": i.cases, "malformed": i.malformed} for i in d.imports]}
+
+    typer.echo(json.dumps(_run(database_url(url), job), indent=2))
+
+
+@casebase_app.command("delete")
+def delete_case_base(name: str, team: str = TeamOpt, url: str | None = DatabaseUrl) -> None:
+    """Delete a case base and its cases."""
+    async def job(store: Store) -> None:
+        t = await store.team(team)
+        await store.delete_case_base(t.id, name)
+
+    _run(database_url(url), job)
+    typer.echo(f"deleted {team}/{name}")
+
+
+@team_app.command("create")
+def create_team(name: str, url: str | None = DatabaseUrl) -> None:
+    """Create a team."""
+    async def job(store: Store) -> None:
+        await store.create_team(name)
+
+    _run(database_url(url), job)
+    typer.echo(f"created team {name}")
+
+
+@team_app.command("token")
+def issue_token(name: str, label: str = typer.Option("", help="what the token is for"),
+                url: str | None = DatabaseUrl) -> None:
+    """Issue a new API token for a team and print it (only its hash is kept)."""
+    async def job(store: Store) -> str:
+        return await store.issue_token(name, label)
+
+    typer.echo(_run(database_url(url), job))
+
+
+@db_app.command("upgrade")
+def upgrade(url: str | None = DatabaseUrl,
+            revision: str = typer.Option("head", help="the revision to upgrade to")) -> None:
+    """Run the migrations up to a revision."""
+    migrate(database_url(url), revision)
+    typer.echo("schema up to date")
