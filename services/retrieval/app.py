@@ -12,6 +12,7 @@ from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from services.retrieval.indexes import IndexCache
+from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
 from services.retrieval.routes import admin, case_bases, health, retrieve, weight_sets
 from services.retrieval.settings import Settings
@@ -38,6 +39,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         store = Store.from_url(settings.database_url)
         app.state.store = store
+        app.state.lookups = Lookups(store, settings.lookup_ttl_s)
         app.state.indexes = IndexCache(store, int(settings.index_memory_mb * (1 << 20)),
                                        Similarity(form=settings.similarity_form), metrics)
         try:

@@ -9,12 +9,13 @@ from fastapi import Depends, HTTPException, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 
 from services.retrieval.indexes import IndexCache
+from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
 from services.retrieval.settings import Settings
 from understudy.store.records import TeamInfo
 from understudy.store.repository import Store
 
-__all__ = ["Admin", "Indexes", "MetricsDep", "SettingsDep", "StoreDep", "TeamDep"]
+__all__ = ["Admin", "Indexes", "LookupsDep", "MetricsDep", "SettingsDep", "StoreDep", "TeamDep"]
 
 _bearer = HTTPBearer(auto_error=False, description="a team token (or the admin token)")
 _UNAUTHORISED = {"WWW-Authenticate": "Bearer"}
@@ -30,6 +31,11 @@ def _indexes(request: Request) -> IndexCache:
     return cache
 
 
+def _lookups(request: Request) -> Lookups:
+    lookups: Lookups = request.app.state.lookups
+    return lookups
+
+
 def _settings(request: Request) -> Settings:
     settings: Settings = request.app.state.settings
     return settings
@@ -42,16 +48,17 @@ def _metrics(request: Request) -> Metrics:
 
 StoreDep = Annotated[Store, Depends(_store)]
 Indexes = Annotated[IndexCache, Depends(_indexes)]
+LookupsDep = Annotated[Lookups, Depends(_lookups)]
 SettingsDep = Annotated[Settings, Depends(_settings)]
 MetricsDep = Annotated[Metrics, Depends(_metrics)]
 Credentials = Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 
 
-async def _team(store: StoreDep, credentials: Credentials) -> TeamInfo:
+async def _team(lookups: LookupsDep, credentials: Credentials) -> TeamInfo:
     if credentials is None:
         raise HTTPException(401, "a team token is needed: Authorization: Bearer <token>",
                             headers=_UNAUTHORISED)
-    team = await store.team_for_token(credentials.credentials)
+    team = await lookups.team_for_token(credentials.credentials)
     if team is None:
         raise HTTPException(401, "unknown token", headers=_UNAUTHORISED)
     return team

@@ -29,3 +29,5 @@ class Settings(BaseSettings):
                                   description="largest log upload, all files")
     max_file_bytes: int = Field(default=128 * MiB, gt=0, description="largest single uploaded log")
     similarity_form: Form = Form.BOUNDED
+    lookup_ttl_s: float = Field(default=1.0, ge=0,
+                                description="how long token and case-base lookups are reused")

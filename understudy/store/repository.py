@@ -265,6 +265,24 @@ class Store:
                 raise
         return reports
 
+    async def add_cases(self, case_base_id: int, source: str, rows: Sequence[CaseTuple]
+                        ) -> int:
+        """Store already-parsed case rows as one import (benchmarks, generated case bases);
+        the case base's version bumps in the same transaction. The import's id."""
+        async with self.engine.begin() as conn:
+            r = await conn.execute(update(CaseBase).where(CaseBase.id == case_base_id)
+                                   .values(version=CaseBase.version + 1, updated_at=_now())
+                                   .returning(CaseBase.version))
+            if r.first() is None:
+                raise NotFound(f"no case base with id {case_base_id}")
+            r = await conn.execute(insert(ImportRecord).values(
+                case_base_id=case_base_id, file_name=source, sha256="", size=0,
+                player=None, cases=len(rows), sees=0, commands=0, malformed=0, errors=[],
+                created_at=_now()).returning(ImportRecord.id))
+            import_id: int = r.scalar_one()
+            await self._insert_cases(conn, case_base_id, import_id, rows)
+        return import_id
+
     async def _import_one(
         self,
         conn: AsyncConnection,

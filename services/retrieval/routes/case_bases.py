@@ -10,7 +10,7 @@ from typing import Annotated
 from fastapi import APIRouter, File, HTTPException, Query, Response, UploadFile
 from fastapi.responses import JSONResponse
 
-from services.retrieval.deps import Indexes, SettingsDep, StoreDep, TeamDep
+from services.retrieval.deps import Indexes, LookupsDep, SettingsDep, StoreDep, TeamDep
 from services.retrieval.schemas import (
     CaseBaseCreate,
     CaseBaseDetailOut,
@@ -57,10 +57,11 @@ async def show_case_base(name: str, store: StoreDep, team: TeamDep) -> CaseBaseD
 
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
-async def delete_case_base(name: str, store: StoreDep, team: TeamDep,
-                           indexes: Indexes) -> Response:
+async def delete_case_base(name: str, store: StoreDep, team: TeamDep, indexes: Indexes,
+                           lookups: LookupsDep) -> Response:
     info = await store.case_base(team.id, name)
     await store.delete_case_base(team.id, name)
+    lookups.forget(team.id, name)
     indexes.drop(info.id)
     return Response(status_code=204)
 
@@ -76,6 +77,7 @@ async def upload_logs(
     store: StoreDep,
     team: TeamDep,
     indexes: Indexes,
+    lookups: LookupsDep,
     settings: SettingsDep,
     files: Annotated[list[UploadFile], File(description=".lsf or .lsf.gz player logs")],
     force: Annotated[bool, Query(description="import files already imported")] = False,
@@ -97,6 +99,7 @@ async def upload_logs(
             return JSONResponse(status_code=422, content={
                 "detail": e.message, "files": [r.to_json() for r in e.files]})
     after = await store.case_base(team.id, name)
+    lookups.forget(team.id, name)
     indexes.refresh(after.id, after.version)
     return UploadOut(case_base=_out(after),
                      files=[FileReportOut(**r.to_json()) for r in reports])

@@ -6,8 +6,9 @@ import time
 
 from fastapi import APIRouter, HTTPException
 
-from services.retrieval.deps import Indexes, MetricsDep, StoreDep, TeamDep
+from services.retrieval.deps import Indexes, LookupsDep, MetricsDep, StoreDep, TeamDep
 from services.retrieval.indexes import LoadedIndex
+from services.retrieval.lookups import Lookups
 from services.retrieval.routes.weight_sets import parse_weights
 from services.retrieval.schemas import (
     ActionOut,
@@ -64,9 +65,9 @@ def _args(c: Command) -> list[float | str]:
     return [a if isinstance(a, float | str) else str(a) for a in c.args]
 
 
-async def _prepare(s: _Settings, store: Store, team: TeamInfo, indexes: Indexes
-                   ) -> tuple[LoadedIndex, CaseIndex, Weights]:
-    case_base_id, version = await store.case_base_version(team.id, s.case_base)
+async def _prepare(s: _Settings, store: Store, lookups: Lookups, team: TeamInfo,
+                   indexes: Indexes) -> tuple[LoadedIndex, CaseIndex, Weights]:
+    case_base_id, version = await lookups.case_base_version(team.id, s.case_base)
     weights = await _weights(s, store, team)
     loaded = await indexes.get(case_base_id, version)
     if len(loaded.index) == 0:
@@ -89,11 +90,11 @@ def _answer(loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weight
 
 @router.post("/retrieve", response_model=RetrieveResponse)
 async def retrieve(body: RetrieveRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
-                   metrics: MetricsDep) -> RetrieveResponse:
+                   lookups: LookupsDep, metrics: MetricsDep) -> RetrieveResponse:
     """The action the case base's player would take in this scene, and the cases that say so."""
     start = time.perf_counter()
     scene = _scene(body)
-    loaded, index, weights = await _prepare(body, store, team, indexes)
+    loaded, index, weights = await _prepare(body, store, lookups, team, indexes)
     answer = _answer(loaded, index, scene, weights, body)
     metrics.retrievals.inc()
     return RetrieveResponse(action=answer.action, neighbours=answer.neighbours,
@@ -103,11 +104,11 @@ async def retrieve(body: RetrieveRequest, store: StoreDep, team: TeamDep, indexe
 
 @router.post("/retrieve/batch", response_model=BatchResponse)
 async def retrieve_batch(body: BatchRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
-                         metrics: MetricsDep) -> BatchResponse:
+                         lookups: LookupsDep, metrics: MetricsDep) -> BatchResponse:
     """Many scenes against one case base with the same settings, answered in order."""
     start = time.perf_counter()
     scenes = [_scene(q) for q in body.queries]
-    loaded, index, weights = await _prepare(body, store, team, indexes)
+    loaded, index, weights = await _prepare(body, store, lookups, team, indexes)
     results = [_answer(loaded, index, s, weights, body) for s in scenes]
     metrics.retrievals.inc(len(results))
     return BatchResponse(results=results, case_base_version=loaded.version,

@@ -1,0 +1,189 @@
+"""`understudy bench serve`: the service under a match's load and at full speed.
+
+A real uvicorn process (`understudy serve retrieval`) on a free local port, a case base built
+from the shared Krislet logs (repeated to the size asked for), queries from a different match
+(the rcssserver 19 logs), and a load generator over HTTP keep-alive: `clients` concurrent
+clients at `rate` requests per second each (22 players at 10 Hz is one match), then the same
+clients back to back, as fast as the server answers.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import os
+import socket
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+from understudy.pairing import read_cases
+from understudy.store.engine import migrate
+from understudy.store.logfiles import CaseTuple, parse_log
+from understudy.store.repository import Store
+
+__all__ = ["free_port", "run_bench", "running_server"]
+
+ROOT = Path(__file__).resolve().parents[2]
+SHARED = ROOT.parent / "shared" / "data"
+ADMIN = "bench-admin-token"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+@contextlib.contextmanager
+def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0,
+                   env: dict[str, str] | None = None) -> Iterator[str]:
+    """`understudy serve retrieval` on a free port; its base URL once /healthz answers."""
+    port = free_port()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port", str(port),
+         "--database-url", database_url], cwd=ROOT,
+        env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
+        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    url = f"http://127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + timeout
+        while True:
+            if proc.poll() is not None:
+                err = proc.stderr.read() if proc.stderr else ""
+                raise RuntimeError(f"the server exited with {proc.returncode}: {err}")
+            try:
+                if httpx.get(url + "/healthz", timeout=1).status_code == 200:
+                    break
+            except httpx.TransportError:
+                pass
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the server did not answer on {url} in {timeout} s")
+            time.sleep(0.05)  # polling for a condition, bounded by the deadline
+        yield url
+    finally:
+        proc.terminate()
+        try:
+            proc.wait(15)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+        if proc.stderr:
+            proc.stderr.close()
+
+
+def _rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:
+    logs = sorted((SHARED / "krislet-classic").glob("game*/*.lsf.gz"))
+    if not logs:
+        raise RuntimeError(f"the shared Krislet logs are absent ({SHARED})")
+    base: list[CaseTuple] = []
+    used = 0
+    with ProcessPoolExecutor(min(2, os.cpu_count() or 1)) as pool:
+        for parsed in pool.map(parse_log, logs):  # in order; stops once there are enough
+            base += parsed.rows
+            used += 1
+            if len(base) >= n:
+                break
+    log(f"parsed {len(base)} cases from {used} logs")
+    return [base[i % len(base)] for i in range(n)]
+
+
+def _queries() -> list[dict[str, Any]]:
+    out: list[dict[str, Any]] = []
+    for p in sorted((SHARED / "rcss19-krislet-match2" / "players").glob("*.lsf.gz"))[:4]:
+        cases, summary = read_cases(p)
+        team = summary.player.team if summary.player else None
+        out += [{"see": c.see_text, "team": team} for c in cases[::10]]
+    return out
+
+
+async def _load(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
+                seconds: float, rate: float | None) -> dict[str, float | int]:
+    latencies: list[float] = []
+    errors = 0
+    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
+    headers = {"Authorization": f"Bearer {token}"}
+    async with httpx.AsyncClient(base_url=url, limits=limits, headers=headers,
+                                 timeout=30) as http:
+        start = time.perf_counter()
+        end = start + seconds
+
+        async def client(c: int) -> None:
+            nonlocal errors
+            i = c
+            sent = 0
+            while True:
+                now = time.perf_counter()
+                if rate is not None:  # open loop: the request's due time, whatever came back
+                    due = start + c / (clients * rate) + sent / rate
+                    if due > now:
+                        await asyncio.sleep(due - now)
+                if time.perf_counter() >= end:
+                    return
+                body = {"case_base": "bench", "k": 5, **queries[i % len(queries)]}
+                t = time.perf_counter()
+                try:
+                    r = await http.post("/retrieve", json=body)
+                    ok = r.status_code == 200
+                except httpx.HTTPError:
+                    ok = False
+                latencies.append(time.perf_counter() - (due if rate is not None else t))
+                errors += not ok
+                sent += 1
+                i += clients
+
+        await asyncio.gather(*(client(c) for c in range(clients)))
+        elapsed = time.perf_counter() - start
+    latencies.sort()
+    q = statistics.quantiles(latencies, n=100, method="inclusive") if len(latencies) > 1 \
+        else latencies * 99
+    return {"p50_ms": q[49] * 1e3, "p99_ms": q[98] * 1e3, "rps": len(latencies) / elapsed,
+            "errors": errors, "requests": len(latencies)}
+
+
+def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
+              rate: float = 10.0, log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Figures: {"one_match": {...}, "max": {...}, "cases": n}; each phase has p50_ms, p99_ms,
+    rps and errors. Latency in the match load counts from when a request was due, so a server
+    that falls behind shows it."""
+    with tempfile.TemporaryDirectory(prefix="understudy-bench-") as tmp:
+        db = f"sqlite+aiosqlite:///{tmp}/bench.db"
+        migrate(db)
+        rows = _rows(cases, log)
+
+        async def fill() -> None:
+            store = Store.from_url(db)
+            try:
+                team = await store.create_team("bench")
+                cb = await store.create_case_base(team.id, "bench")
+                await store.add_cases(cb.id, "krislet-classic (repeated)", rows)
+            finally:
+                await store.close()
+
+        asyncio.run(fill())
+        log(f"stored {len(rows)} cases")
+        queries = _queries()
+        with running_server(db, ADMIN) as url:
+            admin = {"Authorization": f"Bearer {ADMIN}"}
+            token = httpx.post(url + "/admin/teams/bench/tokens", json={}, headers=admin,
+                               timeout=10).json()["token"]
+            t = time.perf_counter()
+            r = httpx.post(url + "/retrieve", json={"case_base": "bench", **queries[0]},
+                           headers={"Authorization": f"Bearer {token}"}, timeout=600)
+            r.raise_for_status()
+            log(f"index built and first answer in {time.perf_counter() - t:.1f} s")
+            one = asyncio.run(_load(url, token, queries, clients, seconds, rate))
+            log(f"one match: {one}")
+            top = asyncio.run(_load(url, token, queries, clients, seconds, None))
+            log(f"max: {top}")
+    return {"one_match": one, "max": top, "cases": len(rows), "clients": clients,
+            "rate_per_client": rate, "seconds": seconds}
