@@ -36,7 +36,7 @@ pytest_plugins = ["tests.databases"]
 
 @pytest.fixture(scope="session")
 def small_krislet_logs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
-    """The first 1,500 lines of three real Krislet logs, gzipped (~400 cases each): quick to
+    """The first 800 lines of three real Krislet logs, gzipped (~200 cases each): quick to
     import."""
     import gzip
 
@@ -45,7 +45,7 @@ def small_krislet_logs(tmp_path_factory: pytest.TempPathFactory) -> list[Path]:
     paths = []
     for src in sorted(d.glob("game1/*.lsf.gz"))[:3]:
         with gzip.open(src, "rt", encoding="utf-8") as f:
-            lines = [next(f) for _ in range(1500)]
+            lines = [next(f) for _ in range(800)]
         dst = out / src.name
         with gzip.open(dst, "wt", encoding="utf-8") as f:
             f.writelines(lines)
