@@ -1,0 +1,298 @@
+"""Imitation during a match: the agent proxy's logic that is not transport.
+
+- `CycleClock`: where the server's cycle stands, from the player's side, and the time a command
+  answering the latest see still has. A `sense_body` opens every cycle, so the clock counts them:
+  a command answers its see in time when no later `sense_body` arrived before it was sent.
+- `PlayState`: the referee's play mode, goals, half time and time over, from `hear`.
+- `safe_command`: what a player does when its imitation answer is late or missing.
+- `kickoff_move`: the `move` an original made before kick-off, read from its log.
+- `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, fallbacks and
+  the action mix; `to_json()` is the stable shape of `understudy proxy play --stats`.
+- `ShadowScore`: the imitator's prediction for each see against the command the real player
+  sent next (the pairing of `understudy.pairing`: a command answers the most recent see), scored
+  with `understudy.metrics.score`.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Collection, Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Final
+
+import numpy as np
+
+from understudy.lsf import LogReader
+from understudy.metrics import Metrics, score
+from understudy.pairing import Pairing
+from understudy.protocol import ACTION_KINDS, Command
+from understudy.scene import ObjectType, Scene
+
+__all__ = [
+    "DEFAULT_FORMATION",
+    "SAFE_TURN",
+    "CycleClock",
+    "PlayState",
+    "PlayerStats",
+    "ShadowScore",
+    "formation_move",
+    "kickoff_move",
+    "percentiles_ms",
+    "safe_command",
+]
+
+SAFE_TURN: Final = 30.0
+"""Degrees the safe command turns by when no ball is in sight."""
+
+_BALL_TOLERANCE: Final = 10.0  # degrees off the ball before the safe command turns to it
+
+MOVE_MODES: Final = ("before_kick_off", "goal_")
+
+
+@dataclass
+class CycleClock:
+    """The server's cycle as the player sees it.
+
+    In real time a cycle lasts `step_s` from its `sense_body`; in synch (fast) mode the server
+    waits for every client's `(done)` (or its think timeout), so a command has `synch_budget_s`
+    from the cycle's start. `cycles` counts the sense_bodies received: a command answering a see
+    that arrived in cycle `c` is late when `cycles > c` at the moment it is sent.
+
+    >>> c = CycleClock(step_s=0.1)
+    >>> c.sense_body(10.0)
+    >>> round(c.time_left(10.03), 3), c.cycles
+    (0.07, 1)
+    """
+
+    step_s: float = 0.1
+    synch_budget_s: float = 0.04
+    synch: bool = False
+    cycles: int = 0
+    deadline: float | None = None
+
+    def sense_body(self, now: float) -> None:
+        """A new cycle started at `now` (local monotonic seconds)."""
+        self.cycles += 1
+        self.deadline = now + (self.synch_budget_s if self.synch else self.step_s)
+
+    def think(self, now: float) -> None:
+        """The server asked for this cycle's commands (synch mode)."""
+        if not self.synch:
+            self.synch = True
+            if self.deadline is not None:
+                self.deadline = min(self.deadline, now + self.synch_budget_s)
+
+    def time_left(self, now: float) -> float:
+        """Seconds until the next cycle starts (a full step before the first sense_body)."""
+        if self.deadline is None:
+            return self.synch_budget_s if self.synch else self.step_s
+        return self.deadline - now
+
+
+@dataclass
+class PlayState:
+    """What the referee said: the play mode, the score, half time and time over.
+
+    >>> s = PlayState()
+    >>> s.referee("goal_l_1"), s.score, s.move_allowed
+    (True, {'l': 1, 'r': 0}, True)
+    >>> s.referee("play_on"), s.move_allowed
+    (False, False)
+    """
+
+    play_mode: str = "before_kick_off"
+    score: dict[str, int] = field(default_factory=lambda: {"l": 0, "r": 0})
+    half_times: int = 0
+    over: bool = False
+
+    @property
+    def move_allowed(self) -> bool:
+        """The server takes `move` only before kick-off and in the pause after a goal."""
+        return self.play_mode.startswith(MOVE_MODES)
+
+    def referee(self, message: str) -> bool:
+        """Take a referee message; True when the player should move to its position now."""
+        before = self.move_allowed
+        self.play_mode = message
+        if message.startswith("goal_"):
+            parts = message.split("_")
+            if len(parts) == 3 and parts[1] in self.score and parts[2].isdigit():
+                self.score[parts[1]] = int(parts[2])
+        elif message == "half_time":
+            self.half_times += 1
+        elif message == "time_over":
+            self.over = True
+        return self.move_allowed and (not before or message.startswith("goal_"))
+
+
+def safe_command(scene: Scene | None) -> Command:
+    """The command sent when the imitation answer is late or failed: look for the ball, turn to
+    it, run to it. It never kicks (a blind kick can score for the other side).
+
+    - no see yet, or no ball in it: `(turn 30)`;
+    - the ball more than 10° off: turn by its direction;
+    - otherwise: dash toward it, power 10 × distance clipped to [20, 100].
+
+    >>> safe_command(None)
+    Command(kind='turn', args=(30.0,))
+    """
+    if scene is not None:
+        for o in scene.objects:
+            if o.type is ObjectType.BALL and not o.close and o.distance is not None:
+                if abs(o.direction) > _BALL_TOLERANCE:
+                    return Command("turn", (float(o.direction),))
+                return Command("dash", (float(min(100.0, max(20.0, 10.0 * o.distance))),))
+    return Command("turn", (SAFE_TURN,))
+
+
+DEFAULT_FORMATION: Final[dict[int, tuple[float, float]]] = {
+    1: (-50.0, 0.0), 2: (-35.0, -20.0), 3: (-35.0, -7.0), 4: (-35.0, 7.0), 5: (-35.0, 20.0),
+    6: (-20.0, -20.0), 7: (-20.0, 0.0), 8: (-20.0, 20.0), 9: (-8.0, -15.0), 10: (-8.0, 0.0),
+    11: (-8.0, 15.0),
+}
+"""A plain 4-3-3 in the server's own-half coordinates (x < 0), by uniform number."""
+
+
+def formation_move(unum: int) -> Command:
+    """The `move` to the default formation's position of a uniform number."""
+    x, y = DEFAULT_FORMATION.get(unum, (-10.0, 0.0))
+    return Command("move", (x, y))
+
+
+def kickoff_move(log: str | Path) -> Command | None:
+    """The first `move` the player of a log sent (its kick-off position), or None."""
+    for e in LogReader(log):
+        if isinstance(e.item, Command) and e.item.kind == "move":
+            return e.item
+    return None
+
+
+def percentiles_ms(latencies_s: Iterable[float]) -> tuple[float | None, float | None]:
+    """p50 and p99 of latencies in seconds, as milliseconds (None when there are none).
+
+    >>> percentiles_ms([0.001, 0.002, 0.003])
+    (2.0, 2.98)
+    """
+    a = np.fromiter(latencies_s, dtype=np.float64)
+    if a.size == 0:
+        return None, None
+    p50, p99 = np.percentile(a, [50, 99]) * 1e3
+    return round(float(p50), 3), round(float(p99), 3)
+
+
+@dataclass
+class PlayerStats:
+    """One imitating player's figures.
+
+    `queries` counts retrieval requests; every see is `answered` by one command, either the
+    service's answer or the safe command (a fallback, counted by reason). A deadline miss is a
+    command sent after the next cycle had started.
+    """
+
+    team: str
+    unum: int | None = None
+    sees: int = 0
+    queries: int = 0
+    answered: int = 0
+    deadline_misses: int = 0
+    fallbacks: Counter[str] = field(default_factory=Counter)
+    actions: Counter[str] = field(default_factory=Counter)
+    server_errors: Counter[str] = field(default_factory=Counter)
+    malformed: int = 0
+    latencies_s: list[float] = field(default_factory=list)
+
+    def answer(self, latency_s: float, command: Command, *, late: bool,
+               fallback: str | None = None) -> None:
+        """A see got its command after `latency_s`; `fallback` names why it was the safe one."""
+        self.answered += 1
+        self.latencies_s.append(latency_s)
+        self.actions[command.kind] += 1
+        self.deadline_misses += late
+        if fallback is not None:
+            self.fallbacks[fallback] += 1
+
+    def to_json(self) -> dict[str, object]:
+        p50, p99 = percentiles_ms(self.latencies_s)
+        return {
+            "team": self.team,
+            "unum": self.unum,
+            "sees": self.sees,
+            "queries": self.queries,
+            "answered": self.answered,
+            "p50_ms": p50,
+            "p99_ms": p99,
+            "deadline_misses": self.deadline_misses,
+            "fallbacks": sum(self.fallbacks.values()),
+            "fallback_reasons": dict(self.fallbacks),
+            "actions": dict(self.actions),
+            "server_errors": dict(self.server_errors),
+            "malformed": self.malformed,
+        }
+
+
+class ShadowScore:
+    """The imitator's answer for each see against what the real player did next.
+
+    Pairing as `understudy.pairing`: an action command answers the most recent see; commands
+    before the first see pair with nothing; with `Pairing.FIRST_COMMAND` only the first action
+    after a see counts. Only commands of `kinds` are scored (as in `evaluate`). Predictions may
+    arrive after the command they are scored against; a pair whose prediction never came is
+    counted in `unpredicted` and left out of the score.
+
+    >>> s = ShadowScore()
+    >>> see = s.see()
+    >>> s.command(Command("dash", (50.0,)))
+    >>> s.predicted(see, "dash")
+    >>> s.metrics().accuracy
+    1.0
+    """
+
+    def __init__(self, kinds: Collection[str] | None = ("kick", "dash", "turn"),
+                 pairing: Pairing = Pairing.EACH_COMMAND) -> None:
+        self.kinds = frozenset(ACTION_KINDS if kinds is None else kinds)
+        self.pairing = pairing
+        self.predictions: dict[int, str] = {}
+        self.pairs: list[tuple[int, str]] = []  # (see number, actual kind)
+        self._sees = 0
+        self._answered = True
+
+    @property
+    def sees(self) -> int:
+        return self._sees
+
+    def see(self) -> int:
+        """A see arrived; its number, for `predicted`."""
+        self._sees += 1
+        self._answered = False
+        return self._sees
+
+    def predicted(self, see: int, kind: str) -> None:
+        self.predictions[see] = kind
+
+    def command(self, cmd: Command) -> None:
+        """The player sent a command."""
+        if cmd.kind not in ACTION_KINDS or self._sees == 0:
+            return
+        if self._answered and self.pairing is Pairing.FIRST_COMMAND:
+            return
+        self._answered = True
+        if cmd.kind in self.kinds:
+            self.pairs.append((self._sees, cmd.kind))
+
+    @property
+    def unpredicted(self) -> int:
+        return sum(1 for s, _ in self.pairs if s not in self.predictions)
+
+    def scored(self) -> tuple[list[str], list[str]]:
+        """(actual, predicted) kinds of the pairs that have a prediction."""
+        actual, predicted = [], []
+        for s, kind in self.pairs:
+            p = self.predictions.get(s)
+            if p is not None:
+                actual.append(kind)
+                predicted.append(p)
+        return actual, predicted
+
+    def metrics(self) -> Metrics:
+        return score(*self.scored())
