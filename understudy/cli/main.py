@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import bench, logs, pitch, serve, store
+from understudy.cli import bench, logs, pitch, proxy, serve, store
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -27,6 +27,7 @@ app.add_typer(store.team_app, name="team")
 app.add_typer(store.db_app, name="db")
 app.add_typer(serve.app, name="serve")
 app.add_typer(bench.app, name="bench")
+app.add_typer(proxy.app, name="proxy")
 
 
 def main() -> None:

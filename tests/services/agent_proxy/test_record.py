@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import asyncio
-import time
 from pathlib import Path
 
 from services.agent_proxy.relay import RecordProxy
-from tests.services.agent_proxy.conftest import RawClient, raw_client, running_pitch
+from tests.services.agent_proxy.support import RawClient, raw_client, running_pitch, until
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
 from understudy.lsf import LogReader, open_text
@@ -19,15 +18,6 @@ SYNCH = ("(think)", "(done)")
 def lines(path: Path) -> list[str]:
     with open_text(path) as f:
         return [line.rstrip("\n") for line in f]
-
-
-async def until(condition: object, timeout: float = 10.0) -> None:
-    """Poll a condition (a callable) until it holds, bounded by `timeout`."""
-    assert callable(condition)
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, "condition not met in time"
-        await asyncio.sleep(0.01)
 
 
 class ScriptedServer(asyncio.DatagramProtocol):

@@ -1,0 +1,192 @@
+"""The agent proxy's lifecycle: build what a mode needs, run until stopped, report, write stats.
+
+- record: a `RecordProxy` until SIGINT/SIGTERM (or `stop`).
+- shadow: the same with a `Shadow` observer; its stats at the end.
+- play: `players` imitators until the match is over or SIGINT/SIGTERM, which makes each send
+  `(bye)`; then the stats.
+
+Progress goes to stderr every `report_every_s` seconds; `--stats` gets one JSON object whose
+`players` list has, per player, team, unum, sees, queries, p50_ms, p99_ms, deadline_misses,
+fallbacks, actions (and for shadow accuracy and per_action).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import json
+import signal
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from string import Formatter
+from typing import Any
+
+from services.agent_proxy.imitator import Imitator, PlayerPlan
+from services.agent_proxy.relay import RecordProxy
+from services.agent_proxy.retrieval import Retrieval, parse_weights_option
+from services.agent_proxy.settings import ProxySettings, parse_addr
+from services.agent_proxy.shadow import Shadow
+from understudy.live import formation_move, kickoff_move
+
+__all__ = ["case_base_namer", "planner", "run"]
+
+Say = Callable[[str], None]
+
+
+def _say(text: str) -> None:
+    print(text, file=sys.stderr, flush=True)
+
+
+def case_base_namer(pattern: str) -> Callable[[str, int], str]:
+    """A case base per player from `NAME` or a pattern with `{unum}` (and `{team}`)."""
+    fields = {f for _, f, _, _ in Formatter().parse(pattern) if f is not None}
+    if not pattern or not fields <= {"unum", "team"}:
+        raise ValueError(f"a case base is NAME or a pattern with {{unum}}/{{team}}: {pattern!r}")
+    return lambda team, unum: pattern.format(team=team, unum=unum)
+
+
+def planner(settings: ProxySettings, say: Say = _say) -> Callable[[int], PlayerPlan]:
+    """Each player's case base and kick-off move, from its uniform number."""
+    name = case_base_namer(settings.case_base)
+
+    def plan(unum: int) -> PlayerPlan:
+        move = None
+        if settings.moves_from:
+            path = Path(settings.moves_from.format(unum=unum, team=settings.team))
+            if path.exists():
+                move = kickoff_move(path)
+            if move is None:
+                say(f"no move in {path}; player {unum} takes its formation position")
+        return PlayerPlan(name(settings.team, unum), move or formation_move(unum))
+
+    return plan
+
+
+def _install_signals(stop: Callable[[], None]) -> None:
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(NotImplementedError, RuntimeError, ValueError):
+            loop.add_signal_handler(sig, stop)
+
+
+def _line(p: dict[str, Any]) -> str:
+    acc = f" accuracy {p['accuracy']:.3f} F {p['global_f']:.3f}" if "accuracy" in p else ""
+    p99 = "-" if p["p99_ms"] is None else f"{p['p99_ms']:.1f}"
+    return (f"  {p['team']}_{p['unum']}: sees {p['sees']} queries {p['queries']} p99 {p99} ms "
+            f"misses {p['deadline_misses']} fallbacks {p['fallbacks']}{acc}")
+
+
+async def _report(every: float, players: Callable[[], list[dict[str, Any]]], say: Say) -> None:
+    while True:
+        await asyncio.sleep(every)
+        for p in players():
+            say(_line(p))
+
+
+async def run(settings: ProxySettings, *, stop: asyncio.Event | None = None,
+              ready: Callable[[int], None] | None = None, say: Say = _say,
+              signals: bool = True) -> dict[str, Any]:
+    """Run one mode until it ends or `stop` is set; the stats (also written to `stats`)."""
+    stop = stop or asyncio.Event()
+    if signals:
+        _install_signals(stop.set)
+    if settings.mode == "play":
+        result = await _play(settings, stop, ready, say)
+    else:
+        result = await _relay(settings, stop, ready, say)
+    if settings.stats is not None:
+        settings.stats.parent.mkdir(parents=True, exist_ok=True)
+        settings.stats.write_text(json.dumps(result, indent=2))
+    return result
+
+
+def _retrieval(settings: ProxySettings) -> Retrieval:
+    token = settings.token.get_secret_value() if settings.token is not None else None
+    return Retrieval.connect(settings.retrieval, token, k=settings.k,
+                             weights=parse_weights_option(settings.weights))
+
+
+async def _relay(settings: ProxySettings, stop: asyncio.Event,
+                 ready: Callable[[int], None] | None, say: Say) -> dict[str, Any]:
+    retrieval = _retrieval(settings) if settings.mode == "shadow" else None
+    shadow = None
+    if retrieval is not None:
+        if not await retrieval.warm():
+            say(f"the retrieval service at {settings.retrieval} does not answer")
+        kinds = [k.strip() for k in settings.actions.split(",") if k.strip()] or None
+        shadow = Shadow(retrieval, case_base_namer(settings.case_base), kinds=kinds)
+    proxy = RecordProxy(parse_addr(settings.server), listen=parse_addr(settings.listen),
+                        out=settings.out, observer=shadow,
+                        client_timeout=settings.client_timeout_s)
+    port = await proxy.start()
+    say(f"{settings.mode}: listening on {settings.listen.rpartition(':')[0]}:{port}, "
+        f"relaying to {settings.server}")
+    if ready is not None:
+        ready(port)
+    reporter = None
+    if shadow is not None:
+        reporter = asyncio.ensure_future(_report(
+            settings.report_every_s, lambda: [p.to_json() for p in shadow.order], say))
+    try:
+        await stop.wait()
+    finally:
+        if reporter is not None:
+            reporter.cancel()
+        proxy.close()
+        if shadow is not None:
+            await shadow.drain()
+        if retrieval is not None:
+            await retrieval.close()
+    result: dict[str, Any] = {"mode": settings.mode, "proxy": proxy.summary()}
+    if shadow is not None:
+        result["players"] = shadow.to_json()["players"]
+        for p in result["players"]:
+            say(_line(p))
+    return result
+
+
+async def _play(settings: ProxySettings, stop: asyncio.Event,
+                ready: Callable[[int], None] | None, say: Say) -> dict[str, Any]:
+    retrieval = _retrieval(settings)
+    if not await retrieval.warm():
+        say(f"the retrieval service at {settings.retrieval} does not answer; the players "
+            "start anyway and fall back until it does")
+    plan = planner(settings, say)
+    server = parse_addr(settings.server)
+    imitators = [
+        Imitator(team=settings.team, server=server, retrieval=retrieval, plan=plan,
+                 version=settings.version, goalie=settings.goalie and i == 0,
+                 margin_s=settings.margin_ms / 1000, synch_budget_s=settings.synch_budget_ms / 1000,
+                 join_timeout=settings.join_timeout_s,
+                 log=settings.log_dir / f"{settings.team}_{i + 1}.lsf" if settings.log_dir
+                 else None)
+        for i in range(settings.players)]
+    tasks = []
+    for im in imitators:
+        tasks.append(asyncio.ensure_future(im.run()))
+        await asyncio.sleep(0.02)  # join in order, so the n-th imitator is likely unum n
+    if ready is not None:
+        ready(server[1])
+    reporter = asyncio.ensure_future(_report(
+        settings.report_every_s, lambda: [im.stats.to_json() for im in imitators], say))
+    stopper = asyncio.ensure_future(stop.wait())
+    everyone: asyncio.Future[Any] = asyncio.gather(*tasks)
+    try:
+        await asyncio.wait([everyone, stopper], return_when=asyncio.FIRST_COMPLETED)
+        for im in imitators:
+            im.stop()
+        await asyncio.gather(*tasks, return_exceptions=True)
+    finally:
+        stopper.cancel()
+        reporter.cancel()
+        await retrieval.close()
+    players = [im.stats.to_json() for im in imitators]
+    for p in players:
+        say(_line(p))
+    first = imitators[0]
+    return {"mode": "play", "team": settings.team, "side": first.side,
+            "score": first.state.score, "play_mode": first.state.play_mode,
+            "refused": [im.refused for im in imitators if im.refused],
+            "internal_errors": [e for im in imitators for e in im.internal_errors][:10],
+            "players": players}

@@ -1,0 +1,270 @@
+"""One imitating player on UDP: init, then for every see a retrieval query and a command in time.
+
+The see's raw text goes to the retrieval service with a timeout of the time left in the cycle
+(less a margin); the answer goes to the server as soon as it comes. A query that is late or
+fails, or answers a `move` (the server refuses it in play), is replaced by
+`understudy.live.safe_command` and counted by reason; so is a see with nothing in sight,
+which is not queried (the service refuses empty scenes). Before kick-off and after goals the
+player sends its `move` (the original's, from its log, or a formation position). In synch
+(fast) mode it answers every `(think)` with `(done)` once the pending query is settled.
+
+Nothing a server or the service sends stops the player: a malformed datagram is counted, an
+`(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
+on `stop()` (a `(bye)`), or when the server has been silent for `silence_timeout` seconds.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import time
+from collections.abc import Callable, Coroutine
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
+from understudy.live import CycleClock, PlayerStats, PlayState, safe_command
+from understudy.lsf import LsfWriter
+from understudy.protocol import (
+    Command,
+    Hear,
+    Init,
+    ProtocolError,
+    ServerParam,
+    clean,
+    format_command,
+    message_kind,
+    parse_message,
+    parse_see,
+)
+
+__all__ = ["Imitator", "Planner", "PlayerPlan"]
+
+Addr = tuple[str, int]
+_MIN_QUERY_S = 0.001  # less time than this left in the cycle: the safe command at once
+_INIT_RETRY_S = 1.0
+
+
+@dataclass(frozen=True, slots=True)
+class PlayerPlan:
+    """What a player needs once its uniform number is known."""
+
+    case_base: str
+    move: Command
+
+
+Planner = Callable[[int], PlayerPlan]
+
+
+class Imitator(asyncio.DatagramProtocol):
+    """Plays one player of `team` by imitation; `run()` returns its stats when it is over."""
+
+    def __init__(self, *, team: str, server: Addr, retrieval: Retrieval, plan: Planner,
+                 version: int = 9, goalie: bool = False, margin_s: float = 0.003,
+                 synch_budget_s: float = 0.04, join_timeout: float = 30.0,
+                 silence_timeout: float = 5.0, log: Path | None = None) -> None:
+        self.team = team
+        self.server = server
+        self.retrieval = retrieval
+        self.planner = plan
+        self.version = version
+        self.goalie = goalie
+        self.margin_s = margin_s
+        self.join_timeout = join_timeout
+        self.silence_timeout = silence_timeout
+        self.log_path = log
+        self.stats = PlayerStats(team)
+        self.clock = CycleClock(synch_budget_s=synch_budget_s)
+        self.state = PlayState()
+        self.plan: PlayerPlan | None = None
+        self.side: str | None = None
+        self.refused: str | None = None
+        self.internal_errors: list[str] = []
+        self._transport: asyncio.DatagramTransport | None = None
+        self._peer: Addr | None = None
+        self._writer: LsfWriter | None = None
+        self._joined = asyncio.Event()
+        self._over = asyncio.Event()
+        self._last_heard = time.monotonic()
+        self._pending: asyncio.Task[None] | None = None
+        self._tasks: set[asyncio.Task[None]] = set()
+        self._bye_sent = False
+
+    # -- lifecycle ----------------------------------------------------------------------------
+
+    async def run(self) -> PlayerStats:
+        loop = asyncio.get_running_loop()
+        local = "127.0.0.1" if self.server[0] == "127.0.0.1" else "0.0.0.0"
+        transport, _ = await loop.create_datagram_endpoint(lambda: self, local_addr=(local, 0))
+        self._transport = transport
+        if self.log_path is not None:
+            self._writer = LsfWriter(self.log_path)
+        try:
+            if await self._join():
+                while not self._over.is_set():
+                    with contextlib.suppress(TimeoutError):
+                        await asyncio.wait_for(self._over.wait(), self.silence_timeout / 4)
+                    if time.monotonic() - self._last_heard > self.silence_timeout:
+                        break  # the server has gone
+        finally:
+            pending = self._pending
+            if pending is not None and not pending.done():
+                # the answer in flight is due within the cycle: let it go out before the bye
+                await asyncio.wait([pending], timeout=self.clock.step_s)
+            self._leave()
+            for t in list(self._tasks):
+                t.cancel()
+            await asyncio.gather(*self._tasks, return_exceptions=True)
+            transport.close()
+            if self._writer is not None:
+                self._writer.close()
+        return self.stats
+
+    async def _join(self) -> bool:
+        """Send init until the server answers (it may not be up yet)."""
+        init = Command("init", (self.team, float(self.version), self.goalie))
+        deadline = time.monotonic() + self.join_timeout
+        while not self._over.is_set() and time.monotonic() < deadline:
+            self._send(init, to=self.server)
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._joined.wait(), _INIT_RETRY_S)
+            if self._joined.is_set() or self.refused is not None:
+                break
+        self._last_heard = time.monotonic()
+        return self._joined.is_set()
+
+    def stop(self) -> None:
+        """Leave the match: the answer in flight goes out, then a `(bye)`."""
+        self._over.set()
+
+    def _leave(self) -> None:
+        if self._joined.is_set() and not self._bye_sent and self._transport is not None:
+            self._bye_sent = True
+            with contextlib.suppress(OSError):
+                self._send(Command("bye"))
+
+    # -- io -----------------------------------------------------------------------------------
+
+    def _send(self, cmd: Command, to: Addr | None = None) -> None:
+        if self._transport is None or self._transport.is_closing():
+            return
+        text = format_command(cmd)
+        self._transport.sendto(text.encode() + b"\x00", to or self._peer or self.server)
+        if self._writer is not None and cmd.kind != "done":
+            self._writer.write(text)
+
+    def datagram_received(self, data: bytes, addr: Addr) -> None:
+        now = time.monotonic()
+        self._last_heard = now
+        try:
+            self._received(clean(data), addr, now)
+        except ProtocolError:
+            self.stats.malformed += 1
+        except Exception as e:  # nothing the server sends may stop the player
+            self.internal_errors.append(f"{type(e).__name__}: {e}")
+
+    def error_received(self, exc: Exception) -> None:
+        pass  # the server not listening (yet): init is retried; in play, silence ends it
+
+    def _received(self, text: str, addr: Addr, now: float) -> None:
+        kind = message_kind(text)
+        if self._writer is not None and kind != "think":
+            self._writer.write(text)
+        if kind == "see":
+            self._see(text, now)
+        elif kind == "sense_body":
+            self.clock.sense_body(now)
+        elif kind == "think":
+            self.clock.think(now)
+            self._spawn(self._think())
+        elif kind == "hear":
+            msg = parse_message(text, self.team)
+            if isinstance(msg, Hear) and msg.sender == "referee":
+                if self.state.referee(msg.message):
+                    self._move()
+                if self.state.over:
+                    self._leave()
+                    self._over.set()
+        elif kind == "init" and not self._joined.is_set():
+            msg = parse_message(text)
+            if isinstance(msg, Init):
+                self._peer = addr  # the server answers from the player's own port
+                self.side = msg.side
+                self.stats.unum = msg.unum
+                self.plan = self.planner(msg.unum)
+                self.state.play_mode = msg.play_mode
+                self._joined.set()
+                if self.state.move_allowed:
+                    self._move()
+        elif kind == "server_param":
+            msg = parse_message(text)
+            if isinstance(msg, ServerParam):
+                self.clock.step_s = msg.number("simulator_step", 100.0) / 1000.0
+        elif kind in ("error", "warning"):
+            reason = text[len(kind) + 2:].rstrip(")").strip() or kind
+            self.stats.server_errors[reason] += 1
+            if kind == "error" and not self._joined.is_set():
+                self.refused = reason  # the init was refused: there is no player
+        elif not kind:
+            self.stats.malformed += 1
+
+    def _move(self) -> None:
+        if self.plan is not None:
+            self._send(self.plan.move)
+            self.stats.actions["move"] += 1
+
+    def _spawn(self, coro: Coroutine[Any, Any, None]) -> asyncio.Task[None]:
+        task = asyncio.ensure_future(coro)
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
+        return task
+
+    # -- imitation ----------------------------------------------------------------------------
+
+    def _see(self, text: str, now: float) -> None:
+        if self._over.is_set():
+            return  # the match is over: nothing to answer
+        self.stats.sees += 1
+        cycle = self.clock.cycles
+        left = self.clock.time_left(now) - self.margin_s
+        if "(" not in text[1:]:
+            # nothing in sight: the service refuses an empty scene, and the safe command
+            # (turn to look for the ball) is what the original does then too
+            self._answer(text, None, cycle, now, "empty_see")
+            return
+        if self.plan is None or left < _MIN_QUERY_S:
+            self._answer(text, None, cycle, now, "no_time")
+            return
+        self._pending = self._spawn(self._query(self.plan.case_base, text, cycle, now, left))
+
+    async def _query(self, case_base: str, text: str, cycle: int, t0: float,
+                     budget: float) -> None:
+        self.stats.queries += 1
+        reason: str | None = None
+        cmd: Command | None = None
+        try:
+            cmd = await self.retrieval.action(case_base, text, self.team, budget)
+            if cmd.kind == "move":
+                reason = "move_answer"  # refused by the server outside kick-off
+        except RetrievalFailed as e:
+            reason = e.reason
+        self._answer(text, None if reason else cmd, cycle, t0, reason)
+
+    def _answer(self, text: str, cmd: Command | None, cycle: int, t0: float,
+                reason: str | None) -> None:
+        if cmd is None:
+            try:
+                scene = parse_see(text, self.team)
+            except ProtocolError:
+                scene = None
+            cmd = safe_command(scene)
+        self._send(cmd)
+        self.stats.answer(time.monotonic() - t0, cmd, late=self.clock.cycles > cycle,
+                          fallback=reason)
+
+    async def _think(self) -> None:
+        pending = self._pending
+        if pending is not None and not pending.done():
+            await asyncio.wait([pending])  # bounded: the query has the cycle's budget
+        self._send(Command("done"))

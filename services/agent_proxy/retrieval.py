@@ -1,0 +1,95 @@
+"""The retrieval service as the proxy uses it: one keep-alive client, one query per see."""
+
+from __future__ import annotations
+
+import asyncio
+from dataclasses import dataclass
+from typing import Any
+
+import httpx
+
+from understudy.protocol import Command, ProtocolError, parse_command
+
+__all__ = ["Retrieval", "RetrievalFailed", "parse_weights_option"]
+
+
+class RetrievalFailed(Exception):
+    """A query that gave no usable answer; `reason` is a short word for the stats."""
+
+    def __init__(self, reason: str, detail: str = "") -> None:
+        super().__init__(f"{reason}: {detail}" if detail else reason)
+        self.reason = reason
+
+
+def parse_weights_option(text: str | None) -> str | list[float] | None:
+    """`--weights`: a stored weight set's name, or seven numbers separated by commas.
+
+    >>> parse_weights_option("0.4,0.2,0,0,0.4,0,0")
+    [0.4, 0.2, 0.0, 0.0, 0.4, 0.0, 0.0]
+    >>> parse_weights_option("paper")
+    'paper'
+    """
+    if text is None or not text.strip():
+        return None
+    if "," in text:
+        return [float(x) for x in text.split(",")]
+    return text.strip()
+
+
+@dataclass
+class Retrieval:
+    """`POST /retrieve` with the raw see text and the viewer's team; the answer as a Command.
+
+    Every failure (late, refused, down, a bad answer) raises RetrievalFailed, never anything
+    else, so a player can always fall back.
+    """
+
+    http: httpx.AsyncClient
+    k: int = 5
+    weights: str | list[float] | None = None
+
+    @classmethod
+    def connect(cls, url: str, token: str | None, *, k: int = 5,
+                weights: str | list[float] | None = None) -> Retrieval:
+        headers = {"Authorization": f"Bearer {token}"} if token else {}
+        limits = httpx.Limits(max_connections=32, max_keepalive_connections=32,
+                              keepalive_expiry=60.0)
+        http = httpx.AsyncClient(base_url=url.rstrip("/"), headers=headers, limits=limits,
+                                 timeout=5.0)
+        return cls(http, k, weights)
+
+    async def warm(self) -> bool:
+        """Open a keep-alive connection (and load what the first request loads) before the
+        match, so the first see is not the one that pays for it; False when the service does
+        not answer (the players start anyway and fall back)."""
+        try:
+            r = await self.http.get("/healthz", timeout=5.0)
+        except httpx.HTTPError:
+            return False
+        return r.status_code == 200
+
+    async def close(self) -> None:
+        await self.http.aclose()
+
+    async def action(self, case_base: str, see: str, team: str, timeout: float) -> Command:
+        """The imitator's command for this see, within `timeout` seconds."""
+        body: dict[str, Any] = {"case_base": case_base, "see": see, "team": team, "k": self.k}
+        if self.weights is not None:
+            body["weights"] = self.weights
+        try:
+            async with asyncio.timeout(timeout):
+                r = await self.http.post("/retrieve", json=body, timeout=timeout)
+        except TimeoutError:
+            raise RetrievalFailed("timeout") from None
+        except httpx.TimeoutException:
+            raise RetrievalFailed("timeout") from None
+        except httpx.ConnectError as e:
+            raise RetrievalFailed("unavailable", str(e)) from None
+        except httpx.HTTPError as e:
+            raise RetrievalFailed("transport", f"{type(e).__name__}: {e}") from None
+        if r.status_code != 200:
+            raise RetrievalFailed(f"http_{r.status_code}", r.text[:200])
+        try:
+            return parse_command(str(r.json()["action"]["command"]))
+        except (ValueError, KeyError, TypeError, ProtocolError) as e:
+            raise RetrievalFailed("bad_answer", str(e)) from None

@@ -1,0 +1,65 @@
+"""The agent proxy's settings: one object for the CLI and for `python -m services.agent_proxy`
+(which reads `UNDERSTUDY_PROXY_*` environment variables; the team token also from
+`UNDERSTUDY_TOKEN`)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import AliasChoices, Field, SecretStr, field_validator
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+__all__ = ["ProxySettings", "parse_addr"]
+
+
+def parse_addr(text: str) -> tuple[str, int]:
+    """`HOST:PORT` (or `:PORT`, meaning 127.0.0.1).
+
+    >>> parse_addr("127.0.0.1:6000")
+    ('127.0.0.1', 6000)
+    """
+    host, sep, port = text.rpartition(":")
+    if not sep or not port.isdigit() or not 0 <= int(port) < 65536:
+        raise ValueError(f"expected HOST:PORT, not {text!r}")
+    return host or "127.0.0.1", int(port)
+
+
+class ProxySettings(BaseSettings):
+    model_config = SettingsConfigDict(env_prefix="UNDERSTUDY_PROXY_", extra="ignore")
+
+    mode: Literal["record", "shadow", "play"] = "record"
+    server: str = Field(default="127.0.0.1:6000",
+                        description="the rcssserver (or pitch) player port")
+    # record and shadow
+    listen: str = Field(default="127.0.0.1:6100", description="where the players connect instead")
+    out: Path | None = Field(default=None, description="one .lsf per player goes here")
+    client_timeout_s: float = Field(default=30.0, gt=0,
+                                    description="a silent client's session closes")
+    actions: str = Field(default="kick,dash,turn", description="shadow: the command kinds scored")
+    # shadow and play
+    retrieval: str = "http://127.0.0.1:8000"
+    token: SecretStr | None = Field(default=None, validation_alias=AliasChoices(
+        "UNDERSTUDY_TOKEN", "UNDERSTUDY_PROXY_TOKEN", "token"))
+    case_base: str = Field(default="", description="a case base, or a pattern: Carleton_{unum}")
+    weights: str | None = Field(default=None, description="a weight set's name, or seven numbers")
+    k: int = Field(default=5, ge=1, le=64)
+    stats: Path | None = Field(default=None, description="the JSON stats go here at the end")
+    report_every_s: float = Field(default=10.0, gt=0)
+    # play
+    team: str = "Understudy"
+    players: int = Field(default=11, ge=1, le=11)
+    goalie: bool = False
+    version: int = Field(default=9, ge=1, le=19)
+    moves_from: str | None = Field(default=None, description="the originals' logs, a pattern with "
+                                   "{unum}: each player's kick-off move")
+    log_dir: Path | None = Field(default=None, description="play: each imitator's own .lsf")
+    margin_ms: float = Field(default=3.0, ge=0, description="kept free before the cycle ends")
+    synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
+    join_timeout_s: float = Field(default=30.0, gt=0)
+
+    @field_validator("server", "listen")
+    @classmethod
+    def _addr(cls, v: str) -> str:
+        parse_addr(v)
+        return v

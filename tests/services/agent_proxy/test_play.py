@@ -1,0 +1,158 @@
+"""Play: imitators learned from Krislet logs against Krislets on the pitch, through a real
+retrieval service process, which is killed mid-match and started again."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from services.agent_proxy.app import planner, run
+from services.agent_proxy.imitator import Imitator
+from services.agent_proxy.retrieval import Retrieval
+from services.agent_proxy.settings import ProxySettings
+from tests.services.agent_proxy.support import (
+    WARM_SEE,
+    RetrievalProcess,
+    retrieval_service,
+    running_pitch,
+    until,
+)
+from understudy.agents import make_agent
+from understudy.agents.runner import AgentRunner
+from understudy.lsf import LogReader
+from understudy.protocol import Command, See
+
+PATTERN = "Carleton_{unum}"
+PLAYERS = 3
+# The pitch, the players and the test share one event loop here, on a machine that may be
+# busy, so the synch budget and the pitch's think timeout are generous: in fast mode they only
+# bound a stall. The figures that matter are measured in real time (see the issue note).
+THINK_TIMEOUT = 2.0
+SYNCH_BUDGET_MS = 500.0
+STATS_KEYS = {"team", "unum", "sees", "queries", "p50_ms", "p99_ms", "deadline_misses",
+              "fallbacks", "actions"}
+
+
+@pytest.fixture
+def service(tmp_path: Path, small_krislet_logs: list[Path]) -> Iterator[RetrievalProcess]:
+    """A retrieval process with one case base per uniform number, from Carleton 1-3's logs."""
+    with retrieval_service(tmp_path) as s:
+        s.setup_team("imitators")
+        for unum, log in enumerate(small_krislet_logs[:PLAYERS], 1):
+            assert log.name == f"Carleton_{unum}.lsf.gz"
+            s.case_base(PATTERN.format(unum=unum), [log], WARM_SEE, "Imitators")
+        yield s
+
+
+def settings_for(service: RetrievalProcess, port: int, logs: list[Path], tmp: Path,
+                 ) -> ProxySettings:
+    return ProxySettings(mode="play", server=f"127.0.0.1:{port}", team="Imitators",
+                         players=PLAYERS, retrieval=service.url, token=service.token,
+                         case_base=PATTERN, moves_from=str(logs[0].parent / "Carleton_{unum}"
+                                                           ".lsf.gz"),
+                         stats=tmp / "stats.json", log_dir=tmp / "play", report_every_s=3600,
+                         synch_budget_ms=SYNCH_BUDGET_MS)
+
+
+async def test_a_fast_half(service: RetrievalProcess, small_krislet_logs: list[Path],
+                           tmp_path: Path) -> None:
+    """Every see is answered by the service in time; the originals' moves before kick-off."""
+    async with running_pitch(cycles=300, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT) as pitch:
+        settings = settings_for(service, pitch.port, small_krislet_logs, tmp_path)
+        play = asyncio.ensure_future(run(settings, signals=False, say=lambda _: None))
+        await until(lambda: len(pitch.clients) == PLAYERS)
+        krislets = [AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
+                    for i in range(PLAYERS)]
+        opponents = [asyncio.ensure_future(k.run()) for k in krislets]
+        summary = await pitch.run(max_cycles=1000)
+        result = await play
+        await asyncio.gather(*opponents)
+    assert summary["finished"] and summary["teams"] == ["Imitators", "Krislets"]
+    assert json.loads((tmp_path / "stats.json").read_text()) == result
+    assert not result["internal_errors"] and result["play_mode"] == "time_over"
+    assert sorted(p["unum"] for p in result["players"]) == [1, 2, 3]
+    for p in result["players"]:
+        assert set(p) >= STATS_KEYS
+        assert p["sees"] > 100
+        # a see with nothing in sight is not queried: the safe command answers it
+        empty = p["fallback_reasons"].get("empty_see", 0)
+        assert p["answered"] == p["sees"] == p["queries"] + empty
+        assert p["deadline_misses"] == 0 and p["fallbacks"] == empty, p["fallback_reasons"]
+        assert p["p99_ms"] is not None and p["p99_ms"] < 40
+        assert p["actions"]["move"] >= 2  # before each half's kick-off
+        assert set(p["actions"]) <= {"move", "dash", "turn", "kick"}
+        # the kick-off move is the original's, from its log
+        original = next(e.item for e in LogReader(small_krislet_logs[p["unum"] - 1])
+                        if isinstance(e.item, Command) and e.item.kind == "move")
+        own = list(LogReader(tmp_path / "play" / f"Imitators_{p['unum']}.lsf"))
+        moves = [e.item for e in own if isinstance(e.item, Command) and e.item.kind == "move"]
+        assert moves[0] == original
+        # every see is followed by its command before the next see
+        after_see = None
+        for e in own:
+            if isinstance(e.item, See):
+                assert after_see is not False
+                after_see = False
+            elif isinstance(e.item, Command) and e.item.kind in ("dash", "turn", "kick"):
+                after_see = True
+
+
+async def test_the_service_killed_mid_match(service: RetrievalProcess,
+                                            small_krislet_logs: list[Path],
+                                            tmp_path: Path) -> None:
+    """SIGKILL the service: fallbacks, in time; the match and the players go on; they recover
+    when it comes back."""
+    async with running_pitch(cycles=100_000, players=2 * PLAYERS,
+                              think_timeout=THINK_TIMEOUT) as pitch:
+        settings = settings_for(service, pitch.port, small_krislet_logs, tmp_path)
+        retrieval = Retrieval.connect(service.url, service.token)
+        assert await retrieval.warm()
+        imitators = [Imitator(team="Imitators", server=("127.0.0.1", pitch.port),
+                              retrieval=retrieval, plan=planner(settings, lambda _: None),
+                              synch_budget_s=SYNCH_BUDGET_MS / 1000)
+                     for _ in range(PLAYERS)]
+        tasks = []
+        for im in imitators:
+            tasks.append(asyncio.ensure_future(im.run()))
+            await until(lambda: len(pitch.clients) == len(tasks))
+        krislets = [AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
+                    for i in range(PLAYERS)]
+        opponents = [asyncio.ensure_future(k.run()) for k in krislets]
+        match = asyncio.ensure_future(pitch.run())
+
+        def served() -> list[int]:
+            return [im.stats.answered - sum(im.stats.fallbacks.values()) for im in imitators]
+
+        def failed() -> list[int]:
+            return [sum(im.stats.fallbacks.values()) for im in imitators]
+
+        await until(lambda: min(served()) >= 20)
+        service.kill()
+        at_kill = pitch.world.cycles
+        await until(lambda: min(failed()) >= 20)
+        assert not match.done() and pitch.world.cycles > at_kill
+        before = served()
+        await asyncio.to_thread(service.start)
+        await until(lambda: min(s - b for s, b in zip(served(), before, strict=True)) >= 20)
+        for im in imitators:
+            im.stop()
+        stats = await asyncio.gather(*tasks)
+        for k in krislets:
+            k.stop()
+        await asyncio.gather(*opponents)
+        pitch.stop()
+        summary = await match
+        await retrieval.close()
+    assert not summary["internal_errors"]
+    for im, s in zip(imitators, stats, strict=True):
+        assert not im.internal_errors
+        assert s.answered == s.sees
+        assert s.deadline_misses == 0
+        assert set(s.fallbacks) <= {"unavailable", "transport", "timeout", "empty_see"}
+        assert s.fallbacks["unavailable"] + s.fallbacks["transport"] >= 20
+        # the players played on: commands for every see, the safe ones while it was down
+        assert sum(v for k, v in s.actions.items() if k != "move") == s.answered

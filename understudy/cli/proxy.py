@@ -1,0 +1,88 @@
+"""`understudy proxy record|shadow|play`: the agent proxy from the command line."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from pathlib import Path
+from typing import Any
+
+import typer
+
+app = typer.Typer(help="Record, shadow or play in a running match (the agent proxy).",
+                  no_args_is_help=True)
+
+Server = typer.Option("127.0.0.1:6000", "--server", help="rcssserver (or pitch) HOST:PORT")
+Listen = typer.Option("127.0.0.1:6100", "--listen", help="where the players connect instead")
+Out = typer.Option(None, "--out", help="one <Team>_<unum>.lsf per player here")
+Retrieval = typer.Option("http://127.0.0.1:8000", "--retrieval", help="the retrieval service")
+CaseBase = typer.Option(..., "--case-base", help="NAME, or a pattern such as Carleton_{unum}")
+Weights = typer.Option(None, "--weights", help="a weight set's name, or seven numbers a,b,...")
+Token = typer.Option(None, "--token", envvar="UNDERSTUDY_TOKEN", help="the team's API token")
+K = typer.Option(5, "--k", help="neighbours per query")
+Stats = typer.Option(None, "--stats", help="write the JSON stats here at the end")
+Every = typer.Option(10.0, "--report-every", help="seconds between progress lines")
+ClientTimeout = typer.Option(30.0, "--client-timeout", help="a silent client's session closes")
+
+
+def _run(**options: Any) -> None:
+    from services.agent_proxy.app import run
+    from services.agent_proxy.settings import ProxySettings
+
+    try:
+        settings = ProxySettings(**{k: v for k, v in options.items() if v is not None})
+        if settings.mode != "record":
+            from services.agent_proxy.app import case_base_namer
+
+            case_base_namer(settings.case_base)
+    except ValueError as e:
+        raise typer.BadParameter(str(e)) from None
+    result = asyncio.run(run(settings))
+    if settings.stats is None and "players" in result:
+        typer.echo(json.dumps(result, indent=2))
+
+
+@app.command("record")
+def record(server: str = Server, listen: str = Listen, out: Path = typer.Option(
+        ..., "--out", help="one <Team>_<unum>.lsf per player here"),
+           client_timeout: float = ClientTimeout) -> None:
+    """A transparent LogServer: players connect to --listen, the server sees them as usual."""
+    _run(mode="record", server=server, listen=listen, out=out, client_timeout_s=client_timeout)
+
+
+@app.command("shadow")
+def shadow(server: str = Server, listen: str = Listen, out: Path | None = Out,
+           retrieval: str = Retrieval, case_base: str = CaseBase,
+           weights: str | None = Weights, token: str | None = Token, k: int = K,
+           actions: str = typer.Option("kick,dash,turn", "--actions",
+                                       help="the command kinds scored"),
+           stats: Path | None = Stats, report_every: float = Every,
+           client_timeout: float = ClientTimeout) -> None:
+    """Record, and score the imitator's answer to every see against what the player did."""
+    _run(mode="shadow", server=server, listen=listen, out=out, retrieval=retrieval,
+         case_base=case_base, weights=weights, token=token, k=k, actions=actions, stats=stats,
+         report_every_s=report_every, client_timeout_s=client_timeout)
+
+
+@app.command("play")
+def play(server: str = Server, team: str = typer.Option(..., "--team"),
+         players: int = typer.Option(11, "--players", help="how many imitators join"),
+         goalie: bool = typer.Option(False, "--goalie", help="the first one is the goalie"),
+         retrieval: str = Retrieval, case_base: str = CaseBase, weights: str | None = Weights,
+         version: int = typer.Option(9, "--version", help="protocol version"),
+         token: str | None = Token, k: int = K,
+         moves_from: str | None = typer.Option(
+             None, "--moves-from", help="the originals' logs, e.g. logs/Carleton_{unum}.lsf.gz:"
+             " each player's kick-off move (else a formation position)"),
+         log_dir: Path | None = typer.Option(None, "--log-dir", help="each imitator's .lsf"),
+         margin_ms: float = typer.Option(3.0, "--margin-ms",
+                                         help="kept free before the cycle ends"),
+         synch_budget_ms: float = typer.Option(
+             40.0, "--synch-budget-ms", help="synch (fast) mode: the time a query has after"
+             " the cycle starts; keep it under the server's think timeout"),
+         stats: Path | None = Stats, report_every: float = Every) -> None:
+    """N imitating players join a match: for every see a retrieval query, a command in time."""
+    _run(mode="play", server=server, team=team, players=players, goalie=goalie,
+         retrieval=retrieval, case_base=case_base, weights=weights, version=version,
+         token=token, k=k, moves_from=moves_from, log_dir=log_dir, margin_ms=margin_ms,
+         synch_budget_ms=synch_budget_ms, stats=stats, report_every_s=report_every)
