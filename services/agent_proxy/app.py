@@ -158,6 +158,7 @@ async def _play(settings: ProxySettings, stop: asyncio.Event,
         Imitator(team=settings.team, server=server, retrieval=retrieval, plan=plan,
                  version=settings.version, goalie=settings.goalie and i == 0,
                  margin_s=settings.margin_ms / 1000, synch_budget_s=settings.synch_budget_ms / 1000,
+                 query_timeout_s=settings.query_timeout_ms / 1000,
                  join_timeout=settings.join_timeout_s,
                  log=settings.log_dir / f"{settings.team}_{i + 1}.lsf" if settings.log_dir
                  else None)

@@ -1,8 +1,9 @@
 """One imitating player on UDP: init, then for every see a retrieval query and a command in time.
 
 The see's raw text goes to the retrieval service with a timeout of the time left in the cycle
-(less a margin); the answer goes to the server as soon as it comes. A query that is late or
-fails, or answers a `move` (the server refuses it in play), is replaced by
+less a margin, and at most `query_timeout_s` (a slow service then leaves room for the safe
+command on a busy machine); the answer goes to the server as soon as it comes. A query that
+is late or fails, or answers a `move` (the server refuses it in play), is replaced by
 `understudy.live.safe_command` and counted by reason; so is a see with nothing in sight,
 which is not queried (the service refuses empty scenes). Before kick-off and after goals the
 player sends its `move` (the original's, from its log, or a formation position). In synch
@@ -61,7 +62,8 @@ class Imitator(asyncio.DatagramProtocol):
     """Plays one player of `team` by imitation; `run()` returns its stats when it is over."""
 
     def __init__(self, *, team: str, server: Addr, retrieval: Retrieval, plan: Planner,
-                 version: int = 9, goalie: bool = False, margin_s: float = 0.003,
+                 version: int = 9, goalie: bool = False, margin_s: float = 0.01,
+                 query_timeout_s: float = 0.05,
                  synch_budget_s: float = 0.04, join_timeout: float = 30.0,
                  silence_timeout: float = 5.0, log: Path | None = None) -> None:
         self.team = team
@@ -71,6 +73,7 @@ class Imitator(asyncio.DatagramProtocol):
         self.version = version
         self.goalie = goalie
         self.margin_s = margin_s
+        self.query_timeout_s = query_timeout_s
         self.join_timeout = join_timeout
         self.silence_timeout = silence_timeout
         self.log_path = log
@@ -228,6 +231,8 @@ class Imitator(asyncio.DatagramProtocol):
         self.stats.sees += 1
         cycle = self.clock.cycles
         left = self.clock.time_left(now) - self.margin_s
+        if not self.clock.synch:
+            left = min(left, self.query_timeout_s)
         if "(" not in text[1:]:
             # nothing in sight: the service refuses an empty scene, and the safe command
             # (turn to look for the ball) is what the original does then too

@@ -54,7 +54,9 @@ class ProxySettings(BaseSettings):
     moves_from: str | None = Field(default=None, description="the originals' logs, a pattern with "
                                    "{unum}: each player's kick-off move")
     log_dir: Path | None = Field(default=None, description="play: each imitator's own .lsf")
-    margin_ms: float = Field(default=3.0, ge=0, description="kept free before the cycle ends")
+    query_timeout_ms: float = Field(default=50.0, gt=0,
+                                    description="a query's longest wait in real time")
+    margin_ms: float = Field(default=10.0, ge=0, description="kept free before the cycle ends")
     synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
     join_timeout_s: float = Field(default=30.0, gt=0)
 

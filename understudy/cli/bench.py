@@ -57,3 +57,47 @@ def import_speed(
                f"{result['parse_cases_per_s']:,.0f}/s, bulk insert "
                f"{result['insert_cases_per_s']:,.0f}/s, reference insert "
                f"{result['reference_insert_cases_per_s']:,.0f}/s")
+
+
+@app.command("play")
+def play(
+    players: int = typer.Option(5, help="imitators, and Krislets on the other side"),
+    cycles: int = typer.Option(6000, help="match length in cycles of 100 ms (6000: a full match)"),
+    cases: int | None = typer.Option(None, help="repeat each case base to this many cases"),
+    baseline: bool = typer.Option(True, help="also play the original Krislet team"),
+    out: Path | None = typer.Option(None, help="write the JSON result here"),
+) -> None:
+    """A real-time match on the pitch: imitators (one case base per uniform number, from the
+    shared Krislet games) against Krislets; deadline misses, latency, goals, action mix."""
+    from understudy.cli.bench_play import run_bench
+
+    result = run_bench(players=players, cycles=cycles, cases=cases, baseline=baseline,
+                       log=lambda m: typer.echo(m, err=True))
+    text = json.dumps(result, indent=2)
+    if out is not None:
+        out.write_text(text)
+    typer.echo(text)
+
+
+@app.command("proxy")
+def proxy(
+    clients: int = typer.Option(22, help="simulated players (a match: 22)"),
+    seconds: float = typer.Option(10.0, help="length of each phase"),
+    period_ms: float = typer.Option(20.0, help="each client sends a datagram this often"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """The delay the record proxy adds: round trips to a UDP echo peer, direct and through
+    `understudy proxy record` (its own process, writing its logs)."""
+    from services.agent_proxy.bench import run_bench
+
+    r = run_bench(clients=clients, seconds=seconds, period_ms=period_ms)
+    if as_json:
+        typer.echo(json.dumps(r))
+        return
+    for phase in ("direct", "proxied"):
+        f = r[phase]
+        typer.echo(f"{phase}: round trip p50 {f['p50_ms']:.3f} ms, p99 {f['p99_ms']:.3f} ms "
+                   f"({f['rounds']} rounds)")
+    typer.echo(f"added one way: p50 {r['added_one_way_p50_ms']:.3f} ms, "
+               f"p99 {r['added_one_way_p99_ms']:.3f} ms ({r['clients']} clients, "
+               f"{r['logs_written']} logs written)")

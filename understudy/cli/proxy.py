@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 import json
+from collections.abc import Coroutine
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +26,15 @@ Every = typer.Option(10.0, "--report-every", help="seconds between progress line
 ClientTimeout = typer.Option(30.0, "--client-timeout", help="a silent client's session closes")
 
 
+def _event_loop_run(main: Coroutine[Any, Any, dict[str, Any]]) -> dict[str, Any]:
+    """uvloop when it is installed (it comes with uvicorn[standard]): less time per datagram."""
+    try:
+        import uvloop
+    except ImportError:
+        return asyncio.run(main)
+    return uvloop.run(main)
+
+
 def _run(**options: Any) -> None:
     from services.agent_proxy.app import run
     from services.agent_proxy.settings import ProxySettings
@@ -37,7 +47,7 @@ def _run(**options: Any) -> None:
             case_base_namer(settings.case_base)
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None
-    result = asyncio.run(run(settings))
+    result = _event_loop_run(run(settings))
     if settings.stats is None and "players" in result:
         typer.echo(json.dumps(result, indent=2))
 
@@ -75,8 +85,10 @@ def play(server: str = Server, team: str = typer.Option(..., "--team"),
              None, "--moves-from", help="the originals' logs, e.g. logs/Carleton_{unum}.lsf.gz:"
              " each player's kick-off move (else a formation position)"),
          log_dir: Path | None = typer.Option(None, "--log-dir", help="each imitator's .lsf"),
-         margin_ms: float = typer.Option(3.0, "--margin-ms",
+         margin_ms: float = typer.Option(10.0, "--margin-ms",
                                          help="kept free before the cycle ends"),
+         query_timeout_ms: float = typer.Option(
+             50.0, "--query-timeout-ms", help="a query's longest wait (real time)"),
          synch_budget_ms: float = typer.Option(
              40.0, "--synch-budget-ms", help="synch (fast) mode: the time a query has after"
              " the cycle starts; keep it under the server's think timeout"),
@@ -85,4 +97,5 @@ def play(server: str = Server, team: str = typer.Option(..., "--team"),
     _run(mode="play", server=server, team=team, players=players, goalie=goalie,
          retrieval=retrieval, case_base=case_base, weights=weights, version=version,
          token=token, k=k, moves_from=moves_from, log_dir=log_dir, margin_ms=margin_ms,
-         synch_budget_ms=synch_budget_ms, stats=stats, report_every_s=report_every)
+         query_timeout_ms=query_timeout_ms, synch_budget_ms=synch_budget_ms, stats=stats,
+         report_every_s=report_every)

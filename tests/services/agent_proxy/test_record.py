@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 from pathlib import Path
+from typing import cast
 
 from services.agent_proxy.relay import RecordProxy
 from tests.services.agent_proxy.support import RawClient, raw_client, running_pitch, until
@@ -33,8 +34,7 @@ class ScriptedServer(asyncio.DatagramProtocol):
         self.switching: asyncio.Future[None] | None = None
 
     def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        assert isinstance(transport, asyncio.DatagramTransport)
-        self.transport = transport
+        self.transport = cast(asyncio.DatagramTransport, transport)
 
     def datagram_received(self, data: bytes, addr: tuple[str, int]) -> None:
         self.received.append((data, addr))

@@ -1,0 +1,117 @@
+"""Live imitation logic: the shadow pairing is the offline pairing, the clock, the play state,
+the safe command, the kick-off move and the stats."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from understudy.live import (
+    SAFE_TURN,
+    CycleClock,
+    PlayerStats,
+    PlayState,
+    ShadowScore,
+    formation_move,
+    kickoff_move,
+    percentiles_ms,
+    safe_command,
+)
+from understudy.lsf import LogReader
+from understudy.pairing import Pairing, read_cases
+from understudy.protocol import Command, See, parse_see
+
+
+@pytest.mark.parametrize("pairing", list(Pairing))
+def test_shadow_pairs_as_the_offline_pairing(krislet_logs: list[Path], pairing: Pairing) -> None:
+    """Feeding a real log's sees and commands in order gives exactly the cases `read_cases`
+    makes: same count, same kinds, each paired with the same see."""
+    log = krislet_logs[0]
+    cases, _ = read_cases(log, pairing=pairing, kinds=("kick", "dash", "turn"))
+    shadow = ShadowScore(("kick", "dash", "turn"), pairing)
+    see_lines: dict[int, int] = {}
+    for e in LogReader(log):
+        if isinstance(e.item, See):
+            see_lines[shadow.see()] = e.line
+        elif isinstance(e.item, Command):
+            shadow.command(e.item)
+    assert [(see_lines[s], k) for s, k in shadow.pairs] == [
+        (c.line, c.action.kind) for c in cases]
+
+
+@given(st.lists(st.sampled_from(["see", "dash", "turn", "kick", "move", "say", "bye"]),
+                max_size=60))
+def test_shadow_scores_only_predicted_pairs(events: list[str]) -> None:
+    s = ShadowScore()
+    sees = []
+    for e in events:
+        if e == "see":
+            sees.append(s.see())
+        else:
+            s.command(Command(e, (1.0,) if e != "bye" else ()))
+    for n in sees[::2]:
+        s.predicted(n, "dash")
+    actual, predicted = s.scored()
+    assert len(actual) == len(predicted) == len(s.pairs) - s.unpredicted
+    assert set(actual) <= {"dash", "turn", "kick"}
+    assert s.metrics().count == len(actual)
+
+
+def test_clock_counts_cycles_and_time_left() -> None:
+    c = CycleClock(step_s=0.1, synch_budget_s=0.04)
+    assert c.time_left(5.0) == pytest.approx(0.1)  # before the first sense_body
+    c.sense_body(10.0)
+    assert c.time_left(10.06) == pytest.approx(0.04)
+    assert c.cycles == 1
+    c.think(10.001)  # synch mode from now on
+    assert c.time_left(10.001) == pytest.approx(0.04)
+    c.sense_body(11.0)
+    assert c.time_left(11.0) == pytest.approx(0.04) and c.cycles == 2
+
+
+def test_play_state_from_the_referee() -> None:
+    s = PlayState()
+    assert s.move_allowed
+    assert not s.referee("kick_off_l")
+    assert not s.referee("play_on")
+    assert s.referee("goal_r_1") and s.score == {"l": 0, "r": 1}
+    assert not s.referee("kick_off_l")
+    assert not s.referee("half_time") and s.half_times == 1
+    assert s.referee("before_kick_off")
+    s.referee("time_over")
+    assert s.over
+
+
+@pytest.mark.parametrize(("see", "expected"), [
+    ("(see 0 ((f c) 10 0))", Command("turn", (SAFE_TURN,))),
+    ("(see 0 ((b) 5 40) ((f c) 10 0))", Command("turn", (40.0,))),
+    ("(see 0 ((b) 5 -3))", Command("dash", (50.0,))),
+    ("(see 0 ((b) 0.5 0))", Command("dash", (20.0,))),
+    ("(see 0 ((b) 30 0))", Command("dash", (100.0,))),
+])
+def test_safe_command(see: str, expected: Command) -> None:
+    assert safe_command(parse_see(see)) == expected
+
+
+def test_kickoff_move_from_a_real_log(krislet_logs: list[Path]) -> None:
+    move = kickoff_move(krislet_logs[0])
+    assert move is not None and move.kind == "move"
+    x, y = move.numbers
+    assert -52.5 <= x <= 0 and -34 <= y <= 34
+    assert formation_move(1) == Command("move", (-50.0, 0.0))
+
+
+def test_stats_shape() -> None:
+    s = PlayerStats("T", 3)
+    s.sees = 3
+    s.answer(0.002, Command("dash", (50.0,)), late=False)
+    s.answer(0.004, Command("turn", (30.0,)), late=True, fallback="timeout")
+    j = s.to_json()
+    assert j["deadline_misses"] == 1 and j["fallbacks"] == 1
+    assert j["fallback_reasons"] == {"timeout": 1}
+    assert j["actions"] == {"dash": 1, "turn": 1}
+    assert j["p50_ms"] == pytest.approx(3.0)
+    assert percentiles_ms([]) == (None, None)
