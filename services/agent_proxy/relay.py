@@ -311,6 +311,12 @@ class RecordProxy:
         if self.listen is not None:
             self.listen.close()
 
+    def logs(self) -> dict[tuple[str, int], str]:
+        """Each identified player's log, by (side, unum) (the latest session of each)."""
+        return {(s.side or "?", s.unum): str(s.log_path)
+                for s in [*self.finished, *self.sessions.values()]
+                if s.unum is not None and s.log_path is not None}
+
     def summary(self) -> dict[str, object]:
         every = [*self.finished, *self.sessions.values()]
         return {

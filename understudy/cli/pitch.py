@@ -90,16 +90,28 @@ def match(
     version: int = typer.Option(9, help="protocol version the agents speak"),
     seed: int = typer.Option(0, help="seed for the agents"),
     as_json: bool = typer.Option(False, "--json", help="print the summary object"),
+    client_logs: bool = typer.Option(False, "--client-logs", help="log on the client side "
+                                     "instead of through the record proxy"),
 ) -> None:
-    """Start a pitch and both teams, play, write one .lsf per player and the summary."""
+    """Start a pitch and both teams, play, write one .lsf per player and the summary.
+
+    The logs are recorded through the record proxy (`understudy proxy record`) between the
+    players and the pitch, as a LogServer would write them."""
     try:
         specs = parse_team_spec(left, left_team), parse_team_spec(right, right_team)
         for s in specs:
             make_agent(s.agent)
     except (KeyError, ValueError) as e:
         raise typer.BadParameter(str(e)) from e
+    relay = None
+    if out is not None and not client_logs:
+        from services.agent_proxy.relay import RecordProxy
+
+        def relay(port: int) -> RecordProxy:
+            return RecordProxy(("127.0.0.1", port), listen=("127.0.0.1", 0), out=out)
+
     summary = asyncio.run(play_match(*specs, cycles=cycles, fast=fast, out=out,
-                                     version=version, seed=seed))
+                                     version=version, seed=seed, relay=relay))
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import asyncio
 import json
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
@@ -14,7 +15,21 @@ from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
 
-__all__ = ["TeamSpec", "parse_team_spec", "play_match"]
+__all__ = ["Relay", "TeamSpec", "parse_team_spec", "play_match"]
+
+
+class Relay(Protocol):
+    """Something between the players and the server that records them (the record proxy)."""
+
+    async def start(self) -> int:
+        """Listen; the port the players connect to."""
+        ...
+
+    def close(self) -> None: ...
+
+    def logs(self) -> dict[tuple[str, int], str]:
+        """Each player's log, by (side, unum)."""
+        ...
 
 
 @dataclass(frozen=True, slots=True)
@@ -41,23 +56,28 @@ def parse_team_spec(text: str, name: str) -> TeamSpec:
 
 async def play_match(left: TeamSpec, right: TeamSpec, *, cycles: int = 6000,
                      fast: bool = True, out: Path | None = None, version: int = 9,
-                     seed: int = 0, noise: bool = False) -> dict[str, Any]:
+                     seed: int = 0, noise: bool = False,
+                     relay: Callable[[int], Relay] | None = None) -> dict[str, Any]:
     """Play `cycles` cycles of simulated time (two halves) and return the summary.
 
-    With `out`, one `.lsf` per player (`Team_unum.lsf`, recorded on the client side) and
-    `summary.json` are written there.
+    With `out`, one `.lsf` per player (`Team_unum.lsf`) and `summary.json` are written there:
+    recorded by `relay(server_port)` when given (the record proxy, writing into `out`), else
+    on the client side by each runner.
     """
     params = ServerParams(half_time=cycles / 20.0)
     world = World(params, expected_players=left.count + right.count)
     server = PitchServer(world, port=0, fast=fast, noise=noise, seed=seed)
     port = await server.start()
+    recorder = relay(port) if relay is not None else None
+    player_port = await recorder.start() if recorder is not None else port
     runners: list[AgentRunner] = []
     for spec in (left, right):
         for i in range(spec.count):
             agent = make_agent(spec.agent, seed=seed * 100 + len(runners))
-            log = out / f"{spec.name}_{i + 1}.lsf" if out is not None else None
-            runners.append(AgentRunner(agent, team=spec.name, port=port, version=version,
-                                       log=log))
+            log = out / f"{spec.name}_{i + 1}.lsf" if out is not None and recorder is None \
+                else None
+            runners.append(AgentRunner(agent, team=spec.name, port=player_port,
+                                       version=version, log=log))
     tasks = []
     for r in runners:
         # the left team connects first, so it gets the left side
@@ -72,7 +92,12 @@ async def play_match(left: TeamSpec, right: TeamSpec, *, cycles: int = 6000,
         results = await asyncio.gather(*tasks)
     finally:
         server.close()
-    logs = {(r.side, r.unum): r.log for r in results}
+        if recorder is not None:
+            recorder.close()
+    logs: dict[tuple[str | None, int | None], str | None] = {
+        (r.side, r.unum): r.log for r in results}
+    if recorder is not None:
+        logs = {k: v for k, v in recorder.logs().items()}
     for p in summary["players"]:
         p["log"] = logs.get((p["side"], p["unum"]))
     if out is not None:
