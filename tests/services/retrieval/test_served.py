@@ -42,6 +42,7 @@ def served(database_url: str, small_krislet_logs: list[Path]) -> Iterator[Served
         yield Served(url, headers)
 
 
+@pytest.mark.slow  # starts a uvicorn process
 def test_real_server(served: Served, small_krislet_logs: list[Path]) -> None:
     cases, summary = read_cases(small_krislet_logs[1])
     assert summary.player is not None
@@ -59,6 +60,7 @@ def test_real_server(served: Served, small_krislet_logs: list[Path]) -> None:
         assert "/retrieve" in doc["paths"]
 
 
+@pytest.mark.slow  # starts a uvicorn process
 def test_no_server_errors(served: Served) -> None:
     """Every operation, a bounded number of generated requests each: none gets a 5xx."""
     schema = schemathesis.openapi.from_url(served.url + "/openapi.json")
