@@ -26,12 +26,12 @@ def open_text(path: str | Path) -> IO[str]:
     """Open a log for reading as text, gunzipping when the content is gzip."""
     raw = open(path, "rb")  # noqa: SIM115 - handed to the caller
     head = raw.peek(2)[:2] if isinstance(raw, io.BufferedReader) else b""
-    stream: IO[bytes] = raw
-    if head == _GZIP_MAGIC:
-        # gzip.open owns its file, so closing the text stream closes everything
-        raw.close()
-        stream = gzip.open(path, "rb")
-    return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)
+    if head != _GZIP_MAGIC:
+        return io.TextIOWrapper(raw, encoding="utf-8", errors="replace", newline=None)
+    raw.close()
+    # a GzipFile opened by name owns its file, so closing the text stream closes everything
+    gz = gzip.GzipFile(path, "rb")
+    return io.TextIOWrapper(gz, encoding="utf-8", errors="replace", newline=None)
 
 
 @dataclass(frozen=True, slots=True)

@@ -210,7 +210,7 @@ class _Decider:
 
 def _chg(rel_vx: float, rel_vy: float, dx: float, dy: float, dist: float, qdist: float,
          dir_q: float) -> tuple[float, float]:
-    if dist == 0.0:
+    if dist < _EPS:  # the same spot: no direction to move along
         return 0.0, 0.0
     ex, ey = dx / dist, dy / dist
     dist_chg = rel_vx * ex + rel_vy * ey

@@ -48,8 +48,9 @@ class _Route:
 class LineRun:
     """Run to one end of a line, turn, run back: (-30, 0) to (30, 0) and back, for ever.
 
-    It acts once per see. Position comes from the flags it sees; it turns when its heading is more than 15° off the
-    next end, otherwise dashes at 80. Before kick-off it moves to the line's first end.
+    It acts once per see. Position comes from the flags it sees; it turns when its heading is
+    more than 15° off the next end, otherwise dashes at 80. Before kick-off it moves to the
+    line's first end.
     """
 
     name: str = "linerun"

@@ -90,7 +90,8 @@ class _Client:
     version: int
     next_see_ms: float = 0.0
     synch_see: bool = False
-    done: bool = False
+    thinks: int = 0  # (think) sent
+    dones: int = 0  # (done) received; a late done only pays off an old think
     acted: bool = False
     uses_done: bool = False
     errors: int = 0
@@ -98,7 +99,7 @@ class _Client:
     commands: Counter[str] = field(default_factory=Counter)
 
     def send(self, text: str) -> None:
-        if self.connected:
+        if self.connected and not self.transport.is_closing():
             self.transport.sendto(text.encode() + b"\x00", self.addr)
 
 
@@ -128,7 +129,7 @@ class PitchServer:
     """The pitch: bind with `start()`, play with `run()`, read `summary()`."""
 
     def __init__(self, world: World | None = None, *, host: str = "127.0.0.1",
-                 port: int = 6000, fast: bool = False, think_timeout: float = 0.05,
+                 port: int = 6000, fast: bool = False, think_timeout: float = 0.1,
                  noise: bool = False, seed: int | None = None) -> None:
         self.world = world if world is not None else World()
         self.host = host
@@ -149,6 +150,7 @@ class PitchServer:
         self._sim_ms = 0.0
         self._connecting: set[tuple[str, int]] = set()
         self._tasks: set[asyncio.Future[None]] = set()
+        self._timers: list[asyncio.TimerHandle] = []
 
     async def start(self) -> int:
         """Bind the server's port (0 picks a free one) and return it."""
@@ -188,7 +190,10 @@ class PitchServer:
         return self.summary()
 
     def close(self) -> None:
+        for t in self._timers:
+            t.cancel()
         for c in self.records.values():
+            c.connected = False
             c.transport.close()
         if self._main is not None:
             self._main.close()
@@ -199,7 +204,8 @@ class PitchServer:
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.think_timeout
         while not self._stop.is_set():
-            if all(c.done or (not c.uses_done and c.acted) for c in self.clients.values()):
+            if all(c.dones >= c.thinks if c.uses_done else c.acted
+                   for c in self.clients.values()):
                 break
             left = deadline - loop.time()
             if left <= 0:
@@ -210,6 +216,7 @@ class PitchServer:
 
     def _cycle(self, loop: asyncio.AbstractEventLoop) -> None:
         w = self.world
+        self._timers = [t for t in self._timers if not t.cancelled() and t.when() > loop.time()]
         w.step()
         start_ms = self._sim_ms
         step_ms = w.params.num("simulator_step")
@@ -220,7 +227,7 @@ class PitchServer:
                 continue
             heard.append(e)
         for c in list(self.clients.values()):
-            c.done = c.acted = False
+            c.acted = False
             for e in w.events:
                 if e.startswith("change_player_type "):
                     _, side, unum, tid = e.split()
@@ -241,9 +248,10 @@ class PitchServer:
                 if self.fast or offset == 0.0:
                     self._send_see(c)
                 else:
-                    loop.call_later(offset, self._send_see, c)
+                    self._timers.append(loop.call_later(offset, self._send_see, c))
         if self.fast:
             for c in self.clients.values():
+                c.thinks += 1
                 c.send("(think)")
 
     def _see_interval(self, c: _Client) -> float:
@@ -361,7 +369,7 @@ class PitchServer:
         w = self.world
         if cmd.kind == "done":
             c.uses_done = True
-            c.done = True
+            c.dones += 1
             return
         c.acted = True
         if cmd.kind == "sense_body":

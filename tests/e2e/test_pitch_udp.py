@@ -1,0 +1,209 @@
+"""The pitch over real UDP: handshake, errors, garbage, and short fast-mode matches."""
+
+from __future__ import annotations
+
+import asyncio
+import math
+import socket
+from collections import Counter
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from tests.conftest import shared_path
+from understudy.agents.base import locate
+from understudy.lsf import LogReader
+from understudy.pairing import read_cases, summarise
+from understudy.pitch.match import TeamSpec, play_match
+from understudy.pitch.params import PlayerParams, ServerParams, server_param_message
+from understudy.pitch.server import PitchServer
+from understudy.pitch.world import World
+from understudy.protocol import See, parse_message
+
+
+class Client:
+    """A bare UDP client, as a test's hands."""
+
+    def __init__(self, port: int) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.server: tuple[str, int] = ("127.0.0.1", port)
+        self.peer: tuple[str, int] | None = None
+
+    def send(self, text: str | bytes, to_main: bool = False) -> None:
+        data = text.encode() if isinstance(text, str) else text
+        self.sock.sendto(data, self.server if to_main or self.peer is None else self.peer)
+
+    async def recv(self, timeout: float = 2.0) -> str:
+        loop = asyncio.get_running_loop()
+        data, addr = await asyncio.wait_for(loop.sock_recvfrom(self.sock, 65536), timeout)
+        self.peer = addr
+        return data.rstrip(b"\x00").decode()
+
+    async def until(self, prefix: str, timeout: float = 3.0) -> str:
+        while True:
+            m = await self.recv(timeout)
+            if m.startswith(prefix):
+                return m
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+async def _serve(fast: bool = False) -> tuple[PitchServer, asyncio.Task[dict[str, Any]]]:
+    server = PitchServer(World(ServerParams(half_time=30)), port=0, fast=fast)
+    await server.start()
+    return server, asyncio.ensure_future(server.run())
+
+
+@pytest.mark.parametrize("version", [7, 9, 15, 19])
+async def test_handshake_and_param_messages(version: int) -> None:
+    server, task = await _serve()
+    c = Client(server.port)
+    try:
+        c.send(f"(init Alpha (version {version}))")
+        assert await c.recv() == "(init l 1 before_kick_off)"
+        assert c.peer is not None and c.peer[1] != server.port  # a per-client port
+        assert await c.recv() == server_param_message(ServerParams(half_time=30), version)
+        assert (await c.recv()).startswith("(player_param ")
+        types = [await c.recv() for _ in range(int(PlayerParams().num("player_types")))]
+        assert all(t.startswith("(player_type ") for t in types)
+        if version >= 18:
+            assert await c.recv() == "(ok synch_see)"
+        sense = await c.until("(sense_body 0 ")
+        assert "(view_mode high normal)" in sense
+        see = parse_message(await c.until("(see 0"), "Alpha")
+        assert isinstance(see, See) and see.scene.objects
+        c.send("(bye)")
+    finally:
+        c.close()
+        server.stop()
+        await task
+        server.close()
+
+
+async def test_error_replies_like_the_real_server() -> None:
+    server, task = await _serve()
+    a, b, third = Client(server.port), Client(server.port), Client(server.port)
+    try:
+        a.send("(dash 100)", to_main=True)
+        assert await a.recv() == "(error unknown_command)"
+        a.peer = None
+        a.send("(init Alpha (version 9))")
+        await a.until("(init l 1")
+        a.send("(flyaway 3)")
+        assert await a.until("(error") == "(error unknown_command)"
+        a.send("(dash fast)")
+        assert await a.until("(error") == "(error illegal_command_form)"
+        b.send("(init Beta (version 9))")
+        await b.until("(init r 1")
+        third.send("(init Gamma (version 9))")
+        assert await third.recv() == "(error no_more_team_or_player)"
+        a.send("(score)")
+        assert (await a.until("(score")).endswith(" 0 0)")
+    finally:
+        for c in (a, b, third):
+            c.close()
+        server.stop()
+        summary = await task
+        server.close()
+    alpha = next(p for p in summary["players"] if p["team"] == "Alpha")
+    assert alpha["errors"] == 2
+
+
+async def test_garbage_flood_leaves_the_match_running() -> None:
+    server, task = await _serve()
+    c = Client(server.port)
+    junk = Client(server.port)
+    try:
+        c.send("(init Alpha (version 9))")
+        await c.until("(init l 1")
+        for i in range(300):
+            junk.send(bytes([i % 256]) * (i % 50 + 1), to_main=True)
+            c.send(b"\xff\xfe((((" if i % 2 else b"))) (dash")
+        c.send("(turn 30)")
+        seen = await c.until("(sense_body")
+        cycle_count = server.world.cycles
+        await c.until("(sense_body")
+        assert server.world.cycles > cycle_count and not task.done()
+        assert seen
+    finally:
+        c.close()
+        junk.close()
+        server.stop()
+        await task
+        server.close()
+    assert server.garbage >= 100  # every junk datagram that arrived was refused, none crashed
+    assert server.internal_errors == []
+
+
+def _mix(paths: list[Path]) -> Counter[str]:
+    total: Counter[str] = Counter()
+    for p in paths:
+        total.update(summarise(p).commands)
+    return total
+
+
+@pytest.mark.slow
+async def test_fast_krislet_match_scores_and_resembles_the_real_logs(tmp_path: Path) -> None:
+    # two real players are enough for the mix (reading all ten costs half a minute)
+    real = sorted(shared_path("rcss19-krislet-match2", "players").glob("*.lsf.gz"))[::5]
+    summary = await play_match(TeamSpec("krislet", 5, "TeamA"), TeamSpec("krislet", 5, "TeamB"),
+                               cycles=1200, fast=True, out=tmp_path)
+    assert summary["cycles"] >= 1200 and summary["players"] and len(summary["players"]) == 10
+    assert sum(summary["score"]) > 0
+    logs = sorted(tmp_path.glob("*.lsf"))
+    assert len(logs) == 10
+    for log in logs:
+        cases, s = read_cases(log)
+        assert cases and s.malformed == 0
+    mine, theirs = _mix(logs), _mix(real)
+
+    def share(c: Counter[str], k: str) -> float:
+        return c[k] / (c["dash"] + c["turn"] + c["kick"])
+
+    assert abs(share(mine, "dash") - share(theirs, "dash")) < 0.1
+    assert abs(share(mine, "turn") - share(theirs, "turn")) < 0.1
+    assert 0 < share(mine, "kick") < 0.02
+    sense_bodies = sum(summarise(p).messages["sense_body"] for p in logs)
+    assert (mine["dash"] + mine["turn"] + mine["kick"]) / sense_bodies == pytest.approx(0.5,
+                                                                                         abs=0.03)
+
+
+def _positions(log: Path) -> list[tuple[float, float]]:
+    out = []
+    for e in LogReader(log):
+        if isinstance(e.item, See):
+            me = locate(e.item.scene)
+            if me is not None:
+                out.append((me[0], me[1]))
+    return out
+
+
+async def test_basic_agents_show_their_pattern(tmp_path: Path) -> None:
+    summary = await play_match(TeamSpec("linerun", 1, "Line"), TeamSpec("chaseball", 2, "Chase"),
+                               cycles=400, fast=True, out=tmp_path)
+    assert summary["players"][0]["errors"] == 0
+    line = _positions(tmp_path / "Line_1.lsf")[20:]
+    assert len(line) > 100
+    # along y = 0 (a chaser may bump it off course for a while) ...
+    assert sum(abs(y) for _, y in line) / len(line) < 4.0
+    assert max(abs(y) for _, y in line) < 15.0
+    xs = [x for x, _ in line]
+    assert max(xs) > 20 and min(xs) < -20  # ... from one end to the other
+    # the chaser stays on the ball: after the first seconds it is seldom more than 5 m away
+    ball = [next((o.distance for o in e.item.scene.objects if o.name == "b"), None)
+            for e in LogReader(tmp_path / "Chase_1.lsf") if isinstance(e.item, See)]
+    later = sorted(d if d is not None else 99.0 for d in ball[len(ball) // 3:])
+    assert later[len(later) // 2] < 5.0
+
+
+async def test_square_run_visits_four_corners(tmp_path: Path) -> None:
+    await play_match(TeamSpec("squarerun", 1, "Sq"), TeamSpec("linerun", 1, "Line"),
+                     cycles=800, fast=True, out=tmp_path)
+    pts = _positions(tmp_path / "Sq_1.lsf")
+    corners = [(-30.0, -15.0), (0.0, -15.0), (0.0, 15.0), (-30.0, 15.0)]
+    for cx, cy in corners:
+        assert min(math.hypot(x - cx, y - cy) for x, y in pts) < 4.0
