@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import sys
+
 import typer
 
-from understudy.cli import bench, logs, serve, store
+from understudy.cli import bench, logs, pitch, serve, store
+from understudy.cli.argv import expand_multi_value
+from understudy.cli.evaluate import evaluate_command
 
 app = typer.Typer(
     name="understudy",
@@ -13,6 +17,10 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.command("evaluate")(evaluate_command)
+app.command("pitch")(pitch.pitch)
+app.command("agent")(pitch.agent)
+app.command("match")(pitch.match)
 app.command("import")(store.import_logs)
 app.add_typer(store.casebase_app, name="casebase")
 app.add_typer(store.team_app, name="team")
@@ -22,7 +30,7 @@ app.add_typer(bench.app, name="bench")
 
 
 def main() -> None:
-    app()
+    app(args=expand_multi_value(sys.argv[1:]), prog_name="understudy")
 
 
 if __name__ == "__main__":
