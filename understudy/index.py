@@ -1,105 +1,138 @@
-"""The case-base index: a case base as a structure of arrays, queried in vectorised passes.
+"""The case-base index: a case base in a compact structure of arrays, scanned by a fused kernel.
 
-Named objects (ball, goals, flags, lines) sit in fixed slots; players sit per type, sorted by
-distance from the viewer and padded. A query computes the seven per-type distance terms for every
-case at once (`type_distances`), which also feeds the GA's distance tensor; `knn` weighs them.
-The results equal `understudy.similarity` (the reference) up to float rounding.
+Layout (`to_arrays` / `from_arrays` persist exactly these arrays):
+
+- `dense` (N, 7) uint32: the ball, the two goals and the four lines, one slot each (a scene sees
+  at most one of each), `ABSENT` where the case does not see it;
+- `flag_slot` / `flag_code` (one entry per seen flag, case after case): which of the 53 flags and
+  where; `counts[:, 0]` says how many flags each case holds;
+- `teammate_code`, `opponent_code`, `unknown_code`: each case's players of that type, sorted by
+  (distance, message order); `counts[:, 1:4]` says how many;
+- a position `code` is, on the grid (every distance a multiple of 0.1 m and every direction a
+  whole degree in [-180, 180], which is what rcssserver sends), `decimetres | (direction + 180)
+  << 16`; off the grid (`grid` false) it indexes `positions` (distinct (distance, direction)
+  pairs). About 4 bytes an object, ~140 bytes a real case.
+
+Exactness. A position decodes to the very float64 coordinates the reference computes (the tables
+hold `r10 / 10`, `cos(radians(a))`, `sin(radians(a))` and the unmatched cost by distance, made by
+the reference's own functions), and the kernel does its arithmetic in float64, so a per-type term
+differs from `understudy.similarity.type_distances` only by the order of float additions (≤ a few
+ulps). Greedy matching follows the reference's tie rule (equal distances: the case player nearer
+the viewer, then first in the message). The k-NN prunes with partial sums, which are exact lower
+bounds of the kernel's own sums, so `knn` equals a stable sort of `distances`, bit for bit.
+
+Speed (see `understudy bench retrieval`): types of weight 0 are never read; the cheap named terms
+(ball, goal, line) come first and a case is dropped as soon as its partial sum cannot beat the
+k-th best so far, before its flags and players are decoded.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from scipy.optimize import linear_sum_assignment
 
-from understudy.field import NAMED_OBJECTS
+from understudy import index_kernel as kern
+from understudy.field import FLAGS, GOALS, LINES
 from understudy.knn import Neighbour
 from understudy.protocol import Command
 from understudy.scene import OBJECT_TYPES, ObjectType, Scene
 from understudy.similarity import PLAYER_TYPES, Form, Matching, Similarity
 from understudy.weights import Weights
 
-__all__ = ["CaseIndex", "SceneArrays", "encode_scene"]
+__all__ = ["ARRAY_NAMES", "EVAL_ORDER", "CaseIndex"]
 
 F64 = npt.NDArray[np.float64]
-SLOT = {name: i for i, name in enumerate(NAMED_OBJECTS)}
-SLOT_TYPE = np.array(
-    [
-        ObjectType.BALL
-        if n == "b"
-        else ObjectType.GOAL
-        if n.startswith("g")
-        else ObjectType.FLAG
-        if n.startswith("f")
-        else ObjectType.LINE
-        for n in NAMED_OBJECTS
-    ]
-)
-NAMED_RANGES = {
-    t: (int(np.flatnonzero(t == SLOT_TYPE)[0]), int(np.flatnonzero(t == SLOT_TYPE)[-1]) + 1)
-    for t in (ObjectType.BALL, ObjectType.GOAL, ObjectType.FLAG, ObjectType.LINE)
+Arrays = dict[str, npt.NDArray[np.generic]]
+
+ABSENT = int(kern.ABSENT)
+DENSE_SLOT: dict[ObjectType, dict[str, int]] = {
+    ObjectType.BALL: {"b": 0},
+    ObjectType.GOAL: {n: 1 + i for i, n in enumerate(GOALS)},
+    ObjectType.LINE: {n: 3 + i for i, n in enumerate(LINES)},
 }
+FLAG_NAMES: tuple[str, ...] = tuple(sorted(FLAGS))
+FLAG_SLOT = {n: i for i, n in enumerate(FLAG_NAMES)}
+PLAYER_CODE_NAMES = ("teammate_code", "opponent_code", "unknown_code")
+ARRAY_NAMES = ("counts", "dense", "flag_slot", "flag_code", *PLAYER_CODE_NAMES, "positions")
+"""The keys of `CaseIndex.to_arrays()`, besides `grid` (a 0-d bool array)."""
+
+EVAL_ORDER: tuple[ObjectType, ...] = (
+    ObjectType.BALL,
+    ObjectType.GOAL,
+    ObjectType.LINE,
+    ObjectType.FLAG,
+    ObjectType.TEAMMATE,
+    ObjectType.OPPONENT,
+    ObjectType.UNKNOWN,
+)
+"""The order the kernel adds the weighted terms in: cheap and selective first."""
+
+_SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
 
 
 @dataclass(frozen=True, slots=True)
-class SceneArrays:
-    """One scene in the index's layout."""
+class _Query:
+    qd: F64  # (7, 4) dense slots: x, y, unmatched cost, present
+    qf: F64  # (53, 4) flags: the same
+    q_extra: F64  # (4, 2): ball/goal/line: unknown names' cost and count; flag: the totals
+    qpl: F64  # (3, M, 3) players per type, sorted: x, y, unmatched cost
+    qm: npt.NDArray[np.int64]  # (3,) how many players of each type
+    qtail: F64  # (3, M + 1): qtail[p, n] = the cost of the players from the n-th on
 
-    named_xy: F64  # (S, 2)
-    named_present: npt.NDArray[np.bool_]  # (S,)
-    players: dict[ObjectType, F64]  # type -> (m, 3): x, y, r sorted by (r, message order)
 
-
-def encode_scene(scene: Scene) -> SceneArrays:
-    """A scene in the index's layout (unusable objects dropped as in the reference)."""
-    xy = np.zeros((len(NAMED_OBJECTS), 2))
-    present = np.zeros(len(NAMED_OBJECTS), dtype=bool)
-    players: dict[ObjectType, list[tuple[float, int, float, float]]] = {t: [] for t in PLAYER_TYPES}
-    for i, o in enumerate(scene.objects):
-        if o.distance is None:
-            continue
-        a = np.radians(o.direction)
-        x, y = o.distance * np.cos(a), o.distance * np.sin(a)
-        if o.type.is_player:
-            players[o.type].append((o.distance, i, x, y))
-        else:
-            s = SLOT.get(o.name)
-            if s is not None and not present[s]:
-                present[s] = True
-                xy[s] = (x, y)
-    return SceneArrays(
-        xy,
-        present,
-        {
-            t: np.array([(x, y, r) for r, _i, x, y in sorted(p)], dtype=np.float64).reshape(-1, 3)
-            for t, p in players.items()
-        },
+def _on_grid(r: F64, a: F64) -> bool:
+    r10 = np.rint(r * 10.0)
+    return bool(
+        np.all(r10 / 10.0 == r)
+        and np.all((r10 >= 0) & (r10 < 0xFFFF))
+        and np.all(np.rint(a) == a)
+        and np.all(np.abs(a) <= 180)
     )
 
 
 class CaseIndex:
-    """An immutable, query-ready case base."""
+    """An immutable, query-ready case base (built for one `Similarity`)."""
 
     def __init__(
-        self,
-        named_xy: F64,
-        named_present: npt.NDArray[np.bool_],
-        players: dict[ObjectType, tuple[F64, npt.NDArray[np.int64]]],
-        actions: Sequence[Command],
+        self, arrays: Mapping[str, npt.NDArray[np.generic]], actions: Sequence[Command],
         similarity: Similarity,
-    ) -> None:
-        self.named_xy = named_xy  # (N, S, 2)
-        self.named_present = named_present  # (N, S)
-        self.named_r = np.hypot(named_xy[..., 0], named_xy[..., 1])
-        self.players = players  # type -> ((N, M, 3) padded, counts (N,))
+    ) -> None:  # fmt: skip
+        self.counts = np.ascontiguousarray(arrays["counts"], dtype=np.uint8)
+        n = self.counts.shape[0]
+        if self.counts.shape != (n, 4):
+            raise ValueError(f"counts must be (N, 4), not {self.counts.shape}")
+        if len(actions) != n:
+            raise ValueError(f"one action per case: {len(actions)} actions for {n} cases")
+        self.dense = np.ascontiguousarray(arrays["dense"], dtype=np.uint32).reshape(n, 7)
+        self.flag_slot = np.ascontiguousarray(arrays["flag_slot"], dtype=np.uint8)
+        self.flag_code = np.ascontiguousarray(arrays["flag_code"], dtype=np.uint32)
+        # the kernel reads the three player types from one array, each after the one before
+        self.pcode = np.concatenate(
+            [np.asarray(arrays[k], dtype=np.uint32).reshape(-1) for k in PLAYER_CODE_NAMES]
+        )
+        self.positions = np.ascontiguousarray(arrays["positions"], dtype=np.float64).reshape(-1, 2)
+        self.grid = bool(arrays["grid"])
+        totals = self.counts.sum(axis=0, dtype=np.int64)
+        lengths = [len(self.flag_slot), *(len(arrays[k]) for k in PLAYER_CODE_NAMES)]
+        if len(self.flag_code) != len(self.flag_slot) or list(totals) != lengths:
+            raise ValueError(f"the counts {list(totals)} disagree with the arrays {lengths}")
+        if len(self.flag_slot) and int(self.flag_slot.max()) >= len(FLAG_NAMES):
+            raise ValueError("a flag slot is out of range")
         self.actions = list(actions)
         self.similarity = similarity
         kinds = sorted({a.kind for a in self.actions})
         self.kind_names = kinds
-        self.kinds = np.array([kinds.index(a.kind) for a in self.actions], dtype=np.int16)
+        lookup = {k: i for i, k in enumerate(kinds)}
+        self.kinds = np.array([lookup[a.kind] for a in self.actions], dtype=np.int16)
+        self._cursor0 = np.array([0, 0, totals[1], totals[1] + totals[2]], dtype=np.int64)
+        self._tables = self._make_tables()
+        self._max_players = max(1, int(self.counts[:, 1:].max())) if n else 1
+
+    # -- building and storage ---------------------------------------------------------------
 
     @classmethod
     def build(
@@ -111,22 +144,61 @@ class CaseIndex:
         """Build the index of a case base (scenes and their actions, in storage order)."""
         if len(scenes) != len(actions):
             raise ValueError("one action per scene")
-        enc = [encode_scene(s) for s in scenes]
-        n, s = len(enc), len(NAMED_OBJECTS)
-        named_xy = np.zeros((n, s, 2))
-        present = np.zeros((n, s), dtype=bool)
-        for i, e in enumerate(enc):
-            named_xy[i] = e.named_xy
-            present[i] = e.named_present
-        players = {}
-        for t in PLAYER_TYPES:
-            counts = np.array([len(e.players[t]) for e in enc], dtype=np.int64)
-            m = int(counts.max()) if n else 0
-            arr = np.zeros((n, m, 3))
-            for i, e in enumerate(enc):
-                arr[i, : counts[i]] = e.players[t]
-            players[t] = (arr, counts)
-        return cls(named_xy, present, players, actions, similarity)
+        return cls(encode_scenes(scenes), actions, similarity)
+
+    @classmethod
+    def from_arrays(
+        cls,
+        arrays: Mapping[str, npt.NDArray[np.generic]],
+        actions: Sequence[Command],
+        similarity: Similarity = Similarity(),
+    ) -> CaseIndex:
+        """An index from the arrays `to_arrays` gave (no per-scene work: fast loading)."""
+        missing = {*ARRAY_NAMES, "grid"} - set(arrays)
+        if missing:
+            raise ValueError(f"index arrays missing: {sorted(missing)}")
+        return cls(arrays, actions, similarity)
+
+    def to_arrays(self) -> Arrays:
+        """The compact layout as named arrays (independent of the similarity settings)."""
+        return {
+            "counts": self.counts,
+            "dense": self.dense,
+            "flag_slot": self.flag_slot,
+            "flag_code": self.flag_code,
+            **dict(zip(PLAYER_CODE_NAMES, self._player_codes(), strict=True)),
+            "positions": self.positions,
+            "grid": np.array(self.grid),
+        }
+
+    def _player_codes(self) -> list[npt.NDArray[np.uint32]]:
+        ends = [*self._cursor0[1:].tolist(), len(self.pcode)]
+        return [self.pcode[ends[p] : ends[p + 1]] for p in range(3)]
+
+    def _make_tables(self) -> tuple[F64, F64, F64, F64]:
+        sim = self.similarity
+        if self.grid:
+            top = 0
+            codes = [self.dense[self.dense != ABSENT], self.flag_code, self.pcode]
+            for c in codes:
+                if len(c):
+                    top = max(top, int((c & 0xFFFF).max()))
+            rt = np.arange(top + 1, dtype=np.float64) / 10.0
+            deg = [math.radians(float(a - 180)) for a in range(361)]
+            ct = np.array([math.cos(a) for a in deg])
+            st = np.array([math.sin(a) for a in deg])
+            ut = np.array([sim.unmatched_cost(float(x)) for x in rt])
+            return rt, ct, st, ut
+        x = np.empty(len(self.positions))
+        y = np.empty(len(self.positions))
+        u = np.empty(len(self.positions))
+        for i, (dist, a) in enumerate(self.positions.tolist()):
+            rad = math.radians(a)
+            x[i], y[i] = dist * math.cos(rad), dist * math.sin(rad)
+            u[i] = sim.unmatched_cost(dist)
+        return np.zeros(1), x, y, u
+
+    # -- the public surface -------------------------------------------------------------------
 
     def __len__(self) -> int:
         return len(self.actions)
@@ -134,157 +206,218 @@ class CaseIndex:
     @property
     def nbytes(self) -> int:
         """Memory the arrays hold."""
-        total = self.named_xy.nbytes + self.named_present.nbytes + self.named_r.nbytes
-        total += self.kinds.nbytes
-        for arr, counts in self.players.values():
-            total += arr.nbytes + counts.nbytes
-        return total
+        arrays: list[npt.NDArray[np.generic]] = [
+            self.counts, self.dense, self.flag_slot, self.flag_code, self.pcode, self.positions,
+            self.kinds,
+        ]  # fmt: skip
+        return sum(a.nbytes for a in arrays)
 
     def type_distances(self, query: Scene, types: Sequence[ObjectType] = OBJECT_TYPES) -> F64:
         """The per-type distance terms of the query against every case: (7, N); rows of types
         not asked for are 0."""
-        q = encode_scene(query)
         out = np.zeros((len(OBJECT_TYPES), len(self)))
-        for t in types:
-            if t.is_player:
-                out[t] = self._player_term(t, q.players[t])
-            else:
-                out[t] = self._named_term(t, q)
-        return out
-
-    def _finish(self, pair_sum: F64, pair_sim: F64, um_cost: F64, um_sim: F64, count: F64) -> F64:
-        if self.similarity.form is Form.SUMMED:
-            return pair_sum + um_cost
-        with np.errstate(invalid="ignore", divide="ignore"):
-            d = 1.0 - (pair_sim + um_sim) / count
-        return np.where(count > 0, d, 0.0)
-
-    def _unmatched(self, r: F64) -> F64:
-        sim = self.similarity
-        base = np.ones_like(r) if sim.falloff == 0 else 1.0 / (1.0 + r / sim.falloff)
-        return base * sim.penalty if sim.form is Form.SUMMED else base
-
-    def _named_term(self, t: ObjectType, q: SceneArrays) -> F64:
-        lo, hi = NAMED_RANGES[t]
-        qp = q.named_present[lo:hi]
-        cp = self.named_present[:, lo:hi]
-        d = np.hypot(
-            self.named_xy[:, lo:hi, 0] - q.named_xy[lo:hi, 0],
-            self.named_xy[:, lo:hi, 1] - q.named_xy[lo:hi, 1],
-        )
-        pair = cp & qp
-        conly = cp & ~qp
-        qr = np.hypot(q.named_xy[lo:hi, 0], q.named_xy[lo:hi, 1])
-        qcost = self._unmatched(qr)
-        ccost = self._unmatched(self.named_r[:, lo:hi])
-        pair_sum = np.where(pair, d, 0.0).sum(axis=1)
-        pair_sim = np.where(pair, 1.0 / (1.0 + d), 0.0).sum(axis=1)
-        qonly = qp[None, :] & ~cp
-        um_cost = np.where(qonly, qcost, 0.0).sum(axis=1) + np.where(conly, ccost, 0.0).sum(axis=1)
-        um_sim = np.where(qonly, 1.0 - qcost, 0.0).sum(axis=1) + np.where(
-            conly, 1.0 - ccost, 0.0
-        ).sum(axis=1)
-        count = (pair | conly | qonly).sum(axis=1).astype(np.float64)
-        return self._finish(pair_sum, pair_sim, um_cost, um_sim, count)
-
-    def _player_term(self, t: ObjectType, qpl: F64) -> F64:
-        arr, counts = self.players[t]
-        n = len(self)
-        m = arr.shape[1]
-        slots = np.arange(m)
-        valid = slots[None, :] < counts[:, None]  # (N, M)
-        cost_c = self._unmatched(arr[:, :, 2])
-        if self.similarity.matching is Matching.OPTIMAL:
-            return self._optimal_term(t, qpl)
-        used = np.zeros((n, m), dtype=bool)
-        pair_sum = np.zeros(n)
-        pair_sim = np.zeros(n)
-        um_cost = np.zeros(n)
-        um_sim = np.zeros(n)
-        qcost = self._unmatched(qpl[:, 2])
-        rows = np.arange(n)
-        for i in range(len(qpl)):
-            if m == 0:
-                um_cost += qcost[i]
-                um_sim += 1.0 - qcost[i]
-                continue
-            d = np.hypot(arr[:, :, 0] - qpl[i, 0], arr[:, :, 1] - qpl[i, 1])
-            d = np.where(valid & ~used, d, np.inf)
-            j = np.argmin(d, axis=1)
-            dj = d[rows, j]
-            ok = np.isfinite(dj)
-            used[rows[ok], j[ok]] = True
-            pair_sum += np.where(ok, dj, 0.0)
-            pair_sim += np.where(ok, 1.0 / (1.0 + np.where(ok, dj, 0.0)), 0.0)
-            um_cost += np.where(ok, 0.0, qcost[i])
-            um_sim += np.where(ok, 0.0, 1.0 - qcost[i])
-        left = valid & ~used
-        um_cost += np.where(left, cost_c, 0.0).sum(axis=1)
-        um_sim += np.where(left, 1.0 - cost_c, 0.0).sum(axis=1)
-        count = (np.maximum(counts, len(qpl))).astype(np.float64)
-        return self._finish(pair_sum, pair_sim, um_cost, um_sim, count)
-
-    def _optimal_term(self, t: ObjectType, qpl: F64) -> F64:
-        # An assignment per case: exact, but a Python loop; greedy is the real-time choice.
-        arr, counts = self.players[t]
-        sim = self.similarity
-        out = np.zeros(len(self))
-        qcost = self._unmatched(qpl[:, 2])
-        mq = len(qpl)
-        for c in range(len(self)):
-            nc = int(counts[c])
-            cp = arr[c, :nc]
-            ccost = self._unmatched(cp[:, 2])
-            pairs: list[tuple[int, int]] = []
-            if mq and nc:
-                d = np.hypot(qpl[:, None, 0] - cp[None, :, 0], qpl[:, None, 1] - cp[None, :, 1])
-                pc = d if sim.form is Form.SUMMED else d / (1.0 + d)
-                big = 1e12
-                cost = np.zeros((mq + nc, nc + mq))
-                cost[:mq, :nc] = pc
-                cost[:mq, nc:] = big
-                cost[mq:, :nc] = big
-                cost[np.arange(mq), nc + np.arange(mq)] = qcost
-                cost[mq + np.arange(nc), np.arange(nc)] = ccost
-                r, k = linear_sum_assignment(cost)
-                pairs = [(int(i), int(j)) for i, j in zip(r, k, strict=True) if i < mq and j < nc]
-                pd = np.array([d[i, j] for i, j in pairs])
-            else:
-                pd = np.zeros(0)
-            ua = np.ones(mq, dtype=bool)
-            ub = np.ones(nc, dtype=bool)
-            for i, j in pairs:
-                ua[i] = False
-                ub[j] = False
-            um_c = qcost[ua].sum() + ccost[ub].sum()
-            um_s = (1.0 - qcost[ua]).sum() + (1.0 - ccost[ub]).sum()
-            out[c] = self._finish(
-                np.array([pd.sum()]),
-                np.array([(1.0 / (1.0 + pd)).sum()]),
-                np.array([um_c]),
-                np.array([um_s]),
-                np.array([float(len(pairs) + ua.sum() + ub.sum())]),
-            )[0]
+        wanted = {int(t) for t in types}
+        order = np.array([int(t) for t in EVAL_ORDER if t in wanted], dtype=np.int64)
+        if len(self) and len(order):
+            self._scan(query, order, np.ones(len(OBJECT_TYPES)), 0, terms=out)
         return out
 
     def distances(self, query: Scene, weights: Weights) -> F64:
-        """Weighted distances of the query to every case (types of weight 0 are skipped)."""
+        """Weighted distances of the query to every case (types of weight 0 are skipped), summed
+        in `EVAL_ORDER` exactly as `knn` sums them."""
         w = weights.as_array()
-        types = [t for t in OBJECT_TYPES if w[t] > 0]
-        td = self.type_distances(query, types)
-        return w @ td
+        out = np.zeros(len(self))
+        if len(self):
+            self._scan(query, self._order(w), w, 0, dist=out)
+        return out
 
     def knn(self, query: Scene, weights: Weights, k: int) -> list[Neighbour]:
         """The k nearest cases, nearest first; ties go to the case stored first."""
+        return self.knn_profile(query, weights, k)[0]
+
+    def knn_batch(
+        self, queries: Sequence[Scene], weights: Weights, k: int
+    ) -> list[list[Neighbour]]:
+        """`knn` for each query in turn."""
+        return [self.knn(q, weights, k) for q in queries]
+
+    def knn_profile(
+        self, query: Scene, weights: Weights, k: int
+    ) -> tuple[list[Neighbour], tuple[tuple[ObjectType, int], ...]]:
+        """`knn`, and for each weighted type, in the order the kernel adds them, how many cases
+        were still in the running when it came (the pruning at work)."""
         if k < 1:
             raise ValueError("k must be at least 1")
-        d = self.distances(query, weights)
-        k = min(k, len(d))
+        n = len(self)
+        k = min(k, n)
+        w = weights.as_array()
+        order = self._order(w)
+        types = tuple(ObjectType(int(t)) for t in order)
         if k == 0:
-            return []
-        idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))
-        # argpartition may cut a tie at the k-th distance arbitrarily: take every case at it
-        kth = d[idx].max()
-        idx = np.flatnonzero(d <= kth)
-        order = np.lexsort((idx, d[idx]))[:k]
-        return [Neighbour(int(idx[o]), float(d[idx[o]])) for o in order]
+            return [], tuple((t, 0) for t in types)
+        if k > _SCAN_K_MAX:
+            d = np.zeros(n)
+            self._scan(query, order, w, 0, dist=d)
+            idx = np.lexsort((np.arange(n), d))[:k]
+            return [Neighbour(int(i), float(d[i])) for i in idx], tuple((t, n) for t in types)
+        best_d = np.empty(k)
+        best_i = np.empty(k, dtype=np.int64)
+        stats = np.zeros(len(order), dtype=np.int64)
+        found = self._scan(query, order, w, k, best=(best_d, best_i), stats=stats)
+        out = [Neighbour(int(best_i[j]), float(best_d[j])) for j in range(found)]
+        return out, tuple((t, int(s)) for t, s in zip(types, stats, strict=True))
+
+    # -- the kernel's arguments -----------------------------------------------------------------
+
+    @staticmethod
+    def _order(w: F64) -> npt.NDArray[np.int64]:
+        return np.array([int(t) for t in EVAL_ORDER if w[t] > 0], dtype=np.int64)
+
+    def _scan(
+        self,
+        query: Scene,
+        order: npt.NDArray[np.int64],
+        w: F64,
+        k: int,
+        *,
+        best: tuple[F64, npt.NDArray[np.int64]] | None = None,
+        stats: npt.NDArray[np.int64] | None = None,
+        dist: F64 | None = None,
+        terms: F64 | None = None,
+    ) -> int:
+        q = self._encode_query(query)
+        sim = self.similarity
+        mode = 0 if best is not None else 1 if dist is not None else 2
+        none = np.zeros(0)
+        best_d, best_i = best if best is not None else (none, np.zeros(0, dtype=np.int64))
+        found: int = kern.scan(
+            k, order, w, self._cursor0, self.counts, self.dense, self.flag_slot, self.flag_code,
+            self.pcode, q.qd, q.qf, q.q_extra, q.qpl, q.qm, q.qtail,
+            sim.form is Form.BOUNDED, sim.matching is Matching.OPTIMAL, self.grid,
+            *self._tables, self._max_players, best_d, best_i,
+            stats if stats is not None else np.zeros(len(order), dtype=np.int64),
+            dist if dist is not None else none,
+            terms if terms is not None else np.zeros((0, 0)),
+            mode,
+        )  # fmt: skip
+        return found
+
+    def _encode_query(self, query: Scene) -> _Query:
+        sim = self.similarity
+        qd = np.zeros((7, 4))
+        qf = np.zeros((len(FLAG_NAMES), 4))
+        q_extra = np.zeros((4, 2))
+        players: dict[ObjectType, list[tuple[float, int, float, float, float]]] = {
+            t: [] for t in PLAYER_TYPES
+        }
+        seen: set[tuple[ObjectType, str]] = set()
+        for i, o in enumerate(query.objects):
+            if o.distance is None or not (o.type.is_player or o.named):
+                continue
+            a = math.radians(o.direction)
+            x, y = o.distance * math.cos(a), o.distance * math.sin(a)
+            u = sim.unmatched_cost(o.distance)
+            if o.type.is_player:
+                players[o.type].append((o.distance, i, x, y, u))
+                continue
+            if (o.type, o.name) in seen:
+                continue
+            seen.add((o.type, o.name))
+            slot = (
+                FLAG_SLOT.get(o.name)
+                if o.type is ObjectType.FLAG
+                else DENSE_SLOT[o.type].get(o.name)
+            )
+            if slot is None:  # a name no case holds: always unmatched
+                q_extra[o.type] += (u, 1.0)
+            elif o.type is ObjectType.FLAG:
+                qf[slot] = (x, y, u, 1.0)
+            else:
+                qd[slot] = (x, y, u, 1.0)
+        q_extra[ObjectType.FLAG] += (qf[:, 2].sum(), qf[:, 3].sum())
+        m = max(1, *(len(p) for p in players.values()))
+        qpl = np.zeros((3, m, 3))
+        qm = np.zeros(3, dtype=np.int64)
+        qtail = np.zeros((3, m + 1))
+        for p, t in enumerate(PLAYER_TYPES):
+            rows = sorted(players[t])
+            qm[p] = len(rows)
+            for j, (_r, _i, x, y, u) in enumerate(rows):
+                qpl[p, j] = (x, y, u)
+            for j in range(len(rows) - 1, -1, -1):
+                qtail[p, j] = qtail[p, j + 1] + qpl[p, j, 2]
+        return _Query(qd, qf, q_extra, qpl, qm, qtail)
+
+
+def encode_scenes(scenes: Sequence[Scene]) -> Arrays:
+    """The compact layout of a case base (see the module docstring); objects the similarity
+    ignores (no distance, unnamed close flags and goals) are dropped, named objects after the
+    first of their name too, as in the reference."""
+    n = len(scenes)
+    counts = np.zeros((n, 4), dtype=np.uint8)
+    dense_r = np.full((n, 7), np.nan)
+    dense_a = np.zeros((n, 7))
+    flag_slot: list[int] = []
+    flag_ra: list[tuple[float, float]] = []
+    player_ra: list[list[tuple[float, float]]] = [[], [], []]
+    for c, scene in enumerate(scenes):
+        seen: set[tuple[ObjectType, str]] = set()
+        players: list[list[tuple[float, int, float]]] = [[], [], []]
+        nflags = 0
+        for i, o in enumerate(scene.objects):
+            if o.distance is None:
+                continue
+            if o.type.is_player:
+                players[o.type - ObjectType.TEAMMATE].append((o.distance, i, o.direction))
+                continue
+            if not o.named or (o.type, o.name) in seen:
+                continue
+            seen.add((o.type, o.name))
+            if o.type is ObjectType.FLAG:
+                slot = FLAG_SLOT.get(o.name)
+                if slot is None:
+                    raise ValueError(f"case {c}: unknown flag {o.name!r}")
+                flag_slot.append(slot)
+                flag_ra.append((o.distance, o.direction))
+                nflags += 1
+            else:
+                slot = DENSE_SLOT[o.type].get(o.name)
+                if slot is None:
+                    raise ValueError(f"case {c}: unknown {o.type.label} {o.name!r}")
+                dense_r[c, slot] = o.distance
+                dense_a[c, slot] = o.direction
+        counts[c, 0] = nflags
+        for p in range(3):
+            if len(players[p]) > 255:
+                raise ValueError(f"case {c}: more than 255 players of one type")
+            counts[c, p + 1] = len(players[p])
+            player_ra[p].extend((r, a) for r, _i, a in sorted(players[p]))
+    present = ~np.isnan(dense_r)
+    parts = [
+        np.column_stack([dense_r[present], dense_a[present]]),
+        np.array(flag_ra, dtype=np.float64).reshape(-1, 2),
+        *(np.array(p, dtype=np.float64).reshape(-1, 2) for p in player_ra),
+    ]
+    every = np.concatenate(parts)
+    grid = _on_grid(every[:, 0], every[:, 1])
+    if grid:
+        positions = np.zeros((0, 2))
+        codes = (np.rint(every[:, 0] * 10).astype(np.uint32)) | (
+            (every[:, 1].astype(np.int64) + 180).astype(np.uint32) << 16
+        )
+    else:
+        positions, inverse = np.unique(every, axis=0, return_inverse=True)
+        codes = inverse.reshape(-1).astype(np.uint32)
+    bounds = np.cumsum([0, *(len(p) for p in parts)])
+    pieces = [codes[bounds[j] : bounds[j + 1]] for j in range(len(parts))]
+    dense = np.full((n, 7), ABSENT, dtype=np.uint32)
+    dense[present] = pieces[0]
+    return {
+        "counts": counts,
+        "dense": dense,
+        "flag_slot": np.array(flag_slot, dtype=np.uint8),
+        "flag_code": pieces[1],
+        **dict(zip(PLAYER_CODE_NAMES, pieces[2:], strict=True)),
+        "positions": positions,
+        "grid": np.array(grid),
+    }

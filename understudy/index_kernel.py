@@ -1,0 +1,585 @@
+"""The compiled scan of the case-base index (Numba): one fused pass over the compact layout.
+
+Everything here works on the arrays that `understudy.index.CaseIndex` lays out; read that module
+first. Each function is plain loops over plain arrays, so with `NUMBA_DISABLE_JIT=1` the same
+code runs as ordinary Python (slowly), which is how the kernel is checked without the compiler.
+
+Arithmetic is float64 throughout, on coordinates decoded bit-for-bit as the reference computes
+them, so a per-type term differs from `understudy.similarity.type_distances` only by the order of
+its float additions.
+
+Pruning is exact with respect to the kernel's own arithmetic: a case's distance is accumulated
+type by type in a fixed order, every weighted term is >= 0 and float addition of a non-negative
+number never decreases a sum, so each partial sum is a lower bound of the final float value.
+A case is dropped as soon as its partial sum, with its index, ranks after the current k-th best
+(distance, index) pair; the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any, TypeVar, cast
+
+import numba
+import numpy as np
+
+__all__ = ["ABSENT", "BLOCK", "scan"]
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _jit(f: _F) -> _F:
+    return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy")(f))
+
+
+def _inline(f: _F) -> _F:
+    # Inlined at Numba's level: a call per object with a dozen array arguments would cost more
+    # than the arithmetic (array arguments are reference counted per call).
+    return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(f))
+
+
+ABSENT = np.uint32(0xFFFFFFFF)  # an empty slot of the dense (ball, goal, line) block
+# the dense block's slots by type: ball 0, goals 1-2, lines 3-6 (index = ObjectType)
+DENSE_LO = np.array([0, 1, -1, 3], dtype=np.int64)
+DENSE_HI = np.array([1, 3, -1, 7], dtype=np.int64)
+
+
+@_inline
+def _decode(
+    code: int,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+) -> tuple[float, float, float]:
+    """x, y and unmatched cost of one stored object.
+
+    On the grid the code packs (decimetres, direction + 180) and the tables hold r10 / 10,
+    cos, sin and the unmatched cost by r10; off the grid the code indexes per-position tables.
+    """
+    if grid:
+        r10 = code & 0xFFFF
+        a = code >> 16
+        r = rt[r10]
+        return r * ct[a], r * st[a], ut[r10]
+    return ct[code], st[code], ut[code]
+
+
+@_inline
+def _pair_cost(d: float, bounded: bool) -> float:
+    if bounded:
+        return d / (1.0 + d)
+    return d
+
+
+@_inline
+def _finish(cost: float, count: float, bounded: bool) -> float:
+    if bounded:
+        if count > 0:
+            return cost / count
+        return 0.0
+    return cost
+
+
+@_inline
+def _greedy_term(
+    cur: int,
+    n: int,
+    codes: np.ndarray,
+    qp: np.ndarray,
+    p: int,
+    m: int,
+    qtail: np.ndarray,
+    bounded: bool,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+    scratch: np.ndarray,
+    free: np.ndarray,
+) -> float:
+    # query players in (r, message order), each taking the nearest free case player; ties go
+    # to the case player stored first, i.e. nearer the viewer, then message order (the reference)
+    for j in range(n):
+        x, y, u = _decode(codes[cur + j], grid, rt, ct, st, ut)
+        scratch[j, 0] = x
+        scratch[j, 1] = y
+        scratch[j, 2] = u
+        free[j] = True
+    npair = min(m, n)
+    pairs = 0.0
+    for a in range(npair):
+        qx = qp[p, a, 0]
+        qy = qp[p, a, 1]
+        best = np.inf
+        bj = 0
+        for j in range(n):
+            if free[j]:
+                dx = scratch[j, 0] - qx
+                dy = scratch[j, 1] - qy
+                d2 = dx * dx + dy * dy
+                if d2 < best:
+                    best = d2
+                    bj = j
+        free[bj] = False
+        pairs += _pair_cost(math.sqrt(best), bounded)
+    case_left = 0.0
+    for j in range(n):
+        if free[j]:
+            case_left += scratch[j, 2]
+    return _finish(pairs + case_left + qtail[p, npair], float(max(m, n)), bounded)
+
+
+@_jit
+def _assignment(cost: np.ndarray, nr: int, nc: int, work: np.ndarray, iwork: np.ndarray) -> None:
+    """Minimum-cost assignment of nr rows to nc >= nr columns (shortest augmenting paths with
+    potentials). `cost` is 1-based, (nr+1, nc+1); on return iwork[0, j] is the row (1-based, 0 for
+    none) given column j."""
+    u = work[0]
+    v = work[1]
+    minv = work[2]
+    p = iwork[0]
+    way = iwork[1]
+    used = iwork[2]
+    for j in range(nc + 1):
+        u[j] = 0.0
+        v[j] = 0.0
+        p[j] = 0
+        way[j] = 0
+    for i in range(nr + 1):
+        u[i] = 0.0
+    for i in range(1, nr + 1):
+        p[0] = i
+        j0 = 0
+        for j in range(nc + 1):
+            minv[j] = np.inf
+            used[j] = 0
+        while True:
+            used[j0] = 1
+            i0 = p[j0]
+            delta = np.inf
+            j1 = 0
+            for j in range(1, nc + 1):
+                if used[j] == 0:
+                    cur = cost[i0, j] - u[i0] - v[j]
+                    if cur < minv[j]:
+                        minv[j] = cur
+                        way[j] = j0
+                    if minv[j] < delta:
+                        delta = minv[j]
+                        j1 = j
+            for j in range(nc + 1):
+                if used[j] == 1:
+                    u[p[j]] += delta
+                    v[j] -= delta
+                else:
+                    minv[j] -= delta
+            j0 = j1
+            if p[j0] == 0:
+                break
+        while True:
+            j1 = way[j0]
+            p[j0] = p[j1]
+            j0 = j1
+            if j0 == 0:
+                break
+
+
+@_jit
+def _optimal_term(
+    cur: int,
+    n: int,
+    codes: np.ndarray,
+    qp: np.ndarray,
+    p: int,
+    m: int,
+    qtail: np.ndarray,
+    bounded: bool,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+    scratch: np.ndarray,
+    free: np.ndarray,
+    cmat: np.ndarray,
+    work: np.ndarray,
+    iwork: np.ndarray,
+) -> float:
+    # Leaving i and j unmatched costs qu_i + cu_j; pairing them costs pc(d_ij). So the padded
+    # assignment of the reference is: the constant Σqu + Σcu plus the best partial matching under
+    # c'_ij = pc(d_ij) - qu_i - cu_j, which is a full assignment of the smaller side under
+    # min(c', 0) (a pair with c' >= 0 stands for "both unmatched").
+    for j in range(n):
+        x, y, u = _decode(codes[cur + j], grid, rt, ct, st, ut)
+        scratch[j, 0] = x
+        scratch[j, 1] = y
+        scratch[j, 2] = u
+        free[j] = True
+    if m == 0 or n == 0:
+        case_left = 0.0
+        for j in range(n):
+            case_left += scratch[j, 2]
+        return _finish(case_left + qtail[p, 0], float(m + n), bounded)
+    flip = m > n  # rows are the smaller side
+    nr = n if flip else m
+    nc = m if flip else n
+    for a in range(m):
+        for j in range(n):
+            dx = scratch[j, 0] - qp[p, a, 0]
+            dy = scratch[j, 1] - qp[p, a, 1]
+            c = _pair_cost(math.sqrt(dx * dx + dy * dy), bounded) - qp[p, a, 2] - scratch[j, 2]
+            c = min(c, 0.0)
+            if flip:
+                cmat[j + 1, a + 1] = c
+            else:
+                cmat[a + 1, j + 1] = c
+    _assignment(cmat, nr, nc, work, iwork)
+    pairs = 0.0
+    npairs = 0
+    q_matched = 0.0
+    for col in range(1, nc + 1):
+        row = iwork[0, col]
+        if row == 0 or cmat[row, col] >= 0.0:
+            continue
+        a = col - 1 if flip else row - 1
+        j = row - 1 if flip else col - 1
+        dx = scratch[j, 0] - qp[p, a, 0]
+        dy = scratch[j, 1] - qp[p, a, 1]
+        pairs += _pair_cost(math.sqrt(dx * dx + dy * dy), bounded)
+        q_matched += qp[p, a, 2]
+        free[j] = False
+        npairs += 1
+    case_left = 0.0
+    for j in range(n):
+        if free[j]:
+            case_left += scratch[j, 2]
+    q_left = max(qtail[p, 0] - q_matched, 0.0)
+    return _finish(pairs + case_left + q_left, float(m + n - npairs), bounded)
+
+
+BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
+# rows of the per-block case buffer `cb`
+_X, _Y, _U, _P, _COST, _CNT, _TERM, _D = range(8)
+CASE_ROWS = 8
+# rows of the per-block object buffer `ob` (flags of the block's live cases)
+_OX, _OY, _OU, _QX, _QY, _QU, _QP, _OC, _OM, _ON = range(10)
+OBJECT_ROWS = 10
+OBJECTS_PER_BLOCK = BLOCK * 53
+
+
+@_inline
+def _dense_block(
+    t: int,
+    lo: int,
+    live: np.ndarray,
+    nlive: int,
+    dense: np.ndarray,
+    qd: np.ndarray,
+    q_extra: np.ndarray,
+    bounded: bool,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+    cb: np.ndarray,
+) -> None:
+    """cb[_TERM, j] = the type-t term (ball, goal or line) of case lo + j, for j in live."""
+    # buffers are packed by live position a, so the arithmetic loops are contiguous
+    x = cb[_X]
+    y = cb[_Y]
+    u = cb[_U]
+    here = cb[_P]
+    cost = cb[_COST]
+    cnt = cb[_CNT]
+    term = cb[_TERM]
+    for a in range(nlive):
+        cost[a] = q_extra[t, 0]
+        cnt[a] = q_extra[t, 1]
+    for s in range(DENSE_LO[t], DENSE_HI[t]):
+        # decode (scalar: table look-ups), then the arithmetic in loops the compiler vectorises
+        for a in range(nlive):
+            code = dense[lo + live[a], s]
+            if code != ABSENT:
+                x[a], y[a], u[a] = _decode(code, grid, rt, ct, st, ut)
+                here[a] = 1.0
+            else:
+                x[a] = 0.0
+                y[a] = 0.0
+                u[a] = 0.0
+                here[a] = 0.0
+        qx = qd[s, 0]
+        qy = qd[s, 1]
+        qu = qd[s, 2]
+        if qd[s, 3] > 0.0:
+            for a in range(nlive):
+                dx = x[a] - qx
+                dy = y[a] - qy
+                pc = _pair_cost(math.sqrt(dx * dx + dy * dy), bounded)
+                cost[a] += pc if here[a] > 0.0 else qu
+                cnt[a] += 1.0
+        else:
+            for a in range(nlive):
+                cost[a] += u[a]
+                cnt[a] += here[a]
+    for a in range(nlive):
+        term[live[a]] = _finish(cost[a], cnt[a], bounded)
+
+
+@_inline
+def _flag_block(
+    live: np.ndarray,
+    nlive: int,
+    starts: np.ndarray,
+    lo: int,
+    counts: np.ndarray,
+    fslot: np.ndarray,
+    fcode: np.ndarray,
+    qf: np.ndarray,
+    q_extra: np.ndarray,
+    bounded: bool,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+    cb: np.ndarray,
+    ob: np.ndarray,
+) -> None:
+    """cb[_TERM, j] = the flag term of case lo + j, for each j in live[:nlive]."""
+    ox = ob[_OX]
+    oy = ob[_OY]
+    ou = ob[_OU]
+    qx = ob[_QX]
+    qy = ob[_QY]
+    qu = ob[_QU]
+    qp = ob[_QP]
+    oc = ob[_OC]
+    om = ob[_OM]
+    on = ob[_ON]
+    n = 0
+    for a in range(nlive):
+        j = live[a]
+        for o in range(starts[0, j], starts[0, j] + counts[lo + j, 0]):
+            s = fslot[o]
+            ox[n], oy[n], ou[n] = _decode(fcode[o], grid, rt, ct, st, ut)
+            qx[n] = qf[s, 0]
+            qy[n] = qf[s, 1]
+            qu[n] = qf[s, 2]
+            qp[n] = qf[s, 3]
+            n += 1
+    for o in range(n):
+        dx = ox[o] - qx[o]
+        dy = oy[o] - qy[o]
+        pc = _pair_cost(math.sqrt(dx * dx + dy * dy), bounded)
+        matched = qp[o] > 0.0
+        oc[o] = pc if matched else ou[o]  # a pair, or a flag only the case sees
+        om[o] = qu[o] if matched else 0.0  # the query's cost that the pair takes back
+        on[o] = 0.0 if matched else 1.0
+    # q_extra[2] holds the whole query's unmatched cost and count
+    n = 0
+    term = cb[_TERM]
+    for a in range(nlive):
+        j = live[a]
+        cost = 0.0
+        q_matched = 0.0
+        cnt = q_extra[2, 1]
+        for _o in range(counts[lo + j, 0]):
+            cost += oc[n]
+            q_matched += om[n]
+            cnt += on[n]
+            n += 1
+        term[j] = _finish(cost + max(q_extra[2, 0] - q_matched, 0.0), cnt, bounded)
+
+
+@_jit
+def _eval_block(
+    lo: int,
+    m: int,
+    cursors: np.ndarray,
+    order: np.ndarray,
+    w: np.ndarray,
+    thr: float,
+    counts: np.ndarray,
+    dense: np.ndarray,
+    fslot: np.ndarray,
+    fcode: np.ndarray,
+    pcode: np.ndarray,
+    qd: np.ndarray,
+    qf: np.ndarray,
+    q_extra: np.ndarray,
+    qpl: np.ndarray,
+    qm: np.ndarray,
+    qtail: np.ndarray,
+    bounded: bool,
+    optimal: bool,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+    cb: np.ndarray,
+    ob: np.ndarray,
+    starts: np.ndarray,
+    live: np.ndarray,
+    scratch: np.ndarray,
+    free: np.ndarray,
+    cmat: np.ndarray,
+    work: np.ndarray,
+    iwork: np.ndarray,
+    stats: np.ndarray,
+    terms: np.ndarray,
+    keep_terms: bool,
+) -> int:
+    """Cases lo .. lo+m-1: cb[_D, j] = Σ w_t D_t over `order` (dense types first), stopping for
+    a case once its partial sum reaches `thr`; the cases that never did are live[:result].
+    With keep_terms, terms[t, lo + j] receives every computed term. Advances `cursors`."""
+    for j in range(m):
+        for c in range(4):
+            starts[c, j] = cursors[c]
+            cursors[c] += counts[lo + j, c]
+    d = cb[_D]
+    term = cb[_TERM]
+    for j in range(m):
+        d[j] = 0.0
+        live[j] = j
+    nlive = m
+    for step in range(order.shape[0]):
+        t = order[step]
+        stats[step] += nlive
+        wt = w[t]
+        if t == 2:
+            _flag_block(
+                live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, bounded, grid,
+                rt, ct, st, ut, cb, ob,
+            )  # fmt: skip
+        elif t >= 4:
+            c = t - 3
+            p = t - 4
+            for a in range(nlive):
+                j = live[a]
+                if optimal:
+                    term[j] = _optimal_term(
+                        starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
+                        bounded, grid, rt, ct, st, ut, scratch, free, cmat, work, iwork,
+                    )  # fmt: skip
+                else:
+                    term[j] = _greedy_term(
+                        starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
+                        bounded, grid, rt, ct, st, ut, scratch, free,
+                    )  # fmt: skip
+        else:
+            _dense_block(t, lo, live, nlive, dense, qd, q_extra, bounded, grid, rt, ct, st, ut, cb)
+        kept = 0
+        for a in range(nlive):
+            j = live[a]
+            if keep_terms:
+                terms[t, lo + j] = term[j]
+            d[j] += wt * term[j]
+            if d[j] < thr:
+                live[kept] = j
+                kept += 1
+        nlive = kept
+        if nlive == 0:
+            break
+    return nlive
+
+
+@_jit
+def _buffers(max_players: int, size: int) -> tuple[
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray,
+]:  # fmt: skip
+    return (
+        np.zeros((CASE_ROWS, BLOCK)),
+        np.zeros((OBJECT_ROWS, OBJECTS_PER_BLOCK)),
+        np.zeros((4, BLOCK), dtype=np.int64),
+        np.zeros(BLOCK, dtype=np.int64),
+        np.zeros((max_players, 3)),
+        np.zeros(max_players, dtype=np.bool_),
+        np.zeros((size, size)),
+        np.zeros((3, size)),
+        np.zeros((3, size), dtype=np.int64),
+    )
+
+
+@_jit
+def scan(
+    k: int,
+    order: np.ndarray,
+    w: np.ndarray,
+    cursor0: np.ndarray,
+    counts: np.ndarray,
+    dense: np.ndarray,
+    fslot: np.ndarray,
+    fcode: np.ndarray,
+    pcode: np.ndarray,
+    qd: np.ndarray,
+    qf: np.ndarray,
+    q_extra: np.ndarray,
+    qpl: np.ndarray,
+    qm: np.ndarray,
+    qtail: np.ndarray,
+    bounded: bool,
+    optimal: bool,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
+    ut: np.ndarray,
+    max_players: int,
+    best_d: np.ndarray,
+    best_i: np.ndarray,
+    stats: np.ndarray,
+    dist: np.ndarray,
+    terms: np.ndarray,
+    mode: int,
+) -> int:
+    """One pass over the case base, in three modes:
+
+    - mode 0, k-NN: the k best (distance, index) pairs, in order, into best_d/best_i; returns
+      how many (stats[j] counts the cases still live when the j-th type of `order` came);
+    - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
+    - mode 2: terms[t, i] = D_t for every t in `order` and every case.
+    """
+    n = counts.shape[0]
+    size = max(max_players, qpl.shape[1]) + 1
+    cb, ob, starts, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
+    cursors = cursor0.copy()
+    filled = 0
+    thr = np.inf
+    for lo in range(0, n, BLOCK):
+        m = min(BLOCK, n - lo)
+        nlive = _eval_block(
+            lo, m, cursors, order, w, thr, counts, dense, fslot, fcode, pcode, qd, qf, q_extra,
+            qpl, qm, qtail, bounded, optimal, grid, rt, ct, st, ut, cb, ob, starts, live,
+            scratch, free, cmat, work, iwork, stats, terms, mode == 2,
+        )  # fmt: skip
+        if mode == 1:
+            for j in range(m):
+                dist[lo + j] = cb[_D, j]
+            continue
+        if mode == 2:
+            continue
+        for a in range(nlive):
+            j = live[a]
+            d = cb[_D, j]
+            # cases come in index order, so a tie with the k-th best loses
+            if d >= thr:
+                continue
+            pos = filled if filled < k else k - 1
+            while pos > 0 and best_d[pos - 1] > d:
+                best_d[pos] = best_d[pos - 1]
+                best_i[pos] = best_i[pos - 1]
+                pos -= 1
+            best_d[pos] = d
+            best_i[pos] = lo + j
+            if filled < k:
+                filled += 1
+            if filled == k:
+                thr = best_d[k - 1]
+    return filled
