@@ -71,6 +71,7 @@ EVAL_ORDER: tuple[ObjectType, ...] = (
 )
 """The order the kernel adds the weighted terms in: cheap and selective first."""
 
+_FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED: kern.MATCHED}
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
 
 
@@ -293,7 +294,7 @@ class CaseIndex:
         found: int = kern.scan(
             k, order, w, self._cursor0, self.counts, self.dense, self.flag_slot, self.flag_code,
             self.pcode, q.qd, q.qf, q.q_extra, q.qpl, q.qm, q.qtail,
-            sim.form is Form.BOUNDED, sim.matching is Matching.OPTIMAL, self.grid,
+            _FORM_CODE[sim.form], sim.matching is Matching.OPTIMAL, self.grid,
             *self._tables, self._max_players, best_d, best_i,
             stats if stats is not None else np.zeros(len(order), dtype=np.int64),
             dist if dist is not None else none,
@@ -334,7 +335,12 @@ class CaseIndex:
                 qf[slot] = (x, y, u, 1.0)
             else:
                 qd[slot] = (x, y, u, 1.0)
-        q_extra[ObjectType.FLAG] += (qf[:, 2].sum(), qf[:, 3].sum())
+        # summed in slot order, as the kernel takes matched flags back out: a query whose flags
+        # all match leaves exactly 0
+        total = 0.0
+        for u in qf[:, 2].tolist():
+            total += u
+        q_extra[ObjectType.FLAG] += (total, qf[:, 3].sum())
         m = max(1, *(len(p) for p in players.values()))
         qpl = np.zeros((3, m, 3))
         qm = np.zeros(3, dtype=np.int64)
@@ -363,7 +369,7 @@ def encode_scenes(scenes: Sequence[Scene]) -> Arrays:
     for c, scene in enumerate(scenes):
         seen: set[tuple[ObjectType, str]] = set()
         players: list[list[tuple[float, int, float]]] = [[], [], []]
-        nflags = 0
+        flags: list[tuple[int, float, float]] = []
         for i, o in enumerate(scene.objects):
             if o.distance is None:
                 continue
@@ -377,16 +383,17 @@ def encode_scenes(scenes: Sequence[Scene]) -> Arrays:
                 slot = FLAG_SLOT.get(o.name)
                 if slot is None:
                     raise ValueError(f"case {c}: unknown flag {o.name!r}")
-                flag_slot.append(slot)
-                flag_ra.append((o.distance, o.direction))
-                nflags += 1
+                flags.append((slot, o.distance, o.direction))
             else:
                 slot = DENSE_SLOT[o.type].get(o.name)
                 if slot is None:
                     raise ValueError(f"case {c}: unknown {o.type.label} {o.name!r}")
                 dense_r[c, slot] = o.distance
                 dense_a[c, slot] = o.direction
-        counts[c, 0] = nflags
+        flags.sort()  # by slot: see _encode_query
+        counts[c, 0] = len(flags)
+        flag_slot.extend(f[0] for f in flags)
+        flag_ra.extend((f[1], f[2]) for f in flags)
         for p in range(3):
             if len(players[p]) > 255:
                 raise ValueError(f"case {c}: more than 255 players of one type")

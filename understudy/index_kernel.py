@@ -24,6 +24,8 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 
+from understudy.similarity import TIE
+
 __all__ = ["ABSENT", "BLOCK", "scan"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
@@ -39,6 +41,7 @@ def _inline(f: _F) -> _F:
     return cast(_F, numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(f))
 
 
+SUMMED, BOUNDED, MATCHED = 0, 1, 2  # the kernel's codes for similarity.Form
 ABSENT = np.uint32(0xFFFFFFFF)  # an empty slot of the dense (ball, goal, line) block
 # the dense block's slots by type: ball 0, goals 1-2, lines 3-6 (index = ObjectType)
 DENSE_LO = np.array([0, 1, -1, 3], dtype=np.int64)
@@ -68,19 +71,31 @@ def _decode(
 
 
 @_inline
-def _pair_cost(d: float, bounded: bool) -> float:
-    if bounded:
-        return d / (1.0 + d)
-    return d
+def _pair_cost(d: float, form: int) -> float:
+    if form == SUMMED:
+        return d
+    return d / (1.0 + d)
 
 
 @_inline
-def _finish(cost: float, count: float, bounded: bool) -> float:
-    if bounded:
+def _unmatched_weight(form: int) -> float:
+    # MATCHED leaves unmatched objects out of the mean (they still steer optimal matching);
+    # a factor of 1.0 keeps the other forms' sums bit for bit
+    return 0.0 if form == MATCHED else 1.0
+
+
+@_inline
+def _finish(cost: float, count: float, pairs: float, form: int) -> float:
+    """A type's term from its summed cost, its object count (pairs + unmatched) and its pairs."""
+    if form == SUMMED:
+        return cost
+    if form == BOUNDED:
         if count > 0:
             return cost / count
         return 0.0
-    return cost
+    if pairs > 0:
+        return cost / pairs
+    return 1.0 if count > 0 else 0.0
 
 
 @_inline
@@ -92,7 +107,7 @@ def _greedy_term(
     p: int,
     m: int,
     qtail: np.ndarray,
-    bounded: bool,
+    form: int,
     grid: bool,
     rt: np.ndarray,
     ct: np.ndarray,
@@ -115,22 +130,30 @@ def _greedy_term(
         qx = qp[p, a, 0]
         qy = qp[p, a, 1]
         best = np.inf
-        bj = 0
         for j in range(n):
             if free[j]:
                 dx = scratch[j, 0] - qx
                 dy = scratch[j, 1] - qy
                 d2 = dx * dx + dy * dy
-                if d2 < best:
-                    best = d2
-                    bj = j
+                scratch[j, 3] = d2
+                best = min(best, d2)
+        # the first free player (in stored order) within TIE of the nearest, as the reference
+        near = math.sqrt(best) + TIE
+        near2 = near * near
+        bj = 0
+        for j in range(n):
+            if free[j] and scratch[j, 3] <= near2:
+                bj = j
+                break
         free[bj] = False
-        pairs += _pair_cost(math.sqrt(best), bounded)
+        pairs += _pair_cost(math.sqrt(scratch[bj, 3]), form)
     case_left = 0.0
     for j in range(n):
         if free[j]:
             case_left += scratch[j, 2]
-    return _finish(pairs + case_left + qtail[p, npair], float(max(m, n)), bounded)
+    um = _unmatched_weight(form)
+    cost = pairs + um * (case_left + qtail[p, npair])
+    return _finish(cost, float(max(m, n)), float(npair), form)
 
 
 @_jit
@@ -197,7 +220,7 @@ def _optimal_term(
     p: int,
     m: int,
     qtail: np.ndarray,
-    bounded: bool,
+    form: int,
     grid: bool,
     rt: np.ndarray,
     ct: np.ndarray,
@@ -223,7 +246,8 @@ def _optimal_term(
         case_left = 0.0
         for j in range(n):
             case_left += scratch[j, 2]
-        return _finish(case_left + qtail[p, 0], float(m + n), bounded)
+        cost = _unmatched_weight(form) * (case_left + qtail[p, 0])
+        return _finish(cost, float(m + n), 0.0, form)
     flip = m > n  # rows are the smaller side
     nr = n if flip else m
     nc = m if flip else n
@@ -231,7 +255,7 @@ def _optimal_term(
         for j in range(n):
             dx = scratch[j, 0] - qp[p, a, 0]
             dy = scratch[j, 1] - qp[p, a, 1]
-            c = _pair_cost(math.sqrt(dx * dx + dy * dy), bounded) - qp[p, a, 2] - scratch[j, 2]
+            c = _pair_cost(math.sqrt(dx * dx + dy * dy), form) - qp[p, a, 2] - scratch[j, 2]
             c = min(c, 0.0)
             if flip:
                 cmat[j + 1, a + 1] = c
@@ -249,7 +273,7 @@ def _optimal_term(
         j = row - 1 if flip else col - 1
         dx = scratch[j, 0] - qp[p, a, 0]
         dy = scratch[j, 1] - qp[p, a, 1]
-        pairs += _pair_cost(math.sqrt(dx * dx + dy * dy), bounded)
+        pairs += _pair_cost(math.sqrt(dx * dx + dy * dy), form)
         q_matched += qp[p, a, 2]
         free[j] = False
         npairs += 1
@@ -258,13 +282,14 @@ def _optimal_term(
         if free[j]:
             case_left += scratch[j, 2]
     q_left = max(qtail[p, 0] - q_matched, 0.0)
-    return _finish(pairs + case_left + q_left, float(m + n - npairs), bounded)
+    cost = pairs + _unmatched_weight(form) * (case_left + q_left)
+    return _finish(cost, float(m + n - npairs), float(npairs), form)
 
 
 BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
 # rows of the per-block case buffer `cb`
-_X, _Y, _U, _P, _COST, _CNT, _TERM, _D = range(8)
-CASE_ROWS = 8
+_X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D = range(9)
+CASE_ROWS = 9
 # rows of the per-block object buffer `ob` (flags of the block's live cases)
 _OX, _OY, _OU, _QX, _QY, _QU, _QP, _OC, _OM, _ON = range(10)
 OBJECT_ROWS = 10
@@ -280,7 +305,7 @@ def _dense_block(
     dense: np.ndarray,
     qd: np.ndarray,
     q_extra: np.ndarray,
-    bounded: bool,
+    form: int,
     grid: bool,
     rt: np.ndarray,
     ct: np.ndarray,
@@ -296,10 +321,13 @@ def _dense_block(
     here = cb[_P]
     cost = cb[_COST]
     cnt = cb[_CNT]
+    npair = cb[_NPAIR]
     term = cb[_TERM]
+    um = _unmatched_weight(form)
     for a in range(nlive):
-        cost[a] = q_extra[t, 0]
+        cost[a] = um * q_extra[t, 0]
         cnt[a] = q_extra[t, 1]
+        npair[a] = 0.0
     for s in range(DENSE_LO[t], DENSE_HI[t]):
         # decode (scalar: table look-ups), then the arithmetic in loops the compiler vectorises
         for a in range(nlive):
@@ -314,20 +342,21 @@ def _dense_block(
                 here[a] = 0.0
         qx = qd[s, 0]
         qy = qd[s, 1]
-        qu = qd[s, 2]
+        qu = um * qd[s, 2]
         if qd[s, 3] > 0.0:
             for a in range(nlive):
                 dx = x[a] - qx
                 dy = y[a] - qy
-                pc = _pair_cost(math.sqrt(dx * dx + dy * dy), bounded)
+                pc = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
                 cost[a] += pc if here[a] > 0.0 else qu
                 cnt[a] += 1.0
+                npair[a] += here[a]
         else:
             for a in range(nlive):
-                cost[a] += u[a]
+                cost[a] += um * u[a]
                 cnt[a] += here[a]
     for a in range(nlive):
-        term[live[a]] = _finish(cost[a], cnt[a], bounded)
+        term[live[a]] = _finish(cost[a], cnt[a], npair[a], form)
 
 
 @_inline
@@ -341,7 +370,7 @@ def _flag_block(
     fcode: np.ndarray,
     qf: np.ndarray,
     q_extra: np.ndarray,
-    bounded: bool,
+    form: int,
     grid: bool,
     rt: np.ndarray,
     ct: np.ndarray,
@@ -361,6 +390,7 @@ def _flag_block(
     oc = ob[_OC]
     om = ob[_OM]
     on = ob[_ON]
+    um = _unmatched_weight(form)
     n = 0
     for a in range(nlive):
         j = live[a]
@@ -375,9 +405,9 @@ def _flag_block(
     for o in range(n):
         dx = ox[o] - qx[o]
         dy = oy[o] - qy[o]
-        pc = _pair_cost(math.sqrt(dx * dx + dy * dy), bounded)
+        pc = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
         matched = qp[o] > 0.0
-        oc[o] = pc if matched else ou[o]  # a pair, or a flag only the case sees
+        oc[o] = pc if matched else um * ou[o]  # a pair, or a flag only the case sees
         om[o] = qu[o] if matched else 0.0  # the query's cost that the pair takes back
         on[o] = 0.0 if matched else 1.0
     # q_extra[2] holds the whole query's unmatched cost and count
@@ -388,12 +418,15 @@ def _flag_block(
         cost = 0.0
         q_matched = 0.0
         cnt = q_extra[2, 1]
-        for _o in range(counts[lo + j, 0]):
+        nflags = counts[lo + j, 0]
+        for _o in range(nflags):
             cost += oc[n]
             q_matched += om[n]
             cnt += on[n]
             n += 1
-        term[j] = _finish(cost + max(q_extra[2, 0] - q_matched, 0.0), cnt, bounded)
+        npairs = nflags - (cnt - q_extra[2, 1])
+        cost += um * max(q_extra[2, 0] - q_matched, 0.0)
+        term[j] = _finish(cost, cnt, npairs, form)
 
 
 @_jit
@@ -415,7 +448,7 @@ def _eval_block(
     qpl: np.ndarray,
     qm: np.ndarray,
     qtail: np.ndarray,
-    bounded: bool,
+    form: int,
     optimal: bool,
     grid: bool,
     rt: np.ndarray,
@@ -454,7 +487,7 @@ def _eval_block(
         wt = w[t]
         if t == 2:
             _flag_block(
-                live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, bounded, grid,
+                live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, form, grid,
                 rt, ct, st, ut, cb, ob,
             )  # fmt: skip
         elif t >= 4:
@@ -465,15 +498,15 @@ def _eval_block(
                 if optimal:
                     term[j] = _optimal_term(
                         starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
-                        bounded, grid, rt, ct, st, ut, scratch, free, cmat, work, iwork,
+                        form, grid, rt, ct, st, ut, scratch, free, cmat, work, iwork,
                     )  # fmt: skip
                 else:
                     term[j] = _greedy_term(
                         starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
-                        bounded, grid, rt, ct, st, ut, scratch, free,
+                        form, grid, rt, ct, st, ut, scratch, free,
                     )  # fmt: skip
         else:
-            _dense_block(t, lo, live, nlive, dense, qd, q_extra, bounded, grid, rt, ct, st, ut, cb)
+            _dense_block(t, lo, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb)
         kept = 0
         for a in range(nlive):
             j = live[a]
@@ -499,7 +532,7 @@ def _buffers(max_players: int, size: int) -> tuple[
         np.zeros((OBJECT_ROWS, OBJECTS_PER_BLOCK)),
         np.zeros((4, BLOCK), dtype=np.int64),
         np.zeros(BLOCK, dtype=np.int64),
-        np.zeros((max_players, 3)),
+        np.zeros((max_players, 4)),
         np.zeros(max_players, dtype=np.bool_),
         np.zeros((size, size)),
         np.zeros((3, size)),
@@ -524,7 +557,7 @@ def scan(
     qpl: np.ndarray,
     qm: np.ndarray,
     qtail: np.ndarray,
-    bounded: bool,
+    form: int,
     optimal: bool,
     grid: bool,
     rt: np.ndarray,
@@ -556,7 +589,7 @@ def scan(
         m = min(BLOCK, n - lo)
         nlive = _eval_block(
             lo, m, cursors, order, w, thr, counts, dense, fslot, fcode, pcode, qd, qf, q_extra,
-            qpl, qm, qtail, bounded, optimal, grid, rt, ct, st, ut, cb, ob, starts, live,
+            qpl, qm, qtail, form, optimal, grid, rt, ct, st, ut, cb, ob, starts, live,
             scratch, free, cmat, work, iwork, stats, terms, mode == 2,
         )  # fmt: skip
         if mode == 1:

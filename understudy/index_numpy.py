@@ -24,7 +24,7 @@ from understudy.field import NAMED_OBJECTS
 from understudy.knn import Neighbour
 from understudy.protocol import Command
 from understudy.scene import OBJECT_TYPES, ObjectType, Scene
-from understudy.similarity import PLAYER_TYPES, Form, Matching, Similarity
+from understudy.similarity import PLAYER_TYPES, TIE, Form, Matching, Similarity
 from understudy.weights import Weights
 
 __all__ = ["NumpyIndex", "SceneArrays", "encode_scene"]
@@ -223,7 +223,8 @@ class NumpyIndex:
                 continue
             d = np.hypot(arr[:, :, 0] - qpl[i, 0], arr[:, :, 1] - qpl[i, 1])
             d = np.where(valid & ~used, d, np.inf)
-            j = np.argmin(d, axis=1)
+            # the first candidate within TIE of the nearest (the reference's tie rule)
+            j = np.argmax(d <= d.min(axis=1, keepdims=True) + TIE, axis=1)
             dj = d[rows, j]
             ok = np.isfinite(dj)
             used[rows[ok], j[ok]] = True

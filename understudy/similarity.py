@@ -39,6 +39,7 @@ from understudy.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 __all__ = [
     "PLAYER_TYPES",
+    "TIE",
     "Form",
     "Matching",
     "Similarity",
@@ -104,9 +105,18 @@ def _usable(o: SeenObject) -> bool:
     return o.distance is not None and (o.type.is_player or o.named)
 
 
+TIE = 1e-9
+"""Metres: greedy matching takes candidates this close to the nearest one as equally near."""
+
+
 def greedy_pairs(a: list[SeenObject], b: list[SeenObject]) -> list[tuple[int, int]]:
     """Greedy matching: a's objects by distance to the viewer (ties: message order), each taking
     the nearest unmatched object of b (ties: the one nearer the viewer, then message order).
+
+    Ties are common, not a curiosity: positions come on the server's grid (0.1 m, whole degrees),
+    so two players at the same range and mirrored bearings about a third are equally far from it,
+    and which of the two rounds nearer depends on how the distance is computed. Candidates within
+    `TIE` of the nearest count as equal, which makes the rule the same for every implementation.
 
     >>> from understudy.protocol import parse_see
     >>> s = parse_see('(see 0 ((p) 5 0) ((p) 10 0))')
@@ -123,7 +133,9 @@ def greedy_pairs(a: list[SeenObject], b: list[SeenObject]) -> list[tuple[int, in
         if not free:
             break
         x, y = _xy(a[i])
-        best = min(free, key=lambda j: math.hypot(x - pb[j][0], y - pb[j][1]))
+        dist = {j: math.hypot(x - pb[j][0], y - pb[j][1]) for j in free}
+        nearest = min(dist.values())
+        best = next(j for j in free if dist[j] <= nearest + TIE)
         free.remove(best)
         pairs.append((i, best))
     return pairs
