@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import logs
+from understudy.cli import bench, logs
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -17,6 +17,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.add_typer(bench.app, name="bench")
 app.command("evaluate")(evaluate_command)
 
 

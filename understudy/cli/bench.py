@@ -1,0 +1,84 @@
+"""`understudy bench ...`: benchmarks that print figures next to a plain reference."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
+
+_DATA = Path("../shared/data/krislet-classic")
+
+
+def _sizes(text: str) -> list[int]:
+    try:
+        sizes = [int(s.replace("_", "")) for s in text.split(",") if s.strip()]
+    except ValueError:
+        raise typer.BadParameter(f"sizes: comma-separated integers, not {text!r}") from None
+    if not sizes or min(sizes) < 1:
+        raise typer.BadParameter("sizes must be positive")
+    return sizes
+
+
+@app.command("retrieval")
+def retrieval(
+    sizes: str = typer.Option("10000,100000,1000000", help="case-base sizes, comma-separated"),
+    queries: int = typer.Option(200, min=1, help="single queries per size and weight setting"),
+    data: Path = typer.Option(_DATA, help="the Krislet logs (game1..3 folders)"),
+    seed: int = typer.Option(0, help="seed for the jitter and the query sample"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
+) -> None:
+    """k=1 greedy retrieval on case bases built from the real logs (game1-2; repeated with small
+    jitter to reach a size), queried with held-out sees (game3), on one core; the reference
+    similarity's µs per case is measured in the same run."""
+    from understudy.retrieval_bench import (
+        WEIGHT_SETTINGS,
+        load_cases,
+        numpy_index_us_per_case,
+        pin_to_one_core,
+        run_retrieval,
+    )
+
+    wanted = _sizes(sizes)
+    base_logs = sorted(data.glob("game[12]/*.lsf.gz"))
+    query_logs = sorted(data.glob("game3/*.lsf.gz"))[:2]
+    if not base_logs or not query_logs:
+        raise typer.BadParameter(f"no Krislet logs under {data} (game1, game2, game3 folders)")
+    err = Console(stderr=True)
+    core = pin_to_one_core()
+    err.print(f"pinned to core {core}; reading {len(base_logs)} + {len(query_logs)} logs")
+    base = load_cases(base_logs)
+    held_out = [c.scene for c in load_cases(query_logs)]
+    results = run_retrieval(
+        base, held_out, wanted, queries=queries, seed=seed, progress=lambda m: err.print(m)
+    )
+    plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
+    err.print(f"the plain NumPy index (understudy.index_numpy), 10,000 cases: {plain:.3f} µs/case")
+    if as_json:
+        typer.echo(json.dumps([r.to_json() for r in results], indent=2))
+        return
+    table = Table(
+        "cases", "weights", "p50 ms", "p99 ms", "µs/case", "reference µs/case", "speed-up",
+        "CPU p50 ms", "full scan µs/case", "7 terms µs/case", "live after cheap", "B/case",
+        title=f"k=1 greedy retrieval, one core ({len(base):,} real cases, {queries} queries)",
+    )  # fmt: skip
+    for r in results:
+        table.add_row(
+            f"{r.size:,}",
+            r.weights,
+            f"{r.p50_ms:.2f}",
+            f"{r.p99_ms:.2f}",
+            f"{r.us_per_case:.4f}",
+            f"{r.reference_us_per_case:.1f}",
+            f"{r.reference_us_per_case / r.us_per_case:,.0f}×",
+            f"{r.cpu_p50_ms:.2f}",
+            f"{r.full_scan_us_per_case:.4f}",
+            f"{r.all_types_us_per_case:.4f}",
+            f"{r.live_after_cheap_terms:.1%}",
+            f"{r.bytes_per_case:.0f}",
+        )
+    Console(width=200).print(table)
