@@ -4,8 +4,8 @@ Layout (`to_arrays` / `from_arrays` persist exactly these arrays):
 
 - `dense` (N, 7) uint32: the ball, the two goals and the four lines, one slot each (a scene sees
   at most one of each), `ABSENT` where the case does not see it;
-- `flag_slot` / `flag_code` (one entry per seen flag, case after case): which of the 53 flags and
-  where; `counts[:, 0]` says how many flags each case holds;
+- `flag_slot` / `flag_code` (one entry per seen flag, case after case, by slot): which of the 53
+  flags and where; `counts[:, 0]` says how many flags each case holds;
 - `teammate_code`, `opponent_code`, `unknown_code`: each case's players of that type, sorted by
   (distance, message order); `counts[:, 1:4]` says how many;
 - a position `code` is, on the grid (every distance a multiple of 0.1 m and every direction a
@@ -17,13 +17,17 @@ Exactness. A position decodes to the very float64 coordinates the reference comp
 hold `r10 / 10`, `cos(radians(a))`, `sin(radians(a))` and the unmatched cost by distance, made by
 the reference's own functions), and the kernel does its arithmetic in float64, so a per-type term
 differs from `understudy.similarity.type_distances` only by the order of float additions (≤ a few
-ulps). Greedy matching follows the reference's tie rule (equal distances: the case player nearer
-the viewer, then first in the message). The k-NN prunes with partial sums, which are exact lower
-bounds of the kernel's own sums, so `knn` equals a stable sort of `distances`, bit for bit.
+ulps). Greedy matching follows the reference's tie rule (distances within `similarity.TIE` of the
+nearest are equal: the case player nearer the viewer, then first in the message, wins). The k-NN
+prunes with partial sums, which are exact lower bounds of the kernel's own sums, so `knn` equals a
+stable sort of `distances`, bit for bit.
 
-Speed (see `understudy bench retrieval`): types of weight 0 are never read; the cheap named terms
-(ball, goal, line) come first and a case is dropped as soon as its partial sum cannot beat the
-k-th best so far, before its flags and players are decoded.
+Speed (see `understudy bench retrieval`): types of weight 0 are never read; the kernel works in
+blocks of 64 cases, decoding positions into small buffers and doing the float work in loops the
+compiler vectorises; the cheap named terms (ball, goal, line) come first and a case is dropped
+as soon as its partial sum cannot beat the k-th best so far, before its flags and players are
+decoded. `NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.index_numpy`
+is the earlier all-NumPy index, kept as a second oracle.
 """
 
 from __future__ import annotations
