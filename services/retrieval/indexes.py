@@ -40,8 +40,7 @@ class LoadedIndex:
         v = self.variants.get(sim)
         if v is None:
             i = self.index
-            v = self.variants[sim] = CaseIndex(i.named_xy, i.named_present, i.players, i.actions,
-                                               sim)
+            v = self.variants[sim] = CaseIndex.from_arrays(i.to_arrays(), i.actions, sim)
         return v
 
 

@@ -17,6 +17,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.add_typer(bench.app, name="bench")
 app.command("evaluate")(evaluate_command)
 app.command("pitch")(pitch.pitch)
 app.command("agent")(pitch.agent)
@@ -26,7 +27,6 @@ app.add_typer(store.casebase_app, name="casebase")
 app.add_typer(store.team_app, name="team")
 app.add_typer(store.db_app, name="db")
 app.add_typer(serve.app, name="serve")
-app.add_typer(bench.app, name="bench")
 
 
 def main() -> None:
