@@ -26,7 +26,11 @@ def open_text(path: str | Path) -> IO[str]:
     """Open a log for reading as text, gunzipping when the content is gzip."""
     raw = open(path, "rb")  # noqa: SIM115 - handed to the caller
     head = raw.peek(2)[:2] if isinstance(raw, io.BufferedReader) else b""
-    stream: IO[bytes] = gzip.GzipFile(fileobj=raw) if head == _GZIP_MAGIC else raw  # type: ignore[assignment]
+    stream: IO[bytes] = raw
+    if head == _GZIP_MAGIC:
+        # GzipFile never closes a fileobj it was handed: open by path so closing closes the file
+        raw.close()
+        stream = gzip.open(path, "rb")  # type: ignore[assignment]  # noqa: SIM115
     return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)
 
 

@@ -1,0 +1,127 @@
+"""The GA: reproducible, reports and stops as asked, and learns on real data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tests.conftest import shared_path
+from understudy.ga import GASettings, Progress, evolve
+from understudy.index import CaseIndex
+from understudy.pairing import read_cases
+from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
+
+TARGET = np.array([0.4, 0.2, 0.0, 0.05, 0.35, 0.0, 0.0])
+
+
+def toy(w: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+    return np.asarray(1.0 - np.abs(w - TARGET).sum(axis=1))
+
+
+def test_same_seed_same_weights_and_history() -> None:
+    s = GASettings(population=12, generations=40, seed=11)
+    a, b = evolve(toy, s), evolve(toy, s)
+    assert a.weights == b.weights
+    assert a.best_per_generation == b.best_per_generation
+    assert a.mean_per_generation == b.mean_per_generation
+    assert evolve(toy, GASettings(population=12, generations=40, seed=12)).weights != a.weights
+
+
+def test_learns_a_known_optimum_and_never_forgets_the_best() -> None:
+    r = evolve(toy, GASettings(population=30, generations=300, seed=2))
+    assert r.fitness > 0.95
+    assert np.abs(r.weights.as_array() - TARGET).sum() < 0.05
+    assert all(np.diff(r.best_per_generation) >= 0)
+    assert (
+        r.fitness == r.best_per_generation[-1] == pytest.approx(toy(r.weights.as_array()[None])[0])
+    )
+    assert min(r.weights.values) >= 0 and sum(r.weights.values) == pytest.approx(1.0)
+
+
+def test_first_generation_holds_equal_weights() -> None:
+    seen: list[np.ndarray] = []  # type: ignore[type-arg]
+
+    def fit(w: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+        seen.append(w.copy())
+        return np.asarray(w[:, 0])
+
+    evolve(fit, GASettings(population=5, generations=1))
+    np.testing.assert_allclose(seen[0][0], np.full(7, 1 / 7))
+
+
+def test_progress_every_generation_and_cancel() -> None:
+    reports: list[Progress] = []
+
+    def stop_at_5(p: Progress) -> bool:
+        reports.append(p)
+        return p.generation < 5
+
+    r = evolve(toy, GASettings(population=8, generations=100), stop_at_5)
+    assert r.stop_reason == "cancelled" and r.generations == 5
+    assert [p.generation for p in reports] == [1, 2, 3, 4, 5]
+    assert all(p.generations == 100 and p.eta_s >= 0 for p in reports)
+    assert reports[-1].best == r.fitness
+
+
+def test_early_stopping() -> None:
+    r = evolve(lambda w: np.zeros(len(w)), GASettings(population=6, generations=500, patience=7))
+    assert r.stop_reason == "early-stopped"
+    assert r.generations == 8  # the first, then seven without improvement
+
+
+def test_unchanged_individuals_are_not_rescored() -> None:
+    scored = 0
+
+    def fit(w: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+        nonlocal scored
+        scored += len(w)
+        return toy(w)
+
+    s = GASettings(population=20, generations=30, crossover_rate=0.5, mutation_rate=0.05)
+    evolve(fit, s)
+    assert scored < 20 * 30 - 2 * 29  # at least the elites are never rescored
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"population": 1}, "population"),
+        ({"generations": 0}, "generations"),
+        ({"tournament": 0}, "tournament"),
+        ({"mutation_rate": 1.5}, "mutation_rate"),
+        ({"crossover_rate": float("nan")}, "crossover_rate"),
+        ({"mutation_scale": -1.0}, "mutation_scale"),
+        ({"elitism": 50}, "elitism"),
+        ({"patience": 0}, "patience"),
+        ({"k": 0}, "k must"),
+    ],
+)
+def test_nonsense_settings_are_refused(kwargs: dict[str, float], message: str) -> None:
+    with pytest.raises(ValueError, match=message):
+        GASettings(**kwargs)  # type: ignore[arg-type]
+
+
+def test_settings_from_json() -> None:
+    s = GASettings(population=10, patience=None, mutation_scale=0.2)
+    assert GASettings.from_mapping(s.to_json()) == s
+    with pytest.raises(ValueError, match="unknown GA settings"):
+        GASettings.from_mapping({"populaton": 10})
+    with pytest.raises(ValueError, match="population must be an integer"):
+        GASettings.from_mapping({"population": "many"})
+    with pytest.raises(ValueError, match="mutation_rate must be a number"):
+        GASettings.from_mapping({"mutation_rate": True})
+
+
+def test_batched_and_direct_fitness_run_the_same_ga() -> None:
+    cases, _ = read_cases(shared_path("krislet-classic", "game2", "University_1.lsf.gz"))
+    base, val = cases[:200:2], cases[1:120:3]
+    index = CaseIndex.build([c.scene for c in base], [c.action for c in base])
+    actual = [c.action.kind for c in val]
+    tensor = DistanceTensor.build(index, [c.scene for c in val], actual)
+    s = GASettings(population=6, generations=3, seed=4)
+    batched = evolve(BatchedKnn(tensor).fitness, s)
+    direct = evolve(DirectKnn(index, [c.scene for c in val], actual).fitness, s)
+    assert batched.weights == direct.weights
+    assert batched.best_per_generation == direct.best_per_generation
+    # and it learns: better than equal weights on the validation cases it was fitted to
+    assert batched.fitness >= BatchedKnn(tensor).fitness(np.full((1, 7), 1 / 7))[0]

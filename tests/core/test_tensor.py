@@ -1,0 +1,141 @@
+"""The batched k-NN over the distance tensor answers what the plain per-query k-NN answers."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from tests.conftest import shared_path
+from understudy.case import Case
+from understudy.index import CaseIndex
+from understudy.knn import knn_reference, select_action
+from understudy.metrics import score
+from understudy.pairing import read_cases
+from understudy.similarity import Similarity, type_distances
+from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
+from understudy.weights import Weights
+
+# exact zeros and small integers on purpose: they make exact ties between distances
+WEIGHT = st.one_of(st.just(0.0), st.floats(0.0, 1.0), st.integers(0, 3).map(float))
+WEIGHTS = st.lists(WEIGHT, min_size=7, max_size=7).filter(lambda w: sum(w) > 0)
+POPULATION = st.lists(WEIGHTS, min_size=1, max_size=6)
+
+
+@dataclass(frozen=True)
+class Split:
+    base: list[Case]
+    queries: list[Case]
+    index: CaseIndex
+    tensor: DistanceTensor
+
+
+@pytest.fixture(scope="module")
+def split() -> Split:
+    cases, _ = read_cases(shared_path("krislet-classic", "game1", "Carleton_1.lsf.gz"))
+    rng = np.random.default_rng(7)
+    pick = rng.permutation(len(cases))
+    # a run of consecutive cases too: a see answered by two commands gives identical scenes
+    base = [cases[i] for i in sorted(pick[:120])] + cases[1000:1030]
+    queries = [cases[i] for i in pick[120:200]]
+    index = CaseIndex.build([c.scene for c in base], [c.action for c in base])
+    tensor = DistanceTensor.build(
+        index, [q.scene for q in queries], [q.action.kind for q in queries]
+    )
+    return Split(base, queries, index, tensor)
+
+
+def test_tensor_terms_are_the_reference_terms(split: Split) -> None:
+    for qi in (0, 17, 53):
+        for bi in (0, 40, 149):
+            ref = type_distances(split.queries[qi].scene, split.base[bi].scene, Similarity())
+            np.testing.assert_allclose(split.tensor.terms[:, qi, bi], ref, rtol=1e-9, atol=1e-12)
+
+
+def test_kinds_are_coded_over_base_and_queries(split: Split) -> None:
+    t = split.tensor
+    assert list(t.kind_names) == sorted({c.action.kind for c in split.base + split.queries})
+    assert t.actual_names() == [q.action.kind for q in split.queries]
+    assert [t.kind_names[i] for i in t.base_kinds] == [c.action.kind for c in split.base]
+
+
+@settings(
+    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(population=POPULATION, k=st.sampled_from([1, 2, 3, 5]))
+def test_batched_equals_direct_knn(split: Split, population: list[list[float]], k: int) -> None:
+    w = np.array([Weights.of(p).values for p in population])
+    batched = BatchedKnn(split.tensor, k)
+    direct = DirectKnn(
+        split.index, [q.scene for q in split.queries], split.tensor.actual_names(), k
+    )
+    np.testing.assert_array_equal(batched.predict(w), direct.predict(w))
+    np.testing.assert_allclose(batched.fitness(w), direct.fitness(w), rtol=0, atol=1e-12)
+
+
+def test_batched_equals_the_pure_reference(split: Split) -> None:
+    """Against `knn_reference` (pairwise similarity, no index) for a few random weight sets."""
+    rng = np.random.default_rng(3)
+    queries = split.queries[:12]
+    actual = [q.action.kind for q in queries]
+    tensor = DistanceTensor.build(split.index, [q.scene for q in queries], actual)
+    scenes = [c.scene for c in split.base]
+    actions = [c.action for c in split.base]
+    for _ in range(3):
+        w = Weights.of(rng.dirichlet(np.ones(7)).tolist())
+        pred = [select_action(knn_reference(q.scene, scenes, w, 3), actions).kind for q in queries]
+        got = BatchedKnn(tensor, 3).metrics(w.as_array())
+        assert got == score(actual, pred)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    shape=st.tuples(st.integers(1, 9), st.integers(1, 40)),
+    levels=st.integers(1, 4),
+    k=st.integers(1, 6),
+    population=POPULATION,
+)
+def test_pruning_keeps_every_answer_under_heavy_ties(
+    seed: int, shape: tuple[int, int], levels: int, k: int, population: list[list[float]]
+) -> None:
+    """Terms drawn from a few values make many exact ties; the pruned, blocked answer must be
+    the plain scan's (stable order by distance, then majority vote, closest kind on a tie)."""
+    rng = np.random.default_rng(seed)
+    q, b = shape
+    terms = rng.integers(0, levels + 1, size=(7, q, b)).astype(np.float64)
+    tensor = DistanceTensor(terms, rng.integers(0, 3, q), rng.integers(0, 3, b), ("a", "b", "c"))
+    w = np.array([Weights.of(p).values for p in population])
+    got = BatchedKnn(
+        tensor, k, probes=int(rng.integers(1, 40)), block=int(rng.integers(1, 5))
+    ).predict(w)
+    for pi, row in enumerate(w):
+        for qi in range(q):
+            d = row @ terms[:, qi, :]
+            nearest = np.lexsort((np.arange(b), d))[: min(k, b)]
+            kinds = tensor.base_kinds[nearest].tolist()
+            top = max(kinds.count(x) for x in kinds)
+            assert got[pi, qi] == next(x for x in kinds if kinds.count(x) == top)
+
+
+def test_float32_agrees_on_real_data(split: Split) -> None:
+    w = np.random.default_rng(5).dirichlet(np.ones(7), 20)
+    exact = BatchedKnn(split.tensor, 1).predict(w)
+    fast = BatchedKnn(split.tensor, 1, dtype=np.float32).predict(w)
+    assert (exact == fast).mean() > 0.99
+
+
+def test_pruning_saves_work_on_real_data(split: Split) -> None:
+    assert BatchedKnn(split.tensor, 1).distances_kept() < split.tensor.base / 2
+
+
+def test_bad_arguments_are_refused(split: Split) -> None:
+    with pytest.raises(ValueError, match="k must be"):
+        BatchedKnn(split.tensor, 0)
+    with pytest.raises(ValueError, match="weights must be"):
+        BatchedKnn(split.tensor, 1).predict(np.ones((2, 6)))
+    with pytest.raises(ValueError, match="one actual kind"):
+        DistanceTensor.build(split.index, [split.queries[0].scene], [])
