@@ -1,0 +1,65 @@
+"""`understudy experiment` and `understudy bench ga` as scripts see them: JSON and files."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+from tests.conftest import ROOT, shared_path
+
+
+def _run(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "understudy.cli.main", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+
+
+def test_experiment_json_and_report_files(tmp_path: Path) -> None:
+    train = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
+    test = shared_path("krislet-classic", "game3", "University_3.lsf.gz")
+    p = _run(
+        "experiment", "--train", str(train), str(train), "--test", str(test),
+        "--runs", "2", "--base", "30", "--validation", "60", "--test-size", "50",
+        "--population", "6", "--generations", "4", "--json", "--out", str(tmp_path),
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    j = json.loads(p.stdout)
+    for scheme in ("equal", "expert", "learned"):
+        assert {"accuracy_mean", "accuracy_std", "global_f_mean", "per_action"} <= set(j[scheme])
+        for scores in j[scheme]["per_action"].values():
+            assert {"recall", "precision", "f1"} <= set(scores)
+    assert set(j["learned"]["weights"]) == {
+        "ball", "goal", "flag", "line", "teammate", "opponent", "unknown"
+    }  # fmt: skip
+    assert set(j["t_tests"]) == {"learned_vs_equal", "learned_vs_expert"}
+    assert json.loads((tmp_path / "experiment.json").read_text()) == j
+    assert (tmp_path / "report.md").read_text().startswith("# Weighting experiment")
+    assert (tmp_path / "fitness.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_experiment_refuses_sizes_larger_than_the_data() -> None:
+    train = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
+    p = _run("experiment", "--train", str(train), "--test", str(train), "--runs", "1")
+    assert p.returncode == 2
+    assert "more than the 308 training cases" in p.stderr
+
+
+def test_bench_ga_json() -> None:
+    train = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
+    p = _run(
+        "bench", "ga", "--train", str(train), "--test", str(train), "--base", "30",
+        "--validation", "50", "--test-size", "40", "--population", "6", "--generations", "5",
+        "--direct-generations", "1", "--direct-cases", "10", "--json",
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    j = json.loads(p.stdout)
+    assert {"full_protocol_s", "batched_s_per_generation", "direct_s_per_generation"} <= set(j)
+    assert j["direct_measured"]["same_history_as_batched"] is True
+    assert j["protocol"]["generations"] == 5
