@@ -28,7 +28,7 @@ def open_text(path: str | Path) -> IO[str]:
     head = raw.peek(2)[:2] if isinstance(raw, io.BufferedReader) else b""
     stream: IO[bytes] = raw
     if head == _GZIP_MAGIC:
-        # GzipFile never closes a fileobj it was handed: open by path so closing closes the file
+        # GzipFile never closes a file object it was given, so let it open the file itself.
         raw.close()
         stream = gzip.open(path, "rb")  # type: ignore[assignment]  # noqa: SIM115
     return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)

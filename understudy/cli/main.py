@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import bench_ga, experiment, logs
+from understudy.cli import bench, bench_ga, experiment, logs, serve, store
 from understudy.cli.greedy import spread
 
 app = typer.Typer(
@@ -16,11 +16,14 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.command("import")(store.import_logs)
+app.add_typer(store.casebase_app, name="casebase")
+app.add_typer(store.team_app, name="team")
+app.add_typer(store.db_app, name="db")
+app.add_typer(serve.app, name="serve")
+bench.app.command("ga")(bench_ga.ga)
+app.add_typer(bench.app, name="bench")
 app.command("experiment")(experiment.experiment)
-
-bench = typer.Typer(help="Benchmarks: machine-readable timings against a plain reference.")
-bench.command("ga")(bench_ga.ga)
-app.add_typer(bench, name="bench")
 
 
 def main() -> None:
