@@ -18,11 +18,11 @@ import numpy as np
 from scipy import stats
 
 from understudy.case import Case
-from understudy.ga import GAResult, GASettings, Progress, evolve
-from understudy.index import CaseIndex
+from understudy.ga import GAResult, GASettings, Progress
 from understudy.metrics import Metrics
 from understudy.similarity import Similarity
-from understudy.tensor import BatchedKnn, DistanceTensor
+from understudy.training import Cases, Plan
+from understudy.training import train as train_once
 from understudy.weights import TYPE_LABELS, Weights
 
 __all__ = [
@@ -30,11 +30,9 @@ __all__ = [
     "ExperimentResult",
     "ExperimentSettings",
     "RunResult",
-    "Split",
     "expert_weights",
     "markdown_report",
     "run_experiment",
-    "sample_split",
 ]
 
 SCHEMES = ("equal", "expert", "learned")
@@ -50,41 +48,6 @@ def expert_weights(agent: str = "krislet") -> Weights:
         return Weights.from_mapping(_EXPERT[agent.lower()])
     except KeyError:
         raise ValueError(f"no expert weights for {agent!r}; known: {sorted(_EXPERT)}") from None
-
-
-@dataclass(frozen=True, slots=True)
-class Split:
-    """Positions of the base, validation and test cases of one run."""
-
-    base: tuple[int, ...]
-    validation: tuple[int, ...]
-    test: tuple[int, ...]
-
-
-def sample_split(
-    n_train: int, n_test: int, base: int, validation: int, test: int, rng: np.random.Generator
-) -> Split:
-    """Draw base and validation cases (disjoint) from the training cases, test cases from the
-    test cases, each in storage order.
-
-    >>> s = sample_split(10, 5, 3, 4, 2, np.random.default_rng(0))
-    >>> len(s.base), len(s.validation), len(s.test), set(s.base) & set(s.validation)
-    (3, 4, 2, set())
-    """
-    if base < 1 or validation < 1 or test < 1:
-        raise ValueError("base, validation and test sizes must be at least 1")
-    if base + validation > n_train:
-        raise ValueError(
-            f"base {base} + validation {validation} cases is more than the {n_train} training cases"
-        )
-    if test > n_test:
-        raise ValueError(f"test {test} cases is more than the {n_test} test cases")
-    pick = rng.permutation(n_train)
-    return Split(
-        tuple(sorted(int(i) for i in pick[:base])),
-        tuple(sorted(int(i) for i in pick[base : base + validation])),
-        tuple(sorted(int(i) for i in rng.choice(n_test, test, replace=False))),
-    )
 
 
 @dataclass(frozen=True, slots=True)
@@ -238,28 +201,23 @@ def run_experiment(
     """Run the experiment; `progress(run, generation report)` may return False to cancel."""
     expert = expert_weights() if expert is None else expert
     result = ExperimentResult(settings)
+    train_cases = Cases([c.scene for c in train], [c.action for c in train])
+    test_cases = Cases([c.scene for c in test], [c.action for c in test])
     for r in range(settings.runs):
         seed = settings.seed + r
-        rng = np.random.default_rng(seed)
-        split = sample_split(
-            len(train), len(test), settings.base, settings.validation, settings.test, rng
+        plan = Plan(
+            settings.base,
+            settings.validation,
+            settings.test,
+            GASettings.from_mapping({**settings.ga.to_json(), "seed": seed}),
+            settings.similarity,
         )
-        base = [train[i] for i in split.base]
-        index = CaseIndex.build(
-            [c.scene for c in base], [c.action for c in base], settings.similarity
-        )
-        val = [train[i] for i in split.validation]
-        tst = [test[i] for i in split.test]
-        vt = DistanceTensor.build(index, [c.scene for c in val], [c.action.kind for c in val])
-        tt = DistanceTensor.build(index, [c.scene for c in tst], [c.action.kind for c in tst])
-        ga_settings = GASettings.from_mapping({**settings.ga.to_json(), "seed": seed})
         callback = None if progress is None else (lambda p, r=r: progress(r, p))
-        ga = evolve(BatchedKnn(vt, ga_settings.k).fitness, ga_settings, callback)
-        weights = {"equal": Weights.equal(), "expert": expert, "learned": ga.weights}
-        scorer = BatchedKnn(tt, ga_settings.k)
-        metrics = {s: scorer.metrics(w.as_array()) for s, w in weights.items()}
-        result.runs.append(RunResult(seed, metrics, weights, ga))
-        if ga.stop_reason == "cancelled":
+        compare = {"equal": Weights.equal(), "expert": expert}
+        t = train_once(train_cases, test_cases, plan, compare, callback)
+        weights = {**compare, "learned": t.weights}
+        result.runs.append(RunResult(seed, t.test_metrics, weights, t.ga))
+        if t.ga.stop_reason == "cancelled":
             break
     return result
 

@@ -12,12 +12,12 @@ from understudy.experiment import (
     expert_weights,
     markdown_report,
     run_experiment,
-    sample_split,
 )
 from understudy.ga import GASettings
 from understudy.index import CaseIndex
 from understudy.pairing import read_cases
 from understudy.tensor import BatchedKnn, DistanceTensor
+from understudy.training import sample_split
 from understudy.weights import Weights
 
 

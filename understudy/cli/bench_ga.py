@@ -18,10 +18,10 @@ import numpy as np
 import typer
 
 from understudy.cli.experiment import load_cases
-from understudy.experiment import sample_split
 from understudy.ga import GASettings, evolve
 from understudy.index import CaseIndex
 from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
+from understudy.training import sample_split
 
 __all__ = ["ga"]
 
