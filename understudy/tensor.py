@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from threadpoolctl import ThreadpoolController
 
 from understudy.index import CaseIndex
 from understudy.knn import select_action
@@ -32,6 +33,9 @@ F64 = npt.NDArray[np.float64]
 I64 = npt.NDArray[np.int64]
 N_TYPES = len(OBJECT_TYPES)
 _PAD = 1e30  # a padded slot: farther than any real case under weights that sum to 1
+# The products are many small GEMMs: BLAS threads only add synchronisation, and on a busy
+# machine measured 5-15x slower than one thread (bench ga), so predict runs BLAS on one thread.
+_THREADS = ThreadpoolController()
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -134,6 +138,12 @@ class BatchedKnn:
         p = w.shape[0]
         out = np.empty((p, self.tensor.queries), dtype=np.int64)
         kinds = self.tensor.base_kinds
+        with _THREADS.limit(limits=1, user_api="blas"):
+            self._predict_into(w, out, kinds)
+        return out
+
+    def _predict_into(self, w: npt.NDArray[np.floating], out: I64, kinds: I64) -> None:
+        p = w.shape[0]
         for b in self._blocks:
             c = len(b.rows)
             d = (w @ b.terms).reshape(p, c, b.width)
@@ -145,7 +155,6 @@ class BatchedKnn:
                 order = np.argsort(d, axis=2, kind="stable")[:, :, : self.k]
                 nb = kinds[b.cases[np.arange(c)[None, :, None], order]]  # (p, c, k) nearest first
                 out[:, b.rows] = _vote(nb, self.n_kinds)
-        return out
 
     def fitness(self, weights: npt.ArrayLike) -> F64:
         """The global F of each weight set (P,)."""
