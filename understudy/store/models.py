@@ -13,6 +13,7 @@ from typing import Any
 from sqlalchemy import (
     JSON,
     BigInteger,
+    Boolean,
     DateTime,
     Float,
     ForeignKey,
@@ -25,7 +26,10 @@ from sqlalchemy import (
 )
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
-__all__ = ["ApiToken", "Base", "CaseBase", "CaseRow", "ImportRecord", "Team", "WeightSetRow"]
+__all__ = [
+    "ApiToken", "Base", "CaseBase", "CaseRow", "ImportRecord", "Team", "TrainingJob",
+    "WeightSetRow",
+]
 
 # Named constraints so that migrations (and SQLite batch mode) can refer to them.
 NAMING = {
@@ -138,3 +142,36 @@ class WeightSetRow(Base):
     metrics: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+
+
+class TrainingJob(Base):
+    """A weight-learning job: its request, who runs it (claim, heartbeat) and how it ended.
+
+    status: queued -> running -> succeeded | failed | cancelled; a running job whose worker
+    stops heartbeating is requeued once (`attempts` counts claims), then failed.
+    """
+
+    __tablename__ = "training_jobs"
+    __table_args__ = (Index("ix_training_jobs_status_created_at", "status", "created_at"),)
+
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
+    case_base_id: Mapped[int] = mapped_column(ForeignKey("case_bases.id", ondelete="CASCADE"))
+    test_case_base_id: Mapped[int | None] = mapped_column(
+        ForeignKey("case_bases.id", ondelete="CASCADE"), nullable=True)
+    weight_set: Mapped[str] = mapped_column(String(128))
+    request: Mapped[dict[str, Any]] = mapped_column(JSON)
+    status: Mapped[str] = mapped_column(String(16))
+    attempts: Mapped[int] = mapped_column(Integer, default=0)
+    worker: Mapped[str | None] = mapped_column(String(128), nullable=True)
+    cancel_requested: Mapped[bool] = mapped_column(Boolean, default=False)
+    generation: Mapped[int] = mapped_column(Integer, default=0)
+    generations: Mapped[int] = mapped_column(Integer)
+    best_fitness: Mapped[float | None] = mapped_column(Float, nullable=True)
+    eta_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+    result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    error: Mapped[str | None] = mapped_column(Text, nullable=True)
+    created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    started_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    heartbeat_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
+    finished_at: Mapped[datetime | None] = mapped_column(DateTime(timezone=True), nullable=True)
