@@ -120,7 +120,7 @@ def experiment(
         try:
             result = run_experiment(train_cases, test_cases, settings, expert_w, progress)
         except ValueError as e:
-            err.print(f"[red]error:[/red] {e}")
+            typer.echo(f"error: {e}", err=True)
             raise typer.Exit(2) from None
     report = markdown_report(result)
     if out is not None:

@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import bench, bench_ga, experiment, logs, serve, store
+from understudy.cli import bench, bench_ga, experiment, logs, serve, store, trainer
 from understudy.cli.greedy import spread
 
 app = typer.Typer(
@@ -20,7 +20,10 @@ app.command("import")(store.import_logs)
 app.add_typer(store.casebase_app, name="casebase")
 app.add_typer(store.team_app, name="team")
 app.add_typer(store.db_app, name="db")
+serve.app.command("trainer")(trainer.serve_trainer)
 app.add_typer(serve.app, name="serve")
+app.command("train")(trainer.train_command)
+app.add_typer(trainer.jobs_app, name="jobs")
 bench.app.command("ga")(bench_ga.ga)
 app.add_typer(bench.app, name="bench")
 app.command("experiment")(experiment.experiment)
