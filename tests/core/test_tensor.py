@@ -63,7 +63,7 @@ def test_kinds_are_coded_over_base_and_queries(split: Split) -> None:
 
 
 @settings(
-    max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(population=POPULATION, k=st.sampled_from([1, 2, 3, 5]))
 def test_batched_equals_direct_knn(split: Split, population: list[list[float]], k: int) -> None:

@@ -63,14 +63,16 @@ def test_serve_trainer_and_jobs_commands(tmp_path: Path, small_krislet_logs: lis
         assert p.returncode == 0, p.stderr
         job_id = p.stdout.strip()
         deadline = time.monotonic() + 120
-        while True:
-            p = _cli("jobs", "show", job_id, env=env)
-            assert p.returncode == 0, p.stderr
-            job = json.loads(p.stdout)
-            if job["status"] not in ("queued", "running"):
-                break
-            assert time.monotonic() < deadline, job
-            time.sleep(0.3)
+        auth = {"Authorization": f"Bearer {token}"}
+        while httpx.get(f"{url}/jobs/{job_id}", headers=auth).json()["status"] in (
+            "queued",
+            "running",
+        ):
+            assert time.monotonic() < deadline
+            time.sleep(0.2)
+        p = _cli("jobs", "show", job_id, env=env)
+        assert p.returncode == 0, p.stderr
+        job = json.loads(p.stdout)
         assert job["status"] == "succeeded", job
         p = _cli("jobs", "list", "--json", env=env)
         assert [j["id"] for j in json.loads(p.stdout)] == [job_id]
