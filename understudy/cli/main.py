@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import bench, logs, pitch, serve, store
+from understudy.cli import bench, bench_ga, experiment, logs, pitch, serve, store, trainer
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -26,7 +26,12 @@ app.command("import")(store.import_logs)
 app.add_typer(store.casebase_app, name="casebase")
 app.add_typer(store.team_app, name="team")
 app.add_typer(store.db_app, name="db")
+serve.app.command("trainer")(trainer.serve_trainer)
 app.add_typer(serve.app, name="serve")
+app.command("train")(trainer.train_command)
+app.add_typer(trainer.jobs_app, name="jobs")
+bench.app.command("ga")(bench_ga.ga)
+app.command("experiment")(experiment.experiment)
 
 
 def main() -> None:
