@@ -6,7 +6,7 @@ import sys
 
 import typer
 
-from understudy.cli import logs, pitch
+from understudy.cli import bench, logs, pitch, serve, store
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -21,6 +21,12 @@ app.command("evaluate")(evaluate_command)
 app.command("pitch")(pitch.pitch)
 app.command("agent")(pitch.agent)
 app.command("match")(pitch.match)
+app.command("import")(store.import_logs)
+app.add_typer(store.casebase_app, name="casebase")
+app.add_typer(store.team_app, name="team")
+app.add_typer(store.db_app, name="db")
+app.add_typer(serve.app, name="serve")
+app.add_typer(bench.app, name="bench")
 
 
 def main() -> None:
