@@ -55,6 +55,7 @@ __all__ = [
     "SeeClock",
     "Step",
     "fit_arrival",
+    "fit_arrivals",
     "from_game",
     "game_steps",
 ]
@@ -609,3 +610,29 @@ def fit_arrival(real_sees: Iterable[tuple[int, int]], steps: Iterable[tuple[int,
         if hits > best_hits:
             best, best_hits = a, hits
     return best
+
+
+def fit_arrivals(rcg: str | Path, rcl: str | Path, recorded: dict[str, Path]) -> dict[str, int]:
+    """Each recorded player's arrival slot, fitted to its recorded log (`TEAM_UNUM` -> path)."""
+    from understudy.seecompare import labelled_sees
+
+    stream = _GameStream(rcg, rcl)
+    steps: list[tuple[int, int, int]] = []
+    connect: dict[str, int] = {}
+    for step in stream.steps():
+        steps.append((step.time, step.stoppage, step.index))
+        for c in step.commands:
+            if c.command.kind == "init":
+                connect.setdefault(f"{c.team}_{c.unum}", step.index)
+    sim = int(stream.params.number("simulator_step", 100))
+    send = int(stream.params.number("send_step", 150))
+    out: dict[str, int] = {}
+    for name, path in recorded.items():
+        g = connect.get(name)
+        if g is None:
+            continue
+        real = [label for label, _, _ in labelled_sees(path)]
+        # a log counts the stalled steps before kick-off from its own first sense_body
+        rel = [(t, s - (g + 1) if t == 0 else s, i) for t, s, i in steps]
+        out[name] = fit_arrival(real, rel, g, sim_step=sim, send_step=send)
+    return out

@@ -117,21 +117,24 @@ def _within(name: str, real: float, mine: float, real_obj: SeenObject, q: float)
 
 
 def compare_sees(real: str | Path, synthesised: str | Path, *, keep: int = 10,
-                 from_time: int = 0) -> SeeComparison:
+                 from_time: int = 0, until_time: int | None = None) -> SeeComparison:
     """Compare every real see of a log with its synthesised twin (see the module docstring).
 
-    Only sees at `from_time` or later count (1 leaves out the sees before kick-off).
+    Only sees from `from_time` (1 leaves out the sees before kick-off) to `until_time` count.
     """
+    def kept(t: int) -> bool:
+        return t >= from_time and (until_time is None or t <= until_time)
+
     out = SeeComparison(str(real), str(synthesised))
     twins: dict[tuple[int, int], list[tuple[See, str]]] = {}
     for label, see, text in labelled_sees(synthesised):
-        if label[0] < from_time:
+        if not kept(label[0]):
             continue
         twins.setdefault(label, []).append((see, text))
         out.synthesised_sees += 1
     used: Counter[tuple[int, int]] = Counter()
     for label, see, text in labelled_sees(real):
-        if label[0] < from_time:
+        if not kept(label[0]):
             continue
         out.real_sees += 1
         candidates = twins.get(label, [])

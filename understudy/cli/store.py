@@ -10,6 +10,7 @@ import asyncio
 import json
 import os
 import sys
+import tempfile
 import time
 from collections.abc import Awaitable, Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -18,6 +19,8 @@ from typing import TypeVar
 
 import typer
 
+from understudy.fromgame import from_game as rebuild_from_game
+from understudy.rcg import RcgFormatError
 from understudy.store.engine import DEFAULT_URL, migrate
 from understudy.store.records import FileReport, ImportFailed, StoreError
 from understudy.store.repository import LogFile, Store
@@ -64,9 +67,20 @@ def import_logs(
     force: bool = typer.Option(False, "--force", help="import files already imported"),
     jobs: int = typer.Option(min(2, os.cpu_count() or 1), "--jobs",
                              help="processes that parse logs"),
+    from_game: bool = typer.Option(False, "--from-game",
+                                   help="LOGS are a match's GAME.rcg [GAME.rcl]: rebuild each "
+                                        "player's log from them and import those"),
+    player: str | None = typer.Option(None, "--player", help="with --from-game: only T_UNUM"),
+    game_dir: Path | None = typer.Option(None, "--game-out",
+                                         help="with --from-game: keep the rebuilt .lsf here"),
 ) -> None:
     """Import player logs into a case base: all of them in one transaction, or none."""
     start = time.perf_counter()
+    if from_game:
+        with tempfile.TemporaryDirectory(prefix="understudy-game-") as tmp:
+            logs = _rebuild(logs, game_dir or Path(tmp), player)
+            import_logs(logs, case_base, team, url, force, jobs, from_game=False)
+        return
 
     def show(r: FileReport) -> None:
         detail = f"{r.cases} cases" if r.status == "imported" else r.message
@@ -92,6 +106,19 @@ def import_logs(
     dt = time.perf_counter() - start
     typer.echo(f"committed {n} cases from {sum(r.status == 'imported' for r in reports)} files "
                f"into {team}/{case_base} in {dt:.1f} s ({n / dt:,.0f} cases/s)")
+
+
+def _rebuild(files: list[Path], out: Path, player: str | None) -> list[Path]:
+    if not 1 <= len(files) <= 2:
+        typer.echo("error: --from-game takes GAME.rcg and optionally GAME.rcl", err=True)
+        raise typer.Exit(2)
+    try:
+        written = rebuild_from_game(files[0], files[1] if len(files) > 1 else None, out,
+                                    player=player)
+    except (RcgFormatError, OSError) as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(1) from None
+    return [w.path for w in written]
 
 
 @casebase_app.command("list")
