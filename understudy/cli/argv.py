@@ -18,7 +18,10 @@ def expand_multi_value(argv: list[str]) -> list[str]:
     """Repeat a multi-value option's flag before each of its values."""
     out: list[str] = []
     current: str | None = None
-    for arg in argv:
+    for i, arg in enumerate(argv):
+        if arg == "--":
+            out.extend(argv[i:])
+            break
         if arg in MULTI_VALUE:
             current = arg
             out.append(arg)

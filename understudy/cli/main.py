@@ -6,7 +6,17 @@ import sys
 
 import typer
 
-from understudy.cli import bench, logs, pitch, proxy, serve, store
+from understudy.cli import (
+    bench,
+    bench_ga,
+    experiment,
+    logs,
+    pitch,
+    proxy,
+    serve,
+    store,
+    trainer,
+)
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -17,6 +27,7 @@ app = typer.Typer(
     add_completion=False,
 )
 app.add_typer(logs.app, name="logs")
+app.add_typer(bench.app, name="bench")
 app.command("evaluate")(evaluate_command)
 app.command("pitch")(pitch.pitch)
 app.command("agent")(pitch.agent)
@@ -25,8 +36,12 @@ app.command("import")(store.import_logs)
 app.add_typer(store.casebase_app, name="casebase")
 app.add_typer(store.team_app, name="team")
 app.add_typer(store.db_app, name="db")
+serve.app.command("trainer")(trainer.serve_trainer)
 app.add_typer(serve.app, name="serve")
-app.add_typer(bench.app, name="bench")
+app.command("train")(trainer.train_command)
+app.add_typer(trainer.jobs_app, name="jobs")
+bench.app.command("ga")(bench_ga.ga)
+app.command("experiment")(experiment.experiment)
 app.add_typer(proxy.app, name="proxy")
 
 
