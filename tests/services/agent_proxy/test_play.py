@@ -31,8 +31,8 @@ PLAYERS = 3
 # The pitch, the players and the test share one event loop here, on a machine that may be
 # busy, so the synch budget and the pitch's think timeout are generous: in fast mode they only
 # bound a stall. The figures that matter are measured in real time (see the issue note).
-THINK_TIMEOUT = 2.0
-SYNCH_BUDGET_MS = 500.0
+THINK_TIMEOUT = 5.0
+SYNCH_BUDGET_MS = 2000.0
 STATS_KEYS = {"team", "unum", "sees", "queries", "p50_ms", "p99_ms", "deadline_misses",
               "fallbacks", "actions"}
 
