@@ -14,7 +14,17 @@ from pathlib import Path
 from typing import IO
 
 from understudy.case import PlayerId
-from understudy.protocol import Command, Init, Message, ProtocolError, clean, parse_line
+from understudy.protocol import (
+    Command,
+    Init,
+    Message,
+    ProtocolError,
+    clean,
+    is_command,
+    message_kind,
+    parse_line,
+    skim,
+)
 
 __all__ = ["LogEntry", "LogReader", "LsfWriter", "open_text", "read_log"]
 
@@ -36,7 +46,7 @@ class LogEntry:
 
     line: int
     text: str
-    item: Message | Command
+    item: Message | Command  # Message includes Skimmed
 
 
 @dataclass
@@ -46,10 +56,15 @@ class LogReader:
     Teammates and opponents in a see are told apart by the team name of the player's own `init`,
     which comes first in every log; sees read before it have only unknown players.
     Malformed lines are collected in `errors` (and their numbers in `malformed_lines`).
+
+    Server messages whose kind is in `skim` are not parsed, only checked for shape, and come as
+    `Skimmed`: a reader that needs only sees and commands (an import) skips the cost of the
+    sense_body and param messages that make up most of a log.
     """
 
     path: str | Path
     player: PlayerId | None = None
+    skim: frozenset[str] = frozenset()
     errors: list[ProtocolError] = field(default_factory=list)
 
     @property
@@ -65,7 +80,10 @@ class LogReader:
                 if not text:
                     continue
                 try:
-                    item = parse_line(text, team)
+                    if self.skim and message_kind(text) in self.skim and not is_command(text):
+                        item = skim(text) or parse_line(text, team)
+                    else:
+                        item = parse_line(text, team)
                 except ProtocolError as e:
                     self.errors.append(e.located(source=source, line=number))
                     continue

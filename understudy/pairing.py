@@ -23,9 +23,22 @@ from pathlib import Path
 
 from understudy.case import Case, PlayerId
 from understudy.lsf import LogEntry, LogReader
-from understudy.protocol import ACTION_KINDS, Command, See
+from understudy.protocol import ACTION_KINDS, Command, See, Skimmed
 
-__all__ = ["LogSummary", "Pairing", "cases_from_entries", "read_cases", "summarise"]
+__all__ = [
+    "CASE_SKIM",
+    "LogSummary",
+    "Pairing",
+    "cases_from_entries",
+    "read_cases",
+    "summarise",
+]
+
+CASE_SKIM = frozenset(
+    {"sense_body", "hear", "server_param", "player_param", "player_type", "change_player_type"}
+)
+"""The kinds a case reader only shape-checks: cases need sees and commands, and these make up
+most of a log's lines (`logs summary` still parses every line)."""
 
 
 class Pairing(StrEnum):
@@ -97,7 +110,7 @@ def cases_from_entries(
             summary.cases += 1
             yield Case(last.item.scene, item, last.text, summary.path, last.line)
         else:
-            kind = type(item).__name__
+            kind = item.kind if isinstance(item, Skimmed) else type(item).__name__
             if isinstance(item, See):
                 kind = "see"
                 summary.sees += 1
@@ -130,8 +143,8 @@ def read_cases(
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
 ) -> tuple[list[Case], LogSummary]:
-    """Every case of one log, and its summary."""
-    reader = LogReader(path)
+    """Every case of one log, and its summary (the CASE_SKIM kinds are only shape-checked)."""
+    reader = LogReader(path, skim=CASE_SKIM)
     summary = LogSummary(str(path))
     cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds))
     _finish(summary, reader)

@@ -79,3 +79,19 @@ def test_writer_round_trips_and_strips_padding(tmp_path: Path) -> None:
     with LsfWriter(gz) as w:
         w.write("(dash 1.0)")
     assert [e.text for e in LogReader(gz)] == ["(dash 1.0)"]
+
+
+def test_skimmed_kinds_are_shape_checked_only(tmp_path: Path) -> None:
+    log = tmp_path / "s.lsf"
+    log.write_text("(init T (version 9))\n(sense_body 0 (view_mode high normal))\n"
+                   "(sense_body 0 (view_mode high\n(sense_body x (weird))\n(see 0 ((b) 1 0))\n"
+                   "(dash 10.0)\n")
+    full = LogReader(log)
+    assert len(list(full)) == 4 and full.malformed_lines == [3, 4]
+    skimming = LogReader(log, skim=frozenset({"sense_body"}))
+    kinds = [type(e.item).__name__ for e in skimming]
+    # a balanced but wrong sense_body passes a skim; an unbalanced one does not
+    assert kinds == ["Command", "Skimmed", "Skimmed", "See", "Command"]
+    assert skimming.malformed_lines == [3]
+    cases, s = read_cases(log)
+    assert len(cases) == 1 and s.messages["sense_body"] == 2 and s.malformed == 1

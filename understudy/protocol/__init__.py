@@ -22,10 +22,12 @@ from understudy.protocol.messages import (
     See,
     SenseBody,
     ServerParam,
+    Skimmed,
     Unknown,
     WarningMessage,
     message_kind,
     parse_message,
+    skim,
 )
 from understudy.protocol.see import parse_see
 from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr
@@ -47,6 +49,7 @@ __all__ = [
     "See",
     "SenseBody",
     "ServerParam",
+    "Skimmed",
     "Unknown",
     "WarningMessage",
     "clean",
@@ -59,4 +62,5 @@ __all__ = [
     "parse_message",
     "parse_see",
     "parse_sexpr",
+    "skim",
 ]

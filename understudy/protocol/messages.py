@@ -11,6 +11,7 @@ Hear(time=0, sender='referee', message='kick_off_l', direction=None)
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 from understudy.protocol.errors import ProtocolError
@@ -31,11 +32,13 @@ __all__ = [
     "Reconnect",
     "SenseBody",
     "ServerParam",
+    "Skimmed",
     "Unknown",
     "WarningMessage",
     "message_kind",
     "parse_message",
     "parse_params",
+    "skim",
 ]
 
 ParamValue = float | str
@@ -141,6 +144,29 @@ class Unknown:
     text: str
 
 
+@dataclass(frozen=True, slots=True)
+class Skimmed:
+    """A message of a known kind whose content a reader chose not to parse: only its shape (one
+    balanced s-expression starting with its kind) was checked."""
+
+    kind: str
+    text: str
+
+
+def skim(text: str) -> Skimmed | None:
+    """A message's kind and text if its shape is sound, else None (cheap: no tokenising).
+
+    >>> skim("(sense_body 0 (view_mode high normal))")
+    Skimmed(kind='sense_body', text='(sense_body 0 (view_mode high normal))')
+    >>> skim("(sense_body 0 (view_mode") is None
+    True
+    """
+    kind = message_kind(text)
+    if not kind or not text.endswith(")") or text.count("(") != text.count(")"):
+        return None
+    return Skimmed(kind, text)
+
+
 Message = (
     Init
     | Reconnect
@@ -155,6 +181,7 @@ Message = (
     | ErrorMessage
     | WarningMessage
     | Unknown
+    | Skimmed
 )
 
 
@@ -213,20 +240,17 @@ def _flatten(
         out[prefix] = tuple(atoms)
 
 
+_KIND = re.compile(r"\s*\(([^\s()]*)")
+
+
 def message_kind(text: str) -> str:
     """The kind of a message (its first word) without parsing it.
 
     >>> message_kind('(see 0 ((b) 1 2))')
     'see'
     """
-    t = text.lstrip()
-    if not t.startswith("("):
-        return ""
-    end = 1
-    n = len(t)
-    while end < n and t[end] not in " ()":
-        end += 1
-    return t[1:end]
+    m = _KIND.match(text)
+    return m.group(1) if m else ""
 
 
 def parse_message(text: str, team: str | None = None) -> Message:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from understudy.lsf import LogReader
-from understudy.pairing import LogSummary, Pairing, cases_from_entries
+from understudy.pairing import CASE_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import format_command
 
 __all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]
@@ -54,7 +54,7 @@ def parse_log(
     """The case rows of one log; a truncated, corrupt or case-less file sets `failure`."""
     digest, size = sha256_of(path)
     out = ParsedLog(str(path), digest, size)
-    reader = LogReader(path)
+    reader = LogReader(path, skim=CASE_SKIM)
     summary = LogSummary(str(path))
     rows = out.rows
     try:
