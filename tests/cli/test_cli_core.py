@@ -74,3 +74,11 @@ def test_evaluate_refuses_bad_weights_clearly(krislet_logs: list[Path]) -> None:
     )
     assert r.returncode != 0
     assert "weight" in r.stderr.lower()
+
+
+def test_bench_parse_prints_both_rates(krislet_logs: list[Path]) -> None:
+    r = _run("bench", "parse", str(krislet_logs[0]), "--limit", "300", "--json")
+    assert r.returncode == 0, r.stderr
+    out = json.loads(r.stdout)
+    assert out["sees"] == 300
+    assert out["sees_per_s"] > 0 and out["reference_sees_per_s"] > 0

@@ -132,3 +132,28 @@ def import_speed(
                f"{result['parse_cases_per_s']:,.0f}/s, bulk insert "
                f"{result['insert_cases_per_s']:,.0f}/s, reference insert "
                f"{result['reference_insert_cases_per_s']:,.0f}/s")
+
+
+@app.command("parse")
+def parse(
+    logs: list[Path] = typer.Argument(None, help="logs to read sees from (default: game1)"),
+    limit: int = typer.Option(20000, min=1, help="sees to parse"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """See messages parsed per second on one core: the fast parser against the reference."""
+    from understudy.benchmarks.parse import run_parse_bench
+    from understudy.retrieval_bench import pin_to_one_core
+
+    paths = logs or sorted((_DATA / "game1").glob("*.lsf.gz"))
+    if not paths:
+        raise typer.BadParameter(f"no logs given and none under {_DATA / 'game1'}")
+    pin_to_one_core()
+    r = run_parse_bench(paths, limit=limit)
+    if as_json:
+        typer.echo(json.dumps(r.to_json()))
+        return
+    typer.echo(
+        f"{r.sees} sees ({r.objects_per_see:.1f} objects each): {r.sees_per_s:,.0f} sees/s, "
+        f"reference parser {r.reference_sees_per_s:,.0f} sees/s "
+        f"({r.sees_per_s / r.reference_sees_per_s:.1f}x)"
+    )
