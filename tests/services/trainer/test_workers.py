@@ -97,11 +97,11 @@ async def test_killed_worker_job_is_requeued_and_finished_by_another(
 
 @pytest.mark.postgres
 @pytest.mark.slow  # real worker processes
+# several workers need Postgres: SQLite runs one worker by design
+@pytest.mark.parametrize("database_url", ["postgres"], indirect=True)
 async def test_two_workers_never_run_the_same_job(
-    client: httpx.AsyncClient, team: Team, store: Store, database_kind: str, database_url: str
+    client: httpx.AsyncClient, team: Team, store: Store, database_url: str
 ) -> None:
-    if database_kind != "postgres":
-        pytest.skip("several workers need Postgres (SQLite runs one)")
     ids = []
     for i in range(6):
         r = await client.post(
