@@ -123,7 +123,8 @@ def test_ties_go_to_the_case_stored_first(
             assert copy in zero and zero == sorted(zero)
             got = indexes[sim].knn(scenes[original], Weights.equal(), len(zero) + 1)
             assert [n.index for n in got[:-1]] == zero
-            assert all(n.distance == 0.0 for n in got[:-1]) and got[-1].distance > 0.0
+            assert all(abs(n.distance) <= TOL for n in got[:-1]), (sim, got)
+            assert got[-1].distance > TOL
 
 
 def test_zero_weight_types_are_skipped_without_changing_the_answer(

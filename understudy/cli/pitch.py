@@ -88,7 +88,9 @@ def match(
     fast: bool = typer.Option(False, "--fast", help="synch mode: no waiting for the clock"),
     out: Path | None = typer.Option(None, help="directory for the .lsf logs and summary.json"),
     version: int = typer.Option(9, help="protocol version the agents speak"),
-    seed: int = typer.Option(0, help="seed for the agents"),
+    seed: int = typer.Option(0, help="seed for the agents and the server's noise"),
+    noise: bool = typer.Option(True, "--noise/--no-noise",
+                               help="the server's movement noise and random choices"),
     as_json: bool = typer.Option(False, "--json", help="print the summary object"),
 ) -> None:
     """Start a pitch and both teams, play, write one .lsf per player and the summary."""
@@ -99,7 +101,7 @@ def match(
     except (KeyError, ValueError) as e:
         raise typer.BadParameter(str(e)) from e
     summary = asyncio.run(play_match(*specs, cycles=cycles, fast=fast, out=out,
-                                     version=version, seed=seed))
+                                     version=version, seed=seed, noise=noise))
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return

@@ -22,7 +22,8 @@ Simplifications (documented, not hidden): collisions push overlapping bodies apa
 their velocities by -0.1 (the server's factor) but ignore the goal posts; `catch` and `tackle`
 are accepted and counted (a tackle shows its `t` flag) but do not move the ball; no offside;
 players inside the 9.15 m circle of a set play are pushed out of it once a cycle; there is no
-wind and no `player_rand`/`kick_rand` noise unless an rng is given.
+wind and no `player_rand`/`ball_rand`/`kick_rand` noise unless an rng is given (then movement
+noise adds ± rand × speed to each velocity axis every cycle, as the server does).
 
 Referee: before_kick_off (time stands still, `move` allowed), kick_off_l/r, play_on at the
 first kick, goal_l_N/goal_r_N followed by a 50-cycle pause with time stopped and the conceding
@@ -327,9 +328,16 @@ class World:
 
     def _move_objects(self) -> None:
         sp = self.params
+        rng = self.rng
+        prand = sp.num("player_rand")
         for b in self.players.values():
             b.vx += b.ax
             b.vy += b.ay
+            if rng is not None:
+                # the server's movement noise: each axis ± rand × speed, after acceleration
+                r = prand * math.hypot(b.vx, b.vy)
+                b.vx += rng.uniform(-r, r)
+                b.vy += rng.uniform(-r, r)
             v = b.speed
             if v > b.type.player_speed_max:
                 b.vx *= b.type.player_speed_max / v
@@ -343,6 +351,10 @@ class World:
         vx += self._ball_accel[0]
         vy += self._ball_accel[1]
         self._ball_accel = [0.0, 0.0]
+        if rng is not None:
+            r = sp.num("ball_rand") * math.hypot(vx, vy)
+            vx += rng.uniform(-r, r)
+            vy += rng.uniform(-r, r)
         v = math.hypot(vx, vy)
         vmax = sp.num("ball_speed_max")
         if v > vmax:
