@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Final
 
+from understudy.angles import norm_deg
 from understudy.lsf import LsfWriter
 from understudy.pitch.params import (
     PlayerParams,
@@ -187,19 +188,12 @@ class _Replay:
             self.players[(side, c.unum or 0)] = replace(p, x=x, y=y, vx=0.0, vy=0.0)
         elif c.command.kind == "turn" and args:
             moment = max(-180.0, min(180.0, args[0]))
-            self.players[(side, c.unum or 0)] = replace(p, body=_norm_deg(p.body + moment))
+            self.players[(side, c.unum or 0)] = replace(p, body=norm_deg(p.body + moment))
 
     def snapshot(self, time: int) -> Snapshot:
         ball = self.last.ball if self.last is not None else BallState(0.0, 0.0)
         return Snapshot(time, ball, tuple(self.players.values()))
 
-
-def _norm_deg(a: float) -> float:
-    while a > 180.0:
-        a -= 360.0
-    while a < -180.0:
-        a += 360.0
-    return a
 
 
 @dataclass
@@ -267,7 +261,7 @@ def _lookahead(blocks: Iterator[tuple[int, list[ShowRecord | ClientCommand | Ref
 
 
 def _unturned(base: Snapshot, time: int, turns: dict[tuple[str, int], float]) -> Snapshot:
-    players = tuple(replace(p, body=_norm_deg(p.body - turns.get((p.side, p.unum), 0.0)),
+    players = tuple(replace(p, body=norm_deg(p.body - turns.get((p.side, p.unum), 0.0)),
                             vx=0.0, vy=0.0) for p in base.players)
     return Snapshot(time, base.ball, players)
 

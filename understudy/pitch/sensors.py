@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+from understudy.angles import norm_deg
 from understudy.pitch.world import Body
 from understudy.vision import quantize
 
@@ -14,13 +15,6 @@ def _trunc_deg(deg: float) -> int:
     # the server's Rad2IDeg truncates towards zero
     return int(deg)
 
-
-def _norm(a: float) -> float:
-    while a > 180.0:
-        a -= 360.0
-    while a < -180.0:
-        a += 360.0
-    return a
 
 
 def sense_body_message(b: Body, time: int, version: float) -> str:
@@ -34,7 +28,7 @@ def sense_body_message(b: Body, time: int, version: float) -> str:
     c = b.counts
     speed = quantize(b.speed, 0.01)
     heading = math.degrees(math.atan2(b.vy, b.vx)) if b.speed > 0 else 0.0
-    vdir = _trunc_deg(_norm(heading - b.body - b.neck))
+    vdir = _trunc_deg(norm_deg(heading - b.body - b.neck))
     stamina = f"(stamina {b.stamina:g} {b.effort:g}"
     stamina += f" {b.capacity:g})" if version >= 13 else ")"
     parts = [f"(sense_body {time}", f"(view_mode {b.view.quality} {b.view.width})", stamina,
@@ -48,7 +42,7 @@ def sense_body_message(b: Body, time: int, version: float) -> str:
         parts.append(f"(change_focus {c['change_focus']})")
     if version >= 8:
         if b.pointing is not None:
-            target = f"(target 0 {_trunc_deg(_norm(b.pointing - b.body - b.neck))})"
+            target = f"(target 0 {_trunc_deg(norm_deg(b.pointing - b.body - b.neck))})"
         else:
             target = "(target 0 0)"
         parts += [f"(arm (movable 0) (expires 0) {target} (count {c['pointto']}))",

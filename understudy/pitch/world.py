@@ -39,6 +39,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Final
 
+from understudy.angles import norm_deg
 from understudy.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
 from understudy.pitch.params import PlayerParams, PlayerType, ServerParams, hetero_player_types
 from understudy.protocol import Command
@@ -100,13 +101,6 @@ class Body:
         return PlayerState(self.side, self.unum, self.team, self.x, self.y, self.vx, self.vy,
                            self.body, self.neck, self.goalie, self.pointing, action)
 
-
-def _norm_deg(a: float) -> float:
-    while a > 180.0:
-        a -= 360.0
-    while a < -180.0:
-        a += 360.0
-    return a
 
 
 def _clip(v: float, lo: float, hi: float) -> float:
@@ -242,7 +236,7 @@ class World:
             moment = _clip(n[0], sp.num("minmoment"), sp.num("maxmoment"))
             if self.rng is not None:
                 moment *= 1.0 + self.rng.uniform(-sp.num("player_rand"), sp.num("player_rand"))
-            b.body = _norm_deg(b.body + moment / (1.0 + b.type.inertia_moment * b.speed))
+            b.body = norm_deg(b.body + moment / (1.0 + b.type.inertia_moment * b.speed))
         elif kind == "turn_neck":
             moment = _clip(n[0], sp.num("minneckmoment"), sp.num("maxneckmoment"))
             b.neck = _clip(b.neck + moment, sp.num("minneckang"), sp.num("maxneckang"))
@@ -261,7 +255,7 @@ class World:
             if cmd.args and cmd.args[0] == "off":
                 b.pointing = None
             elif len(n) == 2:
-                b.pointing = _norm_deg(b.body + b.neck + n[1])
+                b.pointing = norm_deg(b.body + b.neck + n[1])
 
     def _dash(self, b: Body, power: float, direction: float) -> None:
         sp = self.params
@@ -295,7 +289,7 @@ class World:
             return  # the server counts the kick and does nothing
         power = _clip(power, sp.num("minpower"), sp.num("maxpower"))
         direction = _clip(direction, sp.num("minmoment"), sp.num("maxmoment"))
-        dir_diff = abs(_norm_deg(math.degrees(math.atan2(by, bx)) - b.body))
+        dir_diff = abs(norm_deg(math.degrees(math.atan2(by, bx)) - b.body))
         dist_ball = dist - b.type.player_size - sp.num("ball_size")
         rate = b.type.kick_power_rate * (1.0 - 0.25 * dir_diff / 180.0
                                          - 0.25 * dist_ball / b.type.kickable_margin)
@@ -317,7 +311,7 @@ class World:
                 continue
             if math.hypot(o.x - b.x, o.y - b.y) > cut:
                 continue
-            d = round(_norm_deg(math.degrees(math.atan2(b.y - o.y, b.x - o.x)) - o.body
+            d = round(norm_deg(math.degrees(math.atan2(b.y - o.y, b.x - o.x)) - o.body
                                 - o.neck))
             if o.version >= 8:
                 who = "our" if o.side == b.side else "opp"
