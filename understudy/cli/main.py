@@ -6,7 +6,17 @@ import sys
 
 import typer
 
-from understudy.cli import bench, bench_ga, experiment, logs, pitch, serve, store, trainer
+from understudy.cli import (
+    bench,
+    bench_ga,
+    experiment,
+    logs,
+    pitch,
+    proxy,
+    serve,
+    store,
+    trainer,
+)
 from understudy.cli.argv import expand_multi_value
 from understudy.cli.evaluate import evaluate_command
 
@@ -32,6 +42,7 @@ app.command("train")(trainer.train_command)
 app.add_typer(trainer.jobs_app, name="jobs")
 bench.app.command("ga")(bench_ga.ga)
 app.command("experiment")(experiment.experiment)
+app.add_typer(proxy.app, name="proxy")
 
 
 def main() -> None:
