@@ -88,7 +88,9 @@ def match(
     fast: bool = typer.Option(False, "--fast", help="synch mode: no waiting for the clock"),
     out: Path | None = typer.Option(None, help="directory for the .lsf logs and summary.json"),
     version: int = typer.Option(9, help="protocol version the agents speak"),
-    seed: int = typer.Option(0, help="seed for the agents"),
+    seed: int = typer.Option(0, help="seed for the agents and the server's noise"),
+    noise: bool = typer.Option(True, "--noise/--no-noise",
+                               help="the server's movement noise and random choices"),
     as_json: bool = typer.Option(False, "--json", help="print the summary object"),
     client_logs: bool = typer.Option(False, "--client-logs", help="log on the client side "
                                      "instead of through the record proxy"),
@@ -111,7 +113,7 @@ def match(
             return RecordProxy(("127.0.0.1", port), listen=("127.0.0.1", 0), out=out)
 
     summary = asyncio.run(play_match(*specs, cycles=cycles, fast=fast, out=out,
-                                     version=version, seed=seed, relay=relay))
+                                     version=version, seed=seed, noise=noise, relay=relay))
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
