@@ -77,6 +77,9 @@ EVAL_ORDER: tuple[ObjectType, ...] = (
 
 _FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED: kern.MATCHED}
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
+_NO_TABLES = np.zeros((0, 3, kern.N_BINS))  # no player bound (optimal matching, or no k-NN)
+_NO_SEEDS = np.zeros(0, dtype=np.int64)
+_NO_BALL = np.zeros(0)  # no ball bound (the query sees no ball, or no k-NN)
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,6 +139,14 @@ class CaseIndex:
         self._cursor0 = np.array([0, 0, totals[1], totals[1] + totals[2]], dtype=np.int64)
         self._tables = self._make_tables()
         self._max_players = max(1, int(self.counts[:, 1:].max())) if n else 1
+        self._plo, self._phi = self._player_ranges()
+        # where each block's flags and players begin (the kernel works block by block)
+        at_block = np.zeros((-(-n // kern.BLOCK), 4), dtype=np.int64)
+        if n:
+            ends = np.cumsum(self.counts, axis=0, dtype=np.int64)
+            at_block[1:] = ends[kern.BLOCK - 1 : n - 1 : kern.BLOCK]
+        self._block_start = at_block + self._cursor0
+        self._ball_xy = self._ball_positions()
 
     # -- building and storage ---------------------------------------------------------------
 
@@ -203,6 +214,46 @@ class CaseIndex:
             u[i] = sim.unmatched_cost(dist)
         return np.zeros(1), x, y, u
 
+    def _player_ranges(self) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int32]]:
+        """Per player type and case, where the player bound looks up its two halves: the count
+        times kern.N_BINS plus the bin (kern.BINS_PER_M) of the nearest player's range, rounded
+        down, and of the farthest's, rounded up (kern.LAST_BIN: beyond the last bin)."""
+        n = len(self.counts)
+        plo = np.zeros((3, n), dtype=np.int32)
+        phi = np.zeros((3, n), dtype=np.int32)
+        if self.grid:
+            r = (self.pcode & 0xFFFF).astype(np.float64) / 10.0
+        else:
+            r = self.positions[self.pcode.astype(np.int64), 0] if len(self.pcode) else np.zeros(0)
+        for p in range(3):
+            cnt = self.counts[:, p + 1].astype(np.int64)
+            has = cnt > 0
+            first = self._cursor0[p + 1] + np.cumsum(cnt) - cnt
+            near = r[first[has]]
+            far = r[first[has] + cnt[has] - 1]  # players are stored nearest first
+            plo[p, has] = np.minimum(np.floor(near * kern.BINS_PER_M), kern.LAST_BIN)
+            top = np.ceil(far * kern.BINS_PER_M)
+            phi[p, has] = np.where(top < kern.LAST_BIN, top, kern.LAST_BIN)
+            plo[p] += cnt.astype(np.int32) * kern.N_BINS
+            phi[p] += cnt.astype(np.int32) * kern.N_BINS
+        return plo, phi
+
+    def _ball_positions(self) -> npt.NDArray[np.float32]:
+        """(2, N): each case's ball x and y as float32 (NaN where unseen), for the ball bound."""
+        out = np.full((2, len(self.counts)), np.nan, dtype=np.float32)
+        code = self.dense[:, 0]
+        seen = code != ABSENT
+        rt, ct, st, _ = self._tables
+        c = code[seen].astype(np.int64)
+        if self.grid:
+            r = rt[c & 0xFFFF]
+            out[0, seen] = r * ct[c >> 16]
+            out[1, seen] = r * st[c >> 16]
+        else:
+            out[0, seen] = ct[c]
+            out[1, seen] = st[c]
+        return out
+
     # -- the public surface -------------------------------------------------------------------
 
     def __len__(self) -> int:
@@ -225,6 +276,20 @@ class CaseIndex:
         order = np.array([int(t) for t in EVAL_ORDER if t in wanted], dtype=np.int64)
         if len(self) and len(order):
             self._scan(query, order, np.ones(len(OBJECT_TYPES)), 0, terms=out)
+        return out
+
+    def lower_bounds(self, query: Scene) -> F64:
+        """The per-type lower bounds `knn` prunes with, against every case: (7, N), each at
+        most the matching row of `type_distances`; the ball's (when the query sees one) and,
+        under greedy matching, the players' come from a few bytes a case, the other rows are 0."""
+        out = np.zeros((len(OBJECT_TYPES), len(self)))
+        if len(self):
+            q = self._encode_query(query)
+            ptab, ball_q = self._bound_inputs(q, np.arange(len(OBJECT_TYPES), dtype=np.int64))
+            kern.lower_bounds(
+                self._plo, self._phi, ptab, self._ball_xy, ball_q,
+                _FORM_CODE[self.similarity.form], out,
+            )  # fmt: skip
         return out
 
     def distances(self, query: Scene, weights: Weights) -> F64:
@@ -292,20 +357,39 @@ class CaseIndex:
     ) -> int:
         q = self._encode_query(query)
         sim = self.similarity
+        optimal = sim.matching is Matching.OPTIMAL
         mode = 0 if best is not None else 1 if dist is not None else 2
         none = np.zeros(0)
         best_d, best_i = best if best is not None else (none, np.zeros(0, dtype=np.int64))
+        ptab, ball_q = _NO_TABLES, _NO_BALL
+        if mode == 0:
+            ptab, ball_q = self._bound_inputs(q, order)
         found: int = kern.scan(
-            k, order, w, self._cursor0, self.counts, self.dense, self.flag_slot, self.flag_code,
+            k, order, w, self._block_start, self.counts, self.dense, self.flag_slot, self.flag_code,
             self.pcode, q.qd, q.qf, q.q_extra, q.qpl, q.qm, q.qtail,
-            _FORM_CODE[sim.form], sim.matching is Matching.OPTIMAL, self.grid,
+            _FORM_CODE[sim.form], optimal, self.grid,
             *self._tables, self._max_players, best_d, best_i,
             stats if stats is not None else np.zeros(len(order), dtype=np.int64),
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
-            mode,
+            mode, self._plo, self._phi, ptab, _NO_SEEDS, self._ball_xy, ball_q,
         )  # fmt: skip
         return found
+
+    def _bound_inputs(self, q: _Query, order: npt.NDArray[np.int64]) -> tuple[F64, F64]:
+        """The player bound's tables (none for optimal matching or unweighted players) and the
+        query's ball for the ball bound (none when it sees no ball)."""
+        sim = self.similarity
+        ptab = _NO_TABLES
+        if sim.matching is Matching.GREEDY and int(order.max(initial=0)) >= ObjectType.TEAMMATE:
+            ubase = sim.penalty if sim.form is Form.SUMMED else 1.0
+            ptab = kern.player_tables(
+                q.qpl, q.qm, q.qtail, _FORM_CODE[sim.form], ubase, sim.falloff, self._max_players
+            )
+        ball_q = _NO_BALL
+        if q.qd[0, 3] > 0 and q.q_extra[ObjectType.BALL, 1] == 0:  # "b" and nothing else
+            ball_q = np.array([*q.qd[0, :3], math.hypot(q.qd[0, 0], q.qd[0, 1])])
+        return ptab, ball_q
 
     def _encode_query(self, query: Scene) -> _Query:
         sim = self.similarity

@@ -26,7 +26,7 @@ import numpy as np
 
 from understudy.similarity import TIE
 
-__all__ = ["ABSENT", "BLOCK", "scan"]
+__all__ = ["ABSENT", "BLOCK", "lower_bounds", "player_tables", "scan"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -287,13 +287,108 @@ def _optimal_term(
 
 
 BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
-# rows of the per-block case buffer `cb`
-_X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D = range(9)
-CASE_ROWS = 9
+# rows of the per-block case buffer `cb`; _LB + p: the weighted lower bound of player type p
+_X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D, _LB = range(10)
+CASE_ROWS = 13
+
+# The player bound. A case's players of one type lie between two ranges from the viewer, stored
+# per case in bins of 1/BINS_PER_M metres: `lo` (rmin rounded down) and `hi` (rmax rounded up,
+# LAST_BIN standing for "farther than any bin"). By the triangle inequality a pair (a, b) is at
+# least |r_a - r_b| >= gap(r_a, [lo, hi]) apart, and a case player left unmatched costs at least
+# the unmatched cost at hi. Greedy matching pairs exactly the query's min(m, n) nearest players
+# and leaves the rest of the query (cost qtail) unmatched, so a lower bound of the term is
+#   (Σ_{a<k} pc(max(0, lo - r_a)) + Σ_{a<k} pc(max(0, r_a - hi)) + qtail[k] + (n - k) u(hi)) / count
+# with k = min(m, n). Its two halves depend on (n, lo) and on (n, hi) alone, so per query they are
+# two small tables and a case's bound is two look-ups per type.
+BINS_PER_M = 2.0
+N_BINS = 256
+LAST_BIN = N_BINS - 1
+BOUND_SLACK = 1e-9  # bounds are shrunk by this (relative and absolute): float rounding
 # rows of the per-block object buffer `ob` (flags of the block's live cases)
 _OX, _OY, _OU, _QX, _QY, _QU, _QP, _OC, _OM, _ON = range(10)
 OBJECT_ROWS = 10
 OBJECTS_PER_BLOCK = BLOCK * 53
+
+
+@_jit
+def player_tables(
+    qpl: np.ndarray, qm: np.ndarray, qtail: np.ndarray, form: int, ubase: float,
+    falloff: float, nmax: int,
+) -> np.ndarray:
+    """tables[0, p, n * N_BINS + lo] + tables[1, p, n * N_BINS + hi] <= the type-(4 + p) greedy
+    term of any case holding n players of that type, all within [lo, hi] (bins; BINS_PER_M)."""
+    out = np.zeros((2, 3, (nmax + 1) * N_BINS))
+    edge = np.empty(N_BINS)
+    uhi = np.empty(N_BINS)
+    for b in range(N_BINS):
+        edge[b] = b / BINS_PER_M
+        uhi[b] = ubase / (1.0 + edge[b] / falloff) if falloff > 0 else ubase
+    uhi[LAST_BIN] = 0.0 if falloff > 0 else ubase
+    um = _unmatched_weight(form)
+    for p in range(3):
+        m = qm[p]
+        for n in range(nmax + 1):
+            k = min(m, n)
+            count = max(m, n)
+            if count == 0:
+                continue
+            if form == SUMMED:
+                scale = 1.0
+            elif form == BOUNDED:
+                scale = 1.0 / count
+            else:
+                scale = 1.0 / k if k > 0 else 0.0
+            for b in range(N_BINS):
+                low = 0.0  # the pairs, by lo
+                high = 0.0  # the pairs, by hi
+                for a in range(k):
+                    r = math.sqrt(qpl[p, a, 0] ** 2 + qpl[p, a, 1] ** 2)
+                    low += _pair_cost(max(0.0, edge[b] - r), form)
+                    if b < LAST_BIN:
+                        high += _pair_cost(max(0.0, r - edge[b]), form)
+                high += um * (qtail[p, k] + (n - k) * uhi[b])
+                lo_v = low * scale
+                hi_v = high * scale
+                if form == MATCHED and k == 0:
+                    hi_v = 1.0  # no pair at all, but an object on one side
+                out[0, p, n * N_BINS + b] = max(0.0, lo_v - BOUND_SLACK * (1.0 + lo_v))
+                out[1, p, n * N_BINS + b] = max(0.0, hi_v - BOUND_SLACK * (1.0 + hi_v))
+    return out
+
+
+BALL_SLACK = 1e-6  # relative: the float32 ball positions of the bound are this close
+
+
+@_inline
+def _ball_bound(x32: float, y32: float, ball_q: np.ndarray, form: int) -> float:
+    """<= the ball term of a case whose ball is at (x32, y32) (float32-rounded; NaN: unseen),
+    for a query that sees the ball at ball_q[0:2] (ball_q[2]: its unmatched cost, ball_q[3]:
+    its distance)."""
+    if x32 != x32:
+        v = ball_q[2] if form != MATCHED else 1.0
+    else:
+        dx = np.float64(x32) - ball_q[0]
+        dy = np.float64(y32) - ball_q[1]
+        dist = math.sqrt(dx * dx + dy * dy)
+        # float32 storage moves a point by < 1e-7 of its range, itself < dist + the query's
+        v = _pair_cost(max(0.0, dist - BALL_SLACK * (1.0 + dist + ball_q[3])), form)
+    return max(0.0, v - BOUND_SLACK * (1.0 + v))
+
+
+@_jit
+def lower_bounds(
+    plo: np.ndarray, phi: np.ndarray, ptab: np.ndarray, bxy: np.ndarray, ball_q: np.ndarray,
+    form: int, out: np.ndarray,
+) -> None:
+    """out[0] = the ball bound (with ball_q), out[4 + p] = the player bounds (with ptab)."""
+    n = out.shape[1]
+    if ball_q.shape[0] > 0:
+        for c in range(n):
+            out[0, c] = _ball_bound(bxy[0, c], bxy[1, c], ball_q, form)
+    if ptab.shape[0] > 0:
+        for p in range(3):
+            for c in range(n):
+                out[4 + p, c] = ptab[0, p, plo[p, c]] + ptab[1, p, phi[p, c]]
 
 
 @_inline
@@ -430,99 +525,6 @@ def _flag_block(
 
 
 @_jit
-def _eval_block(
-    lo: int,
-    m: int,
-    cursors: np.ndarray,
-    order: np.ndarray,
-    w: np.ndarray,
-    thr: float,
-    counts: np.ndarray,
-    dense: np.ndarray,
-    fslot: np.ndarray,
-    fcode: np.ndarray,
-    pcode: np.ndarray,
-    qd: np.ndarray,
-    qf: np.ndarray,
-    q_extra: np.ndarray,
-    qpl: np.ndarray,
-    qm: np.ndarray,
-    qtail: np.ndarray,
-    form: int,
-    optimal: bool,
-    grid: bool,
-    rt: np.ndarray,
-    ct: np.ndarray,
-    st: np.ndarray,
-    ut: np.ndarray,
-    cb: np.ndarray,
-    ob: np.ndarray,
-    starts: np.ndarray,
-    live: np.ndarray,
-    scratch: np.ndarray,
-    free: np.ndarray,
-    cmat: np.ndarray,
-    work: np.ndarray,
-    iwork: np.ndarray,
-    stats: np.ndarray,
-    terms: np.ndarray,
-    keep_terms: bool,
-) -> int:
-    """Cases lo .. lo+m-1: cb[_D, j] = Σ w_t D_t over `order` (dense types first), stopping for
-    a case once its partial sum reaches `thr`; the cases that never did are live[:result].
-    With keep_terms, terms[t, lo + j] receives every computed term. Advances `cursors`."""
-    for j in range(m):
-        for c in range(4):
-            starts[c, j] = cursors[c]
-            cursors[c] += counts[lo + j, c]
-    d = cb[_D]
-    term = cb[_TERM]
-    for j in range(m):
-        d[j] = 0.0
-        live[j] = j
-    nlive = m
-    for step in range(order.shape[0]):
-        t = order[step]
-        stats[step] += nlive
-        wt = w[t]
-        if t == 2:
-            _flag_block(
-                live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, form, grid,
-                rt, ct, st, ut, cb, ob,
-            )  # fmt: skip
-        elif t >= 4:
-            c = t - 3
-            p = t - 4
-            for a in range(nlive):
-                j = live[a]
-                if optimal:
-                    term[j] = _optimal_term(
-                        starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
-                        form, grid, rt, ct, st, ut, scratch, free, cmat, work, iwork,
-                    )  # fmt: skip
-                else:
-                    term[j] = _greedy_term(
-                        starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
-                        form, grid, rt, ct, st, ut, scratch, free,
-                    )  # fmt: skip
-        else:
-            _dense_block(t, lo, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb)
-        kept = 0
-        for a in range(nlive):
-            j = live[a]
-            if keep_terms:
-                terms[t, lo + j] = term[j]
-            d[j] += wt * term[j]
-            if d[j] < thr:
-                live[kept] = j
-                kept += 1
-        nlive = kept
-        if nlive == 0:
-            break
-    return nlive
-
-
-@_jit
 def _buffers(max_players: int, size: int) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
     np.ndarray, np.ndarray,
@@ -545,7 +547,7 @@ def scan(
     k: int,
     order: np.ndarray,
     w: np.ndarray,
-    cursor0: np.ndarray,
+    bstart: np.ndarray,
     counts: np.ndarray,
     dense: np.ndarray,
     fslot: np.ndarray,
@@ -571,48 +573,183 @@ def scan(
     dist: np.ndarray,
     terms: np.ndarray,
     mode: int,
+    plo: np.ndarray,
+    phi: np.ndarray,
+    ptab: np.ndarray,
+    seeds: np.ndarray,
+    bxy: np.ndarray,
+    ball_q: np.ndarray,
 ) -> int:
-    """One pass over the case base, in three modes:
+    """One pass over the case base, block by block (bstart[b]: where block b's flags and
+    players begin), in three modes:
 
     - mode 0, k-NN: the k best (distance, index) pairs, in order, into best_d/best_i; returns
-      how many (stats[j] counts the cases still live when the j-th type of `order` came);
+      how many (stats[j] counts the cases still live when the j-th type of `order` came). The
+      blocks in `seeds` go first (so that the threshold is low from the start), then the others
+      in order; a case is dropped once a lower bound of its distance, with its index, ranks at
+      or after the k-th best (distance, index) so far. With `ptab` (see player_tables), the
+      bound counts the player types not yet added;
     - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
     - mode 2: terms[t, i] = D_t for every t in `order` and every case.
     """
     n = counts.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
     size = max(max_players, qpl.shape[1]) + 1
     cb, ob, starts, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
-    cursors = cursor0.copy()
+    keep_terms = mode == 2
+    nsteps = order.shape[0]
+    first_player = nsteps  # the steps from here on are player types (EVAL_ORDER ends with them)
+    while first_player > 0 and order[first_player - 1] >= 4:
+        first_player -= 1
+    first_listed = nsteps  # the first step that needs the block's flag and player cursors
+    for step in range(nsteps):
+        if order[step] == 2 or order[step] >= 4:
+            first_listed = step
+            break
+    d = cb[_D]
+    term = cb[_TERM]
+    with_players = ptab.shape[0] > 0 and first_player < nsteps
+    with_ball = ball_q.shape[0] > 0 and nsteps > 0 and order[0] == 0
+    wball = w[0]
     filled = 0
     thr = np.inf
-    for lo in range(0, n, BLOCK):
+    thr_i = -1
+    seeded = np.zeros(nblocks, dtype=np.bool_)
+    nseeds = seeds.shape[0] if mode == 0 else 0
+    for it in range(nseeds + nblocks):
+        if it < nseeds:
+            blk = seeds[it]
+            if seeded[blk]:
+                continue
+            seeded[blk] = True
+        else:
+            blk = it - nseeds
+            if seeded[blk]:
+                continue
+        lo = blk * BLOCK
         m = min(BLOCK, n - lo)
-        nlive = _eval_block(
-            lo, m, cursors, order, w, thr, counts, dense, fslot, fcode, pcode, qd, qf, q_extra,
-            qpl, qm, qtail, form, optimal, grid, rt, ct, st, ut, cb, ob, starts, live,
-            scratch, free, cmat, work, iwork, stats, terms, mode == 2,
-        )  # fmt: skip
+        bounded = with_players and thr < np.inf
+        for j in range(m):
+            d[j] = 0.0
+            live[j] = j
+        nlive = m
+        if with_ball and thr < np.inf:
+            # the ball bound (see ball_bound), for the whole block at once
+            bound = cb[_CNT]
+            for j in range(m):
+                c = lo + j
+                bound[j] = wball * _ball_bound(bxy[0, c], bxy[1, c], ball_q, form)
+            kept = 0
+            for j in range(m):
+                if bound[j] < thr or (bound[j] == thr and lo + j < thr_i):
+                    live[kept] = j
+                    kept += 1
+            nlive = kept
+        elif bounded:
+            bound = cb[_CNT]
+            for j in range(m):
+                bound[j] = 0.0
+        if bounded:
+            # the bound alone, summed as the kernel will sum the terms (0 for the types before);
+            # type by type, each for the cases the ones before left in the running
+            bound = cb[_CNT]
+            for step in range(first_player, nsteps):
+                p = order[step] - 4
+                wt = w[order[step]]
+                row = cb[_LB + p]
+                lo_tab = ptab[0, p]
+                hi_tab = ptab[1, p]
+                klo = plo[p]
+                khi = phi[p]
+                kept = 0
+                for a in range(nlive):
+                    j = live[a]
+                    c = lo + j
+                    v = wt * (lo_tab[klo[c]] + hi_tab[khi[c]])
+                    row[j] = v
+                    b = bound[j] + v
+                    bound[j] = b
+                    if b < thr or (b == thr and c < thr_i):
+                        live[kept] = j
+                        kept += 1
+                nlive = kept
+        else:
+            for j in range(m):
+                live[j] = j
+            nlive = m
+        for step in range(nsteps):
+            if nlive == 0:
+                break
+            t = order[step]
+            stats[step] += nlive
+            wt = w[t]
+            if step == first_listed:
+                for c in range(4):
+                    cur = bstart[blk, c]
+                    for j in range(m):
+                        starts[c, j] = cur
+                        cur += counts[lo + j, c]
+            if t == 2:
+                _flag_block(
+                    live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, form, grid,
+                    rt, ct, st, ut, cb, ob,
+                )  # fmt: skip
+            elif t >= 4:
+                c = t - 3
+                p = t - 4
+                for a in range(nlive):
+                    j = live[a]
+                    nc = int(np.int64(counts[lo + j, c]))
+                    if optimal:
+                        term[j] = _optimal_term(
+                            starts[c, j], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                            rt, ct, st, ut, scratch, free, cmat, work, iwork,
+                        )  # fmt: skip
+                    else:
+                        term[j] = _greedy_term(
+                            starts[c, j], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                            rt, ct, st, ut, scratch, free,
+                        )  # fmt: skip
+            else:
+                _dense_block(t, lo, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb)
+            kept = 0
+            rest = max(step + 1, first_player) if bounded else nsteps
+            for a in range(nlive):
+                j = live[a]
+                if keep_terms:
+                    terms[t, lo + j] = term[j]
+                d[j] += wt * term[j]
+                b = d[j]
+                for s2 in range(rest, nsteps):
+                    b += cb[_LB + order[s2] - 4, j]
+                if b < thr or (b == thr and lo + j < thr_i):
+                    live[kept] = j
+                    kept += 1
+            nlive = kept
         if mode == 1:
             for j in range(m):
-                dist[lo + j] = cb[_D, j]
+                dist[lo + j] = d[j]
             continue
         if mode == 2:
             continue
         for a in range(nlive):
             j = live[a]
-            d = cb[_D, j]
-            # cases come in index order, so a tie with the k-th best loses
-            if d >= thr:
+            dj = d[j]
+            i = lo + j
+            if not (dj < thr or (dj == thr and i < thr_i)):
                 continue
             pos = filled if filled < k else k - 1
-            while pos > 0 and best_d[pos - 1] > d:
+            while pos > 0 and (
+                best_d[pos - 1] > dj or (best_d[pos - 1] == dj and best_i[pos - 1] > i)
+            ):
                 best_d[pos] = best_d[pos - 1]
                 best_i[pos] = best_i[pos - 1]
                 pos -= 1
-            best_d[pos] = d
-            best_i[pos] = lo + j
+            best_d[pos] = dj
+            best_i[pos] = i
             if filled < k:
                 filled += 1
             if filled == k:
                 thr = best_d[k - 1]
+                thr_i = best_i[k - 1]
     return filled

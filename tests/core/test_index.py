@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from tests.conftest import shared_path
 from understudy.field import FLAGS
 from understudy.index import ARRAY_NAMES, CaseIndex
+from understudy.index_kernel import BLOCK
 from understudy.index_numpy import NumpyIndex
 from understudy.knn import Neighbour, knn_reference
 from understudy.pairing import read_cases
@@ -138,7 +139,11 @@ def test_zero_weight_types_are_skipped_without_changing_the_answer(
     _, stats = index.knn_profile(queries[0], w, 1)
     assert ObjectType.FLAG not in {t for t, _ in stats}
     assert stats[0][0] is ObjectType.BALL
-    assert stats[0][1] == len(index)  # every case gets the first term
+    # the first block has no threshold to beat, so it all gets the first term; after it the
+    # bounds drop cases before their terms are computed
+    assert min(len(index), BLOCK) <= stats[0][1] <= len(index)
+    live = [n for _, n in stats]
+    assert live == sorted(live, reverse=True)
     assert stats[-1][1] < len(index)  # and most never get to the last
     # rows not asked for stay 0; rows asked for are the same as in the full matrix
     part = index.type_distances(queries[0], [ObjectType.BALL, ObjectType.OPPONENT])
@@ -306,3 +311,83 @@ def test_unknown_names_are_refused_in_the_base_and_unmatched_in_a_query() -> Non
     index = CaseIndex.build([ball], [Command("dash", (1.0,))])
     ref = type_distances(odd, ball, index.similarity)
     np.testing.assert_allclose(index.type_distances(odd)[:, 0], ref, rtol=TOL, atol=TOL)
+
+
+# -- the bounds the k-NN prunes with --------------------------------------------------------
+
+SIMILARITIES_ST = st.builds(
+    Similarity,
+    form=st.sampled_from(Form),
+    matching=st.just(Matching.GREEDY),
+    penalty=st.sampled_from([0.0, 1.0, 10.0]),
+    falloff=st.sampled_from([0.0, 0.5, 1.0, 7.0]),
+)
+
+
+@st.composite
+def far_scenes_st(draw: st.DrawFn, grid: bool) -> Scene:
+    """Like scenes_st, but players may be beyond the player bound's last range bin (127.5 m)."""
+    scene = draw(scenes_st(grid))
+    if draw(st.booleans()):
+        r = draw(st.integers(1270, 2000)) / 10.0 if grid else draw(st.floats(120.0, 200.0))
+        t = draw(st.sampled_from([ObjectType.TEAMMATE, ObjectType.OPPONENT, ObjectType.UNKNOWN]))
+        scene = Scene(0, (*scene.objects, _obj(t, "p", r, 0.0)))
+    return scene
+
+
+@pytest.mark.parametrize("grid", [True, False], ids=["grid", "off-grid"])
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_lower_bounds_never_exceed_the_terms(grid: bool, data: st.DataObject) -> None:
+    base = data.draw(st.lists(far_scenes_st(grid), min_size=1, max_size=12), label="base")
+    query = data.draw(far_scenes_st(grid), label="query")
+    sim = data.draw(SIMILARITIES_ST, label="similarity")
+    index = CaseIndex.build(base, [Command("dash", (50.0,))] * len(base), sim)
+    bounds = index.lower_bounds(query)
+    terms = index.type_distances(query)
+    assert bounds.shape == terms.shape
+    assert (bounds >= 0).all()
+    assert (bounds <= terms).all(), np.argwhere(bounds > terms)
+    # the bounds the kernel keeps for itself: named types other than the ball have none
+    assert not bounds[[ObjectType.GOAL, ObjectType.FLAG, ObjectType.LINE]].any()
+
+
+def test_lower_bounds_on_real_scenes(
+    real: tuple[list[Scene], list[Command], list[Scene]], indexes: dict[Similarity, CaseIndex]
+) -> None:
+    _, _, queries = real
+    for sim, index in indexes.items():
+        for q in queries[:10]:
+            bounds, terms = index.lower_bounds(q), index.type_distances(q)
+            assert (bounds <= terms).all()
+            if sim.matching is Matching.OPTIMAL:  # no player bound: any pairing may be optimal
+                assert not bounds[4:].any()
+            elif sim.form is Form.BOUNDED:  # and where there is one, it does some work
+                assert bounds[4:].mean() > 0.2 * terms[4:].mean()
+
+
+@pytest.mark.parametrize("grid", [True, False], ids=["grid", "off-grid"])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(data=st.data())
+def test_knn_across_blocks_equals_a_full_scan(grid: bool, data: st.DataObject) -> None:
+    # the bounds only act once a block has set a threshold: a base of several blocks, made of
+    # copies (exact ties, to the copy stored first) and of a few scenes only one block holds
+    scenes = data.draw(st.lists(far_scenes_st(grid), min_size=2, max_size=8), label="scenes")
+    copies = 2 * BLOCK // len(scenes) + 1
+    extra = data.draw(st.lists(far_scenes_st(grid), max_size=4), label="extra")
+    base = scenes * copies + extra
+    query = data.draw(st.one_of(st.sampled_from(base), far_scenes_st(grid)), label="query")
+    sim = data.draw(SIMILARITIES_ST, label="similarity")
+    index = CaseIndex.build(base, [Command("dash", (50.0,))] * len(base), sim)
+    w = Weights.of(data.draw(weights_st, label="weights"))
+    k = data.draw(st.sampled_from([1, 2, 5, 20]), label="k")
+    d = index.distances(query, w)
+    order = np.lexsort((np.arange(len(d)), d))[:k]
+    got = index.knn(query, w, k)
+    assert [n.index for n in got] == order.tolist()
+    assert [n.distance for n in got] == d[order].tolist()
+    distinct = scenes + extra
+    ref = np.array([type_distances(query, s, sim) for s in distinct]).T
+    ref_d = w.as_array() @ ref
+    tiled = np.concatenate([np.tile(ref_d[: len(scenes)], copies), ref_d[len(scenes) :]])
+    np.testing.assert_allclose(d, tiled, rtol=1e-7, atol=1e-7)
