@@ -79,7 +79,7 @@ _FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
 _NO_TABLES = np.zeros((0, 3, kern.N_BINS))  # no player bound (optimal matching, or no k-NN)
 _NO_SEEDS = np.zeros(0, dtype=np.int64)
-_NO_BALL = np.zeros(0)  # no ball bound (the query sees no ball, or no k-NN)
+_NO_BALL = np.zeros(0)  # no ball bound (the query sees a ball by another name, or no k-NN)
 
 
 @dataclass(frozen=True, slots=True)
@@ -140,12 +140,13 @@ class CaseIndex:
         self._tables = self._make_tables()
         self._max_players = max(1, int(self.counts[:, 1:].max())) if n else 1
         self._plo, self._phi = self._player_ranges()
-        # where each block's flags and players begin (the kernel works block by block)
-        at_block = np.zeros((-(-n // kern.BLOCK), 4), dtype=np.int64)
-        if n:
-            ends = np.cumsum(self.counts, axis=0, dtype=np.int64)
-            at_block[1:] = ends[kern.BLOCK - 1 : n - 1 : kern.BLOCK]
-        self._block_start = at_block + self._cursor0
+        # where each case's flags and players of each type begin
+        ends = np.cumsum(self.counts, axis=0, dtype=np.int64)
+        self._starts = np.ascontiguousarray(
+            (ends - self.counts + self._cursor0).T.astype(
+                np.int32 if len(self.flag_slot) + len(self.pcode) < 1 << 31 else np.int64
+            )
+        )
         self._ball_xy = self._ball_positions()
 
     # -- building and storage ---------------------------------------------------------------
@@ -214,13 +215,13 @@ class CaseIndex:
             u[i] = sim.unmatched_cost(dist)
         return np.zeros(1), x, y, u
 
-    def _player_ranges(self) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int32]]:
+    def _player_ranges(self) -> tuple[npt.NDArray[np.uint16], npt.NDArray[np.uint16]]:
         """Per player type and case, where the player bound looks up its two halves: the count
         times kern.N_BINS plus the bin (kern.BINS_PER_M) of the nearest player's range, rounded
         down, and of the farthest's, rounded up (kern.LAST_BIN: beyond the last bin)."""
         n = len(self.counts)
-        plo = np.zeros((3, n), dtype=np.int32)
-        phi = np.zeros((3, n), dtype=np.int32)
+        plo = np.zeros((3, n), dtype=np.uint16)
+        phi = np.zeros((3, n), dtype=np.uint16)
         if self.grid:
             r = (self.pcode & 0xFFFF).astype(np.float64) / 10.0
         else:
@@ -234,8 +235,8 @@ class CaseIndex:
             plo[p, has] = np.minimum(np.floor(near * kern.BINS_PER_M), kern.LAST_BIN)
             top = np.ceil(far * kern.BINS_PER_M)
             phi[p, has] = np.where(top < kern.LAST_BIN, top, kern.LAST_BIN)
-            plo[p] += cnt.astype(np.int32) * kern.N_BINS
-            phi[p] += cnt.astype(np.int32) * kern.N_BINS
+            plo[p] += (cnt * kern.N_BINS).astype(np.uint16)
+            phi[p] += (cnt * kern.N_BINS).astype(np.uint16)
         return plo, phi
 
     def _ball_positions(self) -> npt.NDArray[np.float32]:
@@ -261,10 +262,10 @@ class CaseIndex:
 
     @property
     def nbytes(self) -> int:
-        """Memory the arrays hold."""
+        """Memory the arrays hold (the layout and what the kernel derives from it)."""
         arrays: list[npt.NDArray[np.generic]] = [
             self.counts, self.dense, self.flag_slot, self.flag_code, self.pcode, self.positions,
-            self.kinds,
+            self.kinds, self._starts, self._plo, self._phi, self._ball_xy,
         ]  # fmt: skip
         return sum(a.nbytes for a in arrays)
 
@@ -280,8 +281,8 @@ class CaseIndex:
 
     def lower_bounds(self, query: Scene) -> F64:
         """The per-type lower bounds `knn` prunes with, against every case: (7, N), each at
-        most the matching row of `type_distances`; the ball's (when the query sees one) and,
-        under greedy matching, the players' come from a few bytes a case, the other rows are 0."""
+        most the matching row of `type_distances`; the ball's and, under greedy matching, the
+        players' come from a few bytes a case; the other rows are 0."""
         out = np.zeros((len(OBJECT_TYPES), len(self)))
         if len(self):
             q = self._encode_query(query)
@@ -365,7 +366,7 @@ class CaseIndex:
         if mode == 0:
             ptab, ball_q = self._bound_inputs(q, order)
         found: int = kern.scan(
-            k, order, w, self._block_start, self.counts, self.dense, self.flag_slot, self.flag_code,
+            k, order, w, self._starts, self.counts, self.dense, self.flag_slot, self.flag_code,
             self.pcode, q.qd, q.qf, q.q_extra, q.qpl, q.qm, q.qtail,
             _FORM_CODE[sim.form], optimal, self.grid,
             *self._tables, self._max_players, best_d, best_i,
@@ -381,14 +382,16 @@ class CaseIndex:
         query's ball for the ball bound (none when it sees no ball)."""
         sim = self.similarity
         ptab = _NO_TABLES
+        ubase = sim.penalty if sim.form is Form.SUMMED else 1.0
         if sim.matching is Matching.GREEDY and int(order.max(initial=0)) >= ObjectType.TEAMMATE:
-            ubase = sim.penalty if sim.form is Form.SUMMED else 1.0
             ptab = kern.player_tables(
                 q.qpl, q.qm, q.qtail, _FORM_CODE[sim.form], ubase, sim.falloff, self._max_players
             )
         ball_q = _NO_BALL
-        if q.qd[0, 3] > 0 and q.q_extra[ObjectType.BALL, 1] == 0:  # "b" and nothing else
-            ball_q = np.array([*q.qd[0, :3], math.hypot(q.qd[0, 0], q.qd[0, 1])])
+        if q.q_extra[ObjectType.BALL, 1] == 0:  # no ball but "b", if any
+            ball_q = np.array(
+                [*q.qd[0, :3], math.hypot(q.qd[0, 0], q.qd[0, 1]), q.qd[0, 3], ubase, sim.falloff]
+            )
         return ptab, ball_q
 
     def _encode_query(self, query: Scene) -> _Query:

@@ -307,7 +307,8 @@ BOUND_SLACK = 1e-9  # bounds are shrunk by this (relative and absolute): float r
 # rows of the per-block object buffer `ob` (flags of the block's live cases)
 _OX, _OY, _OU, _QX, _QY, _QU, _QP, _OC, _OM, _ON = range(10)
 OBJECT_ROWS = 10
-OBJECTS_PER_BLOCK = BLOCK * 53
+BATCH = 2 * BLOCK  # the cases a block's bounds leave wait in a batch of up to this many
+OBJECTS_PER_BATCH = BATCH * 53
 
 
 @_jit
@@ -360,19 +361,49 @@ BALL_SLACK = 1e-6  # relative: the float32 ball positions of the bound are this 
 
 
 @_inline
-def _ball_bound(x32: float, y32: float, ball_q: np.ndarray, form: int) -> float:
-    """<= the ball term of a case whose ball is at (x32, y32) (float32-rounded; NaN: unseen),
-    for a query that sees the ball at ball_q[0:2] (ball_q[2]: its unmatched cost, ball_q[3]:
-    its distance)."""
-    if x32 != x32:
-        v = ball_q[2] if form != MATCHED else 1.0
+def _ball_bounds(
+    bxy: np.ndarray, lo: int, m: int, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray
+) -> None:
+    """out[j] = wt * (<= the ball term of case lo + j), from its ball's float32 position
+    (NaN: unseen). ball_q: [x, y, unmatched cost, distance] of the query's ball, [4] 1 if it
+    sees one (else 0 and those unused), [5] and [6] the unmatched cost at 0 and the falloff.
+
+    Branch-free loops, one per case of the query and the form, so that they vectorise: this is
+    the one pass every case gets."""
+    qx, qy, qu, qr, has, ubase, falloff = (
+        ball_q[0], ball_q[1], ball_q[2], ball_q[3], ball_q[4], ball_q[5], ball_q[6]
+    )
+    xs = bxy[0]
+    ys = bxy[1]
+    if has > 0.0:
+        absent = qu if form != MATCHED else 1.0  # the case does not see it
+        absent = wt * max(0.0, absent - BOUND_SLACK * (1.0 + absent))
+        summed = form == SUMMED
+        for j in range(m):
+            x = np.float64(xs[lo + j])
+            y = np.float64(ys[lo + j])
+            dx = x - qx
+            dy = y - qy
+            dist = math.sqrt(dx * dx + dy * dy)
+            # float32 storage moves a point by < 1e-7 of its range, itself < dist + the query's
+            g = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
+            v = g if summed else g / (1.0 + g)
+            v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
+            out[j] = absent if x != x else v
+    elif form == MATCHED or falloff == 0.0:
+        present = 1.0 if form == MATCHED else ubase  # the case sees it, the query does not
+        present = wt * max(0.0, present - BOUND_SLACK * (1.0 + present))
+        for j in range(m):
+            x = np.float64(xs[lo + j])
+            out[j] = 0.0 if x != x else present
     else:
-        dx = np.float64(x32) - ball_q[0]
-        dy = np.float64(y32) - ball_q[1]
-        dist = math.sqrt(dx * dx + dy * dy)
-        # float32 storage moves a point by < 1e-7 of its range, itself < dist + the query's
-        v = _pair_cost(max(0.0, dist - BALL_SLACK * (1.0 + dist + ball_q[3])), form)
-    return max(0.0, v - BOUND_SLACK * (1.0 + v))
+        for j in range(m):
+            x = np.float64(xs[lo + j])
+            y = np.float64(ys[lo + j])
+            r = math.sqrt(x * x + y * y) * (1.0 + BALL_SLACK)
+            v = ubase / (1.0 + r / falloff)
+            v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
+            out[j] = 0.0 if x != x else v
 
 
 @_jit
@@ -383,8 +414,7 @@ def lower_bounds(
     """out[0] = the ball bound (with ball_q), out[4 + p] = the player bounds (with ptab)."""
     n = out.shape[1]
     if ball_q.shape[0] > 0:
-        for c in range(n):
-            out[0, c] = _ball_bound(bxy[0, c], bxy[1, c], ball_q, form)
+        _ball_bounds(bxy, 0, n, ball_q, form, 1.0, out[0])
     if ptab.shape[0] > 0:
         for p in range(3):
             for c in range(n):
@@ -394,7 +424,7 @@ def lower_bounds(
 @_inline
 def _dense_block(
     t: int,
-    lo: int,
+    cid: np.ndarray,
     live: np.ndarray,
     nlive: int,
     dense: np.ndarray,
@@ -408,7 +438,7 @@ def _dense_block(
     ut: np.ndarray,
     cb: np.ndarray,
 ) -> None:
-    """cb[_TERM, j] = the type-t term (ball, goal or line) of case lo + j, for j in live."""
+    """cb[_TERM, j] = the type-t term (ball, goal or line) of case cid[j], for j in live."""
     # buffers are packed by live position a, so the arithmetic loops are contiguous
     x = cb[_X]
     y = cb[_Y]
@@ -426,7 +456,7 @@ def _dense_block(
     for s in range(DENSE_LO[t], DENSE_HI[t]):
         # decode (scalar: table look-ups), then the arithmetic in loops the compiler vectorises
         for a in range(nlive):
-            code = dense[lo + live[a], s]
+            code = dense[cid[live[a]], s]
             if code != ABSENT:
                 x[a], y[a], u[a] = _decode(code, grid, rt, ct, st, ut)
                 here[a] = 1.0
@@ -459,7 +489,7 @@ def _flag_block(
     live: np.ndarray,
     nlive: int,
     starts: np.ndarray,
-    lo: int,
+    cid: np.ndarray,
     counts: np.ndarray,
     fslot: np.ndarray,
     fcode: np.ndarray,
@@ -474,7 +504,7 @@ def _flag_block(
     cb: np.ndarray,
     ob: np.ndarray,
 ) -> None:
-    """cb[_TERM, j] = the flag term of case lo + j, for each j in live[:nlive]."""
+    """cb[_TERM, j] = the flag term of case cid[j], for each j in live[:nlive]."""
     ox = ob[_OX]
     oy = ob[_OY]
     ou = ob[_OU]
@@ -489,7 +519,8 @@ def _flag_block(
     n = 0
     for a in range(nlive):
         j = live[a]
-        for o in range(starts[0, j], starts[0, j] + counts[lo + j, 0]):
+        c = cid[j]
+        for o in range(starts[0, c], starts[0, c] + counts[c, 0]):
             s = fslot[o]
             ox[n], oy[n], ou[n] = _decode(fcode[o], grid, rt, ct, st, ut)
             qx[n] = qf[s, 0]
@@ -513,7 +544,7 @@ def _flag_block(
         cost = 0.0
         q_matched = 0.0
         cnt = q_extra[2, 1]
-        nflags = counts[lo + j, 0]
+        nflags = counts[cid[j], 0]
         for _o in range(nflags):
             cost += oc[n]
             q_matched += om[n]
@@ -527,13 +558,15 @@ def _flag_block(
 @_jit
 def _buffers(max_players: int, size: int) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     return (
-        np.zeros((CASE_ROWS, BLOCK)),
-        np.zeros((OBJECT_ROWS, OBJECTS_PER_BLOCK)),
-        np.zeros((4, BLOCK), dtype=np.int64),
+        np.zeros((4, BLOCK)),
         np.zeros(BLOCK, dtype=np.int64),
+        np.zeros((CASE_ROWS, BATCH)),
+        np.zeros((OBJECT_ROWS, OBJECTS_PER_BATCH)),
+        np.zeros(BATCH, dtype=np.int64),
+        np.zeros(BATCH, dtype=np.int64),
         np.zeros((max_players, 4)),
         np.zeros(max_players, dtype=np.bool_),
         np.zeros((size, size)),
@@ -547,7 +580,7 @@ def scan(
     k: int,
     order: np.ndarray,
     w: np.ndarray,
-    bstart: np.ndarray,
+    starts: np.ndarray,
     counts: np.ndarray,
     dense: np.ndarray,
     fslot: np.ndarray,
@@ -580,32 +613,28 @@ def scan(
     bxy: np.ndarray,
     ball_q: np.ndarray,
 ) -> int:
-    """One pass over the case base, block by block (bstart[b]: where block b's flags and
-    players begin), in three modes:
+    """One pass over the case base (starts[c, i]: where case i's flags, c = 0, and players of
+    type c - 1 begin), in three modes:
 
     - mode 0, k-NN: the k best (distance, index) pairs, in order, into best_d/best_i; returns
       how many (stats[j] counts the cases still live when the j-th type of `order` came). The
-      blocks in `seeds` go first (so that the threshold is low from the start), then the others
-      in order; a case is dropped once a lower bound of its distance, with its index, ranks at
-      or after the k-th best (distance, index) so far. With `ptab` (see player_tables), the
-      bound counts the player types not yet added;
+      blocks in `seeds` go first, then the others in order. Once there is a k-th best, a block's
+      cases are first bounded from a few bytes each (the ball bound with `ball_q`, the player
+      bound with `ptab`), and the few that the bounds leave in the running are batched for the
+      terms; a case is dropped once a lower bound of its distance, with its index, ranks at or
+      after the k-th best (distance, index) so far;
     - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
     - mode 2: terms[t, i] = D_t for every t in `order` and every case.
     """
     n = counts.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
     size = max(max_players, qpl.shape[1]) + 1
-    cb, ob, starts, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
+    ab, alive, cb, ob, cid, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
     keep_terms = mode == 2
     nsteps = order.shape[0]
     first_player = nsteps  # the steps from here on are player types (EVAL_ORDER ends with them)
     while first_player > 0 and order[first_player - 1] >= 4:
         first_player -= 1
-    first_listed = nsteps  # the first step that needs the block's flag and player cursors
-    for step in range(nsteps):
-        if order[step] == 2 or order[step] >= 4:
-            first_listed = step
-            break
     d = cb[_D]
     term = cb[_TERM]
     with_players = ptab.shape[0] > 0 and first_player < nsteps
@@ -616,82 +645,85 @@ def scan(
     thr_i = -1
     seeded = np.zeros(nblocks, dtype=np.bool_)
     nseeds = seeds.shape[0] if mode == 0 else 0
-    for it in range(nseeds + nblocks):
+    nb = 0  # cases in the batch
+    bounded_batch = False  # whether the batch's cases carry player bounds
+    total = nseeds + nblocks
+    for it in range(total):
         if it < nseeds:
             blk = seeds[it]
-            if seeded[blk]:
-                continue
+            fresh = not seeded[blk]
             seeded[blk] = True
         else:
             blk = it - nseeds
-            if seeded[blk]:
-                continue
-        lo = blk * BLOCK
-        m = min(BLOCK, n - lo)
-        bounded = with_players and thr < np.inf
-        for j in range(m):
-            d[j] = 0.0
-            live[j] = j
-        nlive = m
-        if with_ball and thr < np.inf:
-            # the ball bound (see ball_bound), for the whole block at once
-            bound = cb[_CNT]
+            fresh = not seeded[blk]
+        if fresh:
+            lo = blk * BLOCK
+            m = min(BLOCK, n - lo)
+            bounded = with_players and thr < np.inf
+            bound = ab[0]
             for j in range(m):
-                c = lo + j
-                bound[j] = wball * _ball_bound(bxy[0, c], bxy[1, c], ball_q, form)
-            kept = 0
-            for j in range(m):
-                if bound[j] < thr or (bound[j] == thr and lo + j < thr_i):
-                    live[kept] = j
-                    kept += 1
-            nlive = kept
-        elif bounded:
-            bound = cb[_CNT]
-            for j in range(m):
+                alive[j] = j
                 bound[j] = 0.0
-        if bounded:
-            # the bound alone, summed as the kernel will sum the terms (0 for the types before);
-            # type by type, each for the cases the ones before left in the running
-            bound = cb[_CNT]
-            for step in range(first_player, nsteps):
-                p = order[step] - 4
-                wt = w[order[step]]
-                row = cb[_LB + p]
-                lo_tab = ptab[0, p]
-                hi_tab = ptab[1, p]
-                klo = plo[p]
-                khi = phi[p]
+            nalive = m
+            if with_ball and thr < np.inf:
+                # the ball bound, for the whole block at once
+                _ball_bounds(bxy, lo, m, ball_q, form, wball, bound)
                 kept = 0
-                for a in range(nlive):
-                    j = live[a]
-                    c = lo + j
-                    v = wt * (lo_tab[klo[c]] + hi_tab[khi[c]])
-                    row[j] = v
-                    b = bound[j] + v
-                    bound[j] = b
-                    if b < thr or (b == thr and c < thr_i):
-                        live[kept] = j
+                for j in range(m):
+                    if bound[j] < thr or (bound[j] == thr and lo + j < thr_i):
+                        alive[kept] = j
                         kept += 1
-                nlive = kept
-        else:
-            for j in range(m):
-                live[j] = j
-            nlive = m
+                nalive = kept
+            if bounded:
+                # the player bound, summed as the kernel will sum the terms (the types before
+                # as 0 or their bound), type by type for the cases the ones before left
+                for step in range(first_player, nsteps):
+                    p = order[step] - 4
+                    wt = w[order[step]]
+                    row = ab[1 + p]
+                    lo_tab = ptab[0, p]
+                    hi_tab = ptab[1, p]
+                    klo = plo[p]
+                    khi = phi[p]
+                    kept = 0
+                    for a in range(nalive):
+                        j = alive[a]
+                        c = lo + j
+                        v = wt * (lo_tab[klo[c]] + hi_tab[khi[c]])
+                        row[j] = v
+                        b = bound[j] + v
+                        bound[j] = b
+                        if b < thr or (b == thr and c < thr_i):
+                            alive[kept] = j
+                            kept += 1
+                    nalive = kept
+            # a batch uses the player bounds only if all its cases have them (dropping a bound
+            # only prunes less)
+            bounded_batch = bounded if nb == 0 else bounded_batch and bounded
+            for a in range(nalive):
+                j = alive[a]
+                cid[nb] = lo + j
+                if bounded_batch:
+                    for step in range(first_player, nsteps):
+                        p = order[step] - 4
+                        cb[_LB + p, nb] = ab[1 + p, j]
+                nb += 1
+        if nb == 0 or (nb < BLOCK and it < total - 1):
+            continue
+        # the batch: its cases' terms, type by type, each for the cases still in the running
+        for a in range(nb):
+            d[a] = 0.0
+            live[a] = a
+        nlive = nb
         for step in range(nsteps):
             if nlive == 0:
                 break
             t = order[step]
             stats[step] += nlive
             wt = w[t]
-            if step == first_listed:
-                for c in range(4):
-                    cur = bstart[blk, c]
-                    for j in range(m):
-                        starts[c, j] = cur
-                        cur += counts[lo + j, c]
             if t == 2:
                 _flag_block(
-                    live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, form, grid,
+                    live, nlive, starts, cid, counts, fslot, fcode, qf, q_extra, form, grid,
                     rt, ct, st, ut, cb, ob,
                 )  # fmt: skip
             elif t >= 4:
@@ -699,57 +731,59 @@ def scan(
                 p = t - 4
                 for a in range(nlive):
                     j = live[a]
-                    nc = int(np.int64(counts[lo + j, c]))
+                    i = cid[j]
+                    nc = int(np.int64(counts[i, c]))
                     if optimal:
                         term[j] = _optimal_term(
-                            starts[c, j], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                            starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
                             rt, ct, st, ut, scratch, free, cmat, work, iwork,
                         )  # fmt: skip
                     else:
                         term[j] = _greedy_term(
-                            starts[c, j], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                            starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
                             rt, ct, st, ut, scratch, free,
                         )  # fmt: skip
             else:
-                _dense_block(t, lo, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb)
+                _dense_block(
+                    t, cid, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb
+                )
             kept = 0
-            rest = max(step + 1, first_player) if bounded else nsteps
+            rest = max(step + 1, first_player) if bounded_batch else nsteps
             for a in range(nlive):
                 j = live[a]
                 if keep_terms:
-                    terms[t, lo + j] = term[j]
+                    terms[t, cid[j]] = term[j]
                 d[j] += wt * term[j]
                 b = d[j]
                 for s2 in range(rest, nsteps):
                     b += cb[_LB + order[s2] - 4, j]
-                if b < thr or (b == thr and lo + j < thr_i):
+                if b < thr or (b == thr and cid[j] < thr_i):
                     live[kept] = j
                     kept += 1
             nlive = kept
         if mode == 1:
-            for j in range(m):
-                dist[lo + j] = d[j]
-            continue
-        if mode == 2:
-            continue
-        for a in range(nlive):
-            j = live[a]
-            dj = d[j]
-            i = lo + j
-            if not (dj < thr or (dj == thr and i < thr_i)):
-                continue
-            pos = filled if filled < k else k - 1
-            while pos > 0 and (
-                best_d[pos - 1] > dj or (best_d[pos - 1] == dj and best_i[pos - 1] > i)
-            ):
-                best_d[pos] = best_d[pos - 1]
-                best_i[pos] = best_i[pos - 1]
-                pos -= 1
-            best_d[pos] = dj
-            best_i[pos] = i
-            if filled < k:
-                filled += 1
-            if filled == k:
-                thr = best_d[k - 1]
-                thr_i = best_i[k - 1]
+            for a in range(nb):
+                dist[cid[a]] = d[a]
+        elif mode == 0:
+            for a in range(nlive):
+                j = live[a]
+                dj = d[j]
+                i = cid[j]
+                if not (dj < thr or (dj == thr and i < thr_i)):
+                    continue
+                pos = filled if filled < k else k - 1
+                while pos > 0 and (
+                    best_d[pos - 1] > dj or (best_d[pos - 1] == dj and best_i[pos - 1] > i)
+                ):
+                    best_d[pos] = best_d[pos - 1]
+                    best_i[pos] = best_i[pos - 1]
+                    pos -= 1
+                best_d[pos] = dj
+                best_i[pos] = i
+                if filled < k:
+                    filled += 1
+                if filled == k:
+                    thr = best_d[k - 1]
+                    thr_i = best_i[k - 1]
+        nb = 0
     return filled
