@@ -326,8 +326,19 @@ def player_tables(
         uhi[b] = ubase / (1.0 + edge[b] / falloff) if falloff > 0 else ubase
     uhi[LAST_BIN] = 0.0 if falloff > 0 else ubase
     um = _unmatched_weight(form)
+    mq = qpl.shape[1]
+    # low[k, b], high[k, b]: the pair halves of the query's k nearest players at bin b
+    low = np.zeros((mq + 1, N_BINS))
+    high = np.zeros((mq + 1, N_BINS))
     for p in range(3):
         m = qm[p]
+        for a in range(m):
+            r = math.sqrt(qpl[p, a, 0] ** 2 + qpl[p, a, 1] ** 2)
+            for b in range(N_BINS):
+                low[a + 1, b] = low[a, b] + _pair_cost(max(0.0, edge[b] - r), form)
+                high[a + 1, b] = high[a, b] + (
+                    _pair_cost(max(0.0, r - edge[b]), form) if b < LAST_BIN else 0.0
+                )
         for n in range(nmax + 1):
             k = min(m, n)
             count = max(m, n)
@@ -340,16 +351,8 @@ def player_tables(
             else:
                 scale = 1.0 / k if k > 0 else 0.0
             for b in range(N_BINS):
-                low = 0.0  # the pairs, by lo
-                high = 0.0  # the pairs, by hi
-                for a in range(k):
-                    r = math.sqrt(qpl[p, a, 0] ** 2 + qpl[p, a, 1] ** 2)
-                    low += _pair_cost(max(0.0, edge[b] - r), form)
-                    if b < LAST_BIN:
-                        high += _pair_cost(max(0.0, r - edge[b]), form)
-                high += um * (qtail[p, k] + (n - k) * uhi[b])
-                lo_v = low * scale
-                hi_v = high * scale
+                lo_v = low[k, b] * scale
+                hi_v = (high[k, b] + um * (qtail[p, k] + (n - k) * uhi[b])) * scale
                 if form == MATCHED and k == 0:
                     hi_v = 1.0  # no pair at all, but an object on one side
                 out[0, p, n * N_BINS + b] = max(0.0, lo_v - BOUND_SLACK * (1.0 + lo_v))

@@ -1,4 +1,8 @@
-"""Dependency wiring: the store, the index cache, and who is asking (team token or admin)."""
+"""Dependency wiring: the store, the index cache, and who is asking (team token or admin).
+
+Every dependency is `async def`, even those that only read app state: FastAPI runs a plain
+`def` dependency in a worker thread, a thread hand-off per dependency per request, which on the
+retrieval hot path cost more than the k-NN query itself."""
 
 from __future__ import annotations
 
@@ -21,27 +25,27 @@ _bearer = HTTPBearer(auto_error=False, description="a team token (or the admin t
 _UNAUTHORISED = {"WWW-Authenticate": "Bearer"}
 
 
-def _store(request: Request) -> Store:
+async def _store(request: Request) -> Store:
     store: Store = request.app.state.store
     return store
 
 
-def _indexes(request: Request) -> IndexCache:
+async def _indexes(request: Request) -> IndexCache:
     cache: IndexCache = request.app.state.indexes
     return cache
 
 
-def _lookups(request: Request) -> Lookups:
+async def _lookups(request: Request) -> Lookups:
     lookups: Lookups = request.app.state.lookups
     return lookups
 
 
-def _settings(request: Request) -> Settings:
+async def _settings(request: Request) -> Settings:
     settings: Settings = request.app.state.settings
     return settings
 
 
-def _metrics(request: Request) -> Metrics:
+async def _metrics(request: Request) -> Metrics:
     metrics: Metrics = request.app.state.metrics
     return metrics
 

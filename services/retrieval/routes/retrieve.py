@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import time
 
-from fastapi import APIRouter, HTTPException
+from fastapi import APIRouter, HTTPException, Response
+from pydantic import BaseModel
 
 from services.retrieval.deps import Indexes, LookupsDep, MetricsDep, StoreDep, TeamDep
 from services.retrieval.indexes import LoadedIndex
@@ -61,6 +62,13 @@ async def _weights(s: _Settings, store: Store, team: TeamInfo) -> Weights:
     return parse_weights(s.weights)
 
 
+def _json(body: BaseModel) -> Response:
+    # The body is built from validated parts already: serialising it directly skips FastAPI's
+    # second validation against response_model and its jsonable_encoder pass (the model still
+    # documents the route).
+    return Response(body.model_dump_json(), media_type="application/json")
+
+
 def _args(c: Command) -> list[float | str]:
     return [a if isinstance(a, float | str) else str(a) for a in c.args]
 
@@ -90,26 +98,26 @@ def _answer(loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weight
 
 @router.post("/retrieve", response_model=RetrieveResponse)
 async def retrieve(body: RetrieveRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
-                   lookups: LookupsDep, metrics: MetricsDep) -> RetrieveResponse:
+                   lookups: LookupsDep, metrics: MetricsDep) -> Response:
     """The action the case base's player would take in this scene, and the cases that say so."""
     start = time.perf_counter()
     scene = _scene(body)
     loaded, index, weights = await _prepare(body, store, lookups, team, indexes)
     answer = _answer(loaded, index, scene, weights, body)
     metrics.retrievals.inc()
-    return RetrieveResponse(action=answer.action, neighbours=answer.neighbours,
-                            case_base_version=loaded.version,
-                            elapsed_ms=(time.perf_counter() - start) * 1e3)
+    return _json(RetrieveResponse(action=answer.action, neighbours=answer.neighbours,
+                                  case_base_version=loaded.version,
+                                  elapsed_ms=(time.perf_counter() - start) * 1e3))
 
 
 @router.post("/retrieve/batch", response_model=BatchResponse)
 async def retrieve_batch(body: BatchRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
-                         lookups: LookupsDep, metrics: MetricsDep) -> BatchResponse:
+                         lookups: LookupsDep, metrics: MetricsDep) -> Response:
     """Many scenes against one case base with the same settings, answered in order."""
     start = time.perf_counter()
     scenes = [_scene(q) for q in body.queries]
     loaded, index, weights = await _prepare(body, store, lookups, team, indexes)
     results = [_answer(loaded, index, s, weights, body) for s in scenes]
     metrics.retrievals.inc(len(results))
-    return BatchResponse(results=results, case_base_version=loaded.version,
-                         elapsed_ms=(time.perf_counter() - start) * 1e3)
+    return _json(BatchResponse(results=results, case_base_version=loaded.version,
+                               elapsed_ms=(time.perf_counter() - start) * 1e3))
