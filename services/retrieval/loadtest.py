@@ -46,14 +46,17 @@ def free_port() -> int:
 
 @contextlib.contextmanager
 def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0,
-                   env: dict[str, str] | None = None) -> Iterator[str]:
-    """`understudy serve retrieval` on a free port; its base URL once /healthz answers."""
+                   env: dict[str, str] | None = None,
+                   on_start: Callable[[int], None] = lambda _pid: None) -> Iterator[str]:
+    """`understudy serve retrieval` on a free port; its base URL once /healthz answers
+    (`on_start` gets the server's process id)."""
     port = free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port", str(port),
          "--database-url", database_url], cwd=ROOT,
         env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    on_start(proc.pid)
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + timeout
@@ -150,11 +153,38 @@ async def _load(url: str, token: str, queries: Sequence[dict[str, Any]], clients
             "errors": errors, "requests": len(latencies)}
 
 
+def _cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time of a process so far (Linux /proc), None where unknown."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
+           seconds: float, rate: float | None, server: int) -> dict[str, float | int | None]:
+    """One load phase, with the CPU time each request cost the server and the load generator:
+    on a busy machine wall-clock latency mostly measures the neighbours, these do not."""
+    s0, c0 = _cpu_seconds(server), time.process_time()
+    out: dict[str, float | int | None] = {
+        **asyncio.run(_load(url, token, queries, clients, seconds, rate))}
+    s1, c1 = _cpu_seconds(server), time.process_time()
+    n = max(1, int(out["requests"] or 0))
+    out["server_cpu_ms_per_request"] = (s1 - s0) / n * 1e3 if s0 is not None and s1 is not None \
+        else None
+    out["client_cpu_ms_per_request"] = (c1 - c0) / n * 1e3
+    out["load_average"] = os.getloadavg()[0]
+    return out
+
+
 def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
               rate: float = 10.0, log: Callable[[str], None] = print) -> dict[str, Any]:
     """Figures: {"one_match": {...}, "max": {...}, "cases": n}; each phase has p50_ms, p99_ms,
-    rps and errors. Latency in the match load counts from when a request was due, so a server
-    that falls behind shows it."""
+    rps, errors, the server's and the load generator's CPU ms per request and the load average.
+    Latency in the match load counts from when a request was due, so a server that falls behind
+    shows it. A short unrecorded burst warms the server up first (the index is built and the
+    kernel compiled, or loaded from Numba's cache, by the first request)."""
     with tempfile.TemporaryDirectory(prefix="understudy-bench-") as tmp:
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
         migrate(db)
@@ -172,7 +202,8 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
         asyncio.run(fill())
         log(f"stored {len(rows)} cases")
         queries = _queries()
-        with running_server(db, ADMIN) as url:
+        pids: list[int] = []
+        with running_server(db, ADMIN, on_start=pids.append) as url:
             admin = {"Authorization": f"Bearer {ADMIN}"}
             token = httpx.post(url + "/admin/teams/bench/tokens", json={}, headers=admin,
                                timeout=10).json()["token"]
@@ -181,9 +212,10 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
                            headers={"Authorization": f"Bearer {token}"}, timeout=600)
             r.raise_for_status()
             log(f"index built and first answer in {time.perf_counter() - t:.1f} s")
-            one = asyncio.run(_load(url, token, queries, clients, seconds, rate))
+            asyncio.run(_load(url, token, queries, clients, min(seconds, 2.0), None))  # warm up
+            one = _phase(url, token, queries, clients, seconds, rate, pids[0])
             log(f"one match: {one}")
-            top = asyncio.run(_load(url, token, queries, clients, seconds, None))
+            top = _phase(url, token, queries, clients, seconds, None, pids[0])
             log(f"max: {top}")
     return {"one_match": one, "max": top, "cases": len(rows), "clients": clients,
             "rate_per_client": rate, "seconds": seconds}
