@@ -22,12 +22,18 @@ nearest are equal: the case player nearer the viewer, then first in the message,
 prunes with partial sums, which are exact lower bounds of the kernel's own sums, so `knn` equals a
 stable sort of `distances`, bit for bit.
 
-Speed (see `understudy bench retrieval`): types of weight 0 are never read; the kernel works in
-blocks of 64 cases, decoding positions into small buffers and doing the float work in loops the
-compiler vectorises; the cheap named terms (ball, goal, line) come first and a case is dropped
-as soon as its partial sum cannot beat the k-th best so far, before its flags and players are
-decoded. `NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.index_numpy`
-is the earlier all-NumPy index, kept as a second oracle.
+Speed (see `understudy bench retrieval`): types of weight 0 are never read. Once the first block
+of 64 cases has set a k-th best, each case is first bounded from a few bytes: its ball's float32
+position (an exact lower bound of the ball term, with a margin for the rounding) and, under
+greedy matching, per player type its count and the range bins of its nearest and farthest
+player (`index_kernel.player_tables`: the triangle inequality bounds every pair by the gap in
+range, and greedy matching leaves exactly the query's farthest players unmatched). The bounds
+are summed as the terms will be, so their sum is an exact lower bound of the distance; the few
+cases it leaves (2-5 % on the shared logs) are batched and get their terms in `EVAL_ORDER`,
+each dropped as soon as its partial sum plus the bounds still to come cannot beat the k-th
+best. `lower_bounds` exposes the bounds (tested to never exceed the terms).
+`NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.index_numpy` is the
+earlier all-NumPy index, kept as a second oracle.
 """
 
 from __future__ import annotations

@@ -11,8 +11,13 @@ its float additions.
 Pruning is exact with respect to the kernel's own arithmetic: a case's distance is accumulated
 type by type in a fixed order, every weighted term is >= 0 and float addition of a non-negative
 number never decreases a sum, so each partial sum is a lower bound of the final float value.
-A case is dropped as soon as its partial sum, with its index, ranks after the current k-th best
-(distance, index) pair; the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
+The bounds that come before the terms (the ball's and the players', see `player_tables`) are
+mathematical lower bounds shrunk by `BOUND_SLACK`, far more than float rounding can move either
+side, so each is at most the float term the kernel computes; summed in the same order, by the
+same monotonicity, they stay a lower bound of the float distance. A case is dropped as soon as
+its partial sum plus the bounds still to come, with its index, ranks at or after the current
+k-th best (distance, index) pair; the k-NN therefore equals a full scan of `weighted_distances`,
+bit for bit.
 """
 
 from __future__ import annotations
