@@ -11,8 +11,13 @@ its float additions.
 Pruning is exact with respect to the kernel's own arithmetic: a case's distance is accumulated
 type by type in a fixed order, every weighted term is >= 0 and float addition of a non-negative
 number never decreases a sum, so each partial sum is a lower bound of the final float value.
-A case is dropped as soon as its partial sum, with its index, ranks after the current k-th best
-(distance, index) pair; the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
+The bounds that come before the terms (the ball's and the players', see `player_tables`) are
+mathematical lower bounds shrunk by `BOUND_SLACK`, far more than float rounding can move either
+side, so each is at most the float term the kernel computes; summed in the same order, by the
+same monotonicity, they stay a lower bound of the float distance. A case is dropped as soon as
+its partial sum plus the bounds still to come, with its index, ranks at or after the current
+k-th best (distance, index) pair; the k-NN therefore equals a full scan of `weighted_distances`,
+bit for bit.
 """
 
 from __future__ import annotations
@@ -26,7 +31,7 @@ import numpy as np
 
 from understudy.similarity import TIE
 
-__all__ = ["ABSENT", "BLOCK", "scan"]
+__all__ = ["ABSENT", "BLOCK", "lower_bounds", "player_tables", "scan"]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -287,19 +292,147 @@ def _optimal_term(
 
 
 BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
-# rows of the per-block case buffer `cb`
-_X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D = range(9)
-CASE_ROWS = 9
+# rows of the per-block case buffer `cb`; _LB + p: the weighted lower bound of player type p
+_X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D, _LB = range(10)
+CASE_ROWS = 13
+
+# The player bound. A case's players of one type lie between two ranges from the viewer, stored
+# per case in bins of 1/BINS_PER_M metres: `lo` (rmin rounded down) and `hi` (rmax rounded up,
+# LAST_BIN standing for "farther than any bin"). By the triangle inequality a pair (a, b) is at
+# least |r_a - r_b| >= gap(r_a, [lo, hi]) apart, and a case player left unmatched costs at least
+# the unmatched cost at hi. Greedy matching pairs exactly the query's min(m, n) nearest players
+# and leaves the rest of the query (cost qtail) unmatched, so a lower bound of the term is
+#   (Σ_{a<k} pc(max(0, lo - r_a)) + Σ_{a<k} pc(max(0, r_a - hi)) + qtail[k] + (n - k) u(hi)) / count
+# with k = min(m, n). Its two halves depend on (n, lo) and on (n, hi) alone, so per query they are
+# two small tables and a case's bound is two look-ups per type.
+BINS_PER_M = 2.0
+N_BINS = 256
+LAST_BIN = N_BINS - 1
+BOUND_SLACK = 1e-9  # bounds are shrunk by this (relative and absolute): float rounding
 # rows of the per-block object buffer `ob` (flags of the block's live cases)
 _OX, _OY, _OU, _QX, _QY, _QU, _QP, _OC, _OM, _ON = range(10)
 OBJECT_ROWS = 10
-OBJECTS_PER_BLOCK = BLOCK * 53
+BATCH = 2 * BLOCK  # the cases a block's bounds leave wait in a batch of up to this many
+OBJECTS_PER_BATCH = BATCH * 53
+
+
+@_jit
+def player_tables(
+    qpl: np.ndarray, qm: np.ndarray, qtail: np.ndarray, form: int, ubase: float,
+    falloff: float, nmax: int,
+) -> np.ndarray:
+    """tables[0, p, n * N_BINS + lo] + tables[1, p, n * N_BINS + hi] <= the type-(4 + p) greedy
+    term of any case holding n players of that type, all within [lo, hi] (bins; BINS_PER_M)."""
+    out = np.zeros((2, 3, (nmax + 1) * N_BINS))
+    edge = np.empty(N_BINS)
+    uhi = np.empty(N_BINS)
+    for b in range(N_BINS):
+        edge[b] = b / BINS_PER_M
+        uhi[b] = ubase / (1.0 + edge[b] / falloff) if falloff > 0 else ubase
+    uhi[LAST_BIN] = 0.0 if falloff > 0 else ubase
+    um = _unmatched_weight(form)
+    mq = qpl.shape[1]
+    # low[k, b], high[k, b]: the pair halves of the query's k nearest players at bin b
+    low = np.zeros((mq + 1, N_BINS))
+    high = np.zeros((mq + 1, N_BINS))
+    for p in range(3):
+        m = qm[p]
+        for a in range(m):
+            r = math.sqrt(qpl[p, a, 0] ** 2 + qpl[p, a, 1] ** 2)
+            for b in range(N_BINS):
+                low[a + 1, b] = low[a, b] + _pair_cost(max(0.0, edge[b] - r), form)
+                high[a + 1, b] = high[a, b] + (
+                    _pair_cost(max(0.0, r - edge[b]), form) if b < LAST_BIN else 0.0
+                )
+        for n in range(nmax + 1):
+            k = min(m, n)
+            count = max(m, n)
+            if count == 0:
+                continue
+            if form == SUMMED:
+                scale = 1.0
+            elif form == BOUNDED:
+                scale = 1.0 / count
+            else:
+                scale = 1.0 / k if k > 0 else 0.0
+            for b in range(N_BINS):
+                lo_v = low[k, b] * scale
+                hi_v = (high[k, b] + um * (qtail[p, k] + (n - k) * uhi[b])) * scale
+                if form == MATCHED and k == 0:
+                    hi_v = 1.0  # no pair at all, but an object on one side
+                out[0, p, n * N_BINS + b] = max(0.0, lo_v - BOUND_SLACK * (1.0 + lo_v))
+                out[1, p, n * N_BINS + b] = max(0.0, hi_v - BOUND_SLACK * (1.0 + hi_v))
+    return out
+
+
+BALL_SLACK = 1e-6  # relative: the float32 ball positions of the bound are this close
+
+
+@_inline
+def _ball_bounds(
+    bxy: np.ndarray, lo: int, m: int, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray
+) -> None:
+    """out[j] = wt * (<= the ball term of case lo + j), from its ball's float32 position
+    (NaN: unseen). ball_q: [x, y, unmatched cost, distance] of the query's ball, [4] 1 if it
+    sees one (else 0 and those unused), [5] and [6] the unmatched cost at 0 and the falloff.
+
+    Branch-free loops, one per case of the query and the form, so that they vectorise: this is
+    the one pass every case gets."""
+    qx, qy, qu, qr, has, ubase, falloff = (
+        ball_q[0], ball_q[1], ball_q[2], ball_q[3], ball_q[4], ball_q[5], ball_q[6]
+    )
+    xs = bxy[0]
+    ys = bxy[1]
+    if has > 0.0:
+        absent = qu if form != MATCHED else 1.0  # the case does not see it
+        absent = wt * max(0.0, absent - BOUND_SLACK * (1.0 + absent))
+        summed = form == SUMMED
+        for j in range(m):
+            x = np.float64(xs[lo + j])
+            y = np.float64(ys[lo + j])
+            dx = x - qx
+            dy = y - qy
+            dist = math.sqrt(dx * dx + dy * dy)
+            # float32 storage moves a point by < 1e-7 of its range, itself < dist + the query's
+            g = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
+            v = g if summed else g / (1.0 + g)
+            v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
+            out[j] = absent if x != x else v
+    elif form == MATCHED or falloff == 0.0:
+        present = 1.0 if form == MATCHED else ubase  # the case sees it, the query does not
+        present = wt * max(0.0, present - BOUND_SLACK * (1.0 + present))
+        for j in range(m):
+            x = np.float64(xs[lo + j])
+            out[j] = 0.0 if x != x else present
+    else:
+        for j in range(m):
+            x = np.float64(xs[lo + j])
+            y = np.float64(ys[lo + j])
+            r = math.sqrt(x * x + y * y) * (1.0 + BALL_SLACK)
+            v = ubase / (1.0 + r / falloff)
+            v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
+            out[j] = 0.0 if x != x else v
+
+
+@_jit
+def lower_bounds(
+    plo: np.ndarray, phi: np.ndarray, ptab: np.ndarray, bxy: np.ndarray, ball_q: np.ndarray,
+    form: int, out: np.ndarray,
+) -> None:
+    """out[0] = the ball bound (with ball_q), out[4 + p] = the player bounds (with ptab)."""
+    n = out.shape[1]
+    if ball_q.shape[0] > 0:
+        _ball_bounds(bxy, 0, n, ball_q, form, 1.0, out[0])
+    if ptab.shape[0] > 0:
+        for p in range(3):
+            for c in range(n):
+                out[4 + p, c] = ptab[0, p, plo[p, c]] + ptab[1, p, phi[p, c]]
 
 
 @_inline
 def _dense_block(
     t: int,
-    lo: int,
+    cid: np.ndarray,
     live: np.ndarray,
     nlive: int,
     dense: np.ndarray,
@@ -313,7 +446,7 @@ def _dense_block(
     ut: np.ndarray,
     cb: np.ndarray,
 ) -> None:
-    """cb[_TERM, j] = the type-t term (ball, goal or line) of case lo + j, for j in live."""
+    """cb[_TERM, j] = the type-t term (ball, goal or line) of case cid[j], for j in live."""
     # buffers are packed by live position a, so the arithmetic loops are contiguous
     x = cb[_X]
     y = cb[_Y]
@@ -331,7 +464,7 @@ def _dense_block(
     for s in range(DENSE_LO[t], DENSE_HI[t]):
         # decode (scalar: table look-ups), then the arithmetic in loops the compiler vectorises
         for a in range(nlive):
-            code = dense[lo + live[a], s]
+            code = dense[cid[live[a]], s]
             if code != ABSENT:
                 x[a], y[a], u[a] = _decode(code, grid, rt, ct, st, ut)
                 here[a] = 1.0
@@ -364,7 +497,7 @@ def _flag_block(
     live: np.ndarray,
     nlive: int,
     starts: np.ndarray,
-    lo: int,
+    cid: np.ndarray,
     counts: np.ndarray,
     fslot: np.ndarray,
     fcode: np.ndarray,
@@ -379,7 +512,7 @@ def _flag_block(
     cb: np.ndarray,
     ob: np.ndarray,
 ) -> None:
-    """cb[_TERM, j] = the flag term of case lo + j, for each j in live[:nlive]."""
+    """cb[_TERM, j] = the flag term of case cid[j], for each j in live[:nlive]."""
     ox = ob[_OX]
     oy = ob[_OY]
     ou = ob[_OU]
@@ -394,7 +527,8 @@ def _flag_block(
     n = 0
     for a in range(nlive):
         j = live[a]
-        for o in range(starts[0, j], starts[0, j] + counts[lo + j, 0]):
+        c = cid[j]
+        for o in range(starts[0, c], starts[0, c] + counts[c, 0]):
             s = fslot[o]
             ox[n], oy[n], ou[n] = _decode(fcode[o], grid, rt, ct, st, ut)
             qx[n] = qf[s, 0]
@@ -418,7 +552,7 @@ def _flag_block(
         cost = 0.0
         q_matched = 0.0
         cnt = q_extra[2, 1]
-        nflags = counts[lo + j, 0]
+        nflags = counts[cid[j], 0]
         for _o in range(nflags):
             cost += oc[n]
             q_matched += om[n]
@@ -430,108 +564,17 @@ def _flag_block(
 
 
 @_jit
-def _eval_block(
-    lo: int,
-    m: int,
-    cursors: np.ndarray,
-    order: np.ndarray,
-    w: np.ndarray,
-    thr: float,
-    counts: np.ndarray,
-    dense: np.ndarray,
-    fslot: np.ndarray,
-    fcode: np.ndarray,
-    pcode: np.ndarray,
-    qd: np.ndarray,
-    qf: np.ndarray,
-    q_extra: np.ndarray,
-    qpl: np.ndarray,
-    qm: np.ndarray,
-    qtail: np.ndarray,
-    form: int,
-    optimal: bool,
-    grid: bool,
-    rt: np.ndarray,
-    ct: np.ndarray,
-    st: np.ndarray,
-    ut: np.ndarray,
-    cb: np.ndarray,
-    ob: np.ndarray,
-    starts: np.ndarray,
-    live: np.ndarray,
-    scratch: np.ndarray,
-    free: np.ndarray,
-    cmat: np.ndarray,
-    work: np.ndarray,
-    iwork: np.ndarray,
-    stats: np.ndarray,
-    terms: np.ndarray,
-    keep_terms: bool,
-) -> int:
-    """Cases lo .. lo+m-1: cb[_D, j] = Σ w_t D_t over `order` (dense types first), stopping for
-    a case once its partial sum reaches `thr`; the cases that never did are live[:result].
-    With keep_terms, terms[t, lo + j] receives every computed term. Advances `cursors`."""
-    for j in range(m):
-        for c in range(4):
-            starts[c, j] = cursors[c]
-            cursors[c] += counts[lo + j, c]
-    d = cb[_D]
-    term = cb[_TERM]
-    for j in range(m):
-        d[j] = 0.0
-        live[j] = j
-    nlive = m
-    for step in range(order.shape[0]):
-        t = order[step]
-        stats[step] += nlive
-        wt = w[t]
-        if t == 2:
-            _flag_block(
-                live, nlive, starts, lo, counts, fslot, fcode, qf, q_extra, form, grid,
-                rt, ct, st, ut, cb, ob,
-            )  # fmt: skip
-        elif t >= 4:
-            c = t - 3
-            p = t - 4
-            for a in range(nlive):
-                j = live[a]
-                if optimal:
-                    term[j] = _optimal_term(
-                        starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
-                        form, grid, rt, ct, st, ut, scratch, free, cmat, work, iwork,
-                    )  # fmt: skip
-                else:
-                    term[j] = _greedy_term(
-                        starts[c, j], int(np.int64(counts[lo + j, c])), pcode, qpl, p, qm[p], qtail,
-                        form, grid, rt, ct, st, ut, scratch, free,
-                    )  # fmt: skip
-        else:
-            _dense_block(t, lo, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb)
-        kept = 0
-        for a in range(nlive):
-            j = live[a]
-            if keep_terms:
-                terms[t, lo + j] = term[j]
-            d[j] += wt * term[j]
-            if d[j] < thr:
-                live[kept] = j
-                kept += 1
-        nlive = kept
-        if nlive == 0:
-            break
-    return nlive
-
-
-@_jit
 def _buffers(max_players: int, size: int) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-    np.ndarray, np.ndarray,
+    np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     return (
-        np.zeros((CASE_ROWS, BLOCK)),
-        np.zeros((OBJECT_ROWS, OBJECTS_PER_BLOCK)),
-        np.zeros((4, BLOCK), dtype=np.int64),
+        np.zeros((4, BLOCK)),
         np.zeros(BLOCK, dtype=np.int64),
+        np.zeros((CASE_ROWS, BATCH)),
+        np.zeros((OBJECT_ROWS, OBJECTS_PER_BATCH)),
+        np.zeros(BATCH, dtype=np.int64),
+        np.zeros(BATCH, dtype=np.int64),
         np.zeros((max_players, 4)),
         np.zeros(max_players, dtype=np.bool_),
         np.zeros((size, size)),
@@ -545,7 +588,7 @@ def scan(
     k: int,
     order: np.ndarray,
     w: np.ndarray,
-    cursor0: np.ndarray,
+    starts: np.ndarray,
     counts: np.ndarray,
     dense: np.ndarray,
     fslot: np.ndarray,
@@ -571,48 +614,184 @@ def scan(
     dist: np.ndarray,
     terms: np.ndarray,
     mode: int,
+    plo: np.ndarray,
+    phi: np.ndarray,
+    ptab: np.ndarray,
+    seeds: np.ndarray,
+    bxy: np.ndarray,
+    ball_q: np.ndarray,
 ) -> int:
-    """One pass over the case base, in three modes:
+    """One pass over the case base (starts[c, i]: where case i's flags, c = 0, and players of
+    type c - 1 begin), in three modes:
 
     - mode 0, k-NN: the k best (distance, index) pairs, in order, into best_d/best_i; returns
-      how many (stats[j] counts the cases still live when the j-th type of `order` came);
+      how many (stats[j] counts the cases still live when the j-th type of `order` came). The
+      blocks in `seeds` go first, then the others in order. Once there is a k-th best, a block's
+      cases are first bounded from a few bytes each (the ball bound with `ball_q`, the player
+      bound with `ptab`), and the few that the bounds leave in the running are batched for the
+      terms; a case is dropped once a lower bound of its distance, with its index, ranks at or
+      after the k-th best (distance, index) so far;
     - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
     - mode 2: terms[t, i] = D_t for every t in `order` and every case.
     """
     n = counts.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
     size = max(max_players, qpl.shape[1]) + 1
-    cb, ob, starts, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
-    cursors = cursor0.copy()
+    ab, alive, cb, ob, cid, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
+    keep_terms = mode == 2
+    nsteps = order.shape[0]
+    first_player = nsteps  # the steps from here on are player types (EVAL_ORDER ends with them)
+    while first_player > 0 and order[first_player - 1] >= 4:
+        first_player -= 1
+    d = cb[_D]
+    term = cb[_TERM]
+    with_players = ptab.shape[0] > 0 and first_player < nsteps
+    with_ball = ball_q.shape[0] > 0 and nsteps > 0 and order[0] == 0
+    wball = w[0]
     filled = 0
     thr = np.inf
-    for lo in range(0, n, BLOCK):
-        m = min(BLOCK, n - lo)
-        nlive = _eval_block(
-            lo, m, cursors, order, w, thr, counts, dense, fslot, fcode, pcode, qd, qf, q_extra,
-            qpl, qm, qtail, form, optimal, grid, rt, ct, st, ut, cb, ob, starts, live,
-            scratch, free, cmat, work, iwork, stats, terms, mode == 2,
-        )  # fmt: skip
-        if mode == 1:
+    thr_i = -1
+    seeded = np.zeros(nblocks, dtype=np.bool_)
+    nseeds = seeds.shape[0] if mode == 0 else 0
+    nb = 0  # cases in the batch
+    bounded_batch = False  # whether the batch's cases carry player bounds
+    total = nseeds + nblocks
+    for it in range(total):
+        if it < nseeds:
+            blk = seeds[it]
+            fresh = not seeded[blk]
+            seeded[blk] = True
+        else:
+            blk = it - nseeds
+            fresh = not seeded[blk]
+        if fresh:
+            lo = blk * BLOCK
+            m = min(BLOCK, n - lo)
+            bounded = with_players and thr < np.inf
+            bound = ab[0]
             for j in range(m):
-                dist[lo + j] = cb[_D, j]
+                alive[j] = j
+                bound[j] = 0.0
+            nalive = m
+            if with_ball and thr < np.inf:
+                # the ball bound, for the whole block at once
+                _ball_bounds(bxy, lo, m, ball_q, form, wball, bound)
+                kept = 0
+                for j in range(m):
+                    if bound[j] < thr or (bound[j] == thr and lo + j < thr_i):
+                        alive[kept] = j
+                        kept += 1
+                nalive = kept
+            if bounded:
+                # the player bound, summed as the kernel will sum the terms (the types before
+                # as 0 or their bound), type by type for the cases the ones before left
+                for step in range(first_player, nsteps):
+                    p = order[step] - 4
+                    wt = w[order[step]]
+                    row = ab[1 + p]
+                    lo_tab = ptab[0, p]
+                    hi_tab = ptab[1, p]
+                    klo = plo[p]
+                    khi = phi[p]
+                    kept = 0
+                    for a in range(nalive):
+                        j = alive[a]
+                        c = lo + j
+                        v = wt * (lo_tab[klo[c]] + hi_tab[khi[c]])
+                        row[j] = v
+                        b = bound[j] + v
+                        bound[j] = b
+                        if b < thr or (b == thr and c < thr_i):
+                            alive[kept] = j
+                            kept += 1
+                    nalive = kept
+            # a batch uses the player bounds only if all its cases have them (dropping a bound
+            # only prunes less)
+            bounded_batch = bounded if nb == 0 else bounded_batch and bounded
+            for a in range(nalive):
+                j = alive[a]
+                cid[nb] = lo + j
+                if bounded_batch:
+                    for step in range(first_player, nsteps):
+                        p = order[step] - 4
+                        cb[_LB + p, nb] = ab[1 + p, j]
+                nb += 1
+        if nb == 0 or (nb < BLOCK and it < total - 1):
             continue
-        if mode == 2:
-            continue
-        for a in range(nlive):
-            j = live[a]
-            d = cb[_D, j]
-            # cases come in index order, so a tie with the k-th best loses
-            if d >= thr:
-                continue
-            pos = filled if filled < k else k - 1
-            while pos > 0 and best_d[pos - 1] > d:
-                best_d[pos] = best_d[pos - 1]
-                best_i[pos] = best_i[pos - 1]
-                pos -= 1
-            best_d[pos] = d
-            best_i[pos] = lo + j
-            if filled < k:
-                filled += 1
-            if filled == k:
-                thr = best_d[k - 1]
+        # the batch: its cases' terms, type by type, each for the cases still in the running
+        for a in range(nb):
+            d[a] = 0.0
+            live[a] = a
+        nlive = nb
+        for step in range(nsteps):
+            if nlive == 0:
+                break
+            t = order[step]
+            stats[step] += nlive
+            wt = w[t]
+            if t == 2:
+                _flag_block(
+                    live, nlive, starts, cid, counts, fslot, fcode, qf, q_extra, form, grid,
+                    rt, ct, st, ut, cb, ob,
+                )  # fmt: skip
+            elif t >= 4:
+                c = t - 3
+                p = t - 4
+                for a in range(nlive):
+                    j = live[a]
+                    i = cid[j]
+                    nc = int(np.int64(counts[i, c]))
+                    if optimal:
+                        term[j] = _optimal_term(
+                            starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                            rt, ct, st, ut, scratch, free, cmat, work, iwork,
+                        )  # fmt: skip
+                    else:
+                        term[j] = _greedy_term(
+                            starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                            rt, ct, st, ut, scratch, free,
+                        )  # fmt: skip
+            else:
+                _dense_block(
+                    t, cid, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb
+                )
+            kept = 0
+            rest = max(step + 1, first_player) if bounded_batch else nsteps
+            for a in range(nlive):
+                j = live[a]
+                if keep_terms:
+                    terms[t, cid[j]] = term[j]
+                d[j] += wt * term[j]
+                b = d[j]
+                for s2 in range(rest, nsteps):
+                    b += cb[_LB + order[s2] - 4, j]
+                if b < thr or (b == thr and cid[j] < thr_i):
+                    live[kept] = j
+                    kept += 1
+            nlive = kept
+        if mode == 1:
+            for a in range(nb):
+                dist[cid[a]] = d[a]
+        elif mode == 0:
+            for a in range(nlive):
+                j = live[a]
+                dj = d[j]
+                i = cid[j]
+                if not (dj < thr or (dj == thr and i < thr_i)):
+                    continue
+                pos = filled if filled < k else k - 1
+                while pos > 0 and (
+                    best_d[pos - 1] > dj or (best_d[pos - 1] == dj and best_i[pos - 1] > i)
+                ):
+                    best_d[pos] = best_d[pos - 1]
+                    best_i[pos] = best_i[pos - 1]
+                    pos -= 1
+                best_d[pos] = dj
+                best_i[pos] = i
+                if filled < k:
+                    filled += 1
+                if filled == k:
+                    thr = best_d[k - 1]
+                    thr_i = best_i[k - 1]
+        nb = 0
     return filled
