@@ -25,8 +25,10 @@ async def test_health_ready_metrics(client: httpx.AsyncClient, loaded: Headers) 
     assert "understudy_index_cases{" in text and "understudy_index_build_seconds_count 1.0" in text
 
 
-async def test_not_ready_without_a_database(tmp_path: Path) -> None:
-    settings = Settings(database_url=f"sqlite+aiosqlite:///{tmp_path}/missing/dir/x.db")
+async def test_not_ready_without_a_database() -> None:
+    # A server nobody listens on. (A SQLite file in a missing folder fails too, but aiosqlite's
+    # worker thread then answers into the test's event loop after it has closed.)
+    settings = Settings(database_url="postgresql+asyncpg://postgres@127.0.0.1:9/none")
     app = create_app(settings)
     transport = httpx.ASGITransport(app=app)
     async with (app.router.lifespan_context(app),
