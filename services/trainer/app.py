@@ -69,6 +69,8 @@ class JobOut(BaseModel):
     generations: int
     best_fitness: float | None
     eta_s: float | None
+    history: list[float] = Field(default_factory=list,
+                                 description="the best fitness so far after each generation")
     error: str | None
     result: dict[str, Any] | None
     created_at: datetime
@@ -117,7 +119,8 @@ async def _out(jobs: Jobs, j: JobInfo) -> JobOut:
         test_case_base=None if j.test_case_base_id is None
         else await jobs.case_base_name(j.test_case_base_id),
         weight_set=j.weight_set, request=j.request, attempts=j.attempts, generation=j.generation,
-        generations=j.generations, best_fitness=j.best_fitness, eta_s=j.eta_s, error=j.error,
+        generations=j.generations, best_fitness=j.best_fitness, eta_s=j.eta_s,
+        history=list(j.history), error=j.error,
         result=j.result, created_at=j.created_at, started_at=j.started_at,
         heartbeat_at=j.heartbeat_at, finished_at=j.finished_at,
     )  # fmt: skip

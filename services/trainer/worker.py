@@ -46,6 +46,7 @@ def plan_of(request: dict[str, object]) -> Plan:
 @dataclass
 class _Run:
     latest: Progress | None = None
+    history: list[float] = field(default_factory=list)
     stop: bool = False
     lost: bool = False
     cancelled: bool = False
@@ -54,6 +55,7 @@ class _Run:
     def progress(self, p: Progress) -> bool:
         with self.lock:
             self.latest = p
+            self.history.append(p.best)
             return not self.stop
 
 
@@ -158,7 +160,8 @@ class Worker:
             await asyncio.sleep(self.heartbeat_s)
             with run.lock:
                 p = run.latest
-            progress = None if p is None else JobProgress(p.generation, p.best, p.eta_s)
+                history = tuple(run.history)
+            progress = None if p is None else JobProgress(p.generation, p.best, p.eta_s, history)
             mine, cancel = await self.jobs.heartbeat(job.id, self.name, progress)
             if not mine or cancel:
                 with run.lock:

@@ -52,6 +52,7 @@ class JobInfo:
     started_at: datetime | None
     heartbeat_at: datetime | None
     finished_at: datetime | None
+    history: tuple[float, ...] = ()  # the best fitness so far after each generation
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,6 +60,7 @@ class JobProgress:
     generation: int
     best_fitness: float
     eta_s: float
+    history: tuple[float, ...] = ()
 
 
 def _info(r: Any) -> JobInfo:
@@ -66,7 +68,7 @@ def _info(r: Any) -> JobInfo:
         r.id, r.team_id, r.case_base_id, r.test_case_base_id, r.weight_set, r.request, r.status,
         r.attempts, r.worker, bool(r.cancel_requested), r.generation, r.generations,
         r.best_fitness, r.eta_s, r.result, r.error, r.created_at, r.started_at, r.heartbeat_at,
-        r.finished_at,
+        r.finished_at, tuple(r.history or ()),
     )  # fmt: skip
 
 
@@ -193,6 +195,7 @@ class Jobs:
                 generation=progress.generation,
                 best_fitness=progress.best_fitness,
                 eta_s=progress.eta_s,
+                history=list(progress.history),
             )
         async with self.engine.begin() as conn:
             r = await conn.execute(

@@ -169,6 +169,8 @@ class TrainingJob(Base):
     generations: Mapped[int] = mapped_column(Integer)
     best_fitness: Mapped[float | None] = mapped_column(Float, nullable=True)
     eta_s: Mapped[float | None] = mapped_column(Float, nullable=True)
+    # the best fitness so far after each generation, written with each heartbeat
+    history: Mapped[list[float] | None] = mapped_column(JSON, nullable=True)
     result: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
     error: Mapped[str | None] = mapped_column(Text, nullable=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)

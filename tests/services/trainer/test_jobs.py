@@ -73,6 +73,10 @@ async def test_test_case_base_and_progress(
         await asyncio.sleep(0.02)
     assert seen is not None and seen["generation"] > 0 and seen["best_fitness"] is not None
     assert seen["eta_s"] is not None
+    # the fitness curve so far: one best-so-far value per generation, never falling
+    history = seen["history"]
+    assert len(history) == seen["generation"] and history[-1] == seen["best_fitness"]
+    assert all(a <= b for a, b in zip(history, history[1:], strict=False))
     await task
     done = (await client.get(f"/jobs/{job['id']}", headers=team.headers)).json()
     assert done["status"] == "succeeded" and done["test_case_base"] == "k2"
