@@ -11,6 +11,7 @@ from fastapi import FastAPI, HTTPException, Request
 from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from services.retrieval import ui
 from services.retrieval.indexes import IndexCache
 from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
@@ -56,6 +57,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for r in (health.router, admin.router, case_bases.router, weight_sets.router,
               retrieve.router):
         app.include_router(r)
+    app.include_router(ui.router)
 
     async def not_found(_: Request, e: Exception) -> JSONResponse:
         return JSONResponse(status_code=404, content={"detail": str(e)})

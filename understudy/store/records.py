@@ -16,6 +16,7 @@ __all__ = [
     "ImportInfo",
     "NotFound",
     "StoreError",
+    "StoredCase",
     "TeamInfo",
     "WeightSetInfo",
 ]
@@ -73,6 +74,18 @@ class CaseBaseDetail:
     case_base: CaseBaseInfo
     kinds: dict[str, int]
     imports: tuple[ImportInfo, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class StoredCase:
+    """One stored case as text, and where it came from."""
+
+    id: int
+    see: str
+    team: str | None  # the viewer's team (teammate vs opponent)
+    action: str
+    file_name: str
+    line: int
 
 
 @dataclass(frozen=True, slots=True)

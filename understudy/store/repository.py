@@ -34,6 +34,7 @@ from understudy.store.records import (
     ImportFailed,
     ImportInfo,
     NotFound,
+    StoredCase,
     TeamInfo,
     WeightSetInfo,
 )
@@ -408,6 +409,19 @@ class Store:
                            _CASES.c.action)
                     .where(_CASES.c.case_base_id == case_base_id).order_by(_CASES.c.id))
                 return version, [(r[0], r[1], r[2], r[3], r[4]) for r in rows]
+
+
+    async def stored_cases(self, case_base_id: int, ids: Sequence[int]) -> dict[int, StoredCase]:
+        """Some cases of a case base by database id, with the file and line each came from."""
+        if not ids:
+            return {}
+        async with self.engine.connect() as conn:
+            rows = await conn.execute(
+                select(_CASES.c.id, _CASES.c.see, _CASES.c.team, _CASES.c.action,
+                       ImportRecord.file_name, _CASES.c.line)
+                .join(ImportRecord, ImportRecord.id == _CASES.c.import_id)
+                .where(_CASES.c.case_base_id == case_base_id, _CASES.c.id.in_(list(ids))))
+            return {r[0]: StoredCase(r[0], r[1], r[2], r[3], r[4], r[5]) for r in rows}
 
 
 def _weight_set(row: Any) -> WeightSetInfo:

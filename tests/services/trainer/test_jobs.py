@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import itertools
 from datetime import UTC, datetime, timedelta
 
 import httpx
@@ -76,7 +77,7 @@ async def test_test_case_base_and_progress(
     # the fitness curve so far: one best-so-far value per generation, never falling
     history = seen["history"]
     assert len(history) == seen["generation"] and history[-1] == seen["best_fitness"]
-    assert all(a <= b for a, b in zip(history, history[1:], strict=False))
+    assert all(a <= b for a, b in itertools.pairwise(history))
     await task
     done = (await client.get(f"/jobs/{job['id']}", headers=team.headers)).json()
     assert done["status"] == "succeeded" and done["test_case_base"] == "k2"
