@@ -16,6 +16,10 @@ test: install
 	$(PY) -m mypy
 	$(PY) -m pytest -q
 
+# The whole system end to end in a few minutes: everything lands in demo-out/ (report.html).
+demo: install
+	$(PY) -m understudy.cli.main demo --out demo-out $(DEMO_ARGS)
+
 lint: install
 	$(PY) -m ruff check .
 	$(PY) -m mypy
