@@ -390,7 +390,8 @@ def confusion_svg(confusion: Mapping[str, Mapping[str, int]], *, cell: float = 4
     """The confusion matrix: actual kinds down, predicted across; each row shaded by its share,
     so the diagonal stands out however rare a kind is."""
     actual = list(confusion)
-    predicted = sorted({p for row in confusion.values() for p in row} | set(actual))
+    # predicted kinds in the rows' order, so the diagonal is the diagonal
+    predicted = actual + sorted({p for row in confusion.values() for p in row} - set(actual))
     left, top = 84.0, 52.0
     width = left + cell * len(predicted) + 8
     height = top + cell * len(actual) + 8

@@ -107,8 +107,11 @@ def _job_row(j: JobInfo, names: dict[int, str]) -> dict[str, Any]:
     mean = list(result.get("mean_per_generation") or [])
     return {
         "id": j.id, "status": j.status, "case_base": names.get(j.case_base_id, "?"),
-        "weight_set": j.weight_set, "generation": j.generation, "generations": j.generations,
-        "best": j.best_fitness, "eta_s": j.eta_s, "error": j.error,
+        "weight_set": j.weight_set, "generations": j.generations,
+        # a finished job's own figures: the last heartbeat may predate the last generations
+        "generation": int(result.get("generations", j.generation)),
+        "best": result.get("validation_fitness", j.best_fitness), "eta_s": j.eta_s,
+        "error": j.error,
         "finished": j.status in FINISHED, "request": j.request, "result": result,
         "curve": drawing.fitness_svg(best, mean or None, generations=j.generations),
         "small_curve": drawing.fitness_svg(best, generations=j.generations, width=260,
@@ -203,6 +206,7 @@ async def case_view(request: Request, name: str, store: StoreDep, lookups: Looku
             team.id))], case=me, action=action.text(), chosen=chosen.text(),
         agrees=chosen.kind == action.kind, rows=rows, objects=len(scene.objects),
         picture=drawing.case_svg(scene, action, title=f"case {position} of {name}"),
+        all_same=bool(rows) and all(r["distance"] == 0 for r in rows),
         prev_link=_case_link(name, (position - 1) % n, k, weights),
         next_link=_case_link(name, (position + 1) % n, k, weights),
         random_link=_case_link(name, None, k, weights),

@@ -9,6 +9,7 @@ import typer
 from understudy.cli import (
     bench,
     bench_ga,
+    demo,
     experiment,
     logs,
     pitch,
@@ -43,6 +44,7 @@ app.add_typer(trainer.jobs_app, name="jobs")
 bench.app.command("ga")(bench_ga.ga)
 app.command("experiment")(experiment.experiment)
 app.add_typer(proxy.app, name="proxy")
+app.command("demo")(demo.demo)
 
 
 def main() -> None:

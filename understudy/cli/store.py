@@ -73,14 +73,18 @@ def import_logs(
     player: str | None = typer.Option(None, "--player", help="with --from-game: only T_UNUM"),
     game_dir: Path | None = typer.Option(None, "--game-out",
                                          help="with --from-game: keep the rebuilt .lsf here"),
+    actions: str = typer.Option("all", "--actions",
+                                help="the action kinds kept, e.g. kick,dash,turn (default all)"),
 ) -> None:
     """Import player logs into a case base: all of them in one transaction, or none."""
     start = time.perf_counter()
     if from_game:
         with tempfile.TemporaryDirectory(prefix="understudy-game-") as tmp:
             logs = _rebuild(logs, game_dir or Path(tmp), player)
-            import_logs(logs, case_base, team, url, force, jobs, from_game=False)
+            import_logs(logs, case_base, team, url, force, jobs, from_game=False,
+                        actions=actions)
         return
+    kinds = None if actions == "all" else [a.strip() for a in actions.split(",") if a.strip()]
 
     def show(r: FileReport) -> None:
         detail = f"{r.cases} cases" if r.status == "imported" else r.message
@@ -94,8 +98,8 @@ def import_logs(
         if jobs > 1 and len(files) > 1:
             with ProcessPoolExecutor(jobs) as pool:
                 return await store.import_logs(cb.id, files, force=force, executor=pool,
-                                               progress=show)
-        return await store.import_logs(cb.id, files, force=force, progress=show)
+                                               progress=show, kinds=kinds)
+        return await store.import_logs(cb.id, files, force=force, progress=show, kinds=kinds)
 
     try:
         reports = _run(database_url(url), job)

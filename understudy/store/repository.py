@@ -10,7 +10,7 @@ import asyncio
 import hashlib
 import hmac
 import secrets
-from collections.abc import Awaitable, Callable, Sequence
+from collections.abc import Awaitable, Callable, Collection, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -220,8 +220,11 @@ class Store:
         force: bool = False,
         executor: Executor | None = None,
         progress: Progress | None = None,
+        kinds: Collection[str] | None = None,
     ) -> list[FileReport]:
         """Import logs into a case base in one transaction, and bump its version once.
+
+        `kinds` keeps only the cases whose action is of those kinds (None: every kind).
 
         A file already imported into this case base (same SHA-256) is skipped unless `force`.
         Any file that cannot be imported (truncated, corrupt, no cases) refuses the whole import
@@ -242,7 +245,8 @@ class Store:
                                        .returning(CaseBase.version))
                 if r.first() is None:
                     raise NotFound(f"no case base with id {case_base_id}")
-                jobs = [loop.run_in_executor(executor, partial(parse_log, f.path)) for f in files]
+                jobs = [loop.run_in_executor(executor, partial(parse_log, f.path, kinds=kinds))
+                        for f in files]
                 for f, job in zip(files, jobs, strict=True):
                     parsed = await job
                     report = await self._import_one(conn, case_base_id, f, parsed, force, seen)

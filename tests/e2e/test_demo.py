@@ -1,0 +1,61 @@
+"""`understudy demo` end to end in a shortened configuration: every process real, on free local
+ports; the output folder holds the logs, the database, report.html with its pictures, and the
+figures; the report loads in a real browser without console errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from tests.browser import chromium
+from tests.conftest import ROOT
+
+pytestmark = pytest.mark.slow  # a whole demo: two matches, two services, ~60 s
+
+
+@pytest.fixture(scope="module")
+def demo_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("demo") / "out"
+    r = subprocess.run(
+        [sys.executable, "-m", "understudy.cli.main", "demo", "--out", str(out), "--players",
+         "3", "--cycles", "300", "--play-cycles", "100", "--generations", "5"],
+        cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    assert "[7/7]" in r.stdout and "report.html" in r.stdout
+    return out
+
+
+def test_the_output_folder_holds_everything(demo_out: Path) -> None:
+    assert len(list((demo_out / "logs" / "record").glob("*.lsf"))) == 6
+    assert len(list((demo_out / "logs" / "shadow").glob("*.lsf"))) == 3
+    assert len(list((demo_out / "logs" / "play").glob("*.lsf"))) == 3
+    assert (demo_out / "understudy.db").stat().st_size > 0
+    f = json.loads((demo_out / "figures.json").read_text())
+    assert set(f["evaluation"]) == {"equal", "expert", "learned"}
+    for m in f["evaluation"].values():
+        assert 0 <= m["accuracy"] <= 1 and m["confusion"]
+    assert f["training"]["generations"] == 5 and len(f["training"]["best_per_generation"]) == 5
+    assert f["case_bases"]["krislet"]["cases"] > 0
+    im = f["imitation"]
+    assert im["imitators"]["players"] == 3 and im["imitators"]["queries"] > 0
+    assert im["shadow"]["players"] == 3 and im["shadow"]["scored"] > 0
+    for name in ("fitness.svg", "case.svg", "confusion-learned.svg", "weights-learned.svg"):
+        assert (demo_out / "plots" / name).read_text().startswith("<svg")
+    report = (demo_out / "report.html").read_text()
+    assert report.count("<svg") >= 10 and 'id="case"' in report
+
+
+async def test_the_report_loads_in_a_browser(demo_out: Path) -> None:
+    async with chromium() as browser:
+        page, session = await browser.load((demo_out / "report.html").as_uri())
+        assert page.errors == []
+        drawn = await browser.evaluate(
+            session, "document.querySelectorAll('#case svg g.obj').length")
+        expected = await browser.evaluate(
+            session, "Number(document.getElementById('case').dataset.objects)")
+        assert drawn == expected > 0
+        (demo_out / "report.png").write_bytes(page.screenshot)
