@@ -73,8 +73,8 @@ def _table(head: Sequence[str], rows: Sequence[Sequence[str]], numeric: set[int]
 
 def _settings(f: Mapping[str, Any]) -> str:
     s = f.get("settings") or {}
-    shown = ["players", "cycles", "play_cycles", "population", "generations", "base", "validation", "test", "k",
-             "seed", "server"]
+    shown = ["players", "cycles", "play_cycles", "population", "generations", "base",
+             "validation", "test", "k", "seed", "server"]
     rows = [[escape(k), escape(str(s.get(k)))] for k in shown if k in s]
     split = (f.get("training") or {}).get("split")
     if split:
