@@ -9,6 +9,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from understudy.cli.progress import progress
+
 app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
 
 _DATA = Path("../shared/data/krislet-classic")
@@ -48,15 +50,22 @@ def retrieval(
     query_logs = sorted(data.glob("game3/*.lsf.gz"))[:2]
     if not base_logs or not query_logs:
         raise typer.BadParameter(f"no Krislet logs under {data} (game1, game2, game3 folders)")
-    err = Console(stderr=True)
+    err = Console(stderr=True, quiet=as_json)
     core = pin_to_one_core()
-    err.print(f"pinned to core {core}; reading {len(base_logs)} + {len(query_logs)} logs")
-    base = load_cases(base_logs)
-    held_out = [c.scene for c in load_cases(query_logs)]
-    results = run_retrieval(
-        base, held_out, wanted, queries=queries, seed=seed, progress=lambda m: err.print(m)
-    )
-    plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
+    with progress(as_json) as bar:
+        stage = bar.add_task(f"pinned to core {core}; reading {len(base_logs)} + "
+                             f"{len(query_logs)} logs", total=None)
+        base = load_cases(base_logs)
+        held_out = [c.scene for c in load_cases(query_logs)]
+
+        def say(m: str) -> None:
+            err.print(m)
+            bar.update(stage, description=m)
+
+        results = run_retrieval(base, held_out, wanted, queries=queries, seed=seed,
+                                progress=say)
+        bar.update(stage, description="the plain NumPy index, for comparison")
+        plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
     err.print(f"the plain NumPy index (understudy.index_numpy), 10,000 cases: {plain:.3f} µs/case")
     if as_json:
         typer.echo(json.dumps([r.to_json() for r in results], indent=2))
@@ -97,8 +106,10 @@ def serve(
     first a match's load (clients × rate), then as fast as it goes."""
     from services.retrieval.loadtest import run_bench
 
-    result = run_bench(cases=cases, seconds=seconds, clients=clients, rate=rate,
-                       log=lambda m: typer.echo(m, err=True))
+    with progress(as_json) as bar:
+        stage = bar.add_task(f"a {cases:,}-case base, then {clients} clients", total=None)
+        result = run_bench(cases=cases, seconds=seconds, clients=clients, rate=rate,
+                           log=lambda m: bar.update(stage, description=m))
     if as_json:
         typer.echo(json.dumps(result))
         return

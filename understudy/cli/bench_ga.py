@@ -13,15 +13,19 @@ from __future__ import annotations
 import json
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import typer
+from rich.progress import Progress, TaskID
 
 from understudy.cli.experiment import load_cases
+from understudy.cli.progress import progress
 from understudy.ga import GASettings, evolve
 from understudy.index import CaseIndex
 from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.training import sample_split
+from understudy.weights import Weights
 
 __all__ = ["ga"]
 
@@ -57,9 +61,33 @@ def ga(
     test = test or _default("3")
     if not train or not test:
         raise typer.BadParameter("no logs: give --train and --test (shared Krislet logs absent)")
+    with progress(as_json) as bar:
+        stage = bar.add_task("reading the logs", total=None)
+        out = _run(train, test, base, validation, test_size, population, generations,
+                   direct_generations, direct_cases, seed, bar, stage)
+    if as_json:
+        typer.echo(json.dumps(out, indent=2))
+        return
+    s = out["stages_s"]
+    typer.echo(
+        f"full protocol {out['full_protocol_s']:.1f} s (tensor {s['tensor']:.1f}, prepare "
+        f"{s['prepare']:.2f}, GA {s['ga']:.1f}, test {s['test']:.1f}; logs read in "
+        f"{out['load_logs_s']:.1f} s)\n"
+        f"per generation: batched {out['batched_s_per_generation'] * 1e3:.1f} ms, direct "
+        f"{out['direct_s_per_generation']:.1f} s (measured on {out['direct_measured']['cases']} "
+        f"cases), ratio {out['speedup']:.0f}x\n"
+        f"learned {Weights.from_mapping(out['weights'])} -> test accuracy "
+        f"{out['test_accuracy']:.4f}, global F {out['test_global_f']:.4f}"
+    )
+
+
+def _run(train: list[Path], test: list[Path], base: int, validation: int, test_size: int,
+         population: int, generations: int, direct_generations: int, direct_cases: int,
+         seed: int, bar: Progress, stage: TaskID) -> dict[str, Any]:
     t0 = time.perf_counter()
     train_cases, test_cases = load_cases(train), load_cases(test)
     load_s = time.perf_counter() - t0
+    bar.update(stage, description="the distance tensor")
 
     t0 = time.perf_counter()
     try:
@@ -85,7 +113,10 @@ def ga(
     prepare_s = time.perf_counter() - t0
 
     settings = GASettings(population=population, generations=generations, seed=seed)
-    result = evolve(batched.fitness, settings)
+    bar.update(stage, description="GA generations", total=generations)
+    result = evolve(batched.fitness, settings,
+                    lambda p: bar.update(stage, completed=p.generation))
+    bar.update(stage, description="the direct GA, for comparison", total=None)
     ga_s = result.elapsed_s
 
     t0 = time.perf_counter()
@@ -130,14 +161,4 @@ def ga(
         "test_global_f": test_metrics.global_f,
         "weights": result.weights.to_mapping(),
     }
-    if as_json:
-        typer.echo(json.dumps(out, indent=2))
-        return
-    typer.echo(
-        f"full protocol {out['full_protocol_s']:.1f} s (tensor {tensor_s:.1f}, prepare "
-        f"{prepare_s:.2f}, GA {ga_s:.1f}, test {test_s:.1f}; logs read in {load_s:.1f} s)\n"
-        f"per generation: batched {batched_per_gen * 1e3:.1f} ms, direct "
-        f"{direct_per_gen:.1f} s (measured on {n} cases), ratio {out['speedup']:.0f}x\n"
-        f"learned {result.weights} -> test accuracy {test_metrics.accuracy:.4f}, "
-        f"global F {test_metrics.global_f:.4f}"
-    )
+    return out

@@ -93,7 +93,7 @@ def experiment(
         expert_w = expert_weights(expert)
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None
-    err = Console(stderr=True)
+    err = Console(stderr=True, quiet=as_json)
     train_cases = load_cases(train)
     test_cases = load_cases(test)
     err.print(f"{len(train_cases)} training cases, {len(test_cases)} test cases")
@@ -104,6 +104,7 @@ def experiment(
         TimeRemainingColumn(),
         console=err,
         transient=True,
+        disable=as_json,
     ) as bar:
         task = bar.add_task("run 1", total=runs * generations, best=0.0)
 

@@ -19,6 +19,7 @@ from typing import TypeVar
 
 import typer
 
+from understudy.cli.progress import progress
 from understudy.fromgame import from_game as rebuild_from_game
 from understudy.rcg import RcgFormatError
 from understudy.store.engine import DEFAULT_URL, migrate
@@ -86,10 +87,14 @@ def import_logs(
         return
     kinds = None if actions == "all" else [a.strip() for a in actions.split(",") if a.strip()]
 
+    bar = progress()
+    task = bar.add_task(f"importing {len(logs)} logs", total=len(logs))
+
     def show(r: FileReport) -> None:
         detail = f"{r.cases} cases" if r.status == "imported" else r.message
         typer.echo(f"{r.status} {r.file_name}: {detail}")
         sys.stdout.flush()
+        bar.advance(task)
 
     async def job(store: Store) -> list[FileReport]:
         t = await store.ensure_team(team)
@@ -102,7 +107,8 @@ def import_logs(
         return await store.import_logs(cb.id, files, force=force, progress=show, kinds=kinds)
 
     try:
-        reports = _run(database_url(url), job)
+        with bar:
+            reports = _run(database_url(url), job)
     except ImportFailed as e:
         typer.echo(f"error: {e.message}; nothing was imported", err=True)
         raise typer.Exit(1) from None

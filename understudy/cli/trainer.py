@@ -93,7 +93,7 @@ def train_command(
     with Progress(
         TextColumn("generation {task.completed}/{task.total}"), BarColumn(),
         TextColumn("best F {task.fields[best]:.4f}"), TimeRemainingColumn(),
-        console=err, transient=True,
+        console=err, transient=True, disable=as_json,
     ) as bar:  # fmt: skip
         task = bar.add_task("ga", total=generations, best=0.0)
 
