@@ -19,6 +19,7 @@ from typing import TypeVar
 
 import typer
 
+from understudy.cli.progress import progress
 from understudy.fromgame import from_game as rebuild_from_game
 from understudy.rcg import RcgFormatError
 from understudy.store.engine import DEFAULT_URL, migrate
@@ -73,19 +74,27 @@ def import_logs(
     player: str | None = typer.Option(None, "--player", help="with --from-game: only T_UNUM"),
     game_dir: Path | None = typer.Option(None, "--game-out",
                                          help="with --from-game: keep the rebuilt .lsf here"),
+    actions: str = typer.Option("all", "--actions",
+                                help="the action kinds kept, e.g. kick,dash,turn (default all)"),
 ) -> None:
     """Import player logs into a case base: all of them in one transaction, or none."""
     start = time.perf_counter()
     if from_game:
         with tempfile.TemporaryDirectory(prefix="understudy-game-") as tmp:
             logs = _rebuild(logs, game_dir or Path(tmp), player)
-            import_logs(logs, case_base, team, url, force, jobs, from_game=False)
+            import_logs(logs, case_base, team, url, force, jobs, from_game=False,
+                        actions=actions)
         return
+    kinds = None if actions == "all" else [a.strip() for a in actions.split(",") if a.strip()]
+
+    bar = progress()
+    task = bar.add_task(f"importing {len(logs)} logs", total=len(logs))
 
     def show(r: FileReport) -> None:
         detail = f"{r.cases} cases" if r.status == "imported" else r.message
         typer.echo(f"{r.status} {r.file_name}: {detail}")
         sys.stdout.flush()
+        bar.advance(task)
 
     async def job(store: Store) -> list[FileReport]:
         t = await store.ensure_team(team)
@@ -94,11 +103,12 @@ def import_logs(
         if jobs > 1 and len(files) > 1:
             with ProcessPoolExecutor(jobs) as pool:
                 return await store.import_logs(cb.id, files, force=force, executor=pool,
-                                               progress=show)
-        return await store.import_logs(cb.id, files, force=force, progress=show)
+                                               progress=show, kinds=kinds)
+        return await store.import_logs(cb.id, files, force=force, progress=show, kinds=kinds)
 
     try:
-        reports = _run(database_url(url), job)
+        with bar:
+            reports = _run(database_url(url), job)
     except ImportFailed as e:
         typer.echo(f"error: {e.message}; nothing was imported", err=True)
         raise typer.Exit(1) from None

@@ -10,7 +10,7 @@ import asyncio
 import hashlib
 import hmac
 import secrets
-from collections.abc import Awaitable, Callable, Sequence
+from collections.abc import Awaitable, Callable, Collection, Sequence
 from concurrent.futures import Executor
 from dataclasses import dataclass
 from datetime import UTC, datetime
@@ -34,6 +34,7 @@ from understudy.store.records import (
     ImportFailed,
     ImportInfo,
     NotFound,
+    StoredCase,
     TeamInfo,
     WeightSetInfo,
 )
@@ -219,8 +220,11 @@ class Store:
         force: bool = False,
         executor: Executor | None = None,
         progress: Progress | None = None,
+        kinds: Collection[str] | None = None,
     ) -> list[FileReport]:
         """Import logs into a case base in one transaction, and bump its version once.
+
+        `kinds` keeps only the cases whose action is of those kinds (None: every kind).
 
         A file already imported into this case base (same SHA-256) is skipped unless `force`.
         Any file that cannot be imported (truncated, corrupt, no cases) refuses the whole import
@@ -241,7 +245,8 @@ class Store:
                                        .returning(CaseBase.version))
                 if r.first() is None:
                     raise NotFound(f"no case base with id {case_base_id}")
-                jobs = [loop.run_in_executor(executor, partial(parse_log, f.path)) for f in files]
+                jobs = [loop.run_in_executor(executor, partial(parse_log, f.path, kinds=kinds))
+                        for f in files]
                 for f, job in zip(files, jobs, strict=True):
                     parsed = await job
                     report = await self._import_one(conn, case_base_id, f, parsed, force, seen)
@@ -408,6 +413,19 @@ class Store:
                            _CASES.c.action)
                     .where(_CASES.c.case_base_id == case_base_id).order_by(_CASES.c.id))
                 return version, [(r[0], r[1], r[2], r[3], r[4]) for r in rows]
+
+
+    async def stored_cases(self, case_base_id: int, ids: Sequence[int]) -> dict[int, StoredCase]:
+        """Some cases of a case base by database id, with the file and line each came from."""
+        if not ids:
+            return {}
+        async with self.engine.connect() as conn:
+            rows = await conn.execute(
+                select(_CASES.c.id, _CASES.c.see, _CASES.c.team, _CASES.c.action,
+                       ImportRecord.file_name, _CASES.c.line)
+                .join(ImportRecord, ImportRecord.id == _CASES.c.import_id)
+                .where(_CASES.c.case_base_id == case_base_id, _CASES.c.id.in_(list(ids))))
+            return {r[0]: StoredCase(r[0], r[1], r[2], r[3], r[4], r[5]) for r in rows}
 
 
 def _weight_set(row: Any) -> WeightSetInfo:
