@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable, Coroutine
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar, cast
 
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
 from understudy.live import CycleClock, PlayerStats, PlayState, safe_command
@@ -43,7 +43,12 @@ from understudy.protocol import (
 __all__ = ["Imitator", "Planner", "PlayerPlan"]
 
 Addr = tuple[str, int]
+T = TypeVar("T")
 _MIN_QUERY_S = 0.001  # less time than this left in the cycle: the safe command at once
+# A request past its deadline is not cancelled: cancelling drops the keep-alive connection while
+# the service does the work anyway, and under load the reconnects snowball. It may run on this
+# long, the player falling back meanwhile and sending no second query while it is out.
+_REQUEST_LIMIT_S = 2.0
 _INIT_RETRY_S = 1.0
 
 
@@ -91,7 +96,8 @@ class Imitator(asyncio.DatagramProtocol):
         self._over = asyncio.Event()
         self._last_heard = time.monotonic()
         self._pending: asyncio.Task[None] | None = None
-        self._tasks: set[asyncio.Task[None]] = set()
+        self._request: asyncio.Task[Command] | None = None  # the query out at the service
+        self._tasks: set[asyncio.Task[Any]] = set()
         self._bye_sent = False
 
     # -- lifecycle ----------------------------------------------------------------------------
@@ -217,7 +223,7 @@ class Imitator(asyncio.DatagramProtocol):
             self._send(self.plan.move)
             self.stats.actions["move"] += 1
 
-    def _spawn(self, coro: Coroutine[Any, Any, None]) -> asyncio.Task[None]:
+    def _spawn(self, coro: Coroutine[Any, Any, T]) -> asyncio.Task[T]:
         task = asyncio.ensure_future(coro)
         self._tasks.add(task)
         task.add_done_callback(self._tasks.discard)
@@ -241,6 +247,9 @@ class Imitator(asyncio.DatagramProtocol):
         if self.plan is None or left < _MIN_QUERY_S:
             self._answer(text, None, cycle, now, "no_time")
             return
+        if self._request is not None and not self._request.done():
+            self._answer(text, None, cycle, now, "busy")  # the last query is still out
+            return
         self._pending = self._spawn(self._query(self.plan.case_base, text, cycle, now, left))
 
     async def _query(self, case_base: str, text: str, cycle: int, t0: float,
@@ -248,12 +257,17 @@ class Imitator(asyncio.DatagramProtocol):
         self.stats.queries += 1
         reason: str | None = None
         cmd: Command | None = None
-        try:
-            cmd = await self.retrieval.action(case_base, text, self.team, budget)
+        request = self._spawn(self.retrieval.action(case_base, text, self.team, _REQUEST_LIMIT_S))
+        self._request = request
+        await asyncio.wait([request], timeout=budget)
+        if not request.done():
+            reason = "timeout"  # answered by the fallback; the request runs on, unanswered
+        elif isinstance(request.exception(), RetrievalFailed):
+            reason = cast(RetrievalFailed, request.exception()).reason
+        else:
+            cmd = request.result()
             if cmd.kind == "move":
                 reason = "move_answer"  # refused by the server outside kick-off
-        except RetrievalFailed as e:
-            reason = e.reason
         self._answer(text, None if reason else cmd, cycle, t0, reason)
 
     def _answer(self, text: str, cmd: Command | None, cycle: int, t0: float,

@@ -78,7 +78,12 @@ class Retrieval:
             body["weights"] = self.weights
         try:
             async with asyncio.timeout(timeout):
-                r = await self.http.post("/retrieve", json=body, timeout=timeout)
+                try:
+                    r = await self.http.post("/retrieve", json=body, timeout=timeout)
+                except (httpx.RemoteProtocolError, httpx.ReadError, httpx.WriteError):
+                    # a keep-alive connection the service closed while idle: the query is
+                    # read-only, so one retry on a fresh connection is safe
+                    r = await self.http.post("/retrieve", json=body, timeout=timeout)
         except TimeoutError:
             raise RetrievalFailed("timeout") from None
         except httpx.TimeoutException:
