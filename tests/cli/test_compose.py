@@ -64,15 +64,24 @@ def test_the_image_runs_the_cli_and_ships_the_migrations() -> None:
         assert re.search(rf"^COPY .*\b{re.escape(part)}\b", text, re.M), part
 
 
-def test_docker_compose_config_accepts_the_file() -> None:
+def _compose_command() -> list[str] | None:
+    """`docker compose` where the client has the plugin, else Debian's `docker-compose`."""
     docker = shutil.which("docker")
-    if docker is None:
-        pytest.skip("no docker client here: CI checks the file with `docker compose config`")
-    probe = subprocess.run([docker, "compose", "version"], capture_output=True, text=True)
-    if probe.returncode != 0:
-        pytest.skip("the docker client has no compose plugin (`docker compose` is missing)")
+    if docker is not None:
+        probe = subprocess.run([docker, "compose", "version"], capture_output=True, text=True)
+        if probe.returncode == 0:
+            return [docker, "compose"]
+    legacy = shutil.which("docker-compose")
+    return [legacy] if legacy is not None else None
+
+
+def test_docker_compose_config_accepts_the_file() -> None:
+    compose = _compose_command()
+    if compose is None:
+        pytest.skip("neither `docker compose` nor `docker-compose` is installed (.ci/run "
+                    "installs Debian's docker-compose)")
     env = {**os.environ, "UNDERSTUDY_ADMIN_TOKEN": "check"}
     for profile in ([], ["--profile", "record", "--profile", "play"]):
-        r = subprocess.run([docker, "compose", "-f", str(COMPOSE), *profile, "config", "-q"],
+        r = subprocess.run([*compose, "-f", str(COMPOSE), *profile, "config", "-q"],
                            capture_output=True, text=True, env=env, cwd=ROOT)
         assert r.returncode == 0, r.stderr
