@@ -10,6 +10,7 @@ import pytest
 from fastapi import FastAPI
 
 from services.retrieval import Settings, create_app
+from tests.services.asgi import asgi_client, started
 
 ADMIN = "admin-secret"
 Headers = dict[str, str]
@@ -23,15 +24,13 @@ def settings(database_url: str) -> Settings:
 
 @pytest.fixture
 async def app(settings: Settings) -> AsyncIterator[FastAPI]:
-    app = create_app(settings)
-    async with app.router.lifespan_context(app):
+    async with started(create_app(settings)) as app:
         yield app
 
 
 @pytest.fixture
 async def client(app: FastAPI) -> AsyncIterator[httpx.AsyncClient]:
-    transport = httpx.ASGITransport(app=app)
-    async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
+    async with asgi_client(app) as c:
         yield c
 
 

@@ -11,6 +11,7 @@ import pytest
 from fastapi import FastAPI
 
 from services.trainer import Settings, create_app
+from tests.services.asgi import asgi_client, started
 from understudy.store.repository import LogFile, Store
 
 
@@ -48,15 +49,13 @@ async def team(store: Store, small_krislet_logs: list[Path]) -> Team:
 
 @pytest.fixture
 async def app(settings: Settings) -> AsyncIterator[FastAPI]:
-    app = create_app(settings)
-    async with app.router.lifespan_context(app):
+    async with started(create_app(settings)) as app:
         yield app
 
 
 @pytest.fixture
 async def client(app: FastAPI) -> AsyncIterator[httpx.AsyncClient]:
-    transport = httpx.ASGITransport(app=app)
-    async with httpx.AsyncClient(transport=transport, base_url="http://test") as c:
+    async with asgi_client(app) as c:
         yield c
 
 
