@@ -23,15 +23,19 @@ prunes with partial sums, which are exact lower bounds of the kernel's own sums,
 stable sort of `distances`, bit for bit.
 
 Speed (see `understudy bench retrieval`): types of weight 0 are never read. Once the first block
-of 64 cases has set a k-th best, each case is first bounded from a few bytes: its ball's float32
+of 64 cases has set a k-th best, cases are bounded from a few bytes each: the ball's float32
 position (an exact lower bound of the ball term, with a margin for the rounding) and, under
-greedy matching, per player type its count and the range bins of its nearest and farthest
+greedy matching, per player type the count and the range bins of the nearest and farthest
 player (`index_kernel.player_tables`: the triangle inequality bounds every pair by the gap in
 range, and greedy matching leaves exactly the query's farthest players unmatched). The bounds
-are summed as the terms will be, so their sum is an exact lower bound of the distance; the few
-cases it leaves (2-5 % on the shared logs) are batched and get their terms in `EVAL_ORDER`,
-each dropped as soon as its partial sum plus the bounds still to come cannot beat the k-th
-best. `lower_bounds` exposes the bounds (tested to never exceed the terms).
+are summed as the terms will be, so their sum is an exact lower bound of the distance. They
+come in two steps: first per group of 16 consecutive cases (consecutive sees of one player
+look alike), from a summary of the group, in one pass over all groups before the scan, which
+skips 80-90 % of the groups on the shared logs; then per case, for the groups left. The few
+cases left after that (2-5 %) are batched and get their terms in `EVAL_ORDER`, each dropped as
+soon as its partial sum plus the bounds still to come cannot beat the k-th best.
+`lower_bounds` and `group_lower_bounds` expose the bounds (tested to never exceed the terms,
+and the cases' bounds).
 `NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.index_numpy` is the
 earlier all-NumPy index, kept as a second oracle.
 """
@@ -145,7 +149,6 @@ class CaseIndex:
         self._cursor0 = np.array([0, 0, totals[1], totals[1] + totals[2]], dtype=np.int64)
         self._tables = self._make_tables()
         self._max_players = max(1, int(self.counts[:, 1:].max())) if n else 1
-        self._plo, self._phi = self._player_ranges()
         # where each case's flags and players of each type begin
         ends = np.cumsum(self.counts, axis=0, dtype=np.int64)
         self._starts = np.ascontiguousarray(
@@ -153,7 +156,8 @@ class CaseIndex:
                 np.int32 if len(self.flag_slot) + len(self.pcode) < 1 << 31 else np.int64
             )
         )
-        self._ball_xy = self._ball_positions()
+        self._cball, self._cpl = self._bound_layout()
+        self._gball, self._gpl = kern.group_summaries(self._cball, self._cpl, n)
 
     # -- building and storage ---------------------------------------------------------------
 
@@ -245,6 +249,20 @@ class CaseIndex:
             phi[p] += (cnt * kern.N_BINS).astype(np.uint16)
         return plo, phi
 
+    def _bound_layout(self) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.uint16]]:
+        """What the bounds read of each case, group by group (`index_kernel.GROUP`; the last
+        group padded): (groups, 2, GROUP) ball x, y and (groups, 6, GROUP) player ranges."""
+        n = len(self.counts)
+        groups = -(-n // kern.GROUP)
+        ball = np.full((2, groups * kern.GROUP), np.nan, dtype=np.float32)
+        ball[:, :n] = self._ball_positions()
+        ranges = np.zeros((6, groups * kern.GROUP), dtype=np.uint16)
+        ranges[0::2, :n], ranges[1::2, :n] = self._player_ranges()
+        return (
+            np.ascontiguousarray(ball.reshape(2, groups, kern.GROUP).transpose(1, 0, 2)),
+            np.ascontiguousarray(ranges.reshape(6, groups, kern.GROUP).transpose(1, 0, 2)),
+        )
+
     def _ball_positions(self) -> npt.NDArray[np.float32]:
         """(2, N): each case's ball x and y as float32 (NaN where unseen), for the ball bound."""
         out = np.full((2, len(self.counts)), np.nan, dtype=np.float32)
@@ -271,7 +289,7 @@ class CaseIndex:
         """Memory the arrays hold (the layout and what the kernel derives from it)."""
         arrays: list[npt.NDArray[np.generic]] = [
             self.counts, self.dense, self.flag_slot, self.flag_code, self.pcode, self.positions,
-            self.kinds, self._starts, self._plo, self._phi, self._ball_xy,
+            self.kinds, self._starts, self._cball, self._cpl, self._gball, self._gpl,
         ]  # fmt: skip
         return sum(a.nbytes for a in arrays)
 
@@ -294,7 +312,22 @@ class CaseIndex:
             q = self._encode_query(query)
             ptab, ball_q = self._bound_inputs(q, np.arange(len(OBJECT_TYPES), dtype=np.int64))
             kern.lower_bounds(
-                self._plo, self._phi, ptab, self._ball_xy, ball_q,
+                self._cball, self._cpl, ptab, ball_q,
+                _FORM_CODE[self.similarity.form], out,
+            )  # fmt: skip
+        return out
+
+    def group_lower_bounds(self, query: Scene) -> F64:
+        """The coarser bounds `knn` tries first, one per group of `index_kernel.GROUP`
+        consecutive cases: (7, groups), each at most the matching row of `lower_bounds` for
+        every case of its group (the ball's and, under greedy matching, the players')."""
+        groups = -(-len(self) // kern.GROUP)
+        out = np.zeros((len(OBJECT_TYPES), groups))
+        if len(self):
+            q = self._encode_query(query)
+            ptab, ball_q = self._bound_inputs(q, np.arange(len(OBJECT_TYPES), dtype=np.int64))
+            kern.group_bounds(
+                self._gball, self._gpl, ptab, ball_q,
                 _FORM_CODE[self.similarity.form], out,
             )  # fmt: skip
         return out
@@ -379,7 +412,7 @@ class CaseIndex:
             stats if stats is not None else np.zeros(len(order), dtype=np.int64),
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
-            mode, self._plo, self._phi, ptab, _NO_SEEDS, self._ball_xy, ball_q,
+            mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
         )  # fmt: skip
         return found
 

@@ -14,10 +14,12 @@ number never decreases a sum, so each partial sum is a lower bound of the final 
 The bounds that come before the terms (the ball's and the players', see `player_tables`) are
 mathematical lower bounds shrunk by `BOUND_SLACK`, far more than float rounding can move either
 side, so each is at most the float term the kernel computes; summed in the same order, by the
-same monotonicity, they stay a lower bound of the float distance. A case is dropped as soon as
-its partial sum plus the bounds still to come, with its index, ranks at or after the current
-k-th best (distance, index) pair; the k-NN therefore equals a full scan of `weighted_distances`,
-bit for bit.
+same monotonicity, they stay a lower bound of the float distance. A group's bound (`GROUP`) is
+the same arithmetic on a summary of its cases (the box around their balls, the extremes of their
+players' ranges), every step monotone, so it is at most each of its cases' bounds. A case is
+dropped as soon as its partial sum plus the bounds still to come, with its index, ranks at or
+after the current k-th best (distance, index) pair (a group, once its bound exceeds the k-th
+best distance); the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
 """
 
 from __future__ import annotations
@@ -31,7 +33,16 @@ import numpy as np
 
 from understudy.similarity import TIE
 
-__all__ = ["ABSENT", "BLOCK", "lower_bounds", "player_tables", "scan"]
+__all__ = [
+    "ABSENT",
+    "BLOCK",
+    "GROUP",
+    "group_bounds",
+    "group_summaries",
+    "lower_bounds",
+    "player_tables",
+    "scan",
+]
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -291,6 +302,13 @@ def _optimal_term(
     return _finish(cost, float(m + n - npairs), float(npairs), form)
 
 
+@_inline
+def _ahead(b: float, i: int, thr: float, thr_i: int) -> int:
+    """1 if (b, i) ranks before the k-th best (thr, thr_i), else 0 (as a number: the loops
+    that keep cases add it, with no branch to mispredict)."""
+    return int((b < thr) | ((b == thr) & (i < thr_i)))
+
+
 BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
 # rows of the per-block case buffer `cb`; _LB + p: the weighted lower bound of player type p
 _X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D, _LB = range(10)
@@ -370,26 +388,27 @@ BALL_SLACK = 1e-6  # relative: the float32 ball positions of the bound are this 
 
 @_inline
 def _ball_bounds(
-    bxy: np.ndarray, lo: int, m: int, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray
+    cball: np.ndarray, g: int, m: int, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray,
+    off: int,
 ) -> None:
-    """out[j] = wt * (<= the ball term of case lo + j), from its ball's float32 position
-    (NaN: unseen). ball_q: [x, y, unmatched cost, distance] of the query's ball, [4] 1 if it
-    sees one (else 0 and those unused), [5] and [6] the unmatched cost at 0 and the falloff.
+    """out[off + j] = wt * (<= the ball term of the j-th case of group g, j < m), from its
+    ball's float32 position (`cball`; NaN: unseen). ball_q: [x, y, unmatched cost, distance]
+    of the query's ball, [4] 1 if it sees one (else 0 and those unused), [5] and [6] the
+    unmatched cost at 0 and the falloff.
 
-    Branch-free loops, one per case of the query and the form, so that they vectorise: this is
-    the one pass every case gets."""
+    Branch-free loops, one per case of the query and the form, so that they vectorise."""
     qx, qy, qu, qr, has, ubase, falloff = (
         ball_q[0], ball_q[1], ball_q[2], ball_q[3], ball_q[4], ball_q[5], ball_q[6]
     )
-    xs = bxy[0]
-    ys = bxy[1]
+    xs = cball[g, 0]
+    ys = cball[g, 1]
     if has > 0.0:
         absent = qu if form != MATCHED else 1.0  # the case does not see it
         absent = wt * max(0.0, absent - BOUND_SLACK * (1.0 + absent))
         summed = form == SUMMED
         for j in range(m):
-            x = np.float64(xs[lo + j])
-            y = np.float64(ys[lo + j])
+            x = np.float64(xs[j])
+            y = np.float64(ys[j])
             dx = x - qx
             dy = y - qy
             dist = math.sqrt(dx * dx + dy * dy)
@@ -397,36 +416,198 @@ def _ball_bounds(
             g = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
             v = g if summed else g / (1.0 + g)
             v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
-            out[j] = absent if x != x else v
+            out[off + j] = absent if x != x else v
     elif form == MATCHED or falloff == 0.0:
         present = 1.0 if form == MATCHED else ubase  # the case sees it, the query does not
         present = wt * max(0.0, present - BOUND_SLACK * (1.0 + present))
         for j in range(m):
-            x = np.float64(xs[lo + j])
-            out[j] = 0.0 if x != x else present
+            x = np.float64(xs[j])
+            out[off + j] = 0.0 if x != x else present
     else:
         for j in range(m):
-            x = np.float64(xs[lo + j])
-            y = np.float64(ys[lo + j])
+            x = np.float64(xs[j])
+            y = np.float64(ys[j])
             r = math.sqrt(x * x + y * y) * (1.0 + BALL_SLACK)
             v = ubase / (1.0 + r / falloff)
             v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
-            out[j] = 0.0 if x != x else v
+            out[off + j] = 0.0 if x != x else v
+
+
+GROUP = 16  # cases per group (BLOCK is a multiple): the unit of the bounds' layout
+# What the bounds read of each case lies with the rest of its group (a group's cases are
+# bounded together, and most groups are skipped whole, so this is what keeps the reads of the
+# groups left to bound down to a cache line or two): `cball` (groups, 2, GROUP) float32, the
+# ball's x and y (NaN: unseen); `cpl` (groups, 6, GROUP) uint16, per player type p, rows 2p and
+# 2p + 1: the count times N_BINS plus the near bin, and the same with the far bin (see
+# `CaseIndex._player_ranges`). A group's summary comes first:
+# rows of the per-group ball summary `gball` (float32, one column a group): the bounding box of
+# the group's balls (0 where none), the largest ball range (rounded up), how many of the group's
+# cases see a ball and how many do not
+_GX0, _GX1, _GY0, _GY1, _GR, _GN, _GA = range(7)
+GBALL_ROWS = 7
+# the per-group player summary `gpl` (uint8), four rows per type: the fewest and most players,
+# the lowest near bin and the highest far bin of the cases that hold any
+GPL_ROWS = 12
+GROUP_SPAN = 4  # counts a group's player bound tries; a wider range of counts bounds by 0
+
+
+@_jit
+def group_summaries(
+    cball: np.ndarray, cpl: np.ndarray, n: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Per group of the n cases, what the group bound reads (`_GX0`.., `GPL_ROWS`)."""
+    ng = cball.shape[0]
+    gball = np.zeros((GBALL_ROWS, ng), dtype=np.float32)
+    gpl = np.zeros((GPL_ROWS, ng), dtype=np.uint8)
+    for g in range(ng):
+        x0 = np.inf
+        x1 = -np.inf
+        y0 = np.inf
+        y1 = -np.inf
+        r1 = 0.0
+        nball = 0
+        cases = range(min(GROUP, n - g * GROUP))
+        for c in cases:
+            x = np.float64(cball[g, 0, c])
+            y = np.float64(cball[g, 1, c])
+            if x != x:
+                continue
+            nball += 1
+            x0 = min(x0, x)
+            x1 = max(x1, x)
+            y0 = min(y0, y)
+            y1 = max(y1, y)
+            r1 = max(r1, math.sqrt(x * x + y * y))
+        if nball > 0:
+            gball[_GX0, g] = x0
+            gball[_GX1, g] = x1
+            gball[_GY0, g] = y0
+            gball[_GY1, g] = y1
+        r32 = np.float32(r1)
+        if np.float64(r32) < r1:  # a larger range only lowers the bound
+            r32 = np.nextafter(r32, np.float32(np.inf))
+        gball[_GR, g] = r32
+        gball[_GN, g] = nball
+        gball[_GA, g] = len(cases) - nball
+        for p in range(3):
+            nmin = 255
+            nmax = 0
+            lo = LAST_BIN
+            hi = 0
+            for c in cases:
+                cnt = cpl[g, 2 * p, c] // N_BINS
+                nmin = min(nmin, cnt)
+                nmax = max(nmax, cnt)
+                if cnt > 0:
+                    lo = min(lo, cpl[g, 2 * p, c] % N_BINS)
+                    hi = max(hi, cpl[g, 2 * p + 1, c] % N_BINS)
+            gpl[4 * p, g] = nmin
+            gpl[4 * p + 1, g] = nmax
+            gpl[4 * p + 2, g] = lo
+            gpl[4 * p + 3, g] = hi
+    return gball, gpl
+
+
+@_inline
+def _group_ball_pass(
+    gball: np.ndarray, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray
+) -> None:
+    """out[g] = wt * (<= the ball term of every case of group g), from its summary: the
+    arithmetic of `_ball_bounds` at the box's nearest point (or the farthest range), each step
+    monotone, so at most each case's bound. Branch-free loops (they vectorise), as there."""
+    qx, qy, qu, qr, has, ubase, falloff = (
+        ball_q[0], ball_q[1], ball_q[2], ball_q[3], ball_q[4], ball_q[5], ball_q[6]
+    )
+    x0 = gball[_GX0]
+    x1 = gball[_GX1]
+    y0 = gball[_GY0]
+    y1 = gball[_GY1]
+    nball = gball[_GN]
+    nabs = gball[_GA]
+    ng = out.shape[0]
+    if has > 0.0:
+        absent = qu if form != MATCHED else 1.0  # a case that does not see it
+        absent = wt * max(0.0, absent - BOUND_SLACK * (1.0 + absent))
+        summed = form == SUMMED
+        for g in range(ng):
+            dx = max(0.0, max(np.float64(x0[g]) - qx, qx - np.float64(x1[g])))
+            dy = max(0.0, max(np.float64(y0[g]) - qy, qy - np.float64(y1[g])))
+            dist = math.sqrt(dx * dx + dy * dy)
+            gap = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
+            v = gap if summed else gap / (1.0 + gap)
+            v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
+            v = absent if nball[g] == 0.0 else v
+            out[g] = min(v, absent) if nabs[g] > 0.0 else v
+    elif form == MATCHED or falloff == 0.0:
+        present = 1.0 if form == MATCHED else ubase  # every case of the group sees it
+        present = wt * max(0.0, present - BOUND_SLACK * (1.0 + present))
+        for g in range(ng):
+            out[g] = 0.0 if nabs[g] > 0.0 else present
+    else:
+        r1 = gball[_GR]
+        for g in range(ng):
+            r = np.float64(r1[g]) * (1.0 + BALL_SLACK)
+            v = ubase / (1.0 + r / falloff)
+            v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
+            out[g] = 0.0 if nabs[g] > 0.0 else v
+
+
+@_inline
+def _group_player_pass(
+    gpl: np.ndarray, p: int, ptab: np.ndarray, wt: float, out: np.ndarray
+) -> None:
+    """out[g] += wt * (<= the type-(4 + p) bound of every case of group g): the tables rise
+    with the near bin and fall with the far one, so the group's extreme bins, at each count in
+    its range, bound every case's look-ups (a range wider than GROUP_SPAN: 0)."""
+    t0 = ptab[0, p]
+    t1 = ptab[1, p]
+    nmin = gpl[4 * p]
+    nmax = gpl[4 * p + 1]
+    lo_bin = gpl[4 * p + 2]
+    hi_bin = gpl[4 * p + 3]
+    for g in range(out.shape[0]):
+        a = np.int64(nmin[g])
+        b = np.int64(nmax[g])
+        lo = np.int64(lo_bin[g])
+        hi = np.int64(hi_bin[g])
+        best = t0[a * N_BINS + lo] + t1[a * N_BINS + hi]
+        for i in range(1, GROUP_SPAN):
+            c = min(a + i, b)
+            best = min(best, t0[c * N_BINS + lo] + t1[c * N_BINS + hi])
+        out[g] += wt * (best if b - a < GROUP_SPAN else 0.0)
+
+
+@_jit
+def group_bounds(
+    gball: np.ndarray, gpl: np.ndarray, ptab: np.ndarray, ball_q: np.ndarray, form: int,
+    out: np.ndarray,
+) -> None:
+    """out[0, g] = the group ball bound (with ball_q), out[4 + p, g] = the group player bounds
+    (with ptab), for each group."""
+    if ball_q.shape[0] > 0:
+        _group_ball_pass(gball, ball_q, form, 1.0, out[0])
+    if ptab.shape[0] > 0:
+        for p in range(3):
+            _group_player_pass(gpl, p, ptab, 1.0, out[4 + p])
 
 
 @_jit
 def lower_bounds(
-    plo: np.ndarray, phi: np.ndarray, ptab: np.ndarray, bxy: np.ndarray, ball_q: np.ndarray,
-    form: int, out: np.ndarray,
+    cball: np.ndarray, cpl: np.ndarray, ptab: np.ndarray, ball_q: np.ndarray, form: int,
+    out: np.ndarray,
 ) -> None:
     """out[0] = the ball bound (with ball_q), out[4 + p] = the player bounds (with ptab)."""
     n = out.shape[1]
-    if ball_q.shape[0] > 0:
-        _ball_bounds(bxy, 0, n, ball_q, form, 1.0, out[0])
-    if ptab.shape[0] > 0:
-        for p in range(3):
-            for c in range(n):
-                out[4 + p, c] = ptab[0, p, plo[p, c]] + ptab[1, p, phi[p, c]]
+    for g in range(cball.shape[0]):
+        m = min(GROUP, n - g * GROUP)
+        if ball_q.shape[0] > 0:
+            _ball_bounds(cball, g, m, ball_q, form, 1.0, out[0], g * GROUP)
+        if ptab.shape[0] > 0:
+            for p in range(3):
+                for j in range(m):
+                    out[4 + p, g * GROUP + j] = (
+                        ptab[0, p, cpl[g, 2 * p, j]] + ptab[1, p, cpl[g, 2 * p + 1, j]]
+                    )
 
 
 @_inline
@@ -614,12 +795,13 @@ def scan(
     dist: np.ndarray,
     terms: np.ndarray,
     mode: int,
-    plo: np.ndarray,
-    phi: np.ndarray,
+    cpl: np.ndarray,
     ptab: np.ndarray,
     seeds: np.ndarray,
-    bxy: np.ndarray,
+    cball: np.ndarray,
     ball_q: np.ndarray,
+    gball: np.ndarray,
+    gpl: np.ndarray,
 ) -> int:
     """One pass over the case base (starts[c, i]: where case i's flags, c = 0, and players of
     type c - 1 begin), in three modes:
@@ -648,6 +830,15 @@ def scan(
     with_players = ptab.shape[0] > 0 and first_player < nsteps
     with_ball = ball_q.shape[0] > 0 and nsteps > 0 and order[0] == 0
     wball = w[0]
+    # the groups' bounds, for all groups at once (summed in the order of the cases')
+    grouped = mode == 0 and (with_ball or with_players)
+    gbound = np.zeros(gball.shape[1] if grouped else 0)
+    if grouped:
+        if with_ball:
+            _group_ball_pass(gball, ball_q, form, wball, gbound)
+        if with_players:
+            for step in range(first_player, nsteps):
+                _group_player_pass(gpl, order[step] - 4, ptab, w[order[step]], gbound)
     filled = 0
     thr = np.inf
     thr_i = -1
@@ -668,43 +859,45 @@ def scan(
             lo = blk * BLOCK
             m = min(BLOCK, n - lo)
             bounded = with_players and thr < np.inf
+            balled = with_ball and thr < np.inf
             bound = ab[0]
-            for j in range(m):
-                alive[j] = j
-                bound[j] = 0.0
-            nalive = m
-            if with_ball and thr < np.inf:
-                # the ball bound, for the whole block at once
-                _ball_bounds(bxy, lo, m, ball_q, form, wball, bound)
-                kept = 0
+            nalive = 0
+            if (bounded or balled) and grouped:
+                # the bound of each group from its summary; in the groups it leaves in the
+                # running, every case's bound (ball and players, summed as the kernel will sum
+                # the terms), in branch-free loops over the group, then one pass keeps the
+                # cases it leaves
+                g0 = lo // GROUP
+                for g in range((m + GROUP - 1) // GROUP):
+                    if gbound[g0 + g] > thr:
+                        continue
+                    j0 = g * GROUP
+                    size = min(GROUP, m - j0)
+                    if balled:
+                        _ball_bounds(cball, g0 + g, size, ball_q, form, wball, bound, j0)
+                    else:
+                        for j in range(j0, j0 + size):
+                            bound[j] = 0.0
+                    if bounded:
+                        for step in range(first_player, nsteps):
+                            p = order[step] - 4
+                            wt = w[order[step]]
+                            row = ab[1 + p]
+                            lo_tab = ptab[0, p]
+                            hi_tab = ptab[1, p]
+                            near = cpl[g0 + g, 2 * p]
+                            far = cpl[g0 + g, 2 * p + 1]
+                            for j in range(size):
+                                v = wt * (lo_tab[near[j]] + hi_tab[far[j]])
+                                row[j0 + j] = v
+                                bound[j0 + j] += v
+                    for j in range(j0, j0 + size):
+                        alive[nalive] = j  # kept or not: no branch to mispredict
+                        nalive += _ahead(bound[j], lo + j, thr, thr_i)
+            else:
                 for j in range(m):
-                    if bound[j] < thr or (bound[j] == thr and lo + j < thr_i):
-                        alive[kept] = j
-                        kept += 1
-                nalive = kept
-            if bounded:
-                # the player bound, summed as the kernel will sum the terms (the types before
-                # as 0 or their bound), type by type for the cases the ones before left
-                for step in range(first_player, nsteps):
-                    p = order[step] - 4
-                    wt = w[order[step]]
-                    row = ab[1 + p]
-                    lo_tab = ptab[0, p]
-                    hi_tab = ptab[1, p]
-                    klo = plo[p]
-                    khi = phi[p]
-                    kept = 0
-                    for a in range(nalive):
-                        j = alive[a]
-                        c = lo + j
-                        v = wt * (lo_tab[klo[c]] + hi_tab[khi[c]])
-                        row[j] = v
-                        b = bound[j] + v
-                        bound[j] = b
-                        if b < thr or (b == thr and c < thr_i):
-                            alive[kept] = j
-                            kept += 1
-                    nalive = kept
+                    alive[j] = j
+                nalive = m
             # a batch uses the player bounds only if all its cases have them (dropping a bound
             # only prunes less)
             bounded_batch = bounded if nb == 0 else bounded_batch and bounded
@@ -765,9 +958,8 @@ def scan(
                 b = d[j]
                 for s2 in range(rest, nsteps):
                     b += cb[_LB + order[s2] - 4, j]
-                if b < thr or (b == thr and cid[j] < thr_i):
-                    live[kept] = j
-                    kept += 1
+                live[kept] = j
+                kept += _ahead(b, cid[j], thr, thr_i)
             nlive = kept
         if mode == 1:
             for a in range(nb):

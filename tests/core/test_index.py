@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 from tests.conftest import shared_path
 from understudy.field import FLAGS
 from understudy.index import ARRAY_NAMES, CaseIndex
-from understudy.index_kernel import BLOCK
+from understudy.index_kernel import BLOCK, GROUP
 from understudy.index_numpy import NumpyIndex
 from understudy.knn import Neighbour, knn_reference
 from understudy.pairing import read_cases
@@ -351,6 +351,16 @@ def test_lower_bounds_never_exceed_the_terms(grid: bool, data: st.DataObject) ->
     assert (bounds <= terms).all(), np.argwhere(bounds > terms)
     # the bounds the kernel keeps for itself: named types other than the ball have none
     assert not bounds[[ObjectType.GOAL, ObjectType.FLAG, ObjectType.LINE]].any()
+    _assert_groups_bound_their_cases(index, query, bounds)
+
+
+def _assert_groups_bound_their_cases(index: CaseIndex, query: Scene, bounds: np.ndarray) -> None:
+    groups = index.group_lower_bounds(query)
+    assert groups.shape == (len(OBJECT_TYPES), -(-len(index) // GROUP))
+    assert (groups >= 0).all()
+    for g in range(groups.shape[1]):
+        cases = bounds[:, g * GROUP : (g + 1) * GROUP]
+        assert (groups[:, g] <= cases.min(axis=1)).all(), (g, groups[:, g], cases)
 
 
 def test_lower_bounds_on_real_scenes(
@@ -361,6 +371,7 @@ def test_lower_bounds_on_real_scenes(
         for q in queries[:10]:
             bounds, terms = index.lower_bounds(q), index.type_distances(q)
             assert (bounds <= terms).all()
+            _assert_groups_bound_their_cases(index, q, bounds)
             if sim.matching is Matching.OPTIMAL:  # no player bound: any pairing may be optimal
                 assert not bounds[4:].any()
             elif sim.form is Form.BOUNDED:  # and where there is one, it does some work
