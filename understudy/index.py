@@ -75,15 +75,18 @@ ARRAY_NAMES = ("counts", "dense", "flag_slot", "flag_code", *PLAYER_CODE_NAMES, 
 """The keys of `CaseIndex.to_arrays()`, besides `grid` (a 0-d bool array)."""
 
 EVAL_ORDER: tuple[ObjectType, ...] = (
-    ObjectType.BALL,
     ObjectType.GOAL,
     ObjectType.LINE,
+    ObjectType.BALL,
     ObjectType.FLAG,
     ObjectType.TEAMMATE,
     ObjectType.OPPONENT,
     ObjectType.UNKNOWN,
 )
-"""The order the kernel adds the weighted terms in: cheap and selective first."""
+"""The order the kernel adds the weighted terms in: cheap and selective first. The ball comes
+after the goals and lines: its bound, which every case in the running has passed, is nearly the
+term itself, so computing the term early would drop almost nothing; until then the bound stands
+in for it. The player types come last (the kernel relies on it)."""
 
 _FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED: kern.MATCHED}
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k

@@ -310,9 +310,10 @@ def _ahead(b: float, i: int, thr: float, thr_i: int) -> int:
 
 
 BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
-# rows of the per-block case buffer `cb`; _LB + p: the weighted lower bound of player type p
+# rows of the per-batch case buffer `cb`; _LB + t: the weighted lower bound of type t (0 for the
+# types without one), which stands in for the term until the term is known
 _X, _Y, _U, _P, _COST, _CNT, _NPAIR, _TERM, _D, _LB = range(10)
-CASE_ROWS = 13
+CASE_ROWS = _LB + 7
 
 # The player bound. A case's players of one type lie between two ranges from the viewer, stored
 # per case in bins of 1/BINS_PER_M metres: `lo` (rmin rounded down) and `hi` (rmax rounded up,
@@ -750,7 +751,7 @@ def _buffers(max_players: int, size: int) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray,
 ]:  # fmt: skip
     return (
-        np.zeros((4, BLOCK)),
+        np.zeros((5, BLOCK)),
         np.zeros(BLOCK, dtype=np.int64),
         np.zeros((CASE_ROWS, BATCH)),
         np.zeros((OBJECT_ROWS, OBJECTS_PER_BATCH)),
@@ -828,7 +829,9 @@ def scan(
     d = cb[_D]
     term = cb[_TERM]
     with_players = ptab.shape[0] > 0 and first_player < nsteps
-    with_ball = ball_q.shape[0] > 0 and nsteps > 0 and order[0] == 0
+    with_ball = False
+    for step in range(nsteps):
+        with_ball = with_ball or (order[step] == 0 and ball_q.shape[0] > 0)
     wball = w[0]
     # the groups' bounds, for all groups at once (summed in the order of the cases')
     grouped = mode == 0 and (with_ball or with_players)
@@ -845,7 +848,6 @@ def scan(
     seeded = np.zeros(nblocks, dtype=np.bool_)
     nseeds = seeds.shape[0] if mode == 0 else 0
     nb = 0  # cases in the batch
-    bounded_batch = False  # whether the batch's cases carry player bounds
     total = nseeds + nblocks
     for it in range(total):
         if it < nseeds:
@@ -861,6 +863,7 @@ def scan(
             bounded = with_players and thr < np.inf
             balled = with_ball and thr < np.inf
             bound = ab[0]
+            ball = ab[4]
             nalive = 0
             if (bounded or balled) and grouped:
                 # the bound of each group from its summary; in the groups it leaves in the
@@ -874,10 +877,12 @@ def scan(
                     j0 = g * GROUP
                     size = min(GROUP, m - j0)
                     if balled:
-                        _ball_bounds(cball, g0 + g, size, ball_q, form, wball, bound, j0)
+                        _ball_bounds(cball, g0 + g, size, ball_q, form, wball, ball, j0)
                     else:
                         for j in range(j0, j0 + size):
-                            bound[j] = 0.0
+                            ball[j] = 0.0
+                    for j in range(j0, j0 + size):
+                        bound[j] = ball[j]
                     if bounded:
                         for step in range(first_player, nsteps):
                             p = order[step] - 4
@@ -898,16 +903,14 @@ def scan(
                 for j in range(m):
                     alive[j] = j
                 nalive = m
-            # a batch uses the player bounds only if all its cases have them (dropping a bound
-            # only prunes less)
-            bounded_batch = bounded if nb == 0 else bounded_batch and bounded
+            # the batch keeps each case's bounds (0 where it has none: that only prunes less)
             for a in range(nalive):
                 j = alive[a]
                 cid[nb] = lo + j
-                if bounded_batch:
-                    for step in range(first_player, nsteps):
-                        p = order[step] - 4
-                        cb[_LB + p, nb] = ab[1 + p, j]
+                cb[_LB, nb] = ball[j] if balled else 0.0
+                for step in range(first_player, nsteps):
+                    p = order[step] - 4
+                    cb[_LB + 4 + p, nb] = ab[1 + p, j] if bounded else 0.0
                 nb += 1
         if nb == 0 or (nb < BLOCK and it < total - 1):
             continue
@@ -949,15 +952,14 @@ def scan(
                     t, cid, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb
                 )
             kept = 0
-            rest = max(step + 1, first_player) if bounded_batch else nsteps
             for a in range(nlive):
                 j = live[a]
                 if keep_terms:
                     terms[t, cid[j]] = term[j]
                 d[j] += wt * term[j]
                 b = d[j]
-                for s2 in range(rest, nsteps):
-                    b += cb[_LB + order[s2] - 4, j]
+                for s2 in range(step + 1, nsteps):
+                    b += cb[_LB + order[s2], j]
                 live[kept] = j
                 kept += _ahead(b, cid[j], thr, thr_i)
             nlive = kept

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import shared_path
 from understudy.field import FLAGS
-from understudy.index import ARRAY_NAMES, CaseIndex
+from understudy.index import ARRAY_NAMES, EVAL_ORDER, CaseIndex
 from understudy.index_kernel import BLOCK, GROUP
 from understudy.index_numpy import NumpyIndex
 from understudy.knn import Neighbour, knn_reference
@@ -139,7 +139,7 @@ def test_zero_weight_types_are_skipped_without_changing_the_answer(
     np.testing.assert_allclose(d, w.as_array() @ full, rtol=1e-12, atol=1e-12)
     _, stats = index.knn_profile(queries[0], w, 1)
     assert ObjectType.FLAG not in {t for t, _ in stats}
-    assert stats[0][0] is ObjectType.BALL
+    assert stats[0][0] is EVAL_ORDER[0]
     # the first block has no threshold to beat, so it all gets the first term; after it the
     # bounds drop cases before their terms are computed
     assert min(len(index), BLOCK) <= stats[0][1] <= len(index)
