@@ -41,7 +41,7 @@ services:
 
   retrieval:
     <<: *understudy
-    command: ["serve", "retrieval", "--host", "0.0.0.0", "--port", "8000"]
+    command: ["serve", "retrieval", "--host", "0.0.0.0", "--port", "8000", "--workers", "${RETRIEVAL_WORKERS:-2}"]
     environment:
       <<: *env
       UNDERSTUDY_ADMIN_TOKEN: ${UNDERSTUDY_ADMIN_TOKEN:?set UNDERSTUDY_ADMIN_TOKEN (it creates teams and tokens)}

@@ -1,16 +1,22 @@
 """`understudy bench serve`: the service under a match's load and at full speed.
 
-A real uvicorn process (`understudy serve retrieval`) on a free local port, a case base built
-from the shared Krislet logs (repeated to the size asked for), queries from a different match
-(the rcssserver 19 logs), and a load generator over HTTP keep-alive: `clients` concurrent
-clients at `rate` requests per second each (22 players at 10 Hz is one match), then the same
-clients back to back, as fast as the server answers.
+A real uvicorn process (`understudy serve retrieval`, one worker per core) on a free local
+port, a case base built from the shared Krislet logs (repeated to the size asked for), queries
+from a different match (the rcssserver 19 logs), and a load generator over HTTP keep-alive:
+`clients` concurrent clients at `rate` requests per second each (22 players at 10 Hz is one
+match), then the same clients back to back, as fast as the server answers.
+
+The load generator shares the machine with the server, so it is kept cheap: each client is one
+HTTP/1.1 keep-alive connection on asyncio streams sending pre-encoded requests and reading the
+status and the Content-Length framed body (httpx cost about 2 ms of CPU a request here, as much
+as the server's own work, which on two cores starved the server it was measuring).
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import json
 import os
 import socket
 import statistics
@@ -30,11 +36,55 @@ from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
 from understudy.store.repository import Store
 
-__all__ = ["free_port", "run_bench", "running_server"]
+__all__ = ["KeepAlive", "free_port", "load", "run_bench", "running_server"]
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data"
 ADMIN = "bench-admin-token"
+
+
+class KeepAlive:
+    """One HTTP/1.1 keep-alive connection for POSTing JSON (reconnects after any failure)."""
+
+    def __init__(self, url: str, headers: dict[str, str]) -> None:
+        parts = httpx.URL(url)
+        self.host = parts.host
+        self.port = parts.port or 80
+        self._head = "".join(f"{k}: {v}\r\n" for k, v in {
+            "Host": f"{self.host}:{self.port}", "Content-Type": "application/json", **headers,
+        }.items()).encode()
+        self._reader: asyncio.StreamReader | None = None
+        self._writer: asyncio.StreamWriter | None = None
+
+    async def post(self, path: str, body: bytes) -> tuple[int, bytes]:
+        """(status, body); raises OSError or ValueError (and closes) when the exchange fails."""
+        if self._writer is None:
+            self._reader, self._writer = await asyncio.open_connection(self.host, self.port)
+        assert self._reader is not None
+        try:
+            self._writer.write(b"POST %s HTTP/1.1\r\n%sContent-Length: %d\r\n\r\n%s" % (
+                path.encode(), self._head, len(body), body))
+            head = await self._reader.readuntil(b"\r\n\r\n")
+            lines = head.decode("latin-1").split("\r\n")
+            status = int(lines[0].split(" ", 2)[1])
+            fields = dict(line.split(":", 1) for line in lines[1:] if ":" in line)
+            fields = {k.strip().lower(): v.strip().lower() for k, v in fields.items()}
+            if "content-length" not in fields:
+                raise ValueError(f"an answer without Content-Length: {lines[0]!r}")
+            data = await self._reader.readexactly(int(fields["content-length"]))
+            if fields.get("connection") == "close":
+                await self.close()
+            return status, data
+        except (OSError, ValueError, IndexError, asyncio.IncompleteReadError) as e:
+            await self.close()
+            raise OSError(f"POST {path}: {e}") from e
+
+    async def close(self) -> None:
+        writer, self._reader, self._writer = self._writer, None, None
+        if writer is not None:
+            writer.close()
+            with contextlib.suppress(OSError):
+                await writer.wait_closed()
 
 
 def free_port() -> int:
@@ -46,14 +96,14 @@ def free_port() -> int:
 
 @contextlib.contextmanager
 def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0,
-                   env: dict[str, str] | None = None,
+                   env: dict[str, str] | None = None, workers: int = 1,
                    on_start: Callable[[int], None] = lambda _pid: None) -> Iterator[str]:
     """`understudy serve retrieval` on a free port; its base URL once /healthz answers
     (`on_start` gets the server's process id)."""
     port = free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port", str(port),
-         "--database-url", database_url], cwd=ROOT,
+         "--database-url", database_url, "--workers", str(workers)], cwd=ROOT,
         env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     on_start(proc.pid)
@@ -109,57 +159,76 @@ def _queries() -> list[dict[str, Any]]:
     return out
 
 
-async def _load(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
-                seconds: float, rate: float | None) -> dict[str, float | int]:
+async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
+               seconds: float, rate: float | None,
+               case_base: str = "bench") -> dict[str, float | int]:
+    """`clients` keep-alive clients POSTing /retrieve (k=5) for `seconds`, each at `rate`
+    requests per second (open loop: latency counts from when a request was due) or back to
+    back (None): p50_ms, p99_ms, max_ms, rps, errors (a failed exchange or a status other
+    than 200), requests."""
     latencies: list[float] = []
     errors = 0
-    limits = httpx.Limits(max_connections=clients, max_keepalive_connections=clients)
-    headers = {"Authorization": f"Bearer {token}"}
-    async with httpx.AsyncClient(base_url=url, limits=limits, headers=headers,
-                                 timeout=30) as http:
-        start = time.perf_counter()
-        end = start + seconds
+    bodies = [json.dumps({"case_base": case_base, "k": 5, **q}).encode() for q in queries]
+    conns = [KeepAlive(url, {"Authorization": f"Bearer {token}"}) for _ in range(clients)]
+    start = time.perf_counter()
+    end = start + seconds
 
-        async def client(c: int) -> None:
-            nonlocal errors
-            i = c
-            sent = 0
-            while True:
-                now = time.perf_counter()
-                if rate is not None:  # open loop: the request's due time, whatever came back
-                    due = start + c / (clients * rate) + sent / rate
-                    if due > now:
-                        await asyncio.sleep(due - now)
-                if time.perf_counter() >= end:
-                    return
-                body = {"case_base": "bench", "k": 5, **queries[i % len(queries)]}
-                t = time.perf_counter()
-                try:
-                    r = await http.post("/retrieve", json=body)
-                    ok = r.status_code == 200
-                except httpx.HTTPError:
-                    ok = False
-                latencies.append(time.perf_counter() - (due if rate is not None else t))
-                errors += not ok
-                sent += 1
-                i += clients
+    async def client(c: int) -> None:
+        nonlocal errors
+        i = c
+        sent = 0
+        while True:
+            now = time.perf_counter()
+            due = now
+            if rate is not None:
+                due = start + c / (clients * rate) + sent / rate
+                if due > now:
+                    await asyncio.sleep(due - now)
+            if time.perf_counter() >= end:
+                return
+            t = time.perf_counter()
+            try:
+                status, _ = await asyncio.wait_for(
+                    conns[c].post("/retrieve", bodies[i % len(bodies)]), 30)
+                ok = status == 200
+            except (OSError, TimeoutError):
+                ok = False
+            latencies.append(time.perf_counter() - (due if rate is not None else t))
+            errors += not ok
+            sent += 1
+            i += clients
 
+    try:
         await asyncio.gather(*(client(c) for c in range(clients)))
-        elapsed = time.perf_counter() - start
+    finally:
+        await asyncio.gather(*(c.close() for c in conns))
+    elapsed = time.perf_counter() - start
     latencies.sort()
     q = statistics.quantiles(latencies, n=100, method="inclusive") if len(latencies) > 1 \
         else latencies * 99
     return {"p50_ms": q[49] * 1e3, "p99_ms": q[98] * 1e3, "rps": len(latencies) / elapsed,
-            "errors": errors, "requests": len(latencies)}
+            "errors": errors, "requests": len(latencies),
+            "max_ms": latencies[-1] * 1e3 if latencies else 0.0}
 
 
 def _cpu_seconds(pid: int) -> float | None:
-    """User + system CPU time of a process so far (Linux /proc), None where unknown."""
+    """User + system CPU time so far of a process and its live children (Linux /proc: uvicorn's
+    workers are the server's children), None where unknown."""
+    def stat(p: int | str) -> list[str]:
+        return Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+
     try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-    except (OSError, ValueError, IndexError):
+        own = stat(pid)
+    except (OSError, IndexError):
         return None
+    ticks = int(own[11]) + int(own[12])
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            with contextlib.suppress(OSError, IndexError, ValueError):
+                fields = stat(entry.name)
+                if int(fields[1]) == pid:
+                    ticks += int(fields[11]) + int(fields[12])
+    return ticks / os.sysconf("SC_CLK_TCK")
 
 
 def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
@@ -168,7 +237,7 @@ def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int
     on a busy machine wall-clock latency mostly measures the neighbours, these do not."""
     s0, c0 = _cpu_seconds(server), time.process_time()
     out: dict[str, float | int | None] = {
-        **asyncio.run(_load(url, token, queries, clients, seconds, rate))}
+        **asyncio.run(load(url, token, queries, clients, seconds, rate))}
     s1, c1 = _cpu_seconds(server), time.process_time()
     n = max(1, int(out["requests"] or 0))
     out["server_cpu_ms_per_request"] = (s1 - s0) / n * 1e3 if s0 is not None and s1 is not None \
@@ -179,12 +248,15 @@ def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int
 
 
 def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
-              rate: float = 10.0, log: Callable[[str], None] = print) -> dict[str, Any]:
+              rate: float = 10.0, workers: int | None = None,
+              log: Callable[[str], None] = print) -> dict[str, Any]:
     """Figures: {"one_match": {...}, "max": {...}, "cases": n}; each phase has p50_ms, p99_ms,
     rps, errors, the server's and the load generator's CPU ms per request and the load average.
     Latency in the match load counts from when a request was due, so a server that falls behind
     shows it. A short unrecorded burst warms the server up first (the index is built and the
-    kernel compiled, or loaded from Numba's cache, by the first request)."""
+    kernel compiled, or loaded from Numba's cache, by the first request of each worker).
+    `workers` defaults to one per core."""
+    workers = workers or os.cpu_count() or 1
     with tempfile.TemporaryDirectory(prefix="understudy-bench-") as tmp:
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
         migrate(db)
@@ -203,7 +275,7 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
         log(f"stored {len(rows)} cases")
         queries = _queries()
         pids: list[int] = []
-        with running_server(db, ADMIN, on_start=pids.append) as url:
+        with running_server(db, ADMIN, workers=workers, on_start=pids.append) as url:
             admin = {"Authorization": f"Bearer {ADMIN}"}
             token = httpx.post(url + "/admin/teams/bench/tokens", json={}, headers=admin,
                                timeout=10).json()["token"]
@@ -212,10 +284,15 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
                            headers={"Authorization": f"Bearer {token}"}, timeout=600)
             r.raise_for_status()
             log(f"index built and first answer in {time.perf_counter() - t:.1f} s")
-            asyncio.run(_load(url, token, queries, clients, min(seconds, 2.0), None))  # warm up
+            # every worker builds its own index on its first request: warm up until a burst
+            # has no request that waited for a build
+            for _ in range(10):
+                warm = asyncio.run(load(url, token, queries, clients, 2.0, None))
+                if warm["max_ms"] < 1000:
+                    break
             one = _phase(url, token, queries, clients, seconds, rate, pids[0])
             log(f"one match: {one}")
             top = _phase(url, token, queries, clients, seconds, None, pids[0])
             log(f"max: {top}")
     return {"one_match": one, "max": top, "cases": len(rows), "clients": clients,
-            "rate_per_client": rate, "seconds": seconds}
+            "rate_per_client": rate, "seconds": seconds, "workers": workers}

@@ -22,6 +22,8 @@ class Settings(BaseSettings):
         description="creates teams and issues their tokens; admin routes are off without it")
     host: str = "127.0.0.1"
     port: int = 8000
+    workers: int = Field(default=1, ge=1, le=64,
+                         description="server processes on the port (one per core for throughput)")
     index_memory_mb: float = Field(default=2048, gt=0,
                                    description="budget for in-memory indexes (LRU)")
     max_body_bytes: int = Field(default=1 * MiB, gt=0, description="largest JSON request body")

@@ -100,6 +100,8 @@ def serve(
     seconds: float = typer.Option(10.0, help="length of each load phase"),
     clients: int = typer.Option(22, help="concurrent keep-alive clients (one match: 22)"),
     rate: float = typer.Option(10.0, help="requests per second per client in the match load"),
+    workers: int | None = typer.Option(None, min=1, help="server processes [default: one per "
+                                       "core]"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """A real uvicorn process, a case base from the shared logs, and an HTTP load generator:
@@ -109,6 +111,7 @@ def serve(
     with progress(as_json) as bar:
         stage = bar.add_task(f"a {cases:,}-case base, then {clients} clients", total=None)
         result = run_bench(cases=cases, seconds=seconds, clients=clients, rate=rate,
+                           workers=workers,
                            log=lambda m: bar.update(stage, description=m))
     if as_json:
         typer.echo(json.dumps(result))
@@ -117,7 +120,7 @@ def serve(
         p = result[phase]
         typer.echo(f"{phase}: p50 {p['p50_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
                    f"{p['rps']:.0f} req/s, {p['errors']} errors")
-    typer.echo(f"cases: {result['cases']}")
+    typer.echo(f"cases: {result['cases']}, workers: {result['workers']}")
 
 
 @app.command("import")

@@ -15,6 +15,8 @@ def retrieval(
     host: str = typer.Option("127.0.0.1", "--host"),
     port: int = typer.Option(8000, "--port"),
     url: str | None = DatabaseUrl,
+    workers: int = typer.Option(1, "--workers", min=1, max=64,
+                                help="server processes on the port (one per core)"),
 ) -> None:
     """The retrieval service (admin token from UNDERSTUDY_ADMIN_TOKEN)."""
     from services.retrieval import Settings
@@ -22,4 +24,4 @@ def retrieval(
 
     db = database_url(url)
     migrate(db)
-    serve(Settings(host=host, port=port, database_url=db))
+    serve(Settings(host=host, port=port, database_url=db, workers=workers))

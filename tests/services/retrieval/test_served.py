@@ -3,6 +3,8 @@ its OpenAPI document that finds no 5xx."""
 
 from __future__ import annotations
 
+import asyncio
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,7 +14,7 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 
-from services.retrieval.loadtest import running_server
+from services.retrieval.loadtest import load, running_server
 from understudy.pairing import read_cases
 
 ADMIN = "served-admin"
@@ -81,3 +83,81 @@ def test_no_server_errors(served: Served) -> None:
         checked += 1
     assert checked >= 14
     assert len(statuses) >= 3 * checked  # the run really sent requests
+
+
+def _queries(log: Path, n: int) -> list[dict[str, str | None]]:
+    cases, summary = read_cases(log)
+    team = summary.player.team if summary.player else None
+    return [{"see": c.see_text, "team": team} for c in cases[:n]]
+
+
+@pytest.mark.slow  # starts a uvicorn process
+def test_the_load_generator_counts_answers_and_failures(
+    served: Served, small_krislet_logs: list[Path]
+) -> None:
+    queries = _queries(small_krislet_logs[1], 30)
+    token = served.headers["Authorization"].removeprefix("Bearer ")
+    first = httpx.post(served.url + "/retrieve", headers=served.headers, timeout=60,
+                       json={"case_base": "krislet", **queries[0]})
+    assert first.status_code == 200  # the index is built: what follows measures answers
+    good = asyncio.run(load(served.url, token, queries, 3, 0.5, None, case_base="krislet"))
+    assert good["requests"] > 3 and good["errors"] == 0
+    assert 0 < good["p50_ms"] <= good["p99_ms"] <= good["max_ms"]
+    paced = asyncio.run(load(served.url, token, queries, 2, 0.5, 20.0, case_base="krislet"))
+    assert 0 < paced["requests"] <= 2 * 20 * 0.5 + 2 and paced["errors"] == 0
+    wrong = asyncio.run(load(served.url, "not-a-token", queries, 2, 0.3, None,
+                             case_base="krislet"))
+    assert wrong["requests"] > 0 and wrong["errors"] == wrong["requests"]  # 401s
+
+
+@pytest.mark.slow  # starts uvicorn with two worker processes
+def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: list[Path]
+                                        ) -> None:
+    children: list[int] = []
+    with running_server(database_url, ADMIN, workers=2, on_start=children.append) as url:
+        admin = {"Authorization": f"Bearer {ADMIN}"}
+        assert httpx.post(url + "/admin/teams", json={"name": "beta"}, headers=admin
+                          ).status_code == 201
+        token = httpx.post(url + "/admin/teams/beta/tokens", json={}, headers=admin
+                           ).json()["token"]
+        headers = {"Authorization": f"Bearer {token}"}
+        assert httpx.post(url + "/case-bases", json={"name": "k"}, headers=headers
+                          ).status_code == 201
+        log = small_krislet_logs[0]
+        assert httpx.post(url + "/case-bases/k/logs", headers=headers,
+                          files=[("files", (log.name, log.read_bytes()))]).status_code == 200
+        # many connections, so that both workers answer: each builds its own index, and the
+        # one that did not take the upload learns of the new version within the lookup TTL
+        result = asyncio.run(load(url, token, _queries(small_krislet_logs[1], 30), 8, 2.0, None,
+                                  case_base="k"))
+        assert result["errors"] == 0 and result["requests"] > 8
+        workers = _children(children[0])
+        assert len(workers) >= 2
+    # none left behind (multiprocessing's resource tracker exits once it sees its parent gone)
+    deadline = time.monotonic() + 10
+    while any(_running(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.02)  # polling for a condition, bounded by the deadline
+    assert not any(_running(pid) for pid in workers)
+
+
+def _running(pid: int) -> bool:
+    """Whether the process exists and is not a zombie (an exited child that init has not yet
+    reaped is not left running)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == pid:
+                out.append(int(entry.name))
+    return out
