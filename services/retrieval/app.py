@@ -44,6 +44,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.indexes = IndexCache(store, int(settings.index_memory_mb * (1 << 20)),
                                        Similarity(form=settings.similarity_form), metrics)
         try:
+            if settings.preload:
+                await app.state.indexes.preload()
             yield
         finally:
             await app.state.indexes.wait_built()

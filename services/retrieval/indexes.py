@@ -70,6 +70,14 @@ class IndexCache:
             return entry
         return await asyncio.shield(task)
 
+    async def preload(self) -> None:
+        """Build the index of every case base that holds cases, one after another (a worker
+        that does this before serving never makes its first queries wait for a build)."""
+        for team in await self.store.teams():
+            for cb in await self.store.case_bases(team.id):
+                if cb.cases:
+                    await self.get(cb.id, cb.version)
+
     def refresh(self, case_base_id: int, version: int) -> None:
         """A case base changed: rebuild its index now if one is loaded (else on first use)."""
         entry = self._ready.get(case_base_id)

@@ -96,14 +96,15 @@ def free_port() -> int:
 
 @contextlib.contextmanager
 def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0,
-                   env: dict[str, str] | None = None, workers: int = 1,
+                   env: dict[str, str] | None = None, workers: int = 1, preload: bool = False,
                    on_start: Callable[[int], None] = lambda _pid: None) -> Iterator[str]:
     """`understudy serve retrieval` on a free port; its base URL once /healthz answers
     (`on_start` gets the server's process id)."""
     port = free_port()
     proc = subprocess.Popen(
         [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port", str(port),
-         "--database-url", database_url, "--workers", str(workers)], cwd=ROOT,
+         "--database-url", database_url, "--workers", str(workers),
+         *(["--preload"] if preload else [])], cwd=ROOT,
         env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     on_start(proc.pid)
@@ -253,8 +254,8 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
     """Figures: {"one_match": {...}, "max": {...}, "cases": n}; each phase has p50_ms, p99_ms,
     rps, errors, the server's and the load generator's CPU ms per request and the load average.
     Latency in the match load counts from when a request was due, so a server that falls behind
-    shows it. A short unrecorded burst warms the server up first (the index is built and the
-    kernel compiled, or loaded from Numba's cache, by the first request of each worker).
+    shows it. Unrecorded bursts warm the server up first (each worker builds its index before
+    it serves; the kernel is compiled, or loaded from Numba's cache, on first use).
     `workers` defaults to one per core."""
     workers = workers or os.cpu_count() or 1
     with tempfile.TemporaryDirectory(prefix="understudy-bench-") as tmp:
@@ -275,7 +276,8 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
         log(f"stored {len(rows)} cases")
         queries = _queries()
         pids: list[int] = []
-        with running_server(db, ADMIN, workers=workers, on_start=pids.append) as url:
+        with running_server(db, ADMIN, workers=workers, preload=True, timeout=600,
+                            on_start=pids.append) as url:
             admin = {"Authorization": f"Bearer {ADMIN}"}
             token = httpx.post(url + "/admin/teams/bench/tokens", json={}, headers=admin,
                                timeout=10).json()["token"]
@@ -284,8 +286,9 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
                            headers={"Authorization": f"Bearer {token}"}, timeout=600)
             r.raise_for_status()
             log(f"index built and first answer in {time.perf_counter() - t:.1f} s")
-            # every worker builds its own index on its first request: warm up until a burst
-            # has no request that waited for a build
+            # each worker built its index before serving (preload); the kernel's first calls
+            # still compile or load from Numba's cache: warm up until a burst has no request
+            # that waited for that
             for _ in range(10):
                 warm = asyncio.run(load(url, token, queries, clients, 2.0, None))
                 if warm["max_ms"] < 1000:

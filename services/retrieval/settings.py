@@ -31,5 +31,8 @@ class Settings(BaseSettings):
                                   description="largest log upload, all files")
     max_file_bytes: int = Field(default=128 * MiB, gt=0, description="largest single uploaded log")
     similarity_form: Form = Form.BOUNDED
+    preload: bool = Field(default=False,
+                          description="build every case base's index at start-up, before "
+                          "serving (within the memory budget)")
     lookup_ttl_s: float = Field(default=1.0, ge=0,
                                 description="how long token and case-base lookups are reused")

@@ -3,8 +3,9 @@ own process, and the original Krislet team in the same setting for comparison.
 
 Case bases: one per uniform number, `Carleton_{unum}`, from that player's logs in the shared
 Krislet games (all three), repeated up to `--cases` when given. The retrieval service is a real
-`understudy serve retrieval` process on SQLite; the pitch (`understudy pitch`), the Krislets
-(`understudy agent krislet`) and the imitators (`understudy proxy play`) are processes too.
+`understudy serve retrieval` process on SQLite (a worker per core, indexes preloaded); the
+pitch (`understudy pitch`), the Krislets (`understudy agent krislet`) and the imitators
+(`understudy proxy play`) are processes too.
 """
 
 from __future__ import annotations
@@ -106,8 +107,11 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
         token = _fill(db, players, cases, log)
-        with running_server(db, ADMIN) as url:
-            for unum in range(1, players + 1):  # build each index before the match
+        # one worker per core, each with every index built before it serves: the imitators'
+        # sees come at the same moment of the cycle, so their queries arrive together
+        with running_server(db, ADMIN, workers=os.cpu_count() or 1, preload=True,
+                            timeout=600) as url:
+            for unum in range(1, players + 1):  # every case base answers before the match
                 t = time.perf_counter()
                 r = httpx.post(url + "/retrieve", headers={"Authorization": f"Bearer {token}"},
                                json={"case_base": f"Carleton_{unum}", "team": "Understudy",

@@ -17,6 +17,8 @@ def retrieval(
     url: str | None = DatabaseUrl,
     workers: int = typer.Option(1, "--workers", min=1, max=64,
                                 help="server processes on the port (one per core)"),
+    preload: bool = typer.Option(False, "--preload",
+                                 help="build every case base's index before serving"),
 ) -> None:
     """The retrieval service (admin token from UNDERSTUDY_ADMIN_TOKEN)."""
     from services.retrieval import Settings
@@ -24,4 +26,4 @@ def retrieval(
 
     db = database_url(url)
     migrate(db)
-    serve(Settings(host=host, port=port, database_url=db, workers=workers))
+    serve(Settings(host=host, port=port, database_url=db, workers=workers, preload=preload))

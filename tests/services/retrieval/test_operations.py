@@ -8,6 +8,7 @@ import httpx
 from fastapi import FastAPI
 
 from services.retrieval import Settings, create_app
+from tests.services.asgi import asgi_client, started
 from tests.services.retrieval.conftest import Headers
 
 SEE = "(see 1 ((b) 5.5 -3) ((f c) 20 4))"
@@ -72,3 +73,23 @@ async def test_indexes_evicted_under_the_budget(app: FastAPI, client: httpx.Asyn
     # an evicted index comes back on demand
     r = await client.post("/retrieve", headers=loaded, json={"case_base": "k2", "see": SEE})
     assert r.status_code == 200
+
+
+async def test_preload_builds_every_index_before_serving(
+    settings: Settings, client: httpx.AsyncClient, loaded: Headers,
+    small_krislet_logs: list[Path],
+) -> None:
+    from tests.services.retrieval.conftest import upload
+
+    await client.post("/case-bases", json={"name": "k2"}, headers=loaded)
+    await upload(client, loaded, "k2", small_krislet_logs[2:3])
+    await client.post("/case-bases", json={"name": "empty"}, headers=loaded)
+    # a second app on the same database, preloading: both indexes built (not the empty one's)
+    # by the time it starts answering, and the first query builds nothing
+    async with started(create_app(settings.model_copy(update={"preload": True}))) as other:
+        cache = other.state.indexes
+        assert len(cache._ready) == 2 and not cache._building
+        async with asgi_client(other) as c:
+            r = await c.post("/retrieve", headers=loaded, json={"case_base": "k2", "see": SEE})
+            assert r.status_code == 200
+        assert len(cache._ready) == 2 and not cache._building
