@@ -5,6 +5,7 @@ from __future__ import annotations
 import contextlib
 import gzip
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
@@ -28,8 +29,9 @@ from understudy.protocol import (
     parse_message,
     parse_see,
 )
+from understudy.protocol.see import _parse_located
 from understudy.protocol.see_reference import parse_see_reference
-from understudy.scene import ObjectType
+from understudy.scene import ObjectType, Scene
 
 
 def _lines(path: Path) -> list[str]:
@@ -307,4 +309,74 @@ def test_fast_see_parser_equals_the_reference(
 def test_fast_see_parser_equals_the_reference_on_real_sees(krislet_logs: list[Path]) -> None:
     sees = [line for line in _lines(krislet_logs[0]) if line.startswith("(see")][:500]
     for text in sees:
-        assert parse_see(text, "Carleton") == parse_see_reference(text, "Carleton")
+        expected = parse_see_reference(text, "Carleton")
+        assert parse_see(text, "Carleton") == expected
+        # Real sees take the fast path; the general one, which takes the rest, must agree too.
+        assert _parse_located(text, "Carleton") == expected
+
+
+# Where the fast path hands over to the general one: a see in the server's layout, then a few
+# changes of the kinds the fast path must notice (spacing, values float() takes but the grammar
+# does not, flags, text around the items). The general path is the oracle: these are inputs it,
+# not the reference, was written for (the reference takes any white space and what float() does).
+_layout_names = [
+    ("b", (1, 2, 4)),
+    ("f c", (1, 2, 4)),
+    ("g r", (1, 2, 4)),
+    ("l b", (1, 2, 4)),
+    ("F", (1, 2, 4)),
+    ("flag r t", (1, 2, 4)),
+    ('p "T" 3', (1, 2, 3, 4, 6, 7)),
+    ('p "U" 1 goalie', (1, 2, 3, 4, 6, 7)),
+    ("p", (1, 2, 3, 4, 6, 7)),
+    ("player T 2", (1, 2, 3, 4, 6, 7)),
+]
+_numbers = st.sampled_from(["1", "-0", "12.5", "+3", "1e2", "0.1", "-45", "7."])
+_odd_tokens = [
+    "1e999",
+    "t",
+    "k",
+    "nan",
+    "inf",
+    "1_0",
+    "\u0663",
+    ".",
+    "x",
+    "xy",
+    "f c",
+    "(",
+    "(b)",
+    ")",
+]
+_odd_spaces = ["", "  ", "\t", "\n", " \t"]
+
+
+def _outcome(parse: Callable[[str, str | None], Scene], text: str, team: str | None) -> object:
+    try:
+        return parse(text, team)
+    except ProtocolError as e:
+        return (e.reason, e.position)
+
+
+@settings(max_examples=1000, deadline=None)
+@given(st.data(), st.sampled_from([None, "T"]))
+def test_fast_see_path_equals_the_general_path_near_the_server_layout(
+    data: st.DataObject, team: str | None
+) -> None:
+    items = []
+    for name, counts in data.draw(st.lists(st.sampled_from(_layout_names), max_size=6)):
+        n = data.draw(st.sampled_from(counts))
+        values = data.draw(st.lists(_numbers, min_size=n, max_size=n))
+        items.append(f"(({name}) {' '.join(values)})")
+    tokens = ["(see", data.draw(st.sampled_from(["3", "0", "6000"])), *items]
+    text = " ".join(tokens) + ")"
+    for _ in range(data.draw(st.integers(0, 2))):
+        spaces = [k for k, c in enumerate(text) if c == " "]
+        if spaces and data.draw(st.booleans()):  # other white space, where the server has one
+            i = data.draw(st.sampled_from(spaces))
+            text = text[:i] + data.draw(st.sampled_from(_odd_spaces)) + text[i + 1 :]
+        else:
+            i = data.draw(st.integers(0, len(text)))
+            j = data.draw(st.integers(i, min(len(text), i + 3)))
+            text = text[:i] + data.draw(st.sampled_from(_odd_tokens + _odd_spaces)) + text[j:]
+    assert _outcome(parse_see, text, team) == _outcome(_parse_located, text, team)

@@ -4,6 +4,13 @@ Grammar (protocol 5 to 19): `(see TIME (NAME VALUES [t|k])...)`, where VALUES is
 `dir`, `dist dir`, `dist dir distchg dirchg`, or for players also `... bodydir headdir`, an optional
 pointing direction, and an optional tackle/kick flag.
 
+Two paths give the same `Scene` for every input. The server writes every see in one layout,
+`(see T ((NAME) V V) ((NAME) V V))`: one space before each item, none before a closing
+parenthesis, and t/k flags only now and then. The fast path takes that layout apart with
+C-level calls (one `split` on ")", one join, one float pass over all the values) and builds
+the objects in one loop; anything else (other spacing, flags, every error) goes to the general
+path, which matches item by item and so can name the position of an error.
+
 >>> s = parse_see('(see 12 ((b) 5.5 -3 0.1 0) ((p "A" 2 goalie) 10 20) ((f c) 30 4))', team="A")
 >>> [(o.type.label, o.name, o.distance) for o in s.objects]
 [('ball', 'b', 5.5), ('teammate', 'p', 10.0), ('flag', 'f c', 30.0)]
@@ -13,7 +20,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Final
+from typing import Final, cast
 
 from understudy.field import FLAGS, GOALS, LINES
 from understudy.protocol.errors import ProtocolError
@@ -24,6 +31,9 @@ __all__ = ["parse_see"]
 _HEAD: Final = re.compile(r"\s*\(see\s+(-?\d+)")
 _ITEM: Final = re.compile(r"\s*\(\(([^()]*)\)([-+0-9.eE \ttk]*)\)")
 _END: Final = re.compile(r"\s*\)\s*\Z")
+# The value text the fast path takes: the general alphabet less the t/k flags. It also keeps
+# out what float() takes but the grammar does not (nan, inf, 1_0, non-ASCII digits).
+_FAST_VALUES: Final = re.compile(r"[-+0-9.eE \t]*")
 
 _LONG: Final = {
     "ball": "b",
@@ -43,6 +53,12 @@ _Resolved = tuple[ObjectType, str, str | None, int | None, bool, bool]
 _NAMES: dict[str, _Resolved] = {}
 _NAME_CACHE_MAX: Final = 50_000
 _FIRST_PLAYER: Final = int(ObjectType.TEAMMATE)
+# The fast path's names, per viewer team: the text before an item's first ')', with its " (("
+# (which the lookup checks, so a hit proves the name well formed) -> the resolved name with the
+# player type already told from the team.
+_BY_TEAM: dict[str | None, dict[str, _Resolved]] = {}
+_TEAMS_MAX: Final = 16
+_TEAM_NAMES_MAX: Final = _NAME_CACHE_MAX // _TEAMS_MAX  # all teams together: _NAMES's bound
 
 
 def _static_names() -> dict[str, _Resolved]:
@@ -108,12 +124,212 @@ def _lookup(name: str) -> _Resolved | None:
     return hit
 
 
+def _team_names(team: str | None) -> dict[str, _Resolved]:
+    if len(_BY_TEAM) >= _TEAMS_MAX:
+        _BY_TEAM.clear()  # bounded like _NAMES: callers choose the team strings
+    out: dict[str, _Resolved] = {}
+    _BY_TEAM[team] = out
+    return out
+
+
+def _fast_name(key: str, team: str | None, names: dict[str, _Resolved]) -> _Resolved | None:
+    """Resolve a fast-path key (' ((' and the name's text) for `team`, or None if it is not one."""
+    if not key.startswith(" ((") or "(" in key[3:]:
+        return None
+    res = _lookup(key[3:])
+    if res is None:
+        return None
+    typ, canon, oteam, unum, goalie, close = res
+    if typ >= _FIRST_PLAYER and oteam is not None and team is not None:
+        typ = ObjectType.TEAMMATE if oteam == team else ObjectType.OPPONENT
+        res = (typ, canon, oteam, unum, goalie, close)
+    if len(names) >= _TEAM_NAMES_MAX:
+        names.clear()
+    names[key] = res
+    return res
+
+
 def parse_see(text: str, team: str | None = None) -> Scene:
     """Parse a see message; `team` is the viewer's team name, which tells teammates from opponents.
 
     Players whose team is not visible, and every player when `team` is None, are UNKNOWN.
     Raises ProtocolError naming the position of the first thing that does not fit the grammar.
     """
+    # Every check below that fails hands the text to the general path, which parses what the
+    # fast path does not take and locates errors; none of them raises here.
+    if not text.startswith("(see "):
+        return _parse_located(text, team)
+    j = text.find(" ", 5)
+    time = text[5:j]
+    if j < 0 or not (time.isdigit() and time.isascii()):
+        return _parse_located(text, team)
+    # " ((N1) R1) ((N2) R2))" -> [" ((N1", " R1", " ((N2", " R2", "", ""]: once each name is
+    # known and each value text is in the alphabet, the text is exactly the grammar's.
+    parts = text[j:].split(")")
+    raws = parts[1:-2:2]
+    if len(parts) % 2 or parts[-1] or parts[-2] or not raws:
+        return _parse_located(text, team)
+    joined = " ".join(raws)
+    if _FAST_VALUES.fullmatch(joined) is None:
+        return _parse_located(text, team)
+    try:
+        vals = list(map(float, joined.split()))
+    except ValueError:
+        return _parse_located(text, team)
+    if ("e" in joined or "E" in joined) and not all(map(math.isfinite, vals)):
+        return _parse_located(text, team)
+    names = _BY_TEAM.get(team)
+    if names is None:
+        names = _team_names(team)
+    keys = parts[0:-2:2]
+    got = list(map(names.get, keys))
+    if None in got:
+        for k, key in enumerate(keys):
+            if got[k] is None:
+                got[k] = _fast_name(key, team, names)
+                if got[k] is None:
+                    return _parse_located(text, team)
+    resolved = cast("list[_Resolved]", got)
+    objects: list[SeenObject] = []
+    append = objects.append
+    new = tuple.__new__  # skips the NamedTuple constructor: every field is given here
+    i = 0
+    for (typ, canon, oteam, unum, goalie, close), n in zip(
+        resolved, map(len, map(str.split, raws)), strict=True
+    ):
+        # 1, 2 and 4 values suit every object; a non-player has team None, unum None, goalie
+        # False in its resolved name, so one display serves both.
+        if n == 2:
+            obj = new(
+                SeenObject,
+                (
+                    typ,
+                    canon,
+                    vals[i],
+                    vals[i + 1],
+                    None,
+                    None,
+                    None,
+                    None,
+                    oteam,
+                    unum,
+                    goalie,
+                    close,
+                    None,
+                    None,
+                ),
+            )
+        elif n == 4:
+            obj = new(
+                SeenObject,
+                (
+                    typ,
+                    canon,
+                    vals[i],
+                    vals[i + 1],
+                    vals[i + 2],
+                    vals[i + 3],
+                    None,
+                    None,
+                    oteam,
+                    unum,
+                    goalie,
+                    close,
+                    None,
+                    None,
+                ),
+            )
+        elif n == 1:
+            obj = new(
+                SeenObject,
+                (
+                    typ,
+                    canon,
+                    None,
+                    vals[i],
+                    None,
+                    None,
+                    None,
+                    None,
+                    oteam,
+                    unum,
+                    goalie,
+                    close,
+                    None,
+                    None,
+                ),
+            )
+        elif typ < _FIRST_PLAYER:
+            return _parse_located(text, team)
+        elif n == 6:
+            obj = new(
+                SeenObject,
+                (
+                    typ,
+                    canon,
+                    vals[i],
+                    vals[i + 1],
+                    vals[i + 2],
+                    vals[i + 3],
+                    vals[i + 4],
+                    vals[i + 5],
+                    oteam,
+                    unum,
+                    goalie,
+                    close,
+                    None,
+                    None,
+                ),
+            )
+        elif n == 3:
+            obj = new(
+                SeenObject,
+                (
+                    typ,
+                    canon,
+                    vals[i],
+                    vals[i + 1],
+                    None,
+                    None,
+                    None,
+                    None,
+                    oteam,
+                    unum,
+                    goalie,
+                    close,
+                    vals[i + 2],
+                    None,
+                ),
+            )
+        elif n == 7:
+            obj = new(
+                SeenObject,
+                (
+                    typ,
+                    canon,
+                    vals[i],
+                    vals[i + 1],
+                    vals[i + 2],
+                    vals[i + 3],
+                    vals[i + 4],
+                    vals[i + 5],
+                    oteam,
+                    unum,
+                    goalie,
+                    close,
+                    vals[i + 6],
+                    None,
+                ),
+            )
+        else:
+            return _parse_located(text, team)
+        append(obj)
+        i += n
+    return Scene(int(time), tuple(objects))
+
+
+def _parse_located(text: str, team: str | None) -> Scene:
+    """The general path: item by item, so that an error names its position."""
     m = _HEAD.match(text)
     if m is None:
         raise ProtocolError("not a see message", text, 0)
