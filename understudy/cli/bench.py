@@ -179,14 +179,23 @@ def play(
     cycles: int = typer.Option(6000, help="match length in cycles of 100 ms (6000: a full match)"),
     cases: int | None = typer.Option(None, help="repeat each case base to this many cases"),
     baseline: bool = typer.Option(True, help="also play the original Krislet team"),
+    weights: str = typer.Option("expert", help="the imitators' weights: expert (Krislet's), "
+                                "equal, or seven numbers a,b,..."),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
     """A real-time match on the pitch: imitators (one case base per uniform number, from the
     shared Krislet games) against Krislets; deadline misses, latency, goals, action mix."""
     from understudy.cli.bench_play import run_bench
+    from understudy.expert import expert_weights
+    from understudy.weights import Weights
 
+    w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
+    try:
+        chosen = w if w is not None else Weights.parse(weights)
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--weights") from None
     result = run_bench(players=players, cycles=cycles, cases=cases, baseline=baseline,
-                       log=lambda m: typer.echo(m, err=True))
+                       weights=chosen, log=lambda m: typer.echo(m, err=True))
     text = json.dumps(result, indent=2)
     if out is not None:
         out.write_text(text)

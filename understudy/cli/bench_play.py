@@ -24,6 +24,8 @@ from typing import Any
 
 import httpx
 
+from understudy.weights import Weights
+
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data" / "krislet-classic"
 ADMIN = "bench-play-admin"
@@ -97,12 +99,17 @@ def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
 
 
 def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
-              baseline: bool = True, log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Figures of one real-time match of imitators against Krislets (and, with `baseline`,
-    of the original Krislet team against the same Krislets)."""
+              baseline: bool = True, weights: Weights | None = None,
+              log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Figures of one real-time match of imitators (with `weights`, by default the expert
+    Krislet weights) against Krislets (and, with `baseline`, of the original Krislet team
+    against the same Krislets)."""
     from services.retrieval.loadtest import free_port, running_server
+    from understudy.expert import expert_weights
 
-    result: dict[str, Any] = {"players": players, "cycles": cycles}
+    weights = weights or expert_weights("krislet")
+    result: dict[str, Any] = {"players": players, "cycles": cycles,
+                              "weights": weights.to_mapping()}
     with tempfile.TemporaryDirectory(prefix="understudy-bench-play-") as tmp_dir:
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
@@ -115,6 +122,7 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
                 t = time.perf_counter()
                 r = httpx.post(url + "/retrieve", headers={"Authorization": f"Bearer {token}"},
                                json={"case_base": f"Carleton_{unum}", "team": "Understudy",
+                                     "weights": list(weights.values),
                                      "see": "(see 0 ((b) 10 0) ((f c) 5 -3))"}, timeout=600)
                 r.raise_for_status()
                 log(f"index Carleton_{unum} ready in {time.perf_counter() - t:.1f} s")
@@ -125,7 +133,8 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             play = subprocess.Popen(
                 _cli("proxy", "play", "--server", f"127.0.0.1:{port}", "--team", "Understudy",
                      "--players", str(players), "--retrieval", url, "--case-base",
-                     "Carleton_{unum}", "--moves-from", str(moves), "--stats",
+                     "Carleton_{unum}", "--weights", str(weights), "--moves-from", str(moves),
+                     "--stats",
                      str(tmp / "play.json"), "--report-every", "60"),
                 cwd=ROOT, env={**os.environ, "UNDERSTUDY_TOKEN": token},
                 stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
