@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import logging
 import time
 from collections import OrderedDict
@@ -129,6 +130,11 @@ class IndexCache:
             self.metrics.index_cases.labels(str(case_base_id)).set(len(entry.index))
             self.metrics.index_bytes.labels(str(case_base_id)).set(entry.index.nbytes)
             self._evict(keep=case_base_id)
+            # An index holds a few objects per case (its actions, their arguments), which every
+            # full collection would walk: tens of milliseconds in a request at 100k cases. They
+            # live as long as the index and hold no cycles, so they leave the collector's view
+            # (refcounting still frees them once the index is evicted).
+            gc.freeze()
         return entry
 
     def _evict(self, keep: int) -> None:
