@@ -31,6 +31,7 @@ from typing import Any
 
 import httpx
 
+from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.pairing import read_cases
 from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
@@ -233,18 +234,20 @@ def _cpu_seconds(pid: int) -> float | None:
 
 
 def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
-           seconds: float, rate: float | None, server: int) -> dict[str, float | int | None]:
-    """One load phase, with the CPU time each request cost the server and the load generator:
-    on a busy machine wall-clock latency mostly measures the neighbours, these do not."""
+           seconds: float, rate: float | None, server: int) -> dict[str, Any]:
+    """One load phase, with the CPU time each request cost the server and the load generator
+    (on a busy machine wall-clock latency mostly measures the neighbours, these do not) and
+    the machine's own wake-up latency meanwhile (`understudy.benchmarks.wakeup`)."""
     s0, c0 = _cpu_seconds(server), time.process_time()
-    out: dict[str, float | int | None] = {
-        **asyncio.run(load(url, token, queries, clients, seconds, rate))}
+    with WakeupProbe(seconds) as probe:
+        out: dict[str, Any] = {**asyncio.run(load(url, token, queries, clients, seconds, rate))}
     s1, c1 = _cpu_seconds(server), time.process_time()
     n = max(1, int(out["requests"] or 0))
     out["server_cpu_ms_per_request"] = (s1 - s0) / n * 1e3 if s0 is not None and s1 is not None \
         else None
     out["client_cpu_ms_per_request"] = (c1 - c0) / n * 1e3
     out["load_average"] = os.getloadavg()[0]
+    out["machine_wakeup"] = probe.result.to_json() if probe.result else None
     return out
 
 

@@ -118,8 +118,11 @@ def serve(
         return
     for phase in ("one_match", "max"):
         p = result[phase]
+        floor = p.get("machine_wakeup") or {}
         typer.echo(f"{phase}: p50 {p['p50_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
-                   f"{p['rps']:.0f} req/s, {p['errors']} errors")
+                   f"{p['rps']:.0f} req/s, {p['errors']} errors; server CPU "
+                   f"{p['server_cpu_ms_per_request'] or 0:.2f} ms a request; a sleeping "
+                   f"process woke p99 {floor.get('p99_ms', float('nan')):.2f} ms late meanwhile")
     typer.echo(f"cases: {result['cases']}, workers: {result['workers']}")
 
 

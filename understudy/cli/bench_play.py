@@ -24,6 +24,7 @@ from typing import Any
 
 import httpx
 
+from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.weights import Weights
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -141,7 +142,8 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             time.sleep(0.5)  # the imitators join first, so they play on the left
             opponents = _krislets(port, "Krislets", players)
             log(f"imitation match running ({cycles} cycles of 100 ms)")
-            pitch.wait()
+            with WakeupProbe(cycles * 0.1) as probe:
+                pitch.wait()
             _, err = play.communicate(timeout=60)
             opponents.wait(60)
             if play.returncode != 0:
@@ -157,6 +159,7 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             "fallbacks": sum(p["fallbacks"] for p in stats["players"]),
             "p50_ms_max": max(p["p50_ms"] or 0 for p in stats["players"]),
             "p99_ms_max": max(p["p99_ms"] or 0 for p in stats["players"]),
+            "machine_wakeup": probe.result.to_json() if probe.result else None,
             "imitator_mix": _mix(summary["players"], "Understudy"),
             "opponent_mix": _mix(summary["players"], "Krislets"),
             "players": stats["players"]}
