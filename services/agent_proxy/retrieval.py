@@ -8,6 +8,7 @@ from typing import Any
 
 import httpx
 
+from services.keepalive import KeepAliveTransport
 from understudy.protocol import Command, ProtocolError, parse_command
 
 __all__ = ["Retrieval", "RetrievalFailed", "parse_weights_option"]
@@ -52,10 +53,10 @@ class Retrieval:
     def connect(cls, url: str, token: str | None, *, k: int = 5,
                 weights: str | list[float] | None = None) -> Retrieval:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
-        limits = httpx.Limits(max_connections=32, max_keepalive_connections=32,
-                              keepalive_expiry=60.0)
-        http = httpx.AsyncClient(base_url=url.rstrip("/"), headers=headers, limits=limits,
-                                 timeout=5.0)
+        # httpx's interface on a lean transport: its default one cost ~2 ms of CPU a request,
+        # paid in a row by the players of one process whose sees arrive together
+        http = httpx.AsyncClient(base_url=url.rstrip("/"), headers=headers, timeout=5.0,
+                                 transport=KeepAliveTransport())
         return cls(http, k, weights)
 
     async def warm(self) -> bool:

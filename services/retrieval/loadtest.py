@@ -31,61 +31,18 @@ from typing import Any
 
 import httpx
 
+from services.keepalive import KeepAlive
 from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.pairing import read_cases
 from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
 from understudy.store.repository import Store
 
-__all__ = ["KeepAlive", "free_port", "load", "run_bench", "running_server"]
+__all__ = ["free_port", "load", "run_bench", "running_server"]
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data"
 ADMIN = "bench-admin-token"
-
-
-class KeepAlive:
-    """One HTTP/1.1 keep-alive connection for POSTing JSON (reconnects after any failure)."""
-
-    def __init__(self, url: str, headers: dict[str, str]) -> None:
-        parts = httpx.URL(url)
-        self.host = parts.host
-        self.port = parts.port or 80
-        self._head = "".join(f"{k}: {v}\r\n" for k, v in {
-            "Host": f"{self.host}:{self.port}", "Content-Type": "application/json", **headers,
-        }.items()).encode()
-        self._reader: asyncio.StreamReader | None = None
-        self._writer: asyncio.StreamWriter | None = None
-
-    async def post(self, path: str, body: bytes) -> tuple[int, bytes]:
-        """(status, body); raises OSError or ValueError (and closes) when the exchange fails."""
-        if self._writer is None:
-            self._reader, self._writer = await asyncio.open_connection(self.host, self.port)
-        assert self._reader is not None
-        try:
-            self._writer.write(b"POST %s HTTP/1.1\r\n%sContent-Length: %d\r\n\r\n%s" % (
-                path.encode(), self._head, len(body), body))
-            head = await self._reader.readuntil(b"\r\n\r\n")
-            lines = head.decode("latin-1").split("\r\n")
-            status = int(lines[0].split(" ", 2)[1])
-            fields = dict(line.split(":", 1) for line in lines[1:] if ":" in line)
-            fields = {k.strip().lower(): v.strip().lower() for k, v in fields.items()}
-            if "content-length" not in fields:
-                raise ValueError(f"an answer without Content-Length: {lines[0]!r}")
-            data = await self._reader.readexactly(int(fields["content-length"]))
-            if fields.get("connection") == "close":
-                await self.close()
-            return status, data
-        except (OSError, ValueError, IndexError, asyncio.IncompleteReadError) as e:
-            await self.close()
-            raise OSError(f"POST {path}: {e}") from e
-
-    async def close(self) -> None:
-        writer, self._reader, self._writer = self._writer, None, None
-        if writer is not None:
-            writer.close()
-            with contextlib.suppress(OSError):
-                await writer.wait_closed()
 
 
 def free_port() -> int:
@@ -171,7 +128,7 @@ async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients:
     latencies: list[float] = []
     errors = 0
     bodies = [json.dumps({"case_base": case_base, "k": 5, **q}).encode() for q in queries]
-    conns = [KeepAlive(url, {"Authorization": f"Bearer {token}"}) for _ in range(clients)]
+    conns = [KeepAlive.to(url, {"Authorization": f"Bearer {token}"}) for _ in range(clients)]
     start = time.perf_counter()
     end = start + seconds
 
