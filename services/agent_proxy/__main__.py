@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import asyncio
 import sys
 
-from services.agent_proxy.app import run
+from services.agent_proxy.app import run, run_process
 from services.agent_proxy.settings import ProxySettings
 
 if __name__ == "__main__":
     settings = ProxySettings()
     if len(sys.argv) > 1:
         settings = ProxySettings.model_validate({**settings.model_dump(), "mode": sys.argv[1]})
-    asyncio.run(run(settings))
+    run_process(run(settings))

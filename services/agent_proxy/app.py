@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
 import json
 import signal
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from pathlib import Path
 from string import Formatter
-from typing import Any
+from typing import Any, TypeVar
 
 from services.agent_proxy.imitator import Imitator, PlayerPlan
 from services.agent_proxy.relay import RecordProxy
@@ -29,9 +30,10 @@ from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
 from understudy.live import formation_move, kickoff_move
 
-__all__ = ["case_base_namer", "planner", "run"]
+__all__ = ["case_base_namer", "planner", "run", "run_process"]
 
 Say = Callable[[str], None]
+T = TypeVar("T")
 
 
 def _say(text: str) -> None:
@@ -61,6 +63,20 @@ def planner(settings: ProxySettings, say: Say = _say) -> Callable[[int], PlayerP
         return PlayerPlan(name(settings.team, unum), move or formation_move(unum))
 
     return plan
+
+
+def run_process(main: Coroutine[Any, Any, T]) -> T:
+    """`main` as the whole life of a process that relays datagrams: uvloop when it is installed
+    (it comes with uvicorn[standard]), and the start-up heap out of the collector's way."""
+    # What the imports built (some 180,000 objects) lives as long as the process: frozen, a
+    # full collection during a match walks only what the match made, not ~100 ms of start-up.
+    gc.collect()
+    gc.freeze()
+    try:
+        import uvloop
+    except ImportError:
+        return asyncio.run(main)
+    return uvloop.run(main)
 
 
 def _install_signals(stop: Callable[[], None]) -> None:

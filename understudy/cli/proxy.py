@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import asyncio
 import json
-from collections.abc import Coroutine
 from pathlib import Path
 from typing import Any
 
@@ -26,17 +24,8 @@ Every = typer.Option(10.0, "--report-every", help="seconds between progress line
 ClientTimeout = typer.Option(30.0, "--client-timeout", help="a silent client's session closes")
 
 
-def _event_loop_run(main: Coroutine[Any, Any, dict[str, Any]]) -> dict[str, Any]:
-    """uvloop when it is installed (it comes with uvicorn[standard]): less time per datagram."""
-    try:
-        import uvloop
-    except ImportError:
-        return asyncio.run(main)
-    return uvloop.run(main)
-
-
 def _run(**options: Any) -> None:
-    from services.agent_proxy.app import run
+    from services.agent_proxy.app import run, run_process
     from services.agent_proxy.settings import ProxySettings
 
     try:
@@ -47,7 +36,7 @@ def _run(**options: Any) -> None:
             case_base_namer(settings.case_base)
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None
-    result = _event_loop_run(run(settings))
+    result = run_process(run(settings))
     if settings.stats is None and "players" in result:
         typer.echo(json.dumps(result, indent=2))
 
