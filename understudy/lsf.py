@@ -102,7 +102,9 @@ def read_log(path: str | Path) -> tuple[list[LogEntry], LogReader]:
 
 
 class LsfWriter:
-    """Writes a log line by line, flushed after each so a crash loses at most the last line."""
+    """Writes a log line by line, flushed after each call so a crash loses at most what that call
+    was writing. (A flush hands the bytes to the kernel with write(); no fsync: a crash of the
+    process loses nothing already written, only one of the machine can.)"""
 
     def __init__(self, path: str | Path, *, compress: bool | None = None) -> None:
         self.path = Path(path)
@@ -115,16 +117,22 @@ class LsfWriter:
         else:
             self._f = open(self.path, "w", encoding="utf-8")  # noqa: SIM115
 
-    def write(self, message: str | bytes) -> None:
-        """Append one message (NUL padding and line breaks removed)."""
+    def _put(self, message: str | bytes) -> bool:
         text = clean(message).replace("\n", " ")
         if text:
             self._f.write(text + "\n")
+        return bool(text)
+
+    def write(self, message: str | bytes) -> None:
+        """Append one message (NUL padding and line breaks removed)."""
+        if self._put(message):
             self._f.flush()
 
     def write_all(self, messages: Iterable[str | bytes]) -> None:
+        """Append several, flushed once at the end: one write() for what fits the buffer."""
         for m in messages:
-            self.write(m)
+            self._put(m)
+        self._f.flush()
 
     def close(self) -> None:
         self._f.close()

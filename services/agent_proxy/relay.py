@@ -14,7 +14,16 @@ reply names the player the lines wait in memory. A session that never learns its
 closes, so nothing is lost. A session closes when its client has been silent for
 `client_timeout` seconds (a client that disappeared) or soon after its `(bye)`.
 
-An `Observer` sees every message after it was forwarded and logged: the shadow mode is one.
+Forwarding comes first, and the disk is another process's: each message goes, raw, to a
+`LogPipe`, whose writer process cleans it and writes the files; the proxy hands a turn's worth
+of lines (every datagram that arrived together: the server sends a cycle's messages to all
+players at once) to the pipe in one write() once they were all forwarded. They are then in the
+kernel before the proxy waits for the network again, so a crash of the proxy, SIGKILL included,
+loses nothing it forwarded. Once a session knows who it is, a datagram costs a send, a
+timestamp and a list append: nothing is decoded or parsed, except a client's datagram that
+could be its `(bye)`, and every message when there is an observer.
+
+An `Observer` sees every message after it was forwarded: the shadow mode is one.
 """
 
 from __future__ import annotations
@@ -22,12 +31,11 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import time
-from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from understudy.lsf import LsfWriter
+from understudy.logpipe import LogPipe
 from understudy.protocol import Init, ProtocolError, clean, message_kind, parse_command
 from understudy.protocol import parse_message as parse_server_message
 
@@ -59,14 +67,15 @@ class Session:
     team: str | None = None
     unum: int | None = None
     side: str | None = None
-    writer: LsfWriter | None = None
+    log: int | None = None  # its id in the proxy's LogPipe, once it has a name
     log_path: Path | None = None
     waiting: list[tuple[bytes, bool]] = field(default_factory=list)  # before the sockets exist
-    buffered: list[str] = field(default_factory=list)  # log lines before the identity is known
+    lines: list[bytes] = field(default_factory=list)  # until the log has a name
     last_client: float = field(default_factory=time.monotonic)
     bye_at: float | None = None
     closed: bool = False
-    counts: Counter[str] = field(default_factory=Counter)
+    from_client_n: int = 0
+    from_server_n: int = 0
     pending_unum: int | None = None  # from a (reconnect Team unum), confirmed by the reply
     identified: bool = False
 
@@ -77,23 +86,32 @@ class Session:
 
     # -- the log ------------------------------------------------------------------------------
 
-    def log(self, text: str) -> None:
-        if not text:
+    def _log(self, data: bytes) -> None:
+        logs = self.proxy.logs_pipe
+        if logs is None:
             return
-        if self.writer is not None:
-            self.writer.write(text)
-        elif not self.identified and self.proxy.out is not None:
-            self.buffered.append(text)
+        if self.log is None:
+            self.lines.append(data)
+        else:
+            logs.line(self.log, data)
+            self.proxy._to_send()
+
+    def _open_log(self, stem: str) -> None:
+        logs = self.proxy.logs_pipe
+        assert logs is not None
+        self.log_path = self.proxy.log_path(stem)
+        self.log = logs.open(self.log_path)
+        for data in self.lines:
+            logs.line(self.log, data)
+        self.lines.clear()
+        self.proxy._to_send()
 
     def _identified(self) -> None:
         self.identified = True
-        if self.proxy.out is None:
-            self.buffered.clear()
+        if self.proxy.logs_pipe is None:
+            self.lines.clear()
             return
-        self.log_path = self.proxy.log_path(f"{self.team}_{self.unum}")
-        self.writer = LsfWriter(self.log_path)
-        self.writer.write_all(self.buffered)
-        self.buffered.clear()
+        self._open_log(f"{self.team}_{self.unum}")
 
     def close(self) -> None:
         if self.closed:
@@ -102,13 +120,14 @@ class Session:
         for t in (self.upstream, self.downstream):
             if t is not None:
                 t.close()
-        if self.writer is None and self.buffered and self.proxy.out is not None:
-            self.log_path = self.proxy.log_path(f"unidentified/{self.name}")
-            self.writer = LsfWriter(self.log_path)
-            self.writer.write_all(self.buffered)
-            self.buffered.clear()
-        if self.writer is not None:
-            self.writer.close()
+        logs = self.proxy.logs_pipe
+        if logs is None:
+            return
+        if self.log is None and any(clean(d) for d in self.lines):
+            self._open_log(f"unidentified/{self.name}")
+        if self.log is not None:
+            logs.close_log(self.log)
+            self.proxy._to_send()
 
     # -- traffic ------------------------------------------------------------------------------
 
@@ -120,20 +139,22 @@ class Session:
         now = time.monotonic()
         self.last_client = now
         self.upstream.sendto(data, self.proxy.server if to_main else self.server)
-        self.counts["client"] += 1
-        text = clean(data)
-        kind = message_kind(text)
-        if kind in ("init", "reconnect") and self.unum is None:
-            with contextlib.suppress(ProtocolError):
-                cmd = parse_command(text)
-                self.team = str(cmd.args[0])
-                if cmd.kind == "reconnect":
-                    self.pending_unum = int(float(cmd.args[1]))
-        elif kind == "bye":
-            self.bye_at = now
-        self.log(text)
-        if self.proxy.observer is not None:
-            self.proxy.observer.client_message(self, text, now)
+        self.from_client_n += 1
+        self._log(data)
+        observer = self.proxy.observer
+        if self.unum is None or observer is not None or b"bye" in data:
+            text = clean(data)
+            kind = message_kind(text)
+            if kind in ("init", "reconnect") and self.unum is None:
+                with contextlib.suppress(ProtocolError):
+                    cmd = parse_command(text)
+                    self.team = str(cmd.args[0])
+                    if cmd.kind == "reconnect":
+                        self.pending_unum = int(float(cmd.args[1]))
+            elif kind == "bye":
+                self.bye_at = now
+            if observer is not None:
+                observer.client_message(self, text, now)
 
     def from_server(self, data: bytes, addr: Addr) -> None:
         """A datagram from the server: to the client from the port that mirrors its origin."""
@@ -144,7 +165,11 @@ class Session:
         if out is None:
             return
         out.sendto(data, self.client)
-        self.counts["server"] += 1
+        self.from_server_n += 1
+        self._log(data)
+        observer = self.proxy.observer
+        if self.identified and observer is None:
+            return
         text = clean(data)
         if not self.identified:
             kind = message_kind(text)
@@ -155,13 +180,10 @@ class Session:
                         self.unum, self.side = msg.unum, msg.side
             elif kind == "reconnect" and self.pending_unum is not None:
                 self.unum = self.pending_unum
-            self.log(text)
             if self.unum is not None and self.team is not None:
                 self._identified()
-        else:
-            self.log(text)
-        if self.proxy.observer is not None:
-            self.proxy.observer.server_message(self, text, time.monotonic())
+        if observer is not None:
+            observer.server_message(self, text, time.monotonic())
 
 
 class _Listen(asyncio.DatagramProtocol):
@@ -197,7 +219,10 @@ class _Downstream(asyncio.DatagramProtocol):
 
     def datagram_received(self, data: bytes, addr: Addr) -> None:
         if addr == self.session.client:
-            self.session.proxy._from_client(data, addr, to_main=False)
+            try:
+                self.session.from_client(data, False)
+            except Exception as e:  # one bad datagram must never stop the proxy
+                self.session.proxy.internal_errors.append(f"{type(e).__name__}: {e}")
 
     def error_received(self, exc: Exception) -> None:
         pass
@@ -226,12 +251,18 @@ class RecordProxy:
         self._sweeper: asyncio.Task[None] | None = None
         self._tasks: set[asyncio.Task[None]] = set()
         self._names: set[str] = set()
+        self.logs_pipe: LogPipe | None = None  # from start(), when there is an `out`
+        self._send_due = False
+        self._loop: asyncio.AbstractEventLoop | None = None
 
     async def start(self) -> int:
         loop = asyncio.get_running_loop()
+        self._loop = loop
         transport, _ = await loop.create_datagram_endpoint(lambda: _Listen(self),
                                                            local_addr=self.listen_addr)
         self.listen = transport
+        if self.out is not None:
+            self.logs_pipe = LogPipe()
         port: int = transport.get_extra_info("sockname")[1]
         self.listen_addr = (self.listen_addr[0], port)
         self._sweeper = asyncio.create_task(self._sweep())
@@ -246,6 +277,18 @@ class RecordProxy:
             name = f"{stem}-{n}"
         self._names.add(name)
         return self.out / f"{name}.lsf"
+
+    def _to_send(self) -> None:
+        """Lines were queued: to the pipe at the end of this turn, once everything that came
+        together was forwarded (a callback scheduled now runs after this turn's datagrams)."""
+        if not self._send_due and self._loop is not None:
+            self._send_due = True
+            self._loop.call_soon(self._send_logs)
+
+    def _send_logs(self) -> None:
+        self._send_due = False
+        if self.logs_pipe is not None:
+            self.logs_pipe.send()
 
     def _from_client(self, data: bytes, addr: Addr, *, to_main: bool) -> None:
         try:
@@ -310,6 +353,11 @@ class RecordProxy:
             self._close_session(addr, s)
         if self.listen is not None:
             self.listen.close()
+        if self.logs_pipe is not None:
+            self.logs_pipe.close()
+            if self.logs_pipe.error is not None:
+                self.internal_errors.append(
+                    f"{self.logs_pipe.error}; {self.logs_pipe.dropped} lines dropped after")
 
     def logs(self) -> dict[tuple[str, int], str]:
         """Each identified player's log, by (side, unum) (the latest session of each)."""
@@ -323,7 +371,7 @@ class RecordProxy:
             "sessions": [{"player": s.name if s.unum is not None else None,
                           "client": f"{s.client[0]}:{s.client[1]}",
                           "log": str(s.log_path) if s.log_path else None,
-                          "from_client": s.counts["client"], "from_server": s.counts["server"]}
+                          "from_client": s.from_client_n, "from_server": s.from_server_n}
                          for s in every],
             "refused_datagrams": self.refused,
             "internal_errors": self.internal_errors[:10],

@@ -3,11 +3,20 @@
 from __future__ import annotations
 
 import asyncio
+import subprocess
+import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import cast
 
 from services.agent_proxy.relay import RecordProxy
-from tests.services.agent_proxy.support import RawClient, raw_client, running_pitch, until
+from tests.services.agent_proxy.support import (
+    ROOT,
+    RawClient,
+    raw_client,
+    running_pitch,
+    until,
+)
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
 from understudy.lsf import LogReader, open_text
@@ -185,3 +194,54 @@ async def test_a_client_that_disappears_and_garbage(tmp_path: Path) -> None:
     assert len(unidentified) == 1
     assert lines(unidentified[0]) == ["hello?", "(error unknown_command)"]
     assert not proxy.internal_errors
+
+
+async def test_a_killed_proxy_loses_nothing_it_forwarded(tmp_path: Path) -> None:
+    """`proxy record` as a process, killed with SIGKILL mid-match: its log still holds every
+    message it forwarded, in order (its writer process drains what was handed over)."""
+    loop = asyncio.get_running_loop()
+    st, server = await loop.create_datagram_endpoint(ScriptedServer, local_addr=("127.0.0.1", 0))
+    proc = await asyncio.create_subprocess_exec(
+        sys.executable, "-m", "understudy.cli.main", "proxy", "record", "--listen",
+        "127.0.0.1:0", "--server", f"127.0.0.1:{st.get_extra_info('sockname')[1]}", "--out",
+        str(tmp_path), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    assert proc.stderr is not None
+    said = (await asyncio.wait_for(proc.stderr.readline(), 60)).decode()
+    port = int(said.split("listening on ")[1].split(",")[0].rpartition(":")[2])
+    client = await raw_client()
+    sent = [f"(dash {i})\x00".encode() for i in range(300)]
+
+    def server_got(n: int) -> Callable[[], bool]:
+        return lambda: len(server.player_received) == n
+
+    answers = [f"(sense_body {i} (view_mode high normal))\x00\x00".encode() for i in range(300)]
+    try:
+        client.send(b"(init Alpha (version 9))\x00", ("127.0.0.1", port))
+        _, frm = await client.get()
+        for i in range(0, len(sent), 20):  # in bursts a socket buffer holds: UDP may drop
+            for d in sent[i:i + 20]:
+                client.send(d, frm)
+            await until(server_got(min(i + 20, len(sent))))
+        for i in range(0, len(answers), 20):
+            for d in answers[i:i + 20]:
+                server.send(d)
+            for _ in answers[i:i + 20]:
+                await client.get()
+        # one more datagram through: the proxy took it in a later turn of its loop than the
+        # last answer, so everything before it was handed over; it may itself be in the log
+        client.send(b"(turn 1)", frm)
+        await until(lambda: len(server.player_received) == len(sent) + 1)
+        proc.kill()
+        await proc.wait()
+    finally:
+        if proc.returncode is None:
+            proc.kill()
+        client.close()
+        st.close()
+        if server.player is not None:
+            server.player.close()
+    expected = [clean(b"(init Alpha (version 9))"), "(init l 7 before_kick_off)",
+                *[clean(d) for d in sent], *[clean(d) for d in answers]]
+    log = tmp_path / "Alpha_7.lsf"
+    await until(lambda: log.exists() and lines(log)[:len(expected)] == expected)
+    assert lines(log) in (expected, [*expected, "(turn 1)"])
