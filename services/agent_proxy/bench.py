@@ -1,30 +1,56 @@
 """`understudy bench proxy`: the delay the record proxy adds, with a match's worth of clients.
 
 A UDP echo peer plays the server's part of the protocol that matters to the proxy (it answers
-`init` from a fresh per-client port, then echoes every datagram back). `clients` simulated
-players each send a see-sized datagram every `period_ms` and time its echo: first straight to
-the peer, then through `understudy proxy record` (its own process, writing its `.lsf` logs).
-The proxy is crossed twice per round trip, so the delay it adds one way is half the difference.
+`init` from a fresh per-client port, then echoes every datagram back); like rcssserver it is a
+process of its own. `clients` simulated players each send a see-sized datagram every
+`period_ms` and time its echo, straight to the peer and through `understudy proxy record` (its
+own process, writing its `.lsf` logs). The plain reference is a bare relay (`serve_bare_relay`:
+a selectors loop that forwards and mirrors the ports, nothing else) in the same run: what one
+more process on the path costs on this machine, which no proxy can save. The ways take turns in
+short blocks (A B C, C B A, ...), so that whatever else the machine does falls on all alike;
+a relay is crossed twice per round trip, so the delay it adds one way is half the difference.
+
+A round trip ends when the kernel queued the echo on the client's socket (`SO_TIMESTAMPNS`),
+not when the load generator got round to reading it: 22 clients in one Python process would
+otherwise time their own scheduling. (Where the kernel gives no timestamp, the read time is
+used and `clock` says `user`.) `cpu_pressure` is the share of each phase's time in which some
+runnable task on the machine waited for a CPU (Linux PSI): a figure taken on a busy machine
+says so.
 """
 
 from __future__ import annotations
 
 import asyncio
 import contextlib
+import gc
+import os
+import socket
+import struct
 import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
-__all__ = ["run_bench"]
+__all__ = ["bare_relay", "record_proxy", "run_bench", "serve_bare_relay", "serve_echo"]
 
 ROOT = Path(__file__).resolve().parents[2]
 Addr = tuple[str, int]
 PAYLOAD = ("(see 0 " + " ".join(f"((f t l {i}) 40.4 -{i % 90} 0 0)" for i in range(40)) + ")")
+_SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux's value; Python lacks the name
+_PSI = Path("/proc/pressure/cpu")
+_BLOCK_S = 0.5
+
+
+def _now_ns() -> int:
+    return time.clock_gettime_ns(time.CLOCK_REALTIME)  # the clock of the kernel's timestamps
+
+
+# -- the echo peer (its own process) -----------------------------------------------------------
 
 
 class _Peer(asyncio.DatagramProtocol):
@@ -53,12 +79,6 @@ class _Peer(asyncio.DatagramProtocol):
         self.players.append(t)
         t.sendto(f"(init l {self.next_unum} before_kick_off)\x00".encode(), addr)
 
-    def close(self) -> None:
-        for t in self.players:
-            t.close()
-        if self.transport is not None:
-            self.transport.close()
-
 
 class _Echo(asyncio.DatagramProtocol):
     transport: asyncio.DatagramTransport | None = None
@@ -68,95 +88,300 @@ class _Echo(asyncio.DatagramProtocol):
             self.transport.sendto(data, addr)
 
 
-class _Client(asyncio.DatagramProtocol):
-    def __init__(self) -> None:
-        self.transport: asyncio.DatagramTransport | None = None
+async def _echo_main() -> None:
+    loop = asyncio.get_running_loop()
+    t, _ = await loop.create_datagram_endpoint(_Peer, local_addr=("127.0.0.1", 0))
+    print(t.get_extra_info("sockname")[1], flush=True)
+    gone = asyncio.Event()
+    loop.add_reader(sys.stdin.fileno(), gone.set)  # the parent closed the pipe: it is done
+    await gone.wait()
+
+
+def serve_echo() -> None:
+    """The echo peer until stdin closes: prints its port, on the loop the proxy runs on."""
+    from services.agent_proxy.app import run_process
+
+    run_process(_echo_main())
+
+
+# -- the plain reference: a bare relay (its own process) ----------------------------------------
+
+
+def serve_bare_relay(server_port: int) -> None:
+    """Forward both ways and follow the port switch, nothing else, until stdin closes."""
+    import selectors
+
+    server: Addr = ("127.0.0.1", server_port)
+    sel = selectors.DefaultSelector()
+
+    def bound() -> socket.socket:
+        s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        s.bind(("127.0.0.1", 0))
+        s.setblocking(False)
+        return s
+
+    listen = bound()
+    sel.register(listen, selectors.EVENT_READ, None)
+    sel.register(sys.stdin, selectors.EVENT_READ, "stop")
+    # client address -> [upstream socket, downstream socket, where the server answers from]
+    sessions: dict[Addr, list[Any]] = {}
+    print(f"bare relay: listening on 127.0.0.1:{listen.getsockname()[1]}", file=sys.stderr,
+          flush=True)
+    while True:
+        for key, _ in sel.select():
+            if key.data == "stop":
+                return
+            sock = cast(socket.socket, key.fileobj)
+            while True:
+                try:
+                    data, frm = sock.recvfrom(65536)
+                except (BlockingIOError, InterruptedError):
+                    break
+                except OSError:
+                    continue
+                if key.data is None:  # a client on the listen port
+                    s = sessions.get(frm)
+                    if s is None:
+                        s = sessions[frm] = [bound(), bound(), server]
+                        sel.register(s[0], selectors.EVENT_READ, ("up", frm))
+                        sel.register(s[1], selectors.EVENT_READ, ("down", frm))
+                    s[0].sendto(data, server)
+                    continue
+                side, client = key.data
+                s = sessions[client]
+                if side == "down":
+                    if frm == client:
+                        s[0].sendto(data, s[2])
+                elif frm == server:
+                    listen.sendto(data, client)
+                else:
+                    s[2] = frm
+                    s[1].sendto(data, client)
+
+
+# -- the clients --------------------------------------------------------------------------------
+
+
+class _Client:
+    """A raw UDP socket: sends stamped datagrams, times each echo by its kernel timestamp."""
+
+    def __init__(self, loop: asyncio.AbstractEventLoop) -> None:
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", 0))
+        self.sock.setblocking(False)
+        self.kernel_clock = sys.platform.startswith("linux")  # 35 means it only there
+        if self.kernel_clock:
+            try:
+                self.sock.setsockopt(socket.SOL_SOCKET, _SO_TIMESTAMPNS, 1)
+            except OSError:
+                self.kernel_clock = False
+        self.loop = loop
         self.peer: Addr | None = None
         self.joined = asyncio.Event()
-        self.sent: dict[int, float] = {}
-        self.rtts: list[float] = []
+        self.sent: dict[int, int] = {}
+        self.seq = 0
+        self.rtts: list[int] = []  # ns, to the kernel's arrival time
+        self.seen: list[int] = []  # ns, to the time this process read it
+        loop.add_reader(self.sock.fileno(), self._readable)
 
-    def connection_made(self, transport: asyncio.BaseTransport) -> None:
-        self.transport = cast(asyncio.DatagramTransport, transport)
-
-    def datagram_received(self, data: bytes, addr: Addr) -> None:
-        now = time.perf_counter()
-        if data.startswith(b"(init"):
-            self.peer = addr
-            self.joined.set()
-            return
-        seq = int(data[data.rindex(b" ") + 1:].rstrip(b")\x00"))
-        t = self.sent.pop(seq, None)
-        if t is not None:
-            self.rtts.append(now - t)
-
-
-async def _phase(target: Addr, clients: int, seconds: float, period_s: float) -> list[float]:
-    loop = asyncio.get_running_loop()
-    cs: list[_Client] = []
-    for i in range(clients):
-        t, c = await loop.create_datagram_endpoint(_Client, local_addr=("127.0.0.1", 0))
-        c.transport = t
-        c.transport.sendto(f"(init Bench{i % 2} (version 9))\x00".encode(), target)
-        cs.append(c)
-    await asyncio.wait_for(asyncio.gather(*(c.joined.wait() for c in cs)), 10)
-
-    async def play(i: int, c: _Client) -> None:
-        assert c.transport is not None and c.peer is not None
-        start = time.perf_counter() + i * period_s / clients  # spread over the period
-        seq = 0
+    def _readable(self) -> None:
         while True:
-            due = start + seq * period_s
-            if due - start > seconds:
+            try:
+                data, anc, _, addr = self.sock.recvmsg(65536, 64)
+            except (BlockingIOError, InterruptedError):
                 return
-            await asyncio.sleep(max(0.0, due - time.perf_counter()))
-            c.sent[seq] = time.perf_counter()
-            c.transport.sendto(f"{PAYLOAD[:-1]} {seq})\x00".encode(), c.peer)
-            seq += 1
+            except OSError:
+                continue  # an ICMP error from a peer that went away
+            read = _now_ns()
+            arrived = read
+            for level, kind, raw in anc:
+                if level == socket.SOL_SOCKET and kind == _SO_TIMESTAMPNS and len(raw) >= 16:
+                    sec, nsec = struct.unpack("qq", raw[:16])
+                    arrived = sec * 1_000_000_000 + nsec
+            if data.startswith(b"(init"):
+                self.peer = addr
+                self.joined.set()
+                continue
+            with contextlib.suppress(ValueError):
+                sent = self.sent.pop(int(data[data.rindex(b" ") + 1:].rstrip(b")\x00")), None)
+                if sent is not None:
+                    self.rtts.append(arrived - sent)
+                    self.seen.append(read - sent)
 
-    await asyncio.gather(*(play(i, c) for i, c in enumerate(cs)))
-    await asyncio.sleep(0.1)  # the last echoes
-    for c in cs:
-        assert c.transport is not None
-        c.transport.close()
-    return [r for c in cs for r in c.rtts]
+    def send(self) -> None:
+        assert self.peer is not None
+        self.sent[self.seq] = _now_ns()
+        with contextlib.suppress(BlockingIOError):  # a full socket buffer: counted as lost
+            self.sock.sendto(f"{PAYLOAD[:-1]} {self.seq})\x00".encode(), self.peer)
+        self.seq += 1
+
+    def close(self) -> None:
+        self.loop.remove_reader(self.sock.fileno())
+        self.sock.close()
 
 
-def _figures(rtts: list[float]) -> dict[str, float | int]:
-    a = np.asarray(rtts) * 1e3
-    p50, p99 = np.percentile(a, [50, 99])
-    return {"p50_ms": float(p50), "p99_ms": float(p99), "rounds": int(a.size)}
-
-
-async def _run(clients: int, seconds: float, period_ms: float) -> dict[str, Any]:
+async def _join(target: Addr, clients: int) -> list[_Client]:
     loop = asyncio.get_running_loop()
-    t, peer = await loop.create_datagram_endpoint(_Peer, local_addr=("127.0.0.1", 0))
-    peer_addr: Addr = t.get_extra_info("sockname")
-    direct = await _phase(peer_addr, clients, seconds, period_ms / 1000)
-    with tempfile.TemporaryDirectory(prefix="understudy-bench-proxy-") as out:
-        proc = await asyncio.create_subprocess_exec(
-            sys.executable, "-m", "understudy.cli.main", "proxy", "record", "--listen",
-            "127.0.0.1:0", "--server", f"127.0.0.1:{peer_addr[1]}", "--out", out, cwd=ROOT,
-            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-        assert proc.stderr is not None
-        line = (await asyncio.wait_for(proc.stderr.readline(), 30)).decode()
-        port = int(line.split("listening on ")[1].split(",")[0].rpartition(":")[2])
+    cs = [_Client(loop) for _ in range(clients)]
+    for i, c in enumerate(cs):
+        c.sock.sendto(f"(init Bench{i % 2} (version 9))\x00".encode(), target)
+    await asyncio.wait_for(asyncio.gather(*(c.joined.wait() for c in cs)), 10)
+    return cs
+
+
+async def _block(cs: list[_Client], seconds: float, period_s: float) -> None:
+    """Each client sends every `period_s`, the clients spread evenly over the period; one that
+    is late sends once when its turn comes (no backlog, as a player would)."""
+    step = period_s / len(cs)
+    start = time.perf_counter()
+    tick = 0
+    while tick * step < seconds:
+        await asyncio.sleep(max(0.0, start + tick * step - time.perf_counter()))
+        due = int((time.perf_counter() - start) / step)
+        for k in range(tick, min(max(due, tick) + 1, tick + len(cs))):
+            cs[k % len(cs)].send()
+        tick = max(due, tick) + 1
+
+
+def _psi_us() -> int | None:
+    try:
+        some = _PSI.read_text().splitlines()[0]
+    except (OSError, IndexError):
+        return None
+    return int(some.rpartition("total=")[2])
+
+
+def _cpu_s(pid: int) -> float | None:
+    """A process's user + system CPU time so far (Linux), to price a datagram."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _figures(cs: list[_Client], wall_s: float, pressure_us: int | None) -> dict[str, Any]:
+    rtt = np.asarray([r for c in cs for r in c.rtts], dtype=np.float64) / 1e6
+    seen = np.asarray([r for c in cs for r in c.seen], dtype=np.float64) / 1e6
+    sent = sum(c.seq for c in cs)
+    p50, p99 = np.percentile(rtt, [50, 99]) if rtt.size else (float("nan"),) * 2
+    return {"p50_ms": float(p50), "p99_ms": float(p99), "rounds": int(rtt.size),
+            "lost": sent - int(rtt.size),
+            "read_p99_ms": float(np.percentile(seen, 99)) if seen.size else float("nan"),
+            "cpu_pressure": None if pressure_us is None else pressure_us / 1e6 / wall_s}
+
+
+Relay = Callable[[Addr, str], list[str]]  # (the echo peer, a log folder) -> the command
+
+
+def record_proxy(peer: Addr, out: str) -> list[str]:
+    return [sys.executable, "-m", "understudy.cli.main", "proxy", "record", "--listen",
+            "127.0.0.1:0", "--server", f"127.0.0.1:{peer[1]}", "--out", out]
+
+
+def bare_relay(peer: Addr, out: str) -> list[str]:
+    return [sys.executable, "-c", "from services.agent_proxy.bench import "
+            f"serve_bare_relay; serve_bare_relay({peer[1]})"]
+
+
+async def _start_relay(cmd: list[str]) -> tuple[Any, int]:
+    proc = await asyncio.create_subprocess_exec(
+        *cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE)
+    assert proc.stderr is not None
+    line = (await asyncio.wait_for(proc.stderr.readline(), 30)).decode()
+    if "listening on " not in line:
+        proc.kill()
+        raise RuntimeError(f"{cmd[:4]} did not start: {line.strip()!r}")
+    return proc, int(line.split("listening on ")[1].split(",")[0].rpartition(":")[2])
+
+
+async def _run(clients: int, seconds: float, period_ms: float,
+               relays: dict[str, Relay]) -> dict[str, Any]:
+    """Direct and through each named relay, block by block in turn."""
+    echo = await asyncio.create_subprocess_exec(
+        sys.executable, "-c", "from services.agent_proxy.bench import serve_echo; serve_echo()",
+        cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    assert echo.stdout is not None and echo.stdin is not None
+    procs: list[Any] = []
+    groups: dict[str, list[_Client]] = {}
+    with tempfile.TemporaryDirectory(prefix="understudy-bench-proxy-") as tmp:
         try:
-            proxied = await _phase(("127.0.0.1", port), clients, seconds, period_ms / 1000)
+            peer: Addr = ("127.0.0.1", int(await asyncio.wait_for(echo.stdout.readline(), 30)))
+            groups["direct"] = await _join(peer, clients)
+            for name, relay in relays.items():
+                proc, port = await _start_relay(relay(peer, str(Path(tmp) / name)))
+                procs.append(proc)
+                groups[name] = await _join(("127.0.0.1", port), clients)
+            # a full collection of the imports would stall the senders (not the timing)
+            gc.collect()
+            gc.freeze()
+            cpu0 = [_cpu_s(p.pid) for p in procs]
+            wall = dict.fromkeys(groups, 0.0)
+            pressure: dict[str, int | None] = dict.fromkeys(groups, 0)
+            names = list(groups)
+            blocks = max(1, round(seconds / _BLOCK_S))
+            for b in range(blocks * len(names)):
+                turn, k = divmod(b, len(names))
+                name = names[k if turn % 2 == 0 else len(names) - 1 - k]  # A B, B A, ...
+                t0, p0 = time.perf_counter(), _psi_us()
+                await _block(groups[name], seconds / blocks, period_ms / 1000)
+                p1 = _psi_us()
+                wall[name] += time.perf_counter() - t0
+                got = pressure[name]
+                pressure[name] = None if got is None or p0 is None or p1 is None \
+                    else got + p1 - p0
+            await asyncio.sleep(0.1)  # the last echoes
+            cpu = [None if a is None or b is None else b - a
+                   for a, b in zip(cpu0, [_cpu_s(p.pid) for p in procs], strict=True)]
         finally:
-            proc.terminate()
+            gc.unfreeze()
+            for p in procs:
+                with contextlib.suppress(ProcessLookupError):
+                    p.terminate()
+                if p.stdin is not None:
+                    p.stdin.close()  # the bare relay's signal to stop
+            for p in procs:
+                with contextlib.suppress(TimeoutError):
+                    await asyncio.wait_for(p.wait(), 10)
+            for cs in groups.values():
+                for c in cs:
+                    c.close()
+            echo.stdin.close()
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(proc.wait(), 10)
-        logs = len(list(Path(out).glob("*.lsf")))
-    peer.close()
-    d, p = _figures(direct), _figures(proxied)
-    return {"clients": clients, "seconds": seconds, "period_ms": period_ms,
-            "payload_bytes": len(PAYLOAD), "direct": d, "proxied": p, "logs_written": logs,
-            "added_one_way_p50_ms": (p["p50_ms"] - d["p50_ms"]) / 2,
-            "added_one_way_p99_ms": (p["p99_ms"] - d["p99_ms"]) / 2}
+                await asyncio.wait_for(echo.wait(), 10)
+            if echo.returncode is None:
+                echo.kill()
+        logs = {name: len(list((Path(tmp) / name).glob("*.lsf"))) for name in relays}
+    figures = {name: _figures(cs, wall[name], pressure[name]) for name, cs in groups.items()}
+    d = figures["direct"]
+    result: dict[str, Any] = {
+        "clients": clients, "seconds": seconds, "period_ms": period_ms,
+        "payload_bytes": len(PAYLOAD), "block_s": seconds / max(1, round(seconds / _BLOCK_S)),
+        "clock": "kernel" if all(c.kernel_clock for c in groups["direct"]) else "user",
+        **figures}
+    for name, used in zip(relays, cpu, strict=True):
+        p = figures[name]
+        result[name] |= {"logs_written": logs[name],
+                         "cpu_us_per_datagram": None if used is None else
+                         used * 1e6 / max(1, 2 * p["rounds"]),
+                         "added_one_way_p50_ms": (p["p50_ms"] - d["p50_ms"]) / 2,
+                         "added_one_way_p99_ms": (p["p99_ms"] - d["p99_ms"]) / 2}
+    return result
 
 
 def run_bench(*, clients: int = 22, seconds: float = 10.0,
               period_ms: float = 20.0) -> dict[str, Any]:
-    """Round-trip figures direct and through the record proxy, and the delay it adds."""
-    return asyncio.run(_run(clients, seconds, period_ms))
+    """Round-trip figures direct, through a bare relay and through the record proxy, and the
+    delay each adds."""
+    main = _run(clients, seconds, period_ms, {"bare": bare_relay, "proxied": record_proxy})
+    try:
+        import uvloop
+    except ImportError:
+        r = asyncio.run(main)
+    else:
+        r = uvloop.run(main)  # as the proxy and the echo peer run
+    p = r["proxied"]
+    r |= {k: p[k] for k in ("logs_written", "added_one_way_p50_ms", "added_one_way_p99_ms",
+                            "cpu_us_per_datagram")}
+    return r

@@ -197,18 +197,26 @@ def proxy(
     period_ms: float = typer.Option(20.0, help="each client sends a datagram this often"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
-    """The delay the record proxy adds: round trips to a UDP echo peer, direct and through
-    `understudy proxy record` (its own process, writing its logs)."""
+    """The delay the record proxy adds: round trips to a UDP echo peer (its own process), direct,
+    through a bare relay (the plain reference) and through `understudy proxy record` (its own
+    process, writing its logs), in turns."""
     from services.agent_proxy.bench import run_bench
 
     r = run_bench(clients=clients, seconds=seconds, period_ms=period_ms)
     if as_json:
         typer.echo(json.dumps(r))
         return
-    for phase in ("direct", "proxied"):
+    for phase, label in (("direct", "direct"), ("bare", "bare relay"), ("proxied", "proxied")):
         f = r[phase]
-        typer.echo(f"{phase}: round trip p50 {f['p50_ms']:.3f} ms, p99 {f['p99_ms']:.3f} ms "
-                   f"({f['rounds']} rounds)")
+        busy = "" if f["cpu_pressure"] is None else \
+            f", a task waited for a CPU {100 * f['cpu_pressure']:.0f} % of the time"
+        typer.echo(f"{label}: round trip p50 {f['p50_ms']:.3f} ms, p99 {f['p99_ms']:.3f} ms "
+                   f"({f['rounds']} rounds, {f['lost']} lost{busy})")
+    b = r["bare"]
     typer.echo(f"added one way: p50 {r['added_one_way_p50_ms']:.3f} ms, "
                f"p99 {r['added_one_way_p99_ms']:.3f} ms ({r['clients']} clients, "
-               f"{r['logs_written']} logs written)")
+               f"{r['logs_written']} logs written, {r['clock']} clock); a bare relay adds "
+               f"p50 {b['added_one_way_p50_ms']:.3f} ms, p99 {b['added_one_way_p99_ms']:.3f} ms")
+    if r["cpu_us_per_datagram"] is not None:
+        typer.echo(f"CPU time per datagram: the proxy {r['cpu_us_per_datagram']:.1f} us, "
+                   f"a bare relay {b['cpu_us_per_datagram']:.1f} us")
