@@ -6,9 +6,13 @@ process of its own. `clients` simulated players each send a see-sized datagram e
 `period_ms` and time its echo, straight to the peer and through `understudy proxy record` (its
 own process, writing its `.lsf` logs). The plain reference is a bare relay (`serve_bare_relay`:
 a selectors loop that forwards and mirrors the ports, nothing else) in the same run: what one
-more process on the path costs on this machine, which no proxy can save. The ways take turns in
-short blocks (A B C, C B A, ...), so that whatever else the machine does falls on all alike;
-a relay is crossed twice per round trip, so the delay it adds one way is half the difference.
+more process on the path costs on this machine, which no proxy can save.
+
+Each player's datagram goes out the same instant straight and through a relay (the relays take
+turns in short blocks: A B, B A, ...). The delay a relay adds one way is, per datagram, its
+round trip minus the direct one of the same instant, halved: whatever else stalls the machine
+(another process, the echo peer, the load generator) falls on both and cancels; what stalls the
+relay does not. (`p99_difference_ms` is the cruder half difference of the two p99s.)
 
 A round trip ends when the kernel queued the echo on the client's socket (`SO_TIMESTAMPNS`),
 not when the load generator got round to reading it: 22 clients in one Python process would
@@ -179,8 +183,7 @@ class _Client:
         self.peer: Addr | None = None
         self.joined = asyncio.Event()
         self.sent: dict[int, int] = {}
-        self.seq = 0
-        self.rtts: list[int] = []  # ns, to the kernel's arrival time
+        self.rtts: dict[int, int] = {}  # tick -> ns, to the kernel's arrival time
         self.seen: list[int] = []  # ns, to the time this process read it
         loop.add_reader(self.sock.fileno(), self._readable)
 
@@ -203,17 +206,21 @@ class _Client:
                 self.joined.set()
                 continue
             with contextlib.suppress(ValueError):
-                sent = self.sent.pop(int(data[data.rindex(b" ") + 1:].rstrip(b")\x00")), None)
+                tick = int(data[data.rindex(b" ") + 1:].rstrip(b")\x00"))
+                sent = self.sent.pop(tick, None)
                 if sent is not None:
-                    self.rtts.append(arrived - sent)
+                    self.rtts[tick] = arrived - sent
                     self.seen.append(read - sent)
 
-    def send(self) -> None:
+    def send(self, tick: int) -> None:
         assert self.peer is not None
-        self.sent[self.seq] = _now_ns()
+        self.sent[tick] = _now_ns()
         with contextlib.suppress(BlockingIOError):  # a full socket buffer: counted as lost
-            self.sock.sendto(f"{PAYLOAD[:-1]} {self.seq})\x00".encode(), self.peer)
-        self.seq += 1
+            self.sock.sendto(f"{PAYLOAD[:-1]} {tick})\x00".encode(), self.peer)
+
+    @property
+    def sends(self) -> int:
+        return len(self.sent) + len(self.rtts)
 
     def close(self) -> None:
         self.loop.remove_reader(self.sock.fileno())
@@ -229,18 +236,25 @@ async def _join(target: Addr, clients: int) -> list[_Client]:
     return cs
 
 
-async def _block(cs: list[_Client], seconds: float, period_s: float) -> None:
-    """Each client sends every `period_s`, the clients spread evenly over the period; one that
-    is late sends once when its turn comes (no backlog, as a player would)."""
-    step = period_s / len(cs)
+async def _block(ways: list[list[_Client]], seconds: float, period_s: float,
+                 first_tick: int) -> int:
+    """Each player sends every `period_s`, the players spread evenly over the period; player
+    j's datagram goes out the same instant on every way (the order turning), so that the
+    round trips of one tick met the same machine. A player that is late sends once when its
+    turn comes (no backlog, as a player would). The next free tick."""
+    n = len(ways[0])
+    step = period_s / n
     start = time.perf_counter()
-    tick = 0
-    while tick * step < seconds:
-        await asyncio.sleep(max(0.0, start + tick * step - time.perf_counter()))
-        due = int((time.perf_counter() - start) / step)
-        for k in range(tick, min(max(due, tick) + 1, tick + len(cs))):
-            cs[k % len(cs)].send()
-        tick = max(due, tick) + 1
+    k = 0
+    while k * step < seconds:
+        await asyncio.sleep(max(0.0, start + k * step - time.perf_counter()))
+        due = max(k, int((time.perf_counter() - start) / step))
+        for tick in range(k, min(due + 1, k + n)):
+            order = ways if (first_tick + tick) % 2 == 0 else ways[::-1]
+            for way in order:
+                way[tick % n].send(first_tick + tick)
+        k = due + 1
+    return first_tick + k
 
 
 def _psi_us() -> int | None:
@@ -261,14 +275,24 @@ def _cpu_s(pid: int) -> float | None:
 
 
 def _figures(cs: list[_Client], wall_s: float, pressure_us: int | None) -> dict[str, Any]:
-    rtt = np.asarray([r for c in cs for r in c.rtts], dtype=np.float64) / 1e6
+    rtt = np.asarray([r for c in cs for r in c.rtts.values()], dtype=np.float64) / 1e6
     seen = np.asarray([r for c in cs for r in c.seen], dtype=np.float64) / 1e6
-    sent = sum(c.seq for c in cs)
     p50, p99 = np.percentile(rtt, [50, 99]) if rtt.size else (float("nan"),) * 2
     return {"p50_ms": float(p50), "p99_ms": float(p99), "rounds": int(rtt.size),
-            "lost": sent - int(rtt.size),
+            "lost": sum(c.sends for c in cs) - int(rtt.size),
             "read_p99_ms": float(np.percentile(seen, 99)) if seen.size else float("nan"),
             "cpu_pressure": None if pressure_us is None else pressure_us / 1e6 / wall_s}
+
+
+def _paired(relayed: list[_Client], direct: list[_Client]) -> dict[str, float | int]:
+    """The delay a relay added one way: per tick, its round trip minus the direct one sent the
+    same instant, halved; a stall of the machine, the echo peer or the load generator falls on
+    both and cancels, a stall of the relay does not."""
+    d = np.asarray([(r - b.rtts[t]) / 2 for a, b in zip(relayed, direct, strict=True)
+                    for t, r in a.rtts.items() if t in b.rtts], dtype=np.float64) / 1e6
+    p50, p99 = np.percentile(d, [50, 99]) if d.size else (float("nan"),) * 2
+    return {"added_one_way_p50_ms": float(p50), "added_one_way_p99_ms": float(p99),
+            "pairs": int(d.size)}
 
 
 Relay = Callable[[Addr, str], list[str]]  # (the echo peer, a log folder) -> the command
@@ -319,18 +343,21 @@ async def _run(clients: int, seconds: float, period_ms: float,
             cpu0 = [_cpu_s(p.pid) for p in procs]
             wall = dict.fromkeys(groups, 0.0)
             pressure: dict[str, int | None] = dict.fromkeys(groups, 0)
-            names = list(groups)
+            names = list(relays)
             blocks = max(1, round(seconds / _BLOCK_S))
+            tick = 0
             for b in range(blocks * len(names)):
                 turn, k = divmod(b, len(names))
                 name = names[k if turn % 2 == 0 else len(names) - 1 - k]  # A B, B A, ...
                 t0, p0 = time.perf_counter(), _psi_us()
-                await _block(groups[name], seconds / blocks, period_ms / 1000)
+                tick = await _block([groups["direct"], groups[name]], seconds / blocks,
+                                    period_ms / 1000, tick)
                 p1 = _psi_us()
-                wall[name] += time.perf_counter() - t0
-                got = pressure[name]
-                pressure[name] = None if got is None or p0 is None or p1 is None \
-                    else got + p1 - p0
+                for way in ("direct", name):
+                    wall[way] += time.perf_counter() - t0
+                    got = pressure[way]
+                    pressure[way] = None if got is None or p0 is None or p1 is None \
+                        else got + p1 - p0
             await asyncio.sleep(0.1)  # the last echoes
             cpu = [None if a is None or b is None else b - a
                    for a, b in zip(cpu0, [_cpu_s(p.pid) for p in procs], strict=True)]
@@ -365,8 +392,8 @@ async def _run(clients: int, seconds: float, period_ms: float,
         result[name] |= {"logs_written": logs[name],
                          "cpu_us_per_datagram": None if used is None else
                          used * 1e6 / max(1, 2 * p["rounds"]),
-                         "added_one_way_p50_ms": (p["p50_ms"] - d["p50_ms"]) / 2,
-                         "added_one_way_p99_ms": (p["p99_ms"] - d["p99_ms"]) / 2}
+                         **_paired(groups[name], groups["direct"]),
+                         "p99_difference_ms": (p["p99_ms"] - d["p99_ms"]) / 2}
     return result
 
 
@@ -383,5 +410,5 @@ def run_bench(*, clients: int = 22, seconds: float = 10.0,
         r = uvloop.run(main)  # as the proxy and the echo peer run
     p = r["proxied"]
     r |= {k: p[k] for k in ("logs_written", "added_one_way_p50_ms", "added_one_way_p99_ms",
-                            "cpu_us_per_datagram")}
+                            "p99_difference_ms", "cpu_us_per_datagram")}
     return r

@@ -213,10 +213,11 @@ def proxy(
         typer.echo(f"{label}: round trip p50 {f['p50_ms']:.3f} ms, p99 {f['p99_ms']:.3f} ms "
                    f"({f['rounds']} rounds, {f['lost']} lost{busy})")
     b = r["bare"]
-    typer.echo(f"added one way: p50 {r['added_one_way_p50_ms']:.3f} ms, "
-               f"p99 {r['added_one_way_p99_ms']:.3f} ms ({r['clients']} clients, "
-               f"{r['logs_written']} logs written, {r['clock']} clock); a bare relay adds "
-               f"p50 {b['added_one_way_p50_ms']:.3f} ms, p99 {b['added_one_way_p99_ms']:.3f} ms")
+    typer.echo(f"added one way (a relay's round trip minus the direct one sent the same instant, "
+               f"halved): the proxy p50 {r['added_one_way_p50_ms']:.3f} ms, "
+               f"p99 {r['added_one_way_p99_ms']:.3f} ms; a bare relay "
+               f"p50 {b['added_one_way_p50_ms']:.3f} ms, p99 {b['added_one_way_p99_ms']:.3f} ms "
+               f"({r['clients']} clients, {r['logs_written']} logs written, {r['clock']} clock)")
     if r["cpu_us_per_datagram"] is not None:
         typer.echo(f"CPU time per datagram: the proxy {r['cpu_us_per_datagram']:.1f} us, "
                    f"a bare relay {b['cpu_us_per_datagram']:.1f} us")

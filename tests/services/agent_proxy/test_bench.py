@@ -11,6 +11,8 @@ async def test_the_benchmark_measures_all_three_ways() -> None:
     for way in ("direct", "bare", "proxied"):
         assert r[way]["rounds"] > 0, way
         assert r[way]["p50_ms"] <= r[way]["p99_ms"]
+    for relay in ("bare", "proxied"):  # the same instants went both ways
+        assert 0 < r[relay]["pairs"] <= min(r[relay]["rounds"], r["direct"]["rounds"])
     assert r["proxied"]["logs_written"] == 3
     assert r["bare"]["logs_written"] == 0
     assert r["clock"] in ("kernel", "user")
