@@ -153,6 +153,8 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
             raise httpx.ReadError(str(e), request=request) from None
         if conn.is_open and len(pool) < self.max_idle:
             pool.append(conn)
+        else:  # more connections than the pool keeps (as many as requests were in flight)
+            await conn.close()
         # the raw body: httpx decodes it as the headers say, as for its own transports
         return httpx.Response(status, headers=headers, stream=httpx.ByteStream(data),
                               request=request)

@@ -130,3 +130,14 @@ async def test_a_request_cancelled_half_way_closes_its_connection() -> None:
     for w in hung:
         w.close()
     await srv.wait_closed()
+
+
+async def test_connections_beyond_the_pool_are_closed_not_dropped() -> None:
+    async with server([ok(b"x")] * 6) as (url, _):
+        transport = KeepAliveTransport(max_idle=2)
+        async with httpx.AsyncClient(base_url=url, transport=transport) as http:
+            # six at once: six connections, of which the pool keeps two and closes the rest
+            # (a dropped one would warn ResourceWarning, an error under the test settings)
+            answers = await asyncio.gather(*(http.get("/") for _ in range(6)))
+            assert [a.text for a in answers] == ["x"] * 6
+            assert sum(len(p) for p in transport._idle.values()) == 2
