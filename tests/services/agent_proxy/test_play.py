@@ -105,6 +105,9 @@ async def test_a_fast_half(service: RetrievalProcess, small_krislet_logs: list[P
                 after_see = True
 
 
+# Seen failing 4 times in about 14 runs while other test suites loaded the machine (2026-12-13),
+# before and after the relay changes; which assertion was not recorded, so it gets reruns too.
+@pytest.mark.flaky(reruns=2)
 async def test_the_service_killed_mid_match(service: RetrievalProcess,
                                             small_krislet_logs: list[Path],
                                             tmp_path: Path) -> None:
