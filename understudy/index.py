@@ -312,8 +312,7 @@ class CaseIndex:
         players' come from a few bytes a case; the other rows are 0."""
         out = np.zeros((len(OBJECT_TYPES), len(self)))
         if len(self):
-            q = self._encode_query(query)
-            ptab, ball_q = self._bound_inputs(q, np.arange(len(OBJECT_TYPES), dtype=np.int64))
+            ptab, ball_q = self._every_bound_input(query)
             kern.lower_bounds(
                 self._cball, self._cpl, ptab, ball_q,
                 _FORM_CODE[self.similarity.form], out,
@@ -327,8 +326,7 @@ class CaseIndex:
         groups = -(-len(self) // kern.GROUP)
         out = np.zeros((len(OBJECT_TYPES), groups))
         if len(self):
-            q = self._encode_query(query)
-            ptab, ball_q = self._bound_inputs(q, np.arange(len(OBJECT_TYPES), dtype=np.int64))
+            ptab, ball_q = self._every_bound_input(query)
             kern.group_bounds(
                 self._gball, self._gpl, ptab, ball_q,
                 _FORM_CODE[self.similarity.form], out,
@@ -418,6 +416,11 @@ class CaseIndex:
             mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
         )  # fmt: skip
         return found
+
+    def _every_bound_input(self, query: Scene) -> tuple[F64, F64]:
+        """`_bound_inputs` with every type weighted (what the exposed bounds show)."""
+        every = np.arange(len(OBJECT_TYPES), dtype=np.int64)
+        return self._bound_inputs(self._encode_query(query), every)
 
     def _bound_inputs(self, q: _Query, order: npt.NDArray[np.int64]) -> tuple[F64, F64]:
         """The player bound's tables (none for optimal matching or unweighted players) and the

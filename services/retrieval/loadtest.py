@@ -38,7 +38,7 @@ from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
 from understudy.store.repository import Store
 
-__all__ = ["free_port", "load", "run_bench", "running_server"]
+__all__ = ["child_pids", "free_port", "load", "run_bench", "running_server"]
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data"
@@ -170,23 +170,33 @@ async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients:
             "max_ms": latencies[-1] * 1e3 if latencies else 0.0}
 
 
-def _cpu_seconds(pid: int) -> float | None:
-    """User + system CPU time so far of a process and its live children (Linux /proc: uvicorn's
-    workers are the server's children), None where unknown."""
-    def stat(p: int | str) -> list[str]:
-        return Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()
+def _stat(pid: int | str) -> list[str]:
+    """The fields of /proc/PID/stat after the command name (Linux); OSError when gone."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
 
-    try:
-        own = stat(pid)
-    except (OSError, IndexError):
-        return None
-    ticks = int(own[11]) + int(own[12])
+
+def child_pids(pid: int) -> list[int]:
+    """The live children of a process (Linux /proc: uvicorn's workers are the server's)."""
+    out = []
     for entry in Path("/proc").iterdir():
         if entry.name.isdigit():
             with contextlib.suppress(OSError, IndexError, ValueError):
-                fields = stat(entry.name)
-                if int(fields[1]) == pid:
-                    ticks += int(fields[11]) + int(fields[12])
+                if int(_stat(entry.name)[1]) == pid:
+                    out.append(int(entry.name))
+    return out
+
+
+def _cpu_seconds(pid: int) -> float | None:
+    """User + system CPU time so far of a process and its live children, None where unknown."""
+    ticks = 0
+    for p in (pid, *child_pids(pid)):
+        try:
+            fields = _stat(p)
+        except (OSError, IndexError):
+            if p == pid:
+                return None
+            continue  # a child gone meanwhile
+        ticks += int(fields[11]) + int(fields[12])
     return ticks / os.sysconf("SC_CLK_TCK")
 
 

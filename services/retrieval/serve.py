@@ -6,6 +6,7 @@ import os
 
 import uvicorn
 from fastapi import FastAPI
+from pydantic import SecretStr
 
 from services.retrieval.app import create_app
 from services.retrieval.settings import Settings
@@ -30,9 +31,9 @@ def serve(settings: Settings) -> None:
         return
     # the workers are new interpreters: they read the same settings from the environment
     for name, value in settings.model_dump().items():
-        if value is not None:
-            raw = value.get_secret_value() if hasattr(value, "get_secret_value") else value
-            os.environ[f"UNDERSTUDY_{name.upper()}"] = str(getattr(raw, "value", raw))
+        if value is not None:  # enums are str enums: str() is their value
+            raw = value.get_secret_value() if isinstance(value, SecretStr) else value
+            os.environ[f"UNDERSTUDY_{name.upper()}"] = str(raw)
     uvicorn.run("services.retrieval.serve:app_from_environment", factory=True,
                 host=settings.host, port=settings.port, workers=workers,
                 log_level="warning", access_log=False)

@@ -103,8 +103,7 @@ async def test_bytes_both_ways_and_the_port_switch(tmp_path: Path) -> None:
         st.close()
         if server.player is not None:
             server.player.close()
-    expected = [clean(b"(init Alpha (version 9))"), "(init l 7 before_kick_off)",
-                *[clean(d) for d in sent], *[clean(d) for d in answers]]
+    expected = _alpha_7_log(sent, answers)
     assert lines(tmp_path / "Alpha_7.lsf") == expected
 
 
@@ -240,8 +239,14 @@ async def test_a_killed_proxy_loses_nothing_it_forwarded(tmp_path: Path) -> None
         st.close()
         if server.player is not None:
             server.player.close()
-    expected = [clean(b"(init Alpha (version 9))"), "(init l 7 before_kick_off)",
-                *[clean(d) for d in sent], *[clean(d) for d in answers]]
+    expected = _alpha_7_log(sent, answers)
     log = tmp_path / "Alpha_7.lsf"
     await until(lambda: log.exists() and lines(log)[:len(expected)] == expected)
     assert lines(log) in (expected, [*expected, "(turn 1)"])
+
+
+def _alpha_7_log(sent: list[bytes], answers: list[bytes]) -> list[str]:
+    """What Alpha_7.lsf holds after the init exchange, the client's datagrams, then the
+    server's answers."""
+    return [clean(b"(init Alpha (version 9))"), "(init l 7 before_kick_off)",
+            *[clean(d) for d in sent], *[clean(d) for d in answers]]

@@ -14,7 +14,7 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 
-from services.retrieval.loadtest import load, running_server
+from services.retrieval.loadtest import child_pids, load, running_server
 from understudy.pairing import read_cases
 
 ADMIN = "served-admin"
@@ -29,19 +29,24 @@ class Served:
 @pytest.fixture
 def served(database_url: str, small_krislet_logs: list[Path]) -> Iterator[Served]:
     with running_server(database_url, ADMIN) as url:
-        admin = {"Authorization": f"Bearer {ADMIN}"}
-        assert httpx.post(url + "/admin/teams", json={"name": "alpha"}, headers=admin
-                          ).status_code == 201
-        token = httpx.post(url + "/admin/teams/alpha/tokens", json={}, headers=admin
-                           ).json()["token"]
-        headers = {"Authorization": f"Bearer {token}"}
-        assert httpx.post(url + "/case-bases", json={"name": "krislet"}, headers=headers
-                          ).status_code == 201
-        log = small_krislet_logs[0]
-        r = httpx.post(url + "/case-bases/krislet/logs", headers=headers,
-                       files=[("files", (log.name, log.read_bytes()))])
-        assert r.status_code == 200, r.text
-        yield Served(url, headers)
+        token = _team_with_case_base(url, "alpha", "krislet", small_krislet_logs[0])
+        yield Served(url, {"Authorization": f"Bearer {token}"})
+
+
+def _team_with_case_base(url: str, team: str, case_base: str, log: Path) -> str:
+    """A new team (its token returned) with one case base holding one log, via the routes."""
+    admin = {"Authorization": f"Bearer {ADMIN}"}
+    assert httpx.post(url + "/admin/teams", json={"name": team}, headers=admin
+                      ).status_code == 201
+    token: str = httpx.post(url + f"/admin/teams/{team}/tokens", json={}, headers=admin
+                            ).json()["token"]
+    headers = {"Authorization": f"Bearer {token}"}
+    assert httpx.post(url + "/case-bases", json={"name": case_base}, headers=headers
+                      ).status_code == 201
+    r = httpx.post(url + f"/case-bases/{case_base}/logs", headers=headers,
+                   files=[("files", (log.name, log.read_bytes()))])
+    assert r.status_code == 200, r.text
+    return token
 
 
 @pytest.mark.slow  # starts a uvicorn process
@@ -115,23 +120,13 @@ def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: l
                                         ) -> None:
     children: list[int] = []
     with running_server(database_url, ADMIN, workers=2, on_start=children.append) as url:
-        admin = {"Authorization": f"Bearer {ADMIN}"}
-        assert httpx.post(url + "/admin/teams", json={"name": "beta"}, headers=admin
-                          ).status_code == 201
-        token = httpx.post(url + "/admin/teams/beta/tokens", json={}, headers=admin
-                           ).json()["token"]
-        headers = {"Authorization": f"Bearer {token}"}
-        assert httpx.post(url + "/case-bases", json={"name": "k"}, headers=headers
-                          ).status_code == 201
-        log = small_krislet_logs[0]
-        assert httpx.post(url + "/case-bases/k/logs", headers=headers,
-                          files=[("files", (log.name, log.read_bytes()))]).status_code == 200
+        token = _team_with_case_base(url, "beta", "k", small_krislet_logs[0])
         # many connections, so that both workers answer: each builds its own index, and the
         # one that did not take the upload learns of the new version within the lookup TTL
         result = asyncio.run(load(url, token, _queries(small_krislet_logs[1], 30), 8, 2.0, None,
                                   case_base="k"))
         assert result["errors"] == 0 and result["requests"] > 8
-        workers = _children(children[0])
+        workers = child_pids(children[0])
         assert len(workers) >= 2
     # none left behind (multiprocessing's resource tracker exits once it sees its parent gone)
     deadline = time.monotonic() + 10
@@ -148,16 +143,3 @@ def _running(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
-
-
-def _children(pid: int) -> list[int]:
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.append(int(entry.name))
-    return out
