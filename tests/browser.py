@@ -128,7 +128,11 @@ class Browser:
 async def chromium() -> AsyncIterator[Browser]:
     """A headless Chromium for one test, stopped after it."""
     exe = chromium_or_skip()
-    with tempfile.TemporaryDirectory(prefix="understudy-chromium-") as profile:
+    # Chromium's helper processes may still be writing into the profile just after the main
+    # process is gone ("Directory not empty" once in a full run): a leftover temporary profile
+    # is harmless, a test failing on its removal is not
+    with tempfile.TemporaryDirectory(prefix="understudy-chromium-",
+                                     ignore_cleanup_errors=True) as profile:
         log = Path(profile) / "stderr.log"
         with open(log, "wb") as err:
             proc = subprocess.Popen([exe, *FLAGS, f"--user-data-dir={profile}/data"],
