@@ -56,8 +56,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
                   lifespan=lifespan)
     app.state.settings = settings
     app.state.metrics = metrics
-    for r in (health.router, admin.router, case_bases.router, weight_sets.router,
-              retrieve.router):
+    # the hot route first: the router tries each route in turn, ~10 µs apiece
+    for r in (retrieve.router, health.router, admin.router, case_bases.router,
+              weight_sets.router):
         app.include_router(r)
     app.include_router(ui.router)
 

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
+from typing import Annotated
 
-from fastapi import APIRouter, HTTPException, Response
+from fastapi import APIRouter, Depends, HTTPException, Request, Response
 from pydantic import BaseModel
 
-from services.retrieval.deps import Indexes, LookupsDep, MetricsDep, StoreDep, TeamDep
-from services.retrieval.indexes import LoadedIndex
+from services.retrieval.deps import TeamDep
+from services.retrieval.indexes import IndexCache, LoadedIndex
 from services.retrieval.lookups import Lookups
+from services.retrieval.metrics import Metrics
 from services.retrieval.routes.weight_sets import parse_weights
 from services.retrieval.schemas import (
     ActionOut,
@@ -37,6 +40,27 @@ router = APIRouter(tags=["retrieval"], responses={
                                    " weight set"},
     409: {"model": Problem, "description": "the case base holds no cases"},
     422: {"model": Problem, "description": "a malformed scene, see or setting"}})
+
+
+@dataclass(frozen=True, slots=True)
+class _Serving:
+    """What a retrieval reads of the app, resolved as one dependency: FastAPI solves each
+    dependency of a request anew, at ~50 µs apiece, which on this route is a k-NN query's
+    worth."""
+
+    team: TeamInfo
+    store: Store
+    indexes: IndexCache
+    lookups: Lookups
+    metrics: Metrics
+
+
+async def _serving(request: Request, team: TeamDep) -> _Serving:
+    state = request.app.state
+    return _Serving(team, state.store, state.indexes, state.lookups, state.metrics)
+
+
+ServingDep = Annotated[_Serving, Depends(_serving)]
 
 
 def _scene(q: _Query) -> Scene:
@@ -73,11 +97,10 @@ def _args(c: Command) -> list[float | str]:
     return [a if isinstance(a, float | str) else str(a) for a in c.args]
 
 
-async def _prepare(s: _Settings, store: Store, lookups: Lookups, team: TeamInfo,
-                   indexes: Indexes) -> tuple[LoadedIndex, CaseIndex, Weights]:
-    case_base_id, version = await lookups.case_base_version(team.id, s.case_base)
-    weights = await _weights(s, store, team)
-    loaded = await indexes.get(case_base_id, version)
+async def _prepare(s: _Settings, ctx: _Serving) -> tuple[LoadedIndex, CaseIndex, Weights]:
+    case_base_id, version = await ctx.lookups.case_base_version(ctx.team.id, s.case_base)
+    weights = await _weights(s, ctx.store, ctx.team)
+    loaded = await ctx.indexes.get(case_base_id, version)
     if len(loaded.index) == 0:
         raise HTTPException(409, f"case base {s.case_base!r} holds no cases yet")
     sim = loaded.index.similarity
@@ -97,27 +120,25 @@ def _answer(loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weight
 
 
 @router.post("/retrieve", response_model=RetrieveResponse)
-async def retrieve(body: RetrieveRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
-                   lookups: LookupsDep, metrics: MetricsDep) -> Response:
+async def retrieve(body: RetrieveRequest, ctx: ServingDep) -> Response:
     """The action the case base's player would take in this scene, and the cases that say so."""
     start = time.perf_counter()
     scene = _scene(body)
-    loaded, index, weights = await _prepare(body, store, lookups, team, indexes)
+    loaded, index, weights = await _prepare(body, ctx)
     answer = _answer(loaded, index, scene, weights, body)
-    metrics.retrievals.inc()
+    ctx.metrics.retrievals.inc()
     return _json(RetrieveResponse(action=answer.action, neighbours=answer.neighbours,
                                   case_base_version=loaded.version,
                                   elapsed_ms=(time.perf_counter() - start) * 1e3))
 
 
 @router.post("/retrieve/batch", response_model=BatchResponse)
-async def retrieve_batch(body: BatchRequest, store: StoreDep, team: TeamDep, indexes: Indexes,
-                         lookups: LookupsDep, metrics: MetricsDep) -> Response:
+async def retrieve_batch(body: BatchRequest, ctx: ServingDep) -> Response:
     """Many scenes against one case base with the same settings, answered in order."""
     start = time.perf_counter()
     scenes = [_scene(q) for q in body.queries]
-    loaded, index, weights = await _prepare(body, store, lookups, team, indexes)
+    loaded, index, weights = await _prepare(body, ctx)
     results = [_answer(loaded, index, s, weights, body) for s in scenes]
-    metrics.retrievals.inc(len(results))
+    ctx.metrics.retrievals.inc(len(results))
     return _json(BatchResponse(results=results, case_base_version=loaded.version,
                                elapsed_ms=(time.perf_counter() - start) * 1e3))
