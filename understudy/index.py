@@ -31,7 +31,10 @@ range, and greedy matching leaves exactly the query's farthest players unmatched
 are summed as the terms will be, so their sum is an exact lower bound of the distance. They
 come in two steps: first per group of 16 consecutive cases (consecutive sees of one player
 look alike), from a summary of the group, in one pass over all groups before the scan, which
-skips 80-90 % of the groups on the shared logs; then per case, for the groups left. The few
+skips 80-90 % of the groups on the shared logs; for the groups it leaves, the goals' and lines'
+group bound (the box around each slot's positions in the group: the nearest a case's goal or
+line can be to the query's) is added, which skips about half of what is left on rcssserver 19
+queries; then per case, for the groups left. The few
 cases left after that (2-5 %) are batched and get their terms in `EVAL_ORDER`, each dropped as
 soon as its partial sum plus the bounds still to come cannot beat the k-th best.
 `lower_bounds` and `group_lower_bounds` expose the bounds (tested to never exceed the terms,
@@ -54,7 +57,7 @@ from understudy.field import FLAGS, GOALS, LINES
 from understudy.knn import Neighbour
 from understudy.protocol import Command
 from understudy.scene import OBJECT_TYPES, ObjectType, Scene
-from understudy.similarity import PLAYER_TYPES, Form, Matching, Similarity
+from understudy.similarity import Form, Matching, Similarity
 from understudy.weights import Weights
 
 __all__ = ["ARRAY_NAMES", "EVAL_ORDER", "CaseIndex"]
@@ -68,6 +71,9 @@ DENSE_SLOT: dict[ObjectType, dict[str, int]] = {
     ObjectType.GOAL: {n: 1 + i for i, n in enumerate(GOALS)},
     ObjectType.LINE: {n: 3 + i for i, n in enumerate(LINES)},
 }
+# by type value: indexing a tuple with an IntEnum is C, hashing one calls Enum.__hash__
+_DENSE_SLOT_BY_TYPE = tuple(DENSE_SLOT.get(t, {}) for t in ObjectType)
+_FLAG, _TEAMMATE = ObjectType.FLAG, ObjectType.TEAMMATE  # a member's lookup costs ~0.2 µs
 FLAG_NAMES: tuple[str, ...] = tuple(sorted(FLAGS))
 FLAG_SLOT = {n: i for i, n in enumerate(FLAG_NAMES)}
 PLAYER_CODE_NAMES = ("teammate_code", "opponent_code", "unknown_code")
@@ -161,6 +167,9 @@ class CaseIndex:
         )
         self._cball, self._cpl = self._bound_layout()
         self._gball, self._gpl = kern.group_summaries(self._cball, self._cpl, n)
+        self._gdense = kern.dense_summaries(self.dense, n, self.grid, *self._tables)
+        sim = self.similarity
+        self._ufun = np.array([sim.penalty if sim.form is Form.SUMMED else 1.0, sim.falloff])
 
     # -- building and storage ---------------------------------------------------------------
 
@@ -293,6 +302,7 @@ class CaseIndex:
         arrays: list[npt.NDArray[np.generic]] = [
             self.counts, self.dense, self.flag_slot, self.flag_code, self.pcode, self.positions,
             self.kinds, self._starts, self._cball, self._cpl, self._gball, self._gpl,
+            self._gdense,
         ]  # fmt: skip
         return sum(a.nbytes for a in arrays)
 
@@ -312,7 +322,7 @@ class CaseIndex:
         players' come from a few bytes a case; the other rows are 0."""
         out = np.zeros((len(OBJECT_TYPES), len(self)))
         if len(self):
-            ptab, ball_q = self._every_bound_input(query)
+            _, ptab, ball_q = self._every_bound_input(query)
             kern.lower_bounds(
                 self._cball, self._cpl, ptab, ball_q,
                 _FORM_CODE[self.similarity.form], out,
@@ -322,14 +332,15 @@ class CaseIndex:
     def group_lower_bounds(self, query: Scene) -> F64:
         """The coarser bounds `knn` tries first, one per group of `index_kernel.GROUP`
         consecutive cases: (7, groups), each at most the matching row of `lower_bounds` for
-        every case of its group (the ball's and, under greedy matching, the players')."""
+        every case of its group (the ball's and, under greedy matching, the players'), and the
+        goals' and lines', at most those terms (`type_distances`) of every case of its group."""
         groups = -(-len(self) // kern.GROUP)
         out = np.zeros((len(OBJECT_TYPES), groups))
         if len(self):
-            ptab, ball_q = self._every_bound_input(query)
+            q, ptab, ball_q = self._every_bound_input(query)
             kern.group_bounds(
-                self._gball, self._gpl, ptab, ball_q,
-                _FORM_CODE[self.similarity.form], out,
+                self._gball, self._gpl, self._gdense, len(self), ptab, ball_q, q.qd, q.q_extra,
+                self._ufun, _FORM_CODE[self.similarity.form], out,
             )  # fmt: skip
         return out
 
@@ -414,13 +425,15 @@ class CaseIndex:
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
             mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
+            self._gdense, self._ufun,
         )  # fmt: skip
         return found
 
-    def _every_bound_input(self, query: Scene) -> tuple[F64, F64]:
-        """`_bound_inputs` with every type weighted (what the exposed bounds show)."""
-        every = np.arange(len(OBJECT_TYPES), dtype=np.int64)
-        return self._bound_inputs(self._encode_query(query), every)
+    def _every_bound_input(self, query: Scene) -> tuple[_Query, F64, F64]:
+        """The encoded query and `_bound_inputs` with every type weighted (what the exposed
+        bounds show)."""
+        q = self._encode_query(query)
+        return q, *self._bound_inputs(q, np.arange(len(OBJECT_TYPES), dtype=np.int64))
 
     def _bound_inputs(self, q: _Query, order: npt.NDArray[np.int64]) -> tuple[F64, F64]:
         """The player bound's tables (none for optimal matching or unweighted players) and the
@@ -440,55 +453,74 @@ class CaseIndex:
         return ptab, ball_q
 
     def _encode_query(self, query: Scene) -> _Query:
+        # Plain Python values per object and each array filled once: item assignment into
+        # NumPy arrays, one object at a time, cost more than the k-NN of a small case base.
         sim = self.similarity
-        qd = np.zeros((7, 4))
-        qf = np.zeros((len(FLAG_NAMES), 4))
-        q_extra = np.zeros((4, 2))
-        players: dict[ObjectType, list[tuple[float, int, float, float, float]]] = {
-            t: [] for t in PLAYER_TYPES
-        }
-        seen: set[tuple[ObjectType, str]] = set()
+        ubase = sim.penalty if sim.form is Form.SUMMED else 1.0
+        falloff = sim.falloff  # unmatched_cost's arithmetic, bit for bit, without its calls
+        dense: dict[int, tuple[float, float, float, float]] = {}
+        flags: dict[int, tuple[float, float, float, float]] = {}
+        extra = [[0.0, 0.0] for _ in range(4)]
+        players: tuple[list[tuple[float, int, float, float, float]], ...] = ([], [], [])
+        seen: list[set[str]] = [set() for _ in range(4)]  # names taken, by type
+        flag, teammate = _FLAG, _TEAMMATE
         for i, o in enumerate(query.objects):
-            if o.distance is None or not (o.type.is_player or o.named):
+            r = o.distance
+            t = o.type
+            if r is None:
+                continue
+            player = t >= teammate
+            if not player and o.close and o.name in ("F", "G"):  # not `named`
                 continue
             a = math.radians(o.direction)
-            x, y = o.distance * math.cos(a), o.distance * math.sin(a)
-            u = sim.unmatched_cost(o.distance)
-            if o.type.is_player:
-                players[o.type].append((o.distance, i, x, y, u))
+            x, y = r * math.cos(a), r * math.sin(a)
+            u = ubase / (1.0 + r / falloff) if falloff > 0 else ubase
+            if player:
+                players[t - teammate].append((r, i, x, y, u))
                 continue
-            if (o.type, o.name) in seen:
+            taken = seen[t]
+            if o.name in taken:
                 continue
-            seen.add((o.type, o.name))
-            slot = (
-                FLAG_SLOT.get(o.name)
-                if o.type is ObjectType.FLAG
-                else DENSE_SLOT[o.type].get(o.name)
-            )
-            if slot is None:  # a name no case holds: always unmatched
-                q_extra[o.type] += (u, 1.0)
-            elif o.type is ObjectType.FLAG:
-                qf[slot] = (x, y, u, 1.0)
+            taken.add(o.name)
+            if t is flag:
+                slot = FLAG_SLOT.get(o.name)
+                into = flags
             else:
-                qd[slot] = (x, y, u, 1.0)
+                slot = _DENSE_SLOT_BY_TYPE[t].get(o.name)
+                into = dense
+            if slot is None:  # a name no case holds: always unmatched
+                extra[t][0] += u
+                extra[t][1] += 1.0
+            else:
+                into[slot] = (x, y, u, 1.0)
+        qd = np.zeros((7, 4))
+        if dense:
+            qd[list(dense)] = list(dense.values())
+        qf = np.zeros((len(FLAG_NAMES), 4))
         # summed in slot order, as the kernel takes matched flags back out: a query whose flags
         # all match leaves exactly 0
         total = 0.0
-        for u in qf[:, 2].tolist():
-            total += u
-        q_extra[ObjectType.FLAG] += (total, qf[:, 3].sum())
-        m = max(1, *(len(p) for p in players.values()))
+        for slot in sorted(flags):
+            total += flags[slot][2]
+        if flags:
+            qf[list(flags)] = list(flags.values())
+        extra[flag][0] += total
+        extra[flag][1] += float(len(flags))
+        m = max(1, *(len(p) for p in players))
         qpl = np.zeros((3, m, 3))
         qm = np.zeros(3, dtype=np.int64)
         qtail = np.zeros((3, m + 1))
-        for p, t in enumerate(PLAYER_TYPES):
-            rows = sorted(players[t])
+        for p, rows in enumerate(players):
+            if not rows:
+                continue
+            rows.sort()
             qm[p] = len(rows)
-            for j, (_r, _i, x, y, u) in enumerate(rows):
-                qpl[p, j] = (x, y, u)
+            qpl[p, : len(rows)] = [row[2:] for row in rows]
+            tail = [0.0] * (len(rows) + 1)
             for j in range(len(rows) - 1, -1, -1):
-                qtail[p, j] = qtail[p, j + 1] + qpl[p, j, 2]
-        return _Query(qd, qf, q_extra, qpl, qm, qtail)
+                tail[j] = tail[j + 1] + rows[j][4]
+            qtail[p, : len(tail)] = tail
+        return _Query(qd, qf, np.array(extra), qpl, qm, qtail)
 
 
 def encode_scenes(scenes: Sequence[Scene]) -> Arrays:

@@ -509,6 +509,133 @@ def group_summaries(
     return gball, gpl
 
 
+# the per-group summary of the goals' and lines' dense slots `gdense` (float32, one column a
+# group), DENSE_ROWS rows per slot 1-6 (row block s - 1): the box around the group's positions
+# in that slot (rounded outward to float32; 0 where none), the largest range (rounded up) and
+# how many of the group's cases see it
+_DX0, _DX1, _DY0, _DY1, _DR, _DN = range(6)
+DENSE_ROWS = 6
+GDENSE_ROWS = 6 * DENSE_ROWS
+
+
+@_inline
+def _down32(v: float) -> np.float32:
+    f = np.float32(v)
+    return np.nextafter(f, np.float32(-np.inf)) if np.float64(f) > v else f
+
+
+@_inline
+def _up32(v: float) -> np.float32:
+    f = np.float32(v)
+    return np.nextafter(f, np.float32(np.inf)) if np.float64(f) < v else f
+
+
+@_jit
+def dense_summaries(
+    dense: np.ndarray, n: int, grid: bool, rt: np.ndarray, ct: np.ndarray, st: np.ndarray,
+    ut: np.ndarray,
+) -> np.ndarray:
+    """Per group of the n cases, what the goal and line group bound reads (`_DX0`..)."""
+    ng = (n + GROUP - 1) // GROUP
+    out = np.zeros((GDENSE_ROWS, ng), dtype=np.float32)
+    for g in range(ng):
+        for s in range(1, 7):
+            x0 = np.inf
+            x1 = -np.inf
+            y0 = np.inf
+            y1 = -np.inf
+            r1 = 0.0
+            seen = 0
+            for c in range(g * GROUP, min(n, (g + 1) * GROUP)):
+                code = dense[c, s]
+                if code == ABSENT:
+                    continue
+                x, y, _u = _decode(code, grid, rt, ct, st, ut)
+                seen += 1
+                x0 = min(x0, x)
+                x1 = max(x1, x)
+                y0 = min(y0, y)
+                y1 = max(y1, y)
+                r1 = max(r1, math.sqrt(x * x + y * y))
+            row = DENSE_ROWS * (s - 1)
+            if seen > 0:
+                out[row + _DX0, g] = _down32(x0)
+                out[row + _DX1, g] = _up32(x1)
+                out[row + _DY0, g] = _down32(y0)
+                out[row + _DY1, g] = _up32(y1)
+            out[row + _DR, g] = _up32(r1)
+            out[row + _DN, g] = seen
+    return out
+
+
+@_inline
+def _group_dense_bound(
+    gdense: np.ndarray, g: int, size: int, t: int, qd: np.ndarray, q_extra: np.ndarray,
+    form: int, ubase: float, falloff: float, spare: np.ndarray,
+) -> float:
+    """<= the type-t term (goal or line) of every case of group g (`size` cases), from its
+    summary: per slot the query sees, the nearer of its box's nearest point and leaving it
+    unmatched (where some case lacks it); per slot only cases see, the unmatched cost at the
+    largest range, certain where every case sees it and optional where some do. Each step is
+    the term's own arithmetic on a nearer position or a farther range, so it can only be lower;
+    the bounded form's mean takes the optional objects that lower it (`spare`: 4 scratch)."""
+    um = _unmatched_weight(form)
+    cost = um * q_extra[t, 0]
+    cnt = q_extra[t, 1]
+    pmin = np.inf  # the matched form: the cheapest pair any case can make
+    sure_pair = False  # ... and whether every case makes one
+    nspare = 0
+    for s in range(DENSE_LO[t], DENSE_HI[t]):
+        row = DENSE_ROWS * (s - 1)
+        seen = np.float64(gdense[row + _DN, g])
+        if qd[s, 3] > 0.0:
+            c = np.inf
+            if seen > 0.0:
+                qx = qd[s, 0]
+                qy = qd[s, 1]
+                dx = max(0.0, max(np.float64(gdense[row + _DX0, g]) - qx,
+                                  qx - np.float64(gdense[row + _DX1, g])))
+                dy = max(0.0, max(np.float64(gdense[row + _DY0, g]) - qy,
+                                  qy - np.float64(gdense[row + _DY1, g])))
+                c = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
+                pmin = min(pmin, c)
+                sure_pair = sure_pair or bool(seen >= size)
+            if seen < size:
+                c = min(c, um * qd[s, 2])
+            cost += c
+            cnt += 1.0
+        elif seen > 0.0:
+            r = np.float64(gdense[row + _DR, g])
+            u = um * (ubase / (1.0 + r / falloff) if falloff > 0.0 else ubase)
+            if seen >= size:
+                cost += u
+                cnt += 1.0
+            else:
+                spare[nspare] = u
+                nspare += 1
+    v: float = 0.0
+    if form == SUMMED:
+        v = cost
+    elif form == MATCHED:
+        v = pmin if sure_pair else 0.0
+    elif cnt == 0.0:
+        v = 0.0
+    else:
+        v = cost / cnt
+        for _ in range(nspare):  # the cheapest optional objects, while they lower the mean
+            best = 0
+            for i in range(1, nspare):
+                if spare[i] < spare[best]:
+                    best = i
+            if spare[best] >= v:
+                break
+            cost += spare[best]
+            cnt += 1.0
+            v = cost / cnt
+            spare[best] = np.inf
+    return float(max(0.0, v - BOUND_SLACK * (1.0 + v)))
+
+
 @_inline
 def _group_ball_pass(
     gball: np.ndarray, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray
@@ -560,33 +687,43 @@ def _group_player_pass(
     """out[g] += wt * (<= the type-(4 + p) bound of every case of group g): the tables rise
     with the near bin and fall with the far one, so the group's extreme bins, at each count in
     its range, bound every case's look-ups (a range wider than GROUP_SPAN: 0)."""
+    for g in range(out.shape[0]):
+        out[g] += wt * _group_player_bound(gpl, p, ptab, g)
+
+
+@_inline
+def _group_player_bound(gpl: np.ndarray, p: int, ptab: np.ndarray, g: int) -> float:
     t0 = ptab[0, p]
     t1 = ptab[1, p]
-    nmin = gpl[4 * p]
-    nmax = gpl[4 * p + 1]
-    lo_bin = gpl[4 * p + 2]
-    hi_bin = gpl[4 * p + 3]
-    for g in range(out.shape[0]):
-        a = np.int64(nmin[g])
-        b = np.int64(nmax[g])
-        lo = np.int64(lo_bin[g])
-        hi = np.int64(hi_bin[g])
-        best = t0[a * N_BINS + lo] + t1[a * N_BINS + hi]
-        for i in range(1, GROUP_SPAN):
-            c = min(a + i, b)
-            best = min(best, t0[c * N_BINS + lo] + t1[c * N_BINS + hi])
-        out[g] += wt * (best if b - a < GROUP_SPAN else 0.0)
+    a = np.int64(gpl[4 * p, g])
+    b = np.int64(gpl[4 * p + 1, g])
+    lo = np.int64(gpl[4 * p + 2, g])
+    hi = np.int64(gpl[4 * p + 3, g])
+    best = t0[a * N_BINS + lo] + t1[a * N_BINS + hi]
+    for i in range(1, GROUP_SPAN):
+        c = min(a + i, b)
+        best = min(best, t0[c * N_BINS + lo] + t1[c * N_BINS + hi])
+    return best if b - a < GROUP_SPAN else 0.0
 
 
 @_jit
 def group_bounds(
-    gball: np.ndarray, gpl: np.ndarray, ptab: np.ndarray, ball_q: np.ndarray, form: int,
+    gball: np.ndarray, gpl: np.ndarray, gdense: np.ndarray, n: int, ptab: np.ndarray,
+    ball_q: np.ndarray, qd: np.ndarray, q_extra: np.ndarray, ufun: np.ndarray, form: int,
     out: np.ndarray,
 ) -> None:
-    """out[0, g] = the group ball bound (with ball_q), out[4 + p, g] = the group player bounds
-    (with ptab), for each group."""
+    """out[0, g] = the group ball bound (with ball_q), out[1 | 3, g] = the goal and line group
+    bounds (ufun: the unmatched cost at 0 and the falloff), out[4 + p, g] = the group player
+    bounds (with ptab), for each group of the n cases."""
     if ball_q.shape[0] > 0:
         _group_ball_pass(gball, ball_q, form, 1.0, out[0])
+    spare = np.empty(4)
+    for g in range(out.shape[1]):
+        size = min(GROUP, n - g * GROUP)
+        for t in (1, 3):
+            out[t, g] = _group_dense_bound(
+                gdense, g, size, t, qd, q_extra, form, ufun[0], ufun[1], spare
+            )
     if ptab.shape[0] > 0:
         for p in range(3):
             _group_player_pass(gpl, p, ptab, 1.0, out[4 + p])
@@ -803,6 +940,8 @@ def scan(
     ball_q: np.ndarray,
     gball: np.ndarray,
     gpl: np.ndarray,
+    gdense: np.ndarray,
+    ufun: np.ndarray,
 ) -> int:
     """One pass over the case base (starts[c, i]: where case i's flags, c = 0, and players of
     type c - 1 begin), in three modes:
@@ -812,8 +951,10 @@ def scan(
       blocks in `seeds` go first, then the others in order. Once there is a k-th best, a block's
       cases are first bounded from a few bytes each (the ball bound with `ball_q`, the player
       bound with `ptab`), and the few that the bounds leave in the running are batched for the
-      terms; a case is dropped once a lower bound of its distance, with its index, ranks at or
-      after the k-th best (distance, index) so far;
+      terms; a group is skipped first if its bound (`gball`, `gpl`, and for the goals and
+      lines `gdense`, with `ufun` the unmatched cost at 0 and the falloff) exceeds the k-th best
+      distance; a case is dropped once a lower bound of its distance, with its index, ranks at
+      or after the k-th best (distance, index) so far;
     - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
     - mode 2: terms[t, i] = D_t for every t in `order` and every case.
     """
@@ -832,16 +973,25 @@ def scan(
     with_ball = False
     for step in range(nsteps):
         with_ball = with_ball or (order[step] == 0 and ball_q.shape[0] > 0)
+    with_dense = False
+    for step in range(nsteps):
+        with_dense = with_dense or order[step] == 1 or order[step] == 3
     wball = w[0]
-    # the groups' bounds, for all groups at once (summed in the order of the cases')
-    grouped = mode == 0 and (with_ball or with_players)
-    gbound = np.zeros(gball.shape[1] if grouped else 0)
+    # the groups' bounds: the ball's and the players', for all groups at once (summed in the
+    # order of the cases'); the goals' and lines', which cost more, only for the groups those
+    # leave, summed again in EVAL_ORDER (so the ball's part is kept on its own)
+    grouped = mode == 0 and (with_ball or with_players or with_dense)
+    ng = gball.shape[1] if grouped else 0
+    gbound = np.zeros(ng)
+    gballb = np.zeros(ng)
     if grouped:
         if with_ball:
-            _group_ball_pass(gball, ball_q, form, wball, gbound)
+            _group_ball_pass(gball, ball_q, form, wball, gballb)
+            gbound[:] = gballb
         if with_players:
             for step in range(first_player, nsteps):
                 _group_player_pass(gpl, order[step] - 4, ptab, w[order[step]], gbound)
+    spare = np.empty(4)
     filled = 0
     thr = np.inf
     thr_i = -1
@@ -862,10 +1012,11 @@ def scan(
             m = min(BLOCK, n - lo)
             bounded = with_players and thr < np.inf
             balled = with_ball and thr < np.inf
+            densed = with_dense and thr < np.inf
             bound = ab[0]
             ball = ab[4]
             nalive = 0
-            if (bounded or balled) and grouped:
+            if (bounded or balled or densed) and grouped:
                 # the bound of each group from its summary; in the groups it leaves in the
                 # running, every case's bound (ball and players, summed as the kernel will sum
                 # the terms), in branch-free loops over the group, then one pass keeps the
@@ -876,6 +1027,22 @@ def scan(
                         continue
                     j0 = g * GROUP
                     size = min(GROUP, m - j0)
+                    if densed:
+                        gb = 0.0
+                        for step in range(first_player):
+                            t = order[step]
+                            if t == 1 or t == 3:
+                                gb += w[t] * _group_dense_bound(
+                                    gdense, g0 + g, size, t, qd, q_extra, form, ufun[0],
+                                    ufun[1], spare,
+                                )  # fmt: skip
+                        gb += gballb[g0 + g]
+                        for step in range(first_player, nsteps):
+                            gb += w[order[step]] * _group_player_bound(
+                                gpl, order[step] - 4, ptab, g0 + g
+                            ) if with_players else 0.0
+                        if gb > thr:
+                            continue
                     if balled:
                         _ball_bounds(cball, g0 + g, size, ball_q, form, wball, ball, j0)
                     else:

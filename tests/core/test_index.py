@@ -354,12 +354,17 @@ def test_lower_bounds_never_exceed_the_terms(grid: bool, data: st.DataObject) ->
     _assert_groups_bound_their_cases(index, query, bounds)
 
 
+_DENSE = [ObjectType.GOAL, ObjectType.LINE]  # their group bounds bound the terms themselves
+
+
 def _assert_groups_bound_their_cases(index: CaseIndex, query: Scene, bounds: np.ndarray) -> None:
     groups = index.group_lower_bounds(query)
     assert groups.shape == (len(OBJECT_TYPES), -(-len(index) // GROUP))
     assert (groups >= 0).all()
+    per_case = bounds.copy()
+    per_case[_DENSE] = index.type_distances(query, _DENSE)[_DENSE]
     for g in range(groups.shape[1]):
-        cases = bounds[:, g * GROUP : (g + 1) * GROUP]
+        cases = per_case[:, g * GROUP : (g + 1) * GROUP]
         assert (groups[:, g] <= cases.min(axis=1)).all(), (g, groups[:, g], cases)
 
 
@@ -376,6 +381,9 @@ def test_lower_bounds_on_real_scenes(
                 assert not bounds[4:].any()
             elif sim.form is Form.BOUNDED:  # and where there is one, it does some work
                 assert bounds[4:].mean() > 0.2 * terms[4:].mean()
+            if sim.form is Form.BOUNDED:  # the goals' and lines' group bounds do some work too
+                groups = index.group_lower_bounds(q)[_DENSE]
+                assert groups.mean() > 0.2 * terms[_DENSE].mean()
 
 
 @pytest.mark.parametrize("grid", [True, False], ids=["grid", "off-grid"])
