@@ -16,7 +16,9 @@ mathematical lower bounds shrunk by `BOUND_SLACK`, far more than float rounding 
 side, so each is at most the float term the kernel computes; summed in the same order, by the
 same monotonicity, they stay a lower bound of the float distance. A group's bound (`GROUP`) is
 the same arithmetic on a summary of its cases (the box around their balls, the extremes of their
-players' ranges), every step monotone, so it is at most each of its cases' bounds. A case is
+players' ranges, the box around each goal and line slot's positions), every step monotone, so
+it is at most each of its cases' bounds (the goals' and lines' part is added out of order, under
+`GROUP_SUM_SLACK`). A case is
 dropped as soon as its partial sum plus the bounds still to come, with its index, ranks at or
 after the current k-th best (distance, index) pair (a group, once its bound exceeds the k-th
 best distance); the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
@@ -509,13 +511,20 @@ def group_summaries(
     return gball, gpl
 
 
-# the per-group summary of the goals' and lines' dense slots `gdense` (float32, one column a
-# group), DENSE_ROWS rows per slot 1-6 (row block s - 1): the box around the group's positions
-# in that slot (rounded outward to float32; 0 where none), the largest range (rounded up) and
-# how many of the group's cases see it
+# the per-group summary of the goals' and lines' dense slots `gdense` (float32, one row a
+# group: it is read only for the groups the other group bounds leave, so a group's summary is
+# one contiguous 144 bytes), DENSE_ROWS columns per slot 1-6 (column block s - 1): the box
+# around the group's positions in that slot (rounded outward to float32; 0 where none), the
+# largest range (rounded up) and how many of the group's cases see it
 _DX0, _DX1, _DY0, _DY1, _DR, _DN = range(6)
 DENSE_ROWS = 6
 GDENSE_ROWS = 6 * DENSE_ROWS
+# The goals' and lines' group bound is added after the others, not before them as the cases'
+# terms are. Every part is >= 0, so each float sum is within a relative (1 +- 7u) of the real
+# sum of its parts (u = 2^-53, at most 7 additions) and the group's parts are each at most the
+# case's: shrinking the group's sum by this relative amount (far more than 14u) keeps it at
+# most the case's float distance, whatever the order.
+GROUP_SUM_SLACK = 1e-12
 
 
 @_inline
@@ -537,7 +546,7 @@ def dense_summaries(
 ) -> np.ndarray:
     """Per group of the n cases, what the goal and line group bound reads (`_DX0`..)."""
     ng = (n + GROUP - 1) // GROUP
-    out = np.zeros((GDENSE_ROWS, ng), dtype=np.float32)
+    out = np.zeros((ng, GDENSE_ROWS), dtype=np.float32)
     for g in range(ng):
         for s in range(1, 7):
             x0 = np.inf
@@ -559,12 +568,12 @@ def dense_summaries(
                 r1 = max(r1, math.sqrt(x * x + y * y))
             row = DENSE_ROWS * (s - 1)
             if seen > 0:
-                out[row + _DX0, g] = _down32(x0)
-                out[row + _DX1, g] = _up32(x1)
-                out[row + _DY0, g] = _down32(y0)
-                out[row + _DY1, g] = _up32(y1)
-            out[row + _DR, g] = _up32(r1)
-            out[row + _DN, g] = seen
+                out[g, row + _DX0] = _down32(x0)
+                out[g, row + _DX1] = _up32(x1)
+                out[g, row + _DY0] = _down32(y0)
+                out[g, row + _DY1] = _up32(y1)
+            out[g, row + _DR] = _up32(r1)
+            out[g, row + _DN] = seen
     return out
 
 
@@ -587,16 +596,16 @@ def _group_dense_bound(
     nspare = 0
     for s in range(DENSE_LO[t], DENSE_HI[t]):
         row = DENSE_ROWS * (s - 1)
-        seen = np.float64(gdense[row + _DN, g])
+        seen = np.float64(gdense[g, row + _DN])
         if qd[s, 3] > 0.0:
             c = np.inf
             if seen > 0.0:
                 qx = qd[s, 0]
                 qy = qd[s, 1]
-                dx = max(0.0, max(np.float64(gdense[row + _DX0, g]) - qx,
-                                  qx - np.float64(gdense[row + _DX1, g])))
-                dy = max(0.0, max(np.float64(gdense[row + _DY0, g]) - qy,
-                                  qy - np.float64(gdense[row + _DY1, g])))
+                dx = max(0.0, max(np.float64(gdense[g, row + _DX0]) - qx,
+                                  qx - np.float64(gdense[g, row + _DX1])))
+                dy = max(0.0, max(np.float64(gdense[g, row + _DY0]) - qy,
+                                  qy - np.float64(gdense[g, row + _DY1])))
                 c = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
                 pmin = min(pmin, c)
                 sure_pair = sure_pair or bool(seen >= size)
@@ -605,7 +614,7 @@ def _group_dense_bound(
             cost += c
             cnt += 1.0
         elif seen > 0.0:
-            r = np.float64(gdense[row + _DR, g])
+            r = np.float64(gdense[g, row + _DR])
             u = um * (ubase / (1.0 + r / falloff) if falloff > 0.0 else ubase)
             if seen >= size:
                 cost += u
@@ -687,23 +696,22 @@ def _group_player_pass(
     """out[g] += wt * (<= the type-(4 + p) bound of every case of group g): the tables rise
     with the near bin and fall with the far one, so the group's extreme bins, at each count in
     its range, bound every case's look-ups (a range wider than GROUP_SPAN: 0)."""
-    for g in range(out.shape[0]):
-        out[g] += wt * _group_player_bound(gpl, p, ptab, g)
-
-
-@_inline
-def _group_player_bound(gpl: np.ndarray, p: int, ptab: np.ndarray, g: int) -> float:
     t0 = ptab[0, p]
     t1 = ptab[1, p]
-    a = np.int64(gpl[4 * p, g])
-    b = np.int64(gpl[4 * p + 1, g])
-    lo = np.int64(gpl[4 * p + 2, g])
-    hi = np.int64(gpl[4 * p + 3, g])
-    best = t0[a * N_BINS + lo] + t1[a * N_BINS + hi]
-    for i in range(1, GROUP_SPAN):
-        c = min(a + i, b)
-        best = min(best, t0[c * N_BINS + lo] + t1[c * N_BINS + hi])
-    return best if b - a < GROUP_SPAN else 0.0
+    nmin = gpl[4 * p]
+    nmax = gpl[4 * p + 1]
+    lo_bin = gpl[4 * p + 2]
+    hi_bin = gpl[4 * p + 3]
+    for g in range(out.shape[0]):
+        a = np.int64(nmin[g])
+        b = np.int64(nmax[g])
+        lo = np.int64(lo_bin[g])
+        hi = np.int64(hi_bin[g])
+        best = t0[a * N_BINS + lo] + t1[a * N_BINS + hi]
+        for i in range(1, GROUP_SPAN):
+            c = min(a + i, b)
+            best = min(best, t0[c * N_BINS + lo] + t1[c * N_BINS + hi])
+        out[g] += wt * (best if b - a < GROUP_SPAN else 0.0)
 
 
 @_jit
@@ -979,15 +987,12 @@ def scan(
     wball = w[0]
     # the groups' bounds: the ball's and the players', for all groups at once (summed in the
     # order of the cases'); the goals' and lines', which cost more, only for the groups those
-    # leave, summed again in EVAL_ORDER (so the ball's part is kept on its own)
+    # leave (see GROUP_SUM_SLACK)
     grouped = mode == 0 and (with_ball or with_players or with_dense)
-    ng = gball.shape[1] if grouped else 0
-    gbound = np.zeros(ng)
-    gballb = np.zeros(ng)
+    gbound = np.zeros(gball.shape[1] if grouped else 0)
     if grouped:
         if with_ball:
-            _group_ball_pass(gball, ball_q, form, wball, gballb)
-            gbound[:] = gballb
+            _group_ball_pass(gball, ball_q, form, wball, gbound)
         if with_players:
             for step in range(first_player, nsteps):
                 _group_player_pass(gpl, order[step] - 4, ptab, w[order[step]], gbound)
@@ -1036,12 +1041,7 @@ def scan(
                                     gdense, g0 + g, size, t, qd, q_extra, form, ufun[0],
                                     ufun[1], spare,
                                 )  # fmt: skip
-                        gb += gballb[g0 + g]
-                        for step in range(first_player, nsteps):
-                            gb += w[order[step]] * _group_player_bound(
-                                gpl, order[step] - 4, ptab, g0 + g
-                            ) if with_players else 0.0
-                        if gb > thr:
+                        if (gb + gbound[g0 + g]) * (1.0 - GROUP_SUM_SLACK) > thr:
                             continue
                     if balled:
                         _ball_bounds(cball, g0 + g, size, ball_q, form, wball, ball, j0)
