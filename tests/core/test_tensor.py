@@ -23,6 +23,13 @@ from understudy.weights import Weights
 WEIGHT = st.one_of(st.just(0.0), st.floats(0.0, 1.0), st.integers(0, 3).map(float))
 WEIGHTS = st.lists(WEIGHT, min_size=7, max_size=7).filter(lambda w: sum(w) > 0)
 POPULATION = st.lists(WEIGHTS, min_size=1, max_size=6)
+# small whole numbers, used as they are (not normalised, which makes thirds and the like): with
+# whole-number terms every distance is then exact in any order of addition, so an exact tie is
+# a tie for the implementation and the oracle alike
+WHOLE_POPULATION = st.lists(
+    st.lists(st.integers(0, 3).map(float), min_size=7, max_size=7).filter(lambda w: sum(w) > 0),
+    min_size=1, max_size=6,
+)
 
 
 @dataclass(frozen=True)
@@ -97,18 +104,21 @@ def test_batched_equals_the_pure_reference(split: Split) -> None:
     shape=st.tuples(st.integers(1, 9), st.integers(1, 40)),
     levels=st.integers(1, 4),
     k=st.integers(1, 6),
-    population=POPULATION,
+    population=WHOLE_POPULATION,
 )
 def test_pruning_keeps_every_answer_under_heavy_ties(
     seed: int, shape: tuple[int, int], levels: int, k: int, population: list[list[float]]
 ) -> None:
     """Terms drawn from a few values make many exact ties; the pruned, blocked answer must be
-    the plain scan's (stable order by distance, then majority vote, closest kind on a tie)."""
+    the plain scan's (stable order by distance, then majority vote, closest kind on a tie).
+    Normalised weights such as thirds once made a tie in the oracle's sums and not in the
+    implementation's (seed 1, an 8 x 4 tensor, weights 0,0,0,1,1,1,0): both were right to the
+    last bit of their own order of addition, so the ties are kept exact instead."""
     rng = np.random.default_rng(seed)
     q, b = shape
     terms = rng.integers(0, levels + 1, size=(7, q, b)).astype(np.float64)
     tensor = DistanceTensor(terms, rng.integers(0, 3, q), rng.integers(0, 3, b), ("a", "b", "c"))
-    w = np.array([Weights.of(p).values for p in population])
+    w = np.array(population)
     got = BatchedKnn(
         tensor, k, probes=int(rng.integers(1, 40)), block=int(rng.integers(1, 5))
     ).predict(w)
