@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Sequence
 from typing import Final, cast
 
 from understudy.field import FLAGS, GOALS, LINES
@@ -194,6 +195,8 @@ def parse_see(text: str, team: str | None = None) -> Scene:
     append = objects.append
     new = tuple.__new__  # skips the NamedTuple constructor: every field is given here
     i = 0
+    # The objects' displays are written out per value count rather than built by `_seen`, as
+    # the general path does: that call and its slicing cost 30 % of this path (bench parse).
     for (typ, canon, oteam, unum, goalie, close), n in zip(
         resolved, map(len, map(str.split, raws)), strict=True
     ):
@@ -328,6 +331,24 @@ def parse_see(text: str, team: str | None = None) -> Scene:
     return Scene(int(time), tuple(objects))
 
 
+_PLAYER_COUNTS: Final = frozenset((1, 2, 3, 4, 6, 7))
+_OTHER_COUNTS: Final = frozenset((1, 2, 4))
+_PAD: Final = tuple((None,) * (6 - k) for k in range(7))  # the absent of the six value fields
+
+
+def _seen(res: _Resolved, v: Sequence[float], flag: str | None) -> SeenObject:
+    """The object of a resolved name and its values, whose count (1-4, 6 or 7) says which
+    fields they are: `dir`; `dist dir` [`distchg dirchg` [`bodydir headdir`]], each then
+    optionally followed by the pointing direction (3 and 7)."""
+    typ, canon, oteam, unum, goalie, close = res
+    n = len(v)
+    m = n - 1 if n == 3 or n == 7 else n  # the values before the pointing direction
+    point = v[m] if m < n else None
+    fields: tuple[float | None, ...] = (None, v[0]) if n == 1 else tuple(v[:m])
+    return tuple.__new__(SeenObject, (typ, canon, *fields, *_PAD[len(fields)], oteam, unum,
+                                      goalie, close, point, flag))
+
+
 def _parse_located(text: str, team: str | None) -> Scene:
     """The general path: item by item, so that an error names its position."""
     m = _HEAD.match(text)
@@ -338,7 +359,6 @@ def _parse_located(text: str, team: str | None) -> Scene:
     objects: list[SeenObject] = []
     item = _ITEM.match
     isfinite = math.isfinite
-    new = tuple.__new__  # skips the NamedTuple constructor: every field is given here
     while True:
         im = item(text, pos)
         if im is None:
@@ -363,195 +383,15 @@ def _parse_located(text: str, team: str | None) -> Scene:
         if typ >= _FIRST_PLAYER:
             if oteam is not None and team is not None:
                 typ = ObjectType.TEAMMATE if oteam == team else ObjectType.OPPONENT
-            if n == 1:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        None,
-                        vals[0],
-                        None,
-                        None,
-                        None,
-                        None,
-                        oteam,
-                        unum,
-                        goalie,
-                        close,
-                        None,
-                        flag,
-                    ),
-                )
-            elif n == 2:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        None,
-                        None,
-                        None,
-                        None,
-                        oteam,
-                        unum,
-                        goalie,
-                        close,
-                        None,
-                        flag,
-                    ),
-                )
-            elif n == 3:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        None,
-                        None,
-                        None,
-                        None,
-                        oteam,
-                        unum,
-                        goalie,
-                        close,
-                        vals[2],
-                        flag,
-                    ),
-                )
-            elif n == 4:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        vals[2],
-                        vals[3],
-                        None,
-                        None,
-                        oteam,
-                        unum,
-                        goalie,
-                        close,
-                        None,
-                        flag,
-                    ),
-                )
-            elif n == 6:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        vals[2],
-                        vals[3],
-                        vals[4],
-                        vals[5],
-                        oteam,
-                        unum,
-                        goalie,
-                        close,
-                        None,
-                        flag,
-                    ),
-                )
-            elif n == 7:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        vals[2],
-                        vals[3],
-                        vals[4],
-                        vals[5],
-                        oteam,
-                        unum,
-                        goalie,
-                        close,
-                        vals[6],
-                        flag,
-                    ),
-                )
-            else:
+            if n not in _PLAYER_COUNTS:
                 raise ProtocolError(f"a player takes 1-7 values, not {n}", text, im.start(2))
-        else:
-            if flag is not None:
-                raise ProtocolError("only players carry a t/k flag", text, im.start(2))
-            if n == 2:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        None,
-                        None,
-                        None,
-                        None,
-                        None,
-                        None,
-                        False,
-                        close,
-                        None,
-                        None,
-                    ),
-                )
-            elif n == 4:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        vals[0],
-                        vals[1],
-                        vals[2],
-                        vals[3],
-                        None,
-                        None,
-                        None,
-                        None,
-                        False,
-                        close,
-                        None,
-                        None,
-                    ),
-                )
-            elif n == 1:
-                obj = new(
-                    SeenObject,
-                    (
-                        typ,
-                        canon,
-                        None,
-                        vals[0],
-                        None,
-                        None,
-                        None,
-                        None,
-                        None,
-                        None,
-                        False,
-                        close,
-                        None,
-                        None,
-                    ),
-                )
-            else:
-                raise ProtocolError(
-                    f"{typ.label} takes 1, 2 or 4 values, not {n}", text, im.start(2)
-                )
+        elif flag is not None:
+            raise ProtocolError("only players carry a t/k flag", text, im.start(2))
+        elif n not in _OTHER_COUNTS:
+            raise ProtocolError(
+                f"{typ.label} takes 1, 2 or 4 values, not {n}", text, im.start(2)
+            )
+        obj = _seen((typ, canon, oteam, unum, goalie, close), vals, flag)
         objects.append(obj)
         pos = im.end()
     if _END.match(text, pos) is None:
