@@ -168,8 +168,9 @@ class CaseIndex:
         self._cball, self._cpl = self._bound_layout()
         self._gball, self._gpl = kern.group_summaries(self._cball, self._cpl, n)
         self._gdense = kern.dense_summaries(self.dense, n, self.grid, *self._tables)
-        sim = self.similarity
-        self._ufun = np.array([sim.penalty if sim.form is Form.SUMMED else 1.0, sim.falloff])
+        # the unmatched cost at the viewer and the falloff, which the bounds' arithmetic takes
+        self._ubase = similarity.unmatched_cost(0.0)
+        self._ufun = np.array([self._ubase, similarity.falloff])
 
     # -- building and storage ---------------------------------------------------------------
 
@@ -440,7 +441,7 @@ class CaseIndex:
         query's ball for the ball bound (none when it sees no ball)."""
         sim = self.similarity
         ptab = _NO_TABLES
-        ubase = sim.penalty if sim.form is Form.SUMMED else 1.0
+        ubase = self._ubase
         if sim.matching is Matching.GREEDY and int(order.max(initial=0)) >= ObjectType.TEAMMATE:
             ptab = kern.player_tables(
                 q.qpl, q.qm, q.qtail, _FORM_CODE[sim.form], ubase, sim.falloff, self._max_players
@@ -456,7 +457,7 @@ class CaseIndex:
         # Plain Python values per object and each array filled once: item assignment into
         # NumPy arrays, one object at a time, cost more than the k-NN of a small case base.
         sim = self.similarity
-        ubase = sim.penalty if sim.form is Form.SUMMED else 1.0
+        ubase = self._ubase
         falloff = sim.falloff  # unmatched_cost's arithmetic, bit for bit, without its calls
         dense: dict[int, tuple[float, float, float, float]] = {}
         flags: dict[int, tuple[float, float, float, float]] = {}

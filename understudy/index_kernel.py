@@ -454,6 +454,42 @@ GPL_ROWS = 12
 GROUP_SPAN = 4  # counts a group's player bound tries; a wider range of counts bounds by 0
 
 
+@_inline
+def _down32(v: float) -> np.float32:
+    f = np.float32(v)
+    return np.nextafter(f, np.float32(-np.inf)) if np.float64(f) > v else f
+
+
+@_inline
+def _up32(v: float) -> np.float32:
+    f = np.float32(v)
+    return np.nextafter(f, np.float32(np.inf)) if np.float64(f) < v else f
+
+
+@_inline
+def _box(xs: np.ndarray, ys: np.ndarray, m: int) -> tuple[float, float, float, float, float, int]:
+    """The box (x0, x1, y0, y1) around the points (xs[j], ys[j]), j < m, that are not NaN,
+    their largest range and how many they are (an empty box is inf, -inf, inf, -inf)."""
+    x0 = np.inf
+    x1 = -np.inf
+    y0 = np.inf
+    y1 = -np.inf
+    r1 = 0.0
+    seen = 0
+    for c in range(m):
+        x = np.float64(xs[c])
+        y = np.float64(ys[c])
+        if x != x:
+            continue
+        seen += 1
+        x0 = min(x0, x)
+        x1 = max(x1, x)
+        y0 = min(y0, y)
+        y1 = max(y1, y)
+        r1 = max(r1, math.sqrt(x * x + y * y))
+    return x0, x1, y0, y1, r1, seen
+
+
 @_jit
 def group_summaries(
     cball: np.ndarray, cpl: np.ndarray, n: int
@@ -463,33 +499,14 @@ def group_summaries(
     gball = np.zeros((GBALL_ROWS, ng), dtype=np.float32)
     gpl = np.zeros((GPL_ROWS, ng), dtype=np.uint8)
     for g in range(ng):
-        x0 = np.inf
-        x1 = -np.inf
-        y0 = np.inf
-        y1 = -np.inf
-        r1 = 0.0
-        nball = 0
         cases = range(min(GROUP, n - g * GROUP))
-        for c in cases:
-            x = np.float64(cball[g, 0, c])
-            y = np.float64(cball[g, 1, c])
-            if x != x:
-                continue
-            nball += 1
-            x0 = min(x0, x)
-            x1 = max(x1, x)
-            y0 = min(y0, y)
-            y1 = max(y1, y)
-            r1 = max(r1, math.sqrt(x * x + y * y))
-        if nball > 0:
+        x0, x1, y0, y1, r1, nball = _box(cball[g, 0], cball[g, 1], len(cases))
+        if nball > 0:  # float32 positions: the box is exact
             gball[_GX0, g] = x0
             gball[_GX1, g] = x1
             gball[_GY0, g] = y0
             gball[_GY1, g] = y1
-        r32 = np.float32(r1)
-        if np.float64(r32) < r1:  # a larger range only lowers the bound
-            r32 = np.nextafter(r32, np.float32(np.inf))
-        gball[_GR, g] = r32
+        gball[_GR, g] = _up32(r1)  # a larger range only lowers the bound
         gball[_GN, g] = nball
         gball[_GA, g] = len(cases) - nball
         for p in range(3):
@@ -527,18 +544,6 @@ GDENSE_ROWS = 6 * DENSE_ROWS
 GROUP_SUM_SLACK = 1e-12
 
 
-@_inline
-def _down32(v: float) -> np.float32:
-    f = np.float32(v)
-    return np.nextafter(f, np.float32(-np.inf)) if np.float64(f) > v else f
-
-
-@_inline
-def _up32(v: float) -> np.float32:
-    f = np.float32(v)
-    return np.nextafter(f, np.float32(np.inf)) if np.float64(f) < v else f
-
-
 @_jit
 def dense_summaries(
     dense: np.ndarray, n: int, grid: bool, rt: np.ndarray, ct: np.ndarray, st: np.ndarray,
@@ -547,25 +552,17 @@ def dense_summaries(
     """Per group of the n cases, what the goal and line group bound reads (`_DX0`..)."""
     ng = (n + GROUP - 1) // GROUP
     out = np.zeros((ng, GDENSE_ROWS), dtype=np.float32)
+    xy = np.empty((2, GROUP))
     for g in range(ng):
+        m = min(GROUP, n - g * GROUP)
         for s in range(1, 7):
-            x0 = np.inf
-            x1 = -np.inf
-            y0 = np.inf
-            y1 = -np.inf
-            r1 = 0.0
-            seen = 0
-            for c in range(g * GROUP, min(n, (g + 1) * GROUP)):
-                code = dense[c, s]
+            for j in range(m):
+                code = dense[g * GROUP + j, s]
                 if code == ABSENT:
-                    continue
-                x, y, _u = _decode(code, grid, rt, ct, st, ut)
-                seen += 1
-                x0 = min(x0, x)
-                x1 = max(x1, x)
-                y0 = min(y0, y)
-                y1 = max(y1, y)
-                r1 = max(r1, math.sqrt(x * x + y * y))
+                    xy[0, j] = np.nan
+                else:
+                    xy[0, j], xy[1, j], _u = _decode(code, grid, rt, ct, st, ut)
+            x0, x1, y0, y1, r1, seen = _box(xy[0], xy[1], m)
             row = DENSE_ROWS * (s - 1)
             if seen > 0:
                 out[g, row + _DX0] = _down32(x0)
@@ -979,10 +976,9 @@ def scan(
     term = cb[_TERM]
     with_players = ptab.shape[0] > 0 and first_player < nsteps
     with_ball = False
+    with_dense = False  # goals or lines weighted
     for step in range(nsteps):
         with_ball = with_ball or (order[step] == 0 and ball_q.shape[0] > 0)
-    with_dense = False
-    for step in range(nsteps):
         with_dense = with_dense or order[step] == 1 or order[step] == 3
     wball = w[0]
     # the groups' bounds: the ball's and the players', for all groups at once (summed in the
