@@ -137,22 +137,20 @@ async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients:
         i = c
         sent = 0
         while True:
+            due = None if rate is None else start + c / (clients * rate) + sent / rate
             now = time.perf_counter()
-            due = now
-            if rate is not None:
-                due = start + c / (clients * rate) + sent / rate
-                if due > now:
-                    await asyncio.sleep(due - now)
-            if time.perf_counter() >= end:
-                return
+            if due is not None and due > now:
+                await asyncio.sleep(due - now)
             t = time.perf_counter()
+            if t >= end:
+                return
             try:
                 status, _ = await asyncio.wait_for(
                     conns[c].post("/retrieve", bodies[i % len(bodies)]), 30)
                 ok = status == 200
             except (OSError, TimeoutError):
                 ok = False
-            latencies.append(time.perf_counter() - (due if rate is not None else t))
+            latencies.append(time.perf_counter() - (t if due is None else due))
             errors += not ok
             sent += 1
             i += clients
