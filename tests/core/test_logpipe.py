@@ -2,16 +2,15 @@
 
 from __future__ import annotations
 
-import asyncio
 import os
 import signal
-import time
 from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from tests.waiting import until, until_sync
 from understudy.logpipe import LogPipe
 from understudy.lsf import LsfWriter
 
@@ -84,10 +83,7 @@ async def test_a_stalled_writer_never_blocks_the_relay(tmp_path: Path) -> None:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, previous)
         os.kill(logs.pid, signal.SIGCONT)
-    deadline = time.monotonic() + 30
-    while logs.backlog:
-        assert time.monotonic() < deadline, "the backlog was never drained"
-        await asyncio.sleep(0.01)
+    await until(lambda: not logs.backlog, 30, "the backlog was never drained")
     logs.close()
     got = (tmp_path / "x.lsf").read_text().splitlines()
     assert got == [m.decode() for m in messages]
@@ -99,10 +95,7 @@ def test_a_dead_writer_is_reported_and_the_relay_goes_on(tmp_path: Path) -> None
     logs.line(log, b"(dash 1)")
     logs.send()
     os.kill(logs.pid, signal.SIGKILL)
-    deadline = time.monotonic() + 10
-    while logs.exit_code is None:
-        assert time.monotonic() < deadline
-        time.sleep(0.01)  # polling for the condition, bounded
+    until_sync(lambda: logs.exit_code is not None, 10)
     for i in range(3):
         logs.line(log, f"(dash {i})".encode())
         logs.send()  # never raises

@@ -16,8 +16,8 @@ from tests.services.agent_proxy.support import (
     RetrievalProcess,
     retrieval_service,
     running_pitch,
-    until,
 )
+from tests.waiting import until
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
 from understudy.evaluate import PAPER_ACTIONS, load_cases, predict

@@ -9,7 +9,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import AsyncIterator, Callable, Iterator
+from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 from typing import cast
 
@@ -77,14 +77,6 @@ async def running_pitch(cycles: int = 300, players: int | None = None, *, fast: 
     finally:
         server.stop()
         server.close()
-
-
-async def until(condition: Callable[[], bool], timeout: float = 20.0) -> None:
-    """Poll a condition until it holds, bounded by `timeout` (never a fixed sleep)."""
-    deadline = time.monotonic() + timeout
-    while not condition():
-        assert time.monotonic() < deadline, "condition not met in time"
-        await asyncio.sleep(0.01)
 
 
 ADMIN = "proxy-tests-admin"

@@ -15,8 +15,8 @@ from tests.services.agent_proxy.support import (
     RawClient,
     raw_client,
     running_pitch,
-    until,
 )
+from tests.waiting import until
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
 from understudy.lsf import LogReader, open_text

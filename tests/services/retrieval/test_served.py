@@ -4,7 +4,6 @@ its OpenAPI document that finds no 5xx."""
 from __future__ import annotations
 
 import asyncio
-import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -15,6 +14,7 @@ import schemathesis
 from hypothesis import HealthCheck, given, settings
 
 from services.retrieval.loadtest import child_pids, load, running_server
+from tests.waiting import until_sync
 from understudy.pairing import read_cases
 
 ADMIN = "served-admin"
@@ -129,10 +129,7 @@ def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: l
         workers = child_pids(children[0])
         assert len(workers) >= 2
     # none left behind (multiprocessing's resource tracker exits once it sees its parent gone)
-    deadline = time.monotonic() + 10
-    while any(_running(pid) for pid in workers) and time.monotonic() < deadline:
-        time.sleep(0.02)  # polling for a condition, bounded by the deadline
-    assert not any(_running(pid) for pid in workers)
+    until_sync(lambda: not any(_running(pid) for pid in workers), 10, "a worker was left running")
 
 
 def _running(pid: int) -> bool:
