@@ -12,6 +12,7 @@ from typing import Any
 import pytest
 
 from tests.conftest import shared_path
+from tests.waiting import until
 from understudy.agents.base import locate
 from understudy.lsf import LogReader
 from understudy.pairing import read_cases, summarise
@@ -77,6 +78,31 @@ async def test_handshake_and_param_messages(version: int) -> None:
         see = parse_message(await c.until("(see 0"), "Alpha")
         assert isinstance(see, See) and see.scene.objects
         c.send("(bye)")
+    finally:
+        c.close()
+        server.stop()
+        await task
+        server.close()
+
+
+async def test_a_late_joiner_gets_no_backlog_of_sees() -> None:
+    # the pitch has been running for a second when the player joins: its sees start on the
+    # schedule from then on (at most one a cycle in normal view), not with one for every
+    # see step that passed before it came
+    server, task = await _serve()
+    c = Client(server.port)
+    try:
+        await until(lambda: server.world.cycles >= 10, 5.0, "the pitch is not cycling")
+        c.send("(init Alpha (version 9))")
+        await c.until("(sense_body")
+        per_cycle = [0]
+        while len(per_cycle) < 4:
+            m = await c.recv()
+            if m.startswith("(sense_body"):
+                per_cycle.append(0)
+            elif m.startswith("(see"):
+                per_cycle[-1] += 1
+        assert max(per_cycle) <= 1 and sum(per_cycle) >= 1, per_cycle
     finally:
         c.close()
         server.stop()

@@ -324,6 +324,7 @@ class PitchServer:
             lambda: _Endpoint(self), local_addr=(self.host, 0))
         client = _Client(body, addr, transport, version)
         client.synch_see = version >= 18
+        client.next_see_ms = self._sim_ms  # sees from the next cycle on, not a backlog
         proto.client = client
         if old is not None:
             old.connected = False
