@@ -250,15 +250,17 @@ class Imitator(asyncio.DatagramProtocol):
         if self._request is not None and not self._request.done():
             self._answer(text, None, cycle, now, "busy")  # the last query is still out
             return
-        self._pending = self._spawn(self._query(self.plan.case_base, text, cycle, now, left))
-
-    async def _query(self, case_base: str, text: str, cycle: int, t0: float,
-                     budget: float) -> None:
+        # the request is out from here on, before any other datagram of this loop turn is
+        # handled: sees that arrive together then find it busy instead of queueing beside it
         self.stats.queries += 1
+        self._request = self._spawn(
+            self.retrieval.action(self.plan.case_base, text, self.team, _REQUEST_LIMIT_S))
+        self._pending = self._spawn(self._query(self._request, text, cycle, now, left))
+
+    async def _query(self, request: asyncio.Task[Command], text: str, cycle: int, t0: float,
+                     budget: float) -> None:
         reason: str | None = None
         cmd: Command | None = None
-        request = self._spawn(self.retrieval.action(case_base, text, self.team, _REQUEST_LIMIT_S))
-        self._request = request
         await asyncio.wait([request], timeout=budget)
         if not request.done():
             reason = "timeout"  # answered by the fallback; the request runs on, unanswered

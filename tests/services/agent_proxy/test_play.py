@@ -11,12 +11,13 @@ from pathlib import Path
 import pytest
 
 from services.agent_proxy.app import planner, run
-from services.agent_proxy.imitator import Imitator
+from services.agent_proxy.imitator import Imitator, PlayerPlan
 from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
 from tests.services.agent_proxy.support import (
     WARM_SEE,
     RetrievalProcess,
+    raw_client,
     retrieval_service,
     running_pitch,
 )
@@ -163,3 +164,30 @@ async def test_the_service_killed_mid_match(service: RetrievalProcess,
         assert s.fallbacks["unavailable"] + s.fallbacks["transport"] >= 20
         # the players played on: commands for every see, the safe ones while it was down
         assert sum(v for k, v in s.actions.items() if k != "move") == s.answered
+
+
+async def test_sees_that_arrive_together_make_one_query(service: RetrievalProcess) -> None:
+    """Two sees in one turn of the loop: the first is queried, the second finds the query out
+    and gets the safe command (one query at a time at the service, as the stats say)."""
+    server = await raw_client()
+    retrieval = Retrieval.connect(service.url, service.token)
+    assert await retrieval.warm()
+    im = Imitator(team="Imitators", server=("127.0.0.1", server.port), retrieval=retrieval,
+                  plan=lambda _: PlayerPlan("Carleton_1", Command("move", (-10.0, 0.0))),
+                  query_timeout_s=5.0)
+    player = asyncio.ensure_future(im.run())
+    try:
+        init, addr = await server.get()
+        assert init.startswith(b"(init Imitators")
+        server.send(b"(init l 1 play_on)\x00", addr)
+        await until(lambda: im.stats.unum == 1)
+        for _ in range(2):
+            im.datagram_received(WARM_SEE.encode() + b"\x00", ("127.0.0.1", server.port))
+        await until(lambda: im.stats.answered == 2)
+    finally:
+        im.stop()
+        stats = await player
+        await retrieval.close()
+        server.close()
+    assert stats.queries == 1 and dict(stats.fallbacks) == {"busy": 1}, stats.fallbacks
+    assert not im.internal_errors
