@@ -49,6 +49,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             yield
         finally:
             await app.state.indexes.wait_built()
+            await app.state.lookups.close()
             await store.close()
 
     metrics = Metrics()

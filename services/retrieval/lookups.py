@@ -1,56 +1,111 @@
 """The two lookups every retrieval makes (whose token, which case base at which version),
-remembered for a second: on the hot path they cost more than a small k-NN query.
+remembered for `ttl` seconds: on the hot path they cost more than a small k-NN query.
 
 A change made through this service (an upload, a delete) is seen at once; one made by another
-process (`understudy import`) within `ttl` seconds.
+process (`understudy import`) within `ttl` seconds. A value past half its time is still
+answered from memory while a refresh runs beside the request, so a key in steady use is never
+looked up in a request's path: under load a database round trip there cost a request 5-10 ms
+once a second per key and worker (the answers a live match waits for).
 """
 
 from __future__ import annotations
 
+import asyncio
+import logging
 import time
-from typing import Any
+from collections.abc import Awaitable, Callable, Hashable
+from typing import Any, TypeVar
 
-from understudy.store.records import TeamInfo
+from understudy.store.records import NotFound, TeamInfo
 from understudy.store.repository import Store, hash_token
 
 __all__ = ["Lookups"]
 
+log = logging.getLogger(__name__)
+V = TypeVar("V")
+_LIMIT = 10_000  # entries a cache holds: a flood of tokens or names must not grow it
+
 
 class Lookups:
-    def __init__(self, store: Store, ttl: float) -> None:
+    def __init__(self, store: Store, ttl: float,
+                 clock: Callable[[], float] = time.monotonic) -> None:
         self.store = store
         self.ttl = ttl
-        self._teams: dict[str, tuple[float, TeamInfo]] = {}
-        self._versions: dict[tuple[int, str], tuple[float, tuple[int, int]]] = {}
+        self.clock = clock
+        self._teams: dict[Hashable, tuple[float, Any]] = {}
+        self._versions: dict[Hashable, tuple[float, Any]] = {}
+        self._refreshing: set[tuple[int, Hashable]] = set()
+        self._tasks: set[asyncio.Task[Any]] = set()
+        # bumped by every forget: a lookup that began before it must not write back what it read
+        self._epoch = 0
 
     async def team_for_token(self, token: str) -> TeamInfo | None:
+        """The token's team; an unknown token (None) is never remembered."""
         key = hash_token(token)  # never keep the token itself
-        now = time.monotonic()
-        hit = self._teams.get(key)
-        if hit is not None and now - hit[0] < self.ttl:
-            return hit[1]
-        team = await self.store.team_for_token(token)
-        if team is not None:
-            self._bound(self._teams)
-            self._teams[key] = (now, team)
+        team: TeamInfo | None = await self._lookup(
+            self._teams, key, lambda: self.store.team_for_token(token))
         return team
 
     async def case_base_version(self, team_id: int, name: str) -> tuple[int, int]:
         """(id, version); NotFound is never remembered."""
-        key = (team_id, name)
-        now = time.monotonic()
-        hit = self._versions.get(key)
-        if hit is not None and now - hit[0] < self.ttl:
-            return hit[1]
-        found = await self.store.case_base_version(team_id, name)
-        self._bound(self._versions)
-        self._versions[key] = (now, found)
+        found: tuple[int, int] = await self._lookup(
+            self._versions, (team_id, name), lambda: self.store.case_base_version(team_id, name))
         return found
 
     def forget(self, team_id: int, name: str) -> None:
+        self._epoch += 1
         self._versions.pop((team_id, name), None)
 
-    @staticmethod
-    def _bound(d: dict[Any, Any]) -> None:
-        if len(d) > 10_000:  # bounded: a flood of tokens or names must not grow it
-            d.clear()
+    async def close(self) -> None:
+        """Wait for the refreshes under way (before the store closes)."""
+        await asyncio.gather(*self._tasks, return_exceptions=True)
+
+    async def _lookup(self, cache: dict[Hashable, tuple[float, Any]], key: Hashable,
+                      fetch: Callable[[], Awaitable[V]]) -> V:
+        hit = cache.get(key)
+        if hit is not None:
+            age = self.clock() - hit[0]
+            if age < self.ttl:
+                if age >= self.ttl / 2:
+                    self._refresh(cache, key, fetch)
+                value: V = hit[1]
+                return value
+        return await self._fetch(cache, key, fetch)
+
+    async def _fetch(self, cache: dict[Hashable, tuple[float, Any]], key: Hashable,
+                     fetch: Callable[[], Awaitable[V]]) -> V:
+        started, epoch = self.clock(), self._epoch
+        try:
+            value = await fetch()
+        except NotFound:
+            cache.pop(key, None)
+            raise
+        if epoch == self._epoch:
+            if value is None:
+                cache.pop(key, None)
+            else:
+                if len(cache) >= _LIMIT:
+                    cache.clear()
+                cache[key] = (started, value)  # as fresh as the moment the lookup began
+        return value
+
+    def _refresh(self, cache: dict[Hashable, tuple[float, Any]], key: Hashable,
+                 fetch: Callable[[], Awaitable[Any]]) -> None:
+        mark = (id(cache), key)
+        if mark in self._refreshing:
+            return
+        self._refreshing.add(mark)
+
+        async def refresh() -> None:
+            try:
+                await self._fetch(cache, key, fetch)
+            except NotFound:
+                pass  # forgotten: the next request looks it up and is refused
+            except Exception as e:  # the value stays until its time is up, then a request asks
+                log.warning("refreshing lookup %r failed: %s", key, e)
+            finally:
+                self._refreshing.discard(mark)
+
+        task = asyncio.create_task(refresh())
+        self._tasks.add(task)
+        task.add_done_callback(self._tasks.discard)
