@@ -158,7 +158,7 @@ async def case_view(request: Request, name: str, store: StoreDep, lookups: Looku
     try:
         case_base_id, version = await lookups.case_base_version(team.id, name)
         w = Weights.equal() if weights == "equal" else Weights(
-            (await store.weight_set(team.id, weights)).values)
+            (await lookups.weight_set(team.id, weights)).values)
     except NotFound as e:
         return _missing(request, team, str(e))
     loaded = await indexes.get(case_base_id, version)

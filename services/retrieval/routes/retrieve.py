@@ -32,7 +32,6 @@ from understudy.protocol import Command, ProtocolError, parse_see
 from understudy.scene import Scene
 from understudy.similarity import Similarity
 from understudy.store.records import TeamInfo
-from understudy.store.repository import Store
 from understudy.weights import Weights
 
 router = APIRouter(tags=["retrieval"], responses={
@@ -49,7 +48,6 @@ class _Serving:
     worth."""
 
     team: TeamInfo
-    store: Store
     indexes: IndexCache
     lookups: Lookups
     metrics: Metrics
@@ -57,7 +55,7 @@ class _Serving:
 
 async def _serving(request: Request, team: TeamDep) -> _Serving:
     state = request.app.state
-    return _Serving(team, state.store, state.indexes, state.lookups, state.metrics)
+    return _Serving(team, state.indexes, state.lookups, state.metrics)
 
 
 ServingDep = Annotated[_Serving, Depends(_serving)]
@@ -76,13 +74,13 @@ def _scene(q: _Query) -> Scene:
     return scene
 
 
-async def _weights(s: _Settings, store: Store, team: TeamInfo) -> Weights:
+async def _weights(s: _Settings, lookups: Lookups, team: TeamInfo) -> Weights:
     if s.weights is None:
         return Weights.equal()
     if isinstance(s.weights, str):
         if s.weights == "equal":
             return Weights.equal()
-        return Weights((await store.weight_set(team.id, s.weights)).values)
+        return Weights((await lookups.weight_set(team.id, s.weights)).values)
     return parse_weights(s.weights)
 
 
@@ -99,7 +97,7 @@ def _args(c: Command) -> list[float | str]:
 
 async def _prepare(s: _Settings, ctx: _Serving) -> tuple[LoadedIndex, CaseIndex, Weights]:
     case_base_id, version = await ctx.lookups.case_base_version(ctx.team.id, s.case_base)
-    weights = await _weights(s, ctx.store, ctx.team)
+    weights = await _weights(s, ctx.lookups, ctx.team)
     loaded = await ctx.indexes.get(case_base_id, version)
     if len(loaded.index) == 0:
         raise HTTPException(409, f"case base {s.case_base!r} holds no cases yet")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException, Path, Response
 
-from services.retrieval.deps import StoreDep, TeamDep
+from services.retrieval.deps import LookupsDep, StoreDep, TeamDep
 from services.retrieval.schemas import Problem, WeightSetIn, WeightSetOut
 from understudy.store.records import WeightSetInfo
 from understudy.weights import Weights
@@ -30,10 +30,12 @@ def parse_weights(raw: list[float] | dict[str, float]) -> Weights:
 
 @router.put("/{name}", response_model=WeightSetOut, responses={422: {"model": Problem}})
 async def put_weight_set(body: WeightSetIn, store: StoreDep, team: TeamDep,
-                         name: str = NamePath) -> WeightSetOut:
+                         lookups: LookupsDep, name: str = NamePath) -> WeightSetOut:
     w = parse_weights(body.weights)
-    return _out(await store.put_weight_set(team.id, name, w.values, origin=body.origin,
-                                           job_id=body.job_id, metrics=body.metrics))
+    stored = await store.put_weight_set(team.id, name, w.values, origin=body.origin,
+                                        job_id=body.job_id, metrics=body.metrics)
+    lookups.forget_weight_set(team.id, name)
+    return _out(stored)
 
 
 @router.get("", response_model=list[WeightSetOut])
@@ -47,6 +49,8 @@ async def get_weight_set(name: str, store: StoreDep, team: TeamDep) -> WeightSet
 
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
-async def delete_weight_set(name: str, store: StoreDep, team: TeamDep) -> Response:
+async def delete_weight_set(name: str, store: StoreDep, team: TeamDep,
+                            lookups: LookupsDep) -> Response:
     await store.delete_weight_set(team.id, name)
+    lookups.forget_weight_set(team.id, name)
     return Response(status_code=204)

@@ -1,5 +1,6 @@
 """The remembered lookups on each database: a change made elsewhere is seen within the TTL, a
-value past half its time is answered from memory while a refresh runs beside the request."""
+value past half its time is answered from memory while a refresh runs beside the requests, and
+a key has one lookup in flight at most."""
 
 from __future__ import annotations
 
@@ -100,14 +101,46 @@ class Gated:
 
     def __init__(self, store: Store) -> None:
         self.store = store
+        self.reads = 0
         self.read = asyncio.Event()
         self.go = asyncio.Event()
 
     async def case_base_version(self, team_id: int, name: str) -> tuple[int, int]:
         found = await self.store.case_base_version(team_id, name)
+        self.reads += 1
         self.read.set()
         await self.go.wait()
         return found
+
+
+async def test_past_its_time_a_value_is_answered_while_its_refresh_is_slow(world: World
+                                                                           ) -> None:
+    w = world
+    await _version(w)
+    gated = Gated(w.lookups.store)
+    w.lookups.store = gated  # type: ignore[assignment]
+    await w.elsewhere.add_cases(w.case_base_id, "elsewhere", w.rows)
+    w.clock.now += 0.6 * TTL
+    assert await _version(w) == 0  # the refresh starts, and is held
+    await gated.read.wait()
+    w.clock.now += TTL
+    # past its time, but its refresh is under way: no request waits for it, none starts another
+    assert await asyncio.wait_for(_version(w), 5) == 0
+    assert gated.reads == 1
+    gated.go.set()
+    await w.lookups.close()
+    assert await _version(w) == 1
+
+
+async def test_requests_that_must_wait_share_one_lookup(world: World) -> None:
+    w = world
+    gated = Gated(w.lookups.store)
+    w.lookups.store = gated  # type: ignore[assignment]
+    waiting = [asyncio.ensure_future(_version(w)) for _ in range(5)]
+    await gated.read.wait()
+    gated.go.set()
+    assert await asyncio.gather(*waiting) == [0] * 5
+    assert gated.reads == 1
 
 
 async def test_a_forget_during_a_refresh_is_not_undone_by_it(world: World) -> None:
@@ -123,6 +156,18 @@ async def test_a_forget_during_a_refresh_is_not_undone_by_it(world: World) -> No
     gated.go.set()
     await w.lookups.close()
     assert await _version(w) == 1
+
+
+async def test_weight_sets_are_remembered_until_forgotten(world: World) -> None:
+    w = world
+    with pytest.raises(NotFound):
+        await w.lookups.weight_set(w.team_id, "paper")  # not remembered: asked anew below
+    await w.elsewhere.put_weight_set(w.team_id, "paper", (1, 0, 0, 0, 0, 0, 0), origin="expert")
+    assert (await w.lookups.weight_set(w.team_id, "paper")).values[0] == 1
+    await w.elsewhere.put_weight_set(w.team_id, "paper", (0, 1, 0, 0, 0, 0, 0), origin="expert")
+    assert (await w.lookups.weight_set(w.team_id, "paper")).values[0] == 1  # remembered
+    w.lookups.forget_weight_set(w.team_id, "paper")  # a put through this service
+    assert (await w.lookups.weight_set(w.team_id, "paper")).values[1] == 1
 
 
 async def test_tokens_are_remembered_and_unknown_ones_never(world: World) -> None:

@@ -91,6 +91,19 @@ async def test_stored_weight_sets_by_name(client: httpx.AsyncClient, loaded: Hea
     missing = await client.post("/retrieve", headers=loaded, json={
         "case_base": "k", "see": see, "team": team, "weights": "nope"})
     assert missing.status_code == 404 and "nope" in missing.json()["detail"]
+    # a weight set changed or deleted through the service is used so at once (it is remembered)
+    w2 = [1, 0, 0, 0, 0, 0, 0]
+    assert (await client.put("/weight-sets/flags", headers=loaded, json={"weights": w2})
+            ).status_code == 200
+    by_name = await client.post("/retrieve", headers=loaded, json={
+        "case_base": "k", "see": see, "team": team, "weights": "flags"})
+    inline = await client.post("/retrieve", headers=loaded, json={
+        "case_base": "k", "see": see, "team": team, "weights": w2})
+    assert by_name.json()["neighbours"] == inline.json()["neighbours"]
+    assert (await client.delete("/weight-sets/flags", headers=loaded)).status_code == 204
+    gone = await client.post("/retrieve", headers=loaded, json={
+        "case_base": "k", "see": see, "team": team, "weights": "flags"})
+    assert gone.status_code == 404
 
 
 async def test_new_version_after_import(client: httpx.AsyncClient, loaded: Headers,
