@@ -10,6 +10,7 @@ from pydantic import SecretStr
 
 from services.retrieval.app import create_app
 from services.retrieval.settings import Settings
+from services.workers import serve_workers
 
 __all__ = ["app_from_environment", "serve"]
 
@@ -21,9 +22,10 @@ def app_from_environment() -> FastAPI:
 
 def serve(settings: Settings) -> None:
     """Serve until interrupted. One worker is one process and one event loop; more are that
-    many processes on one port (the kernel spreads the connections), each with its own index
-    cache: a change made through one worker is seen at once by it and by the others within
-    `lookup_ttl_s`, as a change made by another process is."""
+    many processes on one port (`services.workers`: the kernel spreads the connections over
+    their sockets), each with its own index cache: a change made through one worker is seen
+    at once by it and by the others within `lookup_ttl_s`, as a change made by another process
+    is."""
     workers = settings.workers
     if workers <= 1:
         uvicorn.run(create_app(settings), host=settings.host, port=settings.port,
@@ -34,6 +36,9 @@ def serve(settings: Settings) -> None:
         if value is not None:  # enums are str enums: str() is their value
             raw = value.get_secret_value() if isinstance(value, SecretStr) else value
             os.environ[f"UNDERSTUDY_{name.upper()}"] = str(raw)
-    uvicorn.run("services.retrieval.serve:app_from_environment", factory=True,
-                host=settings.host, port=settings.port, workers=workers,
-                log_level="warning", access_log=False)
+    config = uvicorn.Config("services.retrieval.serve:app_from_environment", factory=True,
+                            host=settings.host, port=settings.port, log_level="warning",
+                            access_log=False)
+    status = serve_workers(config, workers)
+    if status:
+        raise SystemExit(status)

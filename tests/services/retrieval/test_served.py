@@ -14,6 +14,7 @@ import schemathesis
 from hypothesis import HealthCheck, given, settings
 
 from services.retrieval.loadtest import child_pids, load, running_server
+from tests.processes import running
 from tests.waiting import until_sync
 from understudy.pairing import read_cases
 
@@ -129,14 +130,4 @@ def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: l
         workers = child_pids(children[0])
         assert len(workers) >= 2
     # none left behind (multiprocessing's resource tracker exits once it sees its parent gone)
-    until_sync(lambda: not any(_running(pid) for pid in workers), 10, "a worker was left running")
-
-
-def _running(pid: int) -> bool:
-    """Whether the process exists and is not a zombie (an exited child that init has not yet
-    reaped is not left running)."""
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
+    until_sync(lambda: not any(running(pid) for pid in workers), 10, "a worker was left running")

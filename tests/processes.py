@@ -1,0 +1,15 @@
+"""Whether a process is still running (Linux /proc), for tests that check none is left behind."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def running(pid: int) -> bool:
+    """Whether the process exists and is not a zombie (an exited child that init has not yet
+    reaped is not left running)."""
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
