@@ -35,4 +35,5 @@ class Settings(BaseSettings):
                           description="build every case base's index at start-up, before "
                           "serving (within the memory budget)")
     lookup_ttl_s: float = Field(default=1.0, ge=0,
-                                description="how long token and case-base lookups are reused")
+                                description="how long token, case-base and weight-set lookups"
+                                " are reused (refreshed beside the requests after half of it)")
