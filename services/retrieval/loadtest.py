@@ -59,38 +59,39 @@ def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0
     """`understudy serve retrieval` on a free port; its base URL once /healthz answers
     (`on_start` gets the server's process id)."""
     port = free_port()
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port", str(port),
-         "--database-url", database_url, "--workers", str(workers),
-         *(["--preload"] if preload else [])], cwd=ROOT,
-        env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    on_start(proc.pid)
-    url = f"http://127.0.0.1:{port}"
-    try:
-        deadline = time.monotonic() + timeout
-        while True:
-            if proc.poll() is not None:
-                err = proc.stderr.read() if proc.stderr else ""
-                raise RuntimeError(f"the server exited with {proc.returncode}: {err}")
-            try:
-                if httpx.get(url + "/healthz", timeout=1).status_code == 200:
-                    break
-            except httpx.TransportError:
-                pass
-            if time.monotonic() > deadline:
-                raise RuntimeError(f"the server did not answer on {url} in {timeout} s")
-            time.sleep(0.05)  # polling for a condition, bounded by the deadline
-        yield url
-    finally:
-        proc.terminate()
+    # a file, not a pipe: a pipe nobody reads while the server runs would block the server
+    # once its warnings filled it
+    with tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port",
+             str(port), "--database-url", database_url, "--workers", str(workers),
+             *(["--preload"] if preload else [])], cwd=ROOT,
+            env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
+            stdout=subprocess.DEVNULL, stderr=err, text=True)
+        on_start(proc.pid)
+        url = f"http://127.0.0.1:{port}"
         try:
-            proc.wait(15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-        if proc.stderr:
-            proc.stderr.close()
+            deadline = time.monotonic() + timeout
+            while True:
+                if proc.poll() is not None:
+                    err.seek(0)
+                    raise RuntimeError(f"the server exited with {proc.returncode}: {err.read()}")
+                try:
+                    if httpx.get(url + "/healthz", timeout=1).status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"the server did not answer on {url} in {timeout} s")
+                time.sleep(0.05)  # polling for a condition, bounded by the deadline
+            yield url
+        finally:
+            proc.terminate()
+            try:
+                proc.wait(15)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
 
 
 def _rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:
