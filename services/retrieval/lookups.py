@@ -4,7 +4,7 @@ k-NN query.
 
 A change made through this service (an upload, a delete, a weight set put) is seen at once; one
 made by another process (`understudy import`, the trainer) once a refresh has read it: within
-`ttl` seconds, or the time a lookup takes when that is longer. A value past half its time is
+`ttl` seconds and the time a lookup takes. A value past half its time is
 refreshed beside the requests, which go on being answered from memory until the refresh lands,
 and a key has at most one lookup in flight, which every request that must wait for it shares.
 Under load a lookup takes many turns of the event loop (each step of the database driver is
@@ -96,7 +96,7 @@ class Lookups:
         return found
 
     def _start(self, key: _Key, fetch: Callable[[], Awaitable[Any]]) -> asyncio.Task[Any]:
-        started, epoch = self.clock(), self._epoch
+        epoch = self._epoch
 
         async def run() -> Any:
             try:
@@ -111,7 +111,10 @@ class Lookups:
                 else:
                     if len(self._values) >= _LIMIT:
                         self._values.clear()
-                    self._values[key] = (started, value)  # as fresh as when it began
+                    # aged from when it landed: under load a lookup can take longer than the
+                    # TTL, and a value aged from when it began would land expired, making the
+                    # next request wait for a lookup of its own
+                    self._values[key] = (self.clock(), value)
             return value
 
         task = asyncio.create_task(run())

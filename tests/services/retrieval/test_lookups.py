@@ -122,14 +122,38 @@ async def test_past_its_time_a_value_is_answered_while_its_refresh_is_slow(world
     await w.elsewhere.add_cases(w.case_base_id, "elsewhere", w.rows)
     w.clock.now += 0.6 * TTL
     assert await _version(w) == 0  # the refresh starts, and is held
-    await gated.read.wait()
+    await asyncio.wait_for(gated.read.wait(), 5)
     w.clock.now += TTL
-    # past its time, but its refresh is under way: no request waits for it, none starts another
-    assert await asyncio.wait_for(_version(w), 5) == 0
-    assert gated.reads == 1
-    gated.go.set()
+    try:
+        # past its time, but its refresh is under way: no request waits for it, none starts
+        # another
+        assert await asyncio.wait_for(_version(w), 5) == 0
+        assert gated.reads == 1
+    finally:
+        gated.go.set()  # a lookup held here would hold the teardown too
     await w.lookups.close()
     assert await _version(w) == 1
+
+
+async def test_a_refresh_that_lands_late_leaves_a_fresh_value(world: World) -> None:
+    w = world
+    await _version(w)
+    gated = Gated(w.lookups.store)
+    w.lookups.store = gated  # type: ignore[assignment]
+    w.clock.now += 0.6 * TTL
+    await _version(w)
+    await asyncio.wait_for(gated.read.wait(), 5)
+    w.clock.now += 2 * TTL  # the refresh took longer than the TTL...
+    gated.go.set()
+    await w.lookups.close()
+    again = Gated(gated.store)
+    w.lookups.store = again  # type: ignore[assignment]
+    try:
+        # ...and what it read is aged from when it landed: the next request is answered at once
+        assert await asyncio.wait_for(_version(w), 5) == 0
+        assert again.reads == 0
+    finally:
+        again.go.set()  # a lookup held here would hold the teardown too
 
 
 async def test_requests_that_must_wait_share_one_lookup(world: World) -> None:
@@ -137,7 +161,7 @@ async def test_requests_that_must_wait_share_one_lookup(world: World) -> None:
     gated = Gated(w.lookups.store)
     w.lookups.store = gated  # type: ignore[assignment]
     waiting = [asyncio.ensure_future(_version(w)) for _ in range(5)]
-    await gated.read.wait()
+    await asyncio.wait_for(gated.read.wait(), 5)
     gated.go.set()
     assert await asyncio.gather(*waiting) == [0] * 5
     assert gated.reads == 1
@@ -150,7 +174,7 @@ async def test_a_forget_during_a_refresh_is_not_undone_by_it(world: World) -> No
     w.lookups.store = gated  # type: ignore[assignment]
     w.clock.now += 0.6 * TTL
     assert await _version(w) == 0
-    await gated.read.wait()  # the refresh has read version 0...
+    await asyncio.wait_for(gated.read.wait(), 5)  # the refresh has read version 0...
     await gated.store.add_cases(w.case_base_id, "here", w.rows)
     w.lookups.forget(w.team_id, "k")  # ...when an upload through this service forgets it
     gated.go.set()
