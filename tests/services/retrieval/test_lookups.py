@@ -113,16 +113,23 @@ class Gated:
         return found
 
 
+async def _refresh_held(w: World) -> Gated:
+    """Past half the TTL, a request (answered from memory: version 0) starts a refresh, which
+    is then held after its read (the gate returned)."""
+    gated = Gated(w.lookups.store)
+    w.lookups.store = gated  # type: ignore[assignment]
+    w.clock.now += 0.6 * TTL
+    assert await _version(w) == 0
+    await asyncio.wait_for(gated.read.wait(), 5)
+    return gated
+
+
 async def test_past_its_time_a_value_is_answered_while_its_refresh_is_slow(world: World
                                                                            ) -> None:
     w = world
     await _version(w)
-    gated = Gated(w.lookups.store)
-    w.lookups.store = gated  # type: ignore[assignment]
     await w.elsewhere.add_cases(w.case_base_id, "elsewhere", w.rows)
-    w.clock.now += 0.6 * TTL
-    assert await _version(w) == 0  # the refresh starts, and is held
-    await asyncio.wait_for(gated.read.wait(), 5)
+    gated = await _refresh_held(w)  # it read version 1
     w.clock.now += TTL
     try:
         # past its time, but its refresh is under way: no request waits for it, none starts
@@ -138,11 +145,7 @@ async def test_past_its_time_a_value_is_answered_while_its_refresh_is_slow(world
 async def test_a_refresh_that_lands_late_leaves_a_fresh_value(world: World) -> None:
     w = world
     await _version(w)
-    gated = Gated(w.lookups.store)
-    w.lookups.store = gated  # type: ignore[assignment]
-    w.clock.now += 0.6 * TTL
-    await _version(w)
-    await asyncio.wait_for(gated.read.wait(), 5)
+    gated = await _refresh_held(w)
     w.clock.now += 2 * TTL  # the refresh took longer than the TTL...
     gated.go.set()
     await w.lookups.close()
@@ -170,11 +173,7 @@ async def test_requests_that_must_wait_share_one_lookup(world: World) -> None:
 async def test_a_forget_during_a_refresh_is_not_undone_by_it(world: World) -> None:
     w = world
     await _version(w)
-    gated = Gated(w.lookups.store)
-    w.lookups.store = gated  # type: ignore[assignment]
-    w.clock.now += 0.6 * TTL
-    assert await _version(w) == 0
-    await asyncio.wait_for(gated.read.wait(), 5)  # the refresh has read version 0...
+    gated = await _refresh_held(w)  # the refresh has read version 0...
     await gated.store.add_cases(w.case_base_id, "here", w.rows)
     w.lookups.forget(w.team_id, "k")  # ...when an upload through this service forgets it
     gated.go.set()
