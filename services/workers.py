@@ -39,8 +39,7 @@ def _listening(host: str, port: int) -> socket.socket:
         sock.close()
         raise
     sock.listen(_BACKLOG)
-    sock.set_inheritable(True)
-    return sock
+    return sock  # a spawned worker gets it through multiprocessing's pickling (its descriptor)
 
 
 def _worker(config: uvicorn.Config, sock: socket.socket) -> None:
@@ -66,7 +65,7 @@ def serve_workers(config: uvicorn.Config, workers: int) -> int:
         signal.signal(sig, on_signal)
 
     def start(i: int) -> BaseProcess:
-        p = spawn.Process(target=_worker, args=(config, sockets[i]), daemon=False)
+        p = spawn.Process(target=_worker, args=(config, sockets[i]))
         p.start()
         return p
 
