@@ -21,6 +21,8 @@ from typing import Any
 import pytest
 import websockets
 
+from services.processes import stop
+
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
          "--disable-background-networking", "--disable-component-update", "--disable-sync",
          "--disable-extensions", "--disable-dev-shm-usage", "--hide-scrollbars",
@@ -146,12 +148,7 @@ async def chromium() -> AsyncIterator[Browser]:
                 finally:
                     browser.reader.cancel()
         finally:
-            proc.terminate()
-            try:
-                proc.wait(10)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            stop(proc, 10)
 
 
 async def _devtools_url(log: Path, proc: subprocess.Popen[bytes]) -> str:

@@ -32,6 +32,7 @@ from typing import Any
 import httpx
 
 from services.keepalive import KeepAlive
+from services.processes import stop
 from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.pairing import read_cases
 from understudy.store.engine import migrate
@@ -86,12 +87,7 @@ def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0
                 time.sleep(0.05)  # polling for a condition, bounded by the deadline
             yield url
         finally:
-            proc.terminate()
-            try:
-                proc.wait(15)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            stop(proc)
 
 
 def _rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:

@@ -14,6 +14,7 @@ from pathlib import Path
 import httpx
 import pytest
 
+from services.processes import stop
 from tests.conftest import ROOT, shared_path
 
 
@@ -81,8 +82,7 @@ def test_serve_trainer_and_jobs_commands(tmp_path: Path, small_krislet_logs: lis
         p = _cli("jobs", "submit", "nope", "--weight-set", "x", env=env)
         assert p.returncode == 1 and "no case base" in p.stderr
     finally:
-        server.terminate()
-        server.wait(15)
+        stop(server)
         if server.stderr is not None:
             server.stderr.close()
 

@@ -15,6 +15,7 @@ import httpx
 import pytest
 import uvicorn
 
+from services.processes import stop
 from services.retrieval.loadtest import child_pids, free_port
 from services.workers import serve_workers
 from tests.processes import running
@@ -36,9 +37,7 @@ def workers(n: int) -> Iterator[tuple[subprocess.Popen[bytes], str]]:
         until_sync(lambda: _answers(url) is not None, 30, "the workers did not come up")
         yield proc, url
     finally:
-        if proc.poll() is None:
-            proc.terminate()
-            proc.wait(30)
+        stop(proc, 30)
 
 
 def _answers(url: str) -> int | None:

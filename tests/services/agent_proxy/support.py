@@ -15,6 +15,7 @@ from typing import cast
 
 import httpx
 
+from services.processes import stop
 from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
@@ -119,12 +120,8 @@ class RetrievalProcess:
             self.proc.wait(10)
 
     def stop(self) -> None:
-        if self.proc is not None and self.proc.poll() is None:
-            self.proc.terminate()
-            try:
-                self.proc.wait(15)
-            except subprocess.TimeoutExpired:
-                self.kill()
+        if self.proc is not None:
+            stop(self.proc)
 
     @property
     def headers(self) -> dict[str, str]:

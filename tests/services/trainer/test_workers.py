@@ -13,6 +13,7 @@ import time
 import httpx
 import pytest
 
+from services.processes import stop
 from services.trainer.serve import check_workers
 from services.trainer.settings import Settings
 from tests.conftest import ROOT
@@ -36,13 +37,7 @@ def _worker(url: str, lease_s: float = 1.5) -> subprocess.Popen[bytes]:
 
 
 def _stop(p: subprocess.Popen[bytes]) -> None:
-    if p.poll() is None:
-        p.terminate()
-        try:
-            p.wait(10)
-        except subprocess.TimeoutExpired:
-            p.kill()
-            p.wait()
+    stop(p, 10)
     if p.stderr is not None:
         p.stderr.close()
 
