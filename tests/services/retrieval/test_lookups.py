@@ -13,7 +13,7 @@ import pytest
 
 from services.retrieval.lookups import Lookups
 from understudy.store.logfiles import CaseTuple, parse_log
-from understudy.store.records import NotFound
+from understudy.store.records import NotFound, TeamInfo
 from understudy.store.repository import Store
 
 TTL = 10.0
@@ -193,12 +193,30 @@ async def test_weight_sets_are_remembered_until_forgotten(world: World) -> None:
     assert (await w.lookups.weight_set(w.team_id, "paper")).values[1] == 1
 
 
+class Counted:
+    """The store, counting the token lookups that reach it."""
+
+    def __init__(self, store: Store) -> None:
+        self.store = store
+        self.asked = 0
+
+    async def team_for_token(self, token: str) -> TeamInfo | None:
+        self.asked += 1
+        return await self.store.team_for_token(token)
+
+
 async def test_tokens_are_remembered_and_unknown_ones_never(world: World) -> None:
     w = world
+    counted = Counted(w.lookups.store)
+    w.lookups.store = counted  # type: ignore[assignment]
     team = await w.lookups.team_for_token(w.token)
     assert team is not None and team.id == w.team_id
+    assert await w.lookups.team_for_token(w.token) == team
+    assert counted.asked == 1  # remembered
     assert await w.lookups.team_for_token("not-a-token") is None
+    assert await w.lookups.team_for_token("not-a-token") is None
+    assert counted.asked == 3  # an unknown token is asked anew each time
     late = await w.elsewhere.issue_token("alpha", "late")
-    assert (await w.lookups.team_for_token(late)) is not None  # an unknown is asked anew
+    assert (await w.lookups.team_for_token(late)) is not None  # issued elsewhere: found
     w.clock.now += 0.6 * TTL
     assert await w.lookups.team_for_token(w.token) == team
