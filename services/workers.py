@@ -21,14 +21,12 @@ from multiprocessing.process import BaseProcess
 from types import FrameType
 
 import uvicorn
+from uvicorn.config import STARTUP_FAILURE
 
 __all__ = ["serve_workers"]
 
-_STARTUP_FAILURE = 3  # uvicorn's exit code for a worker whose app failed to start
-_BACKLOG = 2048  # as uvicorn's
 
-
-def _listening(host: str, port: int) -> socket.socket:
+def _listening(host: str, port: int, backlog: int) -> socket.socket:
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -38,7 +36,7 @@ def _listening(host: str, port: int) -> socket.socket:
     except OSError:
         sock.close()
         raise
-    sock.listen(_BACKLOG)
+    sock.listen(backlog)
     return sock  # a spawned worker gets it through multiprocessing's pickling (its descriptor)
 
 
@@ -51,7 +49,8 @@ def serve_workers(config: uvicorn.Config, workers: int) -> int:
     """Serve `config`'s app (an import string) with `workers` processes until SIGINT or
     SIGTERM; the exit status (1 when the port cannot be bound or a worker cannot start)."""
     try:
-        sockets = [_listening(config.host, config.port) for _ in range(workers)]
+        sockets = [_listening(config.host, config.port, config.backlog)
+                   for _ in range(workers)]
     except OSError as e:
         print(f"cannot listen on {config.host}:{config.port}: {e}", file=sys.stderr)
         return 1
@@ -76,7 +75,7 @@ def serve_workers(config: uvicorn.Config, workers: int) -> int:
             for i, p in enumerate(procs):
                 if p.is_alive():
                     continue
-                if p.exitcode == _STARTUP_FAILURE:
+                if p.exitcode == STARTUP_FAILURE:  # the app cannot start: restarting would not help
                     print(f"worker {p.pid} failed to start; stopping", file=sys.stderr)
                     status = 1
                     stop.set()
