@@ -131,6 +131,9 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             pitch = _pitch(port, tmp / "imitation.json", cycles, 2 * players)
             _wait_udp(port)
             moves = SHARED / "game1" / "Carleton_{unum}.lsf.gz"
+            # its progress goes to a file: a pipe read only at the end would block the
+            # player once a long match's reports and warnings filled it
+            play_err = (tmp / "play.err").open("w")
             play = subprocess.Popen(
                 _cli("proxy", "play", "--server", f"127.0.0.1:{port}", "--team", "Understudy",
                      "--players", str(players), "--retrieval", url, "--case-base",
@@ -138,15 +141,17 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
                      "--stats",
                      str(tmp / "play.json"), "--report-every", "60"),
                 cwd=ROOT, env={**os.environ, "UNDERSTUDY_TOKEN": token},
-                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+                stdout=subprocess.DEVNULL, stderr=play_err)
             time.sleep(0.5)  # the imitators join first, so they play on the left
             opponents = _krislets(port, "Krislets", players)
             log(f"imitation match running ({cycles} cycles of 100 ms)")
             with WakeupProbe(cycles * 0.1) as probe:
                 pitch.wait()
-            _, err = play.communicate(timeout=60)
+            play.wait(60)
+            play_err.close()
             opponents.wait(60)
             if play.returncode != 0:
+                err = (tmp / "play.err").read_text()
                 raise RuntimeError(f"proxy play failed: {err[-2000:]}")
         summary = json.loads((tmp / "imitation.json").read_text())
         stats = json.loads((tmp / "play.json").read_text())
