@@ -16,8 +16,10 @@ target_metadata = Base.metadata
 
 
 def _url() -> str:
-    return normalise_url(config.get_main_option("sqlalchemy.url")
-                         or os.environ.get("UNDERSTUDY_DATABASE_URL", DEFAULT_URL))
+    return normalise_url(
+        config.get_main_option("sqlalchemy.url")
+        or os.environ.get("UNDERSTUDY_DATABASE_URL", DEFAULT_URL)
+    )
 
 
 def _configure(connection: Connection | None = None, url: str | None = None) -> None:

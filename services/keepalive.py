@@ -53,18 +53,25 @@ class KeepAlive:
         closes) when the exchange fails."""
         await self.connect()
         head = b"POST %s HTTP/1.1\r\n%sContent-Length: %d\r\n\r\n" % (
-            path.encode(), self._head, len(body))
+            path.encode(),
+            self._head,
+            len(body),
+        )
         status, _, data = await self._exchange(head + body)
         return status, data
 
-    async def request(self, method: str, target: bytes, headers: Headers,
-                      body: bytes) -> tuple[int, Headers, bytes]:
+    async def request(
+        self, method: str, target: bytes, headers: Headers, body: bytes
+    ) -> tuple[int, Headers, bytes]:
         """Any request with the given headers (Host included): (status, headers, body); raises
         OSError (and closes) when the exchange fails."""
         await self.connect()
         lines = [b"%s %s HTTP/1.1\r\n" % (method.encode(), target)]
-        lines += [b"%s: %s\r\n" % (k, v) for k, v in headers
-                  if k.lower() not in (b"content-length", b"transfer-encoding")]
+        lines += [
+            b"%s: %s\r\n" % (k, v)
+            for k, v in headers
+            if k.lower() not in (b"content-length", b"transfer-encoding")
+        ]
         if body or method not in ("GET", "HEAD", "DELETE"):
             lines.append(b"Content-Length: %d\r\n" % len(body))
         return await self._exchange(b"".join(lines) + b"\r\n" + body)
@@ -79,8 +86,9 @@ class KeepAlive:
                 raise ValueError("the answer's head is too long")
             lines = head[:-4].split(b"\r\n")
             status = int(lines[0].split(b" ", 2)[1])
-            headers = [(k.strip(), v.strip()) for k, _, v in
-                       (line.partition(b":") for line in lines[1:])]
+            headers = [
+                (k.strip(), v.strip()) for k, _, v in (line.partition(b":") for line in lines[1:])
+            ]
             fields = {k.lower(): v.lower() for k, v in headers}
             if b"content-length" in fields:
                 data = await self._reader.readexactly(int(fields[b"content-length"]))
@@ -92,8 +100,12 @@ class KeepAlive:
                 raise ValueError(f"an answer with no length: {lines[0]!r}")
             done = fields.get(b"connection") != b"close"
             return status, headers, data
-        except (ValueError, IndexError, asyncio.IncompleteReadError,
-                asyncio.LimitOverrunError) as e:
+        except (
+            ValueError,
+            IndexError,
+            asyncio.IncompleteReadError,
+            asyncio.LimitOverrunError,
+        ) as e:
             raise OSError(f"a malformed or cut answer: {e}") from e
         finally:
             if not done:  # failed, cancelled half-way, or closed by the server: never reused
@@ -147,8 +159,9 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
             raise httpx.ConnectError(str(e), request=request) from None
         body = await request.aread()
         try:
-            status, headers, data = await conn.request(request.method, url.raw_path,
-                                                       request.headers.raw, body)
+            status, headers, data = await conn.request(
+                request.method, url.raw_path, request.headers.raw, body
+            )
         except OSError as e:
             raise httpx.ReadError(str(e), request=request) from None
         if conn.is_open and len(pool) < self.max_idle:
@@ -156,8 +169,9 @@ class KeepAliveTransport(httpx.AsyncBaseTransport):
         else:  # more connections than the pool keeps (as many as requests were in flight)
             await conn.close()
         # the raw body: httpx decodes it as the headers say, as for its own transports
-        return httpx.Response(status, headers=headers, stream=httpx.ByteStream(data),
-                              request=request)
+        return httpx.Response(
+            status, headers=headers, stream=httpx.ByteStream(data), request=request
+        )
 
     async def aclose(self) -> None:
         for pool in self._idle.values():

@@ -49,8 +49,7 @@ def serve_workers(config: uvicorn.Config, workers: int) -> int:
     """Serve `config`'s app (an import string) with `workers` processes until SIGINT or
     SIGTERM; the exit status (1 when the port cannot be bound or a worker cannot start)."""
     try:
-        sockets = [_listening(config.host, config.port, config.backlog)
-                   for _ in range(workers)]
+        sockets = [_listening(config.host, config.port, config.backlog) for _ in range(workers)]
     except OSError as e:
         print(f"cannot listen on {config.host}:{config.port}: {e}", file=sys.stderr)
         return 1

@@ -23,10 +23,22 @@ import websockets
 
 from services.processes import stop
 
-FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--disable-extensions", "--disable-dev-shm-usage", "--hide-scrollbars",
-         "--remote-debugging-port=0", "--remote-allow-origins=*", "about:blank"]
+FLAGS = [
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--disable-dev-shm-usage",
+    "--hide-scrollbars",
+    "--remote-debugging-port=0",
+    "--remote-allow-origins=*",
+    "about:blank",
+]
 
 
 def chromium_or_skip() -> str:
@@ -34,8 +46,10 @@ def chromium_or_skip() -> str:
         path = shutil.which(name)
         if path:
             return path
-    pytest.skip("no headless browser: install Debian's `chromium` (`apt-get install -y "
-                "chromium`; .ci/run does) to run the browser tests")
+    pytest.skip(
+        "no headless browser: install Debian's `chromium` (`apt-get install -y "
+        "chromium`; .ci/run does) to run the browser tests"
+    )
 
 
 @dataclass
@@ -63,8 +77,7 @@ class Browser:
             else:
                 await self.events.put(msg)
 
-    async def call(self, method: str, session: str | None = None, **params: Any
-                   ) -> dict[str, Any]:
+    async def call(self, method: str, session: str | None = None, **params: Any) -> dict[str, Any]:
         i = next(self.ids)
         fut: asyncio.Future[dict[str, Any]] = asyncio.get_running_loop().create_future()
         self.waiting[i] = fut
@@ -78,16 +91,24 @@ class Browser:
         result: dict[str, Any] = reply.get("result", {})
         return result
 
-    async def load(self, url: str, *, width: int = 1280, height: int = 900,
-                   settle_s: float = 0.5) -> tuple[Loaded, str]:
+    async def load(
+        self, url: str, *, width: int = 1280, height: int = 900, settle_s: float = 0.5
+    ) -> tuple[Loaded, str]:
         """Open `url` in a new tab; the page's console errors, and its session for `evaluate`."""
         target = (await self.call("Target.createTarget", url="about:blank"))["targetId"]
-        session = (await self.call("Target.attachToTarget", targetId=target,
-                                   flatten=True))["sessionId"]
+        session = (await self.call("Target.attachToTarget", targetId=target, flatten=True))[
+            "sessionId"
+        ]
         for domain in ("Page", "Runtime", "Log", "Network"):
             await self.call(f"{domain}.enable", session)
-        await self.call("Emulation.setDeviceMetricsOverride", session, width=width,
-                        height=height, deviceScaleFactor=1, mobile=False)
+        await self.call(
+            "Emulation.setDeviceMetricsOverride",
+            session,
+            width=width,
+            height=height,
+            deviceScaleFactor=1,
+            mobile=False,
+        )
         page = Loaded(url)
         await self.call("Page.navigate", session, url=url)
         loop = asyncio.get_running_loop()
@@ -109,20 +130,24 @@ class Browser:
                 d = p["exceptionDetails"]
                 page.errors.append(f"exception: {d.get('exception', {}).get('description') or d}")
             elif method == "Runtime.consoleAPICalled" and p.get("type") in ("error", "assert"):
-                page.errors.append("console.error: " + " ".join(
-                    str(a.get("value", a.get("description", ""))) for a in p.get("args", [])))
+                page.errors.append(
+                    "console.error: "
+                    + " ".join(
+                        str(a.get("value", a.get("description", ""))) for a in p.get("args", [])
+                    )
+                )
             elif method == "Log.entryAdded" and p["entry"]["level"] == "error":
                 page.errors.append(f"log: {p['entry'].get('text')} {p['entry'].get('url', '')}")
             elif method == "Network.loadingFailed" and not p.get("canceled"):
                 page.errors.append(f"failed load: {p.get('errorText')}")
-        shot = await self.call("Page.captureScreenshot", session, format="png",
-                               captureBeyondViewport=True)
+        shot = await self.call(
+            "Page.captureScreenshot", session, format="png", captureBeyondViewport=True
+        )
         page.screenshot = base64.b64decode(shot["data"])
         return page, session
 
     async def evaluate(self, session: str, expression: str) -> Any:
-        r = await self.call("Runtime.evaluate", session, expression=expression,
-                            returnByValue=True)
+        r = await self.call("Runtime.evaluate", session, expression=expression, returnByValue=True)
         return r["result"].get("value")
 
 
@@ -133,12 +158,16 @@ async def chromium() -> AsyncIterator[Browser]:
     # Chromium's helper processes may still be writing into the profile just after the main
     # process is gone ("Directory not empty" once in a full run): a leftover temporary profile
     # is harmless, a test failing on its removal is not
-    with tempfile.TemporaryDirectory(prefix="understudy-chromium-",
-                                     ignore_cleanup_errors=True) as profile:
+    with tempfile.TemporaryDirectory(
+        prefix="understudy-chromium-", ignore_cleanup_errors=True
+    ) as profile:
         log = Path(profile) / "stderr.log"
         with open(log, "wb") as err:
-            proc = subprocess.Popen([exe, *FLAGS, f"--user-data-dir={profile}/data"],
-                                    stdout=subprocess.DEVNULL, stderr=err)
+            proc = subprocess.Popen(
+                [exe, *FLAGS, f"--user-data-dir={profile}/data"],
+                stdout=subprocess.DEVNULL,
+                stderr=err,
+            )
         try:
             url = await _devtools_url(log, proc)
             async with websockets.connect(url, max_size=64 * 1024 * 1024) as ws:

@@ -30,8 +30,9 @@ def pg_url(database: str) -> str:
 
 
 async def _admin(sql: str) -> None:
-    conn = await asyncpg.connect(host=PG_HOST, port=PG_PORT, user=PG_USER,
-                                 database=PG_ADMIN_DB, timeout=5)
+    conn = await asyncpg.connect(
+        host=PG_HOST, port=PG_PORT, user=PG_USER, database=PG_ADMIN_DB, timeout=5
+    )
     try:
         await conn.execute(sql)
     finally:
@@ -80,12 +81,17 @@ def _sqlite_template(tmp_path_factory: pytest.TempPathFactory) -> Path:
 async def _empty_pg(url: str) -> None:
     conn = await asyncpg.connect(url.replace("postgresql+asyncpg", "postgresql"))
     try:
-        tables = [r[0] for r in await conn.fetch(
-            "SELECT tablename FROM pg_tables WHERE schemaname = current_schema()"
-            " AND tablename <> 'alembic_version'")]
+        tables = [
+            r[0]
+            for r in await conn.fetch(
+                "SELECT tablename FROM pg_tables WHERE schemaname = current_schema()"
+                " AND tablename <> 'alembic_version'"
+            )
+        ]
         if tables:
-            await conn.execute("TRUNCATE " + ", ".join(f'"{t}"' for t in tables)
-                               + " RESTART IDENTITY CASCADE")
+            await conn.execute(
+                "TRUNCATE " + ", ".join(f'"{t}"' for t in tables) + " RESTART IDENTITY CASCADE"
+            )
     finally:
         await conn.close()
 
@@ -101,15 +107,17 @@ def _url_for(kind: str, request: pytest.FixtureRequest, tmp_path: Path) -> str:
     return url
 
 
-@pytest.fixture(params=[pytest.param("sqlite"), pytest.param("postgres",
-                                                             marks=pytest.mark.postgres)])
+@pytest.fixture(
+    params=[pytest.param("sqlite"), pytest.param("postgres", marks=pytest.mark.postgres)]
+)
 def database_url(request: pytest.FixtureRequest, tmp_path: Path) -> str:
     """The URL of a migrated, empty database: SQLite, then Postgres."""
     return _url_for(request.param, request, tmp_path)
 
 
-@pytest.fixture(params=[pytest.param("sqlite"), pytest.param("postgres",
-                                                             marks=pytest.mark.postgres)])
+@pytest.fixture(
+    params=[pytest.param("sqlite"), pytest.param("postgres", marks=pytest.mark.postgres)]
+)
 def empty_database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterator[str]:
     """The URL of a database with no schema at all (for testing the migrations themselves)."""
     if request.param == "sqlite":
@@ -125,5 +133,3 @@ def empty_database_url(request: pytest.FixtureRequest, tmp_path: Path) -> Iterat
 @pytest.fixture
 def database_kind(database_url: str) -> str:
     return "sqlite" if database_url.startswith("sqlite") else "postgres"
-
-

@@ -7,8 +7,9 @@ import time
 from collections.abc import Callable
 
 
-async def until(condition: Callable[[], bool], timeout: float = 20.0,
-                message: str = "condition not met in time") -> None:
+async def until(
+    condition: Callable[[], bool], timeout: float = 20.0, message: str = "condition not met in time"
+) -> None:
     """Poll a condition until it holds, bounded by `timeout`."""
     deadline = time.monotonic() + timeout
     while not condition():
@@ -16,8 +17,9 @@ async def until(condition: Callable[[], bool], timeout: float = 20.0,
         await asyncio.sleep(0.01)
 
 
-def until_sync(condition: Callable[[], bool], timeout: float = 20.0,
-               message: str = "condition not met in time") -> None:
+def until_sync(
+    condition: Callable[[], bool], timeout: float = 20.0, message: str = "condition not met in time"
+) -> None:
     """`until` for code outside an event loop."""
     deadline = time.monotonic() + timeout
     while not condition():

@@ -86,8 +86,9 @@ class DemoSettings:
         if self.server is not None:
             _, sep, port = self.server.rpartition(":")
             if not sep or not port.isdigit():
-                problems.append(f"--server takes HOST:PORT (e.g. 127.0.0.1:6000), not "
-                                f"{self.server!r}")
+                problems.append(
+                    f"--server takes HOST:PORT (e.g. 127.0.0.1:6000), not {self.server!r}"
+                )
         if problems:
             raise ValueError("; ".join(problems))
 
@@ -113,28 +114,49 @@ class Step:
 def plan(s: DemoSettings) -> list[Step]:
     """The demo's steps in order."""
     return [
-        Step("record", "record a match of reference Krislets through the record proxy",
-             f"{s.players} Krislets a side ({ORIGINALS} vs {SPARRING}) play {s.cycles} cycles "
-             f"on {s.where}; `understudy proxy record` sits between them and the server and "
-             "writes one .lsf log per player"),
-        Step("import", "import the logs into case bases",
-             f"{ORIGINALS}'s logs become case base {CASE_BASE!r}, {SPARRING}'s {TEST_CASE_BASE!r}"
-             " (test cases the GA never sees), in the SQLite database of the output folder"),
-        Step("train", "learn weights with the trainer service (a shortened GA)",
-             f"`understudy serve trainer` runs one job: population {s.population}, "
-             f"{s.generations} generations (the paper: 50 and 1,000), k={s.k}"),
-        Step("evaluate", "compare equal, expert and learned weights",
-             "the same base and test cases for all three: accuracy, global F (the mean "
-             "per-action F) and F per action"),
-        Step("serve", "start the retrieval service",
-             "`understudy serve retrieval`: k-NN queries over HTTP, and the /ui pages"),
-        Step("play", "play the imitators against the original team, shadowed",
-             f"{s.players} imitators ({IMITATORS}, `understudy proxy play`, learned weights) "
-             f"against the original Krislets for {s.play_cycles} cycles in real time (a query "
-             "per see, answered inside its 100 ms cycle); `understudy proxy shadow` asks the "
-             "imitator about every see of the originals too: live agreement"),
-        Step("report", "write report.html, figures.json and the plots",
-             f"everything lands in {s.out}/"),
+        Step(
+            "record",
+            "record a match of reference Krislets through the record proxy",
+            f"{s.players} Krislets a side ({ORIGINALS} vs {SPARRING}) play {s.cycles} cycles "
+            f"on {s.where}; `understudy proxy record` sits between them and the server and "
+            "writes one .lsf log per player",
+        ),
+        Step(
+            "import",
+            "import the logs into case bases",
+            f"{ORIGINALS}'s logs become case base {CASE_BASE!r}, {SPARRING}'s {TEST_CASE_BASE!r}"
+            " (test cases the GA never sees), in the SQLite database of the output folder",
+        ),
+        Step(
+            "train",
+            "learn weights with the trainer service (a shortened GA)",
+            f"`understudy serve trainer` runs one job: population {s.population}, "
+            f"{s.generations} generations (the paper: 50 and 1,000), k={s.k}",
+        ),
+        Step(
+            "evaluate",
+            "compare equal, expert and learned weights",
+            "the same base and test cases for all three: accuracy, global F (the mean "
+            "per-action F) and F per action",
+        ),
+        Step(
+            "serve",
+            "start the retrieval service",
+            "`understudy serve retrieval`: k-NN queries over HTTP, and the /ui pages",
+        ),
+        Step(
+            "play",
+            "play the imitators against the original team, shadowed",
+            f"{s.players} imitators ({IMITATORS}, `understudy proxy play`, learned weights) "
+            f"against the original Krislets for {s.play_cycles} cycles in real time (a query "
+            "per see, answered inside its 100 ms cycle); `understudy proxy shadow` asks the "
+            "imitator about every see of the originals too: live agreement",
+        ),
+        Step(
+            "report",
+            "write report.html, figures.json and the plots",
+            f"everything lands in {s.out}/",
+        ),
     ]
 
 
@@ -143,16 +165,25 @@ def fit_split(s: DemoSettings, *, train_cases: int, test_cases: int) -> tuple[in
     shrunk where a short match gave fewer (the base to at most a third of the training cases,
     validation to the rest)."""
     if train_cases < 2 or test_cases < 1:
-        raise ValueError(f"the match gave {train_cases} training and {test_cases} test cases: "
-                         "too few to learn from; play longer (--cycles)")
+        raise ValueError(
+            f"the match gave {train_cases} training and {test_cases} test cases: "
+            "too few to learn from; play longer (--cycles)"
+        )
     base = min(s.base, max(1, train_cases // 3))
     validation = min(s.validation, train_cases - base)
     return base, validation, min(s.test, test_cases)
 
 
 def evaluation_table(
-    train: Sequence[Case], test: Sequence[Case], learned: Weights, *, base: int, test_size: int,
-    k: int = 1, seed: int = 0, expert: str = "krislet",
+    train: Sequence[Case],
+    test: Sequence[Case],
+    learned: Weights,
+    *,
+    base: int,
+    test_size: int,
+    k: int = 1,
+    seed: int = 0,
+    expert: str = "krislet",
 ) -> dict[str, Evaluation]:
     """Equal, expert and learned weights, each on the same base (drawn from `train`) and the
     same test cases (drawn from `test`)."""
@@ -171,8 +202,9 @@ def _mix(players: Sequence[Mapping[str, Any]], team: str) -> dict[str, int]:
     return dict(sorted(out.items()))
 
 
-def imitation_summary(match: Mapping[str, Any], play: Mapping[str, Any],
-                      shadow: Mapping[str, Any]) -> dict[str, Any]:
+def imitation_summary(
+    match: Mapping[str, Any], play: Mapping[str, Any], shadow: Mapping[str, Any]
+) -> dict[str, Any]:
     """The imitation match in a few figures: the score, the imitators' queries (latency,
     deadline misses, fallbacks), both teams' action mix, and the shadow's live agreement (each
     player's accuracy, pooled over the scored sees)."""
@@ -200,19 +232,30 @@ def imitation_summary(match: Mapping[str, Any], play: Mapping[str, Any],
             "p50_ms_max": max((p.get("p50_ms") or 0.0 for p in imitators), default=None),
             "p99_ms_max": max((p.get("p99_ms") or 0.0 for p in imitators), default=None),
         },
-        "mix": {IMITATORS: _mix(match.get("players") or [], IMITATORS),
-                ORIGINALS: _mix(match.get("players") or [], ORIGINALS)},
+        "mix": {
+            IMITATORS: _mix(match.get("players") or [], IMITATORS),
+            ORIGINALS: _mix(match.get("players") or [], ORIGINALS),
+        },
         "shadow": {
             "players": len(shadowed),
             "scored": scored,
-            "accuracy": (sum(p["accuracy"] * p["scored"] for p in shadowed) / scored
-                         if scored else None),
-            "global_f_mean": (sum(p["global_f"] for p in shadowed) / len(shadowed)
-                              if shadowed else None),
-            "recall_by_action": {k: v["hits"] / v["support"] for k, v in sorted(per_kind.items())
-                                 if v["support"]},
-            "per_player": [{"unum": p.get("unum"), "scored": p["scored"],
-                            "accuracy": p["accuracy"], "global_f": p["global_f"]}
-                           for p in shadowed],
+            "accuracy": (
+                sum(p["accuracy"] * p["scored"] for p in shadowed) / scored if scored else None
+            ),
+            "global_f_mean": (
+                sum(p["global_f"] for p in shadowed) / len(shadowed) if shadowed else None
+            ),
+            "recall_by_action": {
+                k: v["hits"] / v["support"] for k, v in sorted(per_kind.items()) if v["support"]
+            },
+            "per_player": [
+                {
+                    "unum": p.get("unum"),
+                    "scored": p["scored"],
+                    "accuracy": p["accuracy"],
+                    "global_f": p["global_f"],
+                }
+                for p in shadowed
+            ],
         },
     }

@@ -37,6 +37,7 @@ __all__ = [
 
 SCHEMES = ("equal", "expert", "learned")
 
+
 @dataclass(frozen=True, slots=True)
 class ExperimentSettings:
     base: int = 350

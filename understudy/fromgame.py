@@ -81,10 +81,12 @@ class GameParams:
     def vision(self, version: int) -> VisionParams:
         """The vision constants this server used for a client of `version`."""
         return VisionParams.for_version(
-            version, quantize_step=self.number("quantize_step", 0.1),
+            version,
+            quantize_step=self.number("quantize_step", 0.1),
             quantize_step_l=self.number("quantize_step_l", 0.01),
             visible_angle=self.number("visible_angle", 90.0),
-            visible_distance=self.number("visible_distance", 3.0))
+            visible_distance=self.number("visible_distance", 3.0),
+        )
 
     def init_messages(self, version: int) -> list[str]:
         """server_param, player_param and player_type messages as sent to a `version` client."""
@@ -94,16 +96,22 @@ class GameParams:
         names = {f.name for f in fields(PlayerType)}
         for t in self.types:
             try:
-                pt = PlayerType(**{k: (int(v) if k == "id" else v)  # type: ignore[arg-type]
-                                   for k, v in t.items() if k in names})
+                pt = PlayerType(
+                    **{
+                        k: (int(v) if k == "id" else v)  # type: ignore[arg-type]
+                        for k, v in t.items()
+                        if k in names
+                    }
+                )
             except TypeError:
                 continue  # a record lacking a field this version needs
             out.append(player_type_message(pt, version))
         return out
 
 
-def _known(values: dict[str, ParamValue], table: ServerParams | PlayerParams
-           ) -> dict[str, ParamValue]:
+def _known(
+    values: dict[str, ParamValue], table: ServerParams | PlayerParams
+) -> dict[str, ParamValue]:
     out: dict[str, ParamValue] = {}
     for k, v in values.items():
         if k not in table:
@@ -132,8 +140,9 @@ class Step:
     commands: tuple[ClientCommand, ...]
 
 
-def _blocks(items: Iterable[ShowRecord | ClientCommand | RefereeDecision]
-            ) -> Iterator[tuple[int, list[ShowRecord | ClientCommand | RefereeDecision]]]:
+def _blocks(
+    items: Iterable[ShowRecord | ClientCommand | RefereeDecision],
+) -> Iterator[tuple[int, list[ShowRecord | ClientCommand | RefereeDecision]]]:
     block: list[ShowRecord | ClientCommand | RefereeDecision] = []
     current: int | None = None
     for item in items:
@@ -146,8 +155,9 @@ def _blocks(items: Iterable[ShowRecord | ClientCommand | RefereeDecision]
         yield current, block
 
 
-def _merge(rcg: Iterator[ShowRecord], rcl: Iterator[ClientCommand | RefereeDecision]
-           ) -> Iterator[ShowRecord | ClientCommand | RefereeDecision]:
+def _merge(
+    rcg: Iterator[ShowRecord], rcl: Iterator[ClientCommand | RefereeDecision]
+) -> Iterator[ShowRecord | ClientCommand | RefereeDecision]:
     """Both streams in time order; at equal times the frames first."""
     a, b = next(rcg, None), next(rcl, None)
     while a is not None or b is not None:
@@ -195,7 +205,6 @@ class _Replay:
         return Snapshot(time, ball, tuple(self.players.values()))
 
 
-
 @dataclass
 class _GameStream:
     """Reads the two records in step order, learning parameters and sides on the way."""
@@ -241,33 +250,40 @@ class _GameStream:
                     self.playmodes.append((rec.time, rec.mode))
 
         try:
-            yield from game_steps(_merge(shows(), iter(log) if log is not None else iter(())),
-                                  self.sides)
+            yield from game_steps(
+                _merge(shows(), iter(log) if log is not None else iter(())), self.sides
+            )
         finally:
             self.errors = game.errors + (log.errors if log is not None else [])
 
 
-def _lookahead(blocks: Iterator[tuple[int, list[ShowRecord | ClientCommand | RefereeDecision]]]
-               ) -> Iterator[tuple[int, list[ShowRecord | ClientCommand | RefereeDecision],
-                                   ShowRecord | None]]:
+def _lookahead(
+    blocks: Iterator[tuple[int, list[ShowRecord | ClientCommand | RefereeDecision]]],
+) -> Iterator[tuple[int, list[ShowRecord | ClientCommand | RefereeDecision], ShowRecord | None]]:
     """Each block with the first frame of the block after it."""
     current = next(blocks, None)
     while current is not None:
         following = next(blocks, None)
-        nxt = None if following is None else next(
-            (b for b in following[1] if isinstance(b, ShowRecord)), None)
+        nxt = (
+            None
+            if following is None
+            else next((b for b in following[1] if isinstance(b, ShowRecord)), None)
+        )
         yield current[0], current[1], nxt
         current = following
 
 
 def _unturned(base: Snapshot, time: int, turns: dict[tuple[str, int], float]) -> Snapshot:
-    players = tuple(replace(p, body=norm_deg(p.body - turns.get((p.side, p.unum), 0.0)),
-                            vx=0.0, vy=0.0) for p in base.players)
+    players = tuple(
+        replace(p, body=norm_deg(p.body - turns.get((p.side, p.unum), 0.0)), vx=0.0, vy=0.0)
+        for p in base.players
+    )
     return Snapshot(time, base.ball, players)
 
 
-def game_steps(items: Iterable[ShowRecord | ClientCommand | RefereeDecision],
-               sides: dict[str, str]) -> Iterator[Step]:
+def game_steps(
+    items: Iterable[ShowRecord | ClientCommand | RefereeDecision], sides: dict[str, str]
+) -> Iterator[Step]:
     """The simulator steps of a match, from its frames and commands merged in time order.
 
     A time's steps are its stoppages 0..S, S the highest stoppage of a frame or a command at that
@@ -306,8 +322,9 @@ def game_steps(items: Iterable[ShowRecord | ClientCommand | RefereeDecision],
             else:
                 snap = replay.snapshot(time) if replay.players else None
             here = tuple(c for c in cmds if c.stoppage == s)
-            said = tuple(r.message for r in refs
-                         if r.stoppage == s or (s == last and r.stoppage > last))
+            said = tuple(
+                r.message for r in refs if r.stoppage == s or (s == last and r.stoppage > last)
+            )
             g = s if time == 0 else index
             yield Step(time, s, g, snap, info, f is not None, said, here)
             for c in here:
@@ -384,8 +401,11 @@ class SeeClock:
         n = _INTERVAL.get(width, 4)
         if quality == "low":
             n = max(1, n // 2)
-        arrival = self.arrival_ms if self.arrival_ms is not None else self.likely_arrival(
-            self._connected, self.sim_step, self.send_step)
+        arrival = (
+            self.arrival_ms
+            if self.arrival_ms is not None
+            else self.likely_arrival(self._connected, self.sim_step, self.send_step)
+        )
         out = []
         for s, offset in self._ticks:
             if s != step % self._period_steps:
@@ -412,8 +432,13 @@ class PlayerLog:
     sense_bodies: int
 
     def to_json(self) -> dict[str, object]:
-        return {"team": self.team, "unum": self.unum, "path": str(self.path),
-                "sees": self.sees, "commands": self.commands}
+        return {
+            "team": self.team,
+            "unum": self.unum,
+            "path": str(self.path),
+            "sees": self.sees,
+            "commands": self.commands,
+        }
 
 
 @dataclass
@@ -457,9 +482,16 @@ def _playmode_at(playmodes: list[tuple[int, str]], time: int) -> str:
     return mode
 
 
-def from_game(rcg: str | Path, rcl: str | Path | None, out: str | Path, *,
-              team: str | None = None, player: str | None = None, version: int | None = None,
-              arrivals: dict[str, int] | None = None) -> list[PlayerLog]:
+def from_game(
+    rcg: str | Path,
+    rcl: str | Path | None,
+    out: str | Path,
+    *,
+    team: str | None = None,
+    player: str | None = None,
+    version: int | None = None,
+    arrivals: dict[str, int] | None = None,
+) -> list[PlayerLog]:
     """Write `TEAM_UNUM.lsf` under `out` for every player of the match (or the chosen ones).
 
     Players come from the `.rcl`'s `init` commands (with their protocol version, unless
@@ -476,17 +508,23 @@ def from_game(rcg: str | Path, rcl: str | Path | None, out: str | Path, *,
     viewers: dict[tuple[str, int], _Viewer] = {}
     chosen = arrivals or {}
 
-    def open_viewer(name: str, side: str, unum: int, v: int, step: Step,
-                    init_text: str | None) -> _Viewer:
+    def open_viewer(
+        name: str, side: str, unum: int, v: int, step: Step, init_text: str | None
+    ) -> _Viewer:
         path = out_dir / f"{name}_{unum}.lsf"
         sp = stream.params
-        clock = SeeClock(int(sp.number("simulator_step", 100)), int(sp.number("send_step", 150)),
-                         v, chosen.get(f"{name}_{unum}"))
+        clock = SeeClock(
+            int(sp.number("simulator_step", 100)),
+            int(sp.number("send_step", 150)),
+            v,
+            chosen.get(f"{name}_{unum}"),
+        )
         clock.connect(step.index)
         view = step.info.get((side, unum))
         # the see offers after the init, in its own window, count towards the first see
-        clock.sees(step.index, view.view.width if view else "normal",
-                   view.view.quality if view else "high")
+        clock.sees(
+            step.index, view.view.width if view else "normal", view.view.quality if view else "high"
+        )
         w = _Viewer(name, side, unum, v, LsfWriter(path), path, clock, sp.vision(v))
         w.writer.write(init_text or f"(init {name} (version {v}))")
         w.writer.write(f"(init {side} {unum} {_playmode_at(stream.playmodes, step.time)})")
@@ -498,8 +536,9 @@ def from_game(rcg: str | Path, rcl: str | Path | None, out: str | Path, *,
             if rcl is None and not viewers and step.snapshot is not None:
                 for p in step.snapshot.players:
                     if _wanted(p.team, p.unum, team, player):
-                        viewers[(p.side, p.unum)] = open_viewer(p.team, p.side, p.unum,
-                                                                version or 9, step, None)
+                        viewers[(p.side, p.unum)] = open_viewer(
+                            p.team, p.side, p.unum, version or 9, step, None
+                        )
             mine: dict[tuple[str, int], list[ClientCommand]] = {}
             for c in step.commands:
                 side = stream.sides.get(c.team)
@@ -514,8 +553,9 @@ def from_game(rcg: str | Path, rcl: str | Path | None, out: str | Path, *,
                 if not _wanted(c.team, c.unum or 0, team, player):
                     continue
                 v = version if version is not None else _init_version(c, 9)
-                w = open_viewer(c.team, key[0], key[1], v, step,
-                                c.text if version is None else None)
+                w = open_viewer(
+                    c.team, key[0], key[1], v, step, c.text if version is None else None
+                )
                 viewers[key] = w
                 for later in cs[1:]:
                     w.writer.write(later.text)
@@ -523,15 +563,20 @@ def from_game(rcg: str | Path, rcl: str | Path | None, out: str | Path, *,
     finally:
         for w in viewers.values():
             w.writer.close()
-    return [PlayerLog(w.team, w.unum, w.side, w.path, w.sees, w.commands, w.sense_bodies)
-            for w in sorted(viewers.values(), key=lambda w: (w.side, w.unum))]
+    return [
+        PlayerLog(w.team, w.unum, w.side, w.path, w.sees, w.commands, w.sense_bodies)
+        for w in sorted(viewers.values(), key=lambda w: (w.side, w.unum))
+    ]
 
 
 def _emit(step: Step, w: _Viewer, commands: list[ClientCommand], params: GameParams) -> None:
     """What `w` gets and sends in the window after `step`."""
     snap = step.snapshot
-    me = None if snap is None else next(
-        (p for p in snap.players if p.side == w.side and p.unum == w.unum), None)
+    me = (
+        None
+        if snap is None
+        else next((p for p in snap.players if p.side == w.side and p.unum == w.unum), None)
+    )
     info = step.info.get((w.side, w.unum))
     if me is not None:
         w.writer.write(_sense_body(me, info, step.time, w.version))
@@ -540,15 +585,17 @@ def _emit(step: Step, w: _Viewer, commands: list[ClientCommand], params: GamePar
         if i2.type_id != w.types.get(other, 0):
             w.types[other] = i2.type_id
             if other != (w.side, w.unum):
-                w.writer.write(change_player_type_message(w.side, other[0], other[1],
-                                                          i2.type_id))
+                w.writer.write(change_player_type_message(w.side, other[0], other[1], i2.type_id))
     for said in step.referee:
         w.writer.write(referee_message(step.time, said))
     view = info.view if info is not None else ViewMode()
     offsets = w.clock.sees(step.index, view.width, view.quality)
     half = params.number("simulator_step", 100) / 2
-    see = ("" if me is None or snap is None
-           else see_message(snap, (w.side, w.unum), w.version, view, w.vision))
+    see = (
+        ""
+        if me is None or snap is None
+        else see_message(snap, (w.side, w.unum), w.version, view, w.vision)
+    )
     for offset in offsets:
         if see and offset <= half:
             w.writer.write(see)
@@ -564,8 +611,21 @@ def _emit(step: Step, w: _Viewer, commands: list[ClientCommand], params: GamePar
 
 def _sense_body(me: PlayerState, info: PlayerInfo | None, time: int, version: int) -> str:
     """The body sense from the recorded state (stamina, speed, neck, view and counters)."""
-    body = Body(me.side, me.unum, me.team, float(version), me.goalie, _TYPE0, me.x, me.y,
-                me.vx, me.vy, body=me.body, neck=me.neck, pointing=me.pointing)
+    body = Body(
+        me.side,
+        me.unum,
+        me.team,
+        float(version),
+        me.goalie,
+        _TYPE0,
+        me.x,
+        me.y,
+        me.vx,
+        me.vy,
+        body=me.body,
+        neck=me.neck,
+        pointing=me.pointing,
+    )
     if info is not None:
         body.view = info.view
         body.counts = Counter(info.counts)
@@ -583,9 +643,15 @@ def _sense_body(me: PlayerState, info: PlayerInfo | None, time: int, version: in
 _TYPE0: Final = PlayerType.default(ServerParams())
 
 
-def fit_arrival(real_sees: Iterable[tuple[int, int]], steps: Iterable[tuple[int, int, int]],
-                connect: int, *, sim_step: int = 100, send_step: int = 150,
-                version: int = 9) -> int:
+def fit_arrival(
+    real_sees: Iterable[tuple[int, int]],
+    steps: Iterable[tuple[int, int, int]],
+    connect: int,
+    *,
+    sim_step: int = 100,
+    send_step: int = 150,
+    version: int = 9,
+) -> int:
     """The arrival slot (ms) whose schedule best reproduces a recorded log's see labels.
 
     `real_sees` are the (time, stoppage) labels of the recorded sees, `steps` the match's

@@ -339,8 +339,13 @@ OBJECTS_PER_BATCH = BATCH * 53
 
 @_jit
 def player_tables(
-    qpl: np.ndarray, qm: np.ndarray, qtail: np.ndarray, form: int, ubase: float,
-    falloff: float, nmax: int,
+    qpl: np.ndarray,
+    qm: np.ndarray,
+    qtail: np.ndarray,
+    form: int,
+    ubase: float,
+    falloff: float,
+    nmax: int,
 ) -> np.ndarray:
     """tables[0, p, n * N_BINS + lo] + tables[1, p, n * N_BINS + hi] <= the type-(4 + p) greedy
     term of any case holding n players of that type, all within [lo, hi] (bins; BINS_PER_M)."""
@@ -391,7 +396,13 @@ BALL_SLACK = 1e-6  # relative: the float32 ball positions of the bound are this 
 
 @_inline
 def _ball_bounds(
-    cball: np.ndarray, g: int, m: int, ball_q: np.ndarray, form: int, wt: float, out: np.ndarray,
+    cball: np.ndarray,
+    g: int,
+    m: int,
+    ball_q: np.ndarray,
+    form: int,
+    wt: float,
+    out: np.ndarray,
     off: int,
 ) -> None:
     """out[off + j] = wt * (<= the ball term of the j-th case of group g, j < m), from its
@@ -401,7 +412,13 @@ def _ball_bounds(
 
     Branch-free loops, one per case of the query and the form, so that they vectorise."""
     qx, qy, qu, qr, has, ubase, falloff = (
-        ball_q[0], ball_q[1], ball_q[2], ball_q[3], ball_q[4], ball_q[5], ball_q[6]
+        ball_q[0],
+        ball_q[1],
+        ball_q[2],
+        ball_q[3],
+        ball_q[4],
+        ball_q[5],
+        ball_q[6],
     )
     xs = cball[g, 0]
     ys = cball[g, 1]
@@ -491,9 +508,7 @@ def _box(xs: np.ndarray, ys: np.ndarray, m: int) -> tuple[float, float, float, f
 
 
 @_jit
-def group_summaries(
-    cball: np.ndarray, cpl: np.ndarray, n: int
-) -> tuple[np.ndarray, np.ndarray]:
+def group_summaries(cball: np.ndarray, cpl: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Per group of the n cases, what the group bound reads (`_GX0`.., `GPL_ROWS`)."""
     ng = cball.shape[0]
     gball = np.zeros((GBALL_ROWS, ng), dtype=np.float32)
@@ -546,7 +561,12 @@ GROUP_SUM_SLACK = 1e-12
 
 @_jit
 def dense_summaries(
-    dense: np.ndarray, n: int, grid: bool, rt: np.ndarray, ct: np.ndarray, st: np.ndarray,
+    dense: np.ndarray,
+    n: int,
+    grid: bool,
+    rt: np.ndarray,
+    ct: np.ndarray,
+    st: np.ndarray,
     ut: np.ndarray,
 ) -> np.ndarray:
     """Per group of the n cases, what the goal and line group bound reads (`_DX0`..)."""
@@ -576,8 +596,16 @@ def dense_summaries(
 
 @_inline
 def _group_dense_bound(
-    gdense: np.ndarray, g: int, size: int, t: int, qd: np.ndarray, q_extra: np.ndarray,
-    form: int, ubase: float, falloff: float, spare: np.ndarray,
+    gdense: np.ndarray,
+    g: int,
+    size: int,
+    t: int,
+    qd: np.ndarray,
+    q_extra: np.ndarray,
+    form: int,
+    ubase: float,
+    falloff: float,
+    spare: np.ndarray,
 ) -> float:
     """<= the type-t term (goal or line) of every case of group g (`size` cases), from its
     summary: per slot the query sees, the nearer of its box's nearest point and leaving it
@@ -599,10 +627,20 @@ def _group_dense_bound(
             if seen > 0.0:
                 qx = qd[s, 0]
                 qy = qd[s, 1]
-                dx = max(0.0, max(np.float64(gdense[g, row + _DX0]) - qx,
-                                  qx - np.float64(gdense[g, row + _DX1])))
-                dy = max(0.0, max(np.float64(gdense[g, row + _DY0]) - qy,
-                                  qy - np.float64(gdense[g, row + _DY1])))
+                dx = max(
+                    0.0,
+                    max(
+                        np.float64(gdense[g, row + _DX0]) - qx,
+                        qx - np.float64(gdense[g, row + _DX1]),
+                    ),
+                )
+                dy = max(
+                    0.0,
+                    max(
+                        np.float64(gdense[g, row + _DY0]) - qy,
+                        qy - np.float64(gdense[g, row + _DY1]),
+                    ),
+                )
                 c = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
                 pmin = min(pmin, c)
                 sure_pair = sure_pair or bool(seen >= size)
@@ -650,7 +688,13 @@ def _group_ball_pass(
     arithmetic of `_ball_bounds` at the box's nearest point (or the farthest range), each step
     monotone, so at most each case's bound. Branch-free loops (they vectorise), as there."""
     qx, qy, qu, qr, has, ubase, falloff = (
-        ball_q[0], ball_q[1], ball_q[2], ball_q[3], ball_q[4], ball_q[5], ball_q[6]
+        ball_q[0],
+        ball_q[1],
+        ball_q[2],
+        ball_q[3],
+        ball_q[4],
+        ball_q[5],
+        ball_q[6],
     )
     x0 = gball[_GX0]
     x1 = gball[_GX1]
@@ -713,8 +757,16 @@ def _group_player_pass(
 
 @_jit
 def group_bounds(
-    gball: np.ndarray, gpl: np.ndarray, gdense: np.ndarray, n: int, ptab: np.ndarray,
-    ball_q: np.ndarray, qd: np.ndarray, q_extra: np.ndarray, ufun: np.ndarray, form: int,
+    gball: np.ndarray,
+    gpl: np.ndarray,
+    gdense: np.ndarray,
+    n: int,
+    ptab: np.ndarray,
+    ball_q: np.ndarray,
+    qd: np.ndarray,
+    q_extra: np.ndarray,
+    ufun: np.ndarray,
+    form: int,
     out: np.ndarray,
 ) -> None:
     """out[0, g] = the group ball bound (with ball_q), out[1 | 3, g] = the goal and line group
@@ -736,7 +788,11 @@ def group_bounds(
 
 @_jit
 def lower_bounds(
-    cball: np.ndarray, cpl: np.ndarray, ptab: np.ndarray, ball_q: np.ndarray, form: int,
+    cball: np.ndarray,
+    cpl: np.ndarray,
+    ptab: np.ndarray,
+    ball_q: np.ndarray,
+    form: int,
     out: np.ndarray,
 ) -> None:
     """out[0] = the ball bound (with ball_q), out[4 + p] = the player bounds (with ptab)."""

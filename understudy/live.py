@@ -147,8 +147,16 @@ def safe_command(scene: Scene | None) -> Command:
 
 
 DEFAULT_FORMATION: Final[dict[int, tuple[float, float]]] = {
-    1: (-50.0, 0.0), 2: (-35.0, -20.0), 3: (-35.0, -7.0), 4: (-35.0, 7.0), 5: (-35.0, 20.0),
-    6: (-20.0, -20.0), 7: (-20.0, 0.0), 8: (-20.0, 20.0), 9: (-8.0, -15.0), 10: (-8.0, 0.0),
+    1: (-50.0, 0.0),
+    2: (-35.0, -20.0),
+    3: (-35.0, -7.0),
+    4: (-35.0, 7.0),
+    5: (-35.0, 20.0),
+    6: (-20.0, -20.0),
+    7: (-20.0, 0.0),
+    8: (-20.0, 20.0),
+    9: (-8.0, -15.0),
+    10: (-8.0, 0.0),
     11: (-8.0, 15.0),
 }
 """A plain 4-3-3 in the server's own-half coordinates (x < 0), by uniform number."""
@@ -202,8 +210,9 @@ class PlayerStats:
     malformed: int = 0
     latencies_s: list[float] = field(default_factory=list)
 
-    def answer(self, latency_s: float, command: Command, *, late: bool,
-               fallback: str | None = None) -> None:
+    def answer(
+        self, latency_s: float, command: Command, *, late: bool, fallback: str | None = None
+    ) -> None:
         """A see got its command after `latency_s`; `fallback` names why it was the safe one."""
         self.answered += 1
         self.latencies_s.append(latency_s)
@@ -248,8 +257,11 @@ class ShadowScore:
     1.0
     """
 
-    def __init__(self, kinds: Collection[str] | None = ("kick", "dash", "turn"),
-                 pairing: Pairing = Pairing.EACH_COMMAND) -> None:
+    def __init__(
+        self,
+        kinds: Collection[str] | None = ("kick", "dash", "turn"),
+        pairing: Pairing = Pairing.EACH_COMMAND,
+    ) -> None:
         self.kinds = frozenset(ACTION_KINDS if kinds is None else kinds)
         self.pairing = pairing
         self.predictions: dict[int, str] = {}

@@ -61,7 +61,10 @@ class LogPipe:
         try:
             self._proc = subprocess.Popen(
                 [sys.executable, "-c", "from understudy.logpipe import serve; serve()"],
-                stdin=r, env=env, close_fds=True)
+                stdin=r,
+                env=env,
+                close_fds=True,
+            )
         finally:
             os.close(r)
         os.set_blocking(w, False)
@@ -168,7 +171,7 @@ class LogPipe:
             os.set_blocking(self._fd, True)
             try:
                 while self._backlog:  # short only if a signal came: go on
-                    del self._backlog[:os.write(self._fd, self._backlog)]
+                    del self._backlog[: os.write(self._fd, self._backlog)]
             except OSError as e:
                 self._gone(e)
             self._release()
@@ -213,7 +216,7 @@ def _apply(buf: bytearray, writers: dict[int, LsfWriter], failed: set[int]) -> N
         kind, log, n = _HEAD.unpack_from(buf, pos)
         if len(buf) - pos - size < n:
             break
-        payload = bytes(buf[pos + size:pos + size + n])
+        payload = bytes(buf[pos + size : pos + size + n])
         pos += size + n
         if kind == LINE:
             lines.setdefault(log, []).append(payload)
@@ -232,8 +235,9 @@ def _apply(buf: bytearray, writers: dict[int, LsfWriter], failed: set[int]) -> N
         _write(log, ls, writers, failed)
 
 
-def _write(log: int, lines: list[bytes] | None, writers: dict[int, LsfWriter],
-           failed: set[int]) -> None:
+def _write(
+    log: int, lines: list[bytes] | None, writers: dict[int, LsfWriter], failed: set[int]
+) -> None:
     if not lines or log in failed:
         return
     w = writers.get(log)

@@ -52,8 +52,20 @@ STATE_STAND: Final = 0x1
 STATE_KICK: Final = 0x2
 STATE_GOALIE: Final = 0x8
 STATE_TACKLE: Final = 0x1000
-_COUNT_NAMES: Final = ("kick", "dash", "turn", "catch", "move", "turn_neck", "change_view", "say",
-                       "tackle", "pointto", "attentionto", "change_focus")
+_COUNT_NAMES: Final = (
+    "kick",
+    "dash",
+    "turn",
+    "catch",
+    "move",
+    "turn_neck",
+    "change_view",
+    "say",
+    "tackle",
+    "pointto",
+    "attentionto",
+    "change_focus",
+)
 _WIDTHS: Final = {"narrow": 0.5, "normal": 1.0, "wide": 2.0}
 
 
@@ -154,12 +166,16 @@ class GameLog:
             header = f.readline().strip()
             m = re.fullmatch(r"ULG(\d+)", header)
             if m is None:
-                raise RcgFormatError(f"{source}: line 1: not a text game log (header "
-                                     f"{header[:20]!r}; binary .rcg are not supported)")
+                raise RcgFormatError(
+                    f"{source}: line 1: not a text game log (header "
+                    f"{header[:20]!r}; binary .rcg are not supported)"
+                )
             self.version = int(m.group(1))
             if self.version not in SUPPORTED_VERSIONS:
-                raise RcgFormatError(f"{source}: line 1: ULG{self.version} is not supported "
-                                     f"(text ULG{', ULG'.join(map(str, SUPPORTED_VERSIONS))})")
+                raise RcgFormatError(
+                    f"{source}: line 1: ULG{self.version} is not supported "
+                    f"(text ULG{', ULG'.join(map(str, SUPPORTED_VERSIONS))})"
+                )
             for number, raw in enumerate(f, start=2):
                 line = raw.strip()
                 if not line:
@@ -170,8 +186,7 @@ class GameLog:
                     self.errors.append(e.located(source=source, line=number))
                     continue
                 except ValueError as e:
-                    self.errors.append(ProtocolError(str(e), line, 0, source=source,
-                                                     line=number))
+                    self.errors.append(ProtocolError(str(e), line, 0, source=source, line=number))
                     continue
                 if record is None:
                     continue
@@ -179,8 +194,9 @@ class GameLog:
                     stall = stall + 1 if record.time == last_time else 0
                     last_time = record.time
                     if stall:
-                        record = ShowRecord(record.line, record.time, stall, record.snapshot,
-                                            record.info)
+                        record = ShowRecord(
+                            record.line, record.time, stall, record.snapshot, record.info
+                        )
                 yield record
 
     def _record(self, line: str, number: int) -> Record | None:
@@ -204,8 +220,9 @@ class GameLog:
                 raise ProtocolError("malformed team record", line, 0)
             left, right = (n if n != "null" else "" for n in (t.group(2), t.group(3)))
             self.teams = {"l": left, "r": right}
-            return TeamRecord(number, int(t.group(1)), left, right, int(t.group(4)),
-                              int(t.group(5)))
+            return TeamRecord(
+                number, int(t.group(1)), left, right, int(t.group(4)), int(t.group(5))
+            )
         if line.startswith("(msg "):
             g = _MSG.match(line)
             if g is None:
@@ -235,10 +252,11 @@ class GameLog:
             info[(s.group(1), int(s.group(2)))] = extra
         return ShowRecord(number, time, 0, Snapshot(time, ball, tuple(players)), info)
 
-    def _player(self, line: str, start: re.Match[str], end: int
-                ) -> tuple[PlayerState | None, PlayerInfo]:
+    def _player(
+        self, line: str, start: re.Match[str], end: int
+    ) -> tuple[PlayerState | None, PlayerInfo]:
         side, unum = start.group(1), int(start.group(2))
-        body = line[start.end():end]
+        body = line[start.end() : end]
         paren = body.find("(")
         nums = (body if paren < 0 else body[:paren]).split()
         if len(nums) < 2:
@@ -250,23 +268,43 @@ class GameLog:
         s = [float(x) for x in groups.get("s", [])]
         counts = {n: int(c) for n, c in zip(_COUNT_NAMES, groups.get("c", []), strict=False)}
         stamina: list[float | None] = [*s, None, None, None, None]
-        extra = PlayerInfo(type_id, flags, _view(v[0], view_angle, self.visible_angle),
-                           view_angle, stamina[0], stamina[1], stamina[2], stamina[3],
-                           counts=counts)
+        extra = PlayerInfo(
+            type_id,
+            flags,
+            _view(v[0], view_angle, self.visible_angle),
+            view_angle,
+            stamina[0],
+            stamina[1],
+            stamina[2],
+            stamina[3],
+            counts=counts,
+        )
         if flags == 0:
             return None, extra  # not on the field
         if len(nums) < 8:
-            raise ProtocolError(f"player {side} {unum}: needs x y vx vy body neck", line,
-                                start.start())
+            raise ProtocolError(
+                f"player {side} {unum}: needs x y vx vy body neck", line, start.start()
+            )
         x, y, vx, vy, body_dir, neck = (float(n) for n in nums[2:8])
         pointing = None
         if len(nums) >= 10:
             # the arm is logged relative to the face: distance, direction
             pointing = body_dir + neck + float(nums[9])
-        action = ("t" if flags & STATE_TACKLE else "k" if flags & STATE_KICK else None)
-        return PlayerState(side, unum, self.teams[side], x, y, vx, vy, body_dir, neck,
-                           goalie=bool(flags & STATE_GOALIE), pointing=pointing,
-                           action=action), extra
+        action = "t" if flags & STATE_TACKLE else "k" if flags & STATE_KICK else None
+        return PlayerState(
+            side,
+            unum,
+            self.teams[side],
+            x,
+            y,
+            vx,
+            vy,
+            body_dir,
+            neck,
+            goalie=bool(flags & STATE_GOALIE),
+            pointing=pointing,
+            action=action,
+        ), extra
 
 
 def read_snapshots(path: str | Path) -> Iterator[Snapshot]:
@@ -274,4 +312,3 @@ def read_snapshots(path: str | Path) -> Iterator[Snapshot]:
     for record in GameLog(path):
         if isinstance(record, ShowRecord) and record.stall == 0:
             yield record.snapshot
-

@@ -65,13 +65,20 @@ class CommandLog:
                     continue
                 m = _STAMP.fullmatch(line)
                 if m is None:
-                    self.errors.append(ProtocolError("expected 'TIME[,STOPPAGE]<TAB>message'",
-                                                     line, 0, source=source, line=number))
+                    self.errors.append(
+                        ProtocolError(
+                            "expected 'TIME[,STOPPAGE]<TAB>message'",
+                            line,
+                            0,
+                            source=source,
+                            line=number,
+                        )
+                    )
                     continue
                 time, stoppage = int(m.group(1)), int(m.group(2) or 0)
                 body = m.group(3).strip()
                 if body.startswith("(referee "):
-                    yield RefereeDecision(number, time, stoppage, body[len("(referee "):-1])
+                    yield RefereeDecision(number, time, stoppage, body[len("(referee ") : -1])
                     continue
                 r = _RECV.fullmatch(body)
                 if r is None:
@@ -82,5 +89,12 @@ class CommandLog:
                 except ProtocolError as e:
                     self.errors.append(e.located(source=source, line=number))
                     continue
-                yield ClientCommand(number, time, stoppage, team,
-                                    None if who == "Coach" else int(who), text, command)
+                yield ClientCommand(
+                    number,
+                    time,
+                    stoppage,
+                    team,
+                    None if who == "Coach" else int(who),
+                    text,
+                    command,
+                )

@@ -63,18 +63,33 @@ def _num(v: Any, fmt: str = "{:.4f}") -> str:
 
 
 def _table(head: Sequence[str], rows: Sequence[Sequence[str]], numeric: set[int]) -> str:
-    h = "".join(f'<th class="{"num" if i in numeric else ""}">{escape(c)}</th>'
-                for i, c in enumerate(head))
+    h = "".join(
+        f'<th class="{"num" if i in numeric else ""}">{escape(c)}</th>' for i, c in enumerate(head)
+    )
     body = "".join(
-        "<tr>" + "".join(f'<td class="{"num" if i in numeric else ""}">{c}</td>'
-                         for i, c in enumerate(r)) + "</tr>" for r in rows)
+        "<tr>"
+        + "".join(f'<td class="{"num" if i in numeric else ""}">{c}</td>' for i, c in enumerate(r))
+        + "</tr>"
+        for r in rows
+    )
     return f"<table><tr>{h}</tr>{body}</table>"
 
 
 def _settings(f: Mapping[str, Any]) -> str:
     s = f.get("settings") or {}
-    shown = ["players", "cycles", "play_cycles", "population", "generations", "base",
-             "validation", "test", "k", "seed", "server"]
+    shown = [
+        "players",
+        "cycles",
+        "play_cycles",
+        "population",
+        "generations",
+        "base",
+        "validation",
+        "test",
+        "k",
+        "seed",
+        "server",
+    ]
     rows = [[escape(k), escape(str(s.get(k)))] for k in shown if k in s]
     split = (f.get("training") or {}).get("split")
     if split:
@@ -89,12 +104,15 @@ def _record(f: Mapping[str, Any]) -> str:
     teams = r.get("teams") or ["?", "?"]
     cards = "".join(
         f'<div class="card"><b>{escape(name)}</b> <span class="muted">{c["cases"]:,} cases from '
-        f'{c["logs"]} logs</span>{drawing.action_mix_svg(c["kinds"], width=340)}</div>'
-        for name, c in cbs.items())
-    return (f'<h2>1 · The recorded match</h2><p><span class="big">{escape(str(teams[0]))} '
-            f'{score[0]} – {score[1]} {escape(str(teams[1]))}</span> <span class="muted">after '
-            f'{r.get("cycles", "?")} cycles; {r.get("logs", 0)} player logs written by the '
-            f'record proxy</span></p><div class="grid">{cards}</div>')
+        f"{c['logs']} logs</span>{drawing.action_mix_svg(c['kinds'], width=340)}</div>"
+        for name, c in cbs.items()
+    )
+    return (
+        f'<h2>1 · The recorded match</h2><p><span class="big">{escape(str(teams[0]))} '
+        f'{score[0]} – {score[1]} {escape(str(teams[1]))}</span> <span class="muted">after '
+        f"{r.get('cycles', '?')} cycles; {r.get('logs', 0)} player logs written by the "
+        f'record proxy</span></p><div class="grid">{cards}</div>'
+    )
 
 
 def _training(f: Mapping[str, Any]) -> str:
@@ -102,15 +120,23 @@ def _training(f: Mapping[str, Any]) -> str:
     if not t:
         return ""
     weights = f.get("weights") or {}
-    cards = "".join(f'<div class="card"><b>{escape(n)}</b>{drawing.weights_svg(w, width=300)}'
-                    "</div>" for n, w in weights.items())
-    curve = drawing.fitness_svg(t.get("best_per_generation") or [],
-                                t.get("mean_per_generation") or None,
-                                generations=t.get("generations"), width=520, height=240)
-    return (f'<h2>2 · Learning the weights</h2><p>Trainer job <code>{escape(str(t.get("job")))}'
-            f'</code>: {t.get("generations")} generations in {_num(t.get("elapsed_s"), "{:.2f}")}'
-            f' s, best validation global F {_num(t.get("validation_fitness"))}.</p>'
-            f'<div class="grid"><div class="card">{curve}</div>{cards}</div>')
+    cards = "".join(
+        f'<div class="card"><b>{escape(n)}</b>{drawing.weights_svg(w, width=300)}</div>'
+        for n, w in weights.items()
+    )
+    curve = drawing.fitness_svg(
+        t.get("best_per_generation") or [],
+        t.get("mean_per_generation") or None,
+        generations=t.get("generations"),
+        width=520,
+        height=240,
+    )
+    return (
+        f"<h2>2 · Learning the weights</h2><p>Trainer job <code>{escape(str(t.get('job')))}"
+        f"</code>: {t.get('generations')} generations in {_num(t.get('elapsed_s'), '{:.2f}')}"
+        f" s, best validation global F {_num(t.get('validation_fitness'))}.</p>"
+        f'<div class="grid"><div class="card">{curve}</div>{cards}</div>'
+    )
 
 
 def _evaluation(f: Mapping[str, Any]) -> str:
@@ -118,27 +144,44 @@ def _evaluation(f: Mapping[str, Any]) -> str:
     if not ev:
         return ""
     kinds = sorted({k for m in ev.values() for k in m.get("per_action", {})})
-    rows = [[f"<b>{escape(n)}</b>", _num(m["accuracy"]), _num(m["global_f"]),
-             *(_num(m["per_action"].get(k, {}).get("f1")) for k in kinds)]
-            for n, m in ev.items()]
-    table = _table(["weights", "accuracy", "global F", *(f"F {k}" for k in kinds)], rows,
-                   set(range(1, 3 + len(kinds))))
+    rows = [
+        [
+            f"<b>{escape(n)}</b>",
+            _num(m["accuracy"]),
+            _num(m["global_f"]),
+            *(_num(m["per_action"].get(k, {}).get("f1")) for k in kinds),
+        ]
+        for n, m in ev.items()
+    ]
+    table = _table(
+        ["weights", "accuracy", "global F", *(f"F {k}" for k in kinds)],
+        rows,
+        set(range(1, 3 + len(kinds))),
+    )
     first = next(iter(ev.values()))
     compare = drawing.grouped_bars_svg(
-        ["accuracy", "global F"], [(n, [m["accuracy"], m["global_f"]]) for n, m in ev.items()],
-        width=340, label="accuracy and global F per weight set", percent=True)
+        ["accuracy", "global F"],
+        [(n, [m["accuracy"], m["global_f"]]) for n, m in ev.items()],
+        width=340,
+        label="accuracy and global F per weight set",
+        percent=True,
+    )
     details = "".join(
         f'<div class="card"><b>{escape(n)}</b>{drawing.confusion_svg(m["confusion"])}'
-        f'{drawing.prf_svg(m["per_action"], width=300)}</div>' for n, m in ev.items())
-    return (f'<h2>3 · Equal, expert and learned weights</h2><p class="muted">The same '
-            f'{first.get("base_size")} base cases (from the watched team\'s logs) and '
-            f'{first.get("test_size")} test cases (from the other team\'s), k = '
-            f'{(f.get("settings") or {}).get("k", 1)}; global F is the mean of the per-action '
-            f'F-measures, so a rare kick counts as much as a frequent dash.</p>'
-            f'<div class="grid">{table}<div class="card">{compare}</div></div>'
-            f'<p class="muted">Confusion matrices (rows: what the player did; columns: what the '
-            f'imitator chose) and precision / recall / F per action:</p>'
-            f'<div class="grid">{details}</div>')
+        f"{drawing.prf_svg(m['per_action'], width=300)}</div>"
+        for n, m in ev.items()
+    )
+    return (
+        f'<h2>3 · Equal, expert and learned weights</h2><p class="muted">The same '
+        f"{first.get('base_size')} base cases (from the watched team's logs) and "
+        f"{first.get('test_size')} test cases (from the other team's), k = "
+        f"{(f.get('settings') or {}).get('k', 1)}; global F is the mean of the per-action "
+        f"F-measures, so a rare kick counts as much as a frequent dash.</p>"
+        f'<div class="grid">{table}<div class="card">{compare}</div></div>'
+        f'<p class="muted">Confusion matrices (rows: what the player did; columns: what the '
+        f"imitator chose) and precision / recall / F per action:</p>"
+        f'<div class="grid">{details}</div>'
+    )
 
 
 def _case(n: Neighbourhood | None) -> str:
@@ -147,22 +190,29 @@ def _case(n: Neighbourhood | None) -> str:
     scale = max([d for _, d, _ in n.neighbours] + [1e-9])
     rows = []
     for i, (c, d, terms) in enumerate(n.neighbours, 1):
-        parts = ", ".join(f"{t.label} {w * x:.3f}" for t, w, x in
-                          zip(OBJECT_TYPES, n.weights, terms, strict=True) if w * x > 0)
-        rows.append(f'<div class="card">{drawing.case_svg(c.scene, c.action, width=300, height=250, legend=False, title=f"#{i} · {c.caption}")}'  # noqa: E501
-                    f'<div>distance <b>{d:.4f}</b></div>'
-                    f'{drawing.breakdown_svg(terms, n.weights, scale=scale, width=280)}'
-                    f'<div class="muted" style="font-size:11.5px;max-width:290px">{escape(parts)}'
-                    "</div></div>")
+        parts = ", ".join(
+            f"{t.label} {w * x:.3f}"
+            for t, w, x in zip(OBJECT_TYPES, n.weights, terms, strict=True)
+            if w * x > 0
+        )
+        rows.append(
+            f'<div class="card">{drawing.case_svg(c.scene, c.action, width=300, height=250, legend=False, title=f"#{i} · {c.caption}")}'  # noqa: E501
+            f"<div>distance <b>{d:.4f}</b></div>"
+            f"{drawing.breakdown_svg(terms, n.weights, scale=scale, width=280)}"
+            f'<div class="muted" style="font-size:11.5px;max-width:290px">{escape(parts)}'
+            "</div></div>"
+        )
     q = n.query
-    return (f'<h2>4 · A case and its nearest neighbours</h2><p>A test case as the player saw '
-            f'it ({escape(q.caption)}): it did <code>{escape(q.action.text())}</code>; its '
-            f'{len(n.neighbours)} nearest base cases under the <b>{escape(n.weights_name)}</b> '
-            f'weights choose <code>{escape(n.predicted)}</code>. Each bar splits a distance '
-            f'into its parts, weight × term per object type.</p>'
-            f'<div class="grid"><div class="card" id="case" data-objects="{len(q.scene.objects)}">'
-            f'{drawing.case_svg(q.scene, q.action)}</div>'
-            f'</div><div class="grid" style="margin-top:14px">{"".join(rows)}</div>')
+    return (
+        f"<h2>4 · A case and its nearest neighbours</h2><p>A test case as the player saw "
+        f"it ({escape(q.caption)}): it did <code>{escape(q.action.text())}</code>; its "
+        f"{len(n.neighbours)} nearest base cases under the <b>{escape(n.weights_name)}</b> "
+        f"weights choose <code>{escape(n.predicted)}</code>. Each bar splits a distance "
+        f"into its parts, weight × term per object type.</p>"
+        f'<div class="grid"><div class="card" id="case" data-objects="{len(q.scene.objects)}">'
+        f"{drawing.case_svg(q.scene, q.action)}</div>"
+        f'</div><div class="grid" style="margin-top:14px">{"".join(rows)}</div>'
+    )
 
 
 def _imitation(f: Mapping[str, Any]) -> str:
@@ -179,23 +229,35 @@ def _imitation(f: Mapping[str, Any]) -> str:
     for team, m in mix.items():
         total = sum(m.values()) or 1
         series.append((team, [m.get(k, 0) / total for k in kinds]))
-    mix_svg = drawing.grouped_bars_svg(kinds, series, width=340, percent=True,
-                                       label="share of each action kind") if kinds else ""
-    per_player = _table(["player", "scored sees", "accuracy", "global F"],
-                        [[str(p["unum"]), f'{p["scored"]:,}', _num(p["accuracy"]),
-                          _num(p["global_f"])] for p in sh.get("per_player") or []], {1, 2, 3})
-    return (f'<h2>5 · The imitators against the original team</h2>'
-            f'<p><span class="big">{escape(str(teams[0]))} {score[0]} – {score[1]} '
-            f'{escape(str(teams[1]))}</span> <span class="muted">after {im.get("cycles", "?")} '
-            f'cycles</span></p><p>The imitators answered {q.get("sees", 0):,} sees with '
-            f'{q.get("queries", 0):,} retrieval queries (slowest player: p50 '
-            f'{_num(q.get("p50_ms_max"), "{:.1f}")} ms, p99 {_num(q.get("p99_ms_max"), "{:.1f}")}'
-            f' ms); {q.get("deadline_misses", 0)} deadline misses, {q.get("fallbacks", 0)} '
-            f'fallbacks. Shadowing the original team, the imitator chose what the real player did'
-            f' in <b>{_num(sh.get("accuracy"), "{:.1%}")}</b> of {sh.get("scored", 0):,} scored '
-            f'sees (mean global F {_num(sh.get("global_f_mean"))}).</p>'
-            f'<div class="grid">{per_player}<div class="card"><div class="muted">action mix'
-            f'</div>{mix_svg}</div></div>')
+    mix_svg = (
+        drawing.grouped_bars_svg(
+            kinds, series, width=340, percent=True, label="share of each action kind"
+        )
+        if kinds
+        else ""
+    )
+    per_player = _table(
+        ["player", "scored sees", "accuracy", "global F"],
+        [
+            [str(p["unum"]), f"{p['scored']:,}", _num(p["accuracy"]), _num(p["global_f"])]
+            for p in sh.get("per_player") or []
+        ],
+        {1, 2, 3},
+    )
+    return (
+        f"<h2>5 · The imitators against the original team</h2>"
+        f'<p><span class="big">{escape(str(teams[0]))} {score[0]} – {score[1]} '
+        f'{escape(str(teams[1]))}</span> <span class="muted">after {im.get("cycles", "?")} '
+        f"cycles</span></p><p>The imitators answered {q.get('sees', 0):,} sees with "
+        f"{q.get('queries', 0):,} retrieval queries (slowest player: p50 "
+        f"{_num(q.get('p50_ms_max'), '{:.1f}')} ms, p99 {_num(q.get('p99_ms_max'), '{:.1f}')}"
+        f" ms); {q.get('deadline_misses', 0)} deadline misses, {q.get('fallbacks', 0)} "
+        f"fallbacks. Shadowing the original team, the imitator chose what the real player did"
+        f" in <b>{_num(sh.get('accuracy'), '{:.1%}')}</b> of {sh.get('scored', 0):,} scored "
+        f"sees (mean global F {_num(sh.get('global_f_mean'))}).</p>"
+        f'<div class="grid">{per_player}<div class="card"><div class="muted">action mix'
+        f"</div>{mix_svg}</div></div>"
+    )
 
 
 def render_report(figures: Mapping[str, Any], case: Neighbourhood | None = None) -> str:
@@ -205,11 +267,11 @@ def render_report(figures: Mapping[str, Any], case: Neighbourhood | None = None)
     return (
         '<!doctype html><html lang="en"><head><meta charset="utf-8"><title>Understudy demo '
         f'report</title><link rel="icon" href="data:,"><style>{CSS}</style></head><body>'
-        '<header><h1>Understudy · demo report</h1><p>Watch a player, learn how much each kind of'
-        ' object matters to it, and play in its place (case-based imitation, Floyd, Esfandiari '
-        f'&amp; Lam 2008). Ran in {_num(wall, "{:.0f}")} s on '
-        f'{escape(str((figures.get("settings") or {}).get("where", "the practice pitch")))}.'
-        f'</p></header><main><h2>Settings</h2>{_settings(figures)}{_record(figures)}'
-        f'{_training(figures)}{_evaluation(figures)}{_case(case)}{_imitation(figures)}'
-        f'<h2>Files</h2><ul>{files}</ul></main></body></html>'
+        "<header><h1>Understudy · demo report</h1><p>Watch a player, learn how much each kind of"
+        " object matters to it, and play in its place (case-based imitation, Floyd, Esfandiari "
+        f"&amp; Lam 2008). Ran in {_num(wall, '{:.0f}')} s on "
+        f"{escape(str((figures.get('settings') or {}).get('where', 'the practice pitch')))}."
+        f"</p></header><main><h2>Settings</h2>{_settings(figures)}{_record(figures)}"
+        f"{_training(figures)}{_evaluation(figures)}{_case(case)}{_imitation(figures)}"
+        f"<h2>Files</h2><ul>{files}</ul></main></body></html>"
     )

@@ -28,8 +28,15 @@ from understudy.scene import SeenObject
 
 __all__ = ["SeeComparison", "compare_sees", "labelled_sees"]
 
-_VALUES = ("distance", "direction", "dist_change", "dir_change", "body_dir", "head_dir",
-           "point_dir")
+_VALUES = (
+    "distance",
+    "direction",
+    "dist_change",
+    "dir_change",
+    "body_dir",
+    "head_dir",
+    "point_dir",
+)
 
 
 @dataclass
@@ -68,15 +75,20 @@ class SeeComparison:
 
     def to_json(self) -> dict[str, object]:
         return {
-            "real": self.real, "synthesised": self.synthesised,
-            "real_sees": self.real_sees, "synthesised_sees": self.synthesised_sees,
-            "twins": self.twins, "same_objects": self.same_objects,
+            "real": self.real,
+            "synthesised": self.synthesised,
+            "real_sees": self.real_sees,
+            "synthesised_sees": self.synthesised_sees,
+            "twins": self.twins,
+            "same_objects": self.same_objects,
             "same_objects_fraction": round(self.same_objects_fraction, 5),
-            "values": self.values, "values_equal": self.values_equal,
+            "values": self.values,
+            "values_equal": self.values_equal,
             "values_equal_fraction": round(self.values_equal_fraction, 5),
             "values_within_step": self.values_within_step,
             "values_within_step_fraction": round(self.values_within_step_fraction, 5),
-            "players": self.players, "identity_equal": self.identity_equal,
+            "players": self.players,
+            "identity_equal": self.identity_equal,
             "by_value": {k: dict(v) for k, v in self.by_value.items()},
             "first_differences": self.first_differences,
         }
@@ -116,12 +128,19 @@ def _within(name: str, real: float, mine: float, real_obj: SeenObject, q: float)
     return min(diff, 360.0 - diff) <= 1.0 + 1e-9
 
 
-def compare_sees(real: str | Path, synthesised: str | Path, *, keep: int = 10,
-                 from_time: int = 0, until_time: int | None = None) -> SeeComparison:
+def compare_sees(
+    real: str | Path,
+    synthesised: str | Path,
+    *,
+    keep: int = 10,
+    from_time: int = 0,
+    until_time: int | None = None,
+) -> SeeComparison:
     """Compare every real see of a log with its synthesised twin (see the module docstring).
 
     Only sees from `from_time` (1 leaves out the sees before kick-off) to `until_time` count.
     """
+
     def kept(t: int) -> bool:
         return t >= from_time and (until_time is None or t <= until_time)
 
@@ -147,14 +166,16 @@ def compare_sees(real: str | Path, synthesised: str | Path, *, keep: int = 10,
         same = Counter(map(_key, r_objs)) == Counter(map(_key, m_objs))
         out.same_objects += same
         if not same and len(out.first_differences) < keep:
-            out.first_differences.append({"label": list(label), "real": text,
-                                          "synthesised": mine_text})
+            out.first_differences.append(
+                {"label": list(label), "real": text, "synthesised": mine_text}
+            )
         _compare_values(out, r_objs, m_objs)
     return out
 
 
-def _compare_values(out: SeeComparison, r_objs: tuple[SeenObject, ...],
-                    m_objs: tuple[SeenObject, ...]) -> None:
+def _compare_values(
+    out: SeeComparison, r_objs: tuple[SeenObject, ...], m_objs: tuple[SeenObject, ...]
+) -> None:
     named = {o.name: o for o in m_objs if not o.type.is_player and o.name not in ("p", "P")}
     m_players = [o for o in m_objs if o.type.is_player or o.name in ("p", "P")]
     r_players = [o for o in r_objs if o.type.is_player or o.name in ("p", "P")]

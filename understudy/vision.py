@@ -50,9 +50,27 @@ _EPS: Final = 1e-10
 
 def _landmark_order() -> tuple[tuple[str, tuple[float, float]], ...]:
     # The server lists its 55 landmarks in this fixed order (checked against 100,000 real sees).
-    names = ["f c", "f c t", "f c b", "f r t", "f r b", "f l t", "f l b",
-             "f g r b", "g r", "f g r t", "f g l b", "g l", "f g l t",
-             "f p r b", "f p r c", "f p r t", "f p l b", "f p l c", "f p l t"]
+    names = [
+        "f c",
+        "f c t",
+        "f c b",
+        "f r t",
+        "f r b",
+        "f l t",
+        "f l b",
+        "f g r b",
+        "g r",
+        "f g r t",
+        "f g l b",
+        "g l",
+        "f g l t",
+        "f p r b",
+        "f p r c",
+        "f p r t",
+        "f p l b",
+        "f p l c",
+        "f p l t",
+    ]
     for edge in ("t", "b"):
         names.append(f"f {edge} 0")
         names += [f"f {edge} {side} {d}" for side in ("r", "l") for d in (10, 20, 30, 40, 50)]
@@ -137,9 +155,15 @@ class VisionParams:
     dir_quantize_step: float = 0.1
 
     @classmethod
-    def for_version(cls, version: int, *, quantize_step: float = 0.1,
-                    quantize_step_l: float = 0.01, visible_angle: float = 90.0,
-                    visible_distance: float = 3.0) -> VisionParams:
+    def for_version(
+        cls,
+        version: int,
+        *,
+        quantize_step: float = 0.1,
+        quantize_step_l: float = 0.01,
+        visible_angle: float = 90.0,
+        visible_distance: float = 3.0,
+    ) -> VisionParams:
         """The server's values for a client of `version`.
 
         From protocol 18 the server tells team names at every distance on the field (its
@@ -148,9 +172,14 @@ class VisionParams:
         """
         diag = math.hypot(2 * PITCH_HALF_LENGTH, 2 * PITCH_HALF_WIDTH)
         far, too_far = (diag, diag) if version >= 18 else (40.0, 60.0)
-        return cls(quantize_step=quantize_step, quantize_step_l=quantize_step_l,
-                   visible_angle=visible_angle, visible_distance=visible_distance,
-                   team_far_length=far, team_too_far_length=too_far)
+        return cls(
+            quantize_step=quantize_step,
+            quantize_step_l=quantize_step_l,
+            visible_angle=visible_angle,
+            visible_distance=visible_distance,
+            team_far_length=far,
+            team_too_far_length=too_far,
+        )
 
 
 def view_angle(width: str, version: int, visible_angle: float = 90.0) -> float:
@@ -208,8 +237,9 @@ class _Decider:
         return self._rng.random() < prob
 
 
-def _chg(rel_vx: float, rel_vy: float, dx: float, dy: float, dist: float, qdist: float,
-         dir_q: float) -> tuple[float, float]:
+def _chg(
+    rel_vx: float, rel_vy: float, dx: float, dy: float, dist: float, qdist: float, dir_q: float
+) -> tuple[float, float]:
     if dist < _EPS:  # the same spot: no direction to move along
         return 0.0, 0.0
     ex, ey = dx / dist, dy / dist
@@ -228,8 +258,12 @@ def see_message(
     rng: random.Random | None = None,
 ) -> str:
     """The exact `see` text the server sends to `viewer` (side, unum) for this state."""
-    return "(see " + str(snapshot.time) + "".join(
-        " " + o for o in see_objects(snapshot, viewer, version, view, params, rng)) + ")"
+    return (
+        "(see "
+        + str(snapshot.time)
+        + "".join(" " + o for o in see_objects(snapshot, viewer, version, view, params, rng))
+        + ")"
+    )
 
 
 def see_objects(
@@ -260,8 +294,9 @@ def see_objects(
                 out.append(f"(({name}) {_deg(ang)})")
                 continue
             qd = quantize_distance(dist, p.quantize_step_l)
-            prob = (qd - p.flag_chg_far_length) / (p.flag_chg_too_far_length
-                                                   - p.flag_chg_far_length)
+            prob = (qd - p.flag_chg_far_length) / (
+                p.flag_chg_too_far_length - p.flag_chg_far_length
+            )
             if decide(prob):
                 out.append(f"(({name}) {_num(qd)} {_deg(ang)})")
             else:
@@ -315,9 +350,17 @@ def _player_name(o: PlayerState, level: int) -> str:
     return f'(p "{o.team}" {o.unum}{" goalie" if o.goalie else ""})'
 
 
-def _player(o: PlayerState, me: PlayerState, rel: tuple[float, float, float, float],
-            face: float, half: float, high: bool, version: int, p: VisionParams,
-            decide: _Decider) -> str | None:
+def _player(
+    o: PlayerState,
+    me: PlayerState,
+    rel: tuple[float, float, float, float],
+    face: float,
+    half: float,
+    high: bool,
+    version: int,
+    p: VisionParams,
+    decide: _Decider,
+) -> str | None:
     dx, dy, dist, ang = rel
     if abs(ang) >= half:
         if dist > p.visible_distance:
@@ -340,13 +383,16 @@ def _player(o: PlayerState, me: PlayerState, rel: tuple[float, float, float, flo
     dc, rc = _chg(o.vx - me.vx, o.vy - me.vy, dx, dy, dist, qd, p.dir_quantize_step)
     body = _deg(_norm(math.radians(o.body) - math.radians(me.body + me.neck)))
     head = _deg(_norm(math.radians(o.body + o.neck) - math.radians(me.body + me.neck)))
-    return (f"({_player_name(o, 0)} {_num(qd)} {_deg(ang)} {_num(dc)} {_num(rc)} {body} {head}"
-           f"{point}{flag})")
+    return (
+        f"({_player_name(o, 0)} {_num(qd)} {_deg(ang)} {_num(dc)} {_num(rc)} {body} {head}"
+        f"{point}{flag})"
+    )
 
 
 def _level(qd: float, p: VisionParams, decide: _Decider) -> int:
     if p.team_too_far_length > p.team_far_length and decide(
-            (qd - p.team_far_length) / (p.team_too_far_length - p.team_far_length)):
+        (qd - p.team_far_length) / (p.team_too_far_length - p.team_far_length)
+    ):
         return 2
     if decide((qd - p.unum_far_length) / (p.unum_too_far_length - p.unum_far_length)):
         return 1
@@ -375,8 +421,9 @@ def _lines(me: PlayerState, face: float, qstep: float, high: bool) -> list[str]:
     return out
 
 
-def _line(name: str, c: float, vertical: bool, me: PlayerState, face: float,
-          qstep: float, high: bool) -> str | None:
+def _line(
+    name: str, c: float, vertical: bool, me: PlayerState, face: float, qstep: float, high: bool
+) -> str | None:
     own = me.x if vertical else me.y
     # the normal points from the line away from the field, or towards the viewer beyond it
     if vertical:
@@ -400,6 +447,5 @@ def _line(name: str, c: float, vertical: bool, me: PlayerState, face: float,
     direction = _deg(sight - math.pi / 2) if sight > 0 else _deg(sight + math.pi / 2)
     if not high:
         return f"(({name}) {direction})"
-    dist = quantize(math.exp(quantize(math.log(abs(to_line / math.cos(sight)) + _EPS), qstep)),
-                    0.1)
+    dist = quantize(math.exp(quantize(math.log(abs(to_line / math.cos(sight)) + _EPS), qstep)), 0.1)
     return f"(({name}) {_num(dist)} {direction})"

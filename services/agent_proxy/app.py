@@ -89,8 +89,10 @@ def _install_signals(stop: Callable[[], None]) -> None:
 def _line(p: dict[str, Any]) -> str:
     acc = f" accuracy {p['accuracy']:.3f} F {p['global_f']:.3f}" if "accuracy" in p else ""
     p99 = "-" if p["p99_ms"] is None else f"{p['p99_ms']:.1f}"
-    return (f"  {p['team']}_{p['unum']}: sees {p['sees']} queries {p['queries']} p99 {p99} ms "
-            f"misses {p['deadline_misses']} fallbacks {p['fallbacks']}{acc}")
+    return (
+        f"  {p['team']}_{p['unum']}: sees {p['sees']} queries {p['queries']} p99 {p99} ms "
+        f"misses {p['deadline_misses']} fallbacks {p['fallbacks']}{acc}"
+    )
 
 
 async def _report(every: float, players: Callable[[], list[dict[str, Any]]], say: Say) -> None:
@@ -100,9 +102,14 @@ async def _report(every: float, players: Callable[[], list[dict[str, Any]]], say
             say(_line(p))
 
 
-async def run(settings: ProxySettings, *, stop: asyncio.Event | None = None,
-              ready: Callable[[int], None] | None = None, say: Say = _say,
-              signals: bool = True) -> dict[str, Any]:
+async def run(
+    settings: ProxySettings,
+    *,
+    stop: asyncio.Event | None = None,
+    ready: Callable[[int], None] | None = None,
+    say: Say = _say,
+    signals: bool = True,
+) -> dict[str, Any]:
     """Run one mode until it ends or `stop` is set; the stats (also written to `stats`)."""
     stop = stop or asyncio.Event()
     if signals:
@@ -119,12 +126,14 @@ async def run(settings: ProxySettings, *, stop: asyncio.Event | None = None,
 
 def _retrieval(settings: ProxySettings) -> Retrieval:
     token = settings.token.get_secret_value() if settings.token is not None else None
-    return Retrieval.connect(settings.retrieval, token, k=settings.k,
-                             weights=parse_weights_option(settings.weights))
+    return Retrieval.connect(
+        settings.retrieval, token, k=settings.k, weights=parse_weights_option(settings.weights)
+    )
 
 
-async def _relay(settings: ProxySettings, stop: asyncio.Event,
-                 ready: Callable[[int], None] | None, say: Say) -> dict[str, Any]:
+async def _relay(
+    settings: ProxySettings, stop: asyncio.Event, ready: Callable[[int], None] | None, say: Say
+) -> dict[str, Any]:
     retrieval = _retrieval(settings) if settings.mode == "shadow" else None
     shadow = None
     if retrieval is not None:
@@ -132,18 +141,25 @@ async def _relay(settings: ProxySettings, stop: asyncio.Event,
             say(f"the retrieval service at {settings.retrieval} does not answer")
         kinds = [k.strip() for k in settings.actions.split(",") if k.strip()] or None
         shadow = Shadow(retrieval, case_base_namer(settings.case_base), kinds=kinds)
-    proxy = RecordProxy(parse_addr(settings.server), listen=parse_addr(settings.listen),
-                        out=settings.out, observer=shadow,
-                        client_timeout=settings.client_timeout_s)
+    proxy = RecordProxy(
+        parse_addr(settings.server),
+        listen=parse_addr(settings.listen),
+        out=settings.out,
+        observer=shadow,
+        client_timeout=settings.client_timeout_s,
+    )
     port = await proxy.start()
-    say(f"{settings.mode}: listening on {settings.listen.rpartition(':')[0]}:{port}, "
-        f"relaying to {settings.server}")
+    say(
+        f"{settings.mode}: listening on {settings.listen.rpartition(':')[0]}:{port}, "
+        f"relaying to {settings.server}"
+    )
     if ready is not None:
         ready(port)
     reporter = None
     if shadow is not None:
-        reporter = asyncio.ensure_future(_report(
-            settings.report_every_s, lambda: [p.to_json() for p in shadow.order], say))
+        reporter = asyncio.ensure_future(
+            _report(settings.report_every_s, lambda: [p.to_json() for p in shadow.order], say)
+        )
     try:
         await stop.wait()
     finally:
@@ -162,31 +178,42 @@ async def _relay(settings: ProxySettings, stop: asyncio.Event,
     return result
 
 
-async def _play(settings: ProxySettings, stop: asyncio.Event,
-                ready: Callable[[int], None] | None, say: Say) -> dict[str, Any]:
+async def _play(
+    settings: ProxySettings, stop: asyncio.Event, ready: Callable[[int], None] | None, say: Say
+) -> dict[str, Any]:
     retrieval = _retrieval(settings)
     if not await retrieval.warm():
-        say(f"the retrieval service at {settings.retrieval} does not answer; the players "
-            "start anyway and fall back until it does")
+        say(
+            f"the retrieval service at {settings.retrieval} does not answer; the players "
+            "start anyway and fall back until it does"
+        )
     plan = planner(settings, say)
     server = parse_addr(settings.server)
     imitators = [
-        Imitator(team=settings.team, server=server, retrieval=retrieval, plan=plan,
-                 version=settings.version, goalie=settings.goalie and i == 0,
-                 margin_s=settings.margin_ms / 1000, synch_budget_s=settings.synch_budget_ms / 1000,
-                 query_timeout_s=settings.query_timeout_ms / 1000,
-                 join_timeout=settings.join_timeout_s,
-                 log=settings.log_dir / f"{settings.team}_{i + 1}.lsf" if settings.log_dir
-                 else None)
-        for i in range(settings.players)]
+        Imitator(
+            team=settings.team,
+            server=server,
+            retrieval=retrieval,
+            plan=plan,
+            version=settings.version,
+            goalie=settings.goalie and i == 0,
+            margin_s=settings.margin_ms / 1000,
+            synch_budget_s=settings.synch_budget_ms / 1000,
+            query_timeout_s=settings.query_timeout_ms / 1000,
+            join_timeout=settings.join_timeout_s,
+            log=settings.log_dir / f"{settings.team}_{i + 1}.lsf" if settings.log_dir else None,
+        )
+        for i in range(settings.players)
+    ]
     tasks = []
     for im in imitators:
         tasks.append(asyncio.ensure_future(im.run()))
         await asyncio.sleep(0.02)  # join in order, so the n-th imitator is likely unum n
     if ready is not None:
         ready(server[1])
-    reporter = asyncio.ensure_future(_report(
-        settings.report_every_s, lambda: [im.stats.to_json() for im in imitators], say))
+    reporter = asyncio.ensure_future(
+        _report(settings.report_every_s, lambda: [im.stats.to_json() for im in imitators], say)
+    )
     stopper = asyncio.ensure_future(stop.wait())
     everyone: asyncio.Future[Any] = asyncio.gather(*tasks)
     try:
@@ -202,8 +229,13 @@ async def _play(settings: ProxySettings, stop: asyncio.Event,
     for p in players:
         say(_line(p))
     first = imitators[0]
-    return {"mode": "play", "team": settings.team, "side": first.side,
-            "score": first.state.score, "play_mode": first.state.play_mode,
-            "refused": [im.refused for im in imitators if im.refused],
-            "internal_errors": [e for im in imitators for e in im.internal_errors][:10],
-            "players": players}
+    return {
+        "mode": "play",
+        "team": settings.team,
+        "side": first.side,
+        "score": first.state.score,
+        "play_mode": first.state.play_mode,
+        "refused": [im.refused for im in imitators if im.refused],
+        "internal_errors": [e for im in imitators for e in im.internal_errors][:10],
+        "players": players,
+    }

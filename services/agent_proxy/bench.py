@@ -44,7 +44,7 @@ __all__ = ["bare_relay", "record_proxy", "run_bench", "serve_bare_relay", "serve
 
 ROOT = Path(__file__).resolve().parents[2]
 Addr = tuple[str, int]
-PAYLOAD = ("(see 0 " + " ".join(f"((f t l {i}) 40.4 -{i % 90} 0 0)" for i in range(40)) + ")")
+PAYLOAD = "(see 0 " + " ".join(f"((f t l {i}) 40.4 -{i % 90} 0 0)" for i in range(40)) + ")"
 _SO_TIMESTAMPNS = getattr(socket, "SO_TIMESTAMPNS", 35)  # Linux's value; Python lacks the name
 _PSI = Path("/proc/pressure/cpu")
 _BLOCK_S = 0.5
@@ -129,8 +129,9 @@ def serve_bare_relay(server_port: int) -> None:
     sel.register(sys.stdin, selectors.EVENT_READ, "stop")
     # client address -> [upstream socket, downstream socket, where the server answers from]
     sessions: dict[Addr, list[Any]] = {}
-    print(f"bare relay: listening on 127.0.0.1:{listen.getsockname()[1]}", file=sys.stderr,
-          flush=True)
+    print(
+        f"bare relay: listening on 127.0.0.1:{listen.getsockname()[1]}", file=sys.stderr, flush=True
+    )
     while True:
         for key, _ in sel.select():
             if key.data == "stop":
@@ -206,7 +207,7 @@ class _Client:
                 self.joined.set()
                 continue
             with contextlib.suppress(ValueError):
-                tick = int(data[data.rindex(b" ") + 1:].rstrip(b")\x00"))
+                tick = int(data[data.rindex(b" ") + 1 :].rstrip(b")\x00"))
                 sent = self.sent.pop(tick, None)
                 if sent is not None:
                     self.rtts[tick] = arrived - sent
@@ -236,8 +237,9 @@ async def _join(target: Addr, clients: int) -> list[_Client]:
     return cs
 
 
-async def _block(ways: list[list[_Client]], seconds: float, period_s: float,
-                 first_tick: int) -> int:
+async def _block(
+    ways: list[list[_Client]], seconds: float, period_s: float, first_tick: int
+) -> int:
     """Each player sends every `period_s`, the players spread evenly over the period; player
     j's datagram goes out the same instant on every way (the order turning), so that the
     round trips of one tick met the same machine. A player that is late sends once when its
@@ -278,40 +280,71 @@ def _figures(cs: list[_Client], wall_s: float, pressure_us: int | None) -> dict[
     rtt = np.asarray([r for c in cs for r in c.rtts.values()], dtype=np.float64) / 1e6
     seen = np.asarray([r for c in cs for r in c.seen], dtype=np.float64) / 1e6
     p50, p99 = np.percentile(rtt, [50, 99]) if rtt.size else (float("nan"),) * 2
-    return {"p50_ms": float(p50), "p99_ms": float(p99), "rounds": int(rtt.size),
-            "lost": sum(c.sends for c in cs) - int(rtt.size),
-            "read_p99_ms": float(np.percentile(seen, 99)) if seen.size else float("nan"),
-            "cpu_pressure": None if pressure_us is None else pressure_us / 1e6 / wall_s}
+    return {
+        "p50_ms": float(p50),
+        "p99_ms": float(p99),
+        "rounds": int(rtt.size),
+        "lost": sum(c.sends for c in cs) - int(rtt.size),
+        "read_p99_ms": float(np.percentile(seen, 99)) if seen.size else float("nan"),
+        "cpu_pressure": None if pressure_us is None else pressure_us / 1e6 / wall_s,
+    }
 
 
 def _paired(relayed: list[_Client], direct: list[_Client]) -> dict[str, float | int]:
     """The delay a relay added one way: per tick, its round trip minus the direct one sent the
     same instant, halved; a stall of the machine, the echo peer or the load generator falls on
     both and cancels, a stall of the relay does not."""
-    d = np.asarray([(r - b.rtts[t]) / 2 for a, b in zip(relayed, direct, strict=True)
-                    for t, r in a.rtts.items() if t in b.rtts], dtype=np.float64) / 1e6
+    d = (
+        np.asarray(
+            [
+                (r - b.rtts[t]) / 2
+                for a, b in zip(relayed, direct, strict=True)
+                for t, r in a.rtts.items()
+                if t in b.rtts
+            ],
+            dtype=np.float64,
+        )
+        / 1e6
+    )
     p50, p99 = np.percentile(d, [50, 99]) if d.size else (float("nan"),) * 2
-    return {"added_one_way_p50_ms": float(p50), "added_one_way_p99_ms": float(p99),
-            "pairs": int(d.size)}
+    return {
+        "added_one_way_p50_ms": float(p50),
+        "added_one_way_p99_ms": float(p99),
+        "pairs": int(d.size),
+    }
 
 
 Relay = Callable[[Addr, str], list[str]]  # (the echo peer, a log folder) -> the command
 
 
 def record_proxy(peer: Addr, out: str) -> list[str]:
-    return [sys.executable, "-m", "understudy.cli.main", "proxy", "record", "--listen",
-            "127.0.0.1:0", "--server", f"127.0.0.1:{peer[1]}", "--out", out]
+    return [
+        sys.executable,
+        "-m",
+        "understudy.cli.main",
+        "proxy",
+        "record",
+        "--listen",
+        "127.0.0.1:0",
+        "--server",
+        f"127.0.0.1:{peer[1]}",
+        "--out",
+        out,
+    ]
 
 
 def bare_relay(peer: Addr, out: str) -> list[str]:
-    return [sys.executable, "-c", "from services.agent_proxy.bench import "
-            f"serve_bare_relay; serve_bare_relay({peer[1]})"]
+    return [
+        sys.executable,
+        "-c",
+        f"from services.agent_proxy.bench import serve_bare_relay; serve_bare_relay({peer[1]})",
+    ]
 
 
 async def _start_relay(cmd: list[str]) -> tuple[Any, int]:
     proc = await asyncio.create_subprocess_exec(
-        *cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE)
+        *cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
     assert proc.stderr is not None
     line = (await asyncio.wait_for(proc.stderr.readline(), 30)).decode()
     if "listening on " not in line:
@@ -320,12 +353,18 @@ async def _start_relay(cmd: list[str]) -> tuple[Any, int]:
     return proc, int(line.split("listening on ")[1].split(",")[0].rpartition(":")[2])
 
 
-async def _run(clients: int, seconds: float, period_ms: float,
-               relays: dict[str, Relay]) -> dict[str, Any]:
+async def _run(
+    clients: int, seconds: float, period_ms: float, relays: dict[str, Relay]
+) -> dict[str, Any]:
     """Direct and through each named relay, block by block in turn."""
     echo = await asyncio.create_subprocess_exec(
-        sys.executable, "-c", "from services.agent_proxy.bench import serve_echo; serve_echo()",
-        cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+        sys.executable,
+        "-c",
+        "from services.agent_proxy.bench import serve_echo; serve_echo()",
+        cwd=ROOT,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+    )
     assert echo.stdout is not None and echo.stdin is not None
     procs: list[Any] = []
     groups: dict[str, list[_Client]] = {}
@@ -350,17 +389,21 @@ async def _run(clients: int, seconds: float, period_ms: float,
                 turn, k = divmod(b, len(names))
                 name = names[k if turn % 2 == 0 else len(names) - 1 - k]  # A B, B A, ...
                 t0, p0 = time.perf_counter(), _psi_us()
-                tick = await _block([groups["direct"], groups[name]], seconds / blocks,
-                                    period_ms / 1000, tick)
+                tick = await _block(
+                    [groups["direct"], groups[name]], seconds / blocks, period_ms / 1000, tick
+                )
                 p1 = _psi_us()
                 for way in ("direct", name):
                     wall[way] += time.perf_counter() - t0
                     got = pressure[way]
-                    pressure[way] = None if got is None or p0 is None or p1 is None \
-                        else got + p1 - p0
+                    pressure[way] = (
+                        None if got is None or p0 is None or p1 is None else got + p1 - p0
+                    )
             await asyncio.sleep(0.1)  # the last echoes
-            cpu = [None if a is None or b is None else b - a
-                   for a, b in zip(cpu0, [_cpu_s(p.pid) for p in procs], strict=True)]
+            cpu = [
+                None if a is None or b is None else b - a
+                for a, b in zip(cpu0, [_cpu_s(p.pid) for p in procs], strict=True)
+            ]
         finally:
             gc.unfreeze()
             for p in procs:
@@ -383,22 +426,28 @@ async def _run(clients: int, seconds: float, period_ms: float,
     figures = {name: _figures(cs, wall[name], pressure[name]) for name, cs in groups.items()}
     d = figures["direct"]
     result: dict[str, Any] = {
-        "clients": clients, "seconds": seconds, "period_ms": period_ms,
-        "payload_bytes": len(PAYLOAD), "block_s": seconds / max(1, round(seconds / _BLOCK_S)),
+        "clients": clients,
+        "seconds": seconds,
+        "period_ms": period_ms,
+        "payload_bytes": len(PAYLOAD),
+        "block_s": seconds / max(1, round(seconds / _BLOCK_S)),
         "clock": "kernel" if all(c.kernel_clock for c in groups["direct"]) else "user",
-        **figures}
+        **figures,
+    }
     for name, used in zip(relays, cpu, strict=True):
         p = figures[name]
-        result[name] |= {"logs_written": logs[name],
-                         "cpu_us_per_datagram": None if used is None else
-                         used * 1e6 / max(1, 2 * p["rounds"]),
-                         **_paired(groups[name], groups["direct"]),
-                         "p99_difference_ms": (p["p99_ms"] - d["p99_ms"]) / 2}
+        result[name] |= {
+            "logs_written": logs[name],
+            "cpu_us_per_datagram": None if used is None else used * 1e6 / max(1, 2 * p["rounds"]),
+            **_paired(groups[name], groups["direct"]),
+            "p99_difference_ms": (p["p99_ms"] - d["p99_ms"]) / 2,
+        }
     return result
 
 
-def run_bench(*, clients: int = 22, seconds: float = 10.0,
-              period_ms: float = 20.0) -> dict[str, Any]:
+def run_bench(
+    *, clients: int = 22, seconds: float = 10.0, period_ms: float = 20.0
+) -> dict[str, Any]:
     """Round-trip figures direct, through a bare relay and through the record proxy, and the
     delay each adds."""
     main = _run(clients, seconds, period_ms, {"bare": bare_relay, "proxied": record_proxy})
@@ -409,6 +458,14 @@ def run_bench(*, clients: int = 22, seconds: float = 10.0,
     else:
         r = uvloop.run(main)  # as the proxy and the echo peer run
     p = r["proxied"]
-    r |= {k: p[k] for k in ("logs_written", "added_one_way_p50_ms", "added_one_way_p99_ms",
-                            "p99_difference_ms", "cpu_us_per_datagram")}
+    r |= {
+        k: p[k]
+        for k in (
+            "logs_written",
+            "added_one_way_p50_ms",
+            "added_one_way_p99_ms",
+            "p99_difference_ms",
+            "cpu_us_per_datagram",
+        )
+    }
     return r

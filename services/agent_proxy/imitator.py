@@ -66,11 +66,22 @@ Planner = Callable[[int], PlayerPlan]
 class Imitator(asyncio.DatagramProtocol):
     """Plays one player of `team` by imitation; `run()` returns its stats when it is over."""
 
-    def __init__(self, *, team: str, server: Addr, retrieval: Retrieval, plan: Planner,
-                 version: int = 9, goalie: bool = False, margin_s: float = 0.01,
-                 query_timeout_s: float = 0.05,
-                 synch_budget_s: float = 0.04, join_timeout: float = 30.0,
-                 silence_timeout: float = 5.0, log: Path | None = None) -> None:
+    def __init__(
+        self,
+        *,
+        team: str,
+        server: Addr,
+        retrieval: Retrieval,
+        plan: Planner,
+        version: int = 9,
+        goalie: bool = False,
+        margin_s: float = 0.01,
+        query_timeout_s: float = 0.05,
+        synch_budget_s: float = 0.04,
+        join_timeout: float = 30.0,
+        silence_timeout: float = 5.0,
+        log: Path | None = None,
+    ) -> None:
         self.team = team
         self.server = server
         self.retrieval = retrieval
@@ -211,7 +222,7 @@ class Imitator(asyncio.DatagramProtocol):
             if isinstance(msg, ServerParam):
                 self.clock.step_s = msg.number("simulator_step", 100.0) / 1000.0
         elif kind in ("error", "warning"):
-            reason = text[len(kind) + 2:].rstrip(")").strip() or kind
+            reason = text[len(kind) + 2 :].rstrip(")").strip() or kind
             self.stats.server_errors[reason] += 1
             if kind == "error" and not self._joined.is_set():
                 self.refused = reason  # the init was refused: there is no player
@@ -254,11 +265,13 @@ class Imitator(asyncio.DatagramProtocol):
         # handled: sees that arrive together then find it busy instead of queueing beside it
         self.stats.queries += 1
         self._request = self._spawn(
-            self.retrieval.action(self.plan.case_base, text, self.team, _REQUEST_LIMIT_S))
+            self.retrieval.action(self.plan.case_base, text, self.team, _REQUEST_LIMIT_S)
+        )
         self._pending = self._spawn(self._query(self._request, text, cycle, now, left))
 
-    async def _query(self, request: asyncio.Task[Command], text: str, cycle: int, t0: float,
-                     budget: float) -> None:
+    async def _query(
+        self, request: asyncio.Task[Command], text: str, cycle: int, t0: float, budget: float
+    ) -> None:
         reason: str | None = None
         cmd: Command | None = None
         await asyncio.wait([request], timeout=budget)
@@ -272,8 +285,9 @@ class Imitator(asyncio.DatagramProtocol):
                 reason = "move_answer"  # refused by the server outside kick-off
         self._answer(text, None if reason else cmd, cycle, t0, reason)
 
-    def _answer(self, text: str, cmd: Command | None, cycle: int, t0: float,
-                reason: str | None) -> None:
+    def _answer(
+        self, text: str, cmd: Command | None, cycle: int, t0: float, reason: str | None
+    ) -> None:
         if cmd is None:
             try:
                 scene = parse_see(text, self.team)
@@ -281,8 +295,9 @@ class Imitator(asyncio.DatagramProtocol):
                 scene = None
             cmd = safe_command(scene)
         self._send(cmd)
-        self.stats.answer(time.monotonic() - t0, cmd, late=self.clock.cycles > cycle,
-                          fallback=reason)
+        self.stats.answer(
+            time.monotonic() - t0, cmd, late=self.clock.cycles > cycle, fallback=reason
+        )
 
     async def _think(self) -> None:
         pending = self._pending

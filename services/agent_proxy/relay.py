@@ -81,8 +81,11 @@ class Session:
 
     @property
     def name(self) -> str:
-        return f"{self.team}_{self.unum}" if self.unum is not None else f"{self.client[0]}_" \
-            f"{self.client[1]}"
+        return (
+            f"{self.team}_{self.unum}"
+            if self.unum is not None
+            else f"{self.client[0]}_{self.client[1]}"
+        )
 
     # -- the log ------------------------------------------------------------------------------
 
@@ -234,9 +237,16 @@ class RecordProxy:
     `start()` binds and returns the listen port; `close()` closes every session and its log.
     """
 
-    def __init__(self, server: Addr, *, listen: Addr = ("127.0.0.1", 6000),
-                 out: str | Path | None = None, observer: Observer | None = None,
-                 client_timeout: float = 30.0, max_sessions: int = 128) -> None:
+    def __init__(
+        self,
+        server: Addr,
+        *,
+        listen: Addr = ("127.0.0.1", 6000),
+        out: str | Path | None = None,
+        observer: Observer | None = None,
+        client_timeout: float = 30.0,
+        max_sessions: int = 128,
+    ) -> None:
         self.server = server
         self.listen_addr = listen
         self.out = Path(out) if out is not None else None
@@ -258,8 +268,9 @@ class RecordProxy:
     async def start(self) -> int:
         loop = asyncio.get_running_loop()
         self._loop = loop
-        transport, _ = await loop.create_datagram_endpoint(lambda: _Listen(self),
-                                                           local_addr=self.listen_addr)
+        transport, _ = await loop.create_datagram_endpoint(
+            lambda: _Listen(self), local_addr=self.listen_addr
+        )
         self.listen = transport
         if self.out is not None:
             self.logs_pipe = LogPipe()
@@ -310,10 +321,10 @@ class RecordProxy:
         loop = asyncio.get_running_loop()
         host = self.listen_addr[0]
         up, _ = await loop.create_datagram_endpoint(
-            lambda: _Upstream(s), local_addr=("127.0.0.1" if self.server[0] == "127.0.0.1"
-                                              else "0.0.0.0", 0))
-        down, _ = await loop.create_datagram_endpoint(lambda: _Downstream(s),
-                                                      local_addr=(host, 0))
+            lambda: _Upstream(s),
+            local_addr=("127.0.0.1" if self.server[0] == "127.0.0.1" else "0.0.0.0", 0),
+        )
+        down, _ = await loop.create_datagram_endpoint(lambda: _Downstream(s), local_addr=(host, 0))
         s.upstream = up
         s.downstream = down
         if s.closed:
@@ -330,8 +341,9 @@ class RecordProxy:
             await asyncio.sleep(period)
             now = time.monotonic()
             for addr, s in list(self.sessions.items()):
-                if (now - s.last_client > self.client_timeout
-                        or (s.bye_at is not None and now - s.bye_at > _BYE_GRACE_S)):
+                if now - s.last_client > self.client_timeout or (
+                    s.bye_at is not None and now - s.bye_at > _BYE_GRACE_S
+                ):
                     self._close_session(addr, s)
 
     def _close_session(self, addr: Addr, s: Session) -> None:
@@ -357,22 +369,30 @@ class RecordProxy:
             self.logs_pipe.close()
             if self.logs_pipe.error is not None:
                 self.internal_errors.append(
-                    f"{self.logs_pipe.error}; {self.logs_pipe.dropped} lines dropped after")
+                    f"{self.logs_pipe.error}; {self.logs_pipe.dropped} lines dropped after"
+                )
 
     def logs(self) -> dict[tuple[str, int], str]:
         """Each identified player's log, by (side, unum) (the latest session of each)."""
-        return {(s.side or "?", s.unum): str(s.log_path)
-                for s in [*self.finished, *self.sessions.values()]
-                if s.unum is not None and s.log_path is not None}
+        return {
+            (s.side or "?", s.unum): str(s.log_path)
+            for s in [*self.finished, *self.sessions.values()]
+            if s.unum is not None and s.log_path is not None
+        }
 
     def summary(self) -> dict[str, object]:
         every = [*self.finished, *self.sessions.values()]
         return {
-            "sessions": [{"player": s.name if s.unum is not None else None,
-                          "client": f"{s.client[0]}:{s.client[1]}",
-                          "log": str(s.log_path) if s.log_path else None,
-                          "from_client": s.from_client_n, "from_server": s.from_server_n}
-                         for s in every],
+            "sessions": [
+                {
+                    "player": s.name if s.unum is not None else None,
+                    "client": f"{s.client[0]}:{s.client[1]}",
+                    "log": str(s.log_path) if s.log_path else None,
+                    "from_client": s.from_client_n,
+                    "from_server": s.from_server_n,
+                }
+                for s in every
+            ],
             "refused_datagrams": self.refused,
             "internal_errors": self.internal_errors[:10],
         }

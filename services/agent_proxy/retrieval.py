@@ -50,13 +50,15 @@ class Retrieval:
     weights: str | list[float] | None = None
 
     @classmethod
-    def connect(cls, url: str, token: str | None, *, k: int = 5,
-                weights: str | list[float] | None = None) -> Retrieval:
+    def connect(
+        cls, url: str, token: str | None, *, k: int = 5, weights: str | list[float] | None = None
+    ) -> Retrieval:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         # httpx's interface on a lean transport: its default one cost ~2 ms of CPU a request,
         # paid in a row by the players of one process whose sees arrive together
-        http = httpx.AsyncClient(base_url=url.rstrip("/"), headers=headers, timeout=5.0,
-                                 transport=KeepAliveTransport())
+        http = httpx.AsyncClient(
+            base_url=url.rstrip("/"), headers=headers, timeout=5.0, transport=KeepAliveTransport()
+        )
         return cls(http, k, weights)
 
     async def warm(self) -> bool:

@@ -29,18 +29,22 @@ class ProxySettings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="UNDERSTUDY_PROXY_", extra="ignore")
 
     mode: Literal["record", "shadow", "play"] = "record"
-    server: str = Field(default="127.0.0.1:6000",
-                        description="the rcssserver (or pitch) player port")
+    server: str = Field(
+        default="127.0.0.1:6000", description="the rcssserver (or pitch) player port"
+    )
     # record and shadow
     listen: str = Field(default="127.0.0.1:6100", description="where the players connect instead")
     out: Path | None = Field(default=None, description="one .lsf per player goes here")
-    client_timeout_s: float = Field(default=30.0, gt=0,
-                                    description="a silent client's session closes")
+    client_timeout_s: float = Field(
+        default=30.0, gt=0, description="a silent client's session closes"
+    )
     actions: str = Field(default="kick,dash,turn", description="shadow: the command kinds scored")
     # shadow and play
     retrieval: str = "http://127.0.0.1:8000"
-    token: SecretStr | None = Field(default=None, validation_alias=AliasChoices(
-        "UNDERSTUDY_TOKEN", "UNDERSTUDY_PROXY_TOKEN", "token"))
+    token: SecretStr | None = Field(
+        default=None,
+        validation_alias=AliasChoices("UNDERSTUDY_TOKEN", "UNDERSTUDY_PROXY_TOKEN", "token"),
+    )
     case_base: str = Field(default="", description="a case base, or a pattern: Carleton_{unum}")
     weights: str | None = Field(default=None, description="a weight set's name, or seven numbers")
     k: int = Field(default=5, ge=1, le=64)
@@ -51,11 +55,14 @@ class ProxySettings(BaseSettings):
     players: int = Field(default=11, ge=1, le=11)
     goalie: bool = False
     version: int = Field(default=9, ge=1, le=19)
-    moves_from: str | None = Field(default=None, description="the originals' logs, a pattern with "
-                                   "{unum}: each player's kick-off move")
+    moves_from: str | None = Field(
+        default=None,
+        description="the originals' logs, a pattern with {unum}: each player's kick-off move",
+    )
     log_dir: Path | None = Field(default=None, description="play: each imitator's own .lsf")
-    query_timeout_ms: float = Field(default=50.0, gt=0,
-                                    description="a query's longest wait in real time")
+    query_timeout_ms: float = Field(
+        default=50.0, gt=0, description="a query's longest wait in real time"
+    )
     margin_ms: float = Field(default=10.0, ge=0, description="kept free before the cycle ends")
     synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
     join_timeout_s: float = Field(default=30.0, gt=0)

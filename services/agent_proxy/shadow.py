@@ -43,9 +43,14 @@ class ShadowPlayer:
 class Shadow:
     """Imitation measured live, one `ShadowPlayer` per recorded player."""
 
-    def __init__(self, retrieval: Retrieval, case_base: Callable[[str, int], str], *,
-                 kinds: Collection[str] | None = ("kick", "dash", "turn"),
-                 timeout_s: float = 2.0) -> None:
+    def __init__(
+        self,
+        retrieval: Retrieval,
+        case_base: Callable[[str, int], str],
+        *,
+        kinds: Collection[str] | None = ("kick", "dash", "turn"),
+        timeout_s: float = 2.0,
+    ) -> None:
         self.retrieval = retrieval
         self.case_base = case_base
         self.kinds = kinds
@@ -89,15 +94,17 @@ class Shadow:
             assert session.team is not None and session.unum is not None
             cb = self.case_base(session.team, session.unum)
             task = asyncio.ensure_future(
-                self._query(p, cb, session.team, text, see, p.clock.cycles, now))
+                self._query(p, cb, session.team, text, see, p.clock.cycles, now)
+            )
             self._tasks.add(task)
             task.add_done_callback(self._tasks.discard)
 
     def session_closed(self, session: Session) -> None:
         self.players.pop(id(session), None)
 
-    async def _query(self, p: ShadowPlayer, case_base: str, team: str, text: str, see: int,
-                     cycle: int, t0: float) -> None:
+    async def _query(
+        self, p: ShadowPlayer, case_base: str, team: str, text: str, see: int, cycle: int, t0: float
+    ) -> None:
         p.stats.queries += 1
         try:
             cmd = await self.retrieval.action(case_base, text, team, self.timeout_s)

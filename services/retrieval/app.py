@@ -41,8 +41,12 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         store = Store.from_url(settings.database_url)
         app.state.store = store
         app.state.lookups = Lookups(store, settings.lookup_ttl_s)
-        app.state.indexes = IndexCache(store, int(settings.index_memory_mb * (1 << 20)),
-                                       Similarity(form=settings.similarity_form), metrics)
+        app.state.indexes = IndexCache(
+            store,
+            int(settings.index_memory_mb * (1 << 20)),
+            Similarity(form=settings.similarity_form),
+            metrics,
+        )
         try:
             if settings.preload:
                 await app.state.indexes.preload()
@@ -53,13 +57,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             await store.close()
 
     metrics = Metrics()
-    app = FastAPI(title="Understudy retrieval", version="1", description=DESCRIPTION,
-                  lifespan=lifespan)
+    app = FastAPI(
+        title="Understudy retrieval", version="1", description=DESCRIPTION, lifespan=lifespan
+    )
     app.state.settings = settings
     app.state.metrics = metrics
     # the hot route first: the router tries each route in turn, ~10 µs apiece
-    for r in (retrieve.router, health.router, admin.router, case_bases.router,
-              weight_sets.router):
+    for r in (retrieve.router, health.router, admin.router, case_bases.router, weight_sets.router):
         app.include_router(r)
     app.include_router(ui.router)
 
@@ -71,8 +75,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
 
     async def import_failed(_: Request, e: Exception) -> JSONResponse:
         assert isinstance(e, ImportFailed)
-        return JSONResponse(status_code=422, content={
-            "detail": e.message, "files": [f.to_json() for f in e.files]})
+        return JSONResponse(
+            status_code=422, content={"detail": e.message, "files": [f.to_json() for f in e.files]}
+        )
 
     async def bad_value(_: Request, e: Exception) -> JSONResponse:
         return JSONResponse(status_code=422, content={"detail": str(e)})
@@ -99,8 +104,11 @@ class Guard:
             return
         start = time.perf_counter()
         path: str = scope["path"]
-        limit = (self.settings.max_upload_bytes if path.endswith("/logs")
-                 else self.settings.max_body_bytes)
+        limit = (
+            self.settings.max_upload_bytes
+            if path.endswith("/logs")
+            else self.settings.max_body_bytes
+        )
         status = 500
         started = False
 
@@ -124,8 +132,11 @@ class Guard:
         try:
             length = _content_length(scope)
             if length is not None and length > limit:
-                await _send_json(send_timed, 413, {
-                    "detail": f"the body ({length} bytes) is larger than {limit} bytes"})
+                await _send_json(
+                    send_timed,
+                    413,
+                    {"detail": f"the body ({length} bytes) is larger than {limit} bytes"},
+                )
                 return
             await self.app(scope, receive_limited, send_timed)
         except HTTPException as e:  # raised while a body streamed, outside any route
@@ -136,7 +147,8 @@ class Guard:
             route = scope.get("route")
             label = getattr(route, "path", "unmatched")
             self.metrics.latency.labels(scope["method"], label, str(status)).observe(
-                time.perf_counter() - start)
+                time.perf_counter() - start
+            )
 
 
 def _content_length(scope: Scope) -> int | None:
@@ -151,6 +163,5 @@ def _content_length(scope: Scope) -> int | None:
 
 async def _send_json(send: Send, status: int, body: dict[str, Any]) -> None:
     response = JSONResponse(status_code=status, content=body)
-    await send({"type": "http.response.start", "status": status,
-                "headers": response.raw_headers})
+    await send({"type": "http.response.start", "status": status, "headers": response.raw_headers})
     await send({"type": "http.response.body", "body": response.body})

@@ -60,8 +60,9 @@ Credentials = Annotated[HTTPAuthorizationCredentials | None, Depends(_bearer)]
 
 async def _team(request: Request, credentials: Credentials) -> TeamInfo:
     if credentials is None:
-        raise HTTPException(401, "a team token is needed: Authorization: Bearer <token>",
-                            headers=_UNAUTHORISED)
+        raise HTTPException(
+            401, "a team token is needed: Authorization: Bearer <token>", headers=_UNAUTHORISED
+        )
     lookups: Lookups = request.app.state.lookups  # not a sub-dependency: each costs ~50 µs
     team = await lookups.team_for_token(credentials.credentials)
     if team is None:

@@ -46,8 +46,9 @@ class LoadedIndex:
 
 
 class IndexCache:
-    def __init__(self, store: Store, budget_bytes: int, similarity: Similarity,
-                 metrics: Metrics) -> None:
+    def __init__(
+        self, store: Store, budget_bytes: int, similarity: Similarity, metrics: Metrics
+    ) -> None:
         self.store = store
         self.budget_bytes = budget_bytes
         self.similarity = similarity
@@ -109,8 +110,7 @@ class IndexCache:
         if self._building.get(case_base_id, (0, None))[1] is task:
             del self._building[case_base_id]
         if not task.cancelled() and task.exception() is not None:
-            log.warning("index build for case base %s failed: %s", case_base_id,
-                        task.exception())
+            log.warning("index build for case base %s failed: %s", case_base_id, task.exception())
 
     async def _build(self, case_base_id: int) -> LoadedIndex:
         start = time.perf_counter()

@@ -54,9 +54,16 @@ def free_port() -> int:
 
 
 @contextlib.contextmanager
-def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0,
-                   env: dict[str, str] | None = None, workers: int = 1, preload: bool = False,
-                   on_start: Callable[[int], None] = lambda _pid: None) -> Iterator[str]:
+def running_server(
+    database_url: str,
+    admin_token: str,
+    *,
+    timeout: float = 60.0,
+    env: dict[str, str] | None = None,
+    workers: int = 1,
+    preload: bool = False,
+    on_start: Callable[[int], None] = lambda _pid: None,
+) -> Iterator[str]:
     """`understudy serve retrieval` on a free port; its base URL once /healthz answers
     (`on_start` gets the server's process id)."""
     port = free_port()
@@ -64,11 +71,26 @@ def running_server(database_url: str, admin_token: str, *, timeout: float = 60.0
     # once its warnings filled it
     with tempfile.TemporaryFile("w+") as err:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port",
-             str(port), "--database-url", database_url, "--workers", str(workers),
-             *(["--preload"] if preload else [])], cwd=ROOT,
+            [
+                sys.executable,
+                "-m",
+                "understudy.cli.main",
+                "serve",
+                "retrieval",
+                "--port",
+                str(port),
+                "--database-url",
+                database_url,
+                "--workers",
+                str(workers),
+                *(["--preload"] if preload else []),
+            ],
+            cwd=ROOT,
             env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
-            stdout=subprocess.DEVNULL, stderr=err, text=True)
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            text=True,
+        )
         on_start(proc.pid)
         url = f"http://127.0.0.1:{port}"
         try:
@@ -115,9 +137,15 @@ def _queries() -> list[dict[str, Any]]:
     return out
 
 
-async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
-               seconds: float, rate: float | None,
-               case_base: str = "bench") -> dict[str, float | int]:
+async def load(
+    url: str,
+    token: str,
+    queries: Sequence[dict[str, Any]],
+    clients: int,
+    seconds: float,
+    rate: float | None,
+    case_base: str = "bench",
+) -> dict[str, float | int]:
     """`clients` keep-alive clients POSTing /retrieve (k=5) for `seconds`, each at `rate`
     requests per second (open loop: latency counts from when a request was due) or back to
     back (None): p50_ms, p99_ms, max_ms, rps, errors (a failed exchange or a status other
@@ -143,7 +171,8 @@ async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients:
                 return
             try:
                 status, _ = await asyncio.wait_for(
-                    conns[c].post("/retrieve", bodies[i % len(bodies)]), 30)
+                    conns[c].post("/retrieve", bodies[i % len(bodies)]), 30
+                )
                 ok = status == 200
             except (OSError, TimeoutError):
                 ok = False
@@ -158,11 +187,19 @@ async def load(url: str, token: str, queries: Sequence[dict[str, Any]], clients:
         await asyncio.gather(*(c.close() for c in conns))
     elapsed = time.perf_counter() - start
     latencies.sort()
-    q = statistics.quantiles(latencies, n=100, method="inclusive") if len(latencies) > 1 \
+    q = (
+        statistics.quantiles(latencies, n=100, method="inclusive")
+        if len(latencies) > 1
         else latencies * 99
-    return {"p50_ms": q[49] * 1e3, "p99_ms": q[98] * 1e3, "rps": len(latencies) / elapsed,
-            "errors": errors, "requests": len(latencies),
-            "max_ms": latencies[-1] * 1e3 if latencies else 0.0}
+    )
+    return {
+        "p50_ms": q[49] * 1e3,
+        "p99_ms": q[98] * 1e3,
+        "rps": len(latencies) / elapsed,
+        "errors": errors,
+        "requests": len(latencies),
+        "max_ms": latencies[-1] * 1e3 if latencies else 0.0,
+    }
 
 
 def _stat(pid: int | str) -> list[str]:
@@ -195,8 +232,15 @@ def _cpu_seconds(pid: int) -> float | None:
     return ticks / os.sysconf("SC_CLK_TCK")
 
 
-def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int,
-           seconds: float, rate: float | None, server: int) -> dict[str, Any]:
+def _phase(
+    url: str,
+    token: str,
+    queries: Sequence[dict[str, Any]],
+    clients: int,
+    seconds: float,
+    rate: float | None,
+    server: int,
+) -> dict[str, Any]:
     """One load phase, with the CPU time each request cost the server and the load generator
     (on a busy machine wall-clock latency mostly measures the neighbours, these do not) and
     the machine's own wake-up latency meanwhile (`understudy.benchmarks.wakeup`)."""
@@ -205,17 +249,24 @@ def _phase(url: str, token: str, queries: Sequence[dict[str, Any]], clients: int
         out: dict[str, Any] = {**asyncio.run(load(url, token, queries, clients, seconds, rate))}
     s1, c1 = _cpu_seconds(server), time.process_time()
     n = max(1, int(out["requests"] or 0))
-    out["server_cpu_ms_per_request"] = (s1 - s0) / n * 1e3 if s0 is not None and s1 is not None \
-        else None
+    out["server_cpu_ms_per_request"] = (
+        (s1 - s0) / n * 1e3 if s0 is not None and s1 is not None else None
+    )
     out["client_cpu_ms_per_request"] = (c1 - c0) / n * 1e3
     out["load_average"] = os.getloadavg()[0]
     out["machine_wakeup"] = probe.result.to_json() if probe.result else None
     return out
 
 
-def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
-              rate: float = 10.0, workers: int | None = None,
-              log: Callable[[str], None] = print) -> dict[str, Any]:
+def run_bench(
+    *,
+    cases: int = 100_000,
+    seconds: float = 10.0,
+    clients: int = 22,
+    rate: float = 10.0,
+    workers: int | None = None,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
     """Figures: {"one_match": {...}, "max": {...}, "cases": n}; each phase has p50_ms, p99_ms,
     rps, errors, the server's and the load generator's CPU ms per request and the load average.
     Latency in the match load counts from when a request was due, so a server that falls behind
@@ -241,14 +292,20 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
         log(f"stored {len(rows)} cases")
         queries = _queries()
         pids: list[int] = []
-        with running_server(db, ADMIN, workers=workers, preload=True, timeout=600,
-                            on_start=pids.append) as url:
+        with running_server(
+            db, ADMIN, workers=workers, preload=True, timeout=600, on_start=pids.append
+        ) as url:
             admin = {"Authorization": f"Bearer {ADMIN}"}
-            token = httpx.post(url + "/admin/teams/bench/tokens", json={}, headers=admin,
-                               timeout=10).json()["token"]
+            token = httpx.post(
+                url + "/admin/teams/bench/tokens", json={}, headers=admin, timeout=10
+            ).json()["token"]
             t = time.perf_counter()
-            r = httpx.post(url + "/retrieve", json={"case_base": "bench", **queries[0]},
-                           headers={"Authorization": f"Bearer {token}"}, timeout=600)
+            r = httpx.post(
+                url + "/retrieve",
+                json={"case_base": "bench", **queries[0]},
+                headers={"Authorization": f"Bearer {token}"},
+                timeout=600,
+            )
             r.raise_for_status()
             log(f"index built and first answer in {time.perf_counter() - t:.1f} s")
             # each worker built its index before serving (preload); the kernel's first calls
@@ -262,5 +319,12 @@ def run_bench(*, cases: int = 100_000, seconds: float = 10.0, clients: int = 22,
             log(f"one match: {one}")
             top = _phase(url, token, queries, clients, seconds, None, pids[0])
             log(f"max: {top}")
-    return {"one_match": one, "max": top, "cases": len(rows), "clients": clients,
-            "rate_per_client": rate, "seconds": seconds, "workers": workers}
+    return {
+        "one_match": one,
+        "max": top,
+        "cases": len(rows),
+        "clients": clients,
+        "rate_per_client": rate,
+        "seconds": seconds,
+        "workers": workers,
+    }

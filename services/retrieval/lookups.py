@@ -31,8 +31,9 @@ _Key = tuple[str, Hashable]  # (which lookup, its key)
 
 
 class Lookups:
-    def __init__(self, store: Store, ttl: float,
-                 clock: Callable[[], float] = time.monotonic) -> None:
+    def __init__(
+        self, store: Store, ttl: float, clock: Callable[[], float] = time.monotonic
+    ) -> None:
         self.store = store
         self.ttl = ttl
         self.clock = clock
@@ -45,19 +46,22 @@ class Lookups:
         """The token's team; an unknown token (None) is never remembered."""
         team: TeamInfo | None = await self._lookup(
             ("team", hash_token(token)),  # never keep the token itself
-            lambda: self.store.team_for_token(token))
+            lambda: self.store.team_for_token(token),
+        )
         return team
 
     async def case_base_version(self, team_id: int, name: str) -> tuple[int, int]:
         """(id, version); NotFound is never remembered."""
         found: tuple[int, int] = await self._lookup(
-            ("case_base", (team_id, name)), lambda: self.store.case_base_version(team_id, name))
+            ("case_base", (team_id, name)), lambda: self.store.case_base_version(team_id, name)
+        )
         return found
 
     async def weight_set(self, team_id: int, name: str) -> WeightSetInfo:
         """A stored weight set; NotFound is never remembered."""
         found: WeightSetInfo = await self._lookup(
-            ("weight_set", (team_id, name)), lambda: self.store.weight_set(team_id, name))
+            ("weight_set", (team_id, name)), lambda: self.store.weight_set(team_id, name)
+        )
         return found
 
     def forget(self, team_id: int, name: str) -> None:

@@ -48,8 +48,10 @@ _NAMES: dict[ObjectType, frozenset[str]] = {
 _PLAYER_NAMES = frozenset({"p", "P"})
 Finite = Field(allow_inf_nan=False)
 
-SEE_EXAMPLE = ('(see 12 ((b) 5.5 -3 0.1 0) ((g r) 40.4 12) ((f c) 20.1 -8) '
-               '((p "Carleton" 3) 10 20) ((p "University") 30 -40))')
+SEE_EXAMPLE = (
+    "(see 12 ((b) 5.5 -3 0.1 0) ((g r) 40.4 12) ((f c) 20.1 -8) "
+    '((p "Carleton" 3) 10 20) ((p "University") 30 -40))'
+)
 WEIGHTS_EXAMPLE: list[Any] = [0.4, 0.18, 0.0, 0.05, 0.37, 0.0, 0.0]
 
 
@@ -62,10 +64,22 @@ class Problem(BaseModel):
 class ObjectIn(BaseModel):
     """One seen object, as the see message gives it (egocentric polar, degrees, metres)."""
 
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
-        {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
-        {"type": "teammate", "name": "p", "distance": 10, "direction": 20, "team": "Carleton",
-         "unum": 3}]})
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
+                {
+                    "type": "teammate",
+                    "name": "p",
+                    "distance": 10,
+                    "direction": 20,
+                    "team": "Carleton",
+                    "unum": 3,
+                },
+            ]
+        },
+    )
 
     type: Literal["ball", "goal", "flag", "line", "teammate", "opponent", "unknown"]
     name: str = Field(max_length=16, description="b, g r, f c, l t, ... or p for players")
@@ -90,9 +104,21 @@ class ObjectIn(BaseModel):
         return self
 
     def seen(self) -> SeenObject:
-        return SeenObject(_LABEL_TYPE[self.type], self.name, self.distance, self.direction,
-                          self.dist_change, self.dir_change, self.body_dir, self.head_dir,
-                          self.team, self.unum, self.goalie, self.close, self.point_dir)
+        return SeenObject(
+            _LABEL_TYPE[self.type],
+            self.name,
+            self.distance,
+            self.direction,
+            self.dist_change,
+            self.dir_change,
+            self.body_dir,
+            self.head_dir,
+            self.team,
+            self.unum,
+            self.goalie,
+            self.close,
+            self.point_dir,
+        )
 
 
 class SceneIn(BaseModel):
@@ -112,9 +138,13 @@ class _Query(BaseModel):
 
     scene: SceneIn | None = None
     see: str | None = Field(None, min_length=1, max_length=16_384, examples=[SEE_EXAMPLE])
-    team: str | None = Field(None, min_length=1, max_length=64,
-                             description="the viewer's team: tells teammates from opponents",
-                             examples=["Carleton"])
+    team: str | None = Field(
+        None,
+        min_length=1,
+        max_length=64,
+        description="the viewer's team: tells teammates from opponents",
+        examples=["Carleton"],
+    )
 
     @model_validator(mode="after")
     def _one_scene(self) -> _Query:
@@ -132,9 +162,11 @@ class _Settings(BaseModel):
     k: int = Field(5, ge=1, le=64)
     matching: Matching = Matching.GREEDY
     weights: str | list[float] | dict[str, float] | None = Field(
-        None, description="a stored weight set's name, seven numbers (ball, goal, flag, line,"
+        None,
+        description="a stored weight set's name, seven numbers (ball, goal, flag, line,"
         " teammate, opponent, unknown), or numbers by type; equal weights when left out",
-        examples=["paper", WEIGHTS_EXAMPLE])
+        examples=["paper", WEIGHTS_EXAMPLE],
+    )
     selection: Selection = Selection.NEAREST
 
     @field_validator("weights")
@@ -151,20 +183,57 @@ class _Settings(BaseModel):
 
 
 class RetrieveRequest(_Settings, _Query):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
-        {"case_base": "krislet", "see": SEE_EXAMPLE, "team": "Carleton", "k": 5,
-         "matching": "greedy", "weights": WEIGHTS_EXAMPLE, "selection": "nearest"},
-        {"case_base": "krislet", "scene": {"time": 12, "objects": [
-            {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
-            {"type": "flag", "name": "f c", "distance": 20.1, "direction": -8}]}, "k": 3}]})
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "case_base": "krislet",
+                    "see": SEE_EXAMPLE,
+                    "team": "Carleton",
+                    "k": 5,
+                    "matching": "greedy",
+                    "weights": WEIGHTS_EXAMPLE,
+                    "selection": "nearest",
+                },
+                {
+                    "case_base": "krislet",
+                    "scene": {
+                        "time": 12,
+                        "objects": [
+                            {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
+                            {"type": "flag", "name": "f c", "distance": 20.1, "direction": -8},
+                        ],
+                    },
+                    "k": 3,
+                },
+            ]
+        },
+    )
 
 
 class BatchRequest(_Settings):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
-        {"case_base": "krislet", "k": 5, "queries": [
-            {"see": SEE_EXAMPLE, "team": "Carleton"},
-            {"scene": {"objects": [{"type": "ball", "name": "b", "distance": 3,
-                                    "direction": 10}]}}]}]})
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {
+                    "case_base": "krislet",
+                    "k": 5,
+                    "queries": [
+                        {"see": SEE_EXAMPLE, "team": "Carleton"},
+                        {
+                            "scene": {
+                                "objects": [
+                                    {"type": "ball", "name": "b", "distance": 3, "direction": 10}
+                                ]
+                            }
+                        },
+                    ],
+                }
+            ]
+        },
+    )
 
     queries: list[_Query] = Field(min_length=1, max_length=1024)
 
@@ -188,10 +257,20 @@ class _Answer(BaseModel):
 
 
 class RetrieveResponse(_Answer):
-    model_config = ConfigDict(json_schema_extra={"examples": [{
-        "action": {"kind": "dash", "args": [60.0], "command": "(dash 60.0)"},
-        "neighbours": [{"case_id": 17, "distance": 0.12, "kind": "dash", "args": [60.0]}],
-        "case_base_version": 3, "elapsed_ms": 0.8}]})
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "action": {"kind": "dash", "args": [60.0], "command": "(dash 60.0)"},
+                    "neighbours": [
+                        {"case_id": 17, "distance": 0.12, "kind": "dash", "args": [60.0]}
+                    ],
+                    "case_base_version": 3,
+                    "elapsed_ms": 0.8,
+                }
+            ]
+        }
+    )
 
     case_base_version: int
     elapsed_ms: float
@@ -276,13 +355,24 @@ class UploadOut(BaseModel):
 
 
 class WeightSetIn(BaseModel):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [
-        {"weights": WEIGHTS_EXAMPLE, "origin": "expert"},
-        {"weights": {"ball": 1, "goal": 0.5}, "origin": "trainer", "job_id": "7",
-         "metrics": {"accuracy": 0.81}}]})
+    model_config = ConfigDict(
+        extra="forbid",
+        json_schema_extra={
+            "examples": [
+                {"weights": WEIGHTS_EXAMPLE, "origin": "expert"},
+                {
+                    "weights": {"ball": 1, "goal": 0.5},
+                    "origin": "trainer",
+                    "job_id": "7",
+                    "metrics": {"accuracy": 0.81},
+                },
+            ]
+        },
+    )
 
     weights: list[float] | dict[str, float] = Field(
-        description="seven numbers in type order, or numbers by type (missing types weigh 0)")
+        description="seven numbers in type order, or numbers by type (missing types weigh 0)"
+    )
     origin: Literal["equal", "expert", "trainer"] = "expert"
     job_id: str | None = Field(None, max_length=64)
     metrics: dict[str, float] | None = None

@@ -28,17 +28,27 @@ def serve(settings: Settings) -> None:
     is."""
     workers = settings.workers
     if workers <= 1:
-        uvicorn.run(create_app(settings), host=settings.host, port=settings.port,
-                    log_level="warning", access_log=False)
+        uvicorn.run(
+            create_app(settings),
+            host=settings.host,
+            port=settings.port,
+            log_level="warning",
+            access_log=False,
+        )
         return
     # the workers are new interpreters: they read the same settings from the environment
     for name, value in settings.model_dump().items():
         if value is not None:  # enums are str enums: str() is their value
             raw = value.get_secret_value() if isinstance(value, SecretStr) else value
             os.environ[f"UNDERSTUDY_{name.upper()}"] = str(raw)
-    config = uvicorn.Config("services.retrieval.serve:app_from_environment", factory=True,
-                            host=settings.host, port=settings.port, log_level="warning",
-                            access_log=False)
+    config = uvicorn.Config(
+        "services.retrieval.serve:app_from_environment",
+        factory=True,
+        host=settings.host,
+        port=settings.port,
+        log_level="warning",
+        access_log=False,
+    )
     status = serve_workers(config, workers)
     if status:
         raise SystemExit(status)

@@ -19,21 +19,33 @@ class Settings(BaseSettings):
     database_url: str = DEFAULT_URL
     admin_token: SecretStr | None = Field(
         default=None,
-        description="creates teams and issues their tokens; admin routes are off without it")
+        description="creates teams and issues their tokens; admin routes are off without it",
+    )
     host: str = "127.0.0.1"
     port: int = 8000
-    workers: int = Field(default=1, ge=1, le=64,
-                         description="server processes on the port (one per core for throughput)")
-    index_memory_mb: float = Field(default=2048, gt=0,
-                                   description="budget for in-memory indexes (LRU)")
+    workers: int = Field(
+        default=1,
+        ge=1,
+        le=64,
+        description="server processes on the port (one per core for throughput)",
+    )
+    index_memory_mb: float = Field(
+        default=2048, gt=0, description="budget for in-memory indexes (LRU)"
+    )
     max_body_bytes: int = Field(default=1 * MiB, gt=0, description="largest JSON request body")
-    max_upload_bytes: int = Field(default=512 * MiB, gt=0,
-                                  description="largest log upload, all files")
+    max_upload_bytes: int = Field(
+        default=512 * MiB, gt=0, description="largest log upload, all files"
+    )
     max_file_bytes: int = Field(default=128 * MiB, gt=0, description="largest single uploaded log")
     similarity_form: Form = Form.BOUNDED
-    preload: bool = Field(default=False,
-                          description="build every case base's index at start-up, before "
-                          "serving (within the memory budget)")
-    lookup_ttl_s: float = Field(default=1.0, ge=0,
-                                description="how long token, case-base and weight-set lookups"
-                                " are reused (refreshed beside the requests after half of it)")
+    preload: bool = Field(
+        default=False,
+        description="build every case base's index at start-up, before "
+        "serving (within the memory budget)",
+    )
+    lookup_ttl_s: float = Field(
+        default=1.0,
+        ge=0,
+        description="how long token, case-base and weight-set lookups"
+        " are reused (refreshed beside the requests after half of it)",
+    )

@@ -54,8 +54,9 @@ async def _team(request: Request, lookups: LookupsDep) -> TeamInfo:
         raise _Login("sign in with your team's token")
     team = await lookups.team_for_token(token)
     if team is None:
-        raise _Login("that token is not known here: ask for a new one "
-                     "(`understudy team token NAME`)")
+        raise _Login(
+            "that token is not known here: ask for a new one (`understudy team token NAME`)"
+        )
     return team
 
 
@@ -81,13 +82,19 @@ async def login_form(request: Request) -> Response:
 
 
 @router.post("/login")
-async def login(request: Request, lookups: LookupsDep, token: str = Form(""),
-                next: str = Form("/ui/")) -> Response:
+async def login(
+    request: Request, lookups: LookupsDep, token: str = Form(""), next: str = Form("/ui/")
+) -> Response:
     team = await lookups.team_for_token(token.strip()) if token.strip() else None
     if team is None:
-        return _page(request, "login.html", 401, next=next,
-                     message="that token is not known here: check it, or issue a new one "
-                             "with `understudy team token NAME`")
+        return _page(
+            request,
+            "login.html",
+            401,
+            next=next,
+            message="that token is not known here: check it, or issue a new one "
+            "with `understudy team token NAME`",
+        )
     target = next if next.startswith("/ui") else "/ui/"
     response = RedirectResponse(target, status_code=303)
     response.set_cookie(COOKIE, token.strip(), httponly=True, samesite="strict", path="/ui")
@@ -135,21 +142,44 @@ async def overview(request: Request, store: StoreDep, lookups: LookupsDep) -> Re
     case_bases = []
     for c in infos:
         detail = await store.case_base_detail(team.id, c.name)
-        case_bases.append({"info": c, "imports": len(detail.imports),
-                           "mix": drawing.action_mix_svg(detail.kinds, width=320)})
-    weight_sets = [{"info": w, "test": (w.metrics or {}).get("test"),
-                    "bars": drawing.weights_svg(Weights(w.values).to_mapping(), width=300)}
-                   for w in await store.weight_sets(team.id)]
+        case_bases.append(
+            {
+                "info": c,
+                "imports": len(detail.imports),
+                "mix": drawing.action_mix_svg(detail.kinds, width=320),
+            }
+        )
+    weight_sets = [
+        {
+            "info": w,
+            "test": (w.metrics or {}).get("test"),
+            "bars": drawing.weights_svg(Weights(w.values).to_mapping(), width=300),
+        }
+        for w in await store.weight_sets(team.id)
+    ]
     names = {c.id: c.name for c in infos}
     jobs = [_job_row(j, names) for j in await Jobs(store.engine).jobs(team.id, limit=20)]
-    return _page(request, "overview.html", team=team, case_bases=case_bases,
-                 weight_sets=weight_sets, jobs=jobs)
+    return _page(
+        request,
+        "overview.html",
+        team=team,
+        case_bases=case_bases,
+        weight_sets=weight_sets,
+        jobs=jobs,
+    )
 
 
 @router.get("/case-bases/{name}", response_class=HTMLResponse)
-async def case_view(request: Request, name: str, store: StoreDep, lookups: LookupsDep,
-                    indexes: Indexes, case: int | None = None, k: int = 5,
-                    weights: str = "equal") -> Response:
+async def case_view(
+    request: Request,
+    name: str,
+    store: StoreDep,
+    lookups: LookupsDep,
+    indexes: Indexes,
+    case: int | None = None,
+    k: int = 5,
+    weights: str = "equal",
+) -> Response:
     """One case drawn as its player saw it, and its k nearest other cases."""
     try:
         team = await _team(request, lookups)
@@ -157,15 +187,22 @@ async def case_view(request: Request, name: str, store: StoreDep, lookups: Looku
         return _login(request, e.message)
     try:
         case_base_id, version = await lookups.case_base_version(team.id, name)
-        w = Weights.equal() if weights == "equal" else Weights(
-            (await lookups.weight_set(team.id, weights)).values)
+        w = (
+            Weights.equal()
+            if weights == "equal"
+            else Weights((await lookups.weight_set(team.id, weights)).values)
+        )
     except NotFound as e:
         return _missing(request, team, str(e))
     loaded = await indexes.get(case_base_id, version)
     n = len(loaded.index)
     if n == 0:
-        return _missing(request, team, f"case base {name!r} holds no cases yet: import logs "
-                        f"into it (`understudy import LOG... --case-base {name}`)")
+        return _missing(
+            request,
+            team,
+            f"case base {name!r} holds no cases yet: import logs "
+            f"into it (`understudy import LOG... --case-base {name}`)",
+        )
     k = max(1, min(k, 20, n - 1 if n > 1 else 1))
     position = random.randrange(n) if case is None else max(0, min(case, n - 1))
     stored = await store.stored_cases(case_base_id, [int(loaded.ids[position])])
@@ -201,10 +238,21 @@ async def case_view(request: Request, name: str, store: StoreDep, lookups: Looku
                        "colour": drawing.TYPE_COLOURS[ty]} for i, ty in enumerate(OBJECT_TYPES)],
         })  # fmt: skip
     return _page(
-        request, "case.html", team=team, name=name, n=n, position=position, k=k,
-        weights=weights, weight_names=["equal", *(x.name for x in await store.weight_sets(
-            team.id))], case=me, action=action.text(), chosen=chosen.text(),
-        agrees=chosen.kind == action.kind, rows=rows, objects=len(scene.objects),
+        request,
+        "case.html",
+        team=team,
+        name=name,
+        n=n,
+        position=position,
+        k=k,
+        weights=weights,
+        weight_names=["equal", *(x.name for x in await store.weight_sets(team.id))],
+        case=me,
+        action=action.text(),
+        chosen=chosen.text(),
+        agrees=chosen.kind == action.kind,
+        rows=rows,
+        objects=len(scene.objects),
         picture=drawing.case_svg(scene, action, title=f"case {position} of {name}"),
         all_same=bool(rows) and all(r["distance"] == 0 for r in rows),
         prev_link=_case_link(name, (position - 1) % n, k, weights),
@@ -219,8 +267,9 @@ def _case_link(name: str, position: int | None, k: int, weights: str) -> str:
 
 
 @router.get("/weight-sets/{name}", response_class=HTMLResponse)
-async def weight_set_view(request: Request, name: str, store: StoreDep,
-                          lookups: LookupsDep) -> Response:
+async def weight_set_view(
+    request: Request, name: str, store: StoreDep, lookups: LookupsDep
+) -> Response:
     try:
         team = await _team(request, lookups)
     except _Login as e:
@@ -233,23 +282,34 @@ async def weight_set_view(request: Request, name: str, store: StoreDep,
     evaluations = []
     if metrics.get("test"):
         evaluations.append(_evaluation(f"{name} on its job's test cases", metrics["test"]))
-    return _page(request, "weight_set.html", team=team, ws=ws,
-                 values=Weights(ws.values).to_mapping(),
-                 bars=drawing.weights_svg(Weights(ws.values).to_mapping(), width=420),
-                 evaluations=evaluations, provenance=metrics.get("provenance"),
-                 validation=metrics.get("validation_fitness"))
+    return _page(
+        request,
+        "weight_set.html",
+        team=team,
+        ws=ws,
+        values=Weights(ws.values).to_mapping(),
+        bars=drawing.weights_svg(Weights(ws.values).to_mapping(), width=420),
+        evaluations=evaluations,
+        provenance=metrics.get("provenance"),
+        validation=metrics.get("validation_fitness"),
+    )
 
 
 def _evaluation(title: str, m: dict[str, Any]) -> dict[str, Any]:
     """A metrics JSON object (accuracy, global_f, per_action, confusion) with its pictures."""
-    return {"title": title, "accuracy": m.get("accuracy"), "global_f": m.get("global_f"),
-            "per_action": m.get("per_action") or {},
-            "prf": drawing.prf_svg(m["per_action"]) if m.get("per_action") else "",
-            "confusion": drawing.confusion_svg(m["confusion"]) if m.get("confusion") else ""}
+    return {
+        "title": title,
+        "accuracy": m.get("accuracy"),
+        "global_f": m.get("global_f"),
+        "per_action": m.get("per_action") or {},
+        "prf": drawing.prf_svg(m["per_action"]) if m.get("per_action") else "",
+        "confusion": drawing.confusion_svg(m["confusion"]) if m.get("confusion") else "",
+    }
 
 
-async def _job(request: Request, job_id: str, store: Store,
-               lookups: LookupsDep) -> tuple[TeamInfo, dict[str, Any]] | Response:
+async def _job(
+    request: Request, job_id: str, store: Store, lookups: LookupsDep
+) -> tuple[TeamInfo, dict[str, Any]] | Response:
     try:
         team = await _team(request, lookups)
     except _Login as e:
@@ -262,20 +322,20 @@ async def _job(request: Request, job_id: str, store: Store,
 
 
 @router.get("/jobs/{job_id}", response_class=HTMLResponse)
-async def job_view(request: Request, job_id: str, store: StoreDep,
-                   lookups: LookupsDep) -> Response:
+async def job_view(request: Request, job_id: str, store: StoreDep, lookups: LookupsDep) -> Response:
     found = await _job(request, job_id, store, lookups)
     if isinstance(found, Response):
         return found
     team, job = found
-    evaluations = [_evaluation(f"{ws} weights on the test cases", m)
-                   for ws, m in (job["result"].get("test_metrics") or {}).items()]
+    evaluations = [
+        _evaluation(f"{ws} weights on the test cases", m)
+        for ws, m in (job["result"].get("test_metrics") or {}).items()
+    ]
     return _page(request, "job.html", team=team, job=job, evaluations=evaluations)
 
 
 @router.get("/jobs/{job_id}/live", response_class=HTMLResponse)
-async def job_live(request: Request, job_id: str, store: StoreDep,
-                   lookups: LookupsDep) -> Response:
+async def job_live(request: Request, job_id: str, store: StoreDep, lookups: LookupsDep) -> Response:
     """The part of a job's page that changes while it runs (the page polls it)."""
     found = await _job(request, job_id, store, lookups)
     if isinstance(found, Response):

@@ -69,8 +69,9 @@ class JobOut(BaseModel):
     generations: int
     best_fitness: float | None
     eta_s: float | None
-    history: list[float] = Field(default_factory=list,
-                                 description="the best fitness so far after each generation")
+    history: list[float] = Field(
+        default_factory=list, description="the best fitness so far after each generation"
+    )
     error: str | None
     result: dict[str, Any] | None
     created_at: datetime

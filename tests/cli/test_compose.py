@@ -35,8 +35,9 @@ def test_the_expected_services_are_there() -> None:
     assert "healthcheck" in services["postgres"]
     assert services["migrate"]["depends_on"]["postgres"]["condition"] == "service_healthy"
     for name in ("retrieval", "trainer"):
-        assert (services[name]["depends_on"]["migrate"]["condition"]
-                == "service_completed_successfully")
+        assert (
+            services[name]["depends_on"]["migrate"]["condition"] == "service_completed_successfully"
+        )
     profiles = {p for s in services.values() for p in s.get("profiles", [])}
     assert profiles == {"record", "play"}
     assert all(c[0] == "proxy" for n, c in _ours().items() if services[n].get("profiles"))
@@ -53,8 +54,9 @@ def test_each_command_and_option_exists_in_the_cli(name: str) -> None:
     result = CliRunner().invoke(app, [*words, "--help"], env={"COLUMNS": "200"})
     assert result.exit_code == 0, f"{name}: `understudy {' '.join(words)}` is not a command"
     for option in (w for w in command if w.startswith("--")):
-        assert re.search(rf"{re.escape(option)}\b", result.output), \
+        assert re.search(rf"{re.escape(option)}\b", result.output), (
             f"{name}: `understudy {' '.join(words)}` has no option {option}"
+        )
 
 
 def test_the_image_runs_the_cli_and_ships_the_migrations() -> None:
@@ -78,10 +80,17 @@ def _compose_command() -> list[str] | None:
 def test_docker_compose_config_accepts_the_file() -> None:
     compose = _compose_command()
     if compose is None:
-        pytest.skip("neither `docker compose` nor `docker-compose` is installed (.ci/run "
-                    "installs Debian's docker-compose)")
+        pytest.skip(
+            "neither `docker compose` nor `docker-compose` is installed (.ci/run "
+            "installs Debian's docker-compose)"
+        )
     env = {**os.environ, "UNDERSTUDY_ADMIN_TOKEN": "check"}
     for profile in ([], ["--profile", "record", "--profile", "play"]):
-        r = subprocess.run([*compose, "-f", str(COMPOSE), *profile, "config", "-q"],
-                           capture_output=True, text=True, env=env, cwd=ROOT)
+        r = subprocess.run(
+            [*compose, "-f", str(COMPOSE), *profile, "config", "-q"],
+            capture_output=True,
+            text=True,
+            env=env,
+            cwd=ROOT,
+        )
         assert r.returncode == 0, r.stderr

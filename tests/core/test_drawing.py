@@ -41,8 +41,7 @@ def test_every_object_of_real_cases_is_drawn_once(krislet_logs: list[Path]) -> N
 
 
 def test_close_and_direction_only_objects_are_drawn() -> None:
-    s = parse_see('(see 5 ((B) 0.5 170) ((P) 1 -120) ((f c) 20) ((l b) 30 -80) ((g r) 40 3))',
-                  "A")
+    s = parse_see("(see 5 ((B) 0.5 170) ((P) 1 -120) ((f c) 20) ((l b) 30 -80) ((g r) 40 3))", "A")
     svg = case_svg(s, parse_command("(turn 45)"))
     assert len(_objects(svg)) == 5
     assert "(turn 45.0)" in svg
@@ -50,10 +49,13 @@ def test_close_and_direction_only_objects_are_drawn() -> None:
 
 
 def test_each_action_draws_its_mark() -> None:
-    s = parse_see('(see 0 ((b) 10 0))', "A")
+    s = parse_see("(see 0 ((b) 10 0))", "A")
     plain = case_svg(s)
-    for text, mark in (("(dash 80)", "<polygon"), ("(kick 50 -30)", "<polygon"),
-                       ("(turn -60)", "<path")):
+    for text, mark in (
+        ("(dash 80)", "<polygon"),
+        ("(kick 50 -30)", "<polygon"),
+        ("(turn -60)", "<path"),
+    ):
         drawn = case_svg(s, parse_command(text))
         assert drawn.count(mark) > plain.count(mark), text
 
@@ -72,9 +74,13 @@ players = st.builds(
     direction=st.floats(-180, 180),
     unum=st.one_of(st.none(), st.integers(1, 11)),
     team=st.one_of(st.none(), st.just('A<&"')),
-    dist_change=st.none(), dir_change=st.none(),
+    dist_change=st.none(),
+    dir_change=st.none(),
     body_dir=st.one_of(st.none(), st.floats(-180, 180)),
-    head_dir=st.none(), goalie=st.booleans(), close=st.booleans(), point_dir=st.none(),
+    head_dir=st.none(),
+    goalie=st.booleans(),
+    close=st.booleans(),
+    point_dir=st.none(),
     flag=st.none(),
 )
 
@@ -82,14 +88,17 @@ players = st.builds(
 @settings(max_examples=60, deadline=None)
 @given(st.lists(players, max_size=25))
 def test_any_scene_gives_well_formed_svg_with_one_mark_per_object(
-        objects: list[SeenObject]) -> None:
+    objects: list[SeenObject],
+) -> None:
     scene = Scene(1, tuple(objects))
     assert len(_objects(case_svg(scene, parse_command("(dash -40)")))) == len(objects)
 
 
 def test_charts_are_well_formed() -> None:
-    per_action = {"dash": {"precision": 0.8, "recall": 0.9, "f1": 0.85},
-                  "kick": {"precision": 0.0, "recall": 0.0, "f1": 0.0}}
+    per_action = {
+        "dash": {"precision": 0.8, "recall": 0.9, "f1": 0.85},
+        "kick": {"precision": 0.0, "recall": 0.0, "f1": 0.0},
+    }
     confusion = {"dash": {"dash": 9, "kick": 1}, "kick": {"dash": 2, "kick": 0}}
     charts = [
         action_mix_svg({"dash": 10, "kick": 1}),

@@ -40,8 +40,9 @@ def short_match(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
         return not (len(parts) > 1 and parts[1].isdigit() and int(parts[1]) > UNTIL)
 
     rcg = _truncated(base / "match.rcg.gz", d / "short.rcg", rcg_line)
-    rcl = _truncated(base / "match.rcl.gz", d / "short.rcl",
-                     lambda line: int(line.split(",", 1)[0]) <= UNTIL)
+    rcl = _truncated(
+        base / "match.rcl.gz", d / "short.rcl", lambda line: int(line.split(",", 1)[0]) <= UNTIL
+    )
     return rcg, rcl
 
 
@@ -72,7 +73,8 @@ def test_rcg_reader_reports_malformed_lines_and_reads_older_formats(tmp_path: Pa
         "(show 1 ((b) 1 2 0.1 0) ((l 1) 0 0x9 -10 0 0 0 45 10 (v l 45) (s 4000 1 1) "
         "(c 1 2 3 0 1 0 0 0 0 0 0)) ((r 1) 0 0 0 0 0 0 0 0 (v h 90) (s 8000 1 1) "
         "(c 0 0 0 0 0 0 0 0 0 0 0)))\n"
-        "(show 2 ((l 1) 0 0x1 0 0))\n(show x)\n(bogus 3)\n")
+        "(show 2 ((l 1) 0 0x1 0 0))\n(show x)\n(bogus 3)\n"
+    )
     log = GameLog(ulg4)
     shows = [r for r in log if isinstance(r, ShowRecord)]
     assert len(shows) == 1
@@ -108,8 +110,9 @@ def test_rcl_reader(tmp_path: Path) -> None:
     assert first.command.kind == "init"
     assert any(isinstance(i, RefereeDecision) and i.message == "kick_off_l" for i in items)
     bad = tmp_path / "bad.rcl"
-    bad.write_text("1,0\tRecv T_1: (dash 10)\nnonsense\n2\tRecv T_1: (dash\n"
-                   "3\tRecv T_Coach: (say hi)\n")
+    bad.write_text(
+        "1,0\tRecv T_1: (dash 10)\nnonsense\n2\tRecv T_1: (dash\n3\tRecv T_Coach: (say hi)\n"
+    )
     cl = CommandLog(bad)
     got = list(cl)
     assert [(c.time, c.unum) for c in got if isinstance(c, ClientCommand)] == [(1, 1), (3, None)]
@@ -128,8 +131,9 @@ def test_see_schedule_is_two_cycles_in_three() -> None:
 
 
 @pytest.mark.parametrize("player", ["TeamA_1", "TeamB_2"])
-def test_rebuilt_sees_match_the_recorded_ones(short_match: tuple[Path, Path], tmp_path: Path,
-                                              player: str) -> None:
+def test_rebuilt_sees_match_the_recorded_ones(
+    short_match: tuple[Path, Path], tmp_path: Path, player: str
+) -> None:
     rcg, rcl = short_match
     real = shared_path(MATCH, "players", f"{player}.lsf.gz")
     arrivals = fit_arrivals(rcg, rcl, {player: real})
@@ -150,13 +154,28 @@ def test_rebuilt_sees_match_the_recorded_ones(short_match: tuple[Path, Path], tm
 
 def test_from_game_cli_json(short_match: tuple[Path, Path], tmp_path: Path) -> None:
     rcg, rcl = short_match
-    run = subprocess.run([sys.executable, "-m", "understudy.cli.main", "logs", "from-game",
-                          str(rcg), str(rcl), "--out", str(tmp_path), "--team", "TeamB",
-                          "--json"], capture_output=True, text=True, check=True)
+    run = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "understudy.cli.main",
+            "logs",
+            "from-game",
+            str(rcg),
+            str(rcl),
+            "--out",
+            str(tmp_path),
+            "--team",
+            "TeamB",
+            "--json",
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     rows = json.loads(run.stdout)
     assert [(r["team"], r["unum"]) for r in rows] == [("TeamB", u) for u in range(1, 6)]
-    assert all(Path(r["path"]).exists() and r["sees"] > 250 and r["commands"] > 100
-               for r in rows)
+    assert all(Path(r["path"]).exists() and r["sees"] > 250 and r["commands"] > 100 for r in rows)
     assert set(rows[0]) == {"team", "unum", "path", "sees", "commands"}
 
 
@@ -167,8 +186,22 @@ def test_import_from_game(short_match: tuple[Path, Path], database_url: str) -> 
 
     rcg, rcl = short_match
     db = ["--database-url", database_url]
-    r = CliRunner().invoke(app, ["import", "--from-game", str(rcg), str(rcl), "--player",
-                                 "TeamA_2", "--case-base", "game", "--jobs", "1", *db])
+    r = CliRunner().invoke(
+        app,
+        [
+            "import",
+            "--from-game",
+            str(rcg),
+            str(rcl),
+            "--player",
+            "TeamA_2",
+            "--case-base",
+            "game",
+            "--jobs",
+            "1",
+            *db,
+        ],
+    )
     assert r.exit_code == 0, r.output
     assert "imported TeamA_2.lsf" in r.output and "committed" in r.output
     shown = json.loads(CliRunner().invoke(app, ["casebase", "show", "game", *db]).output)

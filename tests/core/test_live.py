@@ -38,12 +38,12 @@ def test_shadow_pairs_as_the_offline_pairing(krislet_logs: list[Path], pairing: 
             see_lines[shadow.see()] = e.line
         elif isinstance(e.item, Command):
             shadow.command(e.item)
-    assert [(see_lines[s], k) for s, k in shadow.pairs] == [
-        (c.line, c.action.kind) for c in cases]
+    assert [(see_lines[s], k) for s, k in shadow.pairs] == [(c.line, c.action.kind) for c in cases]
 
 
-@given(st.lists(st.sampled_from(["see", "dash", "turn", "kick", "move", "say", "bye"]),
-                max_size=60))
+@given(
+    st.lists(st.sampled_from(["see", "dash", "turn", "kick", "move", "say", "bye"]), max_size=60)
+)
 def test_shadow_scores_only_predicted_pairs(events: list[str]) -> None:
     s = ShadowScore()
     sees = []
@@ -85,13 +85,16 @@ def test_play_state_from_the_referee() -> None:
     assert s.over
 
 
-@pytest.mark.parametrize(("see", "expected"), [
-    ("(see 0 ((f c) 10 0))", Command("turn", (SAFE_TURN,))),
-    ("(see 0 ((b) 5 40) ((f c) 10 0))", Command("turn", (40.0,))),
-    ("(see 0 ((b) 5 -3))", Command("dash", (50.0,))),
-    ("(see 0 ((b) 0.5 0))", Command("dash", (20.0,))),
-    ("(see 0 ((b) 30 0))", Command("dash", (100.0,))),
-])
+@pytest.mark.parametrize(
+    ("see", "expected"),
+    [
+        ("(see 0 ((f c) 10 0))", Command("turn", (SAFE_TURN,))),
+        ("(see 0 ((b) 5 40) ((f c) 10 0))", Command("turn", (40.0,))),
+        ("(see 0 ((b) 5 -3))", Command("dash", (50.0,))),
+        ("(see 0 ((b) 0.5 0))", Command("dash", (20.0,))),
+        ("(see 0 ((b) 30 0))", Command("dash", (100.0,))),
+    ],
+)
 def test_safe_command(see: str, expected: Command) -> None:
     assert safe_command(parse_see(see)) == expected
 

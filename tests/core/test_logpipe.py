@@ -27,8 +27,14 @@ def reference(tmp: Path, messages: list[bytes]) -> str:
 
 
 def test_two_logs_interleaved_as_lsfwriter_writes_them(tmp_path: Path) -> None:
-    a = [b"(init A (version 9))\x00", b"(see 0 ((b) 1 0))\x00\x00\x00", b"\xff\xfe junk \x00",
-         b"(say \"two\nlines\")", b"\x00\x00", b"(bye)"]
+    a = [
+        b"(init A (version 9))\x00",
+        b"(see 0 ((b) 1 0))\x00\x00\x00",
+        b"\xff\xfe junk \x00",
+        b'(say "two\nlines")',
+        b"\x00\x00",
+        b"(bye)",
+    ]
     b = [b"(init B (version 9))", b"(dash 100)\x00"]
     logs = LogPipe()
     la = logs.open(tmp_path / "deep" / "A_1.lsf")
@@ -48,8 +54,9 @@ def test_two_logs_interleaved_as_lsfwriter_writes_them(tmp_path: Path) -> None:
 
 @settings(max_examples=15, deadline=None)
 @given(st.lists(st.binary(max_size=300), max_size=40), st.integers(1, 7))
-def test_any_bytes_in_any_batches(tmp_path_factory: pytest.TempPathFactory,
-                                  messages: list[bytes], every: int) -> None:
+def test_any_bytes_in_any_batches(
+    tmp_path_factory: pytest.TempPathFactory, messages: list[bytes], every: int
+) -> None:
     tmp = tmp_path_factory.mktemp("pipe")
     logs = LogPipe()
     log = logs.open(tmp / "x.lsf")

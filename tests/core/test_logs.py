@@ -83,9 +83,11 @@ def test_writer_round_trips_and_strips_padding(tmp_path: Path) -> None:
 
 def test_skimmed_kinds_are_shape_checked_only(tmp_path: Path) -> None:
     log = tmp_path / "s.lsf"
-    log.write_text("(init T (version 9))\n(sense_body 0 (view_mode high normal))\n"
-                   "(sense_body 0 (view_mode high\n(sense_body x (weird))\n(see 0 ((b) 1 0))\n"
-                   "(dash 10.0)\n")
+    log.write_text(
+        "(init T (version 9))\n(sense_body 0 (view_mode high normal))\n"
+        "(sense_body 0 (view_mode high\n(sense_body x (weird))\n(see 0 ((b) 1 0))\n"
+        "(dash 10.0)\n"
+    )
     full = LogReader(log)
     assert len(list(full)) == 4 and full.malformed_lines == [3, 4]
     skimming = LogReader(log, skim=frozenset({"sense_body"}))

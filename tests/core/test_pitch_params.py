@@ -18,8 +18,7 @@ from understudy.pitch.params import (
 )
 from understudy.protocol import PlayerType, ServerParam, parse_message
 
-SAMPLES = {7: "v7_TeamA_1.txt", 9: "v9_TeamA_2.txt", 15: "v15_TeamA_3.txt",
-           19: "v19_TeamA_4.txt"}
+SAMPLES = {7: "v7_TeamA_1.txt", 9: "v9_TeamA_2.txt", 15: "v15_TeamA_3.txt", 19: "v19_TeamA_4.txt"}
 
 
 def sample_messages(version: int) -> list[str]:

@@ -28,7 +28,8 @@ POPULATION = st.lists(WEIGHTS, min_size=1, max_size=6)
 # a tie for the implementation and the oracle alike
 WHOLE_POPULATION = st.lists(
     st.lists(st.integers(0, 3).map(float), min_size=7, max_size=7).filter(lambda w: sum(w) > 0),
-    min_size=1, max_size=6,
+    min_size=1,
+    max_size=6,
 )
 
 

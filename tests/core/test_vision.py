@@ -83,8 +83,9 @@ def test_quantisation_rule() -> None:
     assert quantize_distance(7.0, 0.01) == 7.0
 
 
-def _snap(me: PlayerState, others: tuple[PlayerState, ...] = (),
-          ball: BallState = BallState(0.0, 0.0)) -> Snapshot:
+def _snap(
+    me: PlayerState, others: tuple[PlayerState, ...] = (), ball: BallState = BallState(0.0, 0.0)
+) -> Snapshot:
     return Snapshot(7, ball, (me, *others))
 
 
@@ -124,11 +125,19 @@ angles = st.floats(-180, 180, allow_nan=False)
 
 
 @settings(max_examples=60, deadline=None)
-@given(x=coords, y=coords, body=angles, neck=st.floats(-90, 90), bx=coords, by=coords,
-       version=st.integers(7, 19), width=st.sampled_from(["narrow", "normal", "wide"]))
-def test_any_state_gives_a_parseable_deterministic_see(x: float, y: float, body: float,
-                                                       neck: float, bx: float, by: float,
-                                                       version: int, width: str) -> None:
+@given(
+    x=coords,
+    y=coords,
+    body=angles,
+    neck=st.floats(-90, 90),
+    bx=coords,
+    by=coords,
+    version=st.integers(7, 19),
+    width=st.sampled_from(["narrow", "normal", "wide"]),
+)
+def test_any_state_gives_a_parseable_deterministic_see(
+    x: float, y: float, body: float, neck: float, bx: float, by: float, version: int, width: str
+) -> None:
     me = PlayerState("l", 1, "A", x, y, 0.3, -0.2, body, neck)
     other = PlayerState("r", 5, "B", x + 4.0, y - 1.0, 0.1, 0.0, 45.0, 10.0)
     snap = Snapshot(3, BallState(bx, by, 1.0, 0.5), (me, other))

@@ -140,9 +140,15 @@ def test_stamina_effort_and_recovery_fall_when_exhausted() -> None:
     assert p.effort < 1.0 and p.recovery < 1.0
 
 
-@pytest.mark.parametrize(("version", "sample"), [(7, "v7_TeamA_1.txt"), (9, "v9_TeamA_2.txt"),
-                                                 (15, "v15_TeamA_3.txt"),
-                                                 (19, "v19_TeamA_4.txt")])
+@pytest.mark.parametrize(
+    ("version", "sample"),
+    [
+        (7, "v7_TeamA_1.txt"),
+        (9, "v9_TeamA_2.txt"),
+        (15, "v15_TeamA_3.txt"),
+        (19, "v19_TeamA_4.txt"),
+    ],
+)
 def test_sense_body_equals_the_real_one(version: int, sample: str) -> None:
     lines = shared_path("protocol-samples", sample).read_text().splitlines()
     real = next(m.split(None, 2)[2] for m in lines if "(sense_body 0 " in m)

@@ -33,13 +33,20 @@ class Site:
 
 
 def _metrics() -> dict[str, object]:
-    return {"accuracy": 0.8, "global_f": 0.55, "per_action": {
-        "dash": {"precision": 0.9, "recall": 0.85, "f1": 0.87, "support": 80},
-        "turn": {"precision": 0.6, "recall": 0.7, "f1": 0.65, "support": 19},
-        "kick": {"precision": 0.0, "recall": 0.0, "f1": 0.0, "support": 1}},
-        "confusion": {"dash": {"dash": 68, "turn": 12, "kick": 0},
-                      "turn": {"dash": 6, "turn": 13, "kick": 0},
-                      "kick": {"dash": 1, "turn": 0, "kick": 0}}}
+    return {
+        "accuracy": 0.8,
+        "global_f": 0.55,
+        "per_action": {
+            "dash": {"precision": 0.9, "recall": 0.85, "f1": 0.87, "support": 80},
+            "turn": {"precision": 0.6, "recall": 0.7, "f1": 0.65, "support": 19},
+            "kick": {"precision": 0.0, "recall": 0.0, "f1": 0.0, "support": 1},
+        },
+        "confusion": {
+            "dash": {"dash": 68, "turn": 12, "kick": 0},
+            "turn": {"dash": 6, "turn": 13, "kick": 0},
+            "kick": {"dash": 1, "turn": 0, "kick": 0},
+        },
+    }
 
 
 async def _fill(db: str, logs: list[Path]) -> tuple[str, str, str, dict[int, int]]:
@@ -50,23 +57,32 @@ async def _fill(db: str, logs: list[Path]) -> tuple[str, str, str, dict[int, int
         await store.import_logs(cb.id, [LogFile(p, p.name) for p in logs])
         await store.put_weight_set(team.id, "expert", expert_weights().values, origin="expert")
         jobs = Jobs(store.engine)
-        request = {"ga": {"population": 20}, "split": {"base": 50, "validation": 100,
-                                                       "test": 100}}
+        request = {"ga": {"population": 20}, "split": {"base": 50, "validation": 100, "test": 100}}
         done = await jobs.submit(team.id, cb.id, None, "learned", request, 30)
         claimed = await jobs.claim("w")
         assert claimed is not None
         best = [0.4 + 0.01 * i for i in range(30)]
-        result = {"weights": {"ball": 0.7, "flag": 0.3}, "best_per_generation": best,
-                  "mean_per_generation": [b - 0.1 for b in best],
-                  "test_metrics": {"equal": _metrics(), "learned": _metrics()}}
-        await jobs.succeed(claimed, "w", (0.7, 0, 0.3, 0, 0, 0, 0),
-                           {"test": _metrics(), "validation_fitness": 0.69}, result)
+        result = {
+            "weights": {"ball": 0.7, "flag": 0.3},
+            "best_per_generation": best,
+            "mean_per_generation": [b - 0.1 for b in best],
+            "test_metrics": {"equal": _metrics(), "learned": _metrics()},
+        }
+        await jobs.succeed(
+            claimed,
+            "w",
+            (0.7, 0, 0.3, 0, 0, 0, 0),
+            {"test": _metrics(), "validation_fitness": 0.69},
+            result,
+        )
         running = await jobs.submit(team.id, cb.id, None, "next", request, 30)
         assert (await jobs.claim("w2")) is not None
         await jobs.heartbeat(running.id, "w2", JobProgress(4, 0.5, 9.0, (0.4, 0.45, 0.5, 0.5)))
         _, rows = await store.case_rows(cb.id)
-        objects = {i: len(parse_see(rows[i][1], rows[i][2]).objects)
-                   for i in (len(rows) // 2, len(rows) - 1)}
+        objects = {
+            i: len(parse_see(rows[i][1], rows[i][2]).objects)
+            for i in (len(rows) // 2, len(rows) - 1)
+        }
         return await store.issue_token("viewer"), done.id, running.id, objects
     finally:
         await store.close()
@@ -108,13 +124,15 @@ async def test_every_page_loads_without_console_errors(site: Site, tmp_path: Pat
             if name.startswith("case"):
                 position = min(site.objects) if name == "case" else max(site.objects)
                 drawn = await browser.evaluate(
-                    session, "document.querySelectorAll('#case svg g.obj').length")
+                    session, "document.querySelectorAll('#case svg g.obj').length"
+                )
                 assert drawn == site.objects[position]
                 shown = await browser.evaluate(
-                    session, "Array.from(document.querySelectorAll('#case svg g.obj'))"
-                             ".filter(g => g.getBoundingClientRect().width > 0).length")
+                    session,
+                    "Array.from(document.querySelectorAll('#case svg g.obj'))"
+                    ".filter(g => g.getBoundingClientRect().width > 0).length",
+                )
                 assert shown == drawn  # every object has a visible mark
             if name == "job-running":
-                text = await browser.evaluate(session, "document.getElementById('live')"
-                                                       ".innerText")
+                text = await browser.evaluate(session, "document.getElementById('live').innerText")
                 assert "generation 4/30" in text

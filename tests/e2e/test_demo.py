@@ -21,9 +21,27 @@ pytestmark = pytest.mark.slow  # a whole demo: two matches, two services, ~60 s
 def demo_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("demo") / "out"
     r = subprocess.run(
-        [sys.executable, "-m", "understudy.cli.main", "demo", "--out", str(out), "--players",
-         "3", "--cycles", "300", "--play-cycles", "100", "--generations", "5"],
-        cwd=ROOT, capture_output=True, text=True, timeout=600)
+        [
+            sys.executable,
+            "-m",
+            "understudy.cli.main",
+            "demo",
+            "--out",
+            str(out),
+            "--players",
+            "3",
+            "--cycles",
+            "300",
+            "--play-cycles",
+            "100",
+            "--generations",
+            "5",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
     assert "[7/7]" in r.stdout and "report.html" in r.stdout
     return out
@@ -54,8 +72,10 @@ async def test_the_report_loads_in_a_browser(demo_out: Path) -> None:
         page, session = await browser.load((demo_out / "report.html").as_uri())
         assert page.errors == []
         drawn = await browser.evaluate(
-            session, "document.querySelectorAll('#case svg g.obj').length")
+            session, "document.querySelectorAll('#case svg g.obj').length"
+        )
         expected = await browser.evaluate(
-            session, "Number(document.getElementById('case').dataset.objects)")
+            session, "Number(document.getElementById('case').dataset.objects)"
+        )
         assert drawn == expected > 0
         (demo_out / "report.png").write_bytes(page.screenshot)

@@ -15,9 +15,27 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def test_match_logs_come_from_the_proxy(tmp_path: Path) -> None:
     out = tmp_path / "match"
-    subprocess.run([sys.executable, "-m", "understudy.cli.main", "match", "--fast", "--cycles",
-                    "200", "--left", "krislet:2", "--right", "krislet:2", "--out", str(out)],
-                   cwd=ROOT, check=True, capture_output=True, timeout=120)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "understudy.cli.main",
+            "match",
+            "--fast",
+            "--cycles",
+            "200",
+            "--left",
+            "krislet:2",
+            "--right",
+            "krislet:2",
+            "--out",
+            str(out),
+        ],
+        cwd=ROOT,
+        check=True,
+        capture_output=True,
+        timeout=120,
+    )
     summary = json.loads((out / "summary.json").read_text())
     assert summary["finished"]
     for p in summary["players"]:
@@ -31,5 +49,6 @@ def test_match_logs_come_from_the_proxy(tmp_path: Path) -> None:
         assert any(e.text == "(think)" for e in entries)
         cases, s = read_cases(log)
         assert sum(s.commands[k] for k in ("dash", "turn", "kick")) == sum(
-            p["commands"].get(k, 0) for k in ("dash", "turn", "kick"))
+            p["commands"].get(k, 0) for k in ("dash", "turn", "kick")
+        )
         assert cases

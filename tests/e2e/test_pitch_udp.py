@@ -176,8 +176,13 @@ def _mix(paths: list[Path]) -> Counter[str]:
 async def test_fast_krislet_match_scores_and_resembles_the_real_logs(tmp_path: Path) -> None:
     # two real players are enough for the mix (reading all ten costs half a minute)
     real = sorted(shared_path("rcss19-krislet-match2", "players").glob("*.lsf.gz"))[::5]
-    summary = await play_match(TeamSpec("krislet", 5, "TeamA"), TeamSpec("krislet", 5, "TeamB"),
-                               cycles=1200, fast=True, out=tmp_path)
+    summary = await play_match(
+        TeamSpec("krislet", 5, "TeamA"),
+        TeamSpec("krislet", 5, "TeamB"),
+        cycles=1200,
+        fast=True,
+        out=tmp_path,
+    )
     assert summary["cycles"] >= 1200 and summary["players"] and len(summary["players"]) == 10
     assert sum(summary["score"]) > 0
     logs = sorted(tmp_path.glob("*.lsf"))
@@ -194,8 +199,9 @@ async def test_fast_krislet_match_scores_and_resembles_the_real_logs(tmp_path: P
     assert abs(share(mine, "turn") - share(theirs, "turn")) < 0.1
     assert 0 < share(mine, "kick") < 0.02
     sense_bodies = sum(summarise(p).messages["sense_body"] for p in logs)
-    assert (mine["dash"] + mine["turn"] + mine["kick"]) / sense_bodies == pytest.approx(0.5,
-                                                                                         abs=0.03)
+    assert (mine["dash"] + mine["turn"] + mine["kick"]) / sense_bodies == pytest.approx(
+        0.5, abs=0.03
+    )
 
 
 def _positions(log: Path) -> list[tuple[float, float]]:
@@ -209,8 +215,13 @@ def _positions(log: Path) -> list[tuple[float, float]]:
 
 
 async def test_basic_agents_show_their_pattern(tmp_path: Path) -> None:
-    summary = await play_match(TeamSpec("linerun", 1, "Line"), TeamSpec("chaseball", 2, "Chase"),
-                               cycles=400, fast=True, out=tmp_path)
+    summary = await play_match(
+        TeamSpec("linerun", 1, "Line"),
+        TeamSpec("chaseball", 2, "Chase"),
+        cycles=400,
+        fast=True,
+        out=tmp_path,
+    )
     assert summary["players"][0]["errors"] == 0
     line = _positions(tmp_path / "Line_1.lsf")[20:]
     assert len(line) > 100
@@ -220,15 +231,23 @@ async def test_basic_agents_show_their_pattern(tmp_path: Path) -> None:
     xs = [x for x, _ in line]
     assert max(xs) > 20 and min(xs) < -20  # ... from one end to the other
     # the chaser stays on the ball: after the first seconds it is seldom more than 5 m away
-    ball = [next((o.distance for o in e.item.scene.objects if o.name == "b"), None)
-            for e in LogReader(tmp_path / "Chase_1.lsf") if isinstance(e.item, See)]
-    later = sorted(d if d is not None else 99.0 for d in ball[len(ball) // 3:])
+    ball = [
+        next((o.distance for o in e.item.scene.objects if o.name == "b"), None)
+        for e in LogReader(tmp_path / "Chase_1.lsf")
+        if isinstance(e.item, See)
+    ]
+    later = sorted(d if d is not None else 99.0 for d in ball[len(ball) // 3 :])
     assert later[len(later) // 2] < 5.0
 
 
 async def test_square_run_visits_four_corners(tmp_path: Path) -> None:
-    await play_match(TeamSpec("squarerun", 1, "Sq"), TeamSpec("linerun", 1, "Line"),
-                     cycles=800, fast=True, out=tmp_path)
+    await play_match(
+        TeamSpec("squarerun", 1, "Sq"),
+        TeamSpec("linerun", 1, "Line"),
+        cycles=800,
+        fast=True,
+        out=tmp_path,
+    )
     pts = _positions(tmp_path / "Sq_1.lsf")
     corners = [(-30.0, -15.0), (0.0, -15.0), (0.0, 15.0), (-30.0, 15.0)]
     for cx, cy in corners:

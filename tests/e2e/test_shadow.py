@@ -39,21 +39,32 @@ def service(tmp_path: Path, small_krislet_logs: list[Path]) -> Iterator[Retrieva
         yield s
 
 
-async def test_shadow_matches_offline(tmp_path: Path, small_krislet_logs: list[Path],
-                                      service: RetrievalProcess) -> None:
+async def test_shadow_matches_offline(
+    tmp_path: Path, small_krislet_logs: list[Path], service: RetrievalProcess
+) -> None:
     async with running_pitch(cycles=200, players=4) as pitch:
         stop = asyncio.Event()
         ports: list[int] = []
-        settings = ProxySettings(mode="shadow", server=f"127.0.0.1:{pitch.port}",
-                                 listen="127.0.0.1:0", out=tmp_path / "logs",
-                                 retrieval=service.url, token=service.token,
-                                 case_base="krislet", k=K, stats=tmp_path / "shadow.json",
-                                 report_every_s=3600)
-        shadow = asyncio.ensure_future(run(settings, stop=stop, ready=ports.append,
-                                           signals=False, say=lambda _: None))
+        settings = ProxySettings(
+            mode="shadow",
+            server=f"127.0.0.1:{pitch.port}",
+            listen="127.0.0.1:0",
+            out=tmp_path / "logs",
+            retrieval=service.url,
+            token=service.token,
+            case_base="krislet",
+            k=K,
+            stats=tmp_path / "shadow.json",
+            report_every_s=3600,
+        )
+        shadow = asyncio.ensure_future(
+            run(settings, stop=stop, ready=ports.append, signals=False, say=lambda _: None)
+        )
         await until(lambda: bool(ports))
-        runners = [AgentRunner(make_agent("krislet", seed=i), team=team, port=ports[0])
-                   for i, team in enumerate(["TeamA", "TeamA", "TeamB", "TeamB"])]
+        runners = [
+            AgentRunner(make_agent("krislet", seed=i), team=team, port=ports[0])
+            for i, team in enumerate(["TeamA", "TeamA", "TeamB", "TeamB"])
+        ]
         tasks = []
         for r in runners:
             tasks.append(asyncio.ensure_future(r.run()))
@@ -68,15 +79,18 @@ async def test_shadow_matches_offline(tmp_path: Path, small_krislet_logs: list[P
     # offline: the same case base (the same logs, in the same order, every action kind) and the
     # service's settings, over the cases of the logs the proxy recorded
     base, _ = load_cases(small_krislet_logs, actions=None)
-    index = CaseIndex.build([c.scene for c in base], [c.action for c in base],
-                            Similarity(form=Form.BOUNDED, matching=Matching.GREEDY))
+    index = CaseIndex.build(
+        [c.scene for c in base],
+        [c.action for c in base],
+        Similarity(form=Form.BOUNDED, matching=Matching.GREEDY),
+    )
     for p in players:
         assert p["unpredicted"] == 0 and p["fallbacks"] == 0
         assert p["queries"] == p["sees"] > 50
-        cases, _ = read_cases(tmp_path / "logs" / f"{p['team']}_{p['unum']}.lsf",
-                              kinds=PAPER_ACTIONS)
-        offline = score([c.action.kind for c in cases],
-                        predict(index, cases, Weights.equal(), K))
+        cases, _ = read_cases(
+            tmp_path / "logs" / f"{p['team']}_{p['unum']}.lsf", kinds=PAPER_ACTIONS
+        )
+        offline = score([c.action.kind for c in cases], predict(index, cases, Weights.equal(), K))
         assert p["scored"] == offline.count > 20
         assert p["accuracy"] == offline.accuracy
         assert p["per_action"] == offline.to_json()["per_action"]

@@ -27,8 +27,11 @@ async def server(answers: list[Answer]) -> AsyncIterator[tuple[str, list[bytes]]
             while answers:
                 head = await reader.readuntil(b"\r\n\r\n")
                 heads.append(head)
-                length = [int(line.split(b":")[1]) for line in head.split(b"\r\n")
-                          if line.lower().startswith(b"content-length:")]
+                length = [
+                    int(line.split(b":")[1])
+                    for line in head.split(b"\r\n")
+                    if line.lower().startswith(b"content-length:")
+                ]
                 await reader.readexactly(length[0] if length else 0)
                 answer = answers.pop(0)
                 data, then = answer if isinstance(answer, tuple) else (answer, "")
@@ -68,10 +71,17 @@ async def test_one_connection_carries_many_requests() -> None:
 
 
 async def test_httpx_on_the_transport_reuses_connections_and_reads_chunked_answers() -> None:
-    chunked = (b"HTTP/1.1 201 Created\r\nTransfer-Encoding: chunked\r\n\r\n"
-               b"3\r\nabc\r\n2\r\nde\r\n0\r\n\r\n")
-    async with server([ok(b'{"n": 1}', b"Content-Type: application/json\r\n"), chunked,
-                       ok(b"bye", b"Connection: close\r\n")]) as (url, heads):
+    chunked = (
+        b"HTTP/1.1 201 Created\r\nTransfer-Encoding: chunked\r\n\r\n"
+        b"3\r\nabc\r\n2\r\nde\r\n0\r\n\r\n"
+    )
+    async with server(
+        [
+            ok(b'{"n": 1}', b"Content-Type: application/json\r\n"),
+            chunked,
+            ok(b"bye", b"Connection: close\r\n"),
+        ]
+    ) as (url, heads):
         transport = KeepAliveTransport()
         async with httpx.AsyncClient(base_url=url, transport=transport) as http:
             r = await http.post("/retrieve", json={"see": "(see 0)"})
@@ -85,12 +95,18 @@ async def test_httpx_on_the_transport_reuses_connections_and_reads_chunked_answe
     assert b"content-length" not in heads[1].lower()  # a GET without a body sends none
 
 
-@pytest.mark.parametrize("answer", [b"", b"garbage\r\n\r\n", b"HTTP/1.1 200 OK\r\n\r\n",
-                                    (b"HTTP/1.1 200 OK\r\nContent-Length: 10\r\n\r\nshort",
-                                     "close")],
-                         ids=["closed", "garbage", "no-length", "cut"])
+@pytest.mark.parametrize(
+    "answer",
+    [
+        b"",
+        b"garbage\r\n\r\n",
+        b"HTTP/1.1 200 OK\r\n\r\n",
+        (b"HTTP/1.1 200 OK\r\nContent-Length: 10\r\n\r\nshort", "close"),
+    ],
+    ids=["closed", "garbage", "no-length", "cut"],
+)
 async def test_a_failed_exchange_is_a_read_error_and_the_connection_is_dropped(
-    answer: Answer
+    answer: Answer,
 ) -> None:
     async with server([answer, ok(b"fine")]) as (url, _):
         transport = KeepAliveTransport()

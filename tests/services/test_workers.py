@@ -28,9 +28,11 @@ APP = "tests.services.pid_app:app"
 @contextmanager
 def workers(n: int) -> Iterator[tuple[subprocess.Popen[bytes], str]]:
     port = free_port()
-    code = ("import sys, uvicorn; from services.workers import serve_workers; "
-            f"sys.exit(serve_workers(uvicorn.Config({APP!r}, host='127.0.0.1', port={port}, "
-            f"log_level='warning'), {n}))")
+    code = (
+        "import sys, uvicorn; from services.workers import serve_workers; "
+        f"sys.exit(serve_workers(uvicorn.Config({APP!r}, host='127.0.0.1', port={port}, "
+        f"log_level='warning'), {n}))"
+    )
     proc = subprocess.Popen([sys.executable, "-c", code], cwd=ROOT)
     url = f"http://127.0.0.1:{port}"
     try:
@@ -73,8 +75,9 @@ def test_a_worker_that_dies_is_replaced_on_its_socket() -> None:
         os.kill(victim, signal.SIGKILL)
         # every connection is answered again, by the survivor and a new worker on the socket
         # the killed one had (connections hashed to it would otherwise find no one)
-        until_sync(lambda: len(_pids_over_connections(url, 40) - first) == 1, 30,
-                   "no new worker answers")
+        until_sync(
+            lambda: len(_pids_over_connections(url, 40) - first) == 1, 30, "no new worker answers"
+        )
         assert victim not in _pids_over_connections(url, 40)
 
 

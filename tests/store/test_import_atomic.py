@@ -29,25 +29,45 @@ async def _state(url: str) -> tuple[int, int, int]:
 
 
 def _cli(*args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen([sys.executable, "-m", "understudy.cli.main", *args], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    return subprocess.Popen(
+        [sys.executable, "-m", "understudy.cli.main", *args],
+        cwd=ROOT,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env={**os.environ, "PYTHONUNBUFFERED": "1"},
+    )
 
 
 @pytest.mark.slow  # two CLI processes per database
-def test_killed_import_changes_nothing(database_url: str, small_krislet_logs: list[Path],
-                                       krislet_logs: list[Path]) -> None:
-    first = subprocess.run([sys.executable, "-m", "understudy.cli.main", "import",
-                            str(small_krislet_logs[0]), "--case-base", "k",
-                            "--database-url", database_url], cwd=ROOT, capture_output=True,
-                           text=True, timeout=60)
+def test_killed_import_changes_nothing(
+    database_url: str, small_krislet_logs: list[Path], krislet_logs: list[Path]
+) -> None:
+    first = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "understudy.cli.main",
+            "import",
+            str(small_krislet_logs[0]),
+            "--case-base",
+            "k",
+            "--database-url",
+            database_url,
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
     assert first.returncode == 0, first.stderr
     before = asyncio.run(_state(database_url))
     assert before[0] == 1 and before[1] > 0
     # a small file first (its line comes quickly), then whole logs that take seconds to parse
     logs = [small_krislet_logs[1], *krislet_logs[:3]]
-    proc = _cli("import", *map(str, logs), "--case-base", "k", "--jobs", "1",
-                "--database-url", database_url)
+    proc = _cli(
+        "import", *map(str, logs), "--case-base", "k", "--jobs", "1", "--database-url", database_url
+    )
     assert proc.stdout is not None
     line = proc.stdout.readline()  # the first file is in the open transaction, not committed
     proc.send_signal(signal.SIGKILL)
@@ -60,8 +80,7 @@ def test_killed_import_changes_nothing(database_url: str, small_krislet_logs: li
     assert asyncio.run(_state(database_url)) == before
 
 
-def test_cli_team_and_case_base_commands(database_url: str,
-                                         small_krislet_logs: list[Path]) -> None:
+def test_cli_team_and_case_base_commands(database_url: str, small_krislet_logs: list[Path]) -> None:
     runner = CliRunner()
     db = ["--database-url", database_url]
     assert runner.invoke(app, ["team", "create", "red", *db]).exit_code == 0
@@ -69,18 +88,19 @@ def test_cli_team_and_case_base_commands(database_url: str,
     assert r.exit_code == 1 and "already exists" in r.output
     r = runner.invoke(app, ["team", "token", "red", *db])
     assert r.exit_code == 0 and r.output.startswith("us_")
-    r = runner.invoke(app, ["import", *map(str, small_krislet_logs[:2]), "--case-base", "k",
-                            "--team", "red", *db])
+    r = runner.invoke(
+        app, ["import", *map(str, small_krislet_logs[:2]), "--case-base", "k", "--team", "red", *db]
+    )
     assert r.exit_code == 0, r.output
     assert "committed" in r.output
-    r = runner.invoke(app, ["import", str(small_krislet_logs[0]), "--case-base", "k",
-                            "--team", "red", *db])
+    r = runner.invoke(
+        app, ["import", str(small_krislet_logs[0]), "--case-base", "k", "--team", "red", *db]
+    )
     assert "skipped" in r.output
     r = runner.invoke(app, ["casebase", "list", "--team", "red", "--json", *db])
     [row] = json.loads(r.output)
     assert row["name"] == "k" and row["version"] == 1
-    shown = json.loads(runner.invoke(app, ["casebase", "show", "k", "--team", "red",
-                                           *db]).output)
+    shown = json.loads(runner.invoke(app, ["casebase", "show", "k", "--team", "red", *db]).output)
     assert sum(shown["kinds"].values()) == shown["cases"] == row["cases"]
     assert runner.invoke(app, ["casebase", "delete", "k", "--team", "red", *db]).exit_code == 0
     r = runner.invoke(app, ["casebase", "show", "k", "--team", "red", *db])

@@ -23,7 +23,8 @@ def test_upgrade_check_downgrade(empty_database_url: str) -> None:
     url = empty_database_url
     migrate(url)
     assert {"teams", "api_tokens", "case_bases", "cases", "weight_sets", "imports"} <= asyncio.run(
-        _tables(url))
+        _tables(url)
+    )
     command.check(alembic_config(url))  # raises when the models and the migrations differ
     command.downgrade(alembic_config(url), "base")
     assert asyncio.run(_tables(url)) <= {"alembic_version"}

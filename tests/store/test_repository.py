@@ -116,8 +116,9 @@ async def test_a_bad_file_refuses_the_whole_import(
     assert after == before
 
 
-async def test_gzip_detected_by_content(store: Store, small_krislet_logs: list[Path],
-                                        tmp_path: Path) -> None:
+async def test_gzip_detected_by_content(
+    store: Store, small_krislet_logs: list[Path], tmp_path: Path
+) -> None:
     plain = tmp_path / "plain.lsf"
     with gzip.open(small_krislet_logs[0], "rb") as src, open(plain, "wb") as dst:
         shutil.copyfileobj(src, dst)
@@ -131,11 +132,16 @@ async def test_gzip_detected_by_content(store: Store, small_krislet_logs: list[P
 async def test_weight_sets(store: Store) -> None:
     a = await store.create_team("alpha")
     b = await store.create_team("beta")
-    w = await store.put_weight_set(a.id, "paper", [0.4, 0.18, 0, 0.05, 0.37, 0, 0],
-                                   origin="expert")
+    w = await store.put_weight_set(a.id, "paper", [0.4, 0.18, 0, 0.05, 0.37, 0, 0], origin="expert")
     assert (await store.weight_set(a.id, "paper")).values == w.values
-    await store.put_weight_set(a.id, "paper", [1, 0, 0, 0, 0, 0, 0], origin="trainer",
-                               job_id="job-1", metrics={"accuracy": 0.8})
+    await store.put_weight_set(
+        a.id,
+        "paper",
+        [1, 0, 0, 0, 0, 0, 0],
+        origin="trainer",
+        job_id="job-1",
+        metrics={"accuracy": 0.8},
+    )
     got = await store.weight_set(a.id, "paper")
     assert got.values == (1, 0, 0, 0, 0, 0, 0)
     assert (got.origin, got.job_id, got.metrics) == ("trainer", "job-1", {"accuracy": 0.8})

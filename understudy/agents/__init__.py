@@ -9,8 +9,19 @@ from understudy.agents.basic import ChaseBall, LineRun, SquareRun
 from understudy.agents.krislet import Krislet
 from understudy.agents.team import TwoRoleTeam
 
-__all__ = ["AGENTS", "ChaseBall", "Krislet", "LineRun", "Perception", "Policy", "SquareRun",
-           "TwoRoleTeam", "locate", "make_agent", "visible"]
+__all__ = [
+    "AGENTS",
+    "ChaseBall",
+    "Krislet",
+    "LineRun",
+    "Perception",
+    "Policy",
+    "SquareRun",
+    "TwoRoleTeam",
+    "locate",
+    "make_agent",
+    "visible",
+]
 
 AGENTS: dict[str, Callable[[], Policy]] = {
     "linerun": LineRun,

@@ -63,9 +63,14 @@ def locate(scene: Scene | None) -> tuple[float, float, float] | None:
     """
     if scene is None:
         return None
-    seen = [(o, _LANDMARKS[o.name]) for o in scene.objects
-            if o.type in (ObjectType.FLAG, ObjectType.GOAL) and not o.close
-            and o.distance is not None and o.name in _LANDMARKS]
+    seen = [
+        (o, _LANDMARKS[o.name])
+        for o in scene.objects
+        if o.type in (ObjectType.FLAG, ObjectType.GOAL)
+        and not o.close
+        and o.distance is not None
+        and o.name in _LANDMARKS
+    ]
     if len(seen) < 2:
         return None
     seen.sort(key=lambda t: t[0].distance or 0.0)
@@ -89,8 +94,12 @@ def locate(scene: Scene | None) -> tuple[float, float, float] | None:
     return xs / n, ys / n, math.degrees(head)
 
 
-def turn_to(target: tuple[float, float], me: tuple[float, float, float],
-            tolerance: float = 10.0, power: float = 100.0) -> Command:
+def turn_to(
+    target: tuple[float, float],
+    me: tuple[float, float, float],
+    tolerance: float = 10.0,
+    power: float = 100.0,
+) -> Command:
     """Turn toward an absolute point when off by more than `tolerance` degrees, else dash."""
     x, y, head = me
     bearing = math.degrees(math.atan2(target[1] - y, target[0] - x)) - head

@@ -65,8 +65,9 @@ class SquareRun:
     """Run the corners of a 30 m square centred on (-15, 0), clockwise, for ever."""
 
     name: str = "squarerun"
-    route: _Route = field(default_factory=lambda: _Route(
-        [(-30.0, -15.0), (0.0, -15.0), (0.0, 15.0), (-30.0, 15.0)]))
+    route: _Route = field(
+        default_factory=lambda: _Route([(-30.0, -15.0), (0.0, -15.0), (0.0, 15.0), (-30.0, 15.0)])
+    )
 
     def think(self, p: Perception, now_ms: float) -> list[Command]:
         return self.route.step(p)

@@ -40,8 +40,9 @@ class Krislet:
         out: list[Command] = []
         if not self.moved and p.play_mode == "before_kick_off":
             self.moved = True
-            out.append(Command("move", (-self.rng.random() * 52.5,
-                                        34.0 - self.rng.random() * 68.0)))
+            out.append(
+                Command("move", (-self.rng.random() * 52.5, 34.0 - self.rng.random() * 68.0))
+            )
         if now_ms < self.next_ms or p.scene is None:
             return out
         self.next_ms = now_ms + self.period_ms

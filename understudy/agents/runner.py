@@ -59,9 +59,18 @@ class _Proto(asyncio.DatagramProtocol):
 class AgentRunner:
     """Plays `policy` as one player of `team`; `run()` returns when the match is over."""
 
-    def __init__(self, policy: Policy, *, team: str, host: str = "127.0.0.1", port: int = 6000,
-                 version: int = 9, goalie: bool = False, log: str | Path | None = None,
-                 silence_timeout: float = 5.0) -> None:
+    def __init__(
+        self,
+        policy: Policy,
+        *,
+        team: str,
+        host: str = "127.0.0.1",
+        port: int = 6000,
+        version: int = 9,
+        goalie: bool = False,
+        log: str | Path | None = None,
+        silence_timeout: float = 5.0,
+    ) -> None:
         self.policy = policy
         self.team = team
         self.server = (host, port)
@@ -84,17 +93,16 @@ class AgentRunner:
         loop = asyncio.get_running_loop()
         transport, _ = await loop.create_datagram_endpoint(
             lambda: _Proto(self),
-            local_addr=("127.0.0.1" if self.server[0] == "127.0.0.1" else "0.0.0.0", 0))
+            local_addr=("127.0.0.1" if self.server[0] == "127.0.0.1" else "0.0.0.0", 0),
+        )
         self._transport = transport
         if self.log_path is not None:
             self._writer = LsfWriter(self.log_path)
         try:
-            self._send(Command("init", (self.team, float(self.version), self.goalie)),
-                       first=True)
+            self._send(Command("init", (self.team, float(self.version), self.goalie)), first=True)
             while not self._over:
                 try:
-                    text, think = await asyncio.wait_for(self._inbox.get(),
-                                                         self.silence_timeout)
+                    text, think = await asyncio.wait_for(self._inbox.get(), self.silence_timeout)
                 except TimeoutError:
                     break  # the server has gone
                 self._handle(text, think)

@@ -51,8 +51,14 @@ def measure_wakeup(seconds: float, period_s: float = PERIOD_S) -> Wakeup:
         late.append(max(0.0, time.perf_counter() - start - period_s))
     late.sort()
     q = statistics.quantiles(late, n=1000, method="inclusive") if len(late) > 1 else late * 999
-    return Wakeup(len(late), q[499] * 1e3, q[989] * 1e3, q[998] * 1e3, late[-1] * 1e3,
-                  sum(x > 0.015 for x in late))
+    return Wakeup(
+        len(late),
+        q[499] * 1e3,
+        q[989] * 1e3,
+        q[998] * 1e3,
+        late[-1] * 1e3,
+        sum(x > 0.015 for x in late),
+    )
 
 
 class WakeupProbe:

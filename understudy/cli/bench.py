@@ -53,8 +53,9 @@ def retrieval(
     err = Console(stderr=True, quiet=as_json)
     core = pin_to_one_core()
     with progress(as_json) as bar:
-        stage = bar.add_task(f"pinned to core {core}; reading {len(base_logs)} + "
-                             f"{len(query_logs)} logs", total=None)
+        stage = bar.add_task(
+            f"pinned to core {core}; reading {len(base_logs)} + {len(query_logs)} logs", total=None
+        )
         base = load_cases(base_logs)
         held_out = [c.scene for c in load_cases(query_logs)]
 
@@ -62,8 +63,7 @@ def retrieval(
             err.print(m)
             bar.update(stage, description=m)
 
-        results = run_retrieval(base, held_out, wanted, queries=queries, seed=seed,
-                                progress=say)
+        results = run_retrieval(base, held_out, wanted, queries=queries, seed=seed, progress=say)
         bar.update(stage, description="the plain NumPy index, for comparison")
         plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
     err.print(f"the plain NumPy index (understudy.index_numpy), 10,000 cases: {plain:.3f} µs/case")
@@ -93,15 +93,15 @@ def retrieval(
     Console(width=200).print(table)
 
 
-
 @app.command("serve")
 def serve(
     cases: int = typer.Option(100_000, help="cases in the served case base"),
     seconds: float = typer.Option(10.0, help="length of each load phase"),
     clients: int = typer.Option(22, help="concurrent keep-alive clients (one match: 22)"),
     rate: float = typer.Option(10.0, help="requests per second per client in the match load"),
-    workers: int | None = typer.Option(None, min=1, help="server processes [default: one per "
-                                       "core]"),
+    workers: int | None = typer.Option(
+        None, min=1, help="server processes [default: one per core]"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """A real uvicorn process, a case base from the shared logs, and an HTTP load generator:
@@ -110,19 +110,26 @@ def serve(
 
     with progress(as_json) as bar:
         stage = bar.add_task(f"a {cases:,}-case base, then {clients} clients", total=None)
-        result = run_bench(cases=cases, seconds=seconds, clients=clients, rate=rate,
-                           workers=workers,
-                           log=lambda m: bar.update(stage, description=m))
+        result = run_bench(
+            cases=cases,
+            seconds=seconds,
+            clients=clients,
+            rate=rate,
+            workers=workers,
+            log=lambda m: bar.update(stage, description=m),
+        )
     if as_json:
         typer.echo(json.dumps(result))
         return
     for phase in ("one_match", "max"):
         p = result[phase]
         floor = p.get("machine_wakeup") or {}
-        typer.echo(f"{phase}: p50 {p['p50_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
-                   f"{p['rps']:.0f} req/s, {p['errors']} errors; server CPU "
-                   f"{p['server_cpu_ms_per_request'] or 0:.2f} ms a request; a sleeping "
-                   f"process woke p99 {floor.get('p99_ms', float('nan')):.2f} ms late meanwhile")
+        typer.echo(
+            f"{phase}: p50 {p['p50_ms']:.2f} ms, p99 {p['p99_ms']:.2f} ms, "
+            f"{p['rps']:.0f} req/s, {p['errors']} errors; server CPU "
+            f"{p['server_cpu_ms_per_request'] or 0:.2f} ms a request; a sleeping "
+            f"process woke p99 {floor.get('p99_ms', float('nan')):.2f} ms late meanwhile"
+        )
     typer.echo(f"cases: {result['cases']}, workers: {result['workers']}")
 
 
@@ -145,10 +152,12 @@ def import_speed(
     if as_json:
         typer.echo(json.dumps(result))
         return
-    typer.echo(f"{result['database']}: {result['cases']} cases; parse "
-               f"{result['parse_cases_per_s']:,.0f}/s, bulk insert "
-               f"{result['insert_cases_per_s']:,.0f}/s, reference insert "
-               f"{result['reference_insert_cases_per_s']:,.0f}/s")
+    typer.echo(
+        f"{result['database']}: {result['cases']} cases; parse "
+        f"{result['parse_cases_per_s']:,.0f}/s, bulk insert "
+        f"{result['insert_cases_per_s']:,.0f}/s, reference insert "
+        f"{result['reference_insert_cases_per_s']:,.0f}/s"
+    )
 
 
 @app.command("parse")
@@ -182,8 +191,9 @@ def play(
     cycles: int = typer.Option(6000, help="match length in cycles of 100 ms (6000: a full match)"),
     cases: int | None = typer.Option(None, help="repeat each case base to this many cases"),
     baseline: bool = typer.Option(True, help="also play the original Krislet team"),
-    weights: str = typer.Option("expert", help="the imitators' weights: expert (Krislet's), "
-                                "equal, or seven numbers a,b,..."),
+    weights: str = typer.Option(
+        "expert", help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,..."
+    ),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
     """A real-time match on the pitch: imitators (one case base per uniform number, from the
@@ -197,8 +207,14 @@ def play(
         chosen = w if w is not None else Weights.parse(weights)
     except ValueError as e:
         raise typer.BadParameter(str(e), param_hint="--weights") from None
-    result = run_bench(players=players, cycles=cycles, cases=cases, baseline=baseline,
-                       weights=chosen, log=lambda m: typer.echo(m, err=True))
+    result = run_bench(
+        players=players,
+        cycles=cycles,
+        cases=cases,
+        baseline=baseline,
+        weights=chosen,
+        log=lambda m: typer.echo(m, err=True),
+    )
     text = json.dumps(result, indent=2)
     if out is not None:
         out.write_text(text)
@@ -223,16 +239,25 @@ def proxy(
         return
     for phase, label in (("direct", "direct"), ("bare", "bare relay"), ("proxied", "proxied")):
         f = r[phase]
-        busy = "" if f["cpu_pressure"] is None else \
-            f", a task waited for a CPU {100 * f['cpu_pressure']:.0f} % of the time"
-        typer.echo(f"{label}: round trip p50 {f['p50_ms']:.3f} ms, p99 {f['p99_ms']:.3f} ms "
-                   f"({f['rounds']} rounds, {f['lost']} lost{busy})")
+        busy = (
+            ""
+            if f["cpu_pressure"] is None
+            else f", a task waited for a CPU {100 * f['cpu_pressure']:.0f} % of the time"
+        )
+        typer.echo(
+            f"{label}: round trip p50 {f['p50_ms']:.3f} ms, p99 {f['p99_ms']:.3f} ms "
+            f"({f['rounds']} rounds, {f['lost']} lost{busy})"
+        )
     b = r["bare"]
-    typer.echo(f"added one way (a relay's round trip minus the direct one sent the same instant, "
-               f"halved): the proxy p50 {r['added_one_way_p50_ms']:.3f} ms, "
-               f"p99 {r['added_one_way_p99_ms']:.3f} ms; a bare relay "
-               f"p50 {b['added_one_way_p50_ms']:.3f} ms, p99 {b['added_one_way_p99_ms']:.3f} ms "
-               f"({r['clients']} clients, {r['logs_written']} logs written, {r['clock']} clock)")
+    typer.echo(
+        f"added one way (a relay's round trip minus the direct one sent the same instant, "
+        f"halved): the proxy p50 {r['added_one_way_p50_ms']:.3f} ms, "
+        f"p99 {r['added_one_way_p99_ms']:.3f} ms; a bare relay "
+        f"p50 {b['added_one_way_p50_ms']:.3f} ms, p99 {b['added_one_way_p99_ms']:.3f} ms "
+        f"({r['clients']} clients, {r['logs_written']} logs written, {r['clock']} clock)"
+    )
     if r["cpu_us_per_datagram"] is not None:
-        typer.echo(f"CPU time per datagram: the proxy {r['cpu_us_per_datagram']:.1f} us, "
-                   f"a bare relay {b['cpu_us_per_datagram']:.1f} us")
+        typer.echo(
+            f"CPU time per datagram: the proxy {r['cpu_us_per_datagram']:.1f} us, "
+            f"a bare relay {b['cpu_us_per_datagram']:.1f} us"
+        )

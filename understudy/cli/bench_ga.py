@@ -63,8 +63,20 @@ def ga(
         raise typer.BadParameter("no logs: give --train and --test (shared Krislet logs absent)")
     with progress(as_json) as bar:
         stage = bar.add_task("reading the logs", total=None)
-        out = _run(train, test, base, validation, test_size, population, generations,
-                   direct_generations, direct_cases, seed, bar, stage)
+        out = _run(
+            train,
+            test,
+            base,
+            validation,
+            test_size,
+            population,
+            generations,
+            direct_generations,
+            direct_cases,
+            seed,
+            bar,
+            stage,
+        )
     if as_json:
         typer.echo(json.dumps(out, indent=2))
         return
@@ -81,9 +93,20 @@ def ga(
     )
 
 
-def _run(train: list[Path], test: list[Path], base: int, validation: int, test_size: int,
-         population: int, generations: int, direct_generations: int, direct_cases: int,
-         seed: int, bar: Progress, stage: TaskID) -> dict[str, Any]:
+def _run(
+    train: list[Path],
+    test: list[Path],
+    base: int,
+    validation: int,
+    test_size: int,
+    population: int,
+    generations: int,
+    direct_generations: int,
+    direct_cases: int,
+    seed: int,
+    bar: Progress,
+    stage: TaskID,
+) -> dict[str, Any]:
     t0 = time.perf_counter()
     train_cases, test_cases = load_cases(train), load_cases(test)
     load_s = time.perf_counter() - t0
@@ -114,8 +137,7 @@ def _run(train: list[Path], test: list[Path], base: int, validation: int, test_s
 
     settings = GASettings(population=population, generations=generations, seed=seed)
     bar.update(stage, description="GA generations", total=generations)
-    result = evolve(batched.fitness, settings,
-                    lambda p: bar.update(stage, completed=p.generation))
+    result = evolve(batched.fitness, settings, lambda p: bar.update(stage, completed=p.generation))
     bar.update(stage, description="the direct GA, for comparison", total=None)
     ga_s = result.elapsed_s
 

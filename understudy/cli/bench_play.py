@@ -48,8 +48,11 @@ def _fill(db: str, players: int, cases: int | None, log: Callable[[str], None]) 
         try:
             team = await store.create_team("bench")
             for unum in range(1, players + 1):
-                rows = [r for g in (1, 2, 3)
-                        for r in parse_log(SHARED / f"game{g}" / f"Carleton_{unum}.lsf.gz").rows]
+                rows = [
+                    r
+                    for g in (1, 2, 3)
+                    for r in parse_log(SHARED / f"game{g}" / f"Carleton_{unum}.lsf.gz").rows
+                ]
                 if cases is not None:
                     rows = [rows[i % len(rows)] for i in range(cases)]
                 cb = await store.create_case_base(team.id, f"Carleton_{unum}")
@@ -63,9 +66,22 @@ def _fill(db: str, players: int, cases: int | None, log: Callable[[str], None]) 
 
 
 def _pitch(port: int, summary: Path, cycles: int, players: int) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(_cli("pitch", "--port", str(port), "--players", str(players),
-                                 "--cycles", str(cycles), "--summary", str(summary)),
-                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        _cli(
+            "pitch",
+            "--port",
+            str(port),
+            "--players",
+            str(players),
+            "--cycles",
+            str(cycles),
+            "--summary",
+            str(summary),
+        ),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def _wait_udp(port: int) -> None:
@@ -86,9 +102,12 @@ def _wait_udp(port: int) -> None:
 
 
 def _krislets(port: int, team: str, n: int) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(_cli("agent", "krislet", "--server", f"127.0.0.1:{port}", "--team",
-                                 team, "--num", str(n)), cwd=ROOT, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+    return subprocess.Popen(
+        _cli("agent", "krislet", "--server", f"127.0.0.1:{port}", "--team", team, "--num", str(n)),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
 
 
 def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
@@ -99,9 +118,15 @@ def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
     return {k: v for k, v in sorted(c.items()) if k in ("dash", "turn", "kick", "move")}
 
 
-def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
-              baseline: bool = True, weights: Weights | None = None,
-              log: Callable[[str], None] = print) -> dict[str, Any]:
+def run_bench(
+    *,
+    players: int = 5,
+    cycles: int = 6000,
+    cases: int | None = None,
+    baseline: bool = True,
+    weights: Weights | None = None,
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
     """Figures of one real-time match of imitators (with `weights`, by default the expert
     Krislet weights) against Krislets (and, with `baseline`, of the original Krislet team
     against the same Krislets)."""
@@ -109,22 +134,29 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
     from understudy.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
-    result: dict[str, Any] = {"players": players, "cycles": cycles,
-                              "weights": weights.to_mapping()}
+    result: dict[str, Any] = {"players": players, "cycles": cycles, "weights": weights.to_mapping()}
     with tempfile.TemporaryDirectory(prefix="understudy-bench-play-") as tmp_dir:
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
         token = _fill(db, players, cases, log)
         # one worker per core, each with every index built before it serves: the imitators'
         # sees come at the same moment of the cycle, so their queries arrive together
-        with running_server(db, ADMIN, workers=os.cpu_count() or 1, preload=True,
-                            timeout=600) as url:
+        with running_server(
+            db, ADMIN, workers=os.cpu_count() or 1, preload=True, timeout=600
+        ) as url:
             for unum in range(1, players + 1):  # every case base answers before the match
                 t = time.perf_counter()
-                r = httpx.post(url + "/retrieve", headers={"Authorization": f"Bearer {token}"},
-                               json={"case_base": f"Carleton_{unum}", "team": "Understudy",
-                                     "weights": list(weights.values),
-                                     "see": "(see 0 ((b) 10 0) ((f c) 5 -3))"}, timeout=600)
+                r = httpx.post(
+                    url + "/retrieve",
+                    headers={"Authorization": f"Bearer {token}"},
+                    json={
+                        "case_base": f"Carleton_{unum}",
+                        "team": "Understudy",
+                        "weights": list(weights.values),
+                        "see": "(see 0 ((b) 10 0) ((f c) 5 -3))",
+                    },
+                    timeout=600,
+                )
                 r.raise_for_status()
                 log(f"index Carleton_{unum} ready in {time.perf_counter() - t:.1f} s")
             port = free_port()
@@ -135,13 +167,33 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             # player once a long match's reports and warnings filled it
             play_err = (tmp / "play.err").open("w")
             play = subprocess.Popen(
-                _cli("proxy", "play", "--server", f"127.0.0.1:{port}", "--team", "Understudy",
-                     "--players", str(players), "--retrieval", url, "--case-base",
-                     "Carleton_{unum}", "--weights", str(weights), "--moves-from", str(moves),
-                     "--stats",
-                     str(tmp / "play.json"), "--report-every", "60"),
-                cwd=ROOT, env={**os.environ, "UNDERSTUDY_TOKEN": token},
-                stdout=subprocess.DEVNULL, stderr=play_err)
+                _cli(
+                    "proxy",
+                    "play",
+                    "--server",
+                    f"127.0.0.1:{port}",
+                    "--team",
+                    "Understudy",
+                    "--players",
+                    str(players),
+                    "--retrieval",
+                    url,
+                    "--case-base",
+                    "Carleton_{unum}",
+                    "--weights",
+                    str(weights),
+                    "--moves-from",
+                    str(moves),
+                    "--stats",
+                    str(tmp / "play.json"),
+                    "--report-every",
+                    "60",
+                ),
+                cwd=ROOT,
+                env={**os.environ, "UNDERSTUDY_TOKEN": token},
+                stdout=subprocess.DEVNULL,
+                stderr=play_err,
+            )
             time.sleep(0.5)  # the imitators join first, so they play on the left
             opponents = _krislets(port, "Krislets", players)
             log(f"imitation match running ({cycles} cycles of 100 ms)")
@@ -158,8 +210,10 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
         sees = sum(p["sees"] for p in stats["players"])
         misses = sum(p["deadline_misses"] for p in stats["players"])
         result["imitation"] = {
-            "score": summary["score"], "teams": summary["teams"],
-            "sees": sees, "deadline_misses": misses,
+            "score": summary["score"],
+            "teams": summary["teams"],
+            "sees": sees,
+            "deadline_misses": misses,
             "misses_per_1000_sees": 1000 * misses / sees if sees else None,
             "fallbacks": sum(p["fallbacks"] for p in stats["players"]),
             "p50_ms_max": max(p["p50_ms"] or 0 for p in stats["players"]),
@@ -167,7 +221,8 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             "machine_wakeup": probe.result.to_json() if probe.result else None,
             "imitator_mix": _mix(summary["players"], "Understudy"),
             "opponent_mix": _mix(summary["players"], "Krislets"),
-            "players": stats["players"]}
+            "players": stats["players"],
+        }
         log(json.dumps(result["imitation"]["players"]))
         if baseline:
             port = free_port()
@@ -181,7 +236,10 @@ def run_bench(*, players: int = 5, cycles: int = 6000, cases: int | None = None,
             originals.wait(60)
             opponents.wait(60)
             summary = json.loads((tmp / "original.json").read_text())
-            result["original"] = {"score": summary["score"], "teams": summary["teams"],
-                                  "original_mix": _mix(summary["players"], "Carleton"),
-                                  "opponent_mix": _mix(summary["players"], "Krislets")}
+            result["original"] = {
+                "score": summary["score"],
+                "teams": summary["teams"],
+                "original_mix": _mix(summary["players"], "Carleton"),
+                "opponent_mix": _mix(summary["players"], "Krislets"),
+            }
     return result

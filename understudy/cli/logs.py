@@ -68,32 +68,47 @@ def _arrivals(values: list[str], path: Path | None) -> dict[str, int]:
 @app.command("from-game")
 def from_game(
     rcg: Path = typer.Argument(..., exists=True, dir_okay=False, help="GAME.rcg (text, gzip ok)"),
-    rcl: Path | None = typer.Argument(None, exists=True, dir_okay=False,
-                                      help="GAME.rcl: the players' commands"),
+    rcl: Path | None = typer.Argument(
+        None, exists=True, dir_okay=False, help="GAME.rcl: the players' commands"
+    ),
     out: Path = typer.Option(..., "--out", help="folder for one TEAM_UNUM.lsf per player"),
     team: str | None = typer.Option(None, "--team", help="only this team's players"),
     player: str | None = typer.Option(None, "--player", help="only this player (T_UNUM)"),
-    version: int | None = typer.Option(None, "--version",
-                                       help="protocol version (default: each init's; 9)"),
-    arrival: list[str] = typer.Option([], "--arrival",
-                                      help="T_UNUM=MS: when in its connection cycle a "
-                                           "player's init arrived (fixes its see phase)"),
-    arrivals: Path | None = typer.Option(None, "--arrivals", exists=True, dir_okay=False,
-                                         help="JSON {T_UNUM: MS}"),
-    fit_to: Path | None = typer.Option(None, "--fit-to", exists=True, file_okay=False,
-                                       help="folder of recorded TEAM_UNUM.lsf[.gz] of this "
-                                            "match: fit those players' see phase to them"),
+    version: int | None = typer.Option(
+        None, "--version", help="protocol version (default: each init's; 9)"
+    ),
+    arrival: list[str] = typer.Option(
+        [],
+        "--arrival",
+        help="T_UNUM=MS: when in its connection cycle a "
+        "player's init arrived (fixes its see phase)",
+    ),
+    arrivals: Path | None = typer.Option(
+        None, "--arrivals", exists=True, dir_okay=False, help="JSON {T_UNUM: MS}"
+    ),
+    fit_to: Path | None = typer.Option(
+        None,
+        "--fit-to",
+        exists=True,
+        file_okay=False,
+        help="folder of recorded TEAM_UNUM.lsf[.gz] of this "
+        "match: fit those players' see phase to them",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
 ) -> None:
     """Rebuild each player's log from a match's game record and command log."""
     try:
         chosen = _arrivals(arrival, arrivals)
         if fit_to is not None and rcl is not None:
-            recorded = {p.name.split(".")[0]: p for p in sorted(fit_to.iterdir())
-                        if p.name.endswith((".lsf", ".lsf.gz"))}
+            recorded = {
+                p.name.split(".")[0]: p
+                for p in sorted(fit_to.iterdir())
+                if p.name.endswith((".lsf", ".lsf.gz"))
+            }
             chosen = {**fit_arrivals(rcg, rcl, recorded), **chosen}
-        written = rebuild_from_game(rcg, rcl, out, team=team, player=player, version=version,
-                                    arrivals=chosen)
+        written = rebuild_from_game(
+            rcg, rcl, out, team=team, player=player, version=version, arrivals=chosen
+        )
     except RcgFormatError as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
@@ -107,10 +122,12 @@ def from_game(
 @app.command("compare-sees")
 def compare_sees_command(
     real: Path = typer.Argument(..., exists=True, dir_okay=False, help="recorded .lsf"),
-    synthesised: Path = typer.Argument(..., exists=True, dir_okay=False,
-                                       help="rebuilt .lsf of the same player"),
-    from_time: int = typer.Option(0, "--from-time", help="only sees at this time or later "
-                                                         "(1: leave out before kick-off)"),
+    synthesised: Path = typer.Argument(
+        ..., exists=True, dir_okay=False, help="rebuilt .lsf of the same player"
+    ),
+    from_time: int = typer.Option(
+        0, "--from-time", help="only sees at this time or later (1: leave out before kick-off)"
+    ),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """How many real sees have a synthesised twin with the same objects and the same values."""
@@ -118,6 +135,8 @@ def compare_sees_command(
     if as_json:
         typer.echo(json.dumps(c.to_json(), indent=2))
         return
-    typer.echo(f"{c.real_sees} real sees, {c.twins} twins: same objects "
-               f"{c.same_objects_fraction:.2%}; values equal {c.values_equal_fraction:.2%}, "
-               f"within one step {c.values_within_step_fraction:.2%}")
+    typer.echo(
+        f"{c.real_sees} real sees, {c.twins} twins: same objects "
+        f"{c.same_objects_fraction:.2%}; values equal {c.values_equal_fraction:.2%}, "
+        f"within one step {c.values_within_step_fraction:.2%}"
+    )

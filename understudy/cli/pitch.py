@@ -31,8 +31,7 @@ def pitch(
     """Serve an rcssserver-compatible match until it ends or is stopped (Ctrl-C)."""
 
     async def serve() -> dict[str, object]:
-        world = World(ServerParams(half_time=cycles / 20.0),
-                      expected_players=players or None)
+        world = World(ServerParams(half_time=cycles / 20.0), expected_players=players or None)
         server = PitchServer(world, host=host, port=port, fast=fast, noise=noise)
         bound = await server.start()
         typer.echo(f"pitch listening on {host}:{bound}", err=True)
@@ -69,10 +68,17 @@ def agent(
         raise typer.BadParameter(str(e)) from e
 
     async def play() -> list[dict[str, object]]:
-        runners = [AgentRunner(p, team=team, host=host or "127.0.0.1", port=port,
-                               version=version,
-                               log=log_dir / f"{team}_{i + 1}.lsf" if log_dir else None)
-                   for i, p in enumerate(policies)]
+        runners = [
+            AgentRunner(
+                p,
+                team=team,
+                host=host or "127.0.0.1",
+                port=port,
+                version=version,
+                log=log_dir / f"{team}_{i + 1}.lsf" if log_dir else None,
+            )
+            for i, p in enumerate(policies)
+        ]
         results = await asyncio.gather(*(r.run() for r in runners))
         return [vars(r) for r in results]
 
@@ -89,11 +95,13 @@ def match(
     out: Path | None = typer.Option(None, help="directory for the .lsf logs and summary.json"),
     version: int = typer.Option(9, help="protocol version the agents speak"),
     seed: int = typer.Option(0, help="seed for the agents and the server's noise"),
-    noise: bool = typer.Option(True, "--noise/--no-noise",
-                               help="the server's movement noise and random choices"),
+    noise: bool = typer.Option(
+        True, "--noise/--no-noise", help="the server's movement noise and random choices"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print the summary object"),
-    client_logs: bool = typer.Option(False, "--client-logs", help="log on the client side "
-                                     "instead of through the record proxy"),
+    client_logs: bool = typer.Option(
+        False, "--client-logs", help="log on the client side instead of through the record proxy"
+    ),
 ) -> None:
     """Start a pitch and both teams, play, write one .lsf per player and the summary.
 
@@ -112,14 +120,25 @@ def match(
         def relay(port: int) -> RecordProxy:
             return RecordProxy(("127.0.0.1", port), listen=("127.0.0.1", 0), out=out)
 
-    summary = asyncio.run(play_match(*specs, cycles=cycles, fast=fast, out=out,
-                                     version=version, seed=seed, noise=noise, relay=relay))
+    summary = asyncio.run(
+        play_match(
+            *specs,
+            cycles=cycles,
+            fast=fast,
+            out=out,
+            version=version,
+            seed=seed,
+            noise=noise,
+            relay=relay,
+        )
+    )
     if as_json:
         typer.echo(json.dumps(summary, indent=2))
         return
     score = summary["score"]
-    typer.echo(f"{left_team} {score[0]} - {score[1]} {right_team} after {summary['cycles']} "
-               f"cycles")
+    typer.echo(f"{left_team} {score[0]} - {score[1]} {right_team} after {summary['cycles']} cycles")
     for p in summary["players"]:
-        typer.echo(f"  {p['team']} {p['unum']} ({p['side']}): {p['commands']} "
-                   f"errors {p['errors']}  {p['log'] or ''}")
+        typer.echo(
+            f"  {p['team']} {p['unum']} ({p['side']}): {p['commands']} "
+            f"errors {p['errors']}  {p['log'] or ''}"
+        )

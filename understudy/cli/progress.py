@@ -18,6 +18,13 @@ __all__ = ["progress"]
 
 def progress(quiet: bool = False) -> Progress:
     """`with progress(as_json) as bar: task = bar.add_task("reading", total=None)`."""
-    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(),
-                    MofNCompleteColumn(), TimeElapsedColumn(), console=Console(stderr=True),
-                    transient=True, disable=quiet)
+    return Progress(
+        SpinnerColumn(),
+        TextColumn("{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+        transient=True,
+        disable=quiet,
+    )

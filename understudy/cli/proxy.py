@@ -8,8 +8,9 @@ from typing import Any
 
 import typer
 
-app = typer.Typer(help="Record, shadow or play in a running match (the agent proxy).",
-                  no_args_is_help=True)
+app = typer.Typer(
+    help="Record, shadow or play in a running match (the agent proxy).", no_args_is_help=True
+)
 
 Server = typer.Option("127.0.0.1:6000", "--server", help="rcssserver (or pitch) HOST:PORT")
 Listen = typer.Option("127.0.0.1:6100", "--listen", help="where the players connect instead")
@@ -42,49 +43,99 @@ def _run(**options: Any) -> None:
 
 
 @app.command("record")
-def record(server: str = Server, listen: str = Listen, out: Path = typer.Option(
-        ..., "--out", help="one <Team>_<unum>.lsf per player here"),
-           client_timeout: float = ClientTimeout) -> None:
+def record(
+    server: str = Server,
+    listen: str = Listen,
+    out: Path = typer.Option(..., "--out", help="one <Team>_<unum>.lsf per player here"),
+    client_timeout: float = ClientTimeout,
+) -> None:
     """A transparent LogServer: players connect to --listen, the server sees them as usual."""
     _run(mode="record", server=server, listen=listen, out=out, client_timeout_s=client_timeout)
 
 
 @app.command("shadow")
-def shadow(server: str = Server, listen: str = Listen, out: Path | None = Out,
-           retrieval: str = Retrieval, case_base: str = CaseBase,
-           weights: str | None = Weights, token: str | None = Token, k: int = K,
-           actions: str = typer.Option("kick,dash,turn", "--actions",
-                                       help="the command kinds scored"),
-           stats: Path | None = Stats, report_every: float = Every,
-           client_timeout: float = ClientTimeout) -> None:
+def shadow(
+    server: str = Server,
+    listen: str = Listen,
+    out: Path | None = Out,
+    retrieval: str = Retrieval,
+    case_base: str = CaseBase,
+    weights: str | None = Weights,
+    token: str | None = Token,
+    k: int = K,
+    actions: str = typer.Option("kick,dash,turn", "--actions", help="the command kinds scored"),
+    stats: Path | None = Stats,
+    report_every: float = Every,
+    client_timeout: float = ClientTimeout,
+) -> None:
     """Record, and score the imitator's answer to every see against what the player did."""
-    _run(mode="shadow", server=server, listen=listen, out=out, retrieval=retrieval,
-         case_base=case_base, weights=weights, token=token, k=k, actions=actions, stats=stats,
-         report_every_s=report_every, client_timeout_s=client_timeout)
+    _run(
+        mode="shadow",
+        server=server,
+        listen=listen,
+        out=out,
+        retrieval=retrieval,
+        case_base=case_base,
+        weights=weights,
+        token=token,
+        k=k,
+        actions=actions,
+        stats=stats,
+        report_every_s=report_every,
+        client_timeout_s=client_timeout,
+    )
 
 
 @app.command("play")
-def play(server: str = Server, team: str = typer.Option(..., "--team"),
-         players: int = typer.Option(11, "--players", help="how many imitators join"),
-         goalie: bool = typer.Option(False, "--goalie", help="the first one is the goalie"),
-         retrieval: str = Retrieval, case_base: str = CaseBase, weights: str | None = Weights,
-         version: int = typer.Option(9, "--version", help="protocol version"),
-         token: str | None = Token, k: int = K,
-         moves_from: str | None = typer.Option(
-             None, "--moves-from", help="the originals' logs, e.g. logs/Carleton_{unum}.lsf.gz:"
-             " each player's kick-off move (else a formation position)"),
-         log_dir: Path | None = typer.Option(None, "--log-dir", help="each imitator's .lsf"),
-         margin_ms: float = typer.Option(10.0, "--margin-ms",
-                                         help="kept free before the cycle ends"),
-         query_timeout_ms: float = typer.Option(
-             50.0, "--query-timeout-ms", help="a query's longest wait (real time)"),
-         synch_budget_ms: float = typer.Option(
-             40.0, "--synch-budget-ms", help="synch (fast) mode: the time a query has after"
-             " the cycle starts; keep it under the server's think timeout"),
-         stats: Path | None = Stats, report_every: float = Every) -> None:
+def play(
+    server: str = Server,
+    team: str = typer.Option(..., "--team"),
+    players: int = typer.Option(11, "--players", help="how many imitators join"),
+    goalie: bool = typer.Option(False, "--goalie", help="the first one is the goalie"),
+    retrieval: str = Retrieval,
+    case_base: str = CaseBase,
+    weights: str | None = Weights,
+    version: int = typer.Option(9, "--version", help="protocol version"),
+    token: str | None = Token,
+    k: int = K,
+    moves_from: str | None = typer.Option(
+        None,
+        "--moves-from",
+        help="the originals' logs, e.g. logs/Carleton_{unum}.lsf.gz:"
+        " each player's kick-off move (else a formation position)",
+    ),
+    log_dir: Path | None = typer.Option(None, "--log-dir", help="each imitator's .lsf"),
+    margin_ms: float = typer.Option(10.0, "--margin-ms", help="kept free before the cycle ends"),
+    query_timeout_ms: float = typer.Option(
+        50.0, "--query-timeout-ms", help="a query's longest wait (real time)"
+    ),
+    synch_budget_ms: float = typer.Option(
+        40.0,
+        "--synch-budget-ms",
+        help="synch (fast) mode: the time a query has after"
+        " the cycle starts; keep it under the server's think timeout",
+    ),
+    stats: Path | None = Stats,
+    report_every: float = Every,
+) -> None:
     """N imitating players join a match: for every see a retrieval query, a command in time."""
-    _run(mode="play", server=server, team=team, players=players, goalie=goalie,
-         retrieval=retrieval, case_base=case_base, weights=weights, version=version,
-         token=token, k=k, moves_from=moves_from, log_dir=log_dir, margin_ms=margin_ms,
-         query_timeout_ms=query_timeout_ms, synch_budget_ms=synch_budget_ms, stats=stats,
-         report_every_s=report_every)
+    _run(
+        mode="play",
+        server=server,
+        team=team,
+        players=players,
+        goalie=goalie,
+        retrieval=retrieval,
+        case_base=case_base,
+        weights=weights,
+        version=version,
+        token=token,
+        k=k,
+        moves_from=moves_from,
+        log_dir=log_dir,
+        margin_ms=margin_ms,
+        query_timeout_ms=query_timeout_ms,
+        synch_budget_ms=synch_budget_ms,
+        stats=stats,
+        report_every_s=report_every,
+    )

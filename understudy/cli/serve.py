@@ -15,10 +15,12 @@ def retrieval(
     host: str = typer.Option("127.0.0.1", "--host"),
     port: int = typer.Option(8000, "--port"),
     url: str | None = DatabaseUrl,
-    workers: int = typer.Option(1, "--workers", min=1, max=64,
-                                help="server processes on the port (one per core)"),
-    preload: bool = typer.Option(False, "--preload",
-                                 help="build every case base's index before serving"),
+    workers: int = typer.Option(
+        1, "--workers", min=1, max=64, help="server processes on the port (one per core)"
+    ),
+    preload: bool = typer.Option(
+        False, "--preload", help="build every case base's index before serving"
+    ),
 ) -> None:
     """The retrieval service (admin token from UNDERSTUDY_ADMIN_TOKEN)."""
     from services.retrieval import Settings

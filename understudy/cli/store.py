@@ -30,8 +30,9 @@ __all__ = ["casebase_app", "db_app", "import_logs", "team_app"]
 
 T = TypeVar("T")
 
-DatabaseUrl = typer.Option(None, "--database-url", help="default: UNDERSTUDY_DATABASE_URL, "
-                           f"else {DEFAULT_URL}")
+DatabaseUrl = typer.Option(
+    None, "--database-url", help=f"default: UNDERSTUDY_DATABASE_URL, else {DEFAULT_URL}"
+)
 TeamOpt = typer.Option("local", "--team", help="the team that owns the case base")
 
 casebase_app = typer.Typer(help="List, show and delete case bases.", no_args_is_help=True)
@@ -66,24 +67,29 @@ def import_logs(
     team: str = TeamOpt,
     url: str | None = DatabaseUrl,
     force: bool = typer.Option(False, "--force", help="import files already imported"),
-    jobs: int = typer.Option(min(2, os.cpu_count() or 1), "--jobs",
-                             help="processes that parse logs"),
-    from_game: bool = typer.Option(False, "--from-game",
-                                   help="LOGS are a match's GAME.rcg [GAME.rcl]: rebuild each "
-                                        "player's log from them and import those"),
+    jobs: int = typer.Option(
+        min(2, os.cpu_count() or 1), "--jobs", help="processes that parse logs"
+    ),
+    from_game: bool = typer.Option(
+        False,
+        "--from-game",
+        help="LOGS are a match's GAME.rcg [GAME.rcl]: rebuild each "
+        "player's log from them and import those",
+    ),
     player: str | None = typer.Option(None, "--player", help="with --from-game: only T_UNUM"),
-    game_dir: Path | None = typer.Option(None, "--game-out",
-                                         help="with --from-game: keep the rebuilt .lsf here"),
-    actions: str = typer.Option("all", "--actions",
-                                help="the action kinds kept, e.g. kick,dash,turn (default all)"),
+    game_dir: Path | None = typer.Option(
+        None, "--game-out", help="with --from-game: keep the rebuilt .lsf here"
+    ),
+    actions: str = typer.Option(
+        "all", "--actions", help="the action kinds kept, e.g. kick,dash,turn (default all)"
+    ),
 ) -> None:
     """Import player logs into a case base: all of them in one transaction, or none."""
     start = time.perf_counter()
     if from_game:
         with tempfile.TemporaryDirectory(prefix="understudy-game-") as tmp:
             logs = _rebuild(logs, game_dir or Path(tmp), player)
-            import_logs(logs, case_base, team, url, force, jobs, from_game=False,
-                        actions=actions)
+            import_logs(logs, case_base, team, url, force, jobs, from_game=False, actions=actions)
         return
     kinds = None if actions == "all" else [a.strip() for a in actions.split(",") if a.strip()]
 
@@ -102,8 +108,9 @@ def import_logs(
         files = [LogFile(p, p.name) for p in logs]
         if jobs > 1 and len(files) > 1:
             with ProcessPoolExecutor(jobs) as pool:
-                return await store.import_logs(cb.id, files, force=force, executor=pool,
-                                               progress=show, kinds=kinds)
+                return await store.import_logs(
+                    cb.id, files, force=force, executor=pool, progress=show, kinds=kinds
+                )
         return await store.import_logs(cb.id, files, force=force, progress=show, kinds=kinds)
 
     try:
@@ -114,8 +121,10 @@ def import_logs(
         raise typer.Exit(1) from None
     n = sum(r.cases for r in reports if r.status == "imported")
     dt = time.perf_counter() - start
-    typer.echo(f"committed {n} cases from {sum(r.status == 'imported' for r in reports)} files "
-               f"into {team}/{case_base} in {dt:.1f} s ({n / dt:,.0f} cases/s)")
+    typer.echo(
+        f"committed {n} cases from {sum(r.status == 'imported' for r in reports)} files "
+        f"into {team}/{case_base} in {dt:.1f} s ({n / dt:,.0f} cases/s)"
+    )
 
 
 def _rebuild(files: list[Path], out: Path, player: str | None) -> list[Path]:
@@ -123,8 +132,9 @@ def _rebuild(files: list[Path], out: Path, player: str | None) -> list[Path]:
         typer.echo("error: --from-game takes GAME.rcg and optionally GAME.rcl", err=True)
         raise typer.Exit(2)
     try:
-        written = rebuild_from_game(files[0], files[1] if len(files) > 1 else None, out,
-                                    player=player)
+        written = rebuild_from_game(
+            files[0], files[1] if len(files) > 1 else None, out, player=player
+        )
     except (RcgFormatError, OSError) as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
@@ -132,13 +142,19 @@ def _rebuild(files: list[Path], out: Path, player: str | None) -> list[Path]:
 
 
 @casebase_app.command("list")
-def list_case_bases(team: str = TeamOpt, url: str | None = DatabaseUrl,
-                    as_json: bool = typer.Option(False, "--json")) -> None:
+def list_case_bases(
+    team: str = TeamOpt,
+    url: str | None = DatabaseUrl,
+    as_json: bool = typer.Option(False, "--json"),
+) -> None:
     """A team's case bases: name, version, cases."""
+
     async def job(store: Store) -> list[dict[str, object]]:
         t = await store.team(team)
-        return [{"name": c.name, "version": c.version, "cases": c.cases}
-                for c in await store.case_bases(t.id)]
+        return [
+            {"name": c.name, "version": c.version, "cases": c.cases}
+            for c in await store.case_bases(t.id)
+        ]
 
     rows = _run(database_url(url), job)
     if as_json:
@@ -151,13 +167,26 @@ def list_case_bases(team: str = TeamOpt, url: str | None = DatabaseUrl,
 @casebase_app.command("show")
 def show_case_base(name: str, team: str = TeamOpt, url: str | None = DatabaseUrl) -> None:
     """A case base: version, cases per action kind, the imported files."""
+
     async def job(store: Store) -> dict[str, object]:
         t = await store.team(team)
         d = await store.case_base_detail(t.id, name)
-        return {"name": name, "version": d.case_base.version, "cases": d.case_base.cases,
-                "kinds": d.kinds,
-                "imports": [{"file": i.file_name, "sha256": i.sha256, "player": i.player,
-                             "cases": i.cases, "malformed": i.malformed} for i in d.imports]}
+        return {
+            "name": name,
+            "version": d.case_base.version,
+            "cases": d.case_base.cases,
+            "kinds": d.kinds,
+            "imports": [
+                {
+                    "file": i.file_name,
+                    "sha256": i.sha256,
+                    "player": i.player,
+                    "cases": i.cases,
+                    "malformed": i.malformed,
+                }
+                for i in d.imports
+            ],
+        }
 
     typer.echo(json.dumps(_run(database_url(url), job), indent=2))
 
@@ -165,6 +194,7 @@ def show_case_base(name: str, team: str = TeamOpt, url: str | None = DatabaseUrl
 @casebase_app.command("delete")
 def delete_case_base(name: str, team: str = TeamOpt, url: str | None = DatabaseUrl) -> None:
     """Delete a case base and its cases."""
+
     async def job(store: Store) -> None:
         t = await store.team(team)
         await store.delete_case_base(t.id, name)
@@ -176,6 +206,7 @@ def delete_case_base(name: str, team: str = TeamOpt, url: str | None = DatabaseU
 @team_app.command("create")
 def create_team(name: str, url: str | None = DatabaseUrl) -> None:
     """Create a team."""
+
     async def job(store: Store) -> None:
         await store.create_team(name)
 
@@ -184,9 +215,13 @@ def create_team(name: str, url: str | None = DatabaseUrl) -> None:
 
 
 @team_app.command("token")
-def issue_token(name: str, label: str = typer.Option("", help="what the token is for"),
-                url: str | None = DatabaseUrl) -> None:
+def issue_token(
+    name: str,
+    label: str = typer.Option("", help="what the token is for"),
+    url: str | None = DatabaseUrl,
+) -> None:
     """Issue a new API token for a team and print it (only its hash is kept)."""
+
     async def job(store: Store) -> str:
         return await store.issue_token(name, label)
 
@@ -194,8 +229,10 @@ def issue_token(name: str, label: str = typer.Option("", help="what the token is
 
 
 @db_app.command("upgrade")
-def upgrade(url: str | None = DatabaseUrl,
-            revision: str = typer.Option("head", help="the revision to upgrade to")) -> None:
+def upgrade(
+    url: str | None = DatabaseUrl,
+    revision: str = typer.Option("head", help="the revision to upgrade to"),
+) -> None:
     """Run the migrations up to a revision."""
     migrate(database_url(url), revision)
     typer.echo("schema up to date")

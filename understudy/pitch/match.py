@@ -54,10 +54,18 @@ def parse_team_spec(text: str, name: str) -> TeamSpec:
     return TeamSpec(agent.lower(), n, name)
 
 
-async def play_match(left: TeamSpec, right: TeamSpec, *, cycles: int = 6000,
-                     fast: bool = True, out: Path | None = None, version: int = 9,
-                     seed: int = 0, noise: bool = False,
-                     relay: Callable[[int], Relay] | None = None) -> dict[str, Any]:
+async def play_match(
+    left: TeamSpec,
+    right: TeamSpec,
+    *,
+    cycles: int = 6000,
+    fast: bool = True,
+    out: Path | None = None,
+    version: int = 9,
+    seed: int = 0,
+    noise: bool = False,
+    relay: Callable[[int], Relay] | None = None,
+) -> dict[str, Any]:
     """Play `cycles` cycles of simulated time (two halves) and return the summary.
 
     With `out`, one `.lsf` per player (`Team_unum.lsf`) and `summary.json` are written there:
@@ -74,10 +82,10 @@ async def play_match(left: TeamSpec, right: TeamSpec, *, cycles: int = 6000,
     for spec in (left, right):
         for i in range(spec.count):
             agent = make_agent(spec.agent, seed=seed * 100 + len(runners))
-            log = out / f"{spec.name}_{i + 1}.lsf" if out is not None and recorder is None \
-                else None
-            runners.append(AgentRunner(agent, team=spec.name, port=player_port,
-                                       version=version, log=log))
+            log = out / f"{spec.name}_{i + 1}.lsf" if out is not None and recorder is None else None
+            runners.append(
+                AgentRunner(agent, team=spec.name, port=player_port, version=version, log=log)
+            )
     tasks = []
     for r in runners:
         # the left team connects first, so it gets the left side
@@ -95,7 +103,8 @@ async def play_match(left: TeamSpec, right: TeamSpec, *, cycles: int = 6000,
         if recorder is not None:
             recorder.close()
     logs: dict[tuple[str | None, int | None], str | None] = {
-        (r.side, r.unum): r.log for r in results}
+        (r.side, r.unum): r.log for r in results
+    }
     if recorder is not None:
         logs = {k: v for k, v in recorder.logs().items()}
     for p in summary["players"]:

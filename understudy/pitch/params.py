@@ -94,8 +94,8 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("effort_min", 0.6, 7),
     ("extra_half_time", 100, 13),
     ("extra_stamina", 50, 12),
-    ("fixed_teamname_l", '', 16),
-    ("fixed_teamname_r", '', 16),
+    ("fixed_teamname_l", "", 16),
+    ("fixed_teamname_r", "", 16),
     ("focus_dist_noise_rate", 0.0125, 18),
     ("forbid_kick_off_offside", 1, 7),
     ("foul_cycles", 5, 14),
@@ -108,9 +108,9 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("fullstate_r", 0, 7),
     ("game_log_compression", 0, 8),
     ("game_log_dated", 1, 8),
-    ("game_log_dir", './', 8),
+    ("game_log_dir", "./", 8),
     ("game_log_fixed", 0, 8),
-    ("game_log_fixed_name", 'rcssserver', 8),
+    ("game_log_fixed_name", "rcssserver", 8),
     ("game_log_version", 6, 8),
     ("game_logging", 1, 8),
     ("game_over_wait", 20, 9),
@@ -129,9 +129,9 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("keepaway", 0, 9),
     ("keepaway_length", 20, 9),
     ("keepaway_log_dated", 1, 9),
-    ("keepaway_log_dir", './', 9),
+    ("keepaway_log_dir", "./", 9),
     ("keepaway_log_fixed", 0, 9),
-    ("keepaway_log_fixed_name", 'rcssserver', 9),
+    ("keepaway_log_fixed_name", "rcssserver", 9),
     ("keepaway_logging", 0, 9),
     ("keepaway_start", -1, 9),
     ("keepaway_width", 20, 9),
@@ -143,8 +143,8 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("kickable_margin", 0.7, 7),
     ("land_dist_noise_rate", 0.00125, 18),
     ("land_focus_dist_noise_rate", 0.00125, 18),
-    ("landmark_file", '~/.rcssserver-landmark.xml', 8),
-    ("log_date_format", '%Y%m%d%H%M%S-', 8),
+    ("landmark_file", "~/.rcssserver-landmark.xml", 8),
+    ("log_date_format", "%Y%m%d%H%M%S-", 8),
     ("log_times", 0, 8),
     ("max_back_tackle_power", 0, 12),
     ("max_catch_angle", 90, 17),
@@ -234,13 +234,13 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("tackle_rand_factor", 2, 14),
     ("tackle_width", 1.25, 8),
     ("team_actuator_noise", 0, 7),
-    ("team_l_start", '', 9),
-    ("team_r_start", '', 9),
+    ("team_l_start", "", 9),
+    ("team_r_start", "", 9),
     ("text_log_compression", 0, 8),
     ("text_log_dated", 1, 8),
-    ("text_log_dir", './', 8),
+    ("text_log_dir", "./", 8),
     ("text_log_fixed", 0, 8),
-    ("text_log_fixed_name", 'rcssserver', 8),
+    ("text_log_fixed_name", "rcssserver", 8),
     ("text_logging", 1, 8),
     ("use_offside", 1, 7),
     ("verbose", 0, 8),
@@ -365,8 +365,11 @@ class _Table(Mapping[str, ParamValue]):
         return self._since[name]
 
     def named_pairs(self, version: int) -> str:
-        return "".join(f"({n} {format_value(self._values[n])})" for n in sorted(self._values)
-                       if self._since[n] <= version)
+        return "".join(
+            f"({n} {format_value(self._values[n])})"
+            for n in sorted(self._values)
+            if self._since[n] <= version
+        )
 
 
 class ServerParams(_Table):
@@ -396,8 +399,16 @@ class ServerParams(_Table):
         if name == "half_time_cycles":
             return self.half_time_cycles
         if name == "lcm_step":
-            steps = [int(self.num(n)) for n in ("simulator_step", "send_step", "recv_step",
-                                                  "sense_body_step", "send_vi_step")]
+            steps = [
+                int(self.num(n))
+                for n in (
+                    "simulator_step",
+                    "send_step",
+                    "recv_step",
+                    "sense_body_step",
+                    "send_vi_step",
+                )
+            ]
             out = 1
             for s in steps:
                 out = out * s // math.gcd(out, s)
@@ -415,8 +426,10 @@ class PlayerParams(_Table):
 def server_param_message(sp: ServerParams, version: int) -> str:
     """The `server_param` message for a client of protocol `version`."""
     if version < 8:
-        vals = [format_value(sp.derived(n[1:]) if n.startswith("=") else sp[n])
-                for n in _SERVER_V7_ORDER]
+        vals = [
+            format_value(sp.derived(n[1:]) if n.startswith("=") else sp[n])
+            for n in _SERVER_V7_ORDER
+        ]
         return "(server_param " + " ".join(vals) + ")"
     return "(server_param " + sp.named_pairs(version) + ")"
 
@@ -492,15 +505,19 @@ class PlayerType:
 
 
 # The fields each version's player_type carries, in the server's order.
-_TYPE_V8: Final = _words("id player_speed_max stamina_inc_max player_decay inertia_moment "
-                   "dash_power_rate player_size kickable_margin kick_rand extra_stamina "
-                   "effort_max effort_min")
+_TYPE_V8: Final = _words(
+    "id player_speed_max stamina_inc_max player_decay inertia_moment "
+    "dash_power_rate player_size kickable_margin kick_rand extra_stamina "
+    "effort_max effort_min"
+)
 _TYPE_V14: Final = _words("kick_power_rate foul_detect_probability catchable_area_l_stretch")
-_TYPE_V18: Final = _words("unum_far_length unum_too_far_length team_far_length team_too_far_length "
-                    "player_max_observation_length ball_vel_far_length ball_vel_too_far_length "
-                    "ball_max_observation_length flag_chg_far_length flag_chg_too_far_length "
-                    "flag_max_observation_length dist_noise_rate focus_dist_noise_rate "
-                    "land_dist_noise_rate land_focus_dist_noise_rate")
+_TYPE_V18: Final = _words(
+    "unum_far_length unum_too_far_length team_far_length team_too_far_length "
+    "player_max_observation_length ball_vel_far_length ball_vel_too_far_length "
+    "ball_max_observation_length flag_chg_far_length flag_chg_too_far_length "
+    "flag_max_observation_length dist_noise_rate focus_dist_noise_rate "
+    "land_dist_noise_rate land_focus_dist_noise_rate"
+)
 
 
 def _type_fields(version: int) -> list[str]:
@@ -520,8 +537,9 @@ def player_type_message(pt: PlayerType, version: int) -> str:
     return "(player_type " + "".join(f"({n} {format_value(getattr(pt, n))})" for n in names) + ")"
 
 
-def hetero_player_types(sp: ServerParams, pp: PlayerParams, seed: int | None = None
-                        ) -> tuple[PlayerType, ...]:
+def hetero_player_types(
+    sp: ServerParams, pp: PlayerParams, seed: int | None = None
+) -> tuple[PlayerType, ...]:
     """Type 0 and `player_types - 1` random types drawn by the server's trade-off rules.
 
     Each draw trades one constant against another (faster decay for more inertia, a wider
@@ -559,16 +577,32 @@ def hetero_player_types(sp: ServerParams, pp: PlayerParams, seed: int | None = N
             effort_min = base.effort_min + d * pp.num("effort_min_delta_factor")
             d = delta("kick_power_rate_delta_min", "kick_power_rate_delta_max")
             kpr = base.kick_power_rate + d
-            foul = base.foul_detect_probability + d * pp.num(
-                "foul_detect_probability_delta_factor")
+            foul = base.foul_detect_probability + d * pp.num("foul_detect_probability_delta_factor")
             stretch = delta("catchable_area_l_stretch_min", "catchable_area_l_stretch_max")
-            if min(speed_max, decay, dpr, size, stamina_inc, margin, effort_max,
-                   effort_min) <= 0 or min(inertia, kick_rand, extra) < 0:
+            if (
+                min(speed_max, decay, dpr, size, stamina_inc, margin, effort_max, effort_min) <= 0
+                or min(inertia, kick_rand, extra) < 0
+            ):
                 continue
             real_max = sp.num("maxpower") * dpr * effort_max / (1.0 - decay)
             if sp.num("player_speed_max_min") - 1e-10 < real_max < speed_max + 1e-10:
-                t = PlayerType(type_id, speed_max, stamina_inc, decay, inertia, dpr, size, margin,
-                               kick_rand, extra, effort_max, effort_min, kpr, foul, stretch)
+                t = PlayerType(
+                    type_id,
+                    speed_max,
+                    stamina_inc,
+                    decay,
+                    inertia,
+                    dpr,
+                    size,
+                    margin,
+                    kick_rand,
+                    extra,
+                    effort_max,
+                    effort_min,
+                    kpr,
+                    foul,
+                    stretch,
+                )
                 break
         out.append(t)
     return tuple(out)
@@ -577,4 +611,3 @@ def hetero_player_types(sp: ServerParams, pp: PlayerParams, seed: int | None = N
 def type_field_names(version: int) -> tuple[str, ...]:
     """The field names of a `player_type` message in `version` (named versions)."""
     return tuple(_type_fields(version))
-

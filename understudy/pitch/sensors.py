@@ -16,7 +16,6 @@ def _trunc_deg(deg: float) -> int:
     return int(deg)
 
 
-
 def sense_body_message(b: Body, time: int, version: float) -> str:
     """`(sense_body T ...)` for one player, with the fields its version carries.
 
@@ -31,13 +30,24 @@ def sense_body_message(b: Body, time: int, version: float) -> str:
     vdir = _trunc_deg(norm_deg(heading - b.body - b.neck))
     stamina = f"(stamina {b.stamina:g} {b.effort:g}"
     stamina += f" {b.capacity:g})" if version >= 13 else ")"
-    parts = [f"(sense_body {time}", f"(view_mode {b.view.quality} {b.view.width})", stamina,
-             f"(speed {speed:g} {vdir})", f"(head_angle {_trunc_deg(b.neck)})",
-             f"(kick {c['kick']})", f"(dash {c['dash']})", f"(turn {c['turn']})",
-             f"(say {c['say']})", f"(turn_neck {c['turn_neck']})"]
+    parts = [
+        f"(sense_body {time}",
+        f"(view_mode {b.view.quality} {b.view.width})",
+        stamina,
+        f"(speed {speed:g} {vdir})",
+        f"(head_angle {_trunc_deg(b.neck)})",
+        f"(kick {c['kick']})",
+        f"(dash {c['dash']})",
+        f"(turn {c['turn']})",
+        f"(say {c['say']})",
+        f"(turn_neck {c['turn_neck']})",
+    ]
     if version >= 7:
-        parts += [f"(catch {c['catch']})", f"(move {c['move']})",
-                  f"(change_view {c['change_view']})"]
+        parts += [
+            f"(catch {c['catch']})",
+            f"(move {c['move']})",
+            f"(change_view {c['change_view']})",
+        ]
     if version >= 18:
         parts.append(f"(change_focus {c['change_focus']})")
     if version >= 8:
@@ -45,9 +55,11 @@ def sense_body_message(b: Body, time: int, version: float) -> str:
             target = f"(target 0 {_trunc_deg(norm_deg(b.pointing - b.body - b.neck))})"
         else:
             target = "(target 0 0)"
-        parts += [f"(arm (movable 0) (expires 0) {target} (count {c['pointto']}))",
-                  f"(focus (target none) (count {c['attentionto']}))",
-                  f"(tackle (expires {b.tackle_cycles}) (count {c['tackle']}))"]
+        parts += [
+            f"(arm (movable 0) (expires 0) {target} (count {c['pointto']}))",
+            f"(focus (target none) (count {c['attentionto']}))",
+            f"(tackle (expires {b.tackle_cycles}) (count {c['tackle']}))",
+        ]
     if version >= 12:
         hit = " ".join(f"({k})" for k in sorted(b.collided)) or "none"
         parts.append(f"(collision {hit})")

@@ -74,7 +74,7 @@ def split_commands(text: str) -> list[str]:
         elif ch == ")" and depth > 0:
             depth -= 1
             if depth == 0:
-                out.append(text[start:i + 1])
+                out.append(text[start : i + 1])
                 start = i + 1
     rest = text[start:].strip()
     if rest:
@@ -128,9 +128,17 @@ class _Endpoint(asyncio.DatagramProtocol):
 class PitchServer:
     """The pitch: bind with `start()`, play with `run()`, read `summary()`."""
 
-    def __init__(self, world: World | None = None, *, host: str = "127.0.0.1",
-                 port: int = 6000, fast: bool = False, think_timeout: float = 0.1,
-                 noise: bool = False, seed: int | None = None) -> None:
+    def __init__(
+        self,
+        world: World | None = None,
+        *,
+        host: str = "127.0.0.1",
+        port: int = 6000,
+        fast: bool = False,
+        think_timeout: float = 0.1,
+        noise: bool = False,
+        seed: int | None = None,
+    ) -> None:
         self.world = world if world is not None else World()
         self.host = host
         self.port = port
@@ -156,7 +164,8 @@ class PitchServer:
         """Bind the server's port (0 picks a free one) and return it."""
         loop = asyncio.get_running_loop()
         transport, _ = await loop.create_datagram_endpoint(
-            lambda: _Endpoint(self), local_addr=(self.host, self.port))
+            lambda: _Endpoint(self), local_addr=(self.host, self.port)
+        )
         self._main = transport
         self.port = transport.get_extra_info("sockname")[1]
         return self.port
@@ -182,8 +191,7 @@ class PitchServer:
             if self._stop.is_set():
                 break
             self._cycle(loop)
-            if self.world.finished or (max_cycles is not None
-                                       and self.world.cycles >= max_cycles):
+            if self.world.finished or (max_cycles is not None and self.world.cycles >= max_cycles):
                 break
         if self.world.finished:
             await asyncio.sleep(0)  # let the last messages go out
@@ -204,8 +212,7 @@ class PitchServer:
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.think_timeout
         while not self._stop.is_set():
-            if all(c.dones >= c.thinks if c.uses_done else c.acted
-                   for c in self.clients.values()):
+            if all(c.dones >= c.thinks if c.uses_done else c.acted for c in self.clients.values()):
                 break
             left = deadline - loop.time()
             if left <= 0:
@@ -266,11 +273,22 @@ class PitchServer:
             return
         sp = self.world.params
         vp = VisionParams.for_version(
-            c.version, quantize_step=sp.num("quantize_step"),
-            quantize_step_l=sp.num("quantize_step_l"), visible_angle=sp.num("visible_angle"),
-            visible_distance=sp.num("visible_distance"))
-        c.send(see_message(self.world.snapshot(), (c.body.side, c.body.unum), c.version,
-                           c.body.view, vp, self.rng))
+            c.version,
+            quantize_step=sp.num("quantize_step"),
+            quantize_step_l=sp.num("quantize_step_l"),
+            visible_angle=sp.num("visible_angle"),
+            visible_distance=sp.num("visible_distance"),
+        )
+        c.send(
+            see_message(
+                self.world.snapshot(),
+                (c.body.side, c.body.unum),
+                c.version,
+                c.body.view,
+                vp,
+                self.rng,
+            )
+        )
 
     # -- connecting ------------------------------------------------------------------------
 
@@ -300,8 +318,9 @@ class PitchServer:
         task.add_done_callback(self._tasks.discard)
         task.add_done_callback(lambda _t: self._connecting.discard(addr))
 
-    async def _connect(self, cmd: Command, addr: tuple[str, int],
-                       main: asyncio.DatagramTransport) -> None:
+    async def _connect(
+        self, cmd: Command, addr: tuple[str, int], main: asyncio.DatagramTransport
+    ) -> None:
         w = self.world
         team = str(cmd.args[0])
         try:
@@ -321,7 +340,8 @@ class PitchServer:
             return
         loop = asyncio.get_running_loop()
         transport, proto = await loop.create_datagram_endpoint(
-            lambda: _Endpoint(self), local_addr=(self.host, 0))
+            lambda: _Endpoint(self), local_addr=(self.host, 0)
+        )
         client = _Client(body, addr, transport, version)
         client.synch_see = version >= 18
         client.next_see_ms = self._sim_ms  # sees from the next cycle on, not a backlog
@@ -402,16 +422,27 @@ class PitchServer:
         w = self.world
         players = []
         for (side, unum), c in sorted(self.records.items()):
-            players.append({"team": c.body.team, "unum": unum, "side": side,
-                            "commands": {k: v for k, v in sorted(c.commands.items())
-                                         if k != "done"}, "errors": c.errors,
-                            "log": None})
-        return {"score": [w.score["l"], w.score["r"]],
-                "teams": [w.teams["l"], w.teams["r"]],
-                "cycles": w.cycles, "time": w.time, "play_mode": w.play_mode,
-                "finished": w.finished, "players": players,
-                "garbage_datagrams": self.garbage,
-                "internal_errors": self.internal_errors[:10]}
+            players.append(
+                {
+                    "team": c.body.team,
+                    "unum": unum,
+                    "side": side,
+                    "commands": {k: v for k, v in sorted(c.commands.items()) if k != "done"},
+                    "errors": c.errors,
+                    "log": None,
+                }
+            )
+        return {
+            "score": [w.score["l"], w.score["r"]],
+            "teams": [w.teams["l"], w.teams["r"]],
+            "cycles": w.cycles,
+            "time": w.time,
+            "play_mode": w.play_mode,
+            "finished": w.finished,
+            "players": players,
+            "garbage_datagrams": self.garbage,
+            "internal_errors": self.internal_errors[:10],
+        }
 
     def summary_json(self) -> str:
         return json.dumps(self.summary(), indent=2)

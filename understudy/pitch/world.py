@@ -98,9 +98,20 @@ class Body:
 
     def state(self) -> PlayerState:
         action = "t" if self.tackle_cycles > 0 else ("k" if self.kicked else None)
-        return PlayerState(self.side, self.unum, self.team, self.x, self.y, self.vx, self.vy,
-                           self.body, self.neck, self.goalie, self.pointing, action)
-
+        return PlayerState(
+            self.side,
+            self.unum,
+            self.team,
+            self.x,
+            self.y,
+            self.vx,
+            self.vy,
+            self.body,
+            self.neck,
+            self.goalie,
+            self.pointing,
+            action,
+        )
 
 
 def _clip(v: float, lo: float, hi: float) -> float:
@@ -155,8 +166,18 @@ class World:
             raise CommandRefused("no_more_team_or_player")
         sp = self.params
         sign = -1.0 if side == "l" else 1.0
-        b = Body(side, unum, team, version, goalie, self.types[0], sign * 3.0 * unum, -37.0,
-                 stamina=sp.num("stamina_max"), capacity=sp.num("stamina_capacity"))
+        b = Body(
+            side,
+            unum,
+            team,
+            version,
+            goalie,
+            self.types[0],
+            sign * 3.0 * unum,
+            -37.0,
+            stamina=sp.num("stamina_max"),
+            capacity=sp.num("stamina_capacity"),
+        )
         self.players[(side, unum)] = b
         self._waiting = 0
         return b
@@ -291,8 +312,9 @@ class World:
         direction = _clip(direction, sp.num("minmoment"), sp.num("maxmoment"))
         dir_diff = abs(norm_deg(math.degrees(math.atan2(by, bx)) - b.body))
         dist_ball = dist - b.type.player_size - sp.num("ball_size")
-        rate = b.type.kick_power_rate * (1.0 - 0.25 * dir_diff / 180.0
-                                         - 0.25 * dist_ball / b.type.kickable_margin)
+        rate = b.type.kick_power_rate * (
+            1.0 - 0.25 * dir_diff / 180.0 - 0.25 * dist_ball / b.type.kickable_margin
+        )
         accel = min(rate * power, sp.num("ball_accel_max"))
         th = math.radians(b.body + direction)
         self._ball_accel[0] += accel * math.cos(th)
@@ -311,12 +333,14 @@ class World:
                 continue
             if math.hypot(o.x - b.x, o.y - b.y) > cut:
                 continue
-            d = round(norm_deg(math.degrees(math.atan2(b.y - o.y, b.x - o.x)) - o.body
-                                - o.neck))
+            d = round(norm_deg(math.degrees(math.atan2(b.y - o.y, b.x - o.x)) - o.body - o.neck))
             if o.version >= 8:
                 who = "our" if o.side == b.side else "opp"
-                o.heard.append(f"(hear {self.time} {d} {who} {b.unum} {message})"
-                               if who == "our" else f"(hear {self.time} {d} {who} {message})")
+                o.heard.append(
+                    f"(hear {self.time} {d} {who} {b.unum} {message})"
+                    if who == "our"
+                    else f"(hear {self.time} {d} {who} {message})"
+                )
             else:
                 o.heard.append(f"(hear {self.time} {d} {message})")
 
@@ -376,7 +400,7 @@ class World:
                 b.vy *= -0.1
                 b.collided.add("ball")
         for i, a in enumerate(bodies):
-            for b in bodies[i + 1:]:
+            for b in bodies[i + 1 :]:
                 dx, dy = b.x - a.x, b.y - a.y
                 d = math.hypot(dx, dy)
                 r = a.type.player_size + b.type.player_size
@@ -534,5 +558,6 @@ class World:
 
     def snapshot(self) -> Snapshot:
         bx, by, vx, vy = self.ball
-        return Snapshot(self.time, BallState(bx, by, vx, vy),
-                        tuple(b.state() for b in self.players.values()))
+        return Snapshot(
+            self.time, BallState(bx, by, vx, vy), tuple(b.state() for b in self.players.values())
+        )

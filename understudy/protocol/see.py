@@ -345,8 +345,10 @@ def _seen(res: _Resolved, v: Sequence[float], flag: str | None) -> SeenObject:
     m = n - 1 if n == 3 or n == 7 else n  # the values before the pointing direction
     point = v[m] if m < n else None
     fields: tuple[float | None, ...] = (None, v[0]) if n == 1 else tuple(v[:m])
-    return tuple.__new__(SeenObject, (typ, canon, *fields, *_PAD[len(fields)], oteam, unum,
-                                      goalie, close, point, flag))
+    return tuple.__new__(
+        SeenObject,
+        (typ, canon, *fields, *_PAD[len(fields)], oteam, unum, goalie, close, point, flag),
+    )
 
 
 def _parse_located(text: str, team: str | None) -> Scene:
@@ -388,9 +390,7 @@ def _parse_located(text: str, team: str | None) -> Scene:
         elif flag is not None:
             raise ProtocolError("only players carry a t/k flag", text, im.start(2))
         elif n not in _OTHER_COUNTS:
-            raise ProtocolError(
-                f"{typ.label} takes 1, 2 or 4 values, not {n}", text, im.start(2)
-            )
+            raise ProtocolError(f"{typ.label} takes 1, 2 or 4 values, not {n}", text, im.start(2))
         obj = _seen((typ, canon, oteam, unum, goalie, close), vals, flag)
         objects.append(obj)
         pos = im.end()

@@ -26,16 +26,40 @@ async def _timed_insert(store: Store, rows: Sequence[CaseTuple], *, reference: b
     cb = await store.create_case_base(team.id, f"bench-{uuid.uuid4().hex[:8]}")
     async with store.engine.connect() as conn:
         await conn.begin()
-        r = await conn.execute(insert(ImportRecord).values(
-            case_base_id=cb.id, file_name="bench", sha256="-", size=0, cases=len(rows), sees=0,
-            commands=0, malformed=0, errors=[]).returning(ImportRecord.id))
+        r = await conn.execute(
+            insert(ImportRecord)
+            .values(
+                case_base_id=cb.id,
+                file_name="bench",
+                sha256="-",
+                size=0,
+                cases=len(rows),
+                sees=0,
+                commands=0,
+                malformed=0,
+                errors=[],
+            )
+            .returning(ImportRecord.id)
+        )
         import_id = r.scalar_one()
         start = time.perf_counter()
         if reference:
             for i in range(0, len(rows), _BATCH):
-                await conn.execute(insert(CaseRow), [
-                    {"case_base_id": cb.id, "import_id": import_id, "kind": k, "action": a,
-                     "team": t, "see": s, "line": n} for k, a, t, s, n in rows[i:i + _BATCH]])
+                await conn.execute(
+                    insert(CaseRow),
+                    [
+                        {
+                            "case_base_id": cb.id,
+                            "import_id": import_id,
+                            "kind": k,
+                            "action": a,
+                            "team": t,
+                            "see": s,
+                            "line": n,
+                        }
+                        for k, a, t, s, n in rows[i : i + _BATCH]
+                    ],
+                )
         else:
             await store._insert_cases(conn, cb.id, import_id, rows)
         await conn.commit()
@@ -55,6 +79,10 @@ async def bench_import(url: str, logs: Sequence[Path]) -> dict[str, Any]:
         reference = await _timed_insert(store, rows, reference=True)
     finally:
         await store.close()
-    return {"database": store.engine.dialect.name, "cases": len(rows),
-            "parse_cases_per_s": parse_rate, "insert_cases_per_s": bulk,
-            "reference_insert_cases_per_s": reference}
+    return {
+        "database": store.engine.dialect.name,
+        "cases": len(rows),
+        "parse_cases_per_s": parse_rate,
+        "insert_cases_per_s": bulk,
+        "reference_insert_cases_per_s": reference,
+    }

@@ -17,7 +17,12 @@ from sqlalchemy.ext.asyncio import (
 )
 
 __all__ = [
-    "DEFAULT_URL", "alembic_config", "make_engine", "make_sessions", "migrate", "normalise_url",
+    "DEFAULT_URL",
+    "alembic_config",
+    "make_engine",
+    "make_sessions",
+    "migrate",
+    "normalise_url",
 ]
 
 DEFAULT_URL = "sqlite+aiosqlite:///understudy.db"

@@ -60,8 +60,9 @@ def parse_log(
     try:
         for case in cases_from_entries(reader, summary, pairing=pairing, kinds=kinds):
             team = reader.player.team if reader.player is not None else None
-            rows.append((case.action.kind, format_command(case.action), team, case.see_text,
-                         case.line))
+            rows.append(
+                (case.action.kind, format_command(case.action), team, case.see_text, case.line)
+            )
     except (EOFError, OSError, zlib.error) as e:
         out.failure = f"truncated or corrupt file: {e}"
     summary.player = reader.player
@@ -70,8 +71,9 @@ def parse_log(
     out.summary = summary
     out.errors = [str(e) for e in reader.errors[:MAX_ERRORS_KEPT]]
     if not out.failure and not rows:
-        out.failure = (f"no cases in the file ({summary.sees} sees, "
-                       f"{sum(summary.commands.values())} commands, {summary.malformed} "
-                       "malformed lines): not a player's log?")
+        out.failure = (
+            f"no cases in the file ({summary.sees} sees, "
+            f"{sum(summary.commands.values())} commands, {summary.malformed} "
+            "malformed lines): not a player's log?"
+        )
     return out
-

@@ -27,7 +27,13 @@ from sqlalchemy import (
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 __all__ = [
-    "ApiToken", "Base", "CaseBase", "CaseRow", "ImportRecord", "Team", "TrainingJob",
+    "ApiToken",
+    "Base",
+    "CaseBase",
+    "CaseRow",
+    "ImportRecord",
+    "Team",
+    "TrainingJob",
     "WeightSetRow",
 ]
 
@@ -112,8 +118,7 @@ class CaseRow(Base):
 
     id: Mapped[int] = mapped_column(_BigId, primary_key=True, autoincrement=True)
     case_base_id: Mapped[int] = mapped_column(ForeignKey("case_bases.id", ondelete="CASCADE"))
-    import_id: Mapped[int] = mapped_column(
-        ForeignKey("imports.id", ondelete="CASCADE"), index=True)
+    import_id: Mapped[int] = mapped_column(ForeignKey("imports.id", ondelete="CASCADE"), index=True)
     kind: Mapped[str] = mapped_column(String(32))
     action: Mapped[str] = mapped_column(Text)
     team: Mapped[str | None] = mapped_column(String(64), nullable=True)
@@ -158,7 +163,8 @@ class TrainingJob(Base):
     team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"), index=True)
     case_base_id: Mapped[int] = mapped_column(ForeignKey("case_bases.id", ondelete="CASCADE"))
     test_case_base_id: Mapped[int | None] = mapped_column(
-        ForeignKey("case_bases.id", ondelete="CASCADE"), nullable=True)
+        ForeignKey("case_bases.id", ondelete="CASCADE"), nullable=True
+    )
     weight_set: Mapped[str] = mapped_column(String(128))
     request: Mapped[dict[str, Any]] = mapped_column(JSON)
     status: Mapped[str] = mapped_column(String(16))

@@ -88,8 +88,9 @@ class Store:
     async def create_team(self, name: str) -> TeamInfo:
         async with self.engine.begin() as conn:
             try:
-                r = await conn.execute(insert(Team).values(name=name, created_at=_now())
-                                       .returning(Team.id))
+                r = await conn.execute(
+                    insert(Team).values(name=name, created_at=_now()).returning(Team.id)
+                )
             except IntegrityError:
                 raise Conflict(f"team {name!r} already exists") from None
             return TeamInfo(r.scalar_one(), name)
@@ -120,17 +121,23 @@ class Store:
         info = await self.team(team)
         token = "us_" + secrets.token_urlsafe(32)
         async with self.engine.begin() as conn:
-            await conn.execute(insert(ApiToken).values(
-                team_id=info.id, token_hash=hash_token(token), label=label, created_at=_now()))
+            await conn.execute(
+                insert(ApiToken).values(
+                    team_id=info.id, token_hash=hash_token(token), label=label, created_at=_now()
+                )
+            )
         return token
 
     async def team_for_token(self, token: str) -> TeamInfo | None:
         digest = hash_token(token)
         async with self.engine.connect() as conn:
-            row = (await conn.execute(
-                select(ApiToken.token_hash, Team.id, Team.name)
-                .join(Team, Team.id == ApiToken.team_id)
-                .where(ApiToken.token_hash == digest))).first()
+            row = (
+                await conn.execute(
+                    select(ApiToken.token_hash, Team.id, Team.name)
+                    .join(Team, Team.id == ApiToken.team_id)
+                    .where(ApiToken.token_hash == digest)
+                )
+            ).first()
         if row is None or not hmac.compare_digest(row[0], digest):
             return None
         return TeamInfo(row[1], row[2])
@@ -141,9 +148,11 @@ class Store:
         now = _now()
         async with self.engine.begin() as conn:
             try:
-                r = await conn.execute(insert(CaseBase).values(
-                    team_id=team_id, name=name, version=0, created_at=now, updated_at=now)
-                    .returning(CaseBase.id))
+                r = await conn.execute(
+                    insert(CaseBase)
+                    .values(team_id=team_id, name=name, version=0, created_at=now, updated_at=now)
+                    .returning(CaseBase.id)
+                )
             except IntegrityError:
                 raise Conflict(f"case base {name!r} already exists") from None
             return CaseBaseInfo(r.scalar_one(), team_id, name, 0, 0, now, now)
@@ -158,16 +167,32 @@ class Store:
                 return await self.case_base(team_id, name)
 
     def _case_base_query(self) -> Any:
-        n = (select(func.count()).select_from(_CASES)
-             .where(_CASES.c.case_base_id == CaseBase.id).scalar_subquery())
-        return select(CaseBase.id, CaseBase.team_id, CaseBase.name, CaseBase.version, n,
-                      CaseBase.created_at, CaseBase.updated_at)
+        n = (
+            select(func.count())
+            .select_from(_CASES)
+            .where(_CASES.c.case_base_id == CaseBase.id)
+            .scalar_subquery()
+        )
+        return select(
+            CaseBase.id,
+            CaseBase.team_id,
+            CaseBase.name,
+            CaseBase.version,
+            n,
+            CaseBase.created_at,
+            CaseBase.updated_at,
+        )
 
     async def case_base(self, team_id: int, name: str) -> CaseBaseInfo:
         """A team's case base by name; NotFound for a name the team does not own."""
         async with self.engine.connect() as conn:
-            row = (await conn.execute(self._case_base_query().where(
-                CaseBase.team_id == team_id, CaseBase.name == name))).first()
+            row = (
+                await conn.execute(
+                    self._case_base_query().where(
+                        CaseBase.team_id == team_id, CaseBase.name == name
+                    )
+                )
+            ).first()
         if row is None:
             raise NotFound(f"no case base {name!r}")
         return CaseBaseInfo(*row)
@@ -175,16 +200,22 @@ class Store:
     async def case_base_version(self, team_id: int, name: str) -> tuple[int, int]:
         """(id, version) of a team's case base: the cheap lookup a retrieval makes."""
         async with self.engine.connect() as conn:
-            row = (await conn.execute(select(CaseBase.id, CaseBase.version).where(
-                CaseBase.team_id == team_id, CaseBase.name == name))).first()
+            row = (
+                await conn.execute(
+                    select(CaseBase.id, CaseBase.version).where(
+                        CaseBase.team_id == team_id, CaseBase.name == name
+                    )
+                )
+            ).first()
         if row is None:
             raise NotFound(f"no case base {name!r}")
         return row[0], row[1]
 
     async def case_bases(self, team_id: int) -> list[CaseBaseInfo]:
         async with self.engine.connect() as conn:
-            rows = await conn.execute(self._case_base_query()
-                                      .where(CaseBase.team_id == team_id).order_by(CaseBase.name))
+            rows = await conn.execute(
+                self._case_base_query().where(CaseBase.team_id == team_id).order_by(CaseBase.name)
+            )
             return [CaseBaseInfo(*r) for r in rows]
 
     async def case_base_detail(self, team_id: int, name: str) -> CaseBaseDetail:
@@ -192,21 +223,42 @@ class Store:
         info = await self.case_base(team_id, name)
         async with self.engine.connect() as conn:
             kinds = await conn.execute(
-                select(_CASES.c.kind, func.count()).where(_CASES.c.case_base_id == info.id)
-                .group_by(_CASES.c.kind).order_by(_CASES.c.kind))
+                select(_CASES.c.kind, func.count())
+                .where(_CASES.c.case_base_id == info.id)
+                .group_by(_CASES.c.kind)
+                .order_by(_CASES.c.kind)
+            )
             imports = await conn.execute(
-                select(ImportRecord).where(ImportRecord.case_base_id == info.id)
-                .order_by(ImportRecord.id))
+                select(ImportRecord)
+                .where(ImportRecord.case_base_id == info.id)
+                .order_by(ImportRecord.id)
+            )
             return CaseBaseDetail(
-                info, {k: n for k, n in kinds},
-                tuple(ImportInfo(r.id, r.file_name, r.sha256, r.size, r.player, r.cases, r.sees,
-                                 r.commands, r.malformed, tuple(r.errors or ()), r.created_at)
-                      for r in imports))
+                info,
+                {k: n for k, n in kinds},
+                tuple(
+                    ImportInfo(
+                        r.id,
+                        r.file_name,
+                        r.sha256,
+                        r.size,
+                        r.player,
+                        r.cases,
+                        r.sees,
+                        r.commands,
+                        r.malformed,
+                        tuple(r.errors or ()),
+                        r.created_at,
+                    )
+                    for r in imports
+                ),
+            )
 
     async def delete_case_base(self, team_id: int, name: str) -> None:
         async with self.engine.begin() as conn:
-            r = await conn.execute(delete(CaseBase).where(
-                CaseBase.team_id == team_id, CaseBase.name == name))
+            r = await conn.execute(
+                delete(CaseBase).where(CaseBase.team_id == team_id, CaseBase.name == name)
+            )
             if r.rowcount == 0:
                 raise NotFound(f"no case base {name!r}")
 
@@ -240,13 +292,18 @@ class Store:
             try:
                 # Take the write lock first: concurrent imports into one case base serialise
                 # here, so the duplicate check below cannot race.
-                r = await conn.execute(update(CaseBase).where(CaseBase.id == case_base_id)
-                                       .values(version=CaseBase.version + 1, updated_at=_now())
-                                       .returning(CaseBase.version))
+                r = await conn.execute(
+                    update(CaseBase)
+                    .where(CaseBase.id == case_base_id)
+                    .values(version=CaseBase.version + 1, updated_at=_now())
+                    .returning(CaseBase.version)
+                )
                 if r.first() is None:
                     raise NotFound(f"no case base with id {case_base_id}")
-                jobs = [loop.run_in_executor(executor, partial(parse_log, f.path, kinds=kinds))
-                        for f in files]
+                jobs = [
+                    loop.run_in_executor(executor, partial(parse_log, f.path, kinds=kinds))
+                    for f in files
+                ]
                 for f, job in zip(files, jobs, strict=True):
                     parsed = await job
                     report = await self._import_one(conn, case_base_id, f, parsed, force, seen)
@@ -270,20 +327,35 @@ class Store:
                 raise
         return reports
 
-    async def add_cases(self, case_base_id: int, source: str, rows: Sequence[CaseTuple]
-                        ) -> int:
+    async def add_cases(self, case_base_id: int, source: str, rows: Sequence[CaseTuple]) -> int:
         """Store already-parsed case rows as one import (benchmarks, generated case bases);
         the case base's version bumps in the same transaction. The import's id."""
         async with self.engine.begin() as conn:
-            r = await conn.execute(update(CaseBase).where(CaseBase.id == case_base_id)
-                                   .values(version=CaseBase.version + 1, updated_at=_now())
-                                   .returning(CaseBase.version))
+            r = await conn.execute(
+                update(CaseBase)
+                .where(CaseBase.id == case_base_id)
+                .values(version=CaseBase.version + 1, updated_at=_now())
+                .returning(CaseBase.version)
+            )
             if r.first() is None:
                 raise NotFound(f"no case base with id {case_base_id}")
-            r = await conn.execute(insert(ImportRecord).values(
-                case_base_id=case_base_id, file_name=source, sha256="", size=0,
-                player=None, cases=len(rows), sees=0, commands=0, malformed=0, errors=[],
-                created_at=_now()).returning(ImportRecord.id))
+            r = await conn.execute(
+                insert(ImportRecord)
+                .values(
+                    case_base_id=case_base_id,
+                    file_name=source,
+                    sha256="",
+                    size=0,
+                    player=None,
+                    cases=len(rows),
+                    sees=0,
+                    commands=0,
+                    malformed=0,
+                    errors=[],
+                    created_at=_now(),
+                )
+                .returning(ImportRecord.id)
+            )
             import_id: int = r.scalar_one()
             await self._insert_cases(conn, case_base_id, import_id, rows)
         return import_id
@@ -300,50 +372,85 @@ class Store:
         s = parsed.summary
         assert s is not None
         player = None if s.player is None else str(s.player)
-        base = dict(file_name=f.name, sha256=parsed.sha256, size=parsed.size, player=player,
-                    sees=s.sees, commands=sum(s.commands.values()), malformed=s.malformed,
-                    errors=tuple(parsed.errors))
+        base = dict(
+            file_name=f.name,
+            sha256=parsed.sha256,
+            size=parsed.size,
+            player=player,
+            sees=s.sees,
+            commands=sum(s.commands.values()),
+            malformed=s.malformed,
+            errors=tuple(parsed.errors),
+        )
         if parsed.failure:
             return FileReport(status="failed", message=parsed.failure, **base)  # type: ignore[arg-type]
         if not force:
             earlier = seen.get(parsed.sha256)
             if earlier is None:
-                row = (await conn.execute(
-                    select(ImportRecord.id, ImportRecord.file_name).where(
-                        ImportRecord.case_base_id == case_base_id,
-                        ImportRecord.sha256 == parsed.sha256).limit(1))).first()
+                row = (
+                    await conn.execute(
+                        select(ImportRecord.id, ImportRecord.file_name)
+                        .where(
+                            ImportRecord.case_base_id == case_base_id,
+                            ImportRecord.sha256 == parsed.sha256,
+                        )
+                        .limit(1)
+                    )
+                ).first()
                 if row is not None:
                     earlier = f"import {row[0]} ({row[1]})"
             if earlier is not None:
-                return FileReport(status="skipped", message=f"already imported as {earlier};"
-                                  " force to import it again", **base)  # type: ignore[arg-type]
-        r = await conn.execute(insert(ImportRecord).values(
-            case_base_id=case_base_id, cases=len(parsed.rows), created_at=_now(),
-            **{**base, "errors": list(parsed.errors)}).returning(ImportRecord.id))
+                return FileReport(
+                    status="skipped",
+                    message=f"already imported as {earlier}; force to import it again",
+                    **base,  # type: ignore[arg-type]
+                )
+        r = await conn.execute(
+            insert(ImportRecord)
+            .values(
+                case_base_id=case_base_id,
+                cases=len(parsed.rows),
+                created_at=_now(),
+                **{**base, "errors": list(parsed.errors)},
+            )
+            .returning(ImportRecord.id)
+        )
         import_id = r.scalar_one()
         seen[parsed.sha256] = f"{f.name} in this import"
         await self._insert_cases(conn, case_base_id, import_id, parsed.rows)
-        return FileReport(status="imported", cases=len(parsed.rows), import_id=import_id,
-                          **base)  # type: ignore[arg-type]
+        return FileReport(status="imported", cases=len(parsed.rows), import_id=import_id, **base)  # type: ignore[arg-type]
 
-    async def _insert_cases(self, conn: AsyncConnection, case_base_id: int, import_id: int,
-                            rows: Sequence[CaseTuple]) -> None:
+    async def _insert_cases(
+        self, conn: AsyncConnection, case_base_id: int, import_id: int, rows: Sequence[CaseTuple]
+    ) -> None:
         if conn.dialect.driver == "asyncpg":
             # COPY on the transaction's own connection: ~3x an executemany of INSERTs.
             raw = await conn.get_raw_connection()
             pg = raw.driver_connection
             assert pg is not None
             await pg.copy_records_to_table(
-                "cases", columns=["case_base_id", "import_id", "kind", "action", "team", "see",
-                                  "line"],
+                "cases",
+                columns=["case_base_id", "import_id", "kind", "action", "team", "see", "line"],
                 records=[(case_base_id, import_id, *r) for r in rows],
-                schema_name=await pg.fetchval("SELECT current_schema()"))
+                schema_name=await pg.fetchval("SELECT current_schema()"),
+            )
             return
         for start in range(0, len(rows), _BATCH):
-            await conn.execute(insert(_CASES), [
-                {"case_base_id": case_base_id, "import_id": import_id, "kind": k,
-                 "action": a, "team": t, "see": s, "line": n}
-                for k, a, t, s, n in rows[start:start + _BATCH]])
+            await conn.execute(
+                insert(_CASES),
+                [
+                    {
+                        "case_base_id": case_base_id,
+                        "import_id": import_id,
+                        "kind": k,
+                        "action": a,
+                        "team": t,
+                        "see": s,
+                        "line": n,
+                    }
+                    for k, a, t, s, n in rows[start : start + _BATCH]
+                ],
+            )
 
     # -- weight sets --------------------------------------------------------------------------
 
@@ -366,54 +473,73 @@ class Store:
         cols = {c: float(v) for c, v in zip(WEIGHT_COLUMNS, values, strict=True)}
         fields = dict(origin=origin, job_id=job_id, metrics=metrics, updated_at=now, **cols)
         async with self.engine.begin() as conn:
-            r = await conn.execute(update(WeightSetRow).where(
-                WeightSetRow.team_id == team_id, WeightSetRow.name == name).values(**fields))
+            r = await conn.execute(
+                update(WeightSetRow)
+                .where(WeightSetRow.team_id == team_id, WeightSetRow.name == name)
+                .values(**fields)
+            )
             if r.rowcount == 0:
-                await conn.execute(insert(WeightSetRow).values(
-                    team_id=team_id, name=name, created_at=now, **fields))
+                await conn.execute(
+                    insert(WeightSetRow).values(
+                        team_id=team_id, name=name, created_at=now, **fields
+                    )
+                )
         return WeightSetInfo(name, tuple(cols.values()), origin, job_id, metrics, now)
 
     async def weight_set(self, team_id: int, name: str) -> WeightSetInfo:
         async with self.engine.connect() as conn:
-            row = (await conn.execute(select(WeightSetRow).where(
-                WeightSetRow.team_id == team_id, WeightSetRow.name == name))).first()
+            row = (
+                await conn.execute(
+                    select(WeightSetRow).where(
+                        WeightSetRow.team_id == team_id, WeightSetRow.name == name
+                    )
+                )
+            ).first()
         if row is None:
             raise NotFound(f"no weight set {name!r}")
         return _weight_set(row)
 
     async def weight_sets(self, team_id: int) -> list[WeightSetInfo]:
         async with self.engine.connect() as conn:
-            rows = await conn.execute(select(WeightSetRow).where(WeightSetRow.team_id == team_id)
-                                      .order_by(WeightSetRow.name))
+            rows = await conn.execute(
+                select(WeightSetRow)
+                .where(WeightSetRow.team_id == team_id)
+                .order_by(WeightSetRow.name)
+            )
             return [_weight_set(r) for r in rows]
 
     async def delete_weight_set(self, team_id: int, name: str) -> None:
         async with self.engine.begin() as conn:
-            r = await conn.execute(delete(WeightSetRow).where(
-                WeightSetRow.team_id == team_id, WeightSetRow.name == name))
+            r = await conn.execute(
+                delete(WeightSetRow).where(
+                    WeightSetRow.team_id == team_id, WeightSetRow.name == name
+                )
+            )
             if r.rowcount == 0:
                 raise NotFound(f"no weight set {name!r}")
 
     # -- loading ------------------------------------------------------------------------------
 
-    async def case_rows(self, case_base_id: int) -> tuple[int, list[tuple[int, str, str | None,
-                                                                      str, str]]]:
+    async def case_rows(
+        self, case_base_id: int
+    ) -> tuple[int, list[tuple[int, str, str | None, str, str]]]:
         """A consistent snapshot of a case base: its version and its (id, see, team, kind,
         action) rows in storage order."""
         async with self.engine.connect() as conn:
             if conn.dialect.name == "postgresql":
                 await conn.execution_options(isolation_level="REPEATABLE READ")
             async with conn.begin():
-                version = (await conn.execute(select(CaseBase.version)
-                                              .where(CaseBase.id == case_base_id))).scalar()
+                version = (
+                    await conn.execute(select(CaseBase.version).where(CaseBase.id == case_base_id))
+                ).scalar()
                 if version is None:
                     raise NotFound(f"no case base with id {case_base_id}")
                 rows = await conn.execute(
-                    select(_CASES.c.id, _CASES.c.see, _CASES.c.team, _CASES.c.kind,
-                           _CASES.c.action)
-                    .where(_CASES.c.case_base_id == case_base_id).order_by(_CASES.c.id))
+                    select(_CASES.c.id, _CASES.c.see, _CASES.c.team, _CASES.c.kind, _CASES.c.action)
+                    .where(_CASES.c.case_base_id == case_base_id)
+                    .order_by(_CASES.c.id)
+                )
                 return version, [(r[0], r[1], r[2], r[3], r[4]) for r in rows]
-
 
     async def stored_cases(self, case_base_id: int, ids: Sequence[int]) -> dict[int, StoredCase]:
         """Some cases of a case base by database id, with the file and line each came from."""
@@ -421,15 +547,26 @@ class Store:
             return {}
         async with self.engine.connect() as conn:
             rows = await conn.execute(
-                select(_CASES.c.id, _CASES.c.see, _CASES.c.team, _CASES.c.action,
-                       ImportRecord.file_name, _CASES.c.line)
+                select(
+                    _CASES.c.id,
+                    _CASES.c.see,
+                    _CASES.c.team,
+                    _CASES.c.action,
+                    ImportRecord.file_name,
+                    _CASES.c.line,
+                )
                 .join(ImportRecord, ImportRecord.id == _CASES.c.import_id)
-                .where(_CASES.c.case_base_id == case_base_id, _CASES.c.id.in_(list(ids))))
+                .where(_CASES.c.case_base_id == case_base_id, _CASES.c.id.in_(list(ids)))
+            )
             return {r[0]: StoredCase(r[0], r[1], r[2], r[3], r[4], r[5]) for r in rows}
 
 
 def _weight_set(row: Any) -> WeightSetInfo:
-    return WeightSetInfo(row.name, tuple(float(getattr(row, c)) for c in WEIGHT_COLUMNS),
-                         row.origin, row.job_id, row.metrics, row.updated_at)
-
-
+    return WeightSetInfo(
+        row.name,
+        tuple(float(getattr(row, c)) for c in WEIGHT_COLUMNS),
+        row.origin,
+        row.job_id,
+        row.metrics,
+        row.updated_at,
+    )

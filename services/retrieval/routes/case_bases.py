@@ -23,20 +23,23 @@ from services.retrieval.schemas import (
 from understudy.store.records import CaseBaseInfo, ImportFailed
 from understudy.store.repository import LogFile
 
-router = APIRouter(prefix="/case-bases", tags=["case bases"],
-                   responses={401: {"model": Problem}})
+router = APIRouter(prefix="/case-bases", tags=["case bases"], responses={401: {"model": Problem}})
 
 _SUFFIXES = (".lsf", ".lsf.gz")
 _CHUNK = 1 << 20
 
 
 def _out(c: CaseBaseInfo) -> CaseBaseOut:
-    return CaseBaseOut(name=c.name, version=c.version, cases=c.cases, created_at=c.created_at,
-                       updated_at=c.updated_at)
+    return CaseBaseOut(
+        name=c.name,
+        version=c.version,
+        cases=c.cases,
+        created_at=c.created_at,
+        updated_at=c.updated_at,
+    )
 
 
-@router.post("", status_code=201, response_model=CaseBaseOut,
-             responses={409: {"model": Problem}})
+@router.post("", status_code=201, response_model=CaseBaseOut, responses={409: {"model": Problem}})
 async def create_case_base(body: CaseBaseCreate, store: StoreDep, team: TeamDep) -> CaseBaseOut:
     return _out(await store.create_case_base(team.id, body.name))
 
@@ -49,16 +52,29 @@ async def list_case_bases(store: StoreDep, team: TeamDep) -> list[CaseBaseOut]:
 @router.get("/{name}", response_model=CaseBaseDetailOut, responses={404: {"model": Problem}})
 async def show_case_base(name: str, store: StoreDep, team: TeamDep) -> CaseBaseDetailOut:
     d = await store.case_base_detail(team.id, name)
-    imports = [ImportOut(id=i.id, file_name=i.file_name, sha256=i.sha256, size=i.size,
-                         player=i.player, cases=i.cases, sees=i.sees, commands=i.commands,
-                         malformed=i.malformed, errors=list(i.errors), created_at=i.created_at)
-               for i in d.imports]
+    imports = [
+        ImportOut(
+            id=i.id,
+            file_name=i.file_name,
+            sha256=i.sha256,
+            size=i.size,
+            player=i.player,
+            cases=i.cases,
+            sees=i.sees,
+            commands=i.commands,
+            malformed=i.malformed,
+            errors=list(i.errors),
+            created_at=i.created_at,
+        )
+        for i in d.imports
+    ]
     return CaseBaseDetailOut(**_out(d.case_base).model_dump(), kinds=d.kinds, imports=imports)
 
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
-async def delete_case_base(name: str, store: StoreDep, team: TeamDep, indexes: Indexes,
-                           lookups: LookupsDep) -> Response:
+async def delete_case_base(
+    name: str, store: StoreDep, team: TeamDep, indexes: Indexes, lookups: LookupsDep
+) -> Response:
     info = await store.case_base(team.id, name)
     await store.delete_case_base(team.id, name)
     lookups.forget(team.id, name)
@@ -67,10 +83,17 @@ async def delete_case_base(name: str, store: StoreDep, team: TeamDep, indexes: I
 
 
 @router.post(
-    "/{name}/logs", response_model=UploadOut,
-    responses={404: {"model": Problem}, 413: {"model": Problem},
-               422: {"model": Problem, "description": "a file could not be imported; nothing"
-                     " was written (`files` says what each file did)"}},
+    "/{name}/logs",
+    response_model=UploadOut,
+    responses={
+        404: {"model": Problem},
+        413: {"model": Problem},
+        422: {
+            "model": Problem,
+            "description": "a file could not be imported; nothing"
+            " was written (`files` says what each file did)",
+        },
+    },
 )
 async def upload_logs(
     name: str,
@@ -96,13 +119,14 @@ async def upload_logs(
         try:
             reports = await store.import_logs(info.id, logs, force=force)
         except ImportFailed as e:
-            return JSONResponse(status_code=422, content={
-                "detail": e.message, "files": [r.to_json() for r in e.files]})
+            return JSONResponse(
+                status_code=422,
+                content={"detail": e.message, "files": [r.to_json() for r in e.files]},
+            )
     after = await store.case_base(team.id, name)
     lookups.forget(team.id, name)
     indexes.refresh(after.id, after.version)
-    return UploadOut(case_base=_out(after),
-                     files=[FileReportOut(**r.to_json()) for r in reports])
+    return UploadOut(case_base=_out(after), files=[FileReportOut(**r.to_json()) for r in reports])
 
 
 async def _save(upload: UploadFile, path: FsPath, file_name: str, limit: int) -> None:
@@ -111,6 +135,7 @@ async def _save(upload: UploadFile, path: FsPath, file_name: str, limit: int) ->
         while chunk := await upload.read(_CHUNK):
             size += len(chunk)
             if size > limit:
-                raise HTTPException(413, f"{file_name}: larger than the {limit}-byte limit"
-                                    " for one log")
+                raise HTTPException(
+                    413, f"{file_name}: larger than the {limit}-byte limit for one log"
+                )
             f.write(chunk)

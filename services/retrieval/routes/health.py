@@ -21,12 +21,14 @@ async def readyz(store: StoreDep) -> JSONResponse:
     try:
         await store.ping()
     except Exception as e:  # any driver error means not ready
-        return JSONResponse(status_code=503, content={"status": "unavailable",
-                                                      "detail": f"database: {e}"})
+        return JSONResponse(
+            status_code=503, content={"status": "unavailable", "detail": f"database: {e}"}
+        )
     return JSONResponse({"status": "ready"})
 
 
-@router.get("/metrics", response_class=Response,
-            responses={200: {"content": {CONTENT_TYPE_LATEST: {}}}})
+@router.get(
+    "/metrics", response_class=Response, responses={200: {"content": {CONTENT_TYPE_LATEST: {}}}}
+)
 async def metrics(m: MetricsDep) -> Response:
     return Response(generate_latest(m.registry), media_type=CONTENT_TYPE_LATEST)

@@ -34,11 +34,15 @@ from understudy.similarity import Similarity
 from understudy.store.records import TeamInfo
 from understudy.weights import Weights
 
-router = APIRouter(tags=["retrieval"], responses={
-    401: {"model": Problem}, 404: {"model": Problem, "description": "unknown case base or"
-                                   " weight set"},
-    409: {"model": Problem, "description": "the case base holds no cases"},
-    422: {"model": Problem, "description": "a malformed scene, see or setting"}})
+router = APIRouter(
+    tags=["retrieval"],
+    responses={
+        401: {"model": Problem},
+        404: {"model": Problem, "description": "unknown case base or weight set"},
+        409: {"model": Problem, "description": "the case base holds no cases"},
+        422: {"model": Problem, "description": "a malformed scene, see or setting"},
+    },
+)
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,15 +110,23 @@ async def _prepare(s: _Settings, ctx: _Serving) -> tuple[LoadedIndex, CaseIndex,
     return loaded, index, weights
 
 
-def _answer(loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weights,
-            s: _Settings) -> _Answer:
+def _answer(
+    loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weights, s: _Settings
+) -> _Answer:
     neighbours = index.knn(scene, weights, s.k)
     action = select_action(neighbours, index.actions, s.selection)
     return _Answer(
         action=ActionOut(kind=action.kind, args=_args(action), command=action.text()),
-        neighbours=[NeighbourOut(case_id=int(loaded.ids[n.index]), distance=n.distance,
-                                 kind=index.actions[n.index].kind,
-                                 args=_args(index.actions[n.index])) for n in neighbours])
+        neighbours=[
+            NeighbourOut(
+                case_id=int(loaded.ids[n.index]),
+                distance=n.distance,
+                kind=index.actions[n.index].kind,
+                args=_args(index.actions[n.index]),
+            )
+            for n in neighbours
+        ],
+    )
 
 
 @router.post("/retrieve", response_model=RetrieveResponse)
@@ -125,9 +137,14 @@ async def retrieve(body: RetrieveRequest, ctx: ServingDep) -> Response:
     loaded, index, weights = await _prepare(body, ctx)
     answer = _answer(loaded, index, scene, weights, body)
     ctx.metrics.retrievals.inc()
-    return _json(RetrieveResponse(action=answer.action, neighbours=answer.neighbours,
-                                  case_base_version=loaded.version,
-                                  elapsed_ms=(time.perf_counter() - start) * 1e3))
+    return _json(
+        RetrieveResponse(
+            action=answer.action,
+            neighbours=answer.neighbours,
+            case_base_version=loaded.version,
+            elapsed_ms=(time.perf_counter() - start) * 1e3,
+        )
+    )
 
 
 @router.post("/retrieve/batch", response_model=BatchResponse)
@@ -138,5 +155,10 @@ async def retrieve_batch(body: BatchRequest, ctx: ServingDep) -> Response:
     loaded, index, weights = await _prepare(body, ctx)
     results = [_answer(loaded, index, s, weights, body) for s in scenes]
     ctx.metrics.retrievals.inc(len(results))
-    return _json(BatchResponse(results=results, case_base_version=loaded.version,
-                               elapsed_ms=(time.perf_counter() - start) * 1e3))
+    return _json(
+        BatchResponse(
+            results=results,
+            case_base_version=loaded.version,
+            elapsed_ms=(time.perf_counter() - start) * 1e3,
+        )
+    )

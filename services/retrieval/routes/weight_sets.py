@@ -9,15 +9,20 @@ from services.retrieval.schemas import Problem, WeightSetIn, WeightSetOut
 from understudy.store.records import WeightSetInfo
 from understudy.weights import Weights
 
-router = APIRouter(prefix="/weight-sets", tags=["weight sets"],
-                   responses={401: {"model": Problem}})
+router = APIRouter(prefix="/weight-sets", tags=["weight sets"], responses={401: {"model": Problem}})
 
 NamePath = Path(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 
 
 def _out(w: WeightSetInfo) -> WeightSetOut:
-    return WeightSetOut(name=w.name, weights=Weights(w.values).to_mapping(), origin=w.origin,
-                        job_id=w.job_id, metrics=w.metrics, updated_at=w.updated_at)
+    return WeightSetOut(
+        name=w.name,
+        weights=Weights(w.values).to_mapping(),
+        origin=w.origin,
+        job_id=w.job_id,
+        metrics=w.metrics,
+        updated_at=w.updated_at,
+    )
 
 
 def parse_weights(raw: list[float] | dict[str, float]) -> Weights:
@@ -29,11 +34,13 @@ def parse_weights(raw: list[float] | dict[str, float]) -> Weights:
 
 
 @router.put("/{name}", response_model=WeightSetOut, responses={422: {"model": Problem}})
-async def put_weight_set(body: WeightSetIn, store: StoreDep, team: TeamDep,
-                         lookups: LookupsDep, name: str = NamePath) -> WeightSetOut:
+async def put_weight_set(
+    body: WeightSetIn, store: StoreDep, team: TeamDep, lookups: LookupsDep, name: str = NamePath
+) -> WeightSetOut:
     w = parse_weights(body.weights)
-    stored = await store.put_weight_set(team.id, name, w.values, origin=body.origin,
-                                        job_id=body.job_id, metrics=body.metrics)
+    stored = await store.put_weight_set(
+        team.id, name, w.values, origin=body.origin, job_id=body.job_id, metrics=body.metrics
+    )
     lookups.forget_weight_set(team.id, name)
     return _out(stored)
 
@@ -49,8 +56,9 @@ async def get_weight_set(name: str, store: StoreDep, team: TeamDep) -> WeightSet
 
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
-async def delete_weight_set(name: str, store: StoreDep, team: TeamDep,
-                            lookups: LookupsDep) -> Response:
+async def delete_weight_set(
+    name: str, store: StoreDep, team: TeamDep, lookups: LookupsDep
+) -> Response:
     await store.delete_weight_set(team.id, name)
     lookups.forget_weight_set(team.id, name)
     return Response(status_code=204)

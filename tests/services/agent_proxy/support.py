@@ -67,8 +67,9 @@ async def raw_client() -> RawClient:
 
 
 @contextlib.asynccontextmanager
-async def running_pitch(cycles: int = 300, players: int | None = None, *, fast: bool = True,
-                        think_timeout: float = 0.05) -> AsyncIterator[PitchServer]:
+async def running_pitch(
+    cycles: int = 300, players: int | None = None, *, fast: bool = True, think_timeout: float = 0.05
+) -> AsyncIterator[PitchServer]:
     """A pitch on a free port; `run()` it as a task. Closed on exit."""
     world = World(ServerParams(half_time=cycles / 20.0), expected_players=players)
     server = PitchServer(world, port=0, fast=fast, think_timeout=think_timeout)
@@ -98,10 +99,22 @@ class RetrievalProcess:
 
     def start(self, timeout: float = 60.0) -> None:
         self.proc = subprocess.Popen(
-            [sys.executable, "-m", "understudy.cli.main", "serve", "retrieval", "--port",
-             str(self.port), "--database-url", self.database_url], cwd=ROOT,
+            [
+                sys.executable,
+                "-m",
+                "understudy.cli.main",
+                "serve",
+                "retrieval",
+                "--port",
+                str(self.port),
+                "--database-url",
+                self.database_url,
+            ],
+            cwd=ROOT,
             env={**os.environ, "UNDERSTUDY_ADMIN_TOKEN": ADMIN},
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+        )
         deadline = time.monotonic() + timeout
         while True:
             assert self.proc.poll() is None, f"the service exited with {self.proc.returncode}"
@@ -139,11 +152,19 @@ class RetrievalProcess:
         """Create a case base from logs (uploaded in order) and build its index once."""
         r = httpx.post(self.url + "/case-bases", json={"name": name}, headers=self.headers)
         assert r.status_code == 201, r.text
-        r = httpx.post(self.url + f"/case-bases/{name}/logs", headers=self.headers,
-                       files=[("files", (p.name, p.read_bytes())) for p in logs], timeout=60)
+        r = httpx.post(
+            self.url + f"/case-bases/{name}/logs",
+            headers=self.headers,
+            files=[("files", (p.name, p.read_bytes())) for p in logs],
+            timeout=60,
+        )
         assert r.status_code == 200, r.text
-        r = httpx.post(self.url + "/retrieve", headers=self.headers, timeout=60,
-                       json={"case_base": name, "see": warm_see, "team": team})
+        r = httpx.post(
+            self.url + "/retrieve",
+            headers=self.headers,
+            timeout=60,
+            json={"case_base": name, "see": warm_see, "team": team},
+        )
         assert r.status_code == 200, r.text
 
 
@@ -161,4 +182,4 @@ def retrieval_service(tmp: Path) -> Iterator[RetrievalProcess]:
         service.stop()
 
 
-WARM_SEE = '(see 0 ((b) 10 0) ((f c) 5 -3) ((g r) 40 10))'
+WARM_SEE = "(see 0 ((b) 10 0) ((f c) 5 -3) ((g r) 40 10))"

@@ -34,8 +34,17 @@ PLAYERS = 3
 # bound a stall. The figures that matter are measured in real time (see the issue note).
 THINK_TIMEOUT = 5.0
 SYNCH_BUDGET_MS = 2000.0
-STATS_KEYS = {"team", "unum", "sees", "queries", "p50_ms", "p99_ms", "deadline_misses",
-              "fallbacks", "actions"}
+STATS_KEYS = {
+    "team",
+    "unum",
+    "sees",
+    "queries",
+    "p50_ms",
+    "p99_ms",
+    "deadline_misses",
+    "fallbacks",
+    "actions",
+}
 
 
 @pytest.fixture
@@ -49,28 +58,43 @@ def service(tmp_path: Path, small_krislet_logs: list[Path]) -> Iterator[Retrieva
         yield s
 
 
-def settings_for(service: RetrievalProcess, port: int, logs: list[Path], tmp: Path,
-                 ) -> ProxySettings:
-    return ProxySettings(mode="play", server=f"127.0.0.1:{port}", team="Imitators",
-                         players=PLAYERS, retrieval=service.url, token=service.token,
-                         case_base=PATTERN, moves_from=str(logs[0].parent / "Carleton_{unum}"
-                                                           ".lsf.gz"),
-                         stats=tmp / "stats.json", log_dir=tmp / "play", report_every_s=3600,
-                         synch_budget_ms=SYNCH_BUDGET_MS)
+def settings_for(
+    service: RetrievalProcess,
+    port: int,
+    logs: list[Path],
+    tmp: Path,
+) -> ProxySettings:
+    return ProxySettings(
+        mode="play",
+        server=f"127.0.0.1:{port}",
+        team="Imitators",
+        players=PLAYERS,
+        retrieval=service.url,
+        token=service.token,
+        case_base=PATTERN,
+        moves_from=str(logs[0].parent / "Carleton_{unum}.lsf.gz"),
+        stats=tmp / "stats.json",
+        log_dir=tmp / "play",
+        report_every_s=3600,
+        synch_budget_ms=SYNCH_BUDGET_MS,
+    )
 
 
 # Known flake under CPU load (about 1 run in 6 here): now and then the match never kicks off,
 # one of the six players' joins not registering; the cause is not found yet, so it gets reruns.
 @pytest.mark.flaky(reruns=2)
-async def test_a_fast_half(service: RetrievalProcess, small_krislet_logs: list[Path],
-                           tmp_path: Path) -> None:
+async def test_a_fast_half(
+    service: RetrievalProcess, small_krislet_logs: list[Path], tmp_path: Path
+) -> None:
     """Every see is answered by the service in time; the originals' moves before kick-off."""
     async with running_pitch(cycles=300, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT) as pitch:
         settings = settings_for(service, pitch.port, small_krislet_logs, tmp_path)
         play = asyncio.ensure_future(run(settings, signals=False, say=lambda _: None))
         await until(lambda: len(pitch.clients) == PLAYERS)
-        krislets = [AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
-                    for i in range(PLAYERS)]
+        krislets = [
+            AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
+            for i in range(PLAYERS)
+        ]
         opponents = [asyncio.ensure_future(k.run()) for k in krislets]
         summary = await pitch.run(max_cycles=5000)  # a bound on a stall, not on the match
         result = await play
@@ -91,8 +115,11 @@ async def test_a_fast_half(service: RetrievalProcess, small_krislet_logs: list[P
         assert p["actions"]["move"] >= 2  # before each half's kick-off
         assert set(p["actions"]) <= {"move", "dash", "turn", "kick"}
         # the kick-off move is the original's, from its log
-        original = next(e.item for e in LogReader(small_krislet_logs[p["unum"] - 1])
-                        if isinstance(e.item, Command) and e.item.kind == "move")
+        original = next(
+            e.item
+            for e in LogReader(small_krislet_logs[p["unum"] - 1])
+            if isinstance(e.item, Command) and e.item.kind == "move"
+        )
         own = list(LogReader(tmp_path / "play" / f"Imitators_{p['unum']}.lsf"))
         moves = [e.item for e in own if isinstance(e.item, Command) and e.item.kind == "move"]
         assert moves[0] == original
@@ -109,26 +136,35 @@ async def test_a_fast_half(service: RetrievalProcess, small_krislet_logs: list[P
 # Seen failing 4 times in about 14 runs while other test suites loaded the machine (2026-12-13),
 # before and after the relay changes; which assertion was not recorded, so it gets reruns too.
 @pytest.mark.flaky(reruns=2)
-async def test_the_service_killed_mid_match(service: RetrievalProcess,
-                                            small_krislet_logs: list[Path],
-                                            tmp_path: Path) -> None:
+async def test_the_service_killed_mid_match(
+    service: RetrievalProcess, small_krislet_logs: list[Path], tmp_path: Path
+) -> None:
     """SIGKILL the service: fallbacks, in time; the match and the players go on; they recover
     when it comes back."""
-    async with running_pitch(cycles=100_000, players=2 * PLAYERS,
-                              think_timeout=THINK_TIMEOUT) as pitch:
+    async with running_pitch(
+        cycles=100_000, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT
+    ) as pitch:
         settings = settings_for(service, pitch.port, small_krislet_logs, tmp_path)
         retrieval = Retrieval.connect(service.url, service.token)
         assert await retrieval.warm()
-        imitators = [Imitator(team="Imitators", server=("127.0.0.1", pitch.port),
-                              retrieval=retrieval, plan=planner(settings, lambda _: None),
-                              synch_budget_s=SYNCH_BUDGET_MS / 1000)
-                     for _ in range(PLAYERS)]
+        imitators = [
+            Imitator(
+                team="Imitators",
+                server=("127.0.0.1", pitch.port),
+                retrieval=retrieval,
+                plan=planner(settings, lambda _: None),
+                synch_budget_s=SYNCH_BUDGET_MS / 1000,
+            )
+            for _ in range(PLAYERS)
+        ]
         tasks = []
         for im in imitators:
             tasks.append(asyncio.ensure_future(im.run()))
             await until(lambda: len(pitch.clients) == len(tasks))
-        krislets = [AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
-                    for i in range(PLAYERS)]
+        krislets = [
+            AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
+            for i in range(PLAYERS)
+        ]
         opponents = [asyncio.ensure_future(k.run()) for k in krislets]
         match = asyncio.ensure_future(pitch.run())
 
@@ -172,9 +208,13 @@ async def test_sees_that_arrive_together_make_one_query(service: RetrievalProces
     server = await raw_client()
     retrieval = Retrieval.connect(service.url, service.token)
     assert await retrieval.warm()
-    im = Imitator(team="Imitators", server=("127.0.0.1", server.port), retrieval=retrieval,
-                  plan=lambda _: PlayerPlan("Carleton_1", Command("move", (-10.0, 0.0))),
-                  query_timeout_s=5.0)
+    im = Imitator(
+        team="Imitators",
+        server=("127.0.0.1", server.port),
+        retrieval=retrieval,
+        plan=lambda _: PlayerPlan("Carleton_1", Command("move", (-10.0, 0.0))),
+        query_timeout_s=5.0,
+    )
     player = asyncio.ensure_future(im.run())
     try:
         init, addr = await server.get()

@@ -82,12 +82,19 @@ async def test_bytes_both_ways_and_the_port_switch(tmp_path: Path) -> None:
         data, frm = await client.get()
         assert data == b"(init l 7 before_kick_off)\x00\x00\x00"  # NUL padding kept
         assert frm[1] not in (port, server_addr[1])  # a per-client port of the proxy's own
-        sent = [b"(dash 100)\x00", b"(turn 30)", b"\xff\xfe not a command \x00\x00",
-                b"(say \"hi there\")\x00"]
+        sent = [
+            b"(dash 100)\x00",
+            b"(turn 30)",
+            b"\xff\xfe not a command \x00\x00",
+            b'(say "hi there")\x00',
+        ]
         for d in sent:
             client.send(d, frm)
-        answers = [b"(sense_body 0 (view_mode high normal))\x00",
-                   b"(see 0 ((b) 10 0) ((f c) 5 -3))\x00\x00", b"(hear 0 referee play_on)"]
+        answers = [
+            b"(sense_body 0 (view_mode high normal))\x00",
+            b"(see 0 ((b) 10 0) ((f c) 5 -3))\x00\x00",
+            b"(hear 0 referee play_on)",
+        ]
         await until(lambda: len(server.player_received) == len(sent))
         assert server.player_received == sent
         for d in answers:
@@ -113,13 +120,21 @@ async def test_a_match_through_the_proxy(tmp_path: Path) -> None:
     message when it handles it, so a command can come before a message already on its way;
     the proxy writes the order on the wire.)"""
     async with running_pitch(cycles=200, players=10) as pitch:
-        proxy = RecordProxy(("127.0.0.1", pitch.port), listen=("127.0.0.1", 0),
-                            out=tmp_path / "proxy")
+        proxy = RecordProxy(
+            ("127.0.0.1", pitch.port), listen=("127.0.0.1", 0), out=tmp_path / "proxy"
+        )
         port = await proxy.start()
-        runners = [AgentRunner(make_agent("krislet", seed=i), team=team, port=port,
-                               log=tmp_path / "client" / f"{team}_{n}.lsf")
-                   for i, (team, n) in enumerate(
-                       [("Left", n) for n in range(1, 6)] + [("Right", n) for n in range(1, 6)])]
+        runners = [
+            AgentRunner(
+                make_agent("krislet", seed=i),
+                team=team,
+                port=port,
+                log=tmp_path / "client" / f"{team}_{n}.lsf",
+            )
+            for i, (team, n) in enumerate(
+                [("Left", n) for n in range(1, 6)] + [("Right", n) for n in range(1, 6)]
+            )
+        ]
         tasks = []
         for r in runners:
             tasks.append(asyncio.ensure_future(r.run()))
@@ -130,14 +145,16 @@ async def test_a_match_through_the_proxy(tmp_path: Path) -> None:
     assert summary["finished"] and not summary["internal_errors"]
     assert not proxy.internal_errors
     assert sorted(p.name for p in (tmp_path / "proxy").glob("*.lsf")) == sorted(
-        p.name for p in (tmp_path / "client").glob("*.lsf"))
+        p.name for p in (tmp_path / "client").glob("*.lsf")
+    )
     for r in results:
         name = f"{r.team}_{r.unum}.lsf"
         mine = [x for x in lines(tmp_path / "proxy" / name) if x not in SYNCH]
         theirs = lines(tmp_path / "client" / name)
         for side in (True, False):
             assert [x for x in mine if is_command(x) is side] == [
-                x for x in theirs if is_command(x) is side], name
+                x for x in theirs if is_command(x) is side
+            ], name
         assert sorted(mine) == sorted(theirs)
         assert len(mine) > 500
         reader = LogReader(tmp_path / "proxy" / name)
@@ -147,8 +164,9 @@ async def test_a_match_through_the_proxy(tmp_path: Path) -> None:
 
 async def test_a_client_that_disappears_and_garbage(tmp_path: Path) -> None:
     async with running_pitch(cycles=100000, players=None) as pitch:
-        proxy = RecordProxy(("127.0.0.1", pitch.port), listen=("127.0.0.1", 0), out=tmp_path,
-                            client_timeout=0.3)
+        proxy = RecordProxy(
+            ("127.0.0.1", pitch.port), listen=("127.0.0.1", 0), out=tmp_path, client_timeout=0.3
+        )
         port = await proxy.start()
         run = asyncio.ensure_future(pitch.run())
         stray = await raw_client()
@@ -173,8 +191,11 @@ async def test_a_client_that_disappears_and_garbage(tmp_path: Path) -> None:
         await until(lambda: any(d.startswith(b"(error illegal") for d, _ in gone.received))
         gone.close()  # without a bye
         # the stray and the one that went away are closed; the one that stays is served on
-        await until(lambda: sorted(s.name for s in proxy.finished) == [
-            "127.0.0.1_" + str(stray.port), "Gone_1"])
+        await until(
+            lambda: (
+                sorted(s.name for s in proxy.finished) == ["127.0.0.1_" + str(stray.port), "Gone_1"]
+            )
+        )
         before = len(stays.received)
         await until(lambda: len(stays.received) > before + 5)
         talk.cancel()
@@ -201,9 +222,21 @@ async def test_a_killed_proxy_loses_nothing_it_forwarded(tmp_path: Path) -> None
     loop = asyncio.get_running_loop()
     st, server = await loop.create_datagram_endpoint(ScriptedServer, local_addr=("127.0.0.1", 0))
     proc = await asyncio.create_subprocess_exec(
-        sys.executable, "-m", "understudy.cli.main", "proxy", "record", "--listen",
-        "127.0.0.1:0", "--server", f"127.0.0.1:{st.get_extra_info('sockname')[1]}", "--out",
-        str(tmp_path), cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        sys.executable,
+        "-m",
+        "understudy.cli.main",
+        "proxy",
+        "record",
+        "--listen",
+        "127.0.0.1:0",
+        "--server",
+        f"127.0.0.1:{st.get_extra_info('sockname')[1]}",
+        "--out",
+        str(tmp_path),
+        cwd=ROOT,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     assert proc.stderr is not None
     said = (await asyncio.wait_for(proc.stderr.readline(), 60)).decode()
     port = int(said.split("listening on ")[1].split(",")[0].rpartition(":")[2])
@@ -218,13 +251,13 @@ async def test_a_killed_proxy_loses_nothing_it_forwarded(tmp_path: Path) -> None
         client.send(b"(init Alpha (version 9))\x00", ("127.0.0.1", port))
         _, frm = await client.get()
         for i in range(0, len(sent), 20):  # in bursts a socket buffer holds: UDP may drop
-            for d in sent[i:i + 20]:
+            for d in sent[i : i + 20]:
                 client.send(d, frm)
             await until(server_got(min(i + 20, len(sent))))
         for i in range(0, len(answers), 20):
-            for d in answers[i:i + 20]:
+            for d in answers[i : i + 20]:
                 server.send(d)
-            for _ in answers[i:i + 20]:
+            for _ in answers[i : i + 20]:
                 await client.get()
         # one more datagram through: the proxy took it in a later turn of its loop than the
         # last answer, so everything before it was handed over; it may itself be in the log
@@ -241,12 +274,16 @@ async def test_a_killed_proxy_loses_nothing_it_forwarded(tmp_path: Path) -> None
             server.player.close()
     expected = _alpha_7_log(sent, answers)
     log = tmp_path / "Alpha_7.lsf"
-    await until(lambda: log.exists() and lines(log)[:len(expected)] == expected)
+    await until(lambda: log.exists() and lines(log)[: len(expected)] == expected)
     assert lines(log) in (expected, [*expected, "(turn 1)"])
 
 
 def _alpha_7_log(sent: list[bytes], answers: list[bytes]) -> list[str]:
     """What Alpha_7.lsf holds after the init exchange, the client's datagrams, then the
     server's answers."""
-    return [clean(b"(init Alpha (version 9))"), "(init l 7 before_kick_off)",
-            *[clean(d) for d in sent], *[clean(d) for d in answers]]
+    return [
+        clean(b"(init Alpha (version 9))"),
+        "(init l 7 before_kick_off)",
+        *[clean(d) for d in sent],
+        *[clean(d) for d in answers],
+    ]

@@ -18,8 +18,13 @@ Headers = dict[str, str]
 
 @pytest.fixture
 def settings(database_url: str) -> Settings:
-    return Settings(database_url=database_url, admin_token=ADMIN, max_body_bytes=64 * 1024,
-                    max_file_bytes=2 * 1024 * 1024, max_upload_bytes=4 * 1024 * 1024)
+    return Settings(
+        database_url=database_url,
+        admin_token=ADMIN,
+        max_body_bytes=64 * 1024,
+        max_file_bytes=2 * 1024 * 1024,
+        max_upload_bytes=4 * 1024 * 1024,
+    )
 
 
 @pytest.fixture
@@ -52,16 +57,19 @@ def make_team(client: httpx.AsyncClient) -> MakeTeam:
     return make
 
 
-async def upload(client: httpx.AsyncClient, headers: Headers, case_base: str,
-                 paths: list[Path], **params: str) -> httpx.Response:
+async def upload(
+    client: httpx.AsyncClient, headers: Headers, case_base: str, paths: list[Path], **params: str
+) -> httpx.Response:
     files = [("files", (p.name, p.read_bytes(), "application/octet-stream")) for p in paths]
-    return await client.post(f"/case-bases/{case_base}/logs", files=files, headers=headers,
-                             params=params)
+    return await client.post(
+        f"/case-bases/{case_base}/logs", files=files, headers=headers, params=params
+    )
 
 
 @pytest.fixture
-async def loaded(client: httpx.AsyncClient, make_team: MakeTeam,
-                 small_krislet_logs: list[Path]) -> Headers:
+async def loaded(
+    client: httpx.AsyncClient, make_team: MakeTeam, small_krislet_logs: list[Path]
+) -> Headers:
     """Team `alpha` with case base `k` holding two small real logs."""
     h = await make_team("alpha")
     r = await client.post("/case-bases", json={"name": "k"}, headers=h)

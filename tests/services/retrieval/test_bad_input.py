@@ -17,49 +17,80 @@ def _q(**kw: object) -> dict[str, object]:
     return {"case_base": "k", "see": SEE, **kw}
 
 
-@pytest.mark.parametrize(("body", "says"), [
-    (_q(k=0), "k"),
-    (_q(k=65), "k"),
-    (_q(case_base="nope"), "nope"),
-    (_q(weights="nope"), "nope"),
-    (_q(weights=[1, 2, 3]), "seven"),
-    (_q(weights=[-1, 0, 0, 0, 0, 0, 0]), "non-negative"),
-    (_q(weights=[0] * 7), "positive"),
-    (_q(weights={"ball": 1, "nets": 2}), "nets"),
-    (_q(matching="best"), "matching"),
-    (_q(selection="vote"), "selection"),
-    (_q(see="(see 1 ((b) 5.5 -3)"), "see"),
-    (_q(see="(hear 1 referee kick_off)"), "not a see"),
-    (_q(see="(see 1)"), "no objects"),
-    ({"case_base": "k"}, "exactly one"),
-    ({"case_base": "k", "see": SEE, "scene": {"objects": [
-        {"type": "ball", "name": "b", "distance": 1, "direction": 0}]}}, "exactly one"),
-    ({"case_base": "k", "scene": {"objects": []}}, "objects"),
-    ({"case_base": "k", "scene": {"objects": [
-        {"type": "flag", "name": "f zz", "distance": 1, "direction": 0}]}}, "f zz"),
-    ({"case_base": "k", "scene": {"objects": [
-        {"type": "ball", "name": "b", "distance": -1, "direction": 0}]}}, "distance"),
-])
-async def test_bad_retrieve_requests(client: httpx.AsyncClient, loaded: Headers,
-                                     body: dict[str, object], says: str) -> None:
+@pytest.mark.parametrize(
+    ("body", "says"),
+    [
+        (_q(k=0), "k"),
+        (_q(k=65), "k"),
+        (_q(case_base="nope"), "nope"),
+        (_q(weights="nope"), "nope"),
+        (_q(weights=[1, 2, 3]), "seven"),
+        (_q(weights=[-1, 0, 0, 0, 0, 0, 0]), "non-negative"),
+        (_q(weights=[0] * 7), "positive"),
+        (_q(weights={"ball": 1, "nets": 2}), "nets"),
+        (_q(matching="best"), "matching"),
+        (_q(selection="vote"), "selection"),
+        (_q(see="(see 1 ((b) 5.5 -3)"), "see"),
+        (_q(see="(hear 1 referee kick_off)"), "not a see"),
+        (_q(see="(see 1)"), "no objects"),
+        ({"case_base": "k"}, "exactly one"),
+        (
+            {
+                "case_base": "k",
+                "see": SEE,
+                "scene": {
+                    "objects": [{"type": "ball", "name": "b", "distance": 1, "direction": 0}]
+                },
+            },
+            "exactly one",
+        ),
+        ({"case_base": "k", "scene": {"objects": []}}, "objects"),
+        (
+            {
+                "case_base": "k",
+                "scene": {
+                    "objects": [{"type": "flag", "name": "f zz", "distance": 1, "direction": 0}]
+                },
+            },
+            "f zz",
+        ),
+        (
+            {
+                "case_base": "k",
+                "scene": {
+                    "objects": [{"type": "ball", "name": "b", "distance": -1, "direction": 0}]
+                },
+            },
+            "distance",
+        ),
+    ],
+)
+async def test_bad_retrieve_requests(
+    client: httpx.AsyncClient, loaded: Headers, body: dict[str, object], says: str
+) -> None:
     r = await client.post("/retrieve", headers=loaded, json=body)
     assert 400 <= r.status_code < 500, r.text
     assert says in r.text
 
 
-@pytest.mark.parametrize("raw", [
-    b'{"case_base": "k", "see": ',
-    b'{"case_base": "k", "see": "(see 1 ((b) 1 2))", "weights": [NaN, 0, 0, 0, 0, 0, 1]}',
-    b'{"case_base": "k", "see": "(see 1 ((b) 1 2))", "weights": [Infinity, 0, 0, 0, 0, 0, 1]}',
-    b'{"case_base": "k", "scene": {"objects": [{"type": "ball", "name": "b", "distance": NaN,'
-    b' "direction": 0}]}}',
-    b"\xff\xfe",
-    b"[]",
-])
-async def test_malformed_json_and_non_finite_numbers(client: httpx.AsyncClient,
-                                                     loaded: Headers, raw: bytes) -> None:
-    r = await client.post("/retrieve", headers={**loaded, "Content-Type": "application/json"},
-                          content=raw)
+@pytest.mark.parametrize(
+    "raw",
+    [
+        b'{"case_base": "k", "see": ',
+        b'{"case_base": "k", "see": "(see 1 ((b) 1 2))", "weights": [NaN, 0, 0, 0, 0, 0, 1]}',
+        b'{"case_base": "k", "see": "(see 1 ((b) 1 2))", "weights": [Infinity, 0, 0, 0, 0, 0, 1]}',
+        b'{"case_base": "k", "scene": {"objects": [{"type": "ball", "name": "b", "distance": NaN,'
+        b' "direction": 0}]}}',
+        b"\xff\xfe",
+        b"[]",
+    ],
+)
+async def test_malformed_json_and_non_finite_numbers(
+    client: httpx.AsyncClient, loaded: Headers, raw: bytes
+) -> None:
+    r = await client.post(
+        "/retrieve", headers={**loaded, "Content-Type": "application/json"}, content=raw
+    )
     assert r.status_code == 422, r.text
     assert r.json()["detail"]
 
@@ -73,8 +104,9 @@ async def test_oversized_bodies(client: httpx.AsyncClient, loaded: Headers) -> N
         for _ in range(100):
             yield b" " * 1024
 
-    r = await client.post("/retrieve", headers={**loaded, "Content-Type": "application/json"},
-                          content=chunks())
+    r = await client.post(
+        "/retrieve", headers={**loaded, "Content-Type": "application/json"}, content=chunks()
+    )
     assert r.status_code == 413
 
 
@@ -84,8 +116,9 @@ async def test_empty_case_base(client: httpx.AsyncClient, loaded: Headers) -> No
     assert r.status_code == 409 and "no cases" in r.json()["detail"]
 
 
-async def test_bad_logs_write_nothing(client: httpx.AsyncClient, loaded: Headers,
-                                      small_krislet_logs: list[Path], tmp_path: Path) -> None:
+async def test_bad_logs_write_nothing(
+    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path], tmp_path: Path
+) -> None:
     before = (await client.get("/case-bases/k", headers=loaded)).json()
     good = small_krislet_logs[2]
     truncated = tmp_path / "cut.lsf.gz"

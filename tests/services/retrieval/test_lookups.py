@@ -49,8 +49,15 @@ async def world(database_url: str, small_krislet_logs: list[Path]) -> AsyncItera
     clock = Clock()
     lookups = Lookups(store, TTL, clock)
     try:
-        yield World(lookups, clock, elsewhere, team.id, cb.id, token,
-                    parse_log(small_krislet_logs[0]).rows[:3])
+        yield World(
+            lookups,
+            clock,
+            elsewhere,
+            team.id,
+            cb.id,
+            token,
+            parse_log(small_krislet_logs[0]).rows[:3],
+        )
     finally:
         await lookups.close()
         await store.close()
@@ -124,8 +131,7 @@ async def _refresh_held(w: World) -> Gated:
     return gated
 
 
-async def test_past_its_time_a_value_is_answered_while_its_refresh_is_slow(world: World
-                                                                           ) -> None:
+async def test_past_its_time_a_value_is_answered_while_its_refresh_is_slow(world: World) -> None:
     w = world
     await _version(w)
     await w.elsewhere.add_cases(w.case_base_id, "elsewhere", w.rows)

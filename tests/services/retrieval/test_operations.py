@@ -20,8 +20,10 @@ async def test_health_ready_metrics(client: httpx.AsyncClient, loaded: Headers) 
     r = await client.post("/retrieve", headers=loaded, json={"case_base": "k", "see": SEE})
     assert r.status_code == 200
     text = (await client.get("/metrics")).text
-    assert 'understudy_http_request_duration_seconds_bucket{le="0.01",method="POST"' \
-           ',route="/retrieve",status="200"}' in text
+    assert (
+        'understudy_http_request_duration_seconds_bucket{le="0.01",method="POST"'
+        ',route="/retrieve",status="200"}' in text
+    )
     assert "understudy_retrievals_total 1.0" in text
     assert "understudy_index_cases{" in text and "understudy_index_build_seconds_count 1.0" in text
 
@@ -32,8 +34,10 @@ async def test_not_ready_without_a_database() -> None:
     settings = Settings(database_url="postgresql+asyncpg://postgres@127.0.0.1:9/none")
     app = create_app(settings)
     transport = httpx.ASGITransport(app=app)
-    async with (app.router.lifespan_context(app),
-                httpx.AsyncClient(transport=transport, base_url="http://t") as c):
+    async with (
+        app.router.lifespan_context(app),
+        httpx.AsyncClient(transport=transport, base_url="http://t") as c,
+    ):
         r = await c.get("/readyz")
     assert r.status_code == 503 and "database" in r.json()["detail"]
 
@@ -41,17 +45,28 @@ async def test_not_ready_without_a_database() -> None:
 async def test_openapi_document(client: httpx.AsyncClient) -> None:
     doc = (await client.get("/openapi.json")).json()
     paths = doc["paths"]
-    for p in ("/retrieve", "/retrieve/batch", "/case-bases", "/case-bases/{name}",
-              "/case-bases/{name}/logs", "/weight-sets", "/weight-sets/{name}", "/admin/teams",
-              "/admin/teams/{team}/tokens", "/healthz", "/readyz", "/metrics"):
+    for p in (
+        "/retrieve",
+        "/retrieve/batch",
+        "/case-bases",
+        "/case-bases/{name}",
+        "/case-bases/{name}/logs",
+        "/weight-sets",
+        "/weight-sets/{name}",
+        "/admin/teams",
+        "/admin/teams/{team}/tokens",
+        "/healthz",
+        "/readyz",
+        "/metrics",
+    ):
         assert p in paths, p
     assert doc["components"]["schemas"]["RetrieveRequest"]["examples"]
     assert doc["components"]["securitySchemes"]["HTTPBearer"]["scheme"] == "bearer"
 
 
-async def test_indexes_evicted_under_the_budget(app: FastAPI, client: httpx.AsyncClient,
-                                                loaded: Headers,
-                                                small_krislet_logs: list[Path]) -> None:
+async def test_indexes_evicted_under_the_budget(
+    app: FastAPI, client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+) -> None:
     from tests.services.retrieval.conftest import upload
 
     await client.post("/case-bases", json={"name": "k2"}, headers=loaded)
@@ -76,7 +91,9 @@ async def test_indexes_evicted_under_the_budget(app: FastAPI, client: httpx.Asyn
 
 
 async def test_preload_builds_every_index_before_serving(
-    settings: Settings, client: httpx.AsyncClient, loaded: Headers,
+    settings: Settings,
+    client: httpx.AsyncClient,
+    loaded: Headers,
     small_krislet_logs: list[Path],
 ) -> None:
     from tests.services.retrieval.conftest import upload

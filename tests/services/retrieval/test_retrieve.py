@@ -20,103 +20,160 @@ def _query_cases(small_krislet_logs: list[Path]) -> list[tuple[str, str]]:
     return [(c.see_text, summary.player.team) for c in cases[::40]]
 
 
-async def test_retrieve_matches_the_core(client: httpx.AsyncClient, loaded: Headers,
-                                         small_krislet_logs: list[Path]) -> None:
+async def test_retrieve_matches_the_core(
+    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+) -> None:
     base = [c for p in small_krislet_logs[:2] for c in read_cases(p)[0]]
     weights = Weights.of([0.4, 0.18, 0, 0.05, 0.37, 0, 0])
     for matching in Matching:
-        index = CaseIndex.build([c.scene for c in base], [c.action for c in base],
-                                Similarity(matching=matching))
+        index = CaseIndex.build(
+            [c.scene for c in base], [c.action for c in base], Similarity(matching=matching)
+        )
         for see, team in _query_cases(small_krislet_logs)[:5]:
-            r = await client.post("/retrieve", headers=loaded, json={
-                "case_base": "k", "see": see, "team": team, "k": 7, "matching": matching,
-                "weights": list(weights.values), "selection": "mean"})
+            r = await client.post(
+                "/retrieve",
+                headers=loaded,
+                json={
+                    "case_base": "k",
+                    "see": see,
+                    "team": team,
+                    "k": 7,
+                    "matching": matching,
+                    "weights": list(weights.values),
+                    "selection": "mean",
+                },
+            )
             assert r.status_code == 200, r.text
             body = r.json()
             from understudy.protocol import parse_see
+
             expected = index.knn(parse_see(see, team), weights, 7)
             assert [n["distance"] for n in body["neighbours"]] == [n.distance for n in expected]
             assert [n["kind"] for n in body["neighbours"]] == [
-                base[n.index].action.kind for n in expected]
+                base[n.index].action.kind for n in expected
+            ]
             action = select_action(expected, index.actions, Selection.MEAN)
             assert body["action"]["command"] == action.text()
             assert body["case_base_version"] == 1
 
 
-async def test_json_scene_equals_see_text(client: httpx.AsyncClient, loaded: Headers,
-                                          small_krislet_logs: list[Path]) -> None:
+async def test_json_scene_equals_see_text(
+    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+) -> None:
     from understudy.protocol import parse_see
 
     see, team = _query_cases(small_krislet_logs)[3]
     scene = parse_see(see, team)
-    objects = [{k: v for k, v in {
-        "type": o.type.label, "name": o.name, "distance": o.distance, "direction": o.direction,
-        "dist_change": o.dist_change, "dir_change": o.dir_change, "body_dir": o.body_dir,
-        "head_dir": o.head_dir, "team": o.team, "unum": o.unum, "goalie": o.goalie,
-        "close": o.close}.items() if v is not None} for o in scene.objects]
-    a = await client.post("/retrieve", headers=loaded,
-                          json={"case_base": "k", "see": see, "team": team})
-    b = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "scene": {"time": scene.time, "objects": objects}})
+    objects = [
+        {
+            k: v
+            for k, v in {
+                "type": o.type.label,
+                "name": o.name,
+                "distance": o.distance,
+                "direction": o.direction,
+                "dist_change": o.dist_change,
+                "dir_change": o.dir_change,
+                "body_dir": o.body_dir,
+                "head_dir": o.head_dir,
+                "team": o.team,
+                "unum": o.unum,
+                "goalie": o.goalie,
+                "close": o.close,
+            }.items()
+            if v is not None
+        }
+        for o in scene.objects
+    ]
+    a = await client.post(
+        "/retrieve", headers=loaded, json={"case_base": "k", "see": see, "team": team}
+    )
+    b = await client.post(
+        "/retrieve",
+        headers=loaded,
+        json={"case_base": "k", "scene": {"time": scene.time, "objects": objects}},
+    )
     assert a.status_code == b.status_code == 200, (a.text, b.text)
     assert a.json()["neighbours"] == b.json()["neighbours"]
     assert a.json()["action"] == b.json()["action"]
 
 
-async def test_batch_answers_each_query(client: httpx.AsyncClient, loaded: Headers,
-                                        small_krislet_logs: list[Path]) -> None:
+async def test_batch_answers_each_query(
+    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+) -> None:
     queries = _query_cases(small_krislet_logs)[:6]
-    r = await client.post("/retrieve/batch", headers=loaded, json={
-        "case_base": "k", "k": 3, "queries": [{"see": s, "team": t} for s, t in queries]})
+    r = await client.post(
+        "/retrieve/batch",
+        headers=loaded,
+        json={"case_base": "k", "k": 3, "queries": [{"see": s, "team": t} for s, t in queries]},
+    )
     assert r.status_code == 200, r.text
     results = r.json()["results"]
     assert len(results) == len(queries)
     for (see, team), res in zip(queries, results, strict=True):
-        one = await client.post("/retrieve", headers=loaded,
-                                json={"case_base": "k", "see": see, "team": team, "k": 3})
+        one = await client.post(
+            "/retrieve", headers=loaded, json={"case_base": "k", "see": see, "team": team, "k": 3}
+        )
         assert one.json()["neighbours"] == res["neighbours"]
 
 
-async def test_stored_weight_sets_by_name(client: httpx.AsyncClient, loaded: Headers,
-                                          small_krislet_logs: list[Path]) -> None:
+async def test_stored_weight_sets_by_name(
+    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+) -> None:
     see, team = _query_cases(small_krislet_logs)[1]
     w = [0, 0, 1, 0, 0, 0, 0]
     r = await client.put("/weight-sets/flags", headers=loaded, json={"weights": w})
     assert r.status_code == 200, r.text
-    by_name = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "see": see, "team": team, "weights": "flags"})
-    inline = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "see": see, "team": team, "weights": w})
+    by_name = await client.post(
+        "/retrieve",
+        headers=loaded,
+        json={"case_base": "k", "see": see, "team": team, "weights": "flags"},
+    )
+    inline = await client.post(
+        "/retrieve", headers=loaded, json={"case_base": "k", "see": see, "team": team, "weights": w}
+    )
     assert by_name.json()["neighbours"] == inline.json()["neighbours"]
-    missing = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "see": see, "team": team, "weights": "nope"})
+    missing = await client.post(
+        "/retrieve",
+        headers=loaded,
+        json={"case_base": "k", "see": see, "team": team, "weights": "nope"},
+    )
     assert missing.status_code == 404 and "nope" in missing.json()["detail"]
     # a weight set changed or deleted through the service is used so at once (it is remembered)
     w2 = [1, 0, 0, 0, 0, 0, 0]
-    assert (await client.put("/weight-sets/flags", headers=loaded, json={"weights": w2})
-            ).status_code == 200
-    by_name = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "see": see, "team": team, "weights": "flags"})
-    inline = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "see": see, "team": team, "weights": w2})
+    assert (
+        await client.put("/weight-sets/flags", headers=loaded, json={"weights": w2})
+    ).status_code == 200
+    by_name = await client.post(
+        "/retrieve",
+        headers=loaded,
+        json={"case_base": "k", "see": see, "team": team, "weights": "flags"},
+    )
+    inline = await client.post(
+        "/retrieve",
+        headers=loaded,
+        json={"case_base": "k", "see": see, "team": team, "weights": w2},
+    )
     assert by_name.json()["neighbours"] == inline.json()["neighbours"]
     assert (await client.delete("/weight-sets/flags", headers=loaded)).status_code == 204
-    gone = await client.post("/retrieve", headers=loaded, json={
-        "case_base": "k", "see": see, "team": team, "weights": "flags"})
+    gone = await client.post(
+        "/retrieve",
+        headers=loaded,
+        json={"case_base": "k", "see": see, "team": team, "weights": "flags"},
+    )
     assert gone.status_code == 404
 
 
-async def test_new_version_after_import(client: httpx.AsyncClient, loaded: Headers,
-                                        small_krislet_logs: list[Path], app: object) -> None:
+async def test_new_version_after_import(
+    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path], app: object
+) -> None:
     see, team = _query_cases(small_krislet_logs)[0]
     q = {"case_base": "k", "see": see, "team": team}
-    assert (await client.post("/retrieve", headers=loaded, json=q)).json()[
-        "case_base_version"] == 1
+    assert (await client.post("/retrieve", headers=loaded, json=q)).json()["case_base_version"] == 1
     r = await upload(client, loaded, "k", small_krislet_logs[2:])
     assert r.json()["case_base"]["version"] == 2
     # the rebuild runs in the background; answers come from version 1 until it is in
     first = (await client.post("/retrieve", headers=loaded, json=q)).json()
     assert first["case_base_version"] in (1, 2)
     await app.state.indexes.wait_built()  # type: ignore[attr-defined]
-    assert (await client.post("/retrieve", headers=loaded, json=q)).json()[
-        "case_base_version"] == 2
+    assert (await client.post("/retrieve", headers=loaded, json=q)).json()["case_base_version"] == 2

@@ -37,15 +37,20 @@ def served(database_url: str, small_krislet_logs: list[Path]) -> Iterator[Served
 def _team_with_case_base(url: str, team: str, case_base: str, log: Path) -> str:
     """A new team (its token returned) with one case base holding one log, via the routes."""
     admin = {"Authorization": f"Bearer {ADMIN}"}
-    assert httpx.post(url + "/admin/teams", json={"name": team}, headers=admin
-                      ).status_code == 201
-    token: str = httpx.post(url + f"/admin/teams/{team}/tokens", json={}, headers=admin
-                            ).json()["token"]
+    assert httpx.post(url + "/admin/teams", json={"name": team}, headers=admin).status_code == 201
+    token: str = httpx.post(url + f"/admin/teams/{team}/tokens", json={}, headers=admin).json()[
+        "token"
+    ]
     headers = {"Authorization": f"Bearer {token}"}
-    assert httpx.post(url + "/case-bases", json={"name": case_base}, headers=headers
-                      ).status_code == 201
-    r = httpx.post(url + f"/case-bases/{case_base}/logs", headers=headers,
-                   files=[("files", (log.name, log.read_bytes()))])
+    assert (
+        httpx.post(url + "/case-bases", json={"name": case_base}, headers=headers).status_code
+        == 201
+    )
+    r = httpx.post(
+        url + f"/case-bases/{case_base}/logs",
+        headers=headers,
+        files=[("files", (log.name, log.read_bytes()))],
+    )
     assert r.status_code == 200, r.text
     return token
 
@@ -56,8 +61,15 @@ def test_real_server(served: Served, small_krislet_logs: list[Path]) -> None:
     assert summary.player is not None
     with httpx.Client(base_url=served.url, headers=served.headers) as http:  # keep-alive
         for c in cases[:20]:
-            r = http.post("/retrieve", json={"case_base": "krislet", "see": c.see_text,
-                                             "team": summary.player.team, "k": 3})
+            r = http.post(
+                "/retrieve",
+                json={
+                    "case_base": "krislet",
+                    "see": c.see_text,
+                    "team": summary.player.team,
+                    "k": 3,
+                },
+            )
             assert r.status_code == 200, r.text
             body = r.json()
             assert body["action"]["command"].startswith("(")
@@ -78,8 +90,9 @@ def test_no_server_errors(served: Served) -> None:
         operation = result.ok()
 
         @given(operation.as_strategy())
-        @settings(max_examples=6, deadline=None, database=None,
-                  suppress_health_check=list(HealthCheck))
+        @settings(
+            max_examples=6, deadline=None, database=None, suppress_health_check=list(HealthCheck)
+        )
         def call(case: schemathesis.Case) -> None:
             response = case.call(headers=served.headers)
             statuses.append(response.status_code)
@@ -103,29 +116,32 @@ def test_the_load_generator_counts_answers_and_failures(
 ) -> None:
     queries = _queries(small_krislet_logs[1], 30)
     token = served.headers["Authorization"].removeprefix("Bearer ")
-    first = httpx.post(served.url + "/retrieve", headers=served.headers, timeout=60,
-                       json={"case_base": "krislet", **queries[0]})
+    first = httpx.post(
+        served.url + "/retrieve",
+        headers=served.headers,
+        timeout=60,
+        json={"case_base": "krislet", **queries[0]},
+    )
     assert first.status_code == 200  # the index is built: what follows measures answers
     good = asyncio.run(load(served.url, token, queries, 3, 0.5, None, case_base="krislet"))
     assert good["requests"] > 3 and good["errors"] == 0
     assert 0 < good["p50_ms"] <= good["p99_ms"] <= good["max_ms"]
     paced = asyncio.run(load(served.url, token, queries, 2, 0.5, 20.0, case_base="krislet"))
     assert 0 < paced["requests"] <= 2 * 20 * 0.5 + 2 and paced["errors"] == 0
-    wrong = asyncio.run(load(served.url, "not-a-token", queries, 2, 0.3, None,
-                             case_base="krislet"))
+    wrong = asyncio.run(load(served.url, "not-a-token", queries, 2, 0.3, None, case_base="krislet"))
     assert wrong["requests"] > 0 and wrong["errors"] == wrong["requests"]  # 401s
 
 
 @pytest.mark.slow  # starts uvicorn with two worker processes
-def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: list[Path]
-                                        ) -> None:
+def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: list[Path]) -> None:
     children: list[int] = []
     with running_server(database_url, ADMIN, workers=2, on_start=children.append) as url:
         token = _team_with_case_base(url, "beta", "k", small_krislet_logs[0])
         # many connections, so that both workers answer: each builds its own index, and the
         # one that did not take the upload learns of the new version within the lookup TTL
-        result = asyncio.run(load(url, token, _queries(small_krislet_logs[1], 30), 8, 2.0, None,
-                                  case_base="k"))
+        result = asyncio.run(
+            load(url, token, _queries(small_krislet_logs[1], 30), 8, 2.0, None, case_base="k")
+        )
         assert result["errors"] == 0 and result["requests"] > 8
         workers = child_pids(children[0])
         assert len(workers) >= 2

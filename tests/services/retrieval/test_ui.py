@@ -29,8 +29,9 @@ def _objects(svg: ET.Element) -> int:
     return sum(1 for g in svg.iter(f"{NS}g") if "obj" in (g.get("class") or "").split())
 
 
-async def test_pages_need_a_token_and_keep_it_in_a_cookie(client: httpx.AsyncClient,
-                                                          loaded: Headers) -> None:
+async def test_pages_need_a_token_and_keep_it_in_a_cookie(
+    client: httpx.AsyncClient, loaded: Headers
+) -> None:
     r = await client.get("/ui/")
     assert r.status_code == 401 and "Sign in" in r.text
     r = await client.get("/ui/", params={"token": "nonsense"})
@@ -45,8 +46,9 @@ async def test_pages_need_a_token_and_keep_it_in_a_cookie(client: httpx.AsyncCli
     assert r.status_code == 401
 
 
-async def test_overview_lists_case_bases_with_their_action_mix(client: httpx.AsyncClient,
-                                                               loaded: Headers) -> None:
+async def test_overview_lists_case_bases_with_their_action_mix(
+    client: httpx.AsyncClient, loaded: Headers
+) -> None:
     r = await client.get("/ui/", params={"token": _token(loaded)})
     assert "<b>k</b>" in r.text
     detail = (await client.get("/case-bases/k", headers=loaded)).json()
@@ -56,9 +58,9 @@ async def test_overview_lists_case_bases_with_their_action_mix(client: httpx.Asy
         assert svg.tag == f"{NS}svg"
 
 
-async def test_case_view_draws_the_case_and_its_neighbours(client: httpx.AsyncClient,
-                                                           loaded: Headers,
-                                                           app: FastAPI) -> None:
+async def test_case_view_draws_the_case_and_its_neighbours(
+    client: httpx.AsyncClient, loaded: Headers, app: FastAPI
+) -> None:
     client.cookies.set(COOKIE, _token(loaded))
     r = await client.get("/ui/case-bases/k", params={"case": 10**6, "k": 3})  # the last one
     assert r.status_code == 200, r.text
@@ -82,8 +84,9 @@ async def test_case_view_draws_the_case_and_its_neighbours(client: httpx.AsyncCl
     assert (await client.get("/ui/case-bases/k")).status_code == 200
 
 
-async def test_unknown_names_get_a_page_that_says_so(client: httpx.AsyncClient,
-                                                     loaded: Headers) -> None:
+async def test_unknown_names_get_a_page_that_says_so(
+    client: httpx.AsyncClient, loaded: Headers
+) -> None:
     client.cookies.set(COOKIE, _token(loaded))
     for path in ("/ui/case-bases/nope", "/ui/weight-sets/nope", "/ui/jobs/nope"):
         r = await client.get(path)
@@ -92,21 +95,26 @@ async def test_unknown_names_get_a_page_that_says_so(client: httpx.AsyncClient,
     assert r.status_code == 404 and "weight set" in r.text
 
 
-async def test_weight_set_page_shows_bars_and_test_metrics(client: httpx.AsyncClient,
-                                                           loaded: Headers,
-                                                           app: FastAPI) -> None:
-    metrics = {"test": {"accuracy": 0.75, "global_f": 0.5,
-                        "per_action": {"dash": {"precision": 0.8, "recall": 0.9, "f1": 0.85,
-                                                "support": 10},
-                                       "turn": {"precision": 0.2, "recall": 0.1, "f1": 0.13,
-                                                "support": 4}},
-                        "confusion": {"dash": {"dash": 9, "turn": 1},
-                                      "turn": {"dash": 3, "turn": 1}}}}
+async def test_weight_set_page_shows_bars_and_test_metrics(
+    client: httpx.AsyncClient, loaded: Headers, app: FastAPI
+) -> None:
+    metrics = {
+        "test": {
+            "accuracy": 0.75,
+            "global_f": 0.5,
+            "per_action": {
+                "dash": {"precision": 0.8, "recall": 0.9, "f1": 0.85, "support": 10},
+                "turn": {"precision": 0.2, "recall": 0.1, "f1": 0.13, "support": 4},
+            },
+            "confusion": {"dash": {"dash": 9, "turn": 1}, "turn": {"dash": 3, "turn": 1}},
+        }
+    }
     store: Store = app.state.store
     team = await store.team("alpha")
     # as the trainer writes them: the learned weights' metrics on the job's test cases
-    await store.put_weight_set(team.id, "w1", (0.75, 0, 0.25, 0, 0, 0, 0), origin="trainer",
-                               metrics=metrics)
+    await store.put_weight_set(
+        team.id, "w1", (0.75, 0, 0.25, 0, 0, 0, 0), origin="trainer", metrics=metrics
+    )
     client.cookies.set(COOKIE, _token(loaded))
     page = (await client.get("/ui/weight-sets/w1")).text
     assert "accuracy <b>0.7500</b>" in page and "global F <b>0.5000</b>" in page
@@ -116,8 +124,9 @@ async def test_weight_set_page_shows_bars_and_test_metrics(client: httpx.AsyncCl
     assert "w1" in overview and "test accuracy 0.750" in overview
 
 
-async def test_job_page_shows_the_curve_so_far(client: httpx.AsyncClient, loaded: Headers,
-                                               app: FastAPI) -> None:
+async def test_job_page_shows_the_curve_so_far(
+    client: httpx.AsyncClient, loaded: Headers, app: FastAPI
+) -> None:
     store: Store = app.state.store
     team = await store.team("alpha")
     info = await store.case_base(team.id, "k")
