@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from understudy.protocol.commands import Command
-from understudy.scene import Scene
+from understudy.soccer.scene import Scene
 
 __all__ = ["Case", "PlayerId"]
 

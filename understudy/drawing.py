@@ -24,7 +24,7 @@ from collections.abc import Mapping, Sequence
 from html import escape
 
 from understudy.protocol import Command
-from understudy.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
+from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 __all__ = [
     "TYPE_COLOURS",

@@ -31,7 +31,6 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Final
 
-from understudy.angles import norm_deg
 from understudy.lsf import LsfWriter
 from understudy.pitch.params import (
     PlayerParams,
@@ -48,6 +47,7 @@ from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
 from understudy.protocol.messages import PlayerType as PlayerTypeMessage
 from understudy.rcg import GameLog, ParamsRecord, PlayerInfo, PlayModeRecord, ShowRecord
 from understudy.rcl import ClientCommand, CommandLog, RefereeDecision
+from understudy.soccer.angles import norm_deg
 from understudy.vision import BallState, PlayerState, Snapshot, ViewMode, VisionParams, see_message
 
 __all__ = [

@@ -53,11 +53,11 @@ import numpy as np
 import numpy.typing as npt
 
 from understudy import index_kernel as kern
-from understudy.field import FLAGS, GOALS, LINES
 from understudy.knn import Neighbour
 from understudy.protocol import Command
-from understudy.scene import OBJECT_TYPES, ObjectType, Scene
 from understudy.similarity import Form, Matching, Similarity
+from understudy.soccer.field import FLAGS, GOALS, LINES
+from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
 from understudy.weights import Weights
 
 __all__ = ["ARRAY_NAMES", "EVAL_ORDER", "CaseIndex"]

@@ -20,11 +20,11 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
-from understudy.field import NAMED_OBJECTS
 from understudy.knn import Neighbour
 from understudy.protocol import Command
-from understudy.scene import OBJECT_TYPES, ObjectType, Scene
 from understudy.similarity import PLAYER_TYPES, TIE, Form, Matching, Similarity
+from understudy.soccer.field import NAMED_OBJECTS
+from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
 from understudy.weights import Weights
 
 __all__ = ["NumpyIndex", "SceneArrays", "encode_scene"]

@@ -11,8 +11,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from understudy.protocol import Command
-from understudy.scene import Scene
 from understudy.similarity import Similarity, scene_distance
+from understudy.soccer.scene import Scene
 from understudy.weights import Weights
 
 __all__ = ["Neighbour", "Selection", "knn_reference", "select_action"]

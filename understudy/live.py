@@ -27,7 +27,7 @@ from understudy.lsf import LogReader
 from understudy.metrics import Metrics, score
 from understudy.pairing import Pairing
 from understudy.protocol import ACTION_KINDS, Command
-from understudy.scene import ObjectType, Scene
+from understudy.soccer.scene import ObjectType, Scene
 
 __all__ = [
     "DEFAULT_FORMATION",

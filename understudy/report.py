@@ -14,7 +14,7 @@ from typing import Any
 
 from understudy import drawing
 from understudy.protocol import Command
-from understudy.scene import OBJECT_TYPES, Scene
+from understudy.soccer.scene import OBJECT_TYPES, Scene
 
 __all__ = ["CaseFigure", "Neighbourhood", "render_report"]
 

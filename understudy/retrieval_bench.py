@@ -25,8 +25,8 @@ from understudy.case import Case
 from understudy.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.index_numpy import NumpyIndex
 from understudy.pairing import read_cases
-from understudy.scene import ObjectType, Scene
 from understudy.similarity import Matching, Similarity, scene_distance
+from understudy.soccer.scene import ObjectType, Scene
 from understudy.weights import Weights
 
 __all__ = [

@@ -24,7 +24,7 @@ from pathlib import Path
 
 from understudy.lsf import LogReader
 from understudy.protocol import See, SenseBody
-from understudy.scene import SeenObject
+from understudy.soccer.scene import SeenObject
 
 __all__ = ["SeeComparison", "compare_sees", "labelled_sees"]
 

@@ -56,7 +56,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
-from understudy.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
+from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 __all__ = [
     "PLAYER_TYPES",

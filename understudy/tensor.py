@@ -24,7 +24,7 @@ from threadpoolctl import ThreadpoolController
 from understudy.index import CaseIndex
 from understudy.knn import select_action
 from understudy.metrics import Metrics, global_f_batch, score
-from understudy.scene import OBJECT_TYPES, Scene
+from understudy.soccer.scene import OBJECT_TYPES, Scene
 from understudy.weights import Weights
 
 __all__ = ["BatchedKnn", "DirectKnn", "DistanceTensor"]

@@ -17,8 +17,8 @@ from understudy.ga import GAResult, GASettings, ProgressCallback, evolve
 from understudy.index import CaseIndex
 from understudy.metrics import Metrics
 from understudy.protocol import Command
-from understudy.scene import Scene
 from understudy.similarity import Similarity
+from understudy.soccer.scene import Scene
 from understudy.tensor import BatchedKnn, DistanceTensor
 from understudy.weights import Weights
 

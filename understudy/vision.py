@@ -30,7 +30,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Final
 
-from understudy.field import FLAGS, GOALS, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
+from understudy.soccer.field import FLAGS, GOALS, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
 
 __all__ = [
     "LANDMARKS",

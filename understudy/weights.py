@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from understudy.scene import OBJECT_TYPES
+from understudy.soccer.scene import OBJECT_TYPES
 
 __all__ = ["TYPE_LABELS", "Weights"]
 

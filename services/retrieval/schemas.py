@@ -7,10 +7,10 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from understudy.field import FLAGS, GOALS, LINES
 from understudy.knn import Selection
-from understudy.scene import ObjectType, Scene, SeenObject
 from understudy.similarity import Matching
+from understudy.soccer.field import FLAGS, GOALS, LINES
+from understudy.soccer.scene import ObjectType, Scene, SeenObject
 from understudy.weights import TYPE_LABELS
 
 __all__ = [

@@ -26,7 +26,7 @@ from services.retrieval.deps import Indexes, LookupsDep, StoreDep
 from understudy import drawing
 from understudy.knn import select_action
 from understudy.protocol import ProtocolError, parse_command, parse_see
-from understudy.scene import OBJECT_TYPES
+from understudy.soccer.scene import OBJECT_TYPES
 from understudy.store.jobs import FINISHED, JobInfo, Jobs
 from understudy.store.records import NotFound, TeamInfo
 from understudy.store.repository import Store

@@ -19,7 +19,7 @@ from understudy.drawing import (
 )
 from understudy.evaluate import load_cases
 from understudy.protocol import parse_command, parse_see
-from understudy.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
+from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 NS = "{http://www.w3.org/2000/svg}"
 

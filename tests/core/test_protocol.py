@@ -31,7 +31,7 @@ from understudy.protocol import (
 )
 from understudy.protocol.see import _parse_located
 from understudy.protocol.see_reference import parse_see_reference
-from understudy.scene import ObjectType, Scene
+from understudy.soccer.scene import ObjectType, Scene
 
 
 def _lines(path: Path) -> list[str]:

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from understudy.protocol import parse_see
-from understudy.scene import ObjectType
 from understudy.similarity import (
     Form,
     Matching,
@@ -18,6 +17,7 @@ from understudy.similarity import (
     scene_distance,
     type_distances,
 )
+from understudy.soccer.scene import ObjectType
 
 SUMMED = Similarity(form=Form.SUMMED, penalty=10.0, falloff=1.0)
 BOUNDED = Similarity(form=Form.BOUNDED, falloff=1.0)

@@ -15,7 +15,7 @@ from tests.conftest import shared_path
 from understudy.lsf import open_text
 from understudy.protocol import parse_see
 from understudy.rcg import read_snapshots
-from understudy.scene import ObjectType
+from understudy.soccer.scene import ObjectType
 from understudy.vision import (
     BallState,
     PlayerState,

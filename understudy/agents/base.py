@@ -11,9 +11,9 @@ import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
-from understudy.field import FLAGS, GOALS
 from understudy.protocol import Command, SenseBody
-from understudy.scene import ObjectType, Scene, SeenObject
+from understudy.soccer.field import FLAGS, GOALS
+from understudy.soccer.scene import ObjectType, Scene, SeenObject
 
 __all__ = ["Perception", "Policy", "locate", "turn_to", "visible"]
 

@@ -10,7 +10,7 @@ from pathlib import Path
 from understudy.lsf import open_text
 from understudy.protocol import parse_see
 from understudy.protocol.see_reference import parse_see_reference
-from understudy.scene import Scene
+from understudy.soccer.scene import Scene
 
 __all__ = ["ParseBench", "load_sees", "run_parse_bench"]
 

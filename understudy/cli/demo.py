@@ -58,7 +58,7 @@ from understudy.expert import expert_weights
 from understudy.index import CaseIndex
 from understudy.knn import select_action
 from understudy.report import CaseFigure, Neighbourhood, render_report
-from understudy.scene import ObjectType
+from understudy.soccer.scene import ObjectType
 from understudy.weights import Weights
 
 __all__ = ["demo"]

@@ -22,7 +22,7 @@ from dataclasses import dataclass, replace
 from types import MappingProxyType
 from typing import Final
 
-from understudy.field import FIELD_LENGTH, FIELD_WIDTH
+from understudy.soccer.field import FIELD_LENGTH, FIELD_WIDTH
 
 __all__ = [
     "MAX_VERSION",

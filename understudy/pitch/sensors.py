@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import math
 
-from understudy.angles import norm_deg
 from understudy.pitch.world import Body
+from understudy.soccer.angles import norm_deg
 from understudy.vision import quantize
 
 __all__ = ["change_player_type_message", "referee_message", "sense_body_message"]

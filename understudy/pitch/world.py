@@ -39,10 +39,10 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Final
 
-from understudy.angles import norm_deg
-from understudy.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
 from understudy.pitch.params import PlayerParams, PlayerType, ServerParams, hetero_player_types
 from understudy.protocol import Command
+from understudy.soccer.angles import norm_deg
+from understudy.soccer.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
 from understudy.vision import BallState, PlayerState, Snapshot, ViewMode
 
 __all__ = ["AFTER_GOAL_CYCLES", "Body", "CommandRefused", "World"]

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from understudy.protocol.errors import ProtocolError
 from understudy.protocol.see import parse_see
 from understudy.protocol.sexpr import SExpr, format_sexpr, parse_sexpr
-from understudy.scene import Scene
+from understudy.soccer.scene import Scene
 
 __all__ = [
     "ChangePlayerType",

@@ -23,9 +23,9 @@ import re
 from collections.abc import Sequence
 from typing import Final, cast
 
-from understudy.field import FLAGS, GOALS, LINES
 from understudy.protocol.errors import ProtocolError
-from understudy.scene import ObjectType, Scene, SeenObject
+from understudy.soccer.field import FLAGS, GOALS, LINES
+from understudy.soccer.scene import ObjectType, Scene, SeenObject
 
 __all__ = ["parse_see"]
 

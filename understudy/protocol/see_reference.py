@@ -10,7 +10,7 @@ import math
 
 from understudy.protocol.errors import ProtocolError
 from understudy.protocol.sexpr import SExpr, parse_sexpr
-from understudy.scene import ObjectType, Scene, SeenObject
+from understudy.soccer.scene import ObjectType, Scene, SeenObject
 
 __all__ = ["parse_see_reference"]
 
@@ -37,7 +37,7 @@ _KINDS = {
 
 
 def _object(name: list[SExpr], values: list[str], team: str | None, text: str) -> SeenObject:
-    from understudy.field import FLAGS, GOALS, LINES
+    from understudy.soccer.field import FLAGS, GOALS, LINES
 
     words = [w for w in name if isinstance(w, str)]
     if len(words) != len(name) or not words or words[0] not in _KINDS:

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from understudy.protocol import Command, parse_command, parse_see
-from understudy.scene import Scene
+from understudy.soccer.scene import Scene
 from understudy.store.repository import Store
 
 __all__ = ["LoadedCases", "decode_rows", "load_cases"]

@@ -29,8 +29,8 @@ from services.retrieval.schemas import (
 from understudy.index import CaseIndex
 from understudy.knn import select_action
 from understudy.protocol import Command, ProtocolError, parse_see
-from understudy.scene import Scene
 from understudy.similarity import Similarity
+from understudy.soccer.scene import Scene
 from understudy.store.records import TeamInfo
 from understudy.weights import Weights
 

@@ -1,0 +1,8 @@
+"""The soccer itself, as rcssserver describes it: the values every other layer speaks in.
+
+- `field`: the field's size, its goals and the positions of its 55 flags and 4 lines;
+- `angles`: degrees folded the way the server folds them;
+- `scene`: what a player sees, as values: the seven object types, a seen object, a scene.
+
+Layer 0 of the core: imports nothing of Understudy (the standard library only).
+"""
