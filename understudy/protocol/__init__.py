@@ -1,4 +1,11 @@
-"""The rcssserver protocol (versions 5 to 19): server messages, client commands, see messages."""
+"""The rcssserver protocol (versions 5 to 19): server messages, client commands, see messages.
+
+Parsed into typed values and formatted back to the text the server sends or accepts; a `see`
+is parsed straight into a `Scene`. Malformed input raises `ProtocolError`, an unknown message
+kind is kept as raw text.
+
+Layer 1 of the core: imports `understudy.soccer` only.
+"""
 
 from understudy.protocol.commands import (
     ACTION_KINDS,
