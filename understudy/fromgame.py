@@ -2,7 +2,7 @@
 
 Nobody recorded what the players of a logged match saw; the server's own records hold every
 object's state each cycle and every command each player sent. Replaying each recorded state
-through the pitch's vision (`understudy.vision.see_message`) on the server's see schedule, and
+through the pitch's vision (`understudy.pitch.vision.see_message`) on the server's see schedule, and
 interleaving the player's commands from the `.rcl`, gives one `.lsf` per player that the rest of
 the pipeline (summary, pairing, import, evaluate) reads like a recorded one.
 
@@ -41,6 +41,14 @@ from understudy.pitch.params import (
     server_param_message,
 )
 from understudy.pitch.sensors import change_player_type_message, referee_message, sense_body_message
+from understudy.pitch.vision import (
+    BallState,
+    PlayerState,
+    Snapshot,
+    ViewMode,
+    VisionParams,
+    see_message,
+)
 from understudy.pitch.world import Body
 from understudy.protocol import ProtocolError
 from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
@@ -48,7 +56,6 @@ from understudy.protocol.messages import PlayerType as PlayerTypeMessage
 from understudy.rcg import GameLog, ParamsRecord, PlayerInfo, PlayModeRecord, ShowRecord
 from understudy.rcl import ClientCommand, CommandLog, RefereeDecision
 from understudy.soccer.angles import norm_deg
-from understudy.vision import BallState, PlayerState, Snapshot, ViewMode, VisionParams, see_message
 
 __all__ = [
     "GameParams",

@@ -21,9 +21,9 @@ from pathlib import Path
 from typing import Final
 
 from understudy.lsf import open_text
+from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
 from understudy.protocol import ProtocolError, parse_message
 from understudy.protocol.messages import PlayerParam, PlayerType, ServerParam
-from understudy.vision import BallState, PlayerState, Snapshot, ViewMode
 
 __all__ = [
     "SUPPORTED_VERSIONS",

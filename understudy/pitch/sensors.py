@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
+from understudy.pitch.vision import quantize
 from understudy.pitch.world import Body
 from understudy.soccer.angles import norm_deg
-from understudy.vision import quantize
 
 __all__ = ["change_player_type_message", "referee_message", "sense_body_message"]
 

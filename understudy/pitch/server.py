@@ -39,10 +39,10 @@ from understudy.pitch.sensors import (
     referee_message,
     sense_body_message,
 )
+from understudy.pitch.vision import VisionParams, see_message
 from understudy.pitch.world import Body, CommandRefused, World
 from understudy.protocol import COMMAND_KINDS, Command, ProtocolError, clean, parse_command
 from understudy.protocol.messages import message_kind
-from understudy.vision import VisionParams, see_message
 
 __all__ = ["PitchServer", "split_commands"]
 

@@ -40,10 +40,10 @@ from dataclasses import dataclass, field
 from typing import Final
 
 from understudy.pitch.params import PlayerParams, PlayerType, ServerParams, hetero_player_types
+from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
 from understudy.protocol import Command
 from understudy.soccer.angles import norm_deg
 from understudy.soccer.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
-from understudy.vision import BallState, PlayerState, Snapshot, ViewMode
 
 __all__ = ["AFTER_GOAL_CYCLES", "Body", "CommandRefused", "World"]
 

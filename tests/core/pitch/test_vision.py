@@ -13,10 +13,7 @@ from hypothesis import strategies as st
 
 from tests.conftest import shared_path
 from understudy.lsf import open_text
-from understudy.protocol import parse_see
-from understudy.rcg import read_snapshots
-from understudy.soccer.scene import ObjectType
-from understudy.vision import (
+from understudy.pitch.vision import (
     BallState,
     PlayerState,
     Snapshot,
@@ -24,6 +21,9 @@ from understudy.vision import (
     quantize_distance,
     see_message,
 )
+from understudy.protocol import parse_see
+from understudy.rcg import read_snapshots
+from understudy.soccer.scene import ObjectType
 
 _OBJ = re.compile(r"\(\([^()]*\)[^()]*\)")
 
