@@ -20,7 +20,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
-from understudy.case import Case
+from understudy.cases.case import Case
 from understudy.evaluate import Evaluation, EvaluationSettings, evaluate
 from understudy.expert import expert_weights
 from understudy.weights import Weights

@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from understudy.case import Case
+from understudy.cases.case import Case
+from understudy.cases.pairing import LogSummary, Pairing, read_cases
 from understudy.index import CaseIndex
 from understudy.knn import Selection, select_action
 from understudy.metrics import Metrics, score
-from understudy.pairing import LogSummary, Pairing, read_cases
 from understudy.similarity import Similarity
 from understudy.weights import Weights
 

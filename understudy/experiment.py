@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy import stats
 
-from understudy.case import Case
+from understudy.cases.case import Case
 from understudy.expert import expert_weights
 from understudy.ga import GAResult, GASettings, Progress
 from understudy.metrics import Metrics

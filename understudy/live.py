@@ -9,8 +9,8 @@
 - `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, fallbacks and
   the action mix; `to_json()` is the stable shape of `understudy proxy play --stats`.
 - `ShadowScore`: the imitator's prediction for each see against the command the real player
-  sent next (the pairing of `understudy.pairing`: a command answers the most recent see), scored
-  with `understudy.metrics.score`.
+  sent next (the pairing of `understudy.cases.pairing`: a command answers the most recent
+  see), scored with `understudy.metrics.score`.
 """
 
 from __future__ import annotations
@@ -23,9 +23,9 @@ from typing import Final
 
 import numpy as np
 
-from understudy.lsf import LogReader
+from understudy.cases.lsf import LogReader
+from understudy.cases.pairing import Pairing
 from understudy.metrics import Metrics, score
-from understudy.pairing import Pairing
 from understudy.protocol import ACTION_KINDS, Command
 from understudy.soccer.scene import ObjectType, Scene
 
@@ -243,7 +243,7 @@ class PlayerStats:
 class ShadowScore:
     """The imitator's answer for each see against what the real player did next.
 
-    Pairing as `understudy.pairing`: an action command answers the most recent see; commands
+    Pairing as `understudy.cases.pairing`: an action command answers the most recent see; commands
     before the first see pair with nothing; with `Pairing.FIRST_COMMAND` only the first action
     after a see counts. Only commands of `kinds` are scored (as in `evaluate`). Predictions may
     arrive after the command they are scored against; a pair whose prediction never came is

@@ -21,10 +21,10 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
-from understudy.case import Case
+from understudy.cases.case import Case
+from understudy.cases.pairing import read_cases
 from understudy.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.index_numpy import NumpyIndex
-from understudy.pairing import read_cases
 from understudy.similarity import Matching, Similarity, scene_distance
 from understudy.soccer.scene import ObjectType, Scene
 from understudy.weights import Weights

@@ -25,8 +25,8 @@ from pathlib import Path
 from typing import Any, TypeVar, cast
 
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
+from understudy.cases.lsf import LsfWriter
 from understudy.live import CycleClock, PlayerStats, PlayState, safe_command
-from understudy.lsf import LsfWriter
 from understudy.protocol import (
     Command,
     Hear,

@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Protocol
 
-from understudy.logpipe import LogPipe
+from understudy.cases.logpipe import LogPipe
 from understudy.protocol import Init, ProtocolError, clean, message_kind, parse_command
 from understudy.protocol import parse_message as parse_server_message
 

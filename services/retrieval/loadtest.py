@@ -34,7 +34,7 @@ import httpx
 from services.keepalive import KeepAlive
 from services.processes import stop
 from understudy.benchmarks.wakeup import WakeupProbe
-from understudy.pairing import read_cases
+from understudy.cases.pairing import read_cases
 from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
 from understudy.store.repository import Store

@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from tests.conftest import shared_path
-from understudy.case import Case
+from understudy.cases.case import Case
+from understudy.cases.pairing import read_cases
 from understudy.experiment import (
     ExperimentSettings,
     expert_weights,
@@ -15,7 +16,6 @@ from understudy.experiment import (
 )
 from understudy.ga import GASettings
 from understudy.index import CaseIndex
-from understudy.pairing import read_cases
 from understudy.tensor import BatchedKnn, DistanceTensor
 from understudy.training import sample_split
 from understudy.weights import Weights

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from tests.conftest import shared_path
+from understudy.cases.pairing import read_cases
 from understudy.ga import GASettings, Progress, evolve
 from understudy.index import CaseIndex
-from understudy.pairing import read_cases
 from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 
 TARGET = np.array([0.4, 0.2, 0.0, 0.05, 0.35, 0.0, 0.0])

@@ -11,11 +11,11 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import shared_path
+from understudy.cases.pairing import read_cases
 from understudy.index import ARRAY_NAMES, EVAL_ORDER, CaseIndex
 from understudy.index_kernel import BLOCK, GROUP
 from understudy.index_numpy import NumpyIndex
 from understudy.knn import Neighbour, knn_reference
-from understudy.pairing import read_cases
 from understudy.protocol import Command, parse_see
 from understudy.similarity import Form, Matching, Similarity, type_distances
 from understudy.soccer.field import FLAGS

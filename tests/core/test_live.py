@@ -9,6 +9,8 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
+from understudy.cases.lsf import LogReader
+from understudy.cases.pairing import Pairing, read_cases
 from understudy.live import (
     SAFE_TURN,
     CycleClock,
@@ -20,8 +22,6 @@ from understudy.live import (
     percentiles_ms,
     safe_command,
 )
-from understudy.lsf import LogReader
-from understudy.pairing import Pairing, read_cases
 from understudy.protocol import Command, See, parse_see
 
 

@@ -8,8 +8,8 @@ import sys
 import numpy as np
 
 from tests.conftest import shared_path
+from understudy.cases.pairing import read_cases
 from understudy.index import PLAYER_CODE_NAMES, CaseIndex
-from understudy.pairing import read_cases
 from understudy.retrieval_bench import WEIGHT_SETTINGS, jittered, run_retrieval
 from understudy.weights import Weights
 

@@ -10,11 +10,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import shared_path
-from understudy.case import Case
+from understudy.cases.case import Case
+from understudy.cases.pairing import read_cases
 from understudy.index import CaseIndex
 from understudy.knn import knn_reference, select_action
 from understudy.metrics import score
-from understudy.pairing import read_cases
 from understudy.similarity import Similarity, type_distances
 from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.weights import Weights

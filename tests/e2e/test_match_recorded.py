@@ -7,8 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from understudy.lsf import LogReader
-from understudy.pairing import read_cases
+from understudy.cases.lsf import LogReader
+from understudy.cases.pairing import read_cases
 
 ROOT = Path(__file__).resolve().parents[2]
 

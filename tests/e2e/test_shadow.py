@@ -20,10 +20,10 @@ from tests.services.agent_proxy.support import (
 from tests.waiting import until
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
+from understudy.cases.pairing import read_cases
 from understudy.evaluate import PAPER_ACTIONS, load_cases, predict
 from understudy.index import CaseIndex
 from understudy.metrics import score
-from understudy.pairing import read_cases
 from understudy.similarity import Form, Matching, Similarity
 from understudy.weights import Weights
 

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from understudy.pairing import read_cases
+from understudy.cases.pairing import read_cases
 from understudy.store.loader import load_cases
 from understudy.store.records import Conflict, ImportFailed, NotFound
 from understudy.store.repository import LogFile, Store

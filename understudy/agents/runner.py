@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from understudy.agents.base import Perception, Policy
-from understudy.lsf import LsfWriter
+from understudy.cases.lsf import LsfWriter
 from understudy.protocol import (
     Command,
     ErrorMessage,

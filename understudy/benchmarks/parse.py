@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from understudy.lsf import open_text
+from understudy.cases.lsf import open_text
 from understudy.protocol import parse_see
 from understudy.protocol.see_reference import parse_see_reference
 from understudy.soccer.scene import Scene

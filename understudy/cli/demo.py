@@ -38,7 +38,7 @@ from rich.table import Table
 
 import understudy
 from understudy import drawing
-from understudy.case import Case
+from understudy.cases.case import Case
 from understudy.demo import (
     CASE_BASE,
     IMITATORS,

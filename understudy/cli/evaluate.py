@@ -10,6 +10,7 @@ from rich.console import Console
 from rich.progress import Progress
 from rich.table import Table
 
+from understudy.cases.pairing import Pairing
 from understudy.evaluate import (
     PAPER_ACTIONS,
     CrossValidation,
@@ -20,7 +21,6 @@ from understudy.evaluate import (
     load_cases,
 )
 from understudy.knn import Selection
-from understudy.pairing import Pairing
 from understudy.similarity import Form, Matching, Similarity
 from understudy.weights_io import resolve_weights
 

@@ -13,7 +13,7 @@ from rich.markdown import Markdown
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from understudy import evaluate
-from understudy.case import Case
+from understudy.cases.case import Case
 from understudy.experiment import (
     ExperimentResult,
     ExperimentSettings,

@@ -9,11 +9,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from understudy.fromgame import fit_arrivals
-from understudy.fromgame import from_game as rebuild_from_game
-from understudy.pairing import Pairing, summarise
-from understudy.rcg import RcgFormatError
-from understudy.seecompare import compare_sees
+from understudy.cases.compare_sees import compare_sees
+from understudy.cases.from_game import fit_arrivals
+from understudy.cases.from_game import from_game as rebuild_from_game
+from understudy.cases.pairing import Pairing, summarise
+from understudy.cases.rcg import RcgFormatError
 
 app = typer.Typer(help="Inspect .lsf logs.", no_args_is_help=True)
 

@@ -19,9 +19,9 @@ from typing import TypeVar
 
 import typer
 
+from understudy.cases.from_game import from_game as rebuild_from_game
+from understudy.cases.rcg import RcgFormatError
 from understudy.cli.progress import progress
-from understudy.fromgame import from_game as rebuild_from_game
-from understudy.rcg import RcgFormatError
 from understudy.store.engine import DEFAULT_URL, migrate
 from understudy.store.records import FileReport, ImportFailed, StoreError
 from understudy.store.repository import LogFile, Store

@@ -11,8 +11,8 @@ from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from understudy.lsf import LogReader
-from understudy.pairing import CASE_SKIM, LogSummary, Pairing, cases_from_entries
+from understudy.cases.lsf import LogReader
+from understudy.cases.pairing import CASE_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import format_command
 
 __all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]

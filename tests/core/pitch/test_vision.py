@@ -12,7 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import shared_path
-from understudy.lsf import open_text
+from understudy.cases.lsf import open_text
+from understudy.cases.rcg import read_snapshots
 from understudy.pitch.vision import (
     BallState,
     PlayerState,
@@ -22,7 +23,6 @@ from understudy.pitch.vision import (
     see_message,
 )
 from understudy.protocol import parse_see
-from understudy.rcg import read_snapshots
 from understudy.soccer.scene import ObjectType
 
 _OBJ = re.compile(r"\(\([^()]*\)[^()]*\)")

@@ -24,7 +24,7 @@ from tests.services.agent_proxy.support import (
 from tests.waiting import until
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
-from understudy.lsf import LogReader
+from understudy.cases.lsf import LogReader
 from understudy.protocol import Command, See
 
 PATTERN = "Carleton_{unum}"

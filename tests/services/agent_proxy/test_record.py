@@ -19,7 +19,7 @@ from tests.services.agent_proxy.support import (
 from tests.waiting import until
 from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
-from understudy.lsf import LogReader, open_text
+from understudy.cases.lsf import LogReader, open_text
 from understudy.protocol import clean, is_command
 
 SYNCH = ("(think)", "(done)")

@@ -7,9 +7,9 @@ from pathlib import Path
 import httpx
 
 from tests.services.retrieval.conftest import Headers, upload
+from understudy.cases.pairing import read_cases
 from understudy.index import CaseIndex
 from understudy.knn import Selection, select_action
-from understudy.pairing import read_cases
 from understudy.similarity import Matching, Similarity
 from understudy.weights import Weights
 

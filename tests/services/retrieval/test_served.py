@@ -16,7 +16,7 @@ from hypothesis import HealthCheck, given, settings
 from services.retrieval.loadtest import child_pids, load, running_server
 from tests.processes import running
 from tests.waiting import until_sync
-from understudy.pairing import read_cases
+from understudy.cases.pairing import read_cases
 
 ADMIN = "served-admin"
 

@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.waiting import until, until_sync
-from understudy.logpipe import LogPipe
-from understudy.lsf import LsfWriter
+from understudy.cases.logpipe import LogPipe
+from understudy.cases.lsf import LsfWriter
 
 
 def reference(tmp: Path, messages: list[bytes]) -> str:

@@ -29,7 +29,7 @@ import sys
 import time
 from pathlib import Path
 
-from understudy.lsf import LsfWriter
+from understudy.cases.lsf import LsfWriter
 
 __all__ = ["LogPipe", "serve"]
 
@@ -60,7 +60,7 @@ class LogPipe:
         env["PYTHONPATH"] = os.pathsep.join(p for p in (str(_ROOT), env.get("PYTHONPATH")) if p)
         try:
             self._proc = subprocess.Popen(
-                [sys.executable, "-c", "from understudy.logpipe import serve; serve()"],
+                [sys.executable, "-c", "from understudy.cases.logpipe import serve; serve()"],
                 stdin=r,
                 env=env,
                 close_fds=True,

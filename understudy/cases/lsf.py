@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO
 
-from understudy.case import PlayerId
+from understudy.cases.case import PlayerId
 from understudy.protocol import (
     Command,
     Init,

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
 
-from understudy.lsf import open_text
+from understudy.cases.lsf import open_text
 from understudy.protocol import Command, ProtocolError, parse_command
 
 __all__ = ["ClientCommand", "CommandLog", "RefereeDecision"]

@@ -22,7 +22,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from understudy.lsf import LogReader
+from understudy.cases.lsf import LogReader
 from understudy.protocol import See, SenseBody
 from understudy.soccer.scene import SeenObject
 

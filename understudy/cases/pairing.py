@@ -21,8 +21,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
 
-from understudy.case import Case, PlayerId
-from understudy.lsf import LogEntry, LogReader
+from understudy.cases.case import Case, PlayerId
+from understudy.cases.lsf import LogEntry, LogReader
 from understudy.protocol import ACTION_KINDS, Command, See, Skimmed
 
 __all__ = [

@@ -11,11 +11,11 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import shared_path
-from understudy.fromgame import SeeClock, fit_arrivals, from_game
-from understudy.pairing import read_cases
-from understudy.rcg import GameLog, ParamsRecord, RcgFormatError, ShowRecord, read_snapshots
-from understudy.rcl import ClientCommand, CommandLog, RefereeDecision
-from understudy.seecompare import compare_sees
+from understudy.cases.compare_sees import compare_sees
+from understudy.cases.from_game import SeeClock, fit_arrivals, from_game
+from understudy.cases.pairing import read_cases
+from understudy.cases.rcg import GameLog, ParamsRecord, RcgFormatError, ShowRecord, read_snapshots
+from understudy.cases.rcl import ClientCommand, CommandLog, RefereeDecision
 
 MATCH = "rcss19-krislet-match2"
 UNTIL = 420  # cycles of the match the rebuild tests use (kick-off, a goal pause, play)

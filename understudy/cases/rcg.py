@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
 
-from understudy.lsf import open_text
+from understudy.cases.lsf import open_text
 from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
 from understudy.protocol import ProtocolError, parse_message
 from understudy.protocol.messages import PlayerParam, PlayerType, ServerParam

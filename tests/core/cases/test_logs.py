@@ -5,8 +5,8 @@ from __future__ import annotations
 import gzip
 from pathlib import Path
 
-from understudy.lsf import LogReader, LsfWriter
-from understudy.pairing import Pairing, read_cases, summarise
+from understudy.cases.lsf import LogReader, LsfWriter
+from understudy.cases.pairing import Pairing, read_cases, summarise
 
 
 def test_real_log_summary(krislet_logs: list[Path]) -> None:

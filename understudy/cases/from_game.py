@@ -31,7 +31,9 @@ from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Final
 
-from understudy.lsf import LsfWriter
+from understudy.cases.lsf import LsfWriter
+from understudy.cases.rcg import GameLog, ParamsRecord, PlayerInfo, PlayModeRecord, ShowRecord
+from understudy.cases.rcl import ClientCommand, CommandLog, RefereeDecision
 from understudy.pitch.params import (
     PlayerParams,
     PlayerType,
@@ -53,8 +55,6 @@ from understudy.pitch.world import Body
 from understudy.protocol import ProtocolError
 from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
 from understudy.protocol.messages import PlayerType as PlayerTypeMessage
-from understudy.rcg import GameLog, ParamsRecord, PlayerInfo, PlayModeRecord, ShowRecord
-from understudy.rcl import ClientCommand, CommandLog, RefereeDecision
 from understudy.soccer.angles import norm_deg
 
 __all__ = [
@@ -681,7 +681,7 @@ def fit_arrival(
 
 def fit_arrivals(rcg: str | Path, rcl: str | Path, recorded: dict[str, Path]) -> dict[str, int]:
     """Each recorded player's arrival slot, fitted to its recorded log (`TEAM_UNUM` -> path)."""
-    from understudy.seecompare import labelled_sees
+    from understudy.cases.compare_sees import labelled_sees
 
     stream = _GameStream(rcg, rcl)
     steps: list[tuple[int, int, int]] = []

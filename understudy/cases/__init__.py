@@ -1,0 +1,13 @@
+"""Cases in: what a player saw and did, read from its logs and from a match's game record.
+
+- `case`: a case (a scene and the command that answered it) and a player's identity;
+- `lsf`: `.lsf` logs, one raw protocol message a line, read and written;
+- `logpipe`: `.lsf` logs written by a process of their own, fed through a pipe;
+- `pairing`: cases from a log, each command paired with the most recent see before it;
+- `rcg`, `rcl`: rcssserver's game log and command log, streamed;
+- `from_game`: each player's `.lsf` rebuilt from a match's `.rcg` and `.rcl`;
+- `compare_sees`: how faithfully a rebuilt log reproduces a recorded one.
+
+Layer 3 of the core: imports `soccer`, `protocol` and `pitch` (whose senses `from_game`
+replays).
+"""
