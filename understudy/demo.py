@@ -23,7 +23,7 @@ from typing import Any
 from understudy.cases.case import Case
 from understudy.evaluate import Evaluation, EvaluationSettings, evaluate
 from understudy.expert import expert_weights
-from understudy.weights import Weights
+from understudy.retrieve.weights import Weights
 
 __all__ = [
     "CASE_BASE",

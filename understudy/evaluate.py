@@ -17,11 +17,11 @@ import numpy as np
 
 from understudy.cases.case import Case
 from understudy.cases.pairing import LogSummary, Pairing, read_cases
-from understudy.index import CaseIndex
-from understudy.knn import Selection, select_action
 from understudy.metrics import Metrics, score
-from understudy.similarity import Similarity
-from understudy.weights import Weights
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.knn import Selection, select_action
+from understudy.retrieve.similarity import Similarity
+from understudy.retrieve.weights import Weights
 
 __all__ = [
     "PAPER_ACTIONS",

@@ -21,10 +21,10 @@ from understudy.cases.case import Case
 from understudy.expert import expert_weights
 from understudy.ga import GAResult, GASettings, Progress
 from understudy.metrics import Metrics
-from understudy.similarity import Similarity
+from understudy.retrieve.similarity import Similarity
+from understudy.retrieve.weights import TYPE_LABELS, Weights
 from understudy.training import Cases, Plan
 from understudy.training import train as train_once
-from understudy.weights import TYPE_LABELS, Weights
 
 __all__ = [
     "SCHEMES",

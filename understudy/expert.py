@@ -13,7 +13,7 @@ from dataclasses import dataclass
 from functools import cache
 from importlib import resources
 
-from understudy.weights import Weights
+from understudy.retrieve.weights import Weights
 
 __all__ = ["ExpertWeights", "expert_agents", "expert_entry", "expert_weights"]
 

@@ -29,8 +29,8 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import numpy.typing as npt
 
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import OBJECT_TYPES
-from understudy.weights import Weights
 
 __all__ = ["Fitness", "GAResult", "GASettings", "Progress", "ProgressCallback", "evolve"]
 

@@ -4,8 +4,8 @@ Case bases come from real logs; to reach a size beyond the logs the real cases a
 a small jitter (±0.1 m in distance, ±1° in direction, each object on its own), applied to the
 index's compact arrays, so that a million cases take seconds to make and nothing is an exact
 copy. Queries are scenes from held-out logs. Each query is one `knn` call, k=1, timed on its own.
-The reference (`understudy.similarity`, one pair of scenes at a time) is timed on a sample in
-the same run, so the two figures share a machine and a moment.
+The reference (`understudy.retrieve.similarity`, one pair of scenes at a time) is timed on a sample
+in the same run, so the two figures share a machine and a moment.
 """
 
 from __future__ import annotations
@@ -23,11 +23,11 @@ import numpy.typing as npt
 
 from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
-from understudy.index import PLAYER_CODE_NAMES, CaseIndex
-from understudy.index_numpy import NumpyIndex
-from understudy.similarity import Matching, Similarity, scene_distance
+from understudy.retrieve.index import PLAYER_CODE_NAMES, CaseIndex
+from understudy.retrieve.index_numpy import NumpyIndex
+from understudy.retrieve.similarity import Matching, Similarity, scene_distance
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import ObjectType, Scene
-from understudy.weights import Weights
 
 __all__ = [
     "WEIGHT_SETTINGS",

@@ -8,8 +8,8 @@ what makes the GA fast (DESIGN §4).
 `BatchedKnn` also drops, per query, every base case that can never be among its k nearest for
 any non-negative weights: a case dominated (no smaller in any term) by k others. That is exact,
 not a heuristic: a dominating case is at least as near under every weight set and wins the tie by
-its storage order, so the answers are those of the plain scan (`understudy.index.CaseIndex.knn`
-followed by `understudy.knn.select_action`).
+its storage order, so the answers are those of the plain scan
+(`understudy.retrieve.index.CaseIndex.knn` followed by `understudy.retrieve.knn.select_action`).
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ import numpy as np
 import numpy.typing as npt
 from threadpoolctl import ThreadpoolController
 
-from understudy.index import CaseIndex
-from understudy.knn import select_action
 from understudy.metrics import Metrics, global_f_batch, score
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.knn import select_action
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import OBJECT_TYPES, Scene
-from understudy.weights import Weights
 
 __all__ = ["BatchedKnn", "DirectKnn", "DistanceTensor"]
 

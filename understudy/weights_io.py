@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 from understudy.expert import expert_weights
-from understudy.weights import Weights
+from understudy.retrieve.weights import Weights
 
 __all__ = ["resolve_weights"]
 

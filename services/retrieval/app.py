@@ -17,7 +17,7 @@ from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
 from services.retrieval.routes import admin, case_bases, health, retrieve, weight_sets
 from services.retrieval.settings import Settings
-from understudy.similarity import Similarity
+from understudy.retrieve.similarity import Similarity
 from understudy.store.records import Conflict, ImportFailed, NotFound
 from understudy.store.repository import Store
 

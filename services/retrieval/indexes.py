@@ -16,8 +16,8 @@ import numpy as np
 import numpy.typing as npt
 
 from services.retrieval.metrics import Metrics
-from understudy.index import CaseIndex
-from understudy.similarity import Similarity
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.similarity import Similarity
 from understudy.store.loader import decode_rows
 from understudy.store.repository import Store
 

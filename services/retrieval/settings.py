@@ -5,7 +5,7 @@ from __future__ import annotations
 from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
-from understudy.similarity import Form
+from understudy.retrieve.similarity import Form
 from understudy.store.engine import DEFAULT_URL
 
 __all__ = ["Settings"]

@@ -18,7 +18,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from services.trainer.settings import Settings
 from understudy.ga import GASettings
-from understudy.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.store.jobs import JobInfo, Jobs
 from understudy.store.records import Conflict, NotFound, TeamInfo
 from understudy.store.repository import Store

@@ -9,7 +9,7 @@ import pytest
 
 from understudy.evaluate import EvaluationSettings, cross_validate, evaluate, load_cases, sample
 from understudy.expert import expert_agents, expert_entry, expert_weights
-from understudy.weights import TYPE_LABELS, Weights
+from understudy.retrieve.weights import TYPE_LABELS, Weights
 
 
 @pytest.fixture(scope="module")

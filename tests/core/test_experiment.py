@@ -15,10 +15,10 @@ from understudy.experiment import (
     run_experiment,
 )
 from understudy.ga import GASettings
-from understudy.index import CaseIndex
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.weights import Weights
 from understudy.tensor import BatchedKnn, DistanceTensor
 from understudy.training import sample_split
-from understudy.weights import Weights
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ import numpy as np
 
 from tests.conftest import shared_path
 from understudy.cases.pairing import read_cases
-from understudy.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.retrieval_bench import WEIGHT_SETTINGS, jittered, run_retrieval
-from understudy.weights import Weights
+from understudy.retrieve.index import PLAYER_CODE_NAMES, CaseIndex
+from understudy.retrieve.weights import Weights
 
 
 def test_jittered_case_bases_are_valid_and_near_the_real_ones() -> None:

@@ -22,10 +22,10 @@ from understudy.agents import make_agent
 from understudy.agents.runner import AgentRunner
 from understudy.cases.pairing import read_cases
 from understudy.evaluate import PAPER_ACTIONS, load_cases, predict
-from understudy.index import CaseIndex
 from understudy.metrics import score
-from understudy.similarity import Form, Matching, Similarity
-from understudy.weights import Weights
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.weights import Weights
 
 K = 5
 

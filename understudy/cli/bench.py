@@ -66,7 +66,10 @@ def retrieval(
         results = run_retrieval(base, held_out, wanted, queries=queries, seed=seed, progress=say)
         bar.update(stage, description="the plain NumPy index, for comparison")
         plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
-    err.print(f"the plain NumPy index (understudy.index_numpy), 10,000 cases: {plain:.3f} µs/case")
+    err.print(
+        f"the plain NumPy index (understudy.retrieve.index_numpy), 10,000 cases: "
+        f"{plain:.3f} µs/case"
+    )
     if as_json:
         typer.echo(json.dumps([r.to_json() for r in results], indent=2))
         return
@@ -200,7 +203,7 @@ def play(
     shared Krislet games) against Krislets; deadline misses, latency, goals, action mix."""
     from understudy.cli.bench_play import run_bench
     from understudy.expert import expert_weights
-    from understudy.weights import Weights
+    from understudy.retrieve.weights import Weights
 
     w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
     try:

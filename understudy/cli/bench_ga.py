@@ -22,10 +22,10 @@ from rich.progress import Progress, TaskID
 from understudy.cli.experiment import load_cases
 from understudy.cli.progress import progress
 from understudy.ga import GASettings, evolve
-from understudy.index import CaseIndex
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.weights import Weights
 from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.training import sample_split
-from understudy.weights import Weights
 
 __all__ = ["ga"]
 

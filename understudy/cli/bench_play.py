@@ -25,7 +25,7 @@ from typing import Any
 import httpx
 
 from understudy.benchmarks.wakeup import WakeupProbe
-from understudy.weights import Weights
+from understudy.retrieve.weights import Weights
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data" / "krislet-classic"

@@ -55,11 +55,11 @@ from understudy.demo import (
 )
 from understudy.evaluate import PAPER_ACTIONS, Evaluation, load_cases, sample
 from understudy.expert import expert_weights
-from understudy.index import CaseIndex
-from understudy.knn import select_action
 from understudy.report import CaseFigure, Neighbourhood, render_report
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.knn import select_action
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import ObjectType
-from understudy.weights import Weights
 
 __all__ = ["demo"]
 

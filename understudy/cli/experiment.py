@@ -23,7 +23,7 @@ from understudy.experiment import (
 from understudy.expert import expert_weights
 from understudy.ga import GASettings
 from understudy.ga import Progress as GAProgress
-from understudy.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, Similarity
 
 __all__ = ["experiment", "load_cases", "plot_fitness"]
 

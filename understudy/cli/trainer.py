@@ -17,9 +17,9 @@ from rich.table import Table
 from understudy.cli.experiment import load_cases
 from understudy.ga import GASettings
 from understudy.ga import Progress as GAProgress
-from understudy.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.weights import Weights
 from understudy.training import Cases, Plan, train
-from understudy.weights import Weights
 
 __all__ = ["jobs_app", "serve_trainer", "train_command"]
 

@@ -26,13 +26,13 @@ from services.retrieval.schemas import (
     _Query,
     _Settings,
 )
-from understudy.index import CaseIndex
-from understudy.knn import select_action
 from understudy.protocol import Command, ProtocolError, parse_see
-from understudy.similarity import Similarity
+from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.knn import select_action
+from understudy.retrieve.similarity import Similarity
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
 from understudy.store.records import TeamInfo
-from understudy.weights import Weights
 
 router = APIRouter(
     tags=["retrieval"],

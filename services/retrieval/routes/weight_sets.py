@@ -6,8 +6,8 @@ from fastapi import APIRouter, HTTPException, Path, Response
 
 from services.retrieval.deps import LookupsDep, StoreDep, TeamDep
 from services.retrieval.schemas import Problem, WeightSetIn, WeightSetOut
+from understudy.retrieve.weights import Weights
 from understudy.store.records import WeightSetInfo
-from understudy.weights import Weights
 
 router = APIRouter(prefix="/weight-sets", tags=["weight sets"], responses={401: {"model": Problem}})
 

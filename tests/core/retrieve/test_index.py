@@ -12,15 +12,15 @@ from hypothesis import strategies as st
 
 from tests.conftest import shared_path
 from understudy.cases.pairing import read_cases
-from understudy.index import ARRAY_NAMES, EVAL_ORDER, CaseIndex
-from understudy.index_kernel import BLOCK, GROUP
-from understudy.index_numpy import NumpyIndex
-from understudy.knn import Neighbour, knn_reference
 from understudy.protocol import Command, parse_see
-from understudy.similarity import Form, Matching, Similarity, type_distances
+from understudy.retrieve.index import ARRAY_NAMES, EVAL_ORDER, CaseIndex
+from understudy.retrieve.index_kernel import BLOCK, GROUP
+from understudy.retrieve.index_numpy import NumpyIndex
+from understudy.retrieve.knn import Neighbour, knn_reference
+from understudy.retrieve.similarity import Form, Matching, Similarity, type_distances
+from understudy.retrieve.weights import Weights
 from understudy.soccer.field import FLAGS
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
-from understudy.weights import Weights
 
 SIMS = [Similarity(form=f, matching=m) for f, m in itertools.product(Form, Matching)]
 SIM_IDS = [f"{s.form}-{s.matching}" for s in SIMS]

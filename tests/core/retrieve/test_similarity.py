@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from understudy.protocol import parse_see
-from understudy.similarity import (
+from understudy.retrieve.similarity import (
     Form,
     Matching,
     Similarity,

@@ -1,6 +1,6 @@
 """The plain NumPy case-base index: the first vectorised version, kept as a second oracle.
 
-`understudy.index.CaseIndex` (compact layout, compiled kernel, pruning) replaced it for
+`understudy.retrieve.index.CaseIndex` (compact layout, compiled kernel, pruning) replaced it for
 retrieval; this one stays because it is simple to read and independent of the kernel, so tests
 and `understudy bench retrieval` can set the two against each other. float64, ~1 kB a case, many
 passes over temporaries, a Python loop per case for optimal matching.
@@ -8,7 +8,7 @@ passes over temporaries, a Python loop per case for optimal matching.
 Named objects (ball, goals, flags, lines) sit in fixed slots; players sit per type, sorted by
 distance from the viewer and padded. A query computes the seven per-type distance terms for every
 case at once (`type_distances`), which also feeds the GA's distance tensor; `knn` weighs them.
-The results equal `understudy.similarity` (the reference) up to float rounding.
+The results equal `understudy.retrieve.similarity` (the reference) up to float rounding.
 """
 
 from __future__ import annotations
@@ -20,12 +20,12 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
-from understudy.knn import Neighbour
 from understudy.protocol import Command
-from understudy.similarity import PLAYER_TYPES, TIE, Form, Matching, Similarity
+from understudy.retrieve.knn import Neighbour
+from understudy.retrieve.similarity import PLAYER_TYPES, TIE, Form, Matching, Similarity
+from understudy.retrieve.weights import Weights
 from understudy.soccer.field import NAMED_OBJECTS
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
-from understudy.weights import Weights
 
 __all__ = ["NumpyIndex", "SceneArrays", "encode_scene"]
 

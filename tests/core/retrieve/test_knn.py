@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import pytest
 
-from understudy.knn import Neighbour, Selection, knn_reference, select_action
 from understudy.protocol import Command, parse_see
-from understudy.weights import Weights
+from understudy.retrieve.knn import Neighbour, Selection, knn_reference, select_action
+from understudy.retrieve.weights import Weights
 
 
 def test_ties_go_to_the_case_stored_first() -> None:

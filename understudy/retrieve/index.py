@@ -16,9 +16,9 @@ Layout (`to_arrays` / `from_arrays` persist exactly these arrays):
 Exactness. A position decodes to the very float64 coordinates the reference computes (the tables
 hold `r10 / 10`, `cos(radians(a))`, `sin(radians(a))` and the unmatched cost by distance, made by
 the reference's own functions), and the kernel does its arithmetic in float64, so a per-type term
-differs from `understudy.similarity.type_distances` only by the order of float additions (≤ a few
-ulps). Greedy matching follows the reference's tie rule (distances within `similarity.TIE` of the
-nearest are equal: the case player nearer the viewer, then first in the message, wins). The k-NN
+differs from `understudy.retrieve.similarity.type_distances` only by the order of float additions (≤
+a few ulps). Greedy matching follows the reference's tie rule (distances within `similarity.TIE` of
+the nearest are equal: the case player nearer the viewer, then first in the message, wins). The k-NN
 prunes with partial sums, which are exact lower bounds of the kernel's own sums, so `knn` equals a
 stable sort of `distances`, bit for bit.
 
@@ -39,7 +39,7 @@ cases left after that (2-5 %) are batched and get their terms in `EVAL_ORDER`, e
 soon as its partial sum plus the bounds still to come cannot beat the k-th best.
 `lower_bounds` and `group_lower_bounds` expose the bounds (tested to never exceed the terms,
 and the cases' bounds).
-`NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.index_numpy` is the
+`NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.retrieve.index_numpy` is the
 earlier all-NumPy index, kept as a second oracle.
 """
 
@@ -52,13 +52,13 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from understudy import index_kernel as kern
-from understudy.knn import Neighbour
 from understudy.protocol import Command
-from understudy.similarity import Form, Matching, Similarity
+from understudy.retrieve import index_kernel as kern
+from understudy.retrieve.knn import Neighbour
+from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.weights import Weights
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
-from understudy.weights import Weights
 
 __all__ = ["ARRAY_NAMES", "EVAL_ORDER", "CaseIndex"]
 

@@ -2,7 +2,7 @@
 
 `type_distances(query, case)` gives one term per object type; a scene distance is their weighted
 sum, `D = Σ_t w_t D_t`. Because the terms do not depend on the weights, the vectorised index and
-the GA compute them once and reweigh for free. The vectorised index (`understudy.index`) is
+the GA compute them once and reweigh for free. The vectorised index (`understudy.retrieve.index`) is
 checked against this module.
 
 Positions are egocentric Cartesian, `(r cos θ, r sin θ)`. Objects that carry a unique name (the

@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from understudy.weights import Weights
+from understudy.retrieve.weights import Weights
 from understudy.weights_io import resolve_weights
 
 

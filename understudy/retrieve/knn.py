@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from enum import StrEnum
 
 from understudy.protocol import Command
-from understudy.similarity import Similarity, scene_distance
+from understudy.retrieve.similarity import Similarity, scene_distance
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
-from understudy.weights import Weights
 
 __all__ = ["Neighbour", "Selection", "knn_reference", "select_action"]
 

@@ -1,12 +1,12 @@
 """The compiled scan of the case-base index (Numba): one fused pass over the compact layout.
 
-Everything here works on the arrays that `understudy.index.CaseIndex` lays out; read that module
-first. Each function is plain loops over plain arrays, so with `NUMBA_DISABLE_JIT=1` the same
+Everything here works on the arrays that `understudy.retrieve.index.CaseIndex` lays out; read that
+module first. Each function is plain loops over plain arrays, so with `NUMBA_DISABLE_JIT=1` the same
 code runs as ordinary Python (slowly), which is how the kernel is checked without the compiler.
 
 Arithmetic is float64 throughout, on coordinates decoded bit-for-bit as the reference computes
-them, so a per-type term differs from `understudy.similarity.type_distances` only by the order of
-its float additions.
+them, so a per-type term differs from `understudy.retrieve.similarity.type_distances` only by the
+order of its float additions.
 
 Pruning is exact with respect to the kernel's own arithmetic: a case's distance is accumulated
 type by type in a fixed order, every weighted term is >= 0 and float addition of a non-negative
@@ -33,7 +33,7 @@ from typing import Any, TypeVar, cast
 import numba
 import numpy as np
 
-from understudy.similarity import TIE
+from understudy.retrieve.similarity import TIE
 
 __all__ = [
     "ABSENT",

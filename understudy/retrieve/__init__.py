@@ -1,0 +1,12 @@
+"""Retrieve: how near two scenes are, and the k cases nearest a new one.
+
+- `weights`: a weight set, one non-negative weight per object type, normalised to sum 1 (a
+  plain value the similarity takes; `understudy.learn` learns them);
+- `similarity`: the reference similarity, one pair of scenes at a time, obviously right;
+- `knn`: the reference k nearest neighbours (one case at a time), ties to the case stored first;
+- `index`: the case base in a compact structure of arrays, scanned by the fused kernel of
+  `index_kernel` (Numba); the same answers as the reference;
+- `index_numpy`: the plain NumPy index, kept as a second oracle.
+
+Layer 4 of the core: imports `soccer`, `protocol` and `cases`.
+"""
