@@ -19,9 +19,9 @@ from understudy.cases.case import Case
 from understudy.cases.pairing import LogSummary, Pairing, read_cases
 from understudy.metrics import Metrics, score
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.knn import Selection, select_action
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import Selection, select_action
 
 __all__ = [
     "PAPER_ACTIONS",

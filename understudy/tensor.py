@@ -9,7 +9,7 @@ what makes the GA fast (DESIGN §4).
 any non-negative weights: a case dominated (no smaller in any term) by k others. That is exact,
 not a heuristic: a dominating case is at least as near under every weight set and wins the tie by
 its storage order, so the answers are those of the plain scan
-(`understudy.retrieve.index.CaseIndex.knn` followed by `understudy.retrieve.knn.select_action`).
+(`understudy.retrieve.index.CaseIndex.knn` followed by `understudy.reuse.selection.select_action`).
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from threadpoolctl import ThreadpoolController
 
 from understudy.metrics import Metrics, global_f_batch, score
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.knn import select_action
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES, Scene
 
 __all__ = ["BatchedKnn", "DirectKnn", "DistanceTensor"]

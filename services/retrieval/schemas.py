@@ -7,9 +7,9 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from understudy.retrieve.knn import Selection
 from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import TYPE_LABELS
+from understudy.reuse.selection import Selection
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import ObjectType, Scene, SeenObject
 

@@ -25,8 +25,8 @@ from markupsafe import Markup
 from services.retrieval.deps import Indexes, LookupsDep, StoreDep
 from understudy import drawing
 from understudy.protocol import ProtocolError, parse_command, parse_see
-from understudy.retrieve.knn import select_action
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES
 from understudy.store.jobs import FINISHED, JobInfo, Jobs
 from understudy.store.records import NotFound, TeamInfo

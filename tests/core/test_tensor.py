@@ -14,9 +14,10 @@ from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
 from understudy.metrics import score
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.knn import knn_reference, select_action
+from understudy.retrieve.knn import knn_reference
 from understudy.retrieve.similarity import Similarity, type_distances
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import select_action
 from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 
 # exact zeros and small integers on purpose: they make exact ties between distances

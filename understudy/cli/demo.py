@@ -57,8 +57,8 @@ from understudy.evaluate import PAPER_ACTIONS, Evaluation, load_cases, sample
 from understudy.expert import expert_weights
 from understudy.report import CaseFigure, Neighbourhood, render_report
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.knn import select_action
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import select_action
 from understudy.soccer.scene import ObjectType
 
 __all__ = ["demo"]

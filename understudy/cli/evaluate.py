@@ -20,8 +20,8 @@ from understudy.evaluate import (
     evaluate,
     load_cases,
 )
-from understudy.retrieve.knn import Selection
 from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.reuse.selection import Selection
 from understudy.weights_io import resolve_weights
 
 

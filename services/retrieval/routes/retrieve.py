@@ -28,9 +28,9 @@ from services.retrieval.schemas import (
 )
 from understudy.protocol import Command, ProtocolError, parse_see
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.knn import select_action
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import select_action
 from understudy.soccer.scene import Scene
 from understudy.store.records import TeamInfo
 

@@ -9,9 +9,9 @@ import httpx
 from tests.services.retrieval.conftest import Headers, upload
 from understudy.cases.pairing import read_cases
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.knn import Selection, select_action
 from understudy.retrieve.similarity import Matching, Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.selection import Selection, select_action
 
 
 def _query_cases(small_krislet_logs: list[Path]) -> list[tuple[str, str]]:

@@ -1,0 +1,62 @@
+"""Action selection: the action a set of retrieved neighbours calls for.
+
+The paper's reuse: a majority vote over the neighbours' action kinds, the parameters taken from
+the nearest neighbour of the chosen kind (or their mean, a setting).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+from enum import StrEnum
+
+from understudy.protocol import Command
+from understudy.retrieve.knn import Neighbour
+
+__all__ = ["Selection", "select_action"]
+
+
+class Selection(StrEnum):
+    """Where the chosen action's parameters come from."""
+
+    NEAREST = "nearest"  # the nearest neighbour of the chosen kind (the paper's choice)
+    MEAN = "mean"  # the mean over the neighbours of the chosen kind
+
+
+def select_action(
+    neighbours: Sequence[Neighbour],
+    actions: Sequence[Command],
+    selection: Selection = Selection.NEAREST,
+) -> Command:
+    """Majority vote over the neighbours' action kinds (tie: the closest case's kind).
+
+    >>> n = [Neighbour(0, 0.1), Neighbour(1, 0.2), Neighbour(2, 0.3)]
+    >>> acts = [Command("turn", (30.0,)), Command("dash", (50.0,)), Command("dash", (70.0,))]
+    >>> select_action(n, acts)
+    Command(kind='dash', args=(50.0,))
+    >>> select_action(n, acts, Selection.MEAN)
+    Command(kind='dash', args=(60.0,))
+    """
+    if not neighbours:
+        raise ValueError("no neighbours to choose from")
+    kinds = [actions[n.index].kind for n in neighbours]
+    votes = Counter(kinds)
+    top = max(votes.values())
+    # neighbours come nearest first, so the first kind with the top vote is the closest's
+    kind = next(k for k in kinds if votes[k] == top)
+    chosen = [actions[n.index] for n in neighbours if actions[n.index].kind == kind]
+    nearest = chosen[0]
+    if selection is Selection.NEAREST or len(chosen) == 1:
+        return nearest
+    shape = [isinstance(a, float) and not isinstance(a, bool) for a in nearest.args]
+    same = [
+        c
+        for c in chosen
+        if len(c.args) == len(nearest.args)
+        and all(isinstance(a, float) == s for a, s in zip(c.args, shape, strict=True))
+    ]
+    args = tuple(
+        sum(float(c.args[i]) for c in same) / len(same) if s else nearest.args[i]
+        for i, s in enumerate(shape)
+    )
+    return Command(kind, args)
