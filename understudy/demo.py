@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from understudy.cases.case import Case
-from understudy.evaluate import Evaluation, EvaluationSettings, evaluate
+from understudy.evaluate.offline import Evaluation, EvaluationSettings, evaluate
 from understudy.expert import expert_weights
 from understudy.retrieve.weights import Weights
 

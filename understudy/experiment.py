@@ -18,9 +18,9 @@ import numpy as np
 from scipy import stats
 
 from understudy.cases.case import Case
+from understudy.evaluate.metrics import Metrics
 from understudy.expert import expert_weights
 from understudy.ga import GAResult, GASettings, Progress
-from understudy.metrics import Metrics
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import TYPE_LABELS, Weights
 from understudy.training import Cases, Plan

@@ -10,7 +10,7 @@
   the action mix; `to_json()` is the stable shape of `understudy proxy play --stats`.
 - `ShadowScore`: the imitator's prediction for each see against the command the real player
   sent next (the pairing of `understudy.cases.pairing`: a command answers the most recent
-  see), scored with `understudy.metrics.score`.
+  see), scored with `understudy.evaluate.metrics.score`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ import numpy as np
 
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing
-from understudy.metrics import Metrics, score
+from understudy.evaluate.metrics import Metrics, score
 from understudy.protocol import ACTION_KINDS, Command
 from understudy.soccer.scene import ObjectType, Scene
 

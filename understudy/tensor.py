@@ -21,7 +21,7 @@ import numpy as np
 import numpy.typing as npt
 from threadpoolctl import ThreadpoolController
 
-from understudy.metrics import Metrics, global_f_batch, score
+from understudy.evaluate.metrics import Metrics, global_f_batch, score
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action

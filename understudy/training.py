@@ -13,8 +13,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from understudy.evaluate.metrics import Metrics
 from understudy.ga import GAResult, GASettings, ProgressCallback, evolve
-from understudy.metrics import Metrics
 from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity

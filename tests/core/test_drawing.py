@@ -17,7 +17,7 @@ from understudy.drawing import (
     prf_svg,
     weights_svg,
 )
-from understudy.evaluate import load_cases
+from understudy.evaluate.offline import load_cases
 from understudy.protocol import parse_command, parse_see
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 

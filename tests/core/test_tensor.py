@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from tests.conftest import shared_path
 from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
-from understudy.metrics import score
+from understudy.evaluate.metrics import score
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.knn import knn_reference
 from understudy.retrieve.similarity import Similarity, type_distances

@@ -53,7 +53,7 @@ from understudy.demo import (
     imitation_summary,
     plan,
 )
-from understudy.evaluate import PAPER_ACTIONS, Evaluation, load_cases, sample
+from understudy.evaluate.offline import PAPER_ACTIONS, Evaluation, load_cases, sample
 from understudy.expert import expert_weights
 from understudy.report import CaseFigure, Neighbourhood, render_report
 from understudy.retrieve.index import CaseIndex

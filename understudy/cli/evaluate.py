@@ -11,7 +11,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from understudy.cases.pairing import Pairing
-from understudy.evaluate import (
+from understudy.evaluate.offline import (
     PAPER_ACTIONS,
     CrossValidation,
     Evaluation,

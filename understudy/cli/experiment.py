@@ -12,8 +12,8 @@ from rich.console import Console
 from rich.markdown import Markdown
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
-from understudy import evaluate
 from understudy.cases.case import Case
+from understudy.evaluate.offline import load_cases as load_logged_cases
 from understudy.experiment import (
     ExperimentResult,
     ExperimentSettings,
@@ -30,7 +30,7 @@ __all__ = ["experiment", "load_cases", "plot_fitness"]
 
 def load_cases(paths: Sequence[Path]) -> list[Case]:
     """Every kick/dash/turn case of these logs, in order; malformed lines reported on stderr."""
-    cases, summaries = evaluate.load_cases(paths)
+    cases, summaries = load_logged_cases(paths)
     for s in summaries:
         if s.malformed:
             typer.echo(

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from understudy.metrics import global_f_batch, score
+from understudy.evaluate.metrics import global_f_batch, score
 
 
 def test_always_dash_has_high_accuracy_but_low_global_f() -> None:

@@ -17,7 +17,7 @@ import numpy as np
 
 from understudy.cases.case import Case
 from understudy.cases.pairing import LogSummary, Pairing, read_cases
-from understudy.metrics import Metrics, score
+from understudy.evaluate.metrics import Metrics, score
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights

@@ -7,7 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from understudy.evaluate import EvaluationSettings, cross_validate, evaluate, load_cases, sample
+from understudy.evaluate.offline import (
+    EvaluationSettings,
+    cross_validate,
+    evaluate,
+    load_cases,
+    sample,
+)
 from understudy.expert import expert_agents, expert_entry, expert_weights
 from understudy.retrieve.weights import TYPE_LABELS, Weights
 
