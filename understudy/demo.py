@@ -22,7 +22,7 @@ from typing import Any
 
 from understudy.cases.case import Case
 from understudy.evaluate.offline import Evaluation, EvaluationSettings, evaluate
-from understudy.expert import expert_weights
+from understudy.learn.expert import expert_weights
 from understudy.retrieve.weights import Weights
 
 __all__ = [

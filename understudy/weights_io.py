@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from understudy.expert import expert_weights
+from understudy.learn.expert import expert_weights
 from understudy.retrieve.weights import Weights
 
 __all__ = ["resolve_weights"]

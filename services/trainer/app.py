@@ -17,7 +17,7 @@ from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from pydantic import BaseModel, ConfigDict, Field
 
 from services.trainer.settings import Settings
-from understudy.ga import GASettings
+from understudy.learn.ga import GASettings
 from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.store.jobs import JobInfo, Jobs
 from understudy.store.records import Conflict, NotFound, TeamInfo

@@ -16,13 +16,13 @@ import traceback
 import uuid
 from dataclasses import dataclass, field
 
-from understudy.ga import GASettings, Progress
+from understudy.learn.ga import GASettings, Progress
+from understudy.learn.training import Cases, Plan, train
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.store.jobs import JobInfo, JobProgress, Jobs
 from understudy.store.loader import decode_rows
 from understudy.store.repository import Store
-from understudy.training import Cases, Plan, train
 
 __all__ = ["Worker", "plan_of"]
 

@@ -14,7 +14,7 @@ import pytest
 
 from services.retrieval.loadtest import running_server
 from tests.browser import chromium, chromium_or_skip, save_screenshot
-from understudy.expert import expert_weights
+from understudy.learn.expert import expert_weights
 from understudy.protocol import parse_see
 from understudy.store.engine import migrate
 from understudy.store.jobs import JobProgress, Jobs

@@ -202,7 +202,7 @@ def play(
     """A real-time match on the pitch: imitators (one case base per uniform number, from the
     shared Krislet games) against Krislets; deadline misses, latency, goals, action mix."""
     from understudy.cli.bench_play import run_bench
-    from understudy.expert import expert_weights
+    from understudy.learn.expert import expert_weights
     from understudy.retrieve.weights import Weights
 
     w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)

@@ -21,11 +21,11 @@ from rich.progress import Progress, TaskID
 
 from understudy.cli.experiment import load_cases
 from understudy.cli.progress import progress
-from understudy.ga import GASettings, evolve
+from understudy.learn.ga import GASettings, evolve
+from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
+from understudy.learn.training import sample_split
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import Weights
-from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
-from understudy.training import sample_split
 
 __all__ = ["ga"]
 

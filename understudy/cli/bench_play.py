@@ -131,7 +131,7 @@ def run_bench(
     Krislet weights) against Krislets (and, with `baseline`, of the original Krislet team
     against the same Krislets)."""
     from services.retrieval.loadtest import free_port, running_server
-    from understudy.expert import expert_weights
+    from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
     result: dict[str, Any] = {"players": players, "cycles": cycles, "weights": weights.to_mapping()}

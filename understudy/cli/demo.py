@@ -54,7 +54,7 @@ from understudy.demo import (
     plan,
 )
 from understudy.evaluate.offline import PAPER_ACTIONS, Evaluation, load_cases, sample
-from understudy.expert import expert_weights
+from understudy.learn.expert import expert_weights
 from understudy.report import CaseFigure, Neighbourhood, render_report
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import Weights

@@ -14,15 +14,15 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from understudy.cases.case import Case
 from understudy.evaluate.offline import load_cases as load_logged_cases
-from understudy.experiment import (
+from understudy.learn.experiment import (
     ExperimentResult,
     ExperimentSettings,
     markdown_report,
     run_experiment,
 )
-from understudy.expert import expert_weights
-from understudy.ga import GASettings
-from understudy.ga import Progress as GAProgress
+from understudy.learn.expert import expert_weights
+from understudy.learn.ga import GASettings
+from understudy.learn.ga import Progress as GAProgress
 from understudy.retrieve.similarity import Form, Matching, Similarity
 
 __all__ = ["experiment", "load_cases", "plot_fitness"]

@@ -15,11 +15,11 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from understudy.cli.experiment import load_cases
-from understudy.ga import GASettings
-from understudy.ga import Progress as GAProgress
+from understudy.learn.ga import GASettings
+from understudy.learn.ga import Progress as GAProgress
+from understudy.learn.training import Cases, Plan, train
 from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.retrieve.weights import Weights
-from understudy.training import Cases, Plan, train
 
 __all__ = ["jobs_app", "serve_trainer", "train_command"]
 

@@ -14,7 +14,7 @@ from understudy.evaluate.offline import (
     load_cases,
     sample,
 )
-from understudy.expert import expert_agents, expert_entry, expert_weights
+from understudy.learn.expert import expert_agents, expert_entry, expert_weights
 from understudy.retrieve.weights import TYPE_LABELS, Weights
 
 

@@ -14,13 +14,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from understudy.evaluate.metrics import Metrics
-from understudy.ga import GAResult, GASettings, ProgressCallback, evolve
+from understudy.learn.ga import GAResult, GASettings, ProgressCallback, evolve
+from understudy.learn.tensor import BatchedKnn, DistanceTensor
 from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
-from understudy.tensor import BatchedKnn, DistanceTensor
 
 __all__ = ["Cases", "Plan", "Split", "Trained", "sample_split", "train"]
 

@@ -19,12 +19,12 @@ from scipy import stats
 
 from understudy.cases.case import Case
 from understudy.evaluate.metrics import Metrics
-from understudy.expert import expert_weights
-from understudy.ga import GAResult, GASettings, Progress
+from understudy.learn.expert import expert_weights
+from understudy.learn.ga import GAResult, GASettings, Progress
+from understudy.learn.training import Cases, Plan
+from understudy.learn.training import train as train_once
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import TYPE_LABELS, Weights
-from understudy.training import Cases, Plan
-from understudy.training import train as train_once
 
 __all__ = [
     "SCHEMES",

@@ -7,9 +7,9 @@ import pytest
 
 from tests.conftest import shared_path
 from understudy.cases.pairing import read_cases
-from understudy.ga import GASettings, Progress, evolve
+from understudy.learn.ga import GASettings, Progress, evolve
+from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.retrieve.index import CaseIndex
-from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 
 TARGET = np.array([0.4, 0.2, 0.0, 0.05, 0.35, 0.0, 0.0])
 

@@ -3,7 +3,7 @@
 An individual is a weight set (seven non-negative numbers summing to 1). Its fitness is the
 global F (mean per-action F-measure) of k-NN classification of validation cases against the
 base cases: a `Fitness` callable maps a population (P, 7) to (P,) fitnesses, and the batched one
-(`understudy.tensor.BatchedKnn.fitness`) scores a whole generation in one matrix product.
+(`understudy.learn.tensor.BatchedKnn.fitness`) scores a whole generation in one matrix product.
 
 Each generation: score the individuals that changed, keep the `elitism` best unchanged, and fill
 the rest with children of tournament-selected parents (uniform crossover, then Gaussian mutation

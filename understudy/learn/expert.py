@@ -1,6 +1,7 @@
 """Expert weight sets: what a person who read each reference agent's code would weigh.
 
-They live as data (`data/expert_weights.json`), each number with the reasoning behind it.
+They live as data (`expert_weights.json`, beside this module), each number with the reasoning
+behind it.
 
 >>> expert_weights("krislet").to_mapping()["ball"]
 0.6
@@ -28,7 +29,8 @@ class ExpertWeights:
 
 @cache
 def _table() -> dict[str, ExpertWeights]:
-    raw = json.loads(resources.files("understudy").joinpath("data/expert_weights.json").read_text())
+    data = resources.files("understudy.learn").joinpath("expert_weights.json")
+    raw = json.loads(data.read_text())
     return {
         name: ExpertWeights(
             name, entry["description"], Weights.from_mapping(entry["weights"]), entry["reasoning"]

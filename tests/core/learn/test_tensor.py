@@ -13,12 +13,12 @@ from tests.conftest import shared_path
 from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
 from understudy.evaluate.metrics import score
+from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.knn import knn_reference
 from understudy.retrieve.similarity import Similarity, type_distances
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action
-from understudy.tensor import BatchedKnn, DirectKnn, DistanceTensor
 
 # exact zeros and small integers on purpose: they make exact ties between distances
 WEIGHT = st.one_of(st.just(0.0), st.floats(0.0, 1.0), st.integers(0, 3).map(float))

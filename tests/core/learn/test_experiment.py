@@ -8,17 +8,17 @@ import pytest
 from tests.conftest import shared_path
 from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
-from understudy.experiment import (
+from understudy.learn.experiment import (
     ExperimentSettings,
     expert_weights,
     markdown_report,
     run_experiment,
 )
-from understudy.ga import GASettings
+from understudy.learn.ga import GASettings
+from understudy.learn.tensor import BatchedKnn, DistanceTensor
+from understudy.learn.training import sample_split
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import Weights
-from understudy.tensor import BatchedKnn, DistanceTensor
-from understudy.training import sample_split
 
 
 @pytest.fixture(scope="module")
