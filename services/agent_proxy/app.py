@@ -28,7 +28,7 @@ from services.agent_proxy.relay import RecordProxy
 from services.agent_proxy.retrieval import Retrieval, parse_weights_option
 from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
-from understudy.live import formation_move, kickoff_move
+from understudy.play.live import formation_move, kickoff_move
 
 __all__ = ["case_base_namer", "planner", "run", "run_process"]
 

@@ -4,7 +4,7 @@ The see's raw text goes to the retrieval service with a timeout of the time left
 less a margin, and at most `query_timeout_s` (a slow service then leaves room for the safe
 command on a busy machine); the answer goes to the server as soon as it comes. A query that
 is late or fails, or answers a `move` (the server refuses it in play), is replaced by
-`understudy.live.safe_command` and counted by reason; so is a see with nothing in sight,
+`understudy.play.live.safe_command` and counted by reason; so is a see with nothing in sight,
 which is not queried (the service refuses empty scenes). Before kick-off and after goals the
 player sends its `move` (the original's, from its log, or a formation position). In synch
 (fast) mode it answers every `(think)` with `(done)` once the pending query is settled.
@@ -26,7 +26,7 @@ from typing import Any, TypeVar, cast
 
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
 from understudy.cases.lsf import LsfWriter
-from understudy.live import CycleClock, PlayerStats, PlayState, safe_command
+from understudy.play.live import CycleClock, PlayerStats, PlayState, safe_command
 from understudy.protocol import (
     Command,
     Hear,

@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 from services.agent_proxy.relay import Session
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
-from understudy.live import CycleClock, PlayerStats, ShadowScore
 from understudy.pitch.server import split_commands
+from understudy.play.live import CycleClock, PlayerStats, ShadowScore
 from understudy.protocol import ProtocolError, message_kind, parse_command
 
 __all__ = ["Shadow", "ShadowPlayer"]

@@ -13,13 +13,13 @@ import pytest
 
 from tests.conftest import shared_path
 from tests.waiting import until
-from understudy.agents.base import locate
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import read_cases, summarise
-from understudy.pitch.match import TeamSpec, play_match
 from understudy.pitch.params import PlayerParams, ServerParams, server_param_message
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
+from understudy.play.agents.base import locate
+from understudy.play.match import TeamSpec, play_match
 from understudy.protocol import See, parse_message
 
 

@@ -18,11 +18,11 @@ from tests.services.agent_proxy.support import (
     running_pitch,
 )
 from tests.waiting import until
-from understudy.agents import make_agent
-from understudy.agents.runner import AgentRunner
 from understudy.cases.pairing import read_cases
 from understudy.evaluate.metrics import score
 from understudy.evaluate.offline import PAPER_ACTIONS, load_cases, predict
+from understudy.play.agents import make_agent
+from understudy.play.agents.runner import AgentRunner
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.retrieve.weights import Weights

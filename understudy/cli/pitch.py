@@ -9,12 +9,12 @@ from pathlib import Path
 
 import typer
 
-from understudy.agents import AGENTS, make_agent
-from understudy.agents.runner import AgentRunner
-from understudy.pitch.match import parse_team_spec, play_match
 from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
+from understudy.play.agents import AGENTS, make_agent
+from understudy.play.agents.runner import AgentRunner
+from understudy.play.match import parse_team_spec, play_match
 
 __all__ = ["agent", "match", "pitch"]
 

@@ -22,9 +22,9 @@ from tests.services.agent_proxy.support import (
     running_pitch,
 )
 from tests.waiting import until
-from understudy.agents import make_agent
-from understudy.agents.runner import AgentRunner
 from understudy.cases.lsf import LogReader
+from understudy.play.agents import make_agent
+from understudy.play.agents.runner import AgentRunner
 from understudy.protocol import Command, See
 
 PATTERN = "Carleton_{unum}"

@@ -11,7 +11,7 @@ from hypothesis import strategies as st
 
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing, read_cases
-from understudy.live import (
+from understudy.play.live import (
     SAFE_TURN,
     CycleClock,
     PlayerStats,

@@ -5,7 +5,7 @@ from __future__ import annotations
 import random
 from dataclasses import dataclass, field
 
-from understudy.agents.base import Perception, visible
+from understudy.play.agents.base import Perception, visible
 from understudy.protocol import Command
 
 __all__ = ["Krislet"]

@@ -14,8 +14,8 @@ import contextlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from understudy.agents.base import Perception, Policy
 from understudy.cases.lsf import LsfWriter
+from understudy.play.agents.base import Perception, Policy
 from understudy.protocol import (
     Command,
     ErrorMessage,

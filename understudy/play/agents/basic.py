@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from understudy.agents.base import Perception, locate, turn_to, visible
+from understudy.play.agents.base import Perception, locate, turn_to, visible
 from understudy.protocol import Command
 
 __all__ = ["ChaseBall", "LineRun", "SquareRun"]

@@ -9,11 +9,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
-from understudy.agents import make_agent
-from understudy.agents.runner import AgentRunner
 from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
+from understudy.play.agents import make_agent
+from understudy.play.agents.runner import AgentRunner
 
 __all__ = ["Relay", "TeamSpec", "parse_team_spec", "play_match"]
 

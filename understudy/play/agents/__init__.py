@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from understudy.agents.base import Perception, Policy, locate, visible
-from understudy.agents.basic import ChaseBall, LineRun, SquareRun
-from understudy.agents.krislet import Krislet
-from understudy.agents.team import TwoRoleTeam
+from understudy.play.agents.base import Perception, Policy, locate, visible
+from understudy.play.agents.basic import ChaseBall, LineRun, SquareRun
+from understudy.play.agents.krislet import Krislet
+from understudy.play.agents.team import TwoRoleTeam
 
 __all__ = [
     "AGENTS",

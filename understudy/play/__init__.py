@@ -1,0 +1,10 @@
+"""Play: players in a match, the ones to imitate and the imitators' own logic.
+
+- `agents`: the reference agents (Krislet, ChaseBall, LineRun, SquareRun, a two-role team) and
+  the UDP client that plays any of them against the pitch or a real rcssserver;
+- `live`: imitation during a match, what the agent proxy does that is not transport: the cycle
+  clock, the safe command, kick-off moves, the imitators' stats and the shadow's score;
+- `match`: a whole match in one process: the pitch, both teams' agents, their logs.
+
+Layer 8 of the core: imports every layer below it (`soccer` up to `learn`).
+"""
