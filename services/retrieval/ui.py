@@ -3,7 +3,7 @@ drawn on the pitch with its nearest neighbours and the per-type parts of each di
 sets as bars with their test metrics, and trainer jobs with their fitness curves (live while
 they run).
 
-Server-rendered: Jinja2 templates and the SVG of `understudy.drawing`, plus a few lines of
+Server-rendered: Jinja2 templates and the SVG of `understudy.report.drawing`, plus a few lines of
 JavaScript that refresh a running job's curve. A browser sends no bearer header, so the team
 token travels in a cookie: `/ui/login` sets it (from its form, or from `?token=` on any page,
 which is what the demo prints).
@@ -23,8 +23,8 @@ from fastapi.templating import Jinja2Templates
 from markupsafe import Markup
 
 from services.retrieval.deps import Indexes, LookupsDep, StoreDep
-from understudy import drawing
 from understudy.protocol import ProtocolError, parse_command, parse_see
+from understudy.report import drawing
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES

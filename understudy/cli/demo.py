@@ -1,6 +1,6 @@
 """`understudy demo`: the whole system end to end, every part a real process on 127.0.0.1.
 
-The steps are `understudy.demo.plan`'s; this module runs them: the practice pitch (or a real
+The steps are `understudy.report.demo.plan`'s; this module runs them: the practice pitch (or a real
 rcssserver with `--server`), the record and shadow proxies, the Krislet agents, the trainer and
 retrieval services and the imitators, each started as its own `understudy ...` process with its
 output in `OUT/processes/`, and stopped at the end (left up with `--keep-running`).
@@ -37,9 +37,11 @@ from rich.progress import (
 from rich.table import Table
 
 import understudy
-from understudy import drawing
 from understudy.cases.case import Case
-from understudy.demo import (
+from understudy.evaluate.offline import PAPER_ACTIONS, Evaluation, load_cases, sample
+from understudy.learn.expert import expert_weights
+from understudy.report import drawing
+from understudy.report.demo import (
     CASE_BASE,
     IMITATORS,
     ORIGINALS,
@@ -53,9 +55,7 @@ from understudy.demo import (
     imitation_summary,
     plan,
 )
-from understudy.evaluate.offline import PAPER_ACTIONS, Evaluation, load_cases, sample
-from understudy.learn.expert import expert_weights
-from understudy.report import CaseFigure, Neighbourhood, render_report
+from understudy.report.html import CaseFigure, Neighbourhood, render_report
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action

@@ -1,5 +1,5 @@
 """The demo's `report.html`: one self-contained page (inline SVG, no scripts) of what the demo
-did and measured, drawn with `understudy.drawing`, the same pictures as the service's `/ui`.
+did and measured, drawn with `understudy.report.drawing`, the same pictures as the service's `/ui`.
 
 `render_report(figures, case)` takes the demo's figures (the `figures.json` object) and,
 optionally, a case to draw with its nearest neighbours.
@@ -12,8 +12,8 @@ from dataclasses import dataclass
 from html import escape
 from typing import Any
 
-from understudy import drawing
 from understudy.protocol import Command
+from understudy.report import drawing
 from understudy.soccer.scene import OBJECT_TYPES, Scene
 
 __all__ = ["CaseFigure", "Neighbourhood", "render_report"]

@@ -8,7 +8,9 @@ from pathlib import Path
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from understudy.drawing import (
+from understudy.evaluate.offline import load_cases
+from understudy.protocol import parse_command, parse_see
+from understudy.report.drawing import (
     action_mix_svg,
     breakdown_svg,
     case_svg,
@@ -17,8 +19,6 @@ from understudy.drawing import (
     prf_svg,
     weights_svg,
 )
-from understudy.evaluate.offline import load_cases
-from understudy.protocol import parse_command, parse_see
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 NS = "{http://www.w3.org/2000/svg}"

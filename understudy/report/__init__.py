@@ -1,0 +1,11 @@
+"""Report: what Understudy measured, for people to look at.
+
+- `drawing`: pictures as SVG text: a case as its player saw it (the paper's Figure 1) and the
+  charts (fitness, weights, confusion, precision/recall/F, action mix) the pages and the
+  report share;
+- `html`: the demo's self-contained `report.html`;
+- `demo`: the demo's plan: its settings, its seven steps in words, the split it fits to a
+  short match, and the tables and summaries of its figures.
+
+Layer 9 of the core: imports every layer below it.
+"""
