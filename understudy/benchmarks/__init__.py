@@ -1,1 +1,18 @@
-"""Benchmarks: each prints figures next to a plain reference measured in the same run."""
+"""Benchmarks: each prints figures next to a plain reference measured in the same run.
+
+Every benchmark `understudy bench ...` runs lives here, one module each:
+
+- `wakeup`: the machine's own latency floor (how late a sleeping process wakes), run beside
+  the latency benchmarks and reported with their tails;
+- `parse`: see messages parsed per second, the fast parser against the reference;
+- `retrieval`: k-NN latency from 10,000 to 1,000,000 cases, against the reference similarity;
+- `ga`: the paper's full GA protocol, against direct k-NN fitness;
+- `importing`: cases per second into the database, against a plain insert;
+- `serve`: the retrieval service under a match's load and flat out;
+- `proxy`: the delay the record proxy adds, against a direct round trip and a bare relay;
+- `play`: a real-time imitation match on the pitch, and the original team in the same setting.
+
+Timings are never asserted in tests; the tests here check that the figures are computed right.
+A shell beside `understudy.cli`: it may import the whole core, the store and the services
+(`serve`, `proxy` and `play` start them as processes).
+"""

@@ -10,10 +10,12 @@ from rich.console import Console
 from rich.table import Table
 
 from understudy.cli.progress import progress
+from understudy.retrieve.weights import Weights
 
 app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
 
-_DATA = Path("../shared/data/krislet-classic")
+# the shared Krislet logs beside the repository, the default data of the benchmarks
+_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "krislet-classic"
 
 
 def _sizes(text: str) -> list[int]:
@@ -37,7 +39,7 @@ def retrieval(
     """k=1 greedy retrieval on case bases built from the real logs (game1-2; repeated with small
     jitter to reach a size), queried with held-out sees (game3), on one core; the reference
     similarity's µs per case is measured in the same run."""
-    from understudy.retrieval_bench import (
+    from understudy.benchmarks.retrieval import (
         WEIGHT_SETTINGS,
         load_cases,
         numpy_index_us_per_case,
@@ -96,6 +98,75 @@ def retrieval(
     Console(width=200).print(table)
 
 
+def _default(games: str) -> list[Path]:
+    return sorted(p for g in games for p in (_DATA / f"game{g}").glob("*.lsf.gz"))
+
+
+@app.command("ga")
+def ga(
+    train: list[Path] | None = typer.Option(
+        None,
+        exists=True,
+        dir_okay=False,
+        help="training logs (default: shared Krislet game1, game2)",
+    ),
+    test: list[Path] | None = typer.Option(
+        None, exists=True, dir_okay=False, help="test logs (default: shared Krislet game3)"
+    ),
+    base: int = typer.Option(350, min=1),
+    validation: int = typer.Option(3000, min=1),
+    test_size: int = typer.Option(3000, "--test-size", min=1),
+    population: int = typer.Option(50, min=2),
+    generations: int = typer.Option(1000, min=1),
+    direct_generations: int = typer.Option(2, min=1, help="generations of the direct GA"),
+    direct_cases: int = typer.Option(100, min=1, help="validation cases the direct GA scores"),
+    seed: int = typer.Option(0),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Time the full protocol (350/3,000, population 50, 1,000 generations) end to end."""
+    train = train or _default("12")
+    test = test or _default("3")
+    if not train or not test:
+        raise typer.BadParameter("no logs: give --train and --test (shared Krislet logs absent)")
+    from understudy.benchmarks.ga import run_ga_bench
+
+    with progress(as_json) as bar:
+        task = bar.add_task("reading the logs", total=None)
+        try:
+            out = run_ga_bench(
+                train,
+                test,
+                base=base,
+                validation=validation,
+                test_size=test_size,
+                population=population,
+                generations=generations,
+                direct_generations=direct_generations,
+                direct_cases=direct_cases,
+                seed=seed,
+                stage=lambda what, total: bar.update(task, description=what, total=total),
+                generation=lambda done: bar.update(task, completed=done),
+            )
+        except ValueError as e:
+            raise typer.BadParameter(str(e)) from None
+    if out["malformed_lines"]:
+        typer.echo(f"{out['malformed_lines']} malformed lines skipped in the logs", err=True)
+    if as_json:
+        typer.echo(json.dumps(out, indent=2))
+        return
+    s = out["stages_s"]
+    typer.echo(
+        f"full protocol {out['full_protocol_s']:.1f} s (tensor {s['tensor']:.1f}, prepare "
+        f"{s['prepare']:.2f}, GA {s['ga']:.1f}, test {s['test']:.1f}; logs read in "
+        f"{out['load_logs_s']:.1f} s)\n"
+        f"per generation: batched {out['batched_s_per_generation'] * 1e3:.1f} ms, direct "
+        f"{out['direct_s_per_generation']:.1f} s (measured on {out['direct_measured']['cases']} "
+        f"cases), ratio {out['speedup']:.0f}x\n"
+        f"learned {Weights.from_mapping(out['weights'])} -> test accuracy "
+        f"{out['test_accuracy']:.4f}, global F {out['test_global_f']:.4f}"
+    )
+
+
 @app.command("serve")
 def serve(
     cases: int = typer.Option(100_000, help="cases in the served case base"),
@@ -109,7 +180,7 @@ def serve(
 ) -> None:
     """A real uvicorn process, a case base from the shared logs, and an HTTP load generator:
     first a match's load (clients × rate), then as fast as it goes."""
-    from services.retrieval.loadtest import run_bench
+    from understudy.benchmarks.serve import run_bench
 
     with progress(as_json) as bar:
         stage = bar.add_task(f"a {cases:,}-case base, then {clients} clients", total=None)
@@ -145,8 +216,8 @@ def import_speed(
     """Cases per second into the database: parsing, the bulk insert, and a plain reference."""
     import asyncio
 
+    from understudy.benchmarks.importing import bench_import
     from understudy.cli.store import database_url
-    from understudy.store.benchmark import bench_import
     from understudy.store.engine import migrate
 
     db = database_url(url)
@@ -171,7 +242,7 @@ def parse(
 ) -> None:
     """See messages parsed per second on one core: the fast parser against the reference."""
     from understudy.benchmarks.parse import run_parse_bench
-    from understudy.retrieval_bench import pin_to_one_core
+    from understudy.benchmarks.retrieval import pin_to_one_core
 
     paths = logs or sorted((_DATA / "game1").glob("*.lsf.gz"))
     if not paths:
@@ -201,9 +272,8 @@ def play(
 ) -> None:
     """A real-time match on the pitch: imitators (one case base per uniform number, from the
     shared Krislet games) against Krislets; deadline misses, latency, goals, action mix."""
-    from understudy.cli.bench_play import run_bench
+    from understudy.benchmarks.play import run_bench
     from understudy.learn.expert import expert_weights
-    from understudy.retrieve.weights import Weights
 
     w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
     try:
@@ -234,7 +304,7 @@ def proxy(
     """The delay the record proxy adds: round trips to a UDP echo peer (its own process), direct,
     through a bare relay (the plain reference) and through `understudy proxy record` (its own
     process, writing its logs), in turns."""
-    from services.agent_proxy.bench import run_bench
+    from understudy.benchmarks.proxy import run_bench
 
     r = run_bench(clients=clients, seconds=seconds, period_ms=period_ms)
     if as_json:

@@ -8,7 +8,6 @@ import typer
 
 from understudy.cli import (
     bench,
-    bench_ga,
     demo,
     experiment,
     logs,
@@ -41,7 +40,6 @@ serve.app.command("trainer")(trainer.serve_trainer)
 app.add_typer(serve.app, name="serve")
 app.command("train")(trainer.train_command)
 app.add_typer(trainer.jobs_app, name="jobs")
-bench.app.command("ga")(bench_ga.ga)
 app.command("experiment")(experiment.experiment)
 app.add_typer(proxy.app, name="proxy")
 app.command("demo")(demo.demo)

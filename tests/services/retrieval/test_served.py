@@ -13,9 +13,9 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 
-from services.retrieval.loadtest import child_pids, load, running_server
 from tests.processes import running
 from tests.waiting import until_sync
+from understudy.benchmarks.serve import child_pids, load, running_server
 from understudy.cases.pairing import read_cases
 
 ADMIN = "served-admin"

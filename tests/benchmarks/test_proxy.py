@@ -3,7 +3,7 @@
 
 from __future__ import annotations
 
-from services.agent_proxy import bench
+from understudy.benchmarks import proxy as bench
 
 
 async def test_the_benchmark_measures_all_three_ways() -> None:

@@ -337,7 +337,7 @@ def bare_relay(peer: Addr, out: str) -> list[str]:
     return [
         sys.executable,
         "-c",
-        f"from services.agent_proxy.bench import serve_bare_relay; serve_bare_relay({peer[1]})",
+        f"from understudy.benchmarks.proxy import serve_bare_relay; serve_bare_relay({peer[1]})",
     ]
 
 
@@ -360,7 +360,7 @@ async def _run(
     echo = await asyncio.create_subprocess_exec(
         sys.executable,
         "-c",
-        "from services.agent_proxy.bench import serve_echo; serve_echo()",
+        "from understudy.benchmarks.proxy import serve_echo; serve_echo()",
         cwd=ROOT,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,

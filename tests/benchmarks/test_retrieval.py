@@ -8,8 +8,8 @@ import sys
 import numpy as np
 
 from tests.conftest import shared_path
+from understudy.benchmarks.retrieval import WEIGHT_SETTINGS, jittered, run_retrieval
 from understudy.cases.pairing import read_cases
-from understudy.retrieval_bench import WEIGHT_SETTINGS, jittered, run_retrieval
 from understudy.retrieve.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.retrieve.weights import Weights
 
