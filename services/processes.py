@@ -1,10 +1,24 @@
-"""Stopping a child process: asked first (SIGTERM), killed if it does not go in time."""
+"""Our child processes: a free local port for one, the retrieval service started as one, a
+process's children, and stopping one (asked first with SIGTERM, killed if it does not go in
+time). The tests, the benchmarks and the demo share these."""
 
 from __future__ import annotations
 
+import contextlib
+import os
+import socket
 import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
 
-__all__ = ["stop"]
+import httpx
+
+__all__ = ["child_pids", "cpu_seconds", "free_port", "proc_stat", "running_server", "stop"]
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], grace_s: float = 15.0) -> None:
@@ -17,3 +31,101 @@ def stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], grace_s: float =
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+
+
+def free_port(kind: int = socket.SOCK_STREAM) -> int:
+    """A port on 127.0.0.1 that nothing listens on now (TCP, or UDP with SOCK_DGRAM)."""
+    with socket.socket(socket.AF_INET, kind) as s:
+        s.bind(("127.0.0.1", 0))
+        port: int = s.getsockname()[1]
+        return port
+
+
+@contextlib.contextmanager
+def running_server(
+    database_url: str,
+    admin_token: str,
+    *,
+    timeout: float = 60.0,
+    env: dict[str, str] | None = None,
+    workers: int = 1,
+    preload: bool = False,
+    on_start: Callable[[int], None] = lambda _pid: None,
+) -> Iterator[str]:
+    """`understudy serve retrieval` on a free port; its base URL once /healthz answers
+    (`on_start` gets the server's process id)."""
+    port = free_port()
+    # a file, not a pipe: a pipe nobody reads while the server runs would block the server
+    # once its warnings filled it
+    with tempfile.TemporaryFile("w+") as err:
+        proc = subprocess.Popen(
+            [
+                sys.executable,
+                "-m",
+                "understudy.cli.main",
+                "serve",
+                "retrieval",
+                "--port",
+                str(port),
+                "--database-url",
+                database_url,
+                "--workers",
+                str(workers),
+                *(["--preload"] if preload else []),
+            ],
+            cwd=ROOT,
+            env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+            text=True,
+        )
+        on_start(proc.pid)
+        url = f"http://127.0.0.1:{port}"
+        try:
+            deadline = time.monotonic() + timeout
+            while True:
+                if proc.poll() is not None:
+                    err.seek(0)
+                    raise RuntimeError(f"the server exited with {proc.returncode}: {err.read()}")
+                try:
+                    if httpx.get(url + "/healthz", timeout=1).status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                if time.monotonic() > deadline:
+                    raise RuntimeError(f"the server did not answer on {url} in {timeout} s")
+                time.sleep(0.05)  # polling for a condition, bounded by the deadline
+            yield url
+        finally:
+            stop(proc)
+
+
+def proc_stat(pid: int | str) -> list[str]:
+    """The fields of /proc/PID/stat after the command name (Linux); OSError when gone."""
+    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
+def child_pids(pid: int) -> list[int]:
+    """The live children of a process (Linux /proc: uvicorn's workers are the server's)."""
+    out = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            with contextlib.suppress(OSError, IndexError, ValueError):
+                if int(proc_stat(entry.name)[1]) == pid:
+                    out.append(int(entry.name))
+    return out
+
+
+def cpu_seconds(pid: int, *, children: bool = False) -> float | None:
+    """User + system CPU time so far of a process (and of its live children, with `children`),
+    None where unknown (Linux /proc)."""
+    ticks = 0
+    for p in (pid, *(child_pids(pid) if children else ())):
+        try:
+            fields = proc_stat(p)
+        except (OSError, IndexError):
+            if p == pid:
+                return None
+            continue  # a child gone meanwhile
+        ticks += int(fields[11]) + int(fields[12])
+    return ticks / os.sysconf("SC_CLK_TCK")

@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from services.processes import proc_stat
 
 
 def running(pid: int) -> bool:
     """Whether the process exists and is not a zombie (an exited child that init has not yet
     reaped is not left running)."""
     try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        state = proc_stat(pid)[0]
     except OSError:
         return False
     return state != "Z"

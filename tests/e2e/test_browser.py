@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
+from services.processes import running_server
 from tests.browser import chromium, chromium_or_skip, save_screenshot
-from understudy.benchmarks.serve import running_server
 from understudy.learn.expert import expert_weights
 from understudy.protocol import parse_see
 from understudy.store.engine import migrate

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import time
@@ -14,7 +13,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-from services.processes import stop
+from services.processes import free_port, stop
 from tests.conftest import ROOT, shared_path
 
 
@@ -23,12 +22,6 @@ def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedP
         [sys.executable, "-m", "understudy.cli.main", *args], cwd=ROOT, capture_output=True,
         text=True, timeout=300, check=False, env={**os.environ, **(env or {})},
     )  # fmt: skip
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
 
 
 @pytest.mark.slow  # a server, a worker process and several CLI processes
@@ -40,7 +33,7 @@ def test_serve_trainer_and_jobs_commands(tmp_path: Path, small_krislet_logs: lis
     p = _cli("team", "token", "alpha", "--database-url", db)
     assert p.returncode == 0, p.stderr
     token = p.stdout.strip().split()[-1]
-    port = _free_port()
+    port = free_port()
     url = f"http://127.0.0.1:{port}"
     server = subprocess.Popen(
         [sys.executable, "-m", "understudy.cli.main", "serve", "trainer", "--port", str(port),

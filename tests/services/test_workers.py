@@ -15,11 +15,10 @@ import httpx
 import pytest
 import uvicorn
 
-from services.processes import stop
+from services.processes import child_pids, free_port, stop
 from services.workers import serve_workers
 from tests.processes import running
 from tests.waiting import until_sync
-from understudy.benchmarks.serve import child_pids, free_port
 
 ROOT = Path(__file__).resolve().parents[2]
 APP = "tests.services.pid_app:app"

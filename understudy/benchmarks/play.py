@@ -130,7 +130,7 @@ def run_bench(
     """Figures of one real-time match of imitators (with `weights`, by default the expert
     Krislet weights) against Krislets (and, with `baseline`, of the original Krislet team
     against the same Krislets)."""
-    from understudy.benchmarks.serve import free_port, running_server
+    from services.processes import free_port, running_server
     from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")

@@ -27,7 +27,6 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import gc
-import os
 import socket
 import struct
 import subprocess
@@ -39,6 +38,8 @@ from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
+
+from services.processes import cpu_seconds
 
 __all__ = ["bare_relay", "record_proxy", "run_bench", "serve_bare_relay", "serve_echo"]
 
@@ -267,15 +268,6 @@ def _psi_us() -> int | None:
     return int(some.rpartition("total=")[2])
 
 
-def _cpu_s(pid: int) -> float | None:
-    """A process's user + system CPU time so far (Linux), to price a datagram."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rpartition(")")[2].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 def _figures(cs: list[_Client], wall_s: float, pressure_us: int | None) -> dict[str, Any]:
     rtt = np.asarray([r for c in cs for r in c.rtts.values()], dtype=np.float64) / 1e6
     seen = np.asarray([r for c in cs for r in c.seen], dtype=np.float64) / 1e6
@@ -379,7 +371,7 @@ async def _run(
             # a full collection of the imports would stall the senders (not the timing)
             gc.collect()
             gc.freeze()
-            cpu0 = [_cpu_s(p.pid) for p in procs]
+            cpu0 = [cpu_seconds(p.pid) for p in procs]
             wall = dict.fromkeys(groups, 0.0)
             pressure: dict[str, int | None] = dict.fromkeys(groups, 0)
             names = list(relays)
@@ -402,7 +394,7 @@ async def _run(
             await asyncio.sleep(0.1)  # the last echoes
             cpu = [
                 None if a is None or b is None else b - a
-                for a, b in zip(cpu0, [_cpu_s(p.pid) for p in procs], strict=True)
+                for a, b in zip(cpu0, [cpu_seconds(p.pid) for p in procs], strict=True)
             ]
         finally:
             gc.unfreeze()

@@ -15,16 +15,12 @@ as the server's own work, which on two cores starved the server it was measuring
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import json
 import os
-import socket
 import statistics
-import subprocess
-import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 from typing import Any
@@ -32,84 +28,18 @@ from typing import Any
 import httpx
 
 from services.keepalive import KeepAlive
-from services.processes import stop
+from services.processes import cpu_seconds, running_server
 from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.cases.pairing import read_cases
 from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
 from understudy.store.repository import Store
 
-__all__ = ["child_pids", "free_port", "load", "run_bench", "running_server"]
+__all__ = ["load", "run_bench"]
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data"
 ADMIN = "bench-admin-token"
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
-
-
-@contextlib.contextmanager
-def running_server(
-    database_url: str,
-    admin_token: str,
-    *,
-    timeout: float = 60.0,
-    env: dict[str, str] | None = None,
-    workers: int = 1,
-    preload: bool = False,
-    on_start: Callable[[int], None] = lambda _pid: None,
-) -> Iterator[str]:
-    """`understudy serve retrieval` on a free port; its base URL once /healthz answers
-    (`on_start` gets the server's process id)."""
-    port = free_port()
-    # a file, not a pipe: a pipe nobody reads while the server runs would block the server
-    # once its warnings filled it
-    with tempfile.TemporaryFile("w+") as err:
-        proc = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "understudy.cli.main",
-                "serve",
-                "retrieval",
-                "--port",
-                str(port),
-                "--database-url",
-                database_url,
-                "--workers",
-                str(workers),
-                *(["--preload"] if preload else []),
-            ],
-            cwd=ROOT,
-            env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
-            stdout=subprocess.DEVNULL,
-            stderr=err,
-            text=True,
-        )
-        on_start(proc.pid)
-        url = f"http://127.0.0.1:{port}"
-        try:
-            deadline = time.monotonic() + timeout
-            while True:
-                if proc.poll() is not None:
-                    err.seek(0)
-                    raise RuntimeError(f"the server exited with {proc.returncode}: {err.read()}")
-                try:
-                    if httpx.get(url + "/healthz", timeout=1).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                if time.monotonic() > deadline:
-                    raise RuntimeError(f"the server did not answer on {url} in {timeout} s")
-                time.sleep(0.05)  # polling for a condition, bounded by the deadline
-            yield url
-        finally:
-            stop(proc)
 
 
 def _rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:
@@ -202,36 +132,6 @@ async def load(
     }
 
 
-def _stat(pid: int | str) -> list[str]:
-    """The fields of /proc/PID/stat after the command name (Linux); OSError when gone."""
-    return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-
-
-def child_pids(pid: int) -> list[int]:
-    """The live children of a process (Linux /proc: uvicorn's workers are the server's)."""
-    out = []
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            with contextlib.suppress(OSError, IndexError, ValueError):
-                if int(_stat(entry.name)[1]) == pid:
-                    out.append(int(entry.name))
-    return out
-
-
-def _cpu_seconds(pid: int) -> float | None:
-    """User + system CPU time so far of a process and its live children, None where unknown."""
-    ticks = 0
-    for p in (pid, *child_pids(pid)):
-        try:
-            fields = _stat(p)
-        except (OSError, IndexError):
-            if p == pid:
-                return None
-            continue  # a child gone meanwhile
-        ticks += int(fields[11]) + int(fields[12])
-    return ticks / os.sysconf("SC_CLK_TCK")
-
-
 def _phase(
     url: str,
     token: str,
@@ -244,10 +144,10 @@ def _phase(
     """One load phase, with the CPU time each request cost the server and the load generator
     (on a busy machine wall-clock latency mostly measures the neighbours, these do not) and
     the machine's own wake-up latency meanwhile (`understudy.benchmarks.wakeup`)."""
-    s0, c0 = _cpu_seconds(server), time.process_time()
+    s0, c0 = cpu_seconds(server, children=True), time.process_time()
     with WakeupProbe(seconds) as probe:
         out: dict[str, Any] = {**asyncio.run(load(url, token, queries, clients, seconds, rate))}
-    s1, c1 = _cpu_seconds(server), time.process_time()
+    s1, c1 = cpu_seconds(server, children=True), time.process_time()
     n = max(1, int(out["requests"] or 0))
     out["server_cpu_ms_per_request"] = (
         (s1 - s0) / n * 1e3 if s0 is not None and s1 is not None else None

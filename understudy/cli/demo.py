@@ -37,6 +37,7 @@ from rich.progress import (
 from rich.table import Table
 
 import understudy
+from services.processes import free_port
 from understudy.cases.case import Case
 from understudy.evaluate.offline import PAPER_ACTIONS, Evaluation, load_cases, sample
 from understudy.learn.expert import expert_weights
@@ -69,13 +70,6 @@ _CYCLE = re.compile(rb"\(sense_body (\d+)")
 
 class DemoFailed(Exception):
     """A step could not go on; the message says why and what to do."""
-
-
-def _free_port(kind: int = socket.SOCK_STREAM) -> int:
-    with socket.socket(socket.AF_INET, kind) as s:
-        s.bind(("127.0.0.1", 0))
-        port: int = s.getsockname()[1]
-        return port
 
 
 class _Proc:
@@ -262,7 +256,7 @@ class _Runner:
     ) -> tuple[str, _Proc | None]:
         if self.s.server is not None:
             return self.s.server, None
-        port = _free_port(socket.SOCK_DGRAM)
+        port = free_port(socket.SOCK_DGRAM)
         pitch = self.start(
             name,
             [
@@ -287,7 +281,7 @@ class _Runner:
         target, pitch = self._target(
             "pitch-record", self.out / "record-match.json", self.s.cycles, fast=True
         )
-        listen = f"127.0.0.1:{_free_port(socket.SOCK_DGRAM)}"
+        listen = f"127.0.0.1:{free_port(socket.SOCK_DGRAM)}"
         proxy = self.start(
             "record-proxy",
             ["proxy", "record", "--server", target, "--listen", listen, "--out", str(logs)],
@@ -397,7 +391,7 @@ class _Runner:
         base, validation, test = fit_split(
             self.s, train_cases=bases[CASE_BASE]["cases"], test_cases=bases[TEST_CASE_BASE]["cases"]
         )
-        port = _free_port()
+        port = free_port()
         trainer = self.start(
             "trainer",
             ["serve", "trainer", "--port", str(port), "--workers", "1", "--database-url", self.db],
@@ -502,7 +496,7 @@ class _Runner:
         # two processes on the one database: the imitators' queries must come back inside
         # their cycle, and the shadow's must not queue in front of them
         for name in ("retrieval", "retrieval-shadow"):
-            port = _free_port()
+            port = free_port()
             p = self.start(
                 name,
                 ["serve", "retrieval", "--port", str(port), "--database-url", self.db],
@@ -539,7 +533,7 @@ class _Runner:
         )
         logs = self.out / "logs"
         env = {"UNDERSTUDY_TOKEN": self.token}
-        listen = f"127.0.0.1:{_free_port(socket.SOCK_DGRAM)}"
+        listen = f"127.0.0.1:{free_port(socket.SOCK_DGRAM)}"
         # the weights inline: the service looks a named set up in the database per query
         common = [
             "--case-base",

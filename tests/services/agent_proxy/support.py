@@ -89,7 +89,7 @@ class RetrievalProcess:
     (SIGKILL) and started again on the same port and database."""
 
     def __init__(self, database_url: str) -> None:
-        from understudy.benchmarks.serve import free_port
+        from services.processes import free_port
 
         self.database_url = database_url
         self.port = free_port()

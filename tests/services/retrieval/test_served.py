@@ -13,9 +13,10 @@ import pytest
 import schemathesis
 from hypothesis import HealthCheck, given, settings
 
+from services.processes import child_pids, running_server
 from tests.processes import running
 from tests.waiting import until_sync
-from understudy.benchmarks.serve import child_pids, load, running_server
+from understudy.benchmarks.serve import load
 from understudy.cases.pairing import read_cases
 
 ADMIN = "served-admin"
