@@ -11,6 +11,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from understudy.cases.pairing import Pairing
+from understudy.cli.weights import resolve_weights
 from understudy.evaluate.offline import (
     PAPER_ACTIONS,
     CrossValidation,
@@ -22,7 +23,6 @@ from understudy.evaluate.offline import (
 )
 from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.reuse.selection import Selection
-from understudy.weights_io import resolve_weights
 
 
 def _size(text: str) -> int | None:

@@ -1,17 +1,14 @@
-"""Weight sets as values, and naming them on the command line."""
+"""Weight sets as values."""
 
 from __future__ import annotations
 
-import json
 import math
-from pathlib import Path
 
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
 from understudy.retrieve.weights import Weights
-from understudy.weights_io import resolve_weights
 
 
 @given(
@@ -29,20 +26,3 @@ def test_weights_normalise_to_one(values: list[float]) -> None:
 def test_bad_weights_refused(bad: list[float]) -> None:
     with pytest.raises(ValueError):
         Weights.of(bad)
-
-
-def test_resolve_every_form(tmp_path: Path) -> None:
-    assert resolve_weights("equal") == Weights.equal()
-    assert resolve_weights("expert").to_mapping()["ball"] > 0
-    assert resolve_weights("1,0,0,0,0,0,0").values[0] == 1.0
-    f = tmp_path / "w.json"
-    f.write_text(json.dumps({"weights": {"ball": 1, "goal": 1}}))
-    assert resolve_weights(str(f)).values[:2] == (0.5, 0.5)
-    f.write_text("[1, 1, 0, 0, 0, 0, 0]")
-    assert resolve_weights(str(f)).values[1] == 0.5
-    for bad in ("nonsense", "1,2", str(tmp_path / "missing.json")):
-        with pytest.raises(ValueError):
-            resolve_weights(bad)
-    f.write_text("{")
-    with pytest.raises(ValueError):
-        resolve_weights(str(f))
