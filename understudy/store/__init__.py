@@ -1,1 +1,6 @@
-"""Storage: case bases, weight sets, teams and imports in SQLite or Postgres."""
+"""Storage: case bases, weight sets, teams, imports and training jobs in SQLite or Postgres.
+
+The one place SQLAlchemy lives; what it hands out are small frozen values, never ORM objects.
+It sits above the core's layers, beside them: it imports `soccer`, `protocol` and `cases` (the
+logs it imports and the cases it loads back) and nothing of the layers above `cases`.
+"""
