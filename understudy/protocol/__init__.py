@@ -1,8 +1,14 @@
 """The rcssserver protocol (versions 5 to 19): server messages, client commands, see messages.
 
-Parsed into typed values and formatted back to the text the server sends or accepts; a `see`
-is parsed straight into a `Scene`. Malformed input raises `ProtocolError`, an unknown message
-kind is kept as raw text.
+Parsed into typed values and formatted back to the text the server sends or accepts.
+Malformed input raises `ProtocolError` (`errors`); an unknown message kind is kept as raw text.
+
+- `sexpr`: S-expressions, the syntax of every message;
+- `commands`: client commands, parsed and formatted back;
+- `messages`: server messages as typed values, every kind told apart;
+- `see`: the `see` message, the hot path, parsed straight into a `Scene`;
+- `see_reference`: a second see parser written for clarity, the fast one's oracle;
+- `lines`: a logged line's direction told from its form.
 
 Layer 1 of the core: imports `understudy.soccer` only.
 """
