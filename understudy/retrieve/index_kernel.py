@@ -943,6 +943,177 @@ def _flag_block(
         term[j] = _finish(cost, cnt, npairs, form)
 
 
+@_inline
+def _batch_terms(
+    nb: int,
+    thr: float,
+    thr_i: int,
+    order: np.ndarray,
+    w: np.ndarray,
+    stats: np.ndarray,
+    keep_terms: bool,
+    terms: np.ndarray,
+    live: np.ndarray,
+    cid: np.ndarray,
+    cb: np.ndarray,
+    ob: np.ndarray,
+    starts: np.ndarray,
+    counts: np.ndarray,
+    dense: np.ndarray,
+    fslot: np.ndarray,
+    fcode: np.ndarray,
+    pcode: np.ndarray,
+    qd: np.ndarray,
+    qf: np.ndarray,
+    q_extra: np.ndarray,
+    qpl: np.ndarray,
+    qm: np.ndarray,
+    qtail: np.ndarray,
+    form: int,
+    optimal: bool,
+    grid: bool,
+    tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    buffers: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+) -> int:
+    """cb[_D, a] = the distance of the batch's case cid[a], its terms added type by type in
+    `order`, each only for the cases still in the running: a case leaves once its partial sum
+    plus the bounds still to come ranks at or after (thr, thr_i). live[:n] = those left;
+    returns n. (The decode tables and the matching's buffers come as tuples: a call of more
+    than 30 arguments compiles to a *args call, which Numba cannot inline.)"""
+    rt, ct, st, ut = tables
+    scratch, free, cmat, work, iwork = buffers
+    d = cb[_D]
+    term = cb[_TERM]
+    nsteps = order.shape[0]
+    for a in range(nb):
+        d[a] = 0.0
+        live[a] = a
+    nlive = nb
+    for step in range(nsteps):
+        if nlive == 0:
+            break
+        t = order[step]
+        stats[step] += nlive
+        wt = w[t]
+        if t == 2:
+            _flag_block(
+                live, nlive, starts, cid, counts, fslot, fcode, qf, q_extra, form, grid,
+                rt, ct, st, ut, cb, ob,
+            )  # fmt: skip
+        elif t >= 4:
+            c = t - 3
+            p = t - 4
+            for a in range(nlive):
+                j = live[a]
+                i = cid[j]
+                nc = int(np.int64(counts[i, c]))
+                if optimal:
+                    term[j] = _optimal_term(
+                        starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                        rt, ct, st, ut, scratch, free, cmat, work, iwork,
+                    )  # fmt: skip
+                else:
+                    term[j] = _greedy_term(
+                        starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
+                        rt, ct, st, ut, scratch, free,
+                    )  # fmt: skip
+        else:
+            _dense_block(t, cid, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb)
+        kept = 0
+        for a in range(nlive):
+            j = live[a]
+            if keep_terms:
+                terms[t, cid[j]] = term[j]
+            d[j] += wt * term[j]
+            b = d[j]
+            for s2 in range(step + 1, nsteps):
+                b += cb[_LB + order[s2], j]
+            live[kept] = j
+            kept += _ahead(b, cid[j], thr, thr_i)
+        nlive = kept
+    return nlive
+
+
+@_inline
+def _keep_best(
+    nlive: int,
+    live: np.ndarray,
+    cid: np.ndarray,
+    d: np.ndarray,
+    k: int,
+    filled: int,
+    thr: float,
+    thr_i: int,
+    best_d: np.ndarray,
+    best_i: np.ndarray,
+) -> tuple[int, float, int]:
+    """The batch's cases left in the running into the k best (distance, index) pairs, in
+    order; returns how many there are and the k-th best (distance, index) once there are k."""
+    for a in range(nlive):
+        j = live[a]
+        dj = d[j]
+        i = cid[j]
+        if not (dj < thr or (dj == thr and i < thr_i)):
+            continue
+        pos = filled if filled < k else k - 1
+        while pos > 0 and (best_d[pos - 1] > dj or (best_d[pos - 1] == dj and best_i[pos - 1] > i)):
+            best_d[pos] = best_d[pos - 1]
+            best_i[pos] = best_i[pos - 1]
+            pos -= 1
+        best_d[pos] = dj
+        best_i[pos] = i
+        if filled < k:
+            filled += 1
+        if filled == k:
+            thr = best_d[k - 1]
+            thr_i = best_i[k - 1]
+    return filled, thr, thr_i
+
+
+@_inline
+def _steps(order: np.ndarray, ptab: np.ndarray, ball_q: np.ndarray) -> tuple[int, bool, bool, bool]:
+    """Where the player types begin in `order` (EVAL_ORDER ends with them), and whether the ball,
+    the players and the goals or lines are weighted (and bounded)."""
+    nsteps = order.shape[0]
+    first_player = nsteps
+    while first_player > 0 and order[first_player - 1] >= 4:
+        first_player -= 1
+    with_players = ptab.shape[0] > 0 and first_player < nsteps
+    with_ball = False
+    with_dense = False
+    for step in range(nsteps):
+        with_ball = with_ball or (order[step] == 0 and ball_q.shape[0] > 0)
+        with_dense = with_dense or order[step] == 1 or order[step] == 3
+    return first_player, with_ball, with_players, with_dense
+
+
+@_inline
+def _query_group_bounds(
+    grouped: bool,
+    with_ball: bool,
+    with_players: bool,
+    first_player: int,
+    order: np.ndarray,
+    w: np.ndarray,
+    gball: np.ndarray,
+    gpl: np.ndarray,
+    ball_q: np.ndarray,
+    ptab: np.ndarray,
+    form: int,
+) -> np.ndarray:
+    """The groups' bounds from the ball's and the players' summaries, for all groups at once
+    (summed in the order of the cases' bounds); the goals' and lines', which cost more, come
+    later and only for the groups these leave (see GROUP_SUM_SLACK). Empty unless `grouped`."""
+    gbound = np.zeros(gball.shape[1] if grouped else 0)
+    if grouped:
+        if with_ball:
+            _group_ball_pass(gball, ball_q, form, w[0], gbound)
+        if with_players:
+            for step in range(first_player, order.shape[0]):
+                _group_player_pass(gpl, order[step] - 4, ptab, w[order[step]], gbound)
+    return gbound
+
+
 @_jit
 def _buffers(max_players: int, size: int) -> tuple[
     np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
@@ -1025,29 +1196,13 @@ def scan(
     ab, alive, cb, ob, cid, live, scratch, free, cmat, work, iwork = _buffers(max_players, size)
     keep_terms = mode == 2
     nsteps = order.shape[0]
-    first_player = nsteps  # the steps from here on are player types (EVAL_ORDER ends with them)
-    while first_player > 0 and order[first_player - 1] >= 4:
-        first_player -= 1
+    first_player, with_ball, with_players, with_dense = _steps(order, ptab, ball_q)
     d = cb[_D]
-    term = cb[_TERM]
-    with_players = ptab.shape[0] > 0 and first_player < nsteps
-    with_ball = False
-    with_dense = False  # goals or lines weighted
-    for step in range(nsteps):
-        with_ball = with_ball or (order[step] == 0 and ball_q.shape[0] > 0)
-        with_dense = with_dense or order[step] == 1 or order[step] == 3
     wball = w[0]
-    # the groups' bounds: the ball's and the players', for all groups at once (summed in the
-    # order of the cases'); the goals' and lines', which cost more, only for the groups those
-    # leave (see GROUP_SUM_SLACK)
     grouped = mode == 0 and (with_ball or with_players or with_dense)
-    gbound = np.zeros(gball.shape[1] if grouped else 0)
-    if grouped:
-        if with_ball:
-            _group_ball_pass(gball, ball_q, form, wball, gbound)
-        if with_players:
-            for step in range(first_player, nsteps):
-                _group_player_pass(gpl, order[step] - 4, ptab, w[order[step]], gbound)
+    gbound = _query_group_bounds(
+        grouped, with_ball, with_players, first_player, order, w, gball, gpl, ball_q, ptab, form
+    )
     spare = np.empty(4)
     filled = 0
     thr = np.inf
@@ -1133,78 +1288,17 @@ def scan(
                 nb += 1
         if nb == 0 or (nb < BLOCK and it < total - 1):
             continue
-        # the batch: its cases' terms, type by type, each for the cases still in the running
-        for a in range(nb):
-            d[a] = 0.0
-            live[a] = a
-        nlive = nb
-        for step in range(nsteps):
-            if nlive == 0:
-                break
-            t = order[step]
-            stats[step] += nlive
-            wt = w[t]
-            if t == 2:
-                _flag_block(
-                    live, nlive, starts, cid, counts, fslot, fcode, qf, q_extra, form, grid,
-                    rt, ct, st, ut, cb, ob,
-                )  # fmt: skip
-            elif t >= 4:
-                c = t - 3
-                p = t - 4
-                for a in range(nlive):
-                    j = live[a]
-                    i = cid[j]
-                    nc = int(np.int64(counts[i, c]))
-                    if optimal:
-                        term[j] = _optimal_term(
-                            starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
-                            rt, ct, st, ut, scratch, free, cmat, work, iwork,
-                        )  # fmt: skip
-                    else:
-                        term[j] = _greedy_term(
-                            starts[c, i], nc, pcode, qpl, p, qm[p], qtail, form, grid,
-                            rt, ct, st, ut, scratch, free,
-                        )  # fmt: skip
-            else:
-                _dense_block(
-                    t, cid, live, nlive, dense, qd, q_extra, form, grid, rt, ct, st, ut, cb
-                )
-            kept = 0
-            for a in range(nlive):
-                j = live[a]
-                if keep_terms:
-                    terms[t, cid[j]] = term[j]
-                d[j] += wt * term[j]
-                b = d[j]
-                for s2 in range(step + 1, nsteps):
-                    b += cb[_LB + order[s2], j]
-                live[kept] = j
-                kept += _ahead(b, cid[j], thr, thr_i)
-            nlive = kept
+        nlive = _batch_terms(
+            nb, thr, thr_i, order, w, stats, keep_terms, terms, live, cid, cb, ob, starts,
+            counts, dense, fslot, fcode, pcode, qd, qf, q_extra, qpl, qm, qtail, form, optimal,
+            grid, (rt, ct, st, ut), (scratch, free, cmat, work, iwork),
+        )  # fmt: skip
         if mode == 1:
             for a in range(nb):
                 dist[cid[a]] = d[a]
         elif mode == 0:
-            for a in range(nlive):
-                j = live[a]
-                dj = d[j]
-                i = cid[j]
-                if not (dj < thr or (dj == thr and i < thr_i)):
-                    continue
-                pos = filled if filled < k else k - 1
-                while pos > 0 and (
-                    best_d[pos - 1] > dj or (best_d[pos - 1] == dj and best_i[pos - 1] > i)
-                ):
-                    best_d[pos] = best_d[pos - 1]
-                    best_i[pos] = best_i[pos - 1]
-                    pos -= 1
-                best_d[pos] = dj
-                best_i[pos] = i
-                if filled < k:
-                    filled += 1
-                if filled == k:
-                    thr = best_d[k - 1]
-                    thr_i = best_i[k - 1]
+            filled, thr, thr_i = _keep_best(
+                nlive, live, cid, d, k, filled, thr, thr_i, best_d, best_i
+            )
         nb = 0
     return filled
