@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from tests.conftest import shared_path
 from understudy.benchmarks.retrieval import WEIGHT_SETTINGS, jittered, run_retrieval
 from understudy.cases.pairing import read_cases
 from understudy.retrieve.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.retrieve.weights import Weights
 
 
-def test_jittered_case_bases_are_valid_and_near_the_real_ones() -> None:
-    cases, _ = read_cases(sorted(shared_path("krislet-classic").glob("game1/*.lsf.gz"))[0])
+def test_jittered_case_bases_are_valid_and_near_the_recorded_ones(pitch_logs: list[Path]) -> None:
+    cases, _ = read_cases(pitch_logs[0])
     cases = cases[:300]
     real = CaseIndex.build([c.scene for c in cases], [c.action for c in cases])
     arrays = jittered(real.to_arrays(), 1000, np.random.default_rng(0))
@@ -40,10 +40,9 @@ def test_jittered_case_bases_are_valid_and_near_the_real_ones() -> None:
         assert (r[1:][same] >= r[:-1][same]).all()
 
 
-def test_run_retrieval_reports_every_size_and_weight_setting() -> None:
-    logs = sorted(shared_path("krislet-classic").glob("game1/*.lsf.gz"))
-    base, _ = read_cases(logs[0])
-    held_out, _ = read_cases(logs[1])
+def test_run_retrieval_reports_every_size_and_weight_setting(pitch_logs: list[Path]) -> None:
+    base, _ = read_cases(pitch_logs[0])
+    held_out, _ = read_cases(pitch_logs[1])
     results = run_retrieval(
         base, [c.scene for c in held_out], [200, 2000], queries=5, reference_sample=5
     )

@@ -20,8 +20,8 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
     )
 
 
-def test_logs_summary_json(krislet_logs: list[Path]) -> None:
-    r = _run("logs", "summary", str(krislet_logs[0]), str(krislet_logs[1]), "--json")
+def test_logs_summary_json(pitch_logs: list[Path]) -> None:
+    r = _run("logs", "summary", str(pitch_logs[0]), str(pitch_logs[1]), "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert len(out) == 2
@@ -37,17 +37,17 @@ def test_logs_summary_json(krislet_logs: list[Path]) -> None:
         "malformed_lines",
     }
     assert keys <= set(out[0])
-    assert out[0]["player"]["team"] in ("Carleton", "University")
+    assert out[0]["player"]["team"] in ("TeamA", "TeamB")
 
 
-def test_evaluate_json_with_multi_value_options(krislet_logs: list[Path]) -> None:
+def test_evaluate_json_with_multi_value_options(pitch_logs: list[Path]) -> None:
     r = _run(
         "evaluate",
         "--train",
-        str(krislet_logs[0]),
-        str(krislet_logs[1]),
+        str(pitch_logs[0]),
+        str(pitch_logs[1]),
         "--test",
-        str(krislet_logs[2]),
+        str(pitch_logs[2]),
         "--base-size",
         "200",
         "--test-size",
@@ -62,13 +62,13 @@ def test_evaluate_json_with_multi_value_options(krislet_logs: list[Path]) -> Non
     assert set(out) >= {"accuracy", "global_f", "per_action", "confusion"}
 
 
-def test_evaluate_refuses_bad_weights_clearly(krislet_logs: list[Path]) -> None:
+def test_evaluate_refuses_bad_weights_clearly(pitch_logs: list[Path]) -> None:
     r = _run(
         "evaluate",
         "--train",
-        str(krislet_logs[0]),
+        str(pitch_logs[0]),
         "--test",
-        str(krislet_logs[1]),
+        str(pitch_logs[1]),
         "--weights",
         "1,2",
     )
@@ -76,8 +76,8 @@ def test_evaluate_refuses_bad_weights_clearly(krislet_logs: list[Path]) -> None:
     assert "weight" in r.stderr.lower()
 
 
-def test_bench_parse_prints_both_rates(krislet_logs: list[Path]) -> None:
-    r = _run("bench", "parse", str(krislet_logs[0]), "--limit", "300", "--json")
+def test_bench_parse_prints_both_rates(pitch_logs: list[Path]) -> None:
+    r = _run("bench", "parse", str(pitch_logs[0]), "--limit", "300", "--json")
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["sees"] == 300

@@ -7,7 +7,11 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tests.conftest import ROOT, shared_path
+from tests.conftest import FIXTURES, ROOT
+from understudy.evaluate.offline import load_cases
+
+TRAIN = FIXTURES / "pitch-match" / "TeamB_3.lsf.gz"
+TEST = FIXTURES / "pitch-match" / "TeamA_3.lsf.gz"
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
@@ -22,10 +26,8 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
 
 
 def test_experiment_json_and_report_files(tmp_path: Path) -> None:
-    train = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
-    test = shared_path("krislet-classic", "game3", "University_3.lsf.gz")
     p = _run(
-        "experiment", "--train", str(train), str(train), "--test", str(test),
+        "experiment", "--train", str(TRAIN), str(TRAIN), "--test", str(TEST),
         "--runs", "2", "--base", "30", "--validation", "60", "--test-size", "50",
         "--population", "6", "--generations", "4", "--json", "--out", str(tmp_path),
     )  # fmt: skip
@@ -45,16 +47,16 @@ def test_experiment_json_and_report_files(tmp_path: Path) -> None:
 
 
 def test_experiment_refuses_sizes_larger_than_the_data() -> None:
-    train = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
-    p = _run("experiment", "--train", str(train), "--test", str(train), "--runs", "1")
+    n = len(load_cases([TRAIN])[0])
+    assert n < 350 + 3000  # the defaults (base and validation) want more than one log holds
+    p = _run("experiment", "--train", str(TRAIN), "--test", str(TRAIN), "--runs", "1")
     assert p.returncode == 2
-    assert "more than the 308 training cases" in p.stderr
+    assert f"more than the {n} training cases" in p.stderr
 
 
 def test_bench_ga_json() -> None:
-    train = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
     p = _run(
-        "bench", "ga", "--train", str(train), "--test", str(train), "--base", "30",
+        "bench", "ga", "--train", str(TRAIN), "--test", str(TRAIN), "--base", "30",
         "--validation", "50", "--test-size", "40", "--population", "6", "--generations", "5",
         "--direct-generations", "1", "--direct-cases", "10", "--json",
     )  # fmt: skip

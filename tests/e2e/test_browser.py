@@ -89,11 +89,11 @@ async def _fill(db: str, logs: list[Path]) -> tuple[str, str, str, dict[int, int
 
 
 @pytest.fixture
-def site(tmp_path: Path, small_krislet_logs: list[Path]) -> Iterator[Site]:
+def site(tmp_path: Path, small_logs: list[Path]) -> Iterator[Site]:
     chromium_or_skip()
     db = f"sqlite+aiosqlite:///{tmp_path / 'ui.db'}"
     migrate(db)
-    token, job, running, objects = asyncio.run(_fill(db, small_krislet_logs))
+    token, job, running, objects = asyncio.run(_fill(db, small_logs))
     with running_server(db, "admin") as url:
         yield Site(url, token, job, running, objects)
 

@@ -31,16 +31,16 @@ K = 5
 
 
 @pytest.fixture
-def service(tmp_path: Path, small_krislet_logs: list[Path]) -> Iterator[RetrievalProcess]:
+def service(tmp_path: Path, small_logs: list[Path]) -> Iterator[RetrievalProcess]:
     """A retrieval process with one team case base from three Krislet logs."""
     with retrieval_service(tmp_path) as s:
         s.setup_team("shadow")
-        s.case_base("krislet", small_krislet_logs, WARM_SEE, "TeamA")
+        s.case_base("krislet", small_logs, WARM_SEE, "TeamA")
         yield s
 
 
 async def test_shadow_matches_offline(
-    tmp_path: Path, small_krislet_logs: list[Path], service: RetrievalProcess
+    tmp_path: Path, small_logs: list[Path], service: RetrievalProcess
 ) -> None:
     async with running_pitch(cycles=200, players=4) as pitch:
         stop = asyncio.Event()
@@ -78,7 +78,7 @@ async def test_shadow_matches_offline(
     assert len(players) == 4
     # offline: the same case base (the same logs, in the same order, every action kind) and the
     # service's settings, over the cases of the logs the proxy recorded
-    base, _ = load_cases(small_krislet_logs, actions=None)
+    base, _ = load_cases(small_logs, actions=None)
     index = CaseIndex.build(
         [c.scene for c in base],
         [c.action for c in base],

@@ -14,7 +14,8 @@ import httpx
 import pytest
 
 from services.processes import free_port, stop
-from tests.conftest import ROOT, shared_path
+from tests.conftest import FIXTURES, ROOT
+from understudy.evaluate.offline import load_cases
 
 
 def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
@@ -25,10 +26,10 @@ def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedP
 
 
 @pytest.mark.slow  # a server, a worker process and several CLI processes
-def test_serve_trainer_and_jobs_commands(tmp_path: Path, small_krislet_logs: list[Path]) -> None:
+def test_serve_trainer_and_jobs_commands(tmp_path: Path, small_logs: list[Path]) -> None:
     db = f"sqlite+aiosqlite:///{tmp_path / 'u.db'}"
     p = _cli("import", "--case-base", "k", "--team", "alpha", "--database-url", db,
-             *map(str, small_krislet_logs[:2]))  # fmt: skip
+             *map(str, small_logs[:2]))  # fmt: skip
     assert p.returncode == 0, p.stderr
     p = _cli("team", "token", "alpha", "--database-url", db)
     assert p.returncode == 0, p.stderr
@@ -81,11 +82,12 @@ def test_serve_trainer_and_jobs_commands(tmp_path: Path, small_krislet_logs: lis
 
 
 def test_train_locally() -> None:
-    log = shared_path("krislet-classic", "game2", "University_3.lsf.gz")
+    log = FIXTURES / "pitch-match" / "TeamB_3.lsf.gz"
+    n = len(load_cases([log])[0])
     p = _cli("train", "--train", str(log), "--base", "40", "--validation", "60", "--test-size",
              "50", "--population", "6", "--generations", "3", "--json")  # fmt: skip
     assert p.returncode == 0, p.stderr
     j = json.loads(p.stdout)
     assert j["generations"] == 3 and set(j["test_metrics"]) == {"equal", "learned"}
     p = _cli("train", "--train", str(log), "--base", "300", "--population", "6")
-    assert p.returncode == 2 and "more than the 308 training cases" in p.stderr
+    assert p.returncode == 2 and f"more than the {n} training cases" in p.stderr

@@ -41,7 +41,7 @@ def _cli(*args: str) -> subprocess.Popen[str]:
 
 @pytest.mark.slow  # two CLI processes per database
 def test_killed_import_changes_nothing(
-    database_url: str, small_krislet_logs: list[Path], krislet_logs: list[Path]
+    database_url: str, small_logs: list[Path], pitch_logs: list[Path]
 ) -> None:
     first = subprocess.run(
         [
@@ -49,7 +49,7 @@ def test_killed_import_changes_nothing(
             "-m",
             "understudy.cli.main",
             "import",
-            str(small_krislet_logs[0]),
+            str(small_logs[0]),
             "--case-base",
             "k",
             "--database-url",
@@ -63,8 +63,8 @@ def test_killed_import_changes_nothing(
     assert first.returncode == 0, first.stderr
     before = asyncio.run(_state(database_url))
     assert before[0] == 1 and before[1] > 0
-    # a small file first (its line comes quickly), then whole logs that take seconds to parse
-    logs = [small_krislet_logs[1], *krislet_logs[:3]]
+    # a small file first (its line comes quickly), then whole logs that take a while to parse
+    logs = [small_logs[1], *pitch_logs[3:]]
     proc = _cli(
         "import", *map(str, logs), "--case-base", "k", "--jobs", "1", "--database-url", database_url
     )
@@ -80,7 +80,7 @@ def test_killed_import_changes_nothing(
     assert asyncio.run(_state(database_url)) == before
 
 
-def test_cli_team_and_case_base_commands(database_url: str, small_krislet_logs: list[Path]) -> None:
+def test_cli_team_and_case_base_commands(database_url: str, small_logs: list[Path]) -> None:
     runner = CliRunner()
     db = ["--database-url", database_url]
     assert runner.invoke(app, ["team", "create", "red", *db]).exit_code == 0
@@ -89,13 +89,11 @@ def test_cli_team_and_case_base_commands(database_url: str, small_krislet_logs: 
     r = runner.invoke(app, ["team", "token", "red", *db])
     assert r.exit_code == 0 and r.output.startswith("us_")
     r = runner.invoke(
-        app, ["import", *map(str, small_krislet_logs[:2]), "--case-base", "k", "--team", "red", *db]
+        app, ["import", *map(str, small_logs[:2]), "--case-base", "k", "--team", "red", *db]
     )
     assert r.exit_code == 0, r.output
     assert "committed" in r.output
-    r = runner.invoke(
-        app, ["import", str(small_krislet_logs[0]), "--case-base", "k", "--team", "red", *db]
-    )
+    r = runner.invoke(app, ["import", str(small_logs[0]), "--case-base", "k", "--team", "red", *db])
     assert "skipped" in r.output
     r = runner.invoke(app, ["casebase", "list", "--team", "red", "--json", *db])
     [row] = json.loads(r.output)

@@ -57,8 +57,8 @@ async def test_case_bases_are_per_team(store: Store) -> None:
         await store.delete_case_base(a.id, "krislet")
 
 
-async def test_import_round_trips_the_cases(store: Store, small_krislet_logs: list[Path]) -> None:
-    log = small_krislet_logs[0]
+async def test_import_round_trips_the_cases(store: Store, small_logs: list[Path]) -> None:
+    log = small_logs[0]
     team = await store.create_team("alpha")
     cb = await store.create_case_base(team.id, "k")
     [report] = await store.import_logs(cb.id, [_log(log)])
@@ -79,37 +79,35 @@ async def test_import_round_trips_the_cases(store: Store, small_krislet_logs: li
     assert list(loaded.ids) == sorted(loaded.ids)
 
 
-async def test_reimport_is_skipped_unless_forced(
-    store: Store, small_krislet_logs: list[Path]
-) -> None:
+async def test_reimport_is_skipped_unless_forced(store: Store, small_logs: list[Path]) -> None:
     team = await store.create_team("alpha")
     cb = await store.create_case_base(team.id, "k")
-    first = await store.import_logs(cb.id, [_log(small_krislet_logs[0])])
-    again = await store.import_logs(cb.id, [_log(small_krislet_logs[0])])
+    first = await store.import_logs(cb.id, [_log(small_logs[0])])
+    again = await store.import_logs(cb.id, [_log(small_logs[0])])
     assert again[0].status == "skipped" and "already imported" in again[0].message
     info = await store.case_base(team.id, "k")
     assert (info.version, info.cases) == (1, first[0].cases)
-    forced = await store.import_logs(cb.id, [_log(small_krislet_logs[0])], force=True)
+    forced = await store.import_logs(cb.id, [_log(small_logs[0])], force=True)
     assert forced[0].status == "imported"
     info = await store.case_base(team.id, "k")
     assert (info.version, info.cases) == (2, 2 * first[0].cases)
 
 
 async def test_a_bad_file_refuses_the_whole_import(
-    store: Store, small_krislet_logs: list[Path], tmp_path: Path
+    store: Store, small_logs: list[Path], tmp_path: Path
 ) -> None:
     team = await store.create_team("alpha")
     cb = await store.create_case_base(team.id, "k")
-    await store.import_logs(cb.id, [_log(small_krislet_logs[0])])
+    await store.import_logs(cb.id, [_log(small_logs[0])])
     before = await store.case_base_detail(team.id, "k")
     truncated = tmp_path / "truncated.lsf.gz"
-    data = small_krislet_logs[1].read_bytes()
+    data = small_logs[1].read_bytes()
     truncated.write_bytes(data[: len(data) // 2])
     garbage = tmp_path / "garbage.lsf"
     garbage.write_bytes(bytes(range(256)) * 40)
     for bad in (truncated, garbage):
         with pytest.raises(ImportFailed) as err:
-            await store.import_logs(cb.id, [_log(small_krislet_logs[2]), _log(bad)])
+            await store.import_logs(cb.id, [_log(small_logs[2]), _log(bad)])
         assert [f.status for f in err.value.files] == ["imported", "failed"]
         assert bad.name in str(err.value)
     after = await store.case_base_detail(team.id, "k")
@@ -117,14 +115,14 @@ async def test_a_bad_file_refuses_the_whole_import(
 
 
 async def test_gzip_detected_by_content(
-    store: Store, small_krislet_logs: list[Path], tmp_path: Path
+    store: Store, small_logs: list[Path], tmp_path: Path
 ) -> None:
     plain = tmp_path / "plain.lsf"
-    with gzip.open(small_krislet_logs[0], "rb") as src, open(plain, "wb") as dst:
+    with gzip.open(small_logs[0], "rb") as src, open(plain, "wb") as dst:
         shutil.copyfileobj(src, dst)
     team = await store.create_team("alpha")
     cb = await store.create_case_base(team.id, "k")
-    a, b = await store.import_logs(cb.id, [_log(plain), _log(small_krislet_logs[0])])
+    a, b = await store.import_logs(cb.id, [_log(plain), _log(small_logs[0])])
     assert a.cases == b.cases > 0
     assert a.sha256 != b.sha256
 

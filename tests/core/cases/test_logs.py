@@ -1,20 +1,30 @@
-"""Reading .lsf logs, identities, pairing policies and summaries on the real data."""
+"""Reading .lsf logs, identities, pairing policies and summaries, on recorded logs."""
 
 from __future__ import annotations
 
 import gzip
 from pathlib import Path
 
+from tests.conftest import source_of
 from understudy.cases.lsf import LogReader, LsfWriter
 from understudy.cases.pairing import Pairing, read_cases, summarise
 
+# what each source is: its teams, and its sees per log (a full match of the real Krislets, as
+# ../shared/README.md says; 1,000 cycles of the pitch's, a see every 150 ms: tests/fixtures)
+FACTS = {
+    "pitch": (("TeamA", "TeamB"), range(550, 800)),
+    "krislet-classic": (("Carleton", "University"), range(3000, 4001)),
+}
 
-def test_real_log_summary(krislet_logs: list[Path]) -> None:
-    s = summarise(krislet_logs[0])
-    assert s.player is not None and s.player.team in ("Carleton", "University")
+
+def test_log_summary(krislet_logs_anywhere: list[Path]) -> None:
+    log = krislet_logs_anywhere[0]
+    teams, sees = FACTS[source_of(log)]
+    s = summarise(log)
+    assert s.player is not None and s.player.team in teams
     assert s.player.unum is not None
     assert s.malformed == 0
-    assert 3000 <= s.sees <= 4000
+    assert s.sees in sees
     assert s.commands["dash"] > s.commands["turn"] > s.commands.get("kick", 0)
     # Krislet's 200 ms timer against 150 ms sees: many sees get no command
     assert s.sees_without_command > 0
@@ -22,16 +32,16 @@ def test_real_log_summary(krislet_logs: list[Path]) -> None:
     assert s.cases == acting - s.commands_without_see
 
 
-def test_pairing_policies(krislet_logs: list[Path]) -> None:
-    each, _ = read_cases(krislet_logs[1])
-    first, sf = read_cases(krislet_logs[1], pairing=Pairing.FIRST_COMMAND)
+def test_pairing_policies(krislet_logs_anywhere: list[Path]) -> None:
+    each, _ = read_cases(krislet_logs_anywhere[1])
+    first, sf = read_cases(krislet_logs_anywhere[1], pairing=Pairing.FIRST_COMMAND)
     assert len(first) + sf.commands_dropped == len(each)
     for c in each[:200]:
         assert c.see_text.startswith("(see ")
         assert c.scene.time >= 0
     kinds = {c.action.kind for c in each}
     assert {"dash", "turn"} <= kinds
-    only_kicks, _ = read_cases(krislet_logs[1], kinds=["kick"])
+    only_kicks, _ = read_cases(krislet_logs_anywhere[1], kinds=["kick"])
     assert all(c.action.kind == "kick" for c in only_kicks)
 
 

@@ -1,4 +1,4 @@
-"""The paper's evaluation on the real Krislet logs."""
+"""The paper's evaluation on Krislet logs: the project's own, and the real ones."""
 
 from __future__ import annotations
 
@@ -18,14 +18,11 @@ from understudy.learn.expert import expert_agents, expert_entry, expert_weights
 from understudy.retrieve.weights import TYPE_LABELS, Weights
 
 
-@pytest.fixture(scope="module")
-def krislet_cases() -> tuple[list, list]:
-    from tests.conftest import shared_path
-
-    d = shared_path("krislet-classic", "game1")
-    logs = sorted(d.glob("*.lsf.gz"))
-    train, _ = load_cases(logs[:2])
-    test, _ = load_cases(logs[2:3])
+@pytest.fixture
+def krislet_cases(krislet_logs_anywhere: list[Path]) -> tuple[list, list]:
+    """Two players' cases to train on, a third's to test on (the first game's, for the real)."""
+    train, _ = load_cases(krislet_logs_anywhere[:2])
+    test, _ = load_cases(krislet_logs_anywhere[2:3])
     return train, test
 
 
@@ -80,15 +77,15 @@ def test_sample_keeps_stored_order() -> None:
     assert sample(items, None, random.Random(1)) == items  # type: ignore[arg-type]
 
 
-def test_cross_validation_leaves_each_log_out(krislet_logs: list[Path]) -> None:
+def test_cross_validation_leaves_each_log_out(krislet_logs_anywhere: list[Path]) -> None:
     cv = cross_validate(
-        krislet_logs[:3], Weights.equal(), EvaluationSettings(base_size=100, test_size=50)
+        krislet_logs_anywhere[:3], Weights.equal(), EvaluationSettings(base_size=100, test_size=50)
     )
-    assert [name for name, _ in cv.folds] == [str(p) for p in krislet_logs[:3]]
+    assert [name for name, _ in cv.folds] == [str(p) for p in krislet_logs_anywhere[:3]]
     j = cv.to_json()
     assert 0 <= j["accuracy_mean"] <= 1 and j["accuracy_std"] >= 0
     with pytest.raises(ValueError):
-        cross_validate(krislet_logs[:1], Weights.equal())
+        cross_validate(krislet_logs_anywhere[:1], Weights.equal())
 
 
 def test_expert_weights_have_reasons_for_every_number() -> None:

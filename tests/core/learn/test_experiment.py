@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from tests.conftest import shared_path
 from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
+from understudy.evaluate.offline import PAPER_ACTIONS
 from understudy.learn.experiment import (
     ExperimentSettings,
     expert_weights,
@@ -22,9 +24,14 @@ from understudy.retrieve.weights import Weights
 
 
 @pytest.fixture(scope="module")
-def logs() -> tuple[list[Case], list[Case]]:
-    train, _ = read_cases(shared_path("krislet-classic", "game2", "University_3.lsf.gz"))
-    test, _ = read_cases(shared_path("krislet-classic", "game3", "University_3.lsf.gz"))
+def logs(krislet_logs_anywhere: list[Path]) -> tuple[list[Case], list[Case]]:
+    """One player's cases to train on, another's (of another game, for the real) to test on."""
+    by_name = {"/".join(p.parts[-2:]): p for p in krislet_logs_anywhere}
+    pairs = [("game2/University_3.lsf.gz", "game3/University_3.lsf.gz"),
+             ("pitch-match/TeamB_3.lsf.gz", "pitch-match/TeamA_3.lsf.gz")]  # fmt: skip
+    train_log, test_log = next((a, b) for a, b in pairs if a in by_name)
+    train, _ = read_cases(by_name[train_log], kinds=PAPER_ACTIONS)
+    test, _ = read_cases(by_name[test_log], kinds=PAPER_ACTIONS)
     return train, test[:400]
 
 

@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
-from tests.conftest import shared_path
 from understudy.cases.pairing import read_cases
 from understudy.learn.ga import GASettings, Progress, evolve
 from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
@@ -112,8 +113,8 @@ def test_settings_from_json() -> None:
         GASettings.from_mapping({"mutation_rate": True})
 
 
-def test_batched_and_direct_fitness_run_the_same_ga() -> None:
-    cases, _ = read_cases(shared_path("krislet-classic", "game2", "University_1.lsf.gz"))
+def test_batched_and_direct_fitness_run_the_same_ga(krislet_logs_anywhere: list[Path]) -> None:
+    cases, _ = read_cases(krislet_logs_anywhere[-5])
     base, val = cases[:200:2], cases[1:120:3]
     index = CaseIndex.build([c.scene for c in base], [c.action for c in base])
     actual = [c.action.kind for c in val]

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import shared_path
 from understudy.cases.case import Case
 from understudy.cases.pairing import read_cases
 from understudy.evaluate.metrics import score
@@ -43,12 +43,13 @@ class Split:
 
 
 @pytest.fixture(scope="module")
-def split() -> Split:
-    cases, _ = read_cases(shared_path("krislet-classic", "game1", "Carleton_1.lsf.gz"))
+def split(krislet_logs_anywhere: list[Path]) -> Split:
+    cases, _ = read_cases(krislet_logs_anywhere[0])
     rng = np.random.default_rng(7)
     pick = rng.permutation(len(cases))
     # a run of consecutive cases too: a see answered by two commands gives identical scenes
-    base = [cases[i] for i in sorted(pick[:120])] + cases[1000:1030]
+    mid = len(cases) // 2
+    base = [cases[i] for i in sorted(pick[:120])] + cases[mid : mid + 30]
     queries = [cases[i] for i in pick[120:200]]
     index = CaseIndex.build([c.scene for c in base], [c.action for c in base])
     tensor = DistanceTensor.build(

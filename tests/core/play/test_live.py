@@ -26,10 +26,12 @@ from understudy.protocol import Command, See, parse_see
 
 
 @pytest.mark.parametrize("pairing", list(Pairing))
-def test_shadow_pairs_as_the_offline_pairing(krislet_logs: list[Path], pairing: Pairing) -> None:
+def test_shadow_pairs_as_the_offline_pairing(
+    krislet_logs_anywhere: list[Path], pairing: Pairing
+) -> None:
     """Feeding a real log's sees and commands in order gives exactly the cases `read_cases`
     makes: same count, same kinds, each paired with the same see."""
-    log = krislet_logs[0]
+    log = krislet_logs_anywhere[0]
     cases, _ = read_cases(log, pairing=pairing, kinds=("kick", "dash", "turn"))
     shadow = ShadowScore(("kick", "dash", "turn"), pairing)
     see_lines: dict[int, int] = {}
@@ -99,8 +101,8 @@ def test_safe_command(see: str, expected: Command) -> None:
     assert safe_command(parse_see(see)) == expected
 
 
-def test_kickoff_move_from_a_real_log(krislet_logs: list[Path]) -> None:
-    move = kickoff_move(krislet_logs[0])
+def test_kickoff_move_from_a_recorded_log(krislet_logs_anywhere: list[Path]) -> None:
+    move = kickoff_move(krislet_logs_anywhere[0])
     assert move is not None and move.kind == "move"
     x, y = move.numbers
     assert -52.5 <= x <= 0 and -34 <= y <= 34

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import shared_path
+from tests.conftest import FIXTURES, shared_path
 from understudy.protocol import (
     Command,
     Hear,
@@ -39,10 +39,10 @@ def _lines(path: Path) -> list[str]:
         return [line.rstrip("\n") for line in f]
 
 
-def test_every_real_log_line_parses(krislet_logs: list[Path], rcss19_logs: list[Path]) -> None:
-    assert krislet_logs and rcss19_logs
+def test_every_recorded_log_line_parses(player_logs: list[Path]) -> None:
+    assert player_logs
     failures = []
-    for path in [*krislet_logs, *rcss19_logs]:
+    for path in player_logs:
         for i, line in enumerate(_lines(path), 1):
             try:
                 parse_line(line, "Carleton")
@@ -51,9 +51,13 @@ def test_every_real_log_line_parses(krislet_logs: list[Path], rcss19_logs: list[
     assert failures == []
 
 
-def test_every_protocol_sample_parses() -> None:
-    samples = sorted(shared_path("protocol-samples").glob("v*_*.txt"))
-    assert len(samples) >= 5
+@pytest.mark.parametrize("source", ["pitch", "rcssserver"])
+def test_every_protocol_sample_parses(source: str) -> None:
+    """The first messages a client gets, of every version: from the pitch, and from the real
+    server (the shared samples)."""
+    folder = FIXTURES if source == "pitch" else shared_path()
+    samples = sorted((folder / "protocol-samples").glob("v*_*.txt"))
+    assert len(samples) >= 4
     kinds: set[str] = set()
     for path in samples:
         for line in path.read_text().splitlines():
@@ -64,9 +68,9 @@ def test_every_protocol_sample_parses() -> None:
     assert {"Init", "ServerParam", "SenseBody", "See", "Hear", "PlayerType"} <= kinds
 
 
-def test_commands_round_trip_on_real_logs(krislet_logs: list[Path]) -> None:
+def test_commands_round_trip_on_recorded_logs(krislet_logs_anywhere: list[Path]) -> None:
     seen = set()
-    for line in _lines(krislet_logs[0]):
+    for line in _lines(krislet_logs_anywhere[0]):
         item = parse_line(line, "Carleton")
         if isinstance(item, Command):
             assert parse_command(format_command(item)) == item
@@ -306,8 +310,8 @@ def test_fast_see_parser_equals_the_reference(
     assert parse_see(text, team) == expected
 
 
-def test_fast_see_parser_equals_the_reference_on_real_sees(krislet_logs: list[Path]) -> None:
-    sees = [line for line in _lines(krislet_logs[0]) if line.startswith("(see")][:500]
+def test_fast_see_parser_equals_the_reference_on_recorded_sees(player_logs: list[Path]) -> None:
+    sees = [line for line in _lines(player_logs[0]) if line.startswith("(see")][:500]
     for text in sees:
         expected = parse_see_reference(text, "Carleton")
         assert parse_see(text, "Carleton") == expected

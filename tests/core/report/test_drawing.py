@@ -29,9 +29,9 @@ def _objects(svg: str) -> list[ET.Element]:
     return [e for e in root.iter(f"{NS}g") if "obj" in (e.get("class") or "").split()]
 
 
-def test_every_object_of_real_cases_is_drawn_once(krislet_logs: list[Path]) -> None:
-    cases, _ = load_cases(krislet_logs[:1])
-    for c in cases[::97]:
+def test_every_object_of_recorded_cases_is_drawn_once(pitch_logs: list[Path]) -> None:
+    cases, _ = load_cases(pitch_logs[:1])
+    for c in cases[::23]:
         drawn = _objects(case_svg(c.scene, c.action))
         assert len(drawn) == len(c.scene.objects)
         by_type = {t.label: 0 for t in OBJECT_TYPES}

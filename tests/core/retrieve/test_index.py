@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import itertools
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from tests.conftest import shared_path
 from understudy.cases.pairing import read_cases
 from understudy.protocol import Command, parse_see
 from understudy.retrieve.index import ARRAY_NAMES, EVAL_ORDER, CaseIndex
@@ -30,11 +30,11 @@ TOL = 1e-9
 
 
 @pytest.fixture(scope="module")
-def real() -> tuple[list[Scene], list[Command], list[Scene]]:
-    """A sample of real cases from one Krislet log (with duplicates) and queries from another."""
-    logs = sorted(shared_path("krislet-classic").glob("game1/*.lsf.gz"))
-    cases, _ = read_cases(logs[0])
-    held_out, _ = read_cases(logs[1])
+def real(krislet_logs_anywhere: list[Path]) -> tuple[list[Scene], list[Command], list[Scene]]:
+    """A sample of recorded cases from one Krislet log (with duplicates) and queries from
+    another: the project's match, then the real Krislets'."""
+    cases, _ = read_cases(krislet_logs_anywhere[0])
+    held_out, _ = read_cases(krislet_logs_anywhere[1])
     rng = np.random.default_rng(7)
     pick = sorted(rng.choice(len(cases), BASE_SIZE, replace=False).tolist())
     pick += pick[:: BASE_SIZE // DUPLICATES][:DUPLICATES]
@@ -52,14 +52,23 @@ def indexes(real: tuple[list[Scene], list[Command], list[Scene]]) -> dict[Simila
     return {sim: CaseIndex.build(scenes, actions, sim) for sim in SIMS}
 
 
-_reference_cache: dict[tuple[int, Similarity], np.ndarray] = {}
+References = dict[tuple[int, Similarity], np.ndarray]
 
 
-def _reference(query_id: int, query: Scene, scenes: list[Scene], sim: Similarity) -> np.ndarray:
+@pytest.fixture(scope="module")
+def references(real: tuple[list[Scene], list[Command], list[Scene]]) -> References:
+    """The reference's per-type distances of each query, computed once per query and
+    similarity, for one source's cases (a new cache for each source)."""
+    return {}
+
+
+def _reference(
+    cache: References, query_id: int, query: Scene, scenes: list[Scene], sim: Similarity
+) -> np.ndarray:
     key = (query_id, sim)
-    if key not in _reference_cache:
-        _reference_cache[key] = np.array([type_distances(query, s, sim) for s in scenes]).T
-    return _reference_cache[key]
+    if key not in cache:
+        cache[key] = np.array([type_distances(query, s, sim) for s in scenes]).T
+    return cache[key]
 
 
 weights_st = st.lists(st.one_of(st.just(0.0), st.floats(0.01, 1.0)), min_size=7, max_size=7).filter(
@@ -88,6 +97,7 @@ def test_index_equals_reference_on_real_scenes(
     sim: Similarity,
     real: tuple[list[Scene], list[Command], list[Scene]],
     indexes: dict[Similarity, CaseIndex],
+    references: References,
     data: st.DataObject,
 ) -> None:
     scenes, _, queries = real
@@ -95,7 +105,7 @@ def test_index_equals_reference_on_real_scenes(
     w = Weights.of(data.draw(weights_st, label="weights"))
     k = data.draw(st.sampled_from([1, 3, 10]), label="k")
     index = indexes[sim]
-    ref = _reference(qi, queries[qi], scenes, sim)
+    ref = _reference(references, qi, queries[qi], scenes, sim)
     np.testing.assert_allclose(index.type_distances(queries[qi]), ref, rtol=TOL, atol=TOL)
     ref_d = w.as_array() @ ref
     got = index.knn(queries[qi], w, k)

@@ -27,7 +27,7 @@ from understudy.play.agents import make_agent
 from understudy.play.agents.runner import AgentRunner
 from understudy.protocol import Command, See
 
-PATTERN = "Carleton_{unum}"
+PATTERN = "TeamA_{unum}"
 PLAYERS = 3
 # The pitch, the players and the test share one event loop here, on a machine that may be
 # busy, so the synch budget and the pitch's think timeout are generous: in fast mode they only
@@ -48,12 +48,12 @@ STATS_KEYS = {
 
 
 @pytest.fixture
-def service(tmp_path: Path, small_krislet_logs: list[Path]) -> Iterator[RetrievalProcess]:
-    """A retrieval process with one case base per uniform number, from Carleton 1-3's logs."""
+def service(tmp_path: Path, small_logs: list[Path]) -> Iterator[RetrievalProcess]:
+    """A retrieval process with one case base per uniform number, from TeamA 1-3's logs."""
     with retrieval_service(tmp_path) as s:
         s.setup_team("imitators")
-        for unum, log in enumerate(small_krislet_logs[:PLAYERS], 1):
-            assert log.name == f"Carleton_{unum}.lsf.gz"
+        for unum, log in enumerate(small_logs[:PLAYERS], 1):
+            assert log.name == f"TeamA_{unum}.lsf.gz"
             s.case_base(PATTERN.format(unum=unum), [log], WARM_SEE, "Imitators")
         yield s
 
@@ -72,7 +72,7 @@ def settings_for(
         retrieval=service.url,
         token=service.token,
         case_base=PATTERN,
-        moves_from=str(logs[0].parent / "Carleton_{unum}.lsf.gz"),
+        moves_from=str(logs[0].parent / "TeamA_{unum}.lsf.gz"),
         stats=tmp / "stats.json",
         log_dir=tmp / "play",
         report_every_s=3600,
@@ -84,11 +84,11 @@ def settings_for(
 # one of the six players' joins not registering; the cause is not found yet, so it gets reruns.
 @pytest.mark.flaky(reruns=2)
 async def test_a_fast_half(
-    service: RetrievalProcess, small_krislet_logs: list[Path], tmp_path: Path
+    service: RetrievalProcess, small_logs: list[Path], tmp_path: Path
 ) -> None:
     """Every see is answered by the service in time; the originals' moves before kick-off."""
     async with running_pitch(cycles=300, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT) as pitch:
-        settings = settings_for(service, pitch.port, small_krislet_logs, tmp_path)
+        settings = settings_for(service, pitch.port, small_logs, tmp_path)
         play = asyncio.ensure_future(run(settings, signals=False, say=lambda _: None))
         await until(lambda: len(pitch.clients) == PLAYERS)
         krislets = [
@@ -117,7 +117,7 @@ async def test_a_fast_half(
         # the kick-off move is the original's, from its log
         original = next(
             e.item
-            for e in LogReader(small_krislet_logs[p["unum"] - 1])
+            for e in LogReader(small_logs[p["unum"] - 1])
             if isinstance(e.item, Command) and e.item.kind == "move"
         )
         own = list(LogReader(tmp_path / "play" / f"Imitators_{p['unum']}.lsf"))
@@ -137,14 +137,14 @@ async def test_a_fast_half(
 # before and after the relay changes; which assertion was not recorded, so it gets reruns too.
 @pytest.mark.flaky(reruns=2)
 async def test_the_service_killed_mid_match(
-    service: RetrievalProcess, small_krislet_logs: list[Path], tmp_path: Path
+    service: RetrievalProcess, small_logs: list[Path], tmp_path: Path
 ) -> None:
     """SIGKILL the service: fallbacks, in time; the match and the players go on; they recover
     when it comes back."""
     async with running_pitch(
         cycles=100_000, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT
     ) as pitch:
-        settings = settings_for(service, pitch.port, small_krislet_logs, tmp_path)
+        settings = settings_for(service, pitch.port, small_logs, tmp_path)
         retrieval = Retrieval.connect(service.url, service.token)
         assert await retrieval.warm()
         imitators = [
@@ -212,7 +212,7 @@ async def test_sees_that_arrive_together_make_one_query(service: RetrievalProces
         team="Imitators",
         server=("127.0.0.1", server.port),
         retrieval=retrieval,
-        plan=lambda _: PlayerPlan("Carleton_1", Command("move", (-10.0, 0.0))),
+        plan=lambda _: PlayerPlan("TeamA_1", Command("move", (-10.0, 0.0))),
         query_timeout_s=5.0,
     )
     player = asyncio.ensure_future(im.run())

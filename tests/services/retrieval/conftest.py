@@ -67,13 +67,11 @@ async def upload(
 
 
 @pytest.fixture
-async def loaded(
-    client: httpx.AsyncClient, make_team: MakeTeam, small_krislet_logs: list[Path]
-) -> Headers:
+async def loaded(client: httpx.AsyncClient, make_team: MakeTeam, small_logs: list[Path]) -> Headers:
     """Team `alpha` with case base `k` holding two small real logs."""
     h = await make_team("alpha")
     r = await client.post("/case-bases", json={"name": "k"}, headers=h)
     assert r.status_code == 201, r.text
-    r = await upload(client, h, "k", small_krislet_logs[:2])
+    r = await upload(client, h, "k", small_logs[:2])
     assert r.status_code == 200, r.text
     return h

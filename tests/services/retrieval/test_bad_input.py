@@ -117,10 +117,10 @@ async def test_empty_case_base(client: httpx.AsyncClient, loaded: Headers) -> No
 
 
 async def test_bad_logs_write_nothing(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path], tmp_path: Path
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path], tmp_path: Path
 ) -> None:
     before = (await client.get("/case-bases/k", headers=loaded)).json()
-    good = small_krislet_logs[2]
+    good = small_logs[2]
     truncated = tmp_path / "cut.lsf.gz"
     truncated.write_bytes(good.read_bytes()[:3000])
     garbage = tmp_path / "noise.lsf"

@@ -41,7 +41,7 @@ class World:
 
 
 @pytest.fixture
-async def world(database_url: str, small_krislet_logs: list[Path]) -> AsyncIterator[World]:
+async def world(database_url: str, small_logs: list[Path]) -> AsyncIterator[World]:
     store, elsewhere = Store.from_url(database_url), Store.from_url(database_url)
     team = await store.create_team("alpha")
     cb = await store.create_case_base(team.id, "k")
@@ -56,7 +56,7 @@ async def world(database_url: str, small_krislet_logs: list[Path]) -> AsyncItera
             team.id,
             cb.id,
             token,
-            parse_log(small_krislet_logs[0]).rows[:3],
+            parse_log(small_logs[0]).rows[:3],
         )
     finally:
         await lookups.close()

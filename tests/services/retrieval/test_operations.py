@@ -65,12 +65,12 @@ async def test_openapi_document(client: httpx.AsyncClient) -> None:
 
 
 async def test_indexes_evicted_under_the_budget(
-    app: FastAPI, client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    app: FastAPI, client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
     from tests.services.retrieval.conftest import upload
 
     await client.post("/case-bases", json={"name": "k2"}, headers=loaded)
-    await upload(client, loaded, "k2", small_krislet_logs[2:])
+    await upload(client, loaded, "k2", small_logs[2:])
     cache = app.state.indexes
     for name in ("k", "k2"):
         r = await client.post("/retrieve", headers=loaded, json={"case_base": name, "see": SEE})
@@ -80,7 +80,7 @@ async def test_indexes_evicted_under_the_budget(
     cache.budget_bytes = one  # room for one index: the least recently used goes
     r = await client.post("/retrieve", headers=loaded, json={"case_base": "k", "see": SEE})
     await client.post("/case-bases", json={"name": "k3"}, headers=loaded)
-    await upload(client, loaded, "k3", small_krislet_logs[:1])
+    await upload(client, loaded, "k3", small_logs[:1])
     r = await client.post("/retrieve", headers=loaded, json={"case_base": "k3", "see": SEE})
     assert r.status_code == 200
     assert list(cache._ready) == [cache._ready[next(reversed(cache._ready))].case_base_id]
@@ -94,12 +94,12 @@ async def test_preload_builds_every_index_before_serving(
     settings: Settings,
     client: httpx.AsyncClient,
     loaded: Headers,
-    small_krislet_logs: list[Path],
+    small_logs: list[Path],
 ) -> None:
     from tests.services.retrieval.conftest import upload
 
     await client.post("/case-bases", json={"name": "k2"}, headers=loaded)
-    await upload(client, loaded, "k2", small_krislet_logs[2:3])
+    await upload(client, loaded, "k2", small_logs[2:3])
     await client.post("/case-bases", json={"name": "empty"}, headers=loaded)
     # a second app on the same database, preloading: both indexes built (not the empty one's)
     # by the time it starts answering, and the first query builds nothing

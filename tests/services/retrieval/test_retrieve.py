@@ -14,22 +14,22 @@ from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import Selection, select_action
 
 
-def _query_cases(small_krislet_logs: list[Path]) -> list[tuple[str, str]]:
-    cases, summary = read_cases(small_krislet_logs[2])
+def _query_cases(small_logs: list[Path]) -> list[tuple[str, str]]:
+    cases, summary = read_cases(small_logs[2])
     assert summary.player is not None
     return [(c.see_text, summary.player.team) for c in cases[::40]]
 
 
 async def test_retrieve_matches_the_core(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
-    base = [c for p in small_krislet_logs[:2] for c in read_cases(p)[0]]
+    base = [c for p in small_logs[:2] for c in read_cases(p)[0]]
     weights = Weights.of([0.4, 0.18, 0, 0.05, 0.37, 0, 0])
     for matching in Matching:
         index = CaseIndex.build(
             [c.scene for c in base], [c.action for c in base], Similarity(matching=matching)
         )
-        for see, team in _query_cases(small_krislet_logs)[:5]:
+        for see, team in _query_cases(small_logs)[:5]:
             r = await client.post(
                 "/retrieve",
                 headers=loaded,
@@ -58,11 +58,11 @@ async def test_retrieve_matches_the_core(
 
 
 async def test_json_scene_equals_see_text(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
     from understudy.protocol import parse_see
 
-    see, team = _query_cases(small_krislet_logs)[3]
+    see, team = _query_cases(small_logs)[3]
     scene = parse_see(see, team)
     objects = [
         {
@@ -99,9 +99,9 @@ async def test_json_scene_equals_see_text(
 
 
 async def test_batch_answers_each_query(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
-    queries = _query_cases(small_krislet_logs)[:6]
+    queries = _query_cases(small_logs)[:6]
     r = await client.post(
         "/retrieve/batch",
         headers=loaded,
@@ -118,9 +118,9 @@ async def test_batch_answers_each_query(
 
 
 async def test_stored_weight_sets_by_name(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
-    see, team = _query_cases(small_krislet_logs)[1]
+    see, team = _query_cases(small_logs)[1]
     w = [0, 0, 1, 0, 0, 0, 0]
     r = await client.put("/weight-sets/flags", headers=loaded, json={"weights": w})
     assert r.status_code == 200, r.text
@@ -165,12 +165,12 @@ async def test_stored_weight_sets_by_name(
 
 
 async def test_new_version_after_import(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path], app: object
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path], app: object
 ) -> None:
-    see, team = _query_cases(small_krislet_logs)[0]
+    see, team = _query_cases(small_logs)[0]
     q = {"case_base": "k", "see": see, "team": team}
     assert (await client.post("/retrieve", headers=loaded, json=q)).json()["case_base_version"] == 1
-    r = await upload(client, loaded, "k", small_krislet_logs[2:])
+    r = await upload(client, loaded, "k", small_logs[2:])
     assert r.json()["case_base"]["version"] == 2
     # the rebuild runs in the background; answers come from version 1 until it is in
     first = (await client.post("/retrieve", headers=loaded, json=q)).json()

@@ -29,9 +29,9 @@ class Served:
 
 
 @pytest.fixture
-def served(database_url: str, small_krislet_logs: list[Path]) -> Iterator[Served]:
+def served(database_url: str, small_logs: list[Path]) -> Iterator[Served]:
     with running_server(database_url, ADMIN) as url:
-        token = _team_with_case_base(url, "alpha", "krislet", small_krislet_logs[0])
+        token = _team_with_case_base(url, "alpha", "krislet", small_logs[0])
         yield Served(url, {"Authorization": f"Bearer {token}"})
 
 
@@ -57,8 +57,8 @@ def _team_with_case_base(url: str, team: str, case_base: str, log: Path) -> str:
 
 
 @pytest.mark.slow  # starts a uvicorn process
-def test_real_server(served: Served, small_krislet_logs: list[Path]) -> None:
-    cases, summary = read_cases(small_krislet_logs[1])
+def test_real_server(served: Served, small_logs: list[Path]) -> None:
+    cases, summary = read_cases(small_logs[1])
     assert summary.player is not None
     with httpx.Client(base_url=served.url, headers=served.headers) as http:  # keep-alive
         for c in cases[:20]:
@@ -113,9 +113,9 @@ def _queries(log: Path, n: int) -> list[dict[str, str | None]]:
 
 @pytest.mark.slow  # starts a uvicorn process
 def test_the_load_generator_counts_answers_and_failures(
-    served: Served, small_krislet_logs: list[Path]
+    served: Served, small_logs: list[Path]
 ) -> None:
-    queries = _queries(small_krislet_logs[1], 30)
+    queries = _queries(small_logs[1], 30)
     token = served.headers["Authorization"].removeprefix("Bearer ")
     first = httpx.post(
         served.url + "/retrieve",
@@ -134,14 +134,14 @@ def test_the_load_generator_counts_answers_and_failures(
 
 
 @pytest.mark.slow  # starts uvicorn with two worker processes
-def test_several_workers_serve_one_port(database_url: str, small_krislet_logs: list[Path]) -> None:
+def test_several_workers_serve_one_port(database_url: str, small_logs: list[Path]) -> None:
     children: list[int] = []
     with running_server(database_url, ADMIN, workers=2, on_start=children.append) as url:
-        token = _team_with_case_base(url, "beta", "k", small_krislet_logs[0])
+        token = _team_with_case_base(url, "beta", "k", small_logs[0])
         # many connections, so that both workers answer: each builds its own index, and the
         # one that did not take the upload learns of the new version within the lookup TTL
         result = asyncio.run(
-            load(url, token, _queries(small_krislet_logs[1], 30), 8, 2.0, None, case_base="k")
+            load(url, token, _queries(small_logs[1], 30), 8, 2.0, None, case_base="k")
         )
         assert result["errors"] == 0 and result["requests"] > 8
         workers = child_pids(children[0])

@@ -25,12 +25,12 @@ def _routes(name: str, log: Path) -> list[tuple[str, str, dict[str, object]]]:
 
 
 async def test_another_teams_case_base_is_a_404(
-    client: httpx.AsyncClient, loaded: Headers, make_team: MakeTeam, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, make_team: MakeTeam, small_logs: list[Path]
 ) -> None:
     r = await client.put("/weight-sets/w", headers=loaded, json={"weights": [1] * 7})
     assert r.status_code == 200
     beta = await make_team("beta")
-    for method, url, kw in _routes("k", small_krislet_logs[2]):
+    for method, url, kw in _routes("k", small_logs[2]):
         r = await client.request(method, url, headers=beta, **kw)  # type: ignore[arg-type]
         assert r.status_code == 404, (method, url, r.text)
         assert "alpha" not in r.text and "dash" not in r.text
@@ -43,10 +43,10 @@ async def test_another_teams_case_base_is_a_404(
 
 
 async def test_routes_need_a_valid_token(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
     routes = [
-        *_routes("k", small_krislet_logs[2]),
+        *_routes("k", small_logs[2]),
         ("GET", "/case-bases", {}),
         ("POST", "/case-bases", {"json": {"name": "x"}}),
         ("GET", "/weight-sets", {}),
@@ -82,17 +82,17 @@ async def test_admin_manages_teams(client: httpx.AsyncClient) -> None:
 
 
 async def test_case_base_lifecycle(
-    client: httpx.AsyncClient, loaded: Headers, small_krislet_logs: list[Path]
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
 ) -> None:
     r = await client.get("/case-bases/k", headers=loaded)
     body = r.json()
     assert body["cases"] == sum(body["kinds"].values()) > 0
-    assert [i["file_name"] for i in body["imports"]] == [p.name for p in small_krislet_logs[:2]]
-    again = await upload(client, loaded, "k", small_krislet_logs[:1])
+    assert [i["file_name"] for i in body["imports"]] == [p.name for p in small_logs[:2]]
+    again = await upload(client, loaded, "k", small_logs[:1])
     assert again.status_code == 200
     assert again.json()["files"][0]["status"] == "skipped"
     assert again.json()["case_base"]["version"] == 1
-    forced = await upload(client, loaded, "k", small_krislet_logs[:1], force="true")
+    forced = await upload(client, loaded, "k", small_logs[:1], force="true")
     assert forced.json()["files"][0]["status"] == "imported"
     assert forced.json()["case_base"]["version"] == 2
     assert (await client.post("/case-bases", json={"name": "k"}, headers=loaded)).status_code == 409

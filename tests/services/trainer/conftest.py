@@ -35,14 +35,14 @@ async def store(database_url: str) -> AsyncIterator[Store]:
 
 
 @pytest.fixture
-async def team(store: Store, small_krislet_logs: list[Path]) -> Team:
+async def team(store: Store, small_logs: list[Path]) -> Team:
     """Team `alpha`, its token, and case base `k` (two small real logs) plus `k2` (one)."""
     t = await store.create_team("alpha")
     token = await store.issue_token("alpha")
     cb = await store.create_case_base(t.id, "k")
-    await store.import_logs(cb.id, [LogFile(p, p.name) for p in small_krislet_logs[:2]])
+    await store.import_logs(cb.id, [LogFile(p, p.name) for p in small_logs[:2]])
     cb2 = await store.create_case_base(t.id, "k2")
-    await store.import_logs(cb2.id, [LogFile(small_krislet_logs[2], "c.lsf.gz")])
+    await store.import_logs(cb2.id, [LogFile(small_logs[2], "c.lsf.gz")])
     n = (await store.case_base(t.id, "k")).cases
     return Team(t.id, {"Authorization": f"Bearer {token}"}, n)
 
