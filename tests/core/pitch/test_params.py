@@ -42,7 +42,8 @@ def test_server_and_player_param_equal_the_real_server(version: int) -> None:
 
 
 @pytest.mark.parametrize("version", sorted(SAMPLES))
-def test_player_types_default_equal_and_random_ones_follow_the_rules(version: int) -> None:
+def test_player_types_are_the_real_servers(version: int) -> None:
+    """The default type equals the real server's; every type has the real one's fields."""
     msgs = sample_messages(version)
     real = [m for m in msgs if m.startswith("(player_type ")]
     types = hetero_player_types(SAMPLE_SERVER, PlayerParams())
@@ -55,6 +56,11 @@ def test_player_types_default_equal_and_random_ones_follow_the_rules(version: in
         assert [re.findall(r"\((\w+) ", m)[1:] for m in mine] == names
     else:
         assert all(len(m.split()) == len(r.split()) for m, r in zip(mine, real, strict=True))
+
+
+def test_random_player_types_follow_the_rules() -> None:
+    types = hetero_player_types(SAMPLE_SERVER, PlayerParams())
+    assert len(types) == 18
     for t in types[1:]:
         assert 0.3 <= t.player_decay <= 0.5
         assert t.inertia_moment == pytest.approx(5 + (t.player_decay - 0.4) * 25)
