@@ -58,9 +58,8 @@ class Processes:
         return iter(self.started)
 
     def start(self, name: str, args: list[str], env: dict[str, str] | None = None) -> Proc:
-        logs = self.folder
-        logs.mkdir(parents=True, exist_ok=True)
-        log, out = logs / f"{name}.log", logs / f"{name}.out"
+        self.folder.mkdir(parents=True, exist_ok=True)
+        log, out = self.folder / f"{name}.log", self.folder / f"{name}.out"
         path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
         with open(log, "wb") as err, open(out, "wb") as std:
             popen = subprocess.Popen(
