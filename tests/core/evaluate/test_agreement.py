@@ -1,0 +1,49 @@
+"""Agreement of two commands as the server executes them, and the see's situation."""
+
+from __future__ import annotations
+
+import pytest
+
+from understudy.evaluate.agreement import SITUATIONS, agree, situation
+from understudy.protocol import Command, parse_see
+
+
+@pytest.mark.parametrize(
+    ("imitator", "original", "expected"),
+    [
+        (Command("turn", (40.0,)), Command("turn", (40.0,)), True),
+        (Command("turn", (41.5,)), Command("turn", (40.0,)), False),
+        (Command("turn", (250.0,)), Command("turn", (180.0,)), True),  # clipped to the moment bound
+        (Command("dash", (55.0,)), Command("dash", (50.0,)), True),
+        (Command("dash", (56.0,)), Command("dash", (50.0,)), False),
+        (Command("dash", (0.5,)), Command("dash", (0.0,)), True),  # the absolute floor
+        (Command("dash", (50.0,)), Command("turn", (50.0,)), False),
+        (Command("kick", (100.0, 178.0)), Command("kick", (100.0, -179.0)), True),  # wraps
+        (Command("kick", (100.0, 10.0)), Command("kick", (100.0, 16.0)), False),
+        (Command("kick", (80.0, 10.0)), Command("kick", (100.0, 10.0)), False),
+        (Command("move", (-10.0, 0.0)), Command("move", (-10.0, 0.05)), True),
+        (
+            Command("change_view", ("wide", "high")),
+            Command("change_view", ("narrow", "high")),
+            False,
+        ),
+        (Command("dash", (50.0, 10.0)), Command("dash", (50.0,)), False),
+    ],
+)
+def test_agree(imitator: Command, original: Command, expected: bool) -> None:
+    assert agree(imitator, original) is expected
+
+
+@pytest.mark.parametrize(
+    ("see", "expected"),
+    [
+        ("(see 0 ((g r) 30 5))", "ball_unseen"),
+        ("(see 0 ((b) 1.0 40))", "within_reach"),
+        ("(see 0 ((b) 1.2 0))", "far_centred"),
+        ("(see 0 ((b) 12.2 -1))", "far_off_centre"),
+        ("(see 0 ((b) 30))", "far_off_centre"),  # direction only
+    ],
+)
+def test_situation(see: str, expected: str) -> None:
+    got = situation(parse_see(see).objects)
+    assert got == expected and got in SITUATIONS
