@@ -1,6 +1,7 @@
 """Indexes in memory: built lazily per (case base, version), swapped in when a newer version is
 built (requests go on being answered from the old one meanwhile), evicted least recently used
-under a memory budget."""
+under a memory budget. Each build also learns (or reads back, when the store holds it for that
+version) what adapted reuse needs of the cases, and keeps it with the case base."""
 
 from __future__ import annotations
 
@@ -18,6 +19,7 @@ import numpy.typing as npt
 from services.retrieval.metrics import Metrics
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
+from understudy.reuse.adaptation import Adaptation, CaseAttributes
 from understudy.store.loader import decode_rows
 from understudy.store.repository import Store
 
@@ -32,6 +34,7 @@ class LoadedIndex:
     version: int
     ids: npt.NDArray[np.int64]  # database id of each indexed case
     index: CaseIndex
+    adapted: CaseAttributes  # adapted reuse: the rules learned of the cases and their values
     variants: dict[Similarity, CaseIndex] = field(default_factory=dict)
 
     def with_similarity(self, sim: Similarity) -> CaseIndex:
@@ -115,13 +118,24 @@ class IndexCache:
     async def _build(self, case_base_id: int) -> LoadedIndex:
         start = time.perf_counter()
         version, rows = await self.store.case_rows(case_base_id)
+        learned_at, learned = await self.store.adaptation(case_base_id)
+        known = Adaptation.from_json(learned) if learned_at == version else None
 
         def build() -> LoadedIndex:
             loaded = decode_rows(version, rows)
             index = CaseIndex.build(loaded.scenes, loaded.actions, self.similarity)
-            return LoadedIndex(case_base_id, version, loaded.ids, index)
+            adapted = (
+                CaseAttributes.learn(loaded.scenes, loaded.actions)
+                if known is None
+                else CaseAttributes.of(known, loaded.scenes)
+            )
+            return LoadedIndex(case_base_id, version, loaded.ids, index, adapted)
 
         entry = await asyncio.to_thread(build)
+        if known is None:  # kept with the case base for this version (the next build, /ui)
+            await self.store.set_adaptation(
+                case_base_id, version, entry.adapted.adaptation.to_json()
+            )
         self.metrics.index_build.observe(time.perf_counter() - start)
         current = self._ready.get(case_base_id)
         if current is None or current.version < entry.version:

@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_valida
 
 from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import TYPE_LABELS
+from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import ObjectType, Scene, SeenObject
@@ -168,6 +169,11 @@ class _Settings(BaseModel):
         examples=["paper", WEIGHTS_EXAMPLE],
     )
     selection: Selection = Selection.NEAREST
+    reuse: Reuse = Field(
+        Reuse.ADAPTED,
+        description="`adapted`: each parameter carried over relative to the scene attribute it"
+        " follows (learned of the case base); `verbatim`: the neighbour's numbers (the paper)",
+    )
 
     @field_validator("weights")
     @classmethod
@@ -329,9 +335,31 @@ class ImportOut(BaseModel):
     created_at: datetime
 
 
+class RuleOut(BaseModel):
+    kind: str
+    arg: int = Field(description="which numeric argument of the command")
+    attribute: str = Field(description="target:quantity", examples=["b:direction"])
+    label: str = Field(examples=["ball direction"])
+    slope: float
+    intercept: float
+    cases: int = Field(description="cases of this kind the rule explains")
+    support: int = Field(description="cases of this kind")
+    share: float
+
+
+class AdaptationOut(BaseModel):
+    version: int = Field(description="the case base version it was learned of")
+    rules: list[RuleOut]
+
+
 class CaseBaseDetailOut(CaseBaseOut):
     kinds: dict[str, int] = Field(description="cases per action kind", examples=[{"dash": 9}])
     imports: list[ImportOut]
+    adaptation: AdaptationOut | None = Field(
+        None,
+        description="what adapted reuse learned of the cases (at the first retrieval after an"
+        " import); null until then",
+    )
 
 
 class FileReportOut(BaseModel):

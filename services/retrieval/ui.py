@@ -26,6 +26,7 @@ from services.retrieval.deps import Indexes, LookupsDep, StoreDep
 from understudy.protocol import ProtocolError, parse_command, parse_see
 from understudy.report import drawing
 from understudy.retrieve.weights import Weights
+from understudy.reuse.agreement import agree
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES
 from understudy.store.jobs import FINISHED, JobInfo, Jobs
@@ -219,7 +220,8 @@ async def case_view(
         return found, index.type_distances(scene)
 
     found, terms = await asyncio.to_thread(neighbours)
-    chosen = select_action(found, index.actions)
+    verbatim = select_action(found, index.actions)
+    chosen = select_action(found, index.actions, adapt=loaded.adapted.adapter(index.actions, scene))
     texts = await store.stored_cases(case_base_id, [int(loaded.ids[nb.index]) for nb in found])
     scale = max([nb.distance for nb in found] + [1e-9])
     rows = []
@@ -250,7 +252,10 @@ async def case_view(
         case=me,
         action=action.text(),
         chosen=chosen.text(),
+        chosen_verbatim=verbatim.text(),
         agrees=chosen.kind == action.kind,
+        same_effect=agree(chosen, action),
+        rules=[r.to_json() for r in loaded.adapted.adaptation.rules],
         rows=rows,
         objects=len(scene.objects),
         picture=drawing.case_svg(scene, action, title=f"case {position} of {name}"),

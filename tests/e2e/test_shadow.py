@@ -90,7 +90,10 @@ async def test_shadow_matches_offline(
         cases, _ = read_cases(
             tmp_path / "logs" / f"{p['team']}_{p['unum']}.lsf", kinds=PAPER_ACTIONS
         )
-        offline = score([c.action.kind for c in cases], predict(index, cases, Weights.equal(), K))
+        offline = score(
+            [c.action.kind for c in cases],
+            [c.kind for c in predict(index, cases, Weights.equal(), K)],
+        )
         assert p["scored"] == offline.count > 20
         assert p["accuracy"] == offline.accuracy
         assert p["per_action"] == offline.to_json()["per_action"]

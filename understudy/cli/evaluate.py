@@ -22,6 +22,7 @@ from understudy.evaluate.offline import (
     load_cases,
 )
 from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
 
 
@@ -56,6 +57,9 @@ def evaluate_command(
     penalty: float = typer.Option(Similarity().penalty, help="unmatched penalty (summed form)"),
     falloff: float = typer.Option(Similarity().falloff, help="distance at which it halves (m)"),
     selection: Selection = typer.Option(Selection.NEAREST, help="action parameters from"),
+    reuse: Reuse = typer.Option(
+        Reuse.ADAPTED, help="parameters carried over relative to the scene, or verbatim (paper)"
+    ),
     actions: str = typer.Option(",".join(PAPER_ACTIONS), help="kinds kept and scored, or 'all'"),
     pairing: Pairing = typer.Option(Pairing.EACH_COMMAND, help="how commands pair with sees"),
     seed: int = typer.Option(0, help="sampling seed"),
@@ -71,6 +75,7 @@ def evaluate_command(
             k=k,
             similarity=Similarity(form=form, matching=matching, penalty=penalty, falloff=falloff),
             selection=selection,
+            reuse=reuse,
             actions=_actions(actions),
             pairing=pairing,
             seed=seed,
@@ -118,11 +123,20 @@ def _print(result: Evaluation | CrossValidation) -> None:
     console.print(
         f"base {result.base_size} cases, test {result.test_size} cases, weights {result.weights}"
     )
-    console.print(f"accuracy {m.accuracy:.4f}   global F {m.global_f:.4f}")
-    table = Table("action", "precision", "recall", "F1", "support")
+    console.print(
+        f"accuracy {m.accuracy:.4f}   global F {m.global_f:.4f}   parameter agreement "
+        f"{result.parameter_agreement:.4f} ({result.reuse} reuse)"
+    )
+    table = Table("action", "precision", "recall", "F1", "support", "parameters agree")
     for kind, s in m.per_action.items():
-        table.add_row(kind, f"{s.precision:.3f}", f"{s.recall:.3f}", f"{s.f1:.3f}", str(s.support))
+        pa = result.parameter_agreement_by_kind.get(kind)
+        table.add_row(
+            kind, f"{s.precision:.3f}", f"{s.recall:.3f}", f"{s.f1:.3f}", str(s.support),
+            "" if pa is None else f"{pa:.3f}",
+        )  # fmt: skip
     console.print(table)
+    for rule in result.adaptation.rules:
+        console.print(f"adapts: {rule.describe()}")
     labels = sorted({p for row in m.confusion.values() for p in row})
     conf = Table("actual \\ predicted", *labels)
     for actual, row in m.confusion.items():

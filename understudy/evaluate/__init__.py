@@ -1,8 +1,8 @@
 """Evaluate: how faithful an imitation is (the paper's yardstick, the revise step of the cycle).
 
 - `metrics`: accuracy, per-action precision, recall and F, the global F, the confusion matrix;
-- `agreement`: whether two commands agree as the server executes them (kind, then arguments
-  within tolerance), and the situation a see is in (by the ball);
+- `situations`: the situation a see is in, by what it shows of the ball (what live fidelity is
+  broken down by);
 - `offline`: the paper's evaluation on logs: a base drawn from training logs, test cases from
   others, k-NN and action selection on each, scored; and cross-validation over logs.
 

@@ -18,9 +18,12 @@ import numpy as np
 from understudy.cases.case import Case
 from understudy.cases.pairing import LogSummary, Pairing, read_cases
 from understudy.evaluate.metrics import Metrics, score
+from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
+from understudy.reuse.agreement import agree
 from understudy.reuse.selection import Selection, select_action
 
 __all__ = [
@@ -31,6 +34,7 @@ __all__ = [
     "cross_validate",
     "evaluate",
     "load_cases",
+    "parameter_agreement",
     "predict",
     "sample",
 ]
@@ -47,6 +51,7 @@ class EvaluationSettings:
     k: int = 1
     similarity: Similarity = Similarity()  # noqa: RUF009 - frozen, so sharing is safe
     selection: Selection = Selection.NEAREST
+    reuse: Reuse = Reuse.ADAPTED
     actions: tuple[str, ...] | None = PAPER_ACTIONS
     pairing: Pairing = Pairing.EACH_COMMAND
     seed: int = 0
@@ -59,9 +64,19 @@ class Evaluation:
     test_size: int
     weights: Weights
     summaries: list[LogSummary] = field(default_factory=list)
+    # the share of test cases whose predicted command has the actual one's effect (kind and
+    # arguments, `reuse.agreement.agree`), over all and by the actual kind
+    parameter_agreement: float = 0.0
+    parameter_agreement_by_kind: dict[str, float] = field(default_factory=dict)
+    reuse: Reuse = Reuse.ADAPTED
+    adaptation: Adaptation = field(default_factory=Adaptation)
 
     def to_json(self) -> dict[str, object]:
         out = self.metrics.to_json()
+        out["parameter_agreement"] = self.parameter_agreement
+        out["parameter_agreement_by_kind"] = self.parameter_agreement_by_kind
+        out["reuse"] = str(self.reuse)
+        out["adaptation"] = self.adaptation.to_json()
         out["base_size"] = self.base_size
         out["test_size"] = self.test_size
         out["weights"] = self.weights.to_mapping()
@@ -99,15 +114,37 @@ def predict(
     k: int = 1,
     selection: Selection = Selection.NEAREST,
     progress: Callable[[int], None] | None = None,
-) -> list[str]:
-    """The action kind the imitator would choose for each query case."""
+    adaptation: CaseAttributes | None = None,
+) -> list[Command]:
+    """The command the imitator would send for each query case (adapted when the adaptation of
+    the index's cases is given, verbatim otherwise)."""
     out = []
     for i, q in enumerate(queries):
         nb = index.knn(q.scene, weights, k)
-        out.append(select_action(nb, index.actions, selection).kind)
+        adapt = adaptation.adapter(index.actions, q.scene) if adaptation is not None else None
+        out.append(select_action(nb, index.actions, selection, adapt))
         if progress is not None:
             progress(i + 1)
     return out
+
+
+def parameter_agreement(
+    actual: Sequence[Command], predicted: Sequence[Command]
+) -> tuple[float, dict[str, float]]:
+    """The share of predictions with the actual command's effect, over all and by actual kind.
+
+    >>> a = [Command("turn", (30.0,)), Command("dash", (50.0,))]
+    >>> parameter_agreement(a, [Command("turn", (30.4,)), Command("dash", (80.0,))])
+    (0.5, {'dash': 0.0, 'turn': 1.0})
+    """
+    if len(actual) != len(predicted):
+        raise ValueError("one prediction per case")
+    hits: dict[str, list[int]] = {}
+    for a, p in zip(actual, predicted, strict=True):
+        hits.setdefault(a.kind, []).append(int(agree(p, a)))
+    total = sum(sum(h) for h in hits.values())
+    by_kind = {k: sum(h) / len(h) for k, h in sorted(hits.items())}
+    return (total / len(actual) if actual else 0.0), by_kind
 
 
 def evaluate(
@@ -117,7 +154,10 @@ def evaluate(
     settings: EvaluationSettings = EvaluationSettings(),
     progress: Callable[[int], None] | None = None,
 ) -> Evaluation:
-    """Draw the base from `train` and the test cases from `test`, retrieve, and score."""
+    """Draw the base from `train` and the test cases from `test`, retrieve, reuse, and score.
+
+    Under adapted reuse the adaptation is learned from the base alone.
+    """
     rng = random.Random(settings.seed)
     base = sample(train, settings.base_size, rng)
     queries = sample(test, settings.test_size, rng)
@@ -125,10 +165,21 @@ def evaluate(
         raise ValueError("no training cases (check the logs and the action kinds)")
     if not queries:
         raise ValueError("no test cases (check the logs and the action kinds)")
-    index = CaseIndex.build([c.scene for c in base], [c.action for c in base], settings.similarity)
-    predicted = predict(index, queries, weights, settings.k, settings.selection, progress)
-    metrics = score([q.action.kind for q in queries], predicted)
-    return Evaluation(metrics, len(base), len(queries), weights)
+    scenes, actions = [c.scene for c in base], [c.action for c in base]
+    index = CaseIndex.build(scenes, actions, settings.similarity)
+    adapted = None
+    if settings.reuse is Reuse.ADAPTED:
+        adapted = CaseAttributes.learn(scenes, actions)
+    predicted = predict(index, queries, weights, settings.k, settings.selection, progress, adapted)
+    truth = [q.action for q in queries]
+    metrics = score([a.kind for a in truth], [p.kind for p in predicted])
+    agreement, by_kind = parameter_agreement(truth, predicted)
+    return Evaluation(
+        metrics, len(base), len(queries), weights,
+        parameter_agreement=agreement, parameter_agreement_by_kind=by_kind,
+        reuse=settings.reuse,
+        adaptation=adapted.adaptation if adapted is not None else Adaptation(),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)

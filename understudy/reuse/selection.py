@@ -7,7 +7,7 @@ the nearest neighbour of the chosen kind (or their mean, a setting).
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from enum import StrEnum
 
 from understudy.protocol import Command
@@ -27,8 +27,12 @@ def select_action(
     neighbours: Sequence[Neighbour],
     actions: Sequence[Command],
     selection: Selection = Selection.NEAREST,
+    adapt: Callable[[int], Command] | None = None,
 ) -> Command:
     """Majority vote over the neighbours' action kinds (tie: the closest case's kind).
+
+    `adapt` gives a case's command as reused for this query (`adaptation.Adapter`); without it
+    the neighbours' commands are taken verbatim, as the paper does.
 
     >>> n = [Neighbour(0, 0.1), Neighbour(1, 0.2), Neighbour(2, 0.3)]
     >>> acts = [Command("turn", (30.0,)), Command("dash", (50.0,)), Command("dash", (70.0,))]
@@ -44,7 +48,10 @@ def select_action(
     top = max(votes.values())
     # neighbours come nearest first, so the first kind with the top vote is the closest's
     kind = next(k for k in kinds if votes[k] == top)
-    chosen = [actions[n.index] for n in neighbours if actions[n.index].kind == kind]
+    members = [n.index for n in neighbours if actions[n.index].kind == kind]
+    if adapt is not None:  # adapt only the cases whose parameters are used
+        members = members if selection is Selection.MEAN else members[:1]
+    chosen = [adapt(i) if adapt is not None else actions[i] for i in members]
     nearest = chosen[0]
     if selection is Selection.NEAREST or len(chosen) == 1:
         return nearest

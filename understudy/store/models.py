@@ -88,6 +88,10 @@ class CaseBase(Base):
     version: Mapped[int] = mapped_column(Integer, default=0)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
     updated_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
+    # what adapted reuse learned of the cases (`understudy.reuse.adaptation.Adaptation`), and
+    # the version it was learned at: a newer version (an import) makes it stale
+    adaptation: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)
+    adaptation_version: Mapped[int | None] = mapped_column(Integer, nullable=True)
 
 
 class ImportRecord(Base):

@@ -74,6 +74,8 @@ class CaseBaseDetail:
     case_base: CaseBaseInfo
     kinds: dict[str, int]
     imports: tuple[ImportInfo, ...]
+    adaptation: dict[str, Any] | None = None  # learned at `adaptation_version`
+    adaptation_version: int | None = None
 
 
 @dataclass(frozen=True, slots=True)

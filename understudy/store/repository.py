@@ -233,6 +233,13 @@ class Store:
                 .where(ImportRecord.case_base_id == info.id)
                 .order_by(ImportRecord.id)
             )
+            learned = (
+                await conn.execute(
+                    select(CaseBase.adaptation, CaseBase.adaptation_version).where(
+                        CaseBase.id == info.id
+                    )
+                )
+            ).one()
             return CaseBaseDetail(
                 info,
                 {k: n for k, n in kinds},
@@ -252,7 +259,34 @@ class Store:
                     )
                     for r in imports
                 ),
+                learned[0],
+                learned[1],
             )
+
+    async def adaptation(self, case_base_id: int) -> tuple[int | None, dict[str, Any] | None]:
+        """(version learned at, adaptation) of a case base: (None, None) before any."""
+        async with self.engine.connect() as conn:
+            row = (
+                await conn.execute(
+                    select(CaseBase.adaptation_version, CaseBase.adaptation).where(
+                        CaseBase.id == case_base_id
+                    )
+                )
+            ).first()
+        return (None, None) if row is None else (row[0], row[1])
+
+    async def set_adaptation(
+        self, case_base_id: int, version: int, adaptation: dict[str, Any]
+    ) -> bool:
+        """Keep what was learned of a case base at `version`; False (nothing written) when the
+        case base has moved on to a newer version meanwhile, or is gone."""
+        async with self.engine.begin() as conn:
+            r = await conn.execute(
+                update(CaseBase)
+                .where(CaseBase.id == case_base_id, CaseBase.version == version)
+                .values(adaptation=adaptation, adaptation_version=version)
+            )
+            return bool(r.rowcount)
 
     async def delete_case_base(self, team_id: int, name: str) -> None:
         async with self.engine.begin() as conn:

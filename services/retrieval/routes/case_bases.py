@@ -12,12 +12,14 @@ from fastapi.responses import JSONResponse
 
 from services.retrieval.deps import Indexes, LookupsDep, SettingsDep, StoreDep, TeamDep
 from services.retrieval.schemas import (
+    AdaptationOut,
     CaseBaseCreate,
     CaseBaseDetailOut,
     CaseBaseOut,
     FileReportOut,
     ImportOut,
     Problem,
+    RuleOut,
     UploadOut,
 )
 from understudy.store.records import CaseBaseInfo, ImportFailed
@@ -68,7 +70,15 @@ async def show_case_base(name: str, store: StoreDep, team: TeamDep) -> CaseBaseD
         )
         for i in d.imports
     ]
-    return CaseBaseDetailOut(**_out(d.case_base).model_dump(), kinds=d.kinds, imports=imports)
+    adaptation = None
+    if d.adaptation is not None and d.adaptation_version == d.case_base.version:
+        adaptation = AdaptationOut(
+            version=d.adaptation_version,
+            rules=[RuleOut(**r) for r in d.adaptation.get("rules", [])],
+        )
+    return CaseBaseDetailOut(
+        **_out(d.case_base).model_dump(), kinds=d.kinds, imports=imports, adaptation=adaptation
+    )
 
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})

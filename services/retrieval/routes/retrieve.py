@@ -30,6 +30,7 @@ from understudy.protocol import Command, ProtocolError, parse_see
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import Scene
 from understudy.store.records import TeamInfo
@@ -114,7 +115,8 @@ def _answer(
     loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weights, s: _Settings
 ) -> _Answer:
     neighbours = index.knn(scene, weights, s.k)
-    action = select_action(neighbours, index.actions, s.selection)
+    adapt = loaded.adapted.adapter(index.actions, scene) if s.reuse is Reuse.ADAPTED else None
+    action = select_action(neighbours, index.actions, s.selection, adapt)
     return _Answer(
         action=ActionOut(kind=action.kind, args=_args(action), command=action.text()),
         neighbours=[

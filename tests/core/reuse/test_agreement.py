@@ -1,11 +1,11 @@
-"""Agreement of two commands as the server executes them, and the see's situation."""
+"""Agreement of two commands as the server executes them."""
 
 from __future__ import annotations
 
 import pytest
 
-from understudy.evaluate.agreement import SITUATIONS, agree, situation
-from understudy.protocol import Command, parse_see
+from understudy.protocol import Command
+from understudy.reuse.agreement import agree
 
 
 @pytest.mark.parametrize(
@@ -32,18 +32,3 @@ from understudy.protocol import Command, parse_see
 )
 def test_agree(imitator: Command, original: Command, expected: bool) -> None:
     assert agree(imitator, original) is expected
-
-
-@pytest.mark.parametrize(
-    ("see", "expected"),
-    [
-        ("(see 0 ((g r) 30 5))", "ball_unseen"),
-        ("(see 0 ((b) 1.0 40))", "within_reach"),
-        ("(see 0 ((b) 1.2 0))", "far_centred"),
-        ("(see 0 ((b) 12.2 -1))", "far_off_centre"),
-        ("(see 0 ((b) 30))", "far_off_centre"),  # direction only
-    ],
-)
-def test_situation(see: str, expected: str) -> None:
-    got = situation(parse_see(see).objects)
-    assert got == expected and got in SITUATIONS

@@ -1,0 +1,386 @@
+"""Reuse that adapts: an action parameter that follows something in the scene is carried over
+relative to it, not copied as a number.
+
+The paper reuses the retrieved action "without modification", so a neighbour that turned 20°
+towards a ball 20° off makes the imitator turn 20° whatever this see shows. Here each action
+kind's numeric arguments are fitted, from the cases alone, against the scene's attributes (the
+direction and distance of the ball, of each goal, of the nearest teammate and opponent): a rule
+`parameter ≈ slope · attribute + intercept` with the share of the kind's cases it explains
+(a case is explained when the rule's value has the case's effect, `agreement.close`). A
+parameter may follow one attribute in some cases and another elsewhere (a kick at whichever
+goal a player attacks), so up to a few rules are found one after another, each on the cases
+the earlier ones left. A parameter no rule explains better than a constant is reused verbatim.
+
+Reusing the nearest neighbour's command: for each argument, the first rule that explains that
+neighbour's own value, applied as `value + slope · (attribute in the query − attribute in the
+neighbour)`; when no rule explains it, or the query does not see the attribute, the value is
+kept.
+
+>>> from understudy.protocol import Command, parse_see
+>>> scenes = [parse_see(f"(see 0 ((b) 10 {d}))") for d in (-30, -10, 5, 20, 40)]
+>>> actions = [Command("turn", (float(d),)) for d in (-30, -10, 5, 20, 40)]
+>>> adaptation = learn_adaptation(scenes, actions, min_cases=3)
+>>> [r.describe() for r in adaptation.rules]
+['turn arg 0 = 1 × ball direction + 0 (5 of 5 cases)']
+>>> query = parse_see("(see 0 ((b) 8 -12))")
+>>> adapter = CaseAttributes.of(adaptation, scenes).adapter(actions, query)
+>>> adapter(3)
+Command(kind='turn', args=(-12.0,))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Any, Final
+
+import numpy as np
+import numpy.typing as npt
+
+from understudy.protocol.commands import Command
+from understudy.reuse.agreement import DEFAULT_BOUNDS, Bounds, close, close_array, measure
+from understudy.soccer.scene import ObjectType, Scene
+
+__all__ = [
+    "CANDIDATES",
+    "Adaptation",
+    "Adapter",
+    "Attribute",
+    "CaseAttributes",
+    "Reuse",
+    "Rule",
+    "attribute_values",
+    "learn_adaptation",
+]
+
+F64 = npt.NDArray[np.float64]
+
+
+class Reuse(StrEnum):
+    """How a retrieved action's parameters are reused."""
+
+    ADAPTED = "adapted"  # carried over relative to the attribute each follows
+    VERBATIM = "verbatim"  # copied as numbers (the paper's reuse)
+
+
+_PLAYERS: Final = {"teammate": ObjectType.TEAMMATE, "opponent": ObjectType.OPPONENT}
+_QUANTITIES: Final = ("direction", "distance")
+
+
+@dataclass(frozen=True, slots=True)
+class Attribute:
+    """A number a scene may show: the direction or distance of a named object (`b`, `g l`, ...)
+    or of the nearest `teammate` / `opponent`."""
+
+    target: str
+    quantity: str
+
+    def __post_init__(self) -> None:
+        if self.quantity not in _QUANTITIES:
+            raise ValueError(f"an attribute is a direction or a distance, not {self.quantity!r}")
+
+    @property
+    def label(self) -> str:
+        what = "ball" if self.target == "b" else self.target
+        if self.target in _PLAYERS:
+            what = f"nearest {self.target}"
+        return f"{what} {self.quantity}"
+
+    def key(self) -> str:
+        """The stored form: `target:quantity`."""
+        return f"{self.target}:{self.quantity}"
+
+    @classmethod
+    def from_key(cls, key: str) -> Attribute:
+        target, sep, quantity = key.rpartition(":")
+        if not sep or not target:
+            raise ValueError(f"an attribute key is target:quantity, not {key!r}")
+        return cls(target, quantity)
+
+    def value(self, scene: Scene) -> float | None:
+        """The attribute in this scene, or None when the scene does not show it."""
+        player = _PLAYERS.get(self.target)
+        best: tuple[float, float] | None = None  # (distance, direction)
+        for o in scene.objects:
+            if o.distance is None:
+                continue
+            if player is not None:
+                if o.type == player and (best is None or o.distance < best[0]):
+                    best = (o.distance, o.direction)
+            elif o.name == self.target and not o.type.is_player:
+                best = (o.distance, o.direction)
+                break
+        if best is None:
+            return None
+        return best[1] if self.quantity == "direction" else best[0]
+
+
+CANDIDATES: Final = tuple(
+    Attribute(t, q) for t in ("b", "g l", "g r", "teammate", "opponent") for q in _QUANTITIES
+)
+"""The attributes a parameter is fitted against."""
+
+
+@dataclass(frozen=True, slots=True)
+class Rule:
+    """`kind`'s numeric argument `arg` ≈ slope · attribute + intercept, on `cases` of the
+    `support` cases of that kind."""
+
+    kind: str
+    arg: int
+    attribute: Attribute
+    slope: float
+    intercept: float
+    cases: int
+    support: int
+
+    @property
+    def share(self) -> float:
+        return self.cases / self.support if self.support else 0.0
+
+    def describe(self) -> str:
+        return (
+            f"{self.kind} arg {self.arg} = {self.slope:.3g} × {self.attribute.label} + "
+            f"{self.intercept:.3g} ({self.cases} of {self.support} cases)"
+        )
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "kind": self.kind,
+            "arg": self.arg,
+            "attribute": self.attribute.key(),
+            "label": self.attribute.label,
+            "slope": self.slope,
+            "intercept": self.intercept,
+            "cases": self.cases,
+            "support": self.support,
+            "share": self.share,
+        }
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any]) -> Rule:
+        return cls(
+            kind=str(d["kind"]),
+            arg=int(d["arg"]),
+            attribute=Attribute.from_key(str(d["attribute"])),
+            slope=float(d["slope"]),
+            intercept=float(d["intercept"]),
+            cases=int(d["cases"]),
+            support=int(d["support"]),
+        )
+
+
+@dataclass(frozen=True, slots=True)
+class Adaptation:
+    """The rules of one case base, in the order they are tried."""
+
+    rules: tuple[Rule, ...] = ()
+
+    @property
+    def attributes(self) -> tuple[Attribute, ...]:
+        """The attributes the rules read, each once, in first use order."""
+        return tuple(dict.fromkeys(r.attribute for r in self.rules))
+
+    def to_json(self) -> dict[str, Any]:
+        return {"rules": [r.to_json() for r in self.rules]}
+
+    @classmethod
+    def from_json(cls, d: Mapping[str, Any] | None) -> Adaptation:
+        if not d:
+            return cls()
+        return cls(tuple(Rule.from_json(r) for r in d.get("rules", ())))
+
+
+def attribute_values(scenes: Sequence[Scene], attributes: Sequence[Attribute]) -> F64:
+    """(len(scenes), len(attributes)): each scene's attributes, NaN where it does not show one."""
+    out = np.full((len(scenes), len(attributes)), np.nan)
+    for i, s in enumerate(scenes):
+        for j, a in enumerate(attributes):
+            v = a.value(s)
+            if v is not None:
+                out[i, j] = v
+    return out
+
+
+def _fit(x: F64, y: F64) -> tuple[float, float]:
+    if len(x) >= 2 and float(np.ptp(x)) > 0:
+        slope, intercept = np.polyfit(x, y, 1)
+        return float(slope), float(intercept)
+    return 0.0, float(np.median(y)) if len(y) else 0.0
+
+
+def _consensus(
+    x: F64, y: F64, how: str, bounds: Bounds
+) -> tuple[float, float, npt.NDArray[np.bool_]]:
+    """The line that explains the most of (x, y): least squares, the identity shifted by the
+    median offset and the median ratio as starts, each refitted on the cases it explains."""
+    starts = [_fit(x, y), (1.0, float(np.median(y - x)))]
+    nz = np.abs(x) > 1e-9
+    if nz.any():
+        starts.append((float(np.median(y[nz] / x[nz])), 0.0))
+    best = (0.0, 0.0, np.zeros(len(x), dtype=bool))
+    for slope, intercept in starts:
+        inliers = close_array(how, slope * x + intercept, y, bounds)
+        for _ in range(3):
+            if inliers.sum() < 2:
+                break
+            slope, intercept = _fit(x[inliers], y[inliers])
+            again = close_array(how, slope * x + intercept, y, bounds)
+            if again.sum() <= inliers.sum():
+                break
+            inliers = again
+        inliers = close_array(how, slope * x + intercept, y, bounds)
+        if inliers.sum() > best[2].sum():
+            best = (slope, intercept, inliers)
+    return best
+
+
+def _constant_share(y: F64, how: str, bounds: Bounds) -> int:
+    """How many values the most common value explains (what verbatim reuse gets right)."""
+    values, counts = np.unique(np.round(y, 6), return_counts=True)
+    top = values[np.argsort(-counts)[:5]]
+    return max(int(close_array(how, np.full(len(y), v), y, bounds).sum()) for v in top)
+
+
+def learn_adaptation(
+    scenes: Sequence[Scene],
+    actions: Sequence[Command],
+    *,
+    candidates: Sequence[Attribute] = CANDIDATES,
+    min_cases: int = 20,
+    min_share: float = 0.05,
+    max_rules: int = 3,
+    bounds: Bounds = DEFAULT_BOUNDS,
+) -> Adaptation:
+    """The rules a case base's actions follow (see the module docstring).
+
+    A rule is kept when it explains at least `min_cases` and `min_share` of its kind's cases,
+    and more of them than the kind's most common value does; a slope of 0 is a constant, which
+    verbatim reuse already gets right, so it is not a rule.
+    """
+    if len(scenes) != len(actions):
+        raise ValueError("one action per scene")
+    values = attribute_values(scenes, candidates)
+    by_kind: dict[tuple[str, int], list[int]] = {}
+    for i, a in enumerate(actions):
+        for j in range(len(a.numbers)):
+            by_kind.setdefault((a.kind, j), []).append(i)
+    rules: list[Rule] = []
+    for (kind, arg), rows in sorted(by_kind.items()):
+        idx = np.array(rows)
+        y = np.array([actions[i].numbers[arg] for i in rows])
+        x_all = values[idx]
+        how = measure(kind, arg)
+        left = np.ones(len(rows), dtype=bool)
+        for _ in range(max_rules):
+            floor = max(min_cases, min_share * len(rows))
+            if left.sum() < floor:
+                break
+            baseline = _constant_share(y[left], how, bounds)
+            found: tuple[int, float, float, npt.NDArray[np.bool_]] | None = None
+            for c in range(len(candidates)):
+                m = left & ~np.isnan(x_all[:, c])
+                if m.sum() < floor:
+                    continue
+                slope, intercept, inl = _consensus(x_all[m, c], y[m], how, bounds)
+                if abs(slope) < 1e-6 or inl.sum() < floor or inl.sum() <= baseline:
+                    continue
+                if found is None or inl.sum() > found[3].sum():
+                    explained = np.zeros(len(rows), dtype=bool)
+                    explained[np.flatnonzero(m)[inl]] = True
+                    found = (c, slope, intercept, explained)
+            if found is None:
+                break
+            c, slope, intercept, explained = found
+            rules.append(
+                Rule(
+                    kind,
+                    arg,
+                    candidates[c],
+                    _tidy(slope),
+                    _tidy(intercept),
+                    int(explained.sum()),
+                    len(rows),
+                )
+            )
+            left &= ~explained
+    return Adaptation(tuple(rules))
+
+
+def _tidy(v: float) -> float:
+    """A fitted number rounded where the rounding changes nothing that matters (1.0000003 -> 1)."""
+    r = round(v, 3)
+    return r if abs(r - v) < 1e-4 else v
+
+
+@dataclass(frozen=True, eq=False)
+class CaseAttributes:
+    """An adaptation with the attribute values of the case base it adapts (row per case)."""
+
+    adaptation: Adaptation
+    values: F64
+
+    @classmethod
+    def of(cls, adaptation: Adaptation, scenes: Sequence[Scene]) -> CaseAttributes:
+        return cls(adaptation, attribute_values(scenes, adaptation.attributes))
+
+    @classmethod
+    def learn(cls, scenes: Sequence[Scene], actions: Sequence[Command]) -> CaseAttributes:
+        """`learn_adaptation` on a case base, with its values."""
+        return cls.of(learn_adaptation(scenes, actions), scenes)
+
+    def adapter(self, actions: Sequence[Command], query: Scene) -> Adapter | None:
+        """The adapter for one query, or None when there is nothing to adapt."""
+        if not self.adaptation.rules:
+            return None
+        return Adapter(self.adaptation, self.values, actions, query)
+
+
+class Adapter:
+    """The adapted command of any case for one query (what `select_action` reuses)."""
+
+    __slots__ = ("_actions", "_adaptation", "_bounds", "_by_kind", "_query", "_values")
+
+    def __init__(
+        self,
+        adaptation: Adaptation,
+        values: F64,
+        actions: Sequence[Command],
+        query: Scene,
+        bounds: Bounds = DEFAULT_BOUNDS,
+    ) -> None:
+        self._adaptation = adaptation
+        self._values = values  # attribute_values of the case base for adaptation.attributes
+        self._actions = actions
+        self._bounds = bounds
+        column = {a: j for j, a in enumerate(adaptation.attributes)}
+        self._query = [a.value(query) for a in adaptation.attributes]
+        self._by_kind: dict[str, list[tuple[Rule, int]]] = {}
+        for r in adaptation.rules:
+            self._by_kind.setdefault(r.kind, []).append((r, column[r.attribute]))
+
+    def __call__(self, case: int) -> Command:
+        action = self._actions[case]
+        rules = self._by_kind.get(action.kind)
+        if not rules:
+            return action
+        args = list(action.args)
+        numeric = [i for i, a in enumerate(args) if isinstance(a, float)]
+        settled: set[int] = set()
+        for rule, col in rules:
+            if rule.arg >= len(numeric) or rule.arg in settled:
+                continue
+            at = numeric[rule.arg]
+            y = float(args[at])
+            x = float(self._values[case, col])
+            how = measure(action.kind, rule.arg)
+            if x != x or not close(how, rule.slope * x + rule.intercept, y, self._bounds):
+                continue
+            settled.add(rule.arg)  # the first rule that explains the neighbour's value decides
+            q = self._query[col]
+            if q is not None:
+                args[at] = y + rule.slope * (q - x)
+        if not settled:
+            return action
+        return Command(action.kind, tuple(args))
