@@ -11,10 +11,12 @@ parameter may follow one attribute in some cases and another elsewhere (a kick a
 goal a player attacks), so up to a few rules are found one after another, each on the cases
 the earlier ones left. A parameter no rule explains better than a constant is reused verbatim.
 
-Reusing the nearest neighbour's command: for each argument, the first rule that explains that
+Reusing a neighbour's command: for each argument, the first rule that explains that
 neighbour's own value, applied as `value + slope · (attribute in the query − attribute in the
 neighbour)`; when no rule explains it, or the query does not see the attribute, the value is
-kept.
+kept. Among the neighbours of the voted kind, the nearest one that can be carried over this way
+is reused (a turn towards the ball rather than a search turn made when no ball was in view,
+for a query that sees the ball), the nearest of all when none can.
 
 >>> from understudy.protocol import Command, parse_see
 >>> scenes = [parse_see(f"(see 0 ((b) 10 {d}))") for d in (-30, -10, 5, 20, 40)]
@@ -142,7 +144,7 @@ class Rule:
     def describe(self) -> str:
         return (
             f"{self.kind} arg {self.arg} = {self.slope:.3g} × {self.attribute.label} + "
-            f"{self.intercept:.3g} ({self.cases} of {self.support} cases)"
+            f"{self.intercept + 0.0:.3g} ({self.cases} of {self.support} cases)"
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -248,7 +250,7 @@ def learn_adaptation(
     actions: Sequence[Command],
     *,
     candidates: Sequence[Attribute] = CANDIDATES,
-    min_cases: int = 20,
+    min_cases: int = 5,
     min_share: float = 0.05,
     max_rules: int = 3,
     bounds: Bounds = DEFAULT_BOUNDS,
@@ -360,27 +362,43 @@ class Adapter:
         for r in adaptation.rules:
             self._by_kind.setdefault(r.kind, []).append((r, column[r.attribute]))
 
+    def _rule(self, case: int, arg: int) -> tuple[Rule, int] | None:
+        """The first rule of `arg` that explains the case's own value (and its column)."""
+        action = self._actions[case]
+        numbers = action.numbers
+        for rule, col in self._by_kind.get(action.kind, ()):
+            if rule.arg != arg or arg >= len(numbers):
+                continue
+            x = float(self._values[case, col])
+            how = measure(action.kind, arg)
+            if x == x and close(how, rule.slope * x + rule.intercept, numbers[arg], self._bounds):
+                return rule, col
+        return None
+
+    def carries(self, case: int) -> bool:
+        """Whether some parameter of the case follows an attribute that the query shows too
+        (so the case's command can be carried over to this query, not just copied)."""
+        action = self._actions[case]
+        for arg in range(len(action.numbers)):
+            found = self._rule(case, arg)
+            if found is not None and self._query[found[1]] is not None:
+                return True
+        return False
+
     def __call__(self, case: int) -> Command:
         action = self._actions[case]
-        rules = self._by_kind.get(action.kind)
-        if not rules:
+        if action.kind not in self._by_kind:
             return action
         args = list(action.args)
         numeric = [i for i, a in enumerate(args) if isinstance(a, float)]
-        settled: set[int] = set()
-        for rule, col in rules:
-            if rule.arg >= len(numeric) or rule.arg in settled:
+        changed = False
+        for arg, at in enumerate(numeric):
+            found = self._rule(case, arg)
+            if found is None:
                 continue
-            at = numeric[rule.arg]
-            y = float(args[at])
-            x = float(self._values[case, col])
-            how = measure(action.kind, rule.arg)
-            if x != x or not close(how, rule.slope * x + rule.intercept, y, self._bounds):
-                continue
-            settled.add(rule.arg)  # the first rule that explains the neighbour's value decides
+            rule, col = found  # the first rule that explains the neighbour's value decides
             q = self._query[col]
             if q is not None:
-                args[at] = y + rule.slope * (q - x)
-        if not settled:
-            return action
-        return Command(action.kind, tuple(args))
+                args[at] = float(args[at]) + rule.slope * (q - float(self._values[case, col]))
+                changed = True
+        return Command(action.kind, tuple(args)) if changed else action

@@ -7,11 +7,12 @@ the nearest neighbour of the chosen kind (or their mean, a setting).
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from enum import StrEnum
 
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
+from understudy.reuse.adaptation import Adapter
 
 __all__ = ["Selection", "select_action"]
 
@@ -27,12 +28,13 @@ def select_action(
     neighbours: Sequence[Neighbour],
     actions: Sequence[Command],
     selection: Selection = Selection.NEAREST,
-    adapt: Callable[[int], Command] | None = None,
+    adapt: Adapter | None = None,
 ) -> Command:
     """Majority vote over the neighbours' action kinds (tie: the closest case's kind).
 
-    `adapt` gives a case's command as reused for this query (`adaptation.Adapter`); without it
-    the neighbours' commands are taken verbatim, as the paper does.
+    `adapt` gives a case's command as reused for this query (`adaptation.Adapter`: the nearest
+    case of the voted kind that it can carry over, else the nearest); without it the
+    neighbours' commands are taken verbatim, as the paper does.
 
     >>> n = [Neighbour(0, 0.1), Neighbour(1, 0.2), Neighbour(2, 0.3)]
     >>> acts = [Command("turn", (30.0,)), Command("dash", (50.0,)), Command("dash", (70.0,))]
@@ -50,6 +52,7 @@ def select_action(
     kind = next(k for k in kinds if votes[k] == top)
     members = [n.index for n in neighbours if actions[n.index].kind == kind]
     if adapt is not None:  # adapt only the cases whose parameters are used
+        members = [i for i in members if adapt.carries(i)] or members
         members = members if selection is Selection.MEAN else members[:1]
     chosen = [adapt(i) if adapt is not None else actions[i] for i in members]
     nearest = chosen[0]

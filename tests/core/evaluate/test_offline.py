@@ -16,6 +16,7 @@ from understudy.evaluate.offline import (
 )
 from understudy.learn.expert import expert_agents, expert_entry, expert_weights
 from understudy.retrieve.weights import TYPE_LABELS, Weights
+from understudy.reuse.adaptation import Reuse
 
 
 @pytest.fixture
@@ -37,6 +38,28 @@ def test_evaluation_figures_are_consistent(krislet_cases: tuple[list, list]) -> 
     assert set(m.per_action) <= {"dash", "turn", "kick"}
     j = ev.to_json()
     assert {"accuracy", "global_f", "per_action", "confusion", "base_size", "test_size"} <= set(j)
+
+
+def test_adapted_reuse_agrees_on_parameters_at_least_as_often(
+    krislet_cases: tuple[list, list],
+) -> None:
+    # kinds come from the vote alone, so both reuses score the same kinds; parameters that
+    # follow the ball are carried over, so adapted reuse gets more of them right
+    train, test = krislet_cases
+    w = expert_weights("krislet")
+    runs = {
+        r: evaluate(train, test, w, EvaluationSettings(base_size=None, test_size=400, k=5, reuse=r))
+        for r in Reuse
+    }
+    adapted, verbatim = runs[Reuse.ADAPTED], runs[Reuse.VERBATIM]
+    assert adapted.metrics.confusion == verbatim.metrics.confusion
+    assert adapted.parameter_agreement > verbatim.parameter_agreement
+    assert 0 < adapted.parameter_agreement <= adapted.metrics.accuracy
+    assert verbatim.adaptation.rules == () and adapted.adaptation.rules
+    j = adapted.to_json()
+    assert j["parameter_agreement"] == adapted.parameter_agreement
+    assert j["reuse"] == "adapted" and j["adaptation"]["rules"]
+    assert set(j["parameter_agreement_by_kind"]) == set(adapted.metrics.per_action)
 
 
 def test_evaluation_is_reproducible_by_seed(krislet_cases: tuple[list, list]) -> None:

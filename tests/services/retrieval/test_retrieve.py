@@ -6,11 +6,12 @@ from pathlib import Path
 
 import httpx
 
-from tests.services.retrieval.conftest import Headers, upload
+from tests.services.retrieval.conftest import Headers, MakeTeam, upload
 from understudy.cases.pairing import read_cases
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Matching, Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.adaptation import CaseAttributes
 from understudy.reuse.selection import Selection, select_action
 
 
@@ -52,7 +53,9 @@ async def test_retrieve_matches_the_core(
             assert [n["kind"] for n in body["neighbours"]] == [
                 base[n.index].action.kind for n in expected
             ]
-            action = select_action(expected, index.actions, Selection.MEAN)
+            adapted = CaseAttributes.learn([c.scene for c in base], [c.action for c in base])
+            adapt = adapted.adapter(index.actions, parse_see(see, team))
+            action = select_action(expected, index.actions, Selection.MEAN, adapt)
             assert body["action"]["command"] == action.text()
             assert body["case_base_version"] == 1
 
@@ -177,3 +180,44 @@ async def test_new_version_after_import(
     assert first["case_base_version"] in (1, 2)
     await app.state.indexes.wait_built()  # type: ignore[attr-defined]
     assert (await client.post("/retrieve", headers=loaded, json=q)).json()["case_base_version"] == 2
+
+
+async def test_adapted_reuse_follows_the_query_and_verbatim_keeps_the_neighbour(
+    client: httpx.AsyncClient, make_team: MakeTeam, tmp_path: Path
+) -> None:
+    # a player that turns by the ball's direction: the rule is learned at the first retrieval,
+    # kept with the case base version, and a new import makes it stale until relearned
+    headers = await make_team("adapt")
+    log = tmp_path / "turner.lsf"
+    log.write_text(
+        "(init Turner (version 9))\n(init l 1 before_kick_off)\n"
+        + "".join(f"(see {t} ((b) 10 {d}))\n(turn {d})\n" for t, d in enumerate(range(-40, 41, 2)))
+    )
+    r = await client.post("/case-bases", json={"name": "turner"}, headers=headers)
+    assert r.status_code == 201, r.text
+    r = await upload(client, headers, "turner", [log])
+    assert r.status_code == 200, r.text
+    query = {"case_base": "turner", "see": "(see 99 ((b) 10 -13))", "k": 1}
+    r = await client.post("/retrieve", headers=headers, json=query)
+    assert r.status_code == 200, r.text
+    neighbour = r.json()["neighbours"][0]["args"][0]
+    assert neighbour in (-14.0, -12.0)
+    assert r.json()["action"]["args"] == [-13.0]
+    r = await client.post("/retrieve", headers=headers, json={**query, "reuse": "verbatim"})
+    assert r.json()["action"]["args"] == [neighbour]
+    detail = (await client.get("/case-bases/turner", headers=headers)).json()
+    (rule,) = detail["adaptation"]["rules"]
+    assert (rule["kind"], rule["attribute"], rule["slope"]) == ("turn", "b:direction", 1.0)
+    assert detail["adaptation"]["version"] == detail["version"]
+    r = await upload(client, headers, "turner", [_second(tmp_path)])
+    assert r.status_code == 200, r.text
+    assert (await client.get("/case-bases/turner", headers=headers)).json()["adaptation"] is None
+
+
+def _second(tmp_path: Path) -> Path:
+    log = tmp_path / "turner2.lsf"
+    log.write_text(
+        "(init Turner (version 9))\n(init l 2 before_kick_off)\n"
+        + "".join(f"(see {t} ((b) 5 {d}))\n(turn {d})\n" for t, d in enumerate(range(-30, 31, 3)))
+    )
+    return log
