@@ -127,7 +127,7 @@ class IndexCache:
             adapted = (
                 CaseAttributes.learn(loaded.scenes, loaded.actions)
                 if known is None
-                else CaseAttributes.of(known, loaded.scenes)
+                else CaseAttributes.of(known, loaded.scenes, loaded.actions)
             )
             return LoadedIndex(case_base_id, version, loaded.ids, index, adapted)
 

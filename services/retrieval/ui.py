@@ -221,7 +221,7 @@ async def case_view(
 
     found, terms = await asyncio.to_thread(neighbours)
     verbatim = select_action(found, index.actions)
-    chosen = select_action(found, index.actions, adapt=loaded.adapted.adapter(index.actions, scene))
+    chosen = select_action(found, index.actions, adapt=loaded.adapted.adapter(scene))
     texts = await store.stored_cases(case_base_id, [int(loaded.ids[nb.index]) for nb in found])
     scale = max([nb.distance for nb in found] + [1e-9])
     rows = []

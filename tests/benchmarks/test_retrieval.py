@@ -56,6 +56,7 @@ def test_run_retrieval_reports_every_size_and_weight_setting(pitch_logs: list[Pa
         assert 0 < r.p50_ms <= r.p99_ms
         assert r.reference_us_per_case > 0
         assert 0 < r.live_after_cheap_terms <= 1
+        assert r.select_verbatim_us > 0 and r.select_adapted_us > 0
 
 
 def test_bench_retrieval_refuses_bad_sizes() -> None:

@@ -14,7 +14,7 @@ import math
 import os
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -27,6 +27,8 @@ from understudy.retrieve.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.retrieve.index_numpy import NumpyIndex
 from understudy.retrieve.similarity import Matching, Similarity, scene_distance
 from understudy.retrieve.weights import Weights
+from understudy.reuse.adaptation import CaseAttributes
+from understudy.reuse.selection import select_action
 from understudy.soccer.scene import ObjectType, Scene
 
 __all__ = [
@@ -62,6 +64,11 @@ class RetrievalResult:
     all_types_us_per_case: float  # every case's seven terms (no skipping, no pruning)
     live_after_cheap_terms: float  # share of cases still in the running after ball/goal/line
     bytes_per_case: float
+    # reuse after the k-NN, per query (p50, 5 neighbours): the paper's verbatim selection and
+    # adapted reuse (the adaptation learned of the base), and what adapting adds to a query
+    select_verbatim_us: float = 0.0
+    select_adapted_us: float = 0.0
+    adaptation_adds: float = 0.0  # (adapted - verbatim) / (k-NN p50 + verbatim)
 
     def to_json(self) -> dict[str, object]:
         return asdict(self)
@@ -150,6 +157,24 @@ def _reference_us_per_case(
     return (time.perf_counter() - start) / (len(queries) * len(scenes)) * 1e6
 
 
+def _reuse_us(
+    index: CaseIndex, adapted: CaseAttributes, qs: Sequence[Scene], w: Weights
+) -> tuple[float, float]:
+    """p50 µs per query of verbatim selection and of adapted reuse over the same neighbours."""
+    found = [index.knn(q, w, 5) for q in qs]
+    verbatim, adapting = [], []
+    for _ in range(3):
+        for q, nb in zip(qs, found, strict=True):
+            t0 = time.perf_counter()
+            select_action(nb, index.actions)
+            t1 = time.perf_counter()
+            select_action(nb, index.actions, adapt=adapted.adapter(q))
+            t2 = time.perf_counter()
+            verbatim.append(t1 - t0)
+            adapting.append(t2 - t1)
+    return float(np.percentile(verbatim, 50)) * 1e6, float(np.percentile(adapting, 50)) * 1e6
+
+
 def load_cases(paths: Sequence[Path]) -> list[Case]:
     """Every case of the logs, in order."""
     out: list[Case] = []
@@ -175,6 +200,7 @@ def run_retrieval(
         raise ValueError("the retrieval benchmark times greedy matching")
     rng = np.random.default_rng(seed)
     real = CaseIndex.build([c.scene for c in base_cases], [c.action for c in base_cases], sim)
+    learned = CaseAttributes.learn([c.scene for c in base_cases], [c.action for c in base_cases])
     pick = rng.choice(len(query_scenes), min(queries, len(query_scenes)), replace=False)
     qs = [query_scenes[i] for i in pick]
     sample = [base_cases[i].scene for i in rng.choice(len(base_cases), reference_sample)]
@@ -186,6 +212,13 @@ def run_retrieval(
             jittered(real.to_arrays(), size, rng),
             (real.actions * math.ceil(size / len(real)))[:size],
             sim,
+        )
+        reps = math.ceil(size / len(real))
+        adapted = replace(
+            learned,
+            actions=index.actions,
+            values=np.tile(learned.values, (reps, 1))[:size],
+            explained=np.tile(learned.explained, (reps, 1))[:size],
         )
         for name, w in WEIGHT_SETTINGS.items():
             index.knn(qs[0], w, 1)  # compile / warm
@@ -201,6 +234,7 @@ def run_retrieval(
             every = min(_timed(partial(index.type_distances, qs[0])) for _ in range(3))
             ref = _reference_us_per_case(ref_queries, sample, w, sim)
             p50 = float(np.percentile(wall, 50))
+            verbatim_us, adapted_us = _reuse_us(index, adapted, qs, w)
             results.append(
                 RetrievalResult(
                     size=size,
@@ -214,6 +248,9 @@ def run_retrieval(
                     all_types_us_per_case=every / size * 1e6,
                     live_after_cheap_terms=float(np.mean(after)) / size,
                     bytes_per_case=index.nbytes / size,
+                    select_verbatim_us=verbatim_us,
+                    select_adapted_us=adapted_us,
+                    adaptation_adds=(adapted_us - verbatim_us) / (p50 * 1e6 + verbatim_us),
                 )
             )
             progress(f"{size:,} {name}: p50 {p50 * 1e3:.2f} ms")

@@ -78,6 +78,7 @@ def retrieval(
     table = Table(
         "cases", "weights", "p50 ms", "p99 ms", "µs/case", "reference µs/case", "speed-up",
         "CPU p50 ms", "full scan µs/case", "7 terms µs/case", "live after cheap", "B/case",
+        "verbatim µs", "adapted µs", "adapting adds",
         title=f"k=1 greedy retrieval, one core ({len(base):,} real cases, {queries} queries)",
     )  # fmt: skip
     for r in results:
@@ -94,8 +95,11 @@ def retrieval(
             f"{r.all_types_us_per_case:.4f}",
             f"{r.live_after_cheap_terms:.1%}",
             f"{r.bytes_per_case:.0f}",
+            f"{r.select_verbatim_us:.1f}",
+            f"{r.select_adapted_us:.1f}",
+            f"{r.adaptation_adds:.1%}",
         )
-    Console(width=200).print(table)
+    Console(width=240).print(table)
 
 
 def _default(games: str) -> list[Path]:

@@ -121,7 +121,7 @@ def predict(
     out = []
     for i, q in enumerate(queries):
         nb = index.knn(q.scene, weights, k)
-        adapt = adaptation.adapter(index.actions, q.scene) if adaptation is not None else None
+        adapt = adaptation.adapter(q.scene) if adaptation is not None else None
         out.append(select_action(nb, index.actions, selection, adapt))
         if progress is not None:
             progress(i + 1)

@@ -25,7 +25,7 @@ for a query that sees the ball), the nearest of all when none can.
 >>> [r.describe() for r in adaptation.rules]
 ['turn arg 0 = 1 × ball direction + 0 (5 of 5 cases)']
 >>> query = parse_see("(see 0 ((b) 8 -12))")
->>> adapter = CaseAttributes.of(adaptation, scenes).adapter(actions, query)
+>>> adapter = CaseAttributes.of(adaptation, scenes, actions).adapter(query)
 >>> adapter(3)
 Command(kind='turn', args=(-12.0,))
 """
@@ -41,7 +41,7 @@ import numpy as np
 import numpy.typing as npt
 
 from understudy.protocol.commands import Command
-from understudy.reuse.agreement import DEFAULT_BOUNDS, Bounds, close, close_array, measure
+from understudy.reuse.agreement import DEFAULT_BOUNDS, Bounds, close_array, measure
 from understudy.soccer.scene import ObjectType, Scene
 
 __all__ = [
@@ -316,89 +316,131 @@ def _tidy(v: float) -> float:
     return r if abs(r - v) < 1e-4 else v
 
 
+MAX_ARGS: Final = 2  # numeric arguments an adapted command may have (kick: power, direction)
+
+
 @dataclass(frozen=True, eq=False)
 class CaseAttributes:
-    """An adaptation with the attribute values of the case base it adapts (row per case)."""
+    """An adaptation with what it needs of the case base it adapts: each case's attribute
+    values (row per case, a column per `adaptation.attributes`) and, per case and numeric
+    argument, the rule that explains the case's own value (-1: none), worked out once."""
 
     adaptation: Adaptation
+    actions: Sequence[Command]
     values: F64
+    explained: npt.NDArray[np.int16]  # (N, MAX_ARGS): index into adaptation.rules, or -1
+    columns: tuple[int, ...]  # per rule, its attribute's column of `values`
+    attributes: tuple[Attribute, ...]  # adaptation.attributes, the columns' order
 
     @classmethod
-    def of(cls, adaptation: Adaptation, scenes: Sequence[Scene]) -> CaseAttributes:
-        return cls(adaptation, attribute_values(scenes, adaptation.attributes))
+    def of(
+        cls,
+        adaptation: Adaptation,
+        scenes: Sequence[Scene],
+        actions: Sequence[Command],
+        bounds: Bounds = DEFAULT_BOUNDS,
+    ) -> CaseAttributes:
+        if len(scenes) != len(actions):
+            raise ValueError("one action per scene")
+        attributes = adaptation.attributes
+        values = attribute_values(scenes, attributes)
+        column = {a: j for j, a in enumerate(attributes)}
+        columns = tuple(column[r.attribute] for r in adaptation.rules)
+        explained = np.full((len(actions), MAX_ARGS), -1, dtype=np.int16)
+        kinds = np.array([a.kind for a in actions], dtype=object)
+        for r_i, rule in enumerate(adaptation.rules):
+            if rule.arg >= MAX_ARGS:
+                continue
+            # a case an earlier rule explains keeps that rule
+            free = np.flatnonzero((kinds == rule.kind) & (explained[:, rule.arg] < 0)).tolist()
+            picked = [i for i in free if len(actions[i].numbers) > rule.arg]
+            if not picked:
+                continue
+            rows = np.array(picked, dtype=np.int64)
+            x = values[rows, columns[r_i]]
+            y = np.array([actions[i].numbers[rule.arg] for i in picked])
+            ok = ~np.isnan(x)
+            ok[ok] = close_array(
+                measure(rule.kind, rule.arg), rule.slope * x[ok] + rule.intercept, y[ok], bounds
+            )
+            explained[rows[ok], rule.arg] = r_i
+        return cls(adaptation, actions, values, explained, columns, attributes)
 
     @classmethod
     def learn(cls, scenes: Sequence[Scene], actions: Sequence[Command]) -> CaseAttributes:
-        """`learn_adaptation` on a case base, with its values."""
-        return cls.of(learn_adaptation(scenes, actions), scenes)
+        """`learn_adaptation` on a case base, with what reusing it needs."""
+        return cls.of(learn_adaptation(scenes, actions), scenes, actions)
 
-    def adapter(self, actions: Sequence[Command], query: Scene) -> Adapter | None:
+    def adapter(self, query: Scene) -> Adapter | None:
         """The adapter for one query, or None when there is nothing to adapt."""
         if not self.adaptation.rules:
             return None
-        return Adapter(self.adaptation, self.values, actions, query)
+        return Adapter(self, query)
+
+
+def _query_values(attributes: Sequence[Attribute], query: Scene) -> list[float | None]:
+    """`Attribute.value` of each attribute, in one pass over the query's objects that looks at
+    no more than their names (a query holds some thirty objects, most of them flags)."""
+    names = {a.target for a in attributes if a.target not in _PLAYERS}
+    players = {_PLAYERS[a.target] for a in attributes if a.target in _PLAYERS}
+    if players:
+        names.add("p")
+    named: dict[str, tuple[float, float]] = {}
+    nearest: dict[ObjectType, tuple[float, float]] = {}
+    for o in query.objects:
+        name = o.name
+        if name not in names or o.distance is None:
+            continue
+        if name == "p" or name == "P":
+            if o.type in players:
+                best = nearest.get(o.type)
+                if best is None or o.distance < best[0]:
+                    nearest[o.type] = (o.distance, o.direction)
+        elif name not in named:
+            named[name] = (o.distance, o.direction)
+    out: list[float | None] = []
+    for a in attributes:
+        player = _PLAYERS.get(a.target)
+        seen = nearest.get(player) if player is not None else named.get(a.target)
+        out.append(None if seen is None else seen[1] if a.quantity == "direction" else seen[0])
+    return out
 
 
 class Adapter:
     """The adapted command of any case for one query (what `select_action` reuses)."""
 
-    __slots__ = ("_actions", "_adaptation", "_bounds", "_by_kind", "_query", "_values")
+    __slots__ = ("_cases", "_query")
 
-    def __init__(
-        self,
-        adaptation: Adaptation,
-        values: F64,
-        actions: Sequence[Command],
-        query: Scene,
-        bounds: Bounds = DEFAULT_BOUNDS,
-    ) -> None:
-        self._adaptation = adaptation
-        self._values = values  # attribute_values of the case base for adaptation.attributes
-        self._actions = actions
-        self._bounds = bounds
-        column = {a: j for j, a in enumerate(adaptation.attributes)}
-        self._query = [a.value(query) for a in adaptation.attributes]
-        self._by_kind: dict[str, list[tuple[Rule, int]]] = {}
-        for r in adaptation.rules:
-            self._by_kind.setdefault(r.kind, []).append((r, column[r.attribute]))
-
-    def _rule(self, case: int, arg: int) -> tuple[Rule, int] | None:
-        """The first rule of `arg` that explains the case's own value (and its column)."""
-        action = self._actions[case]
-        numbers = action.numbers
-        for rule, col in self._by_kind.get(action.kind, ()):
-            if rule.arg != arg or arg >= len(numbers):
-                continue
-            x = float(self._values[case, col])
-            how = measure(action.kind, arg)
-            if x == x and close(how, rule.slope * x + rule.intercept, numbers[arg], self._bounds):
-                return rule, col
-        return None
+    def __init__(self, cases: CaseAttributes, query: Scene) -> None:
+        self._cases = cases
+        self._query = _query_values(cases.attributes, query)
 
     def carries(self, case: int) -> bool:
         """Whether some parameter of the case follows an attribute that the query shows too
         (so the case's command can be carried over to this query, not just copied)."""
-        action = self._actions[case]
-        for arg in range(len(action.numbers)):
-            found = self._rule(case, arg)
-            if found is not None and self._query[found[1]] is not None:
+        c = self._cases
+        for r_i in c.explained[case].tolist():
+            if r_i >= 0 and self._query[c.columns[r_i]] is not None:
                 return True
         return False
 
     def __call__(self, case: int) -> Command:
-        action = self._actions[case]
-        if action.kind not in self._by_kind:
-            return action
+        c = self._cases
+        action = c.actions[case]
         args = list(action.args)
-        numeric = [i for i, a in enumerate(args) if isinstance(a, float)]
         changed = False
-        for arg, at in enumerate(numeric):
-            found = self._rule(case, arg)
-            if found is None:
+        numeric = -1
+        rules = c.explained[case].tolist()
+        for at, a in enumerate(args):
+            if not isinstance(a, float):
                 continue
-            rule, col = found  # the first rule that explains the neighbour's value decides
+            numeric += 1
+            if numeric >= MAX_ARGS or rules[numeric] < 0:
+                continue
+            col = c.columns[rules[numeric]]
             q = self._query[col]
-            if q is not None:
-                args[at] = float(args[at]) + rule.slope * (q - float(self._values[case, col]))
+            if q is not None:  # the first rule that explains the neighbour's value decides
+                rule = c.adaptation.rules[rules[numeric]]
+                args[at] = a + rule.slope * (q - float(c.values[case, col]))
                 changed = True
         return Command(action.kind, tuple(args)) if changed else action

@@ -52,8 +52,10 @@ def select_action(
     kind = next(k for k in kinds if votes[k] == top)
     members = [n.index for n in neighbours if actions[n.index].kind == kind]
     if adapt is not None:  # adapt only the cases whose parameters are used
-        members = [i for i in members if adapt.carries(i)] or members
-        members = members if selection is Selection.MEAN else members[:1]
+        if selection is Selection.MEAN:
+            members = [i for i in members if adapt.carries(i)] or members
+        else:
+            members = [next((i for i in members if adapt.carries(i)), members[0])]
     chosen = [adapt(i) if adapt is not None else actions[i] for i in members]
     nearest = chosen[0]
     if selection is Selection.NEAREST or len(chosen) == 1:

@@ -115,7 +115,7 @@ def _answer(
     loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weights, s: _Settings
 ) -> _Answer:
     neighbours = index.knn(scene, weights, s.k)
-    adapt = loaded.adapted.adapter(index.actions, scene) if s.reuse is Reuse.ADAPTED else None
+    adapt = loaded.adapted.adapter(scene) if s.reuse is Reuse.ADAPTED else None
     action = select_action(neighbours, index.actions, s.selection, adapt)
     return _Answer(
         action=ActionOut(kind=action.kind, args=_args(action), command=action.text()),

@@ -53,10 +53,10 @@ def test_a_parameter_that_follows_two_things_gets_a_rule_for_each() -> None:
         actions.append(Command("kick", (100.0, -d)))
     rules = learn_adaptation(scenes, actions).rules
     assert {r.attribute.key() for r in rules} == {"g r:direction", "g l:direction"}
-    values = CaseAttributes.of(Adaptation(rules), scenes)
+    values = CaseAttributes.of(Adaptation(rules), scenes, actions)
     # each neighbour is carried over by the rule that explains it: case 1 aimed at g l
     query = _scene("(see 0 ((g l) 20 7) ((g r) 80 -50) ((b) 0.6 1))")
-    adapter = values.adapter(actions, query)
+    adapter = values.adapter(query)
     assert adapter is not None
     assert adapter(0).args == (100.0, -50.0)
     assert adapter(1).args == (100.0, 7.0)
@@ -68,13 +68,13 @@ def test_no_rule_no_attribute_or_unexplained_neighbour_means_verbatim() -> None:
     constant = [Command("turn", (40.0,)) for _ in scenes]
     assert learn_adaptation(scenes, constant).rules == ()  # a constant is no rule
     values = CaseAttributes.learn(scenes, actions)
-    no_ball = values.adapter(actions, _scene("(see 0 ((g r) 10 5))"))
+    no_ball = values.adapter(_scene("(see 0 ((g r) 10 5))"))
     assert no_ball is not None and no_ball(3) == actions[3]
     odd = [*actions[:-1], Command("turn", (90.0,))]  # the last case turns against its rule
-    values = CaseAttributes.of(values.adaptation, scenes)
-    adapter = values.adapter(odd, _scene("(see 0 ((b) 3 5))"))
+    values = CaseAttributes.of(values.adaptation, scenes, odd)
+    adapter = values.adapter(_scene("(see 0 ((b) 3 5))"))
     assert adapter is not None and adapter(len(odd) - 1) == odd[-1]
-    assert CaseAttributes.learn(scenes[:4], actions[:4]).adapter(actions, scenes[0]) is None
+    assert CaseAttributes.learn(scenes[:4], actions[:4]).adapter(scenes[0]) is None
 
 
 def test_adaptation_round_trips_through_json() -> None:
@@ -106,7 +106,7 @@ def test_adapting_a_case_to_its_own_scene_changes_nothing(
     scenes = [_scene(f"(see 0 ((b) 20 {x}))") for x in xs]
     actions = [Command("turn", (slope * x,)) for x in xs]
     values = CaseAttributes.learn(scenes, actions)
-    adapter = values.adapter(actions, scenes[pick])
+    adapter = values.adapter(scenes[pick])
     got = adapter(pick) if adapter is not None else actions[pick]
     assert agree(got, actions[pick])
 
@@ -115,7 +115,7 @@ def test_selection_reuses_the_adapted_command_of_the_voted_kind() -> None:
     scenes = [_scene(f"(see 0 ((b) 10 {d}))") for d in range(-30, 30)]
     actions = [Command("turn", (float(d),)) for d in range(-30, 30)]
     values = CaseAttributes.learn(scenes, actions)
-    adapter = values.adapter(actions, _scene("(see 0 ((b) 10 17.0))"))
+    adapter = values.adapter(_scene("(see 0 ((b) 10 17.0))"))
     nb = [Neighbour(40, 0.1), Neighbour(41, 0.2)]
     assert select_action(nb, actions, adapt=adapter) == Command("turn", (17.0,))
     assert select_action(nb, actions) == actions[40]

@@ -54,7 +54,7 @@ async def test_retrieve_matches_the_core(
                 base[n.index].action.kind for n in expected
             ]
             adapted = CaseAttributes.learn([c.scene for c in base], [c.action for c in base])
-            adapt = adapted.adapter(index.actions, parse_see(see, team))
+            adapt = adapted.adapter(parse_see(see, team))
             action = select_action(expected, index.actions, Selection.MEAN, adapt)
             assert body["action"]["command"] == action.text()
             assert body["case_base_version"] == 1
