@@ -1,11 +1,15 @@
 """Our child processes: a free local port for one, the retrieval service started as one, a
 process's children, and stopping one (asked first with SIGTERM, killed if it does not go in
-time). The tests, the benchmarks and the demo share these."""
+time); `start_bound` starts one that dies with us (its own process group, killed by the kernel
+when we die, even by SIGKILL) and `stop_group` stops it with its group. The tests, the
+benchmarks, the demo and the agent proxy's puppets share these."""
 
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -13,10 +17,20 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
+from typing import IO, Any
 
 import httpx
 
-__all__ = ["child_pids", "cpu_seconds", "free_port", "proc_stat", "running_server", "stop"]
+__all__ = [
+    "child_pids",
+    "cpu_seconds",
+    "free_port",
+    "proc_stat",
+    "running_server",
+    "start_bound",
+    "stop",
+    "stop_group",
+]
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -31,6 +45,51 @@ def stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], grace_s: float =
     except subprocess.TimeoutExpired:
         proc.kill()
         proc.wait()
+
+
+_PR_SET_PDEATHSIG = 1
+
+
+def _bound_to(parent: int) -> Callable[[], None]:
+    def in_child() -> None:  # between fork and exec: only async-signal-safe work
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        if os.getppid() != parent:
+            os._exit(1)  # the parent died before the signal was armed
+
+    return in_child
+
+
+def start_bound(
+    args: list[str], *, stdout: int | IO[Any] | None, stderr: int | IO[Any] | None
+) -> subprocess.Popen[bytes]:
+    """Start `args` (no shell) in its own process group, killed (SIGKILL) by the kernel when
+    this process dies, however it dies (Linux's PR_SET_PDEATHSIG). A program that forks keeps
+    its children in the group, which `stop_group` stops; only the one started is bound to us."""
+    return subprocess.Popen(
+        args,
+        stdin=subprocess.DEVNULL,
+        stdout=stdout,
+        stderr=stderr,
+        start_new_session=True,
+        preexec_fn=_bound_to(os.getpid()),
+    )
+
+
+def stop_group(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
+    """SIGTERM to the process group `start_bound` made, SIGKILL to it after `grace_s`; returns
+    once the process itself has exited."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, sig)
+        try:
+            proc.wait(grace_s)
+        except subprocess.TimeoutExpired:
+            continue
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)  # what it left behind in its group
+        return
+    proc.wait()
 
 
 def free_port(kind: int = socket.SOCK_STREAM) -> int:

@@ -7,7 +7,10 @@
 
 Progress goes to stderr every `report_every_s` seconds; `--stats` gets one JSON object whose
 `players` list has, per player, team, unum, sees, queries, p50_ms, p99_ms, deadline_misses,
-fallbacks, actions (and for shadow accuracy and per_action).
+fallbacks, actions (and for shadow accuracy and per_action). In play with `--puppet`, each
+player has `live_fidelity` (`understudy.play.fidelity`) and the object has the team's
+(`live_fidelity`, the players' tallies together) and `puppets` (each program's pid, errors and
+aggregate log).
 """
 
 from __future__ import annotations
@@ -24,13 +27,15 @@ from string import Formatter
 from typing import Any, TypeVar
 
 from services.agent_proxy.imitator import Imitator, PlayerPlan
+from services.agent_proxy.puppet import Puppet
 from services.agent_proxy.relay import RecordProxy
 from services.agent_proxy.retrieval import Retrieval, parse_weights_option
 from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
+from understudy.play.fidelity import LiveFidelity
 from understudy.play.live import formation_move, kickoff_move
 
-__all__ = ["case_base_namer", "planner", "run", "run_process"]
+__all__ = ["aggregate_path", "case_base_namer", "planner", "run", "run_process"]
 
 Say = Callable[[str], None]
 T = TypeVar("T")
@@ -46,6 +51,38 @@ def case_base_namer(pattern: str) -> Callable[[str, int], str]:
     if not pattern or not fields <= {"unum", "team"}:
         raise ValueError(f"a case base is NAME or a pattern with {{unum}}/{{team}}: {pattern!r}")
     return lambda team, unum: pattern.format(team=team, unum=unum)
+
+
+def aggregate_path(where: str, team: str, unum: int) -> Path:
+    """A player's aggregate log: `where` with `{unum}`/`{team}` filled in, else
+    `where/<team>_<unum>.lsf` (a folder).
+
+    >>> aggregate_path("agg", "Understudy", 3).as_posix()
+    'agg/Understudy_3.lsf'
+    """
+    fields = {f for _, f, _, _ in Formatter().parse(where) if f is not None}
+    if fields:
+        if not fields <= {"unum", "team"}:
+            raise ValueError(f"an aggregate pattern names only {{unum}}/{{team}}: {where!r}")
+        return Path(where.format(team=team, unum=unum))
+    return Path(where) / f"{team}_{unum}.lsf"
+
+
+def _puppet(settings: ProxySettings, unum: int) -> Puppet | None:
+    if settings.puppet is None:
+        return None
+    logs = settings.puppet_logs or settings.log_dir
+    return Puppet(
+        settings.puppet,
+        team=settings.team,
+        unum=unum,
+        log=logs / f"{settings.team}_{unum}.puppet.log" if logs is not None else None,
+        aggregate=(
+            aggregate_path(settings.aggregate, settings.team, unum)
+            if settings.aggregate is not None
+            else None
+        ),
+    )
 
 
 def planner(settings: ProxySettings, say: Say = _say) -> Callable[[int], PlayerPlan]:
@@ -202,6 +239,7 @@ async def _play(
             query_timeout_s=settings.query_timeout_ms / 1000,
             join_timeout=settings.join_timeout_s,
             log=settings.log_dir / f"{settings.team}_{i + 1}.lsf" if settings.log_dir else None,
+            puppet=_puppet(settings, i + 1),
         )
         for i in range(settings.players)
     ]
@@ -229,6 +267,18 @@ async def _play(
     for p in players:
         say(_line(p))
     first = imitators[0]
+    puppets = [im.puppet for im in imitators if im.puppet is not None]
+    fidelity: dict[str, Any] = {}
+    if puppets:
+        fidelity = {
+            "live_fidelity": LiveFidelity.combined(p.fidelity for p in puppets).to_json(),
+            "puppets": [p.to_json() for p in puppets],
+        }
+        f = fidelity["live_fidelity"]
+        say(
+            f"live fidelity against the puppets: kind {f['kind']} kind+params "
+            f"{f['kind_params']} over {f['paired']} sees ({f['original_silent']} unanswered)"
+        )
     return {
         "mode": "play",
         "team": settings.team,
@@ -238,4 +288,5 @@ async def _play(
         "refused": [im.refused for im in imitators if im.refused],
         "internal_errors": [e for im in imitators for e in im.internal_errors][:10],
         "players": players,
+        **fidelity,
     }

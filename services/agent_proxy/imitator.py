@@ -12,6 +12,12 @@ player sends its `move` (the original's, from its log, or a formation position).
 Nothing a server or the service sends stops the player: a malformed datagram is counted, an
 `(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
 on `stop()` (a `(bye)`), or when the server has been silent for `silence_timeout` seconds.
+
+With a `puppet` (`services.agent_proxy.puppet`), the original agent program is started and has
+sent its init before the player joins; every datagram from the server is passed to it as it
+arrives, each answer the player sends is paired with the puppet's for the same see (live
+fidelity, in the stats), and in synch mode the `(done)` waits for the puppet's (within the
+budget). The puppet is stopped when the player leaves.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, TypeVar, cast
 
+from services.agent_proxy.puppet import Puppet
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
 from understudy.cases.lsf import LsfWriter
 from understudy.play.live import CycleClock, PlayerStats, PlayState, safe_command
@@ -81,6 +88,7 @@ class Imitator(asyncio.DatagramProtocol):
         join_timeout: float = 30.0,
         silence_timeout: float = 5.0,
         log: Path | None = None,
+        puppet: Puppet | None = None,
     ) -> None:
         self.team = team
         self.server = server
@@ -93,7 +101,10 @@ class Imitator(asyncio.DatagramProtocol):
         self.join_timeout = join_timeout
         self.silence_timeout = silence_timeout
         self.log_path = log
+        self.puppet = puppet
         self.stats = PlayerStats(team)
+        if puppet is not None:
+            self.stats.live_fidelity = puppet.fidelity
         self.clock = CycleClock(synch_budget_s=synch_budget_s)
         self.state = PlayState()
         self.plan: PlayerPlan | None = None
@@ -121,6 +132,8 @@ class Imitator(asyncio.DatagramProtocol):
         if self.log_path is not None:
             self._writer = LsfWriter(self.log_path)
         try:
+            if self.puppet is not None and not await self.puppet.start(self.join_timeout):
+                self.internal_errors.append(f"puppet: {self.puppet.error}")
             if await self._join():
                 while not self._over.is_set():
                     with contextlib.suppress(TimeoutError):
@@ -139,11 +152,13 @@ class Imitator(asyncio.DatagramProtocol):
             transport.close()
             if self._writer is not None:
                 self._writer.close()
+            if self.puppet is not None:
+                await self.puppet.stop()
         return self.stats
 
     async def _join(self) -> bool:
         """Send init until the server answers (it may not be up yet)."""
-        init = Command("init", (self.team, float(self.version), self.goalie))
+        init = self._init_command()
         deadline = time.monotonic() + self.join_timeout
         while not self._over.is_set() and time.monotonic() < deadline:
             self._send(init, to=self.server)
@@ -153,6 +168,9 @@ class Imitator(asyncio.DatagramProtocol):
                 break
         self._last_heard = time.monotonic()
         return self._joined.is_set()
+
+    def _init_command(self) -> Command:
+        return Command("init", (self.team, float(self.version), self.goalie))
 
     def stop(self) -> None:
         """Leave the match: the answer in flight goes out, then a `(bye)`."""
@@ -178,7 +196,10 @@ class Imitator(asyncio.DatagramProtocol):
         now = time.monotonic()
         self._last_heard = now
         try:
-            self._received(clean(data), addr, now)
+            text = clean(data)
+            if self.puppet is not None:
+                self.puppet.server_message(data, text, message_kind(text), self._init_command())
+            self._received(text, addr, now)
         except ProtocolError:
             self.stats.malformed += 1
         except Exception as e:  # nothing the server sends may stop the player
@@ -246,6 +267,7 @@ class Imitator(asyncio.DatagramProtocol):
         if self._over.is_set():
             return  # the match is over: nothing to answer
         self.stats.sees += 1
+        see = self.puppet.fidelity.sees if self.puppet is not None else self.stats.sees
         cycle = self.clock.cycles
         left = self.clock.time_left(now) - self.margin_s
         if not self.clock.synch:
@@ -253,13 +275,13 @@ class Imitator(asyncio.DatagramProtocol):
         if "(" not in text[1:]:
             # nothing in sight: the service refuses an empty scene, and the safe command
             # (turn to look for the ball) is what the original does then too
-            self._answer(text, None, cycle, now, "empty_see")
+            self._answer(text, see, None, cycle, now, "empty_see")
             return
         if self.plan is None or left < _MIN_QUERY_S:
-            self._answer(text, None, cycle, now, "no_time")
+            self._answer(text, see, None, cycle, now, "no_time")
             return
         if self._request is not None and not self._request.done():
-            self._answer(text, None, cycle, now, "busy")  # the last query is still out
+            self._answer(text, see, None, cycle, now, "busy")  # the last query is still out
             return
         # the request is out from here on, before any other datagram of this loop turn is
         # handled: sees that arrive together then find it busy instead of queueing beside it
@@ -267,10 +289,16 @@ class Imitator(asyncio.DatagramProtocol):
         self._request = self._spawn(
             self.retrieval.action(self.plan.case_base, text, self.team, _REQUEST_LIMIT_S)
         )
-        self._pending = self._spawn(self._query(self._request, text, cycle, now, left))
+        self._pending = self._spawn(self._query(self._request, text, see, cycle, now, left))
 
     async def _query(
-        self, request: asyncio.Task[Command], text: str, cycle: int, t0: float, budget: float
+        self,
+        request: asyncio.Task[Command],
+        text: str,
+        see: int,
+        cycle: int,
+        t0: float,
+        budget: float,
     ) -> None:
         reason: str | None = None
         cmd: Command | None = None
@@ -283,10 +311,16 @@ class Imitator(asyncio.DatagramProtocol):
             cmd = request.result()
             if cmd.kind == "move":
                 reason = "move_answer"  # refused by the server outside kick-off
-        self._answer(text, None if reason else cmd, cycle, t0, reason)
+        self._answer(text, see, None if reason else cmd, cycle, t0, reason)
 
     def _answer(
-        self, text: str, cmd: Command | None, cycle: int, t0: float, reason: str | None
+        self,
+        text: str,
+        see: int,
+        cmd: Command | None,
+        cycle: int,
+        t0: float,
+        reason: str | None,
     ) -> None:
         if cmd is None:
             try:
@@ -295,6 +329,8 @@ class Imitator(asyncio.DatagramProtocol):
                 scene = None
             cmd = safe_command(scene)
         self._send(cmd)
+        if self.puppet is not None:
+            self.puppet.fidelity.imitator(see, cmd)
         self.stats.answer(
             time.monotonic() - t0, cmd, late=self.clock.cycles > cycle, fallback=reason
         )
@@ -303,4 +339,7 @@ class Imitator(asyncio.DatagramProtocol):
         pending = self._pending
         if pending is not None and not pending.done():
             await asyncio.wait([pending])  # bounded: the query has the cycle's budget
+        if self.puppet is not None:
+            # its answer to this cycle's see comes before its done: so it is paired with it
+            await self.puppet.answered(self.clock.time_left(time.monotonic()))
         self._send(Command("done"))

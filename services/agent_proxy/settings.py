@@ -66,6 +66,28 @@ class ProxySettings(BaseSettings):
     margin_ms: float = Field(default=10.0, ge=0, description="kept free before the cycle ends")
     synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
     join_timeout_s: float = Field(default=30.0, gt=0)
+    puppet: str | None = Field(
+        default=None,
+        description="play: the original agent's command line, with {host} {port} (and {team}"
+        " {unum}): one per imitator, fed what the imitator receives (live fidelity)",
+    )
+    puppet_logs: Path | None = Field(
+        default=None, description="play: each puppet's stdout and stderr (default: log_dir)"
+    )
+    aggregate: str | None = Field(
+        default=None,
+        description="play, with a puppet: the imitator's sees labelled with the puppet's"
+        " answers as .lsf logs, a folder or a pattern with {unum} (and {team})",
+    )
+
+    @field_validator("puppet")
+    @classmethod
+    def _puppet(cls, v: str | None) -> str | None:
+        if v is not None:
+            from services.agent_proxy.puppet import check_template
+
+            check_template(v)
+        return v
 
     @field_validator("server", "listen")
     @classmethod

@@ -115,10 +115,28 @@ def play(
         help="synch (fast) mode: the time a query has after"
         " the cycle starts; keep it under the server's think timeout",
     ),
+    puppet: str | None = typer.Option(
+        None,
+        "--puppet",
+        help="the original agent's command line with {host} {port} (and {team} {unum}), e.g."
+        " 'understudy agent krislet --server {host}:{port}': one per imitator, fed what the"
+        " imitator receives, its commands captured (never sent): live fidelity in --stats",
+    ),
+    puppet_logs: Path | None = typer.Option(
+        None, "--puppet-logs", help="each puppet's output here (default: --log-dir)"
+    ),
+    aggregate: str | None = typer.Option(
+        None,
+        "--aggregate",
+        help="with --puppet: the imitators' sees labelled with the puppets' answers, as .lsf"
+        " logs for `understudy import`: a folder, or a pattern with {unum}",
+    ),
     stats: Path | None = Stats,
     report_every: float = Every,
 ) -> None:
     """N imitating players join a match: for every see a retrieval query, a command in time."""
+    if aggregate is not None and puppet is None:
+        raise typer.BadParameter("--aggregate needs --puppet", param_hint="--aggregate")
     _run(
         mode="play",
         server=server,
@@ -136,6 +154,9 @@ def play(
         margin_ms=margin_ms,
         query_timeout_ms=query_timeout_ms,
         synch_budget_ms=synch_budget_ms,
+        puppet=puppet,
+        puppet_logs=puppet_logs,
+        aggregate=aggregate,
         stats=stats,
         report_every_s=report_every,
     )

@@ -7,7 +7,8 @@
 - `safe_command`: what a player does when its imitation answer is late or missing.
 - `kickoff_move`: the `move` an original made before kick-off, read from its log.
 - `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, fallbacks and
-  the action mix; `to_json()` is the stable shape of `understudy proxy play --stats`.
+  the action mix, and with a puppet its live fidelity (`understudy.play.fidelity`); `to_json()`
+  is the stable shape of `understudy proxy play --stats`.
 - `ShadowScore`: the imitator's prediction for each see against the command the real player
   sent next (the pairing of `understudy.cases.pairing`: a command answers the most recent
   see), scored with `understudy.evaluate.metrics.score`.
@@ -26,6 +27,7 @@ import numpy as np
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing
 from understudy.evaluate.metrics import Metrics, score
+from understudy.play.fidelity import LiveFidelity
 from understudy.protocol import ACTION_KINDS, Command
 from understudy.soccer.scene import ObjectType, Scene
 
@@ -209,6 +211,7 @@ class PlayerStats:
     server_errors: Counter[str] = field(default_factory=Counter)
     malformed: int = 0
     latencies_s: list[float] = field(default_factory=list)
+    live_fidelity: LiveFidelity | None = None
 
     def answer(
         self, latency_s: float, command: Command, *, late: bool, fallback: str | None = None
@@ -223,6 +226,7 @@ class PlayerStats:
 
     def to_json(self) -> dict[str, object]:
         p50, p99 = percentiles_ms(self.latencies_s)
+        fidelity = {} if self.live_fidelity is None else {"live_fidelity": self.live_fidelity}
         return {
             "team": self.team,
             "unum": self.unum,
@@ -237,6 +241,7 @@ class PlayerStats:
             "actions": dict(self.actions),
             "server_errors": dict(self.server_errors),
             "malformed": self.malformed,
+            **{k: v.to_json() for k, v in fidelity.items()},
         }
 
 
