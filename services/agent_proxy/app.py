@@ -35,7 +35,10 @@ from services.agent_proxy.shadow import Shadow
 from understudy.play.fidelity import LiveFidelity
 from understudy.play.live import formation_move, kickoff_move
 
-__all__ = ["aggregate_path", "case_base_namer", "planner", "run", "run_process"]
+__all__ = ["JOINED", "aggregate_path", "case_base_namer", "planner", "run", "run_process"]
+
+JOINED = "players joined"
+"""play: said (on stderr) once every player has joined the match (after its puppet started)."""
 
 Say = Callable[[str], None]
 T = TypeVar("T")
@@ -249,6 +252,12 @@ async def _play(
         await asyncio.sleep(0.02)  # join in order, so the n-th imitator is likely unum n
     if ready is not None:
         ready(server[1])
+
+    async def all_joined() -> None:
+        await asyncio.gather(*(im.joined.wait() for im in imitators))
+        say(f"play: {len(imitators)} {JOINED}")
+
+    joined = asyncio.ensure_future(all_joined())
     reporter = asyncio.ensure_future(
         _report(settings.report_every_s, lambda: [im.stats.to_json() for im in imitators], say)
     )
@@ -262,6 +271,7 @@ async def _play(
     finally:
         stopper.cancel()
         reporter.cancel()
+        joined.cancel()
         await retrieval.close()
     players = [im.stats.to_json() for im in imitators]
     for p in players:

@@ -114,7 +114,7 @@ class Imitator(asyncio.DatagramProtocol):
         self._transport: asyncio.DatagramTransport | None = None
         self._peer: Addr | None = None
         self._writer: LsfWriter | None = None
-        self._joined = asyncio.Event()
+        self.joined = asyncio.Event()
         self._over = asyncio.Event()
         self._last_heard = time.monotonic()
         self._pending: asyncio.Task[None] | None = None
@@ -163,11 +163,11 @@ class Imitator(asyncio.DatagramProtocol):
         while not self._over.is_set() and time.monotonic() < deadline:
             self._send(init, to=self.server)
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._joined.wait(), _INIT_RETRY_S)
-            if self._joined.is_set() or self.refused is not None:
+                await asyncio.wait_for(self.joined.wait(), _INIT_RETRY_S)
+            if self.joined.is_set() or self.refused is not None:
                 break
         self._last_heard = time.monotonic()
-        return self._joined.is_set()
+        return self.joined.is_set()
 
     def _init_command(self) -> Command:
         return Command("init", (self.team, float(self.version), self.goalie))
@@ -177,7 +177,7 @@ class Imitator(asyncio.DatagramProtocol):
         self._over.set()
 
     def _leave(self) -> None:
-        if self._joined.is_set() and not self._bye_sent and self._transport is not None:
+        if self.joined.is_set() and not self._bye_sent and self._transport is not None:
             self._bye_sent = True
             with contextlib.suppress(OSError):
                 self._send(Command("bye"))
@@ -227,7 +227,7 @@ class Imitator(asyncio.DatagramProtocol):
                 if self.state.over:
                     self._leave()
                     self._over.set()
-        elif kind == "init" and not self._joined.is_set():
+        elif kind == "init" and not self.joined.is_set():
             msg = parse_message(text)
             if isinstance(msg, Init):
                 self._peer = addr  # the server answers from the player's own port
@@ -235,7 +235,7 @@ class Imitator(asyncio.DatagramProtocol):
                 self.stats.unum = msg.unum
                 self.plan = self.planner(msg.unum)
                 self.state.play_mode = msg.play_mode
-                self._joined.set()
+                self.joined.set()
                 if self.state.move_allowed:
                     self._move()
         elif kind == "server_param":
@@ -245,7 +245,7 @@ class Imitator(asyncio.DatagramProtocol):
         elif kind in ("error", "warning"):
             reason = text[len(kind) + 2 :].rstrip(")").strip() or kind
             self.stats.server_errors[reason] += 1
-            if kind == "error" and not self._joined.is_set():
+            if kind == "error" and not self.joined.is_set():
                 self.refused = reason  # the init was refused: there is no player
         elif not kind:
             self.stats.malformed += 1

@@ -10,7 +10,10 @@ Every benchmark `understudy bench ...` runs lives here, one module each:
 - `importing`: cases per second into the database, against a plain insert;
 - `serve`: the retrieval service under a match's load and flat out;
 - `proxy`: the delay the record proxy adds, against a direct round trip and a bare relay;
-- `play`: a real-time imitation match on the pitch, and the original team in the same setting.
+- `play`: imitation matches on the pitch (real time, or fast), and the original team in the same
+  setting: latency, live fidelity from puppets, and match-level figures per team;
+- `dagger`: rounds of play with puppets, import of the labelled sees, and play again (DAgger),
+  each round's live fidelity.
 
 Timings are never asserted in tests; the tests here check that the figures are computed right.
 A shell beside `understudy.cli`: it may import the whole core, the store and the services

@@ -13,6 +13,7 @@ from __future__ import annotations
 import asyncio
 import json
 import os
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -24,7 +25,9 @@ from typing import Any
 
 import httpx
 
+from services.agent_proxy.app import JOINED
 from understudy.benchmarks.wakeup import WakeupProbe
+from understudy.play.fidelity import BODY_KINDS
 from understudy.retrieve.weights import Weights
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,7 +39,18 @@ def _cli(*args: str) -> list[str]:
     return [sys.executable, "-m", "understudy.cli.main", *args]
 
 
-def _fill(db: str, players: int, cases: int | None, log: Callable[[str], None]) -> str:
+def shared_logs(unum: int) -> list[Path]:
+    """Player `unum`'s logs in the shared Krislet games (all three)."""
+    return [SHARED / f"game{g}" / f"Carleton_{unum}.lsf.gz" for g in (1, 2, 3)]
+
+
+def _fill(
+    db: str,
+    players: int,
+    cases: int | None,
+    log: Callable[[str], None],
+    sources: Callable[[int], list[Path]] = shared_logs,
+) -> str:
     from understudy.store.engine import migrate
     from understudy.store.logfiles import parse_log
     from understudy.store.repository import Store
@@ -48,15 +62,11 @@ def _fill(db: str, players: int, cases: int | None, log: Callable[[str], None]) 
         try:
             team = await store.create_team("bench")
             for unum in range(1, players + 1):
-                rows = [
-                    r
-                    for g in (1, 2, 3)
-                    for r in parse_log(SHARED / f"game{g}" / f"Carleton_{unum}.lsf.gz").rows
-                ]
+                rows = [r for path in sources(unum) for r in parse_log(path).rows]
                 if cases is not None:
                     rows = [rows[i % len(rows)] for i in range(cases)]
                 cb = await store.create_case_base(team.id, f"Carleton_{unum}")
-                await store.add_cases(cb.id, f"Carleton_{unum} (games 1-3)", rows)
+                await store.add_cases(cb.id, f"Carleton_{unum} ({len(sources(unum))} logs)", rows)
                 log(f"case base Carleton_{unum}: {len(rows)} cases")
             return await store.issue_token("bench", "bench play")
         finally:
@@ -65,7 +75,9 @@ def _fill(db: str, players: int, cases: int | None, log: Callable[[str], None]) 
     return asyncio.run(fill())
 
 
-def _pitch(port: int, summary: Path, cycles: int, players: int) -> subprocess.Popen[bytes]:
+def _pitch(
+    port: int, summary: Path, cycles: int, players: int, *, fast: bool = False, noise: bool = False
+) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
         _cli(
             "pitch",
@@ -77,6 +89,8 @@ def _pitch(port: int, summary: Path, cycles: int, players: int) -> subprocess.Po
             str(cycles),
             "--summary",
             str(summary),
+            *(["--fast"] if fast else []),
+            *(["--noise"] if noise else []),
         ),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
@@ -101,13 +115,31 @@ def _wait_udp(port: int) -> None:
     raise RuntimeError("the pitch did not come up")
 
 
-def _krislets(port: int, team: str, n: int) -> subprocess.Popen[bytes]:
+def _krislets(port: int, team: str, n: int, seed: int = 0) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
-        _cli("agent", "krislet", "--server", f"127.0.0.1:{port}", "--team", team, "--num", str(n)),
+        _cli(
+            "agent",
+            "krislet",
+            "--server",
+            f"127.0.0.1:{port}",
+            "--team",
+            team,
+            "--num",
+            str(n),
+            "--seed",
+            str(seed),
+        ),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
+
+
+PUPPET = " ".join(
+    shlex.quote(a)
+    for a in _cli("agent", "krislet", "--server", "{host}:{port}", "--team", "{team}")
+)
+"""The built-in Krislet as each imitator's puppet (`proxy play --puppet`)."""
 
 
 def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
@@ -118,6 +150,103 @@ def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
     return {k: v for k, v in sorted(c.items()) if k in ("dash", "turn", "kick", "move")}
 
 
+def mean_interval(values: list[float], confidence: float = 0.95) -> dict[str, Any]:
+    """The mean of `values` and its `confidence` interval (Student's t; none for one value).
+
+    >>> mean_interval([1.0, 2.0, 3.0])
+    {'mean': 2.0, 'low': -0.484, 'high': 4.484, 'n': 3, 'values': [1.0, 2.0, 3.0]}
+    """
+    from scipy import stats
+
+    n = len(values)
+    mean = sum(values) / n if n else None
+    low = high = None
+    if n > 1:
+        sem = float(stats.sem(values))
+        if sem > 0:
+            lo, hi = stats.t.interval(confidence, n - 1, loc=mean, scale=sem)
+            low, high = round(float(lo), 3), round(float(hi), 3)
+        else:
+            low = high = mean
+    return {
+        "mean": None if mean is None else round(mean, 3),
+        "low": low,
+        "high": high,
+        "n": n,
+        "values": values,
+    }
+
+
+def _fidelity_sum(parts: list[dict[str, Any]]) -> dict[str, Any] | None:
+    """Live fidelity of several matches together, from each one's `live_fidelity` JSON."""
+    if not parts:
+        return None
+    counts = {k: 0 for k in ("sees", "paired", "original_silent", "imitator_silent")}
+    by: dict[str, list[float]] = {}  # situation: [count, kind agreeing, kind+params agreeing]
+    for f in parts:
+        for k in counts:
+            counts[k] += f[k]
+        for name, sit in f["by_situation"].items():
+            t = by.setdefault(name, [0, 0.0, 0.0])
+            t[0] += sit["count"]
+            t[1] += (sit["kind"] or 0) * sit["count"]
+            t[2] += (sit["kind_params"] or 0) * sit["count"]
+
+    def share(x: float, n: float) -> float | None:
+        return round(x / n, 4) if n else None
+
+    n = sum(t[0] for t in by.values())
+    return {
+        **counts,
+        "kind": share(sum(t[1] for t in by.values()), n),
+        "kind_params": share(sum(t[2] for t in by.values()), n),
+        "by_situation": {
+            k: {"count": t[0], "kind": share(t[1], t[0]), "kind_params": share(t[2], t[0])}
+            for k, t in by.items()
+        },
+    }
+
+
+def team_figures(
+    summaries: list[dict[str, Any]], team: str, fidelity: list[dict[str, Any]] | None = None
+) -> dict[str, Any]:
+    """One team's match-level figures over matches (each a pitch summary): goals for and
+    against (mean, 95 % interval), action mix (shares of its body commands), share of its
+    player-cycles of play_on within 1 m of the ball, mean distance to the ball, kicks per player
+    (that reached the ball, and kick commands), and live fidelity from its puppets."""
+    goals_for, goals_against = [], []
+    mix: Counter[str] = Counter()
+    play = near = kicks = kick_commands = 0
+    distance = 0.0
+    players = 0
+    for s in summaries:
+        side = s["teams"].index(team)
+        goals_for.append(float(s["score"][side]))
+        goals_against.append(float(s["score"][1 - side]))
+        for p in s["players"]:
+            if p["team"] != team:
+                continue
+            players += 1
+            mix.update({k: v for k, v in p["commands"].items() if k in BODY_KINDS})
+            play += p.get("play_cycles", 0)
+            near += p.get("near_ball_cycles", 0)
+            distance += (p.get("ball_distance_mean") or 0.0) * p.get("play_cycles", 0)
+            kicks += p.get("ball_kicks", 0)
+            kick_commands += p["commands"].get("kick", 0)
+    total = sum(mix.values()) or 1
+    return {
+        "matches": len(summaries),
+        "goals_for": mean_interval(goals_for),
+        "goals_against": mean_interval(goals_against),
+        "mix": {k: round(v / total, 4) for k, v in sorted(mix.items())},
+        "near_ball_share": round(near / play, 4) if play else None,
+        "ball_distance_mean": round(distance / play, 3) if play else None,
+        "kicks_per_player": round(kicks / players, 3) if players else None,
+        "kick_commands_per_player": round(kick_commands / players, 3) if players else None,
+        "live_fidelity": _fidelity_sum(fidelity or []),
+    }
+
+
 def run_bench(
     *,
     players: int = 5,
@@ -125,16 +254,31 @@ def run_bench(
     cases: int | None = None,
     baseline: bool = True,
     weights: Weights | None = None,
+    matches: int = 1,
+    fast: bool = False,
+    puppet: bool = True,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
-    """Figures of one real-time match of imitators (with `weights`, by default the expert
-    Krislet weights) against Krislets (and, with `baseline`, of the original Krislet team
-    against the same Krislets)."""
-    from services.processes import free_port, running_server
+    """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
+    weights, each with the built-in Krislet as its puppet) against Krislets and, with
+    `baseline`, as many of the original Krislet team against the same Krislets; in real time
+    (the first match's latency figures are `imitation`), or with `fast` in synch mode. The
+    pitch's movement noise and the agents' seeds differ from match to match, the same for both
+    teams; `teams` has the match-level comparison (`team_figures`)."""
+    from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
-    result: dict[str, Any] = {"players": players, "cycles": cycles, "weights": weights.to_mapping()}
+    result: dict[str, Any] = {
+        "players": players,
+        "cycles": cycles,
+        "matches": matches,
+        "mode": "fast" if fast else "real time",
+        "weights": weights.to_mapping(),
+    }
+    imitation: list[dict[str, Any]] = []
+    original: list[dict[str, Any]] = []
+    fidelity: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="understudy-bench-play-") as tmp_dir:
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
@@ -159,87 +303,158 @@ def run_bench(
                 )
                 r.raise_for_status()
                 log(f"index Carleton_{unum} ready in {time.perf_counter() - t:.1f} s")
-            port = free_port()
-            pitch = _pitch(port, tmp / "imitation.json", cycles, 2 * players)
-            _wait_udp(port)
-            moves = SHARED / "game1" / "Carleton_{unum}.lsf.gz"
-            # its progress goes to a file: a pipe read only at the end would block the
-            # player once a long match's reports and warnings filled it
-            play_err = (tmp / "play.err").open("w")
-            play = subprocess.Popen(
-                _cli(
-                    "proxy",
-                    "play",
-                    "--server",
-                    f"127.0.0.1:{port}",
-                    "--team",
-                    "Understudy",
-                    "--players",
-                    str(players),
-                    "--retrieval",
-                    url,
-                    "--case-base",
-                    "Carleton_{unum}",
-                    "--weights",
-                    str(weights),
-                    "--moves-from",
-                    str(moves),
-                    "--stats",
-                    str(tmp / "play.json"),
-                    "--report-every",
-                    "60",
-                ),
-                cwd=ROOT,
-                env={**os.environ, "UNDERSTUDY_TOKEN": token},
-                stdout=subprocess.DEVNULL,
-                stderr=play_err,
-            )
-            time.sleep(0.5)  # the imitators join first, so they play on the left
-            opponents = _krislets(port, "Krislets", players)
-            log(f"imitation match running ({cycles} cycles of 100 ms)")
-            with WakeupProbe(cycles * 0.1) as probe:
-                pitch.wait()
-            play.wait(60)
-            play_err.close()
-            opponents.wait(60)
-            if play.returncode != 0:
-                err = (tmp / "play.err").read_text()
-                raise RuntimeError(f"proxy play failed: {err[-2000:]}")
-        summary = json.loads((tmp / "imitation.json").read_text())
-        stats = json.loads((tmp / "play.json").read_text())
-        sees = sum(p["sees"] for p in stats["players"])
-        misses = sum(p["deadline_misses"] for p in stats["players"])
-        result["imitation"] = {
-            "score": summary["score"],
-            "teams": summary["teams"],
-            "sees": sees,
-            "deadline_misses": misses,
-            "misses_per_1000_sees": 1000 * misses / sees if sees else None,
-            "fallbacks": sum(p["fallbacks"] for p in stats["players"]),
-            "p50_ms_max": max(p["p50_ms"] or 0 for p in stats["players"]),
-            "p99_ms_max": max(p["p99_ms"] or 0 for p in stats["players"]),
-            "machine_wakeup": probe.result.to_json() if probe.result else None,
-            "imitator_mix": _mix(summary["players"], "Understudy"),
-            "opponent_mix": _mix(summary["players"], "Krislets"),
-            "players": stats["players"],
-        }
-        log(json.dumps(result["imitation"]["players"]))
-        if baseline:
-            port = free_port()
-            pitch = _pitch(port, tmp / "original.json", cycles, 2 * players)
-            _wait_udp(port)
-            originals = _krislets(port, "Carleton", players)
-            time.sleep(0.5)
-            opponents = _krislets(port, "Krislets", players)
-            log("original Krislet match running")
-            pitch.wait()
-            originals.wait(60)
-            opponents.wait(60)
-            summary = json.loads((tmp / "original.json").read_text())
-            result["original"] = {
-                "score": summary["score"],
-                "teams": summary["teams"],
-                "original_mix": _mix(summary["players"], "Carleton"),
-                "opponent_mix": _mix(summary["players"], "Krislets"),
-            }
+            for m in range(matches):
+                noise = matches > 1
+                figures, summary, stats = _imitation_match(
+                    tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m, log
+                )
+                if m == 0:
+                    result["imitation"] = figures
+                imitation.append(summary)
+                if "live_fidelity" in stats:
+                    fidelity.append(stats["live_fidelity"])
+                if baseline:
+                    summary = _original_match(tmp / f"m{m}", players, cycles, fast, noise, m, log)
+                    if m == 0:
+                        result["original"] = {
+                            "score": summary["score"],
+                            "teams": summary["teams"],
+                            "original_mix": _mix(summary["players"], "Carleton"),
+                            "opponent_mix": _mix(summary["players"], "Krislets"),
+                        }
+                    original.append(summary)
+    result["teams"] = {"imitators": team_figures(imitation, "Understudy", fidelity)}
+    if original:
+        result["teams"]["original"] = team_figures(original, "Carleton")
     return result
+
+
+def _imitation_match(
+    tmp: Path,
+    url: str,
+    token: str,
+    weights: Weights,
+    players: int,
+    cycles: int,
+    fast: bool,
+    noise: bool,
+    puppet: bool,
+    seed: int,
+    log: Callable[[str], None],
+    *,
+    moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
+    aggregate: str | None = None,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """One match of the imitators against Krislets: (figures, pitch summary, proxy stats);
+    `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`."""
+    from services.processes import free_port
+
+    tmp.mkdir(parents=True, exist_ok=True)
+    port = free_port()
+    pitch = _pitch(port, tmp / "imitation.json", cycles, 2 * players, fast=fast, noise=noise)
+    _wait_udp(port)
+    # its progress goes to a file: a pipe read only at the end would block the player once a
+    # long match's reports and warnings filled it
+    play_err = (tmp / "play.err").open("w")
+    play = subprocess.Popen(
+        _cli(
+            "proxy",
+            "play",
+            "--server",
+            f"127.0.0.1:{port}",
+            "--team",
+            "Understudy",
+            "--players",
+            str(players),
+            "--retrieval",
+            url,
+            "--case-base",
+            "Carleton_{unum}",
+            "--weights",
+            str(weights),
+            "--moves-from",
+            str(moves),
+            "--stats",
+            str(tmp / "play.json"),
+            "--report-every",
+            "60",
+            *(["--puppet", PUPPET, "--puppet-logs", str(tmp / "puppets")] if puppet else []),
+            *(["--aggregate", aggregate] if aggregate is not None else []),
+        ),
+        cwd=ROOT,
+        env={**os.environ, "UNDERSTUDY_TOKEN": token},
+        stdout=subprocess.DEVNULL,
+        stderr=play_err,
+    )
+    _wait_joined(tmp / "play.err", play)
+    opponents = _krislets(port, "Krislets", players, seed=1000 + seed)
+    log(f"imitation match {seed + 1} running ({cycles} cycles{', fast' if fast else ''})")
+    if fast:
+        probe = None
+        pitch.wait()
+    else:
+        with WakeupProbe(cycles * 0.1) as probe:
+            pitch.wait()
+    play.wait(60)
+    play_err.close()
+    opponents.wait(60)
+    if play.returncode != 0:
+        err = (tmp / "play.err").read_text()
+        raise RuntimeError(f"proxy play failed: {err[-2000:]}")
+    summary = json.loads((tmp / "imitation.json").read_text())
+    stats = json.loads((tmp / "play.json").read_text())
+    sees = sum(p["sees"] for p in stats["players"])
+    misses = sum(p["deadline_misses"] for p in stats["players"])
+    figures = {
+        "score": summary["score"],
+        "teams": summary["teams"],
+        "sees": sees,
+        "deadline_misses": misses,
+        "misses_per_1000_sees": 1000 * misses / sees if sees else None,
+        "fallbacks": sum(p["fallbacks"] for p in stats["players"]),
+        "p50_ms_max": max(p["p50_ms"] or 0 for p in stats["players"]),
+        "p99_ms_max": max(p["p99_ms"] or 0 for p in stats["players"]),
+        "machine_wakeup": probe.result.to_json() if probe is not None and probe.result else None,
+        "imitator_mix": _mix(summary["players"], "Understudy"),
+        "opponent_mix": _mix(summary["players"], "Krislets"),
+        "live_fidelity": stats.get("live_fidelity"),
+        "players": stats["players"],
+    }
+    log(json.dumps({k: figures[k] for k in ("score", "sees", "fallbacks", "live_fidelity")}))
+    return figures, summary, stats
+
+
+def _wait_joined(err: Path, play: subprocess.Popen[bytes]) -> None:
+    """Until the proxy says its players have joined (with puppets, seconds: each program
+    starts first), so that they play on the left."""
+    deadline = time.monotonic() + 120
+    while JOINED not in err.read_text(errors="replace"):
+        if play.poll() is not None or time.monotonic() > deadline:
+            return  # the caller reports the proxy's failure
+        time.sleep(0.05)  # polling for a condition, bounded by the deadline
+
+
+def _original_match(
+    tmp: Path,
+    players: int,
+    cycles: int,
+    fast: bool,
+    noise: bool,
+    seed: int,
+    log: Callable[[str], None],
+) -> dict[str, Any]:
+    """One match of the original Krislet team against the same Krislets: its pitch summary."""
+    from services.processes import free_port
+
+    port = free_port()
+    pitch = _pitch(port, tmp / "original.json", cycles, 2 * players, fast=fast, noise=noise)
+    _wait_udp(port)
+    originals = _krislets(port, "Carleton", players, seed=seed)
+    time.sleep(0.5)  # they join first, so they play on the left
+    opponents = _krislets(port, "Krislets", players, seed=1000 + seed)
+    log(f"original Krislet match {seed + 1} running")
+    pitch.wait()
+    originals.wait(60)
+    opponents.wait(60)
+    summary: dict[str, Any] = json.loads((tmp / "original.json").read_text())
+    return summary

@@ -272,10 +272,18 @@ def play(
     weights: str = typer.Option(
         "expert", help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,..."
     ),
+    matches: int = typer.Option(1, min=1, help="matches of each team (noise and seeds vary)"),
+    fast: bool = typer.Option(False, "--fast", help="synch mode: no waiting for the clock"),
+    puppet: bool = typer.Option(
+        True, help="each imitator's puppet, the built-in Krislet: live fidelity"
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
-    """A real-time match on the pitch: imitators (one case base per uniform number, from the
-    shared Krislet games) against Krislets; deadline misses, latency, goals, action mix."""
+    """Matches on the pitch: imitators (one case base per uniform number, from the shared
+    Krislet games) against Krislets, and the original Krislet team against the same Krislets;
+    deadline misses, latency, live fidelity, and per team goals for and against (95 %
+    interval), action mix, share of play within 1 m of the ball, distance to it, kicks."""
     from understudy.benchmarks.play import run_bench
     from understudy.learn.expert import expert_weights
 
@@ -290,7 +298,45 @@ def play(
         cases=cases,
         baseline=baseline,
         weights=chosen,
-        log=lambda m: typer.echo(m, err=True),
+        matches=matches,
+        fast=fast,
+        puppet=puppet,
+        log=(lambda _: None) if as_json else (lambda m: typer.echo(m, err=True)),
+    )
+    text = json.dumps(result, indent=2)
+    if out is not None:
+        out.write_text(text)
+    typer.echo(text)
+
+
+@app.command("dagger")
+def dagger(
+    rounds: int = typer.Option(3, min=1, help="rounds of play then import"),
+    players: int = typer.Option(3, help="imitators, and Krislets on the other side"),
+    cycles: int = typer.Option(1000, help="each round's match length in cycles (fast mode)"),
+    weights: str = typer.Option(
+        "expert", help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,..."
+    ),
+    as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
+    out: Path | None = typer.Option(None, help="write the JSON result here"),
+) -> None:
+    """DAgger rounds on the pitch: imitators play a fast match with the built-in Krislet as each
+    one's puppet, their sees labelled with its answers are imported into their case bases, and
+    they play again; each round's live fidelity and case base sizes."""
+    from understudy.benchmarks.dagger import run_rounds
+    from understudy.learn.expert import expert_weights
+
+    w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
+    try:
+        chosen = w if w is not None else Weights.parse(weights)
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--weights") from None
+    result = run_rounds(
+        rounds=rounds,
+        players=players,
+        cycles=cycles,
+        weights=chosen,
+        log=(lambda _: None) if as_json else (lambda m: typer.echo(m, err=True)),
     )
     text = json.dumps(result, indent=2)
     if out is not None:

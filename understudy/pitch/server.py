@@ -418,7 +418,9 @@ class PitchServer:
     # -- the result -------------------------------------------------------------------------
 
     def summary(self) -> dict[str, Any]:
-        """Score, cycles, and per player its command counts and refused commands."""
+        """Score, cycles, and per player its command counts, refused commands, and from its
+        true position each cycle of play_on: those cycles, the ones it ended within 1 m of the
+        ball (`NEAR_BALL`), its mean distance to the ball and its kicks that reached it."""
         w = self.world
         players = []
         for (side, unum), c in sorted(self.records.items()):
@@ -429,6 +431,14 @@ class PitchServer:
                     "side": side,
                     "commands": {k: v for k, v in sorted(c.commands.items()) if k != "done"},
                     "errors": c.errors,
+                    "play_cycles": c.body.play_cycles,
+                    "near_ball_cycles": c.body.near_ball_cycles,
+                    "ball_distance_mean": (
+                        round(c.body.ball_distance_sum / c.body.play_cycles, 3)
+                        if c.body.play_cycles
+                        else None
+                    ),
+                    "ball_kicks": c.body.ball_kicks,
                     "log": None,
                 }
             )

@@ -45,9 +45,12 @@ from understudy.protocol import Command
 from understudy.soccer.angles import norm_deg
 from understudy.soccer.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
 
-__all__ = ["AFTER_GOAL_CYCLES", "Body", "CommandRefused", "World"]
+__all__ = ["AFTER_GOAL_CYCLES", "NEAR_BALL", "Body", "CommandRefused", "World"]
 
 AFTER_GOAL_CYCLES: Final = 50
+NEAR_BALL: Final = 1.0
+"""Metres: a player this close to the ball (centre to centre) after a cycle of play_on counts in
+its `near_ball_cycles`, the pitch summary's share of play near the ball."""
 _MAX_PLAYERS: Final = 11
 _BODY_COMMANDS: Final = frozenset({"dash", "turn", "kick", "move", "catch", "tackle"})
 _SET_PLAYS: Final = ("kick_off", "kick_in", "corner_kick", "goal_kick", "free_kick")
@@ -91,6 +94,10 @@ class Body:
     tackle_cycles: int = 0
     collided: set[str] = field(default_factory=set)
     heard: list[str] = field(default_factory=list)
+    play_cycles: int = 0  # cycles of play_on this player was on the pitch
+    near_ball_cycles: int = 0  # of those, the ones it ended within NEAR_BALL of the ball
+    ball_distance_sum: float = 0.0  # its distance to the ball summed over those cycles
+    ball_kicks: int = 0  # kicks that reached the ball (a kick out of reach does nothing)
 
     @property
     def speed(self) -> float:
@@ -239,7 +246,13 @@ class World:
             b.pending = []
         self._move_objects()
         self._collide()
+        in_play = self.play_mode == "play_on"
         for b in self.players.values():
+            if in_play:
+                d = math.hypot(self.ball[0] - b.x, self.ball[1] - b.y)
+                b.play_cycles += 1
+                b.near_ball_cycles += d <= NEAR_BALL
+                b.ball_distance_sum += d
             self._update_stamina(b)
             if b.tackle_cycles > 0:
                 b.tackle_cycles -= 1
@@ -320,6 +333,7 @@ class World:
         self._ball_accel[0] += accel * math.cos(th)
         self._ball_accel[1] += accel * math.sin(th)
         b.kicked = True
+        b.ball_kicks += 1
         self._last_touch = b.side
         if any(self.play_mode.startswith(s) for s in _SET_PLAYS):
             self._set_mode("play_on")  # the set play is taken

@@ -170,3 +170,19 @@ def test_no_more_room() -> None:
     with pytest.raises(Exception, match="no_more_team_or_player"):
         w.add_player("C", 9)
     assert math.isclose(w.players[("l", 2)].x, -6.0)
+
+
+def test_play_near_the_ball_distance_and_kicks_are_counted_from_true_positions() -> None:
+    w = started()
+    p, q = w.players[("l", 1)], w.players[("r", 1)]
+    p.x, p.y, p.body = -0.5, 0.0, 0.0
+    q.x, q.y = 30.0, 0.0
+    w.step()  # kick_off: not yet play, not counted
+    assert p.play_cycles == 0
+    w.command(p, Command("kick", (5.0, 0.0)))  # takes the kick-off: play_on from here
+    w.command(q, Command("kick", (100.0, 0.0)))  # out of reach: a command, not a kick
+    w.step()
+    assert w.play_mode == "play_on"
+    assert (p.play_cycles, p.near_ball_cycles, p.ball_kicks) == (1, 1, 1)
+    assert (q.play_cycles, q.near_ball_cycles, q.ball_kicks) == (1, 0, 0)
+    assert q.ball_distance_sum == pytest.approx(math.hypot(30.0 - w.ball[0], w.ball[1]))

@@ -1,0 +1,28 @@
+"""`bench dagger`: two short rounds on the pitch, from the project's own Krislet logs: the
+labelled sees of round 1 grow the case bases round 2 plays from; each round's fidelity."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.conftest import pitch_match
+from understudy.benchmarks.dagger import run_rounds
+
+
+@pytest.mark.slow
+def test_two_rounds_grow_the_case_bases_and_report_fidelity() -> None:
+    logs = {int(p.name.split("_")[1].split(".")[0]): p for p in pitch_match()[:2]}
+    assert sorted(logs) == [1, 2] and all(p.name.startswith("TeamA_") for p in logs.values())
+    moves = logs[1].parent / "TeamA_{unum}.lsf.gz"
+    r = run_rounds(
+        rounds=2, players=2, cycles=200, sources=lambda u: [logs[u]], moves=moves, log=print
+    )
+    first, second = r["rounds"]
+    for unum in (1, 2):
+        assert first["cases_added"][unum] > 0
+        assert first["cases_after"][unum] == r["initial_cases"][unum] + first["cases_added"][unum]
+        assert second["cases_after"][unum] > first["cases_after"][unum]
+    for rnd in r["rounds"]:
+        f = rnd["live_fidelity"]
+        assert not rnd["puppet_errors"]
+        assert f["paired"] > 0 and 0 <= f["kind_params"] <= f["kind"] <= 1

@@ -1,0 +1,143 @@
+"""`understudy bench dagger`: rounds of play, import, play (DAgger), each round's live fidelity.
+
+Round r: the imitators (one case base per uniform number, `Carleton_{unum}`, at first from the
+originals' logs) play a fast match on the pitch against Krislets, each with the built-in
+Krislet as its puppet and `proxy play --aggregate`: their own sees, labelled with what the
+original does on them, become `.lsf` logs. Those are uploaded to the player's case base
+through the retrieval service (`POST /case-bases/{name}/logs`, what `understudy import` does),
+which serves the new version from the next round on. Each round reports the live fidelity it
+was played with and the case bases' sizes after its import: the states the imitator visits
+are taught to it round after round.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import httpx
+
+from understudy.benchmarks.play import ADMIN, SHARED, _fill, _imitation_match, shared_logs
+from understudy.retrieve.weights import Weights
+
+__all__ = ["run_rounds"]
+
+WARM_SEE = "(see 0 ((b) 10 0) ((f c) 5 -3))"
+
+
+def _serve_version(url: str, token: str, name: str, version: int, weights: Weights) -> None:
+    """Until the service answers from case base `name` at `version` (its index builds
+    in the background; the old one answers meanwhile)."""
+    deadline = time.monotonic() + 600
+    while True:
+        r = httpx.post(
+            url + "/retrieve",
+            headers={"Authorization": f"Bearer {token}"},
+            json={
+                "case_base": name,
+                "team": "Understudy",
+                "weights": list(weights.values),
+                "see": WARM_SEE,
+            },
+            timeout=600,
+        )
+        r.raise_for_status()
+        if r.json().get("case_base_version", version) >= version:
+            return
+        if time.monotonic() > deadline:
+            raise RuntimeError(f"case base {name} version {version} was not served in time")
+        time.sleep(0.1)  # polling for a condition, bounded by the deadline
+
+
+def run_rounds(
+    *,
+    rounds: int = 3,
+    players: int = 3,
+    cycles: int = 1000,
+    weights: Weights | None = None,
+    sources: Callable[[int], list[Path]] = shared_logs,
+    moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
+    log: Callable[[str], None] = print,
+) -> dict[str, Any]:
+    """`rounds` rounds of a fast match (`cycles`, `players` a side) and the import of its
+    labelled sees; per round the live fidelity, the labelled cases added and each case base's
+    size after the import. `sources(unum)` are the logs each case base starts from."""
+    from services.processes import running_server
+    from understudy.learn.expert import expert_weights
+
+    weights = weights or expert_weights("krislet")
+    result: dict[str, Any] = {
+        "players": players,
+        "cycles": cycles,
+        "weights": weights.to_mapping(),
+        "rounds": [],
+    }
+    with tempfile.TemporaryDirectory(prefix="understudy-bench-dagger-") as tmp_dir:
+        tmp = Path(tmp_dir)
+        db = f"sqlite+aiosqlite:///{tmp}/dagger.db"
+        token = _fill(db, players, None, log, sources)
+        headers = {"Authorization": f"Bearer {token}"}
+        with running_server(db, ADMIN, workers=1, preload=True, timeout=600) as url:
+            sizes = {}
+            for unum in range(1, players + 1):
+                r = httpx.get(url + f"/case-bases/Carleton_{unum}", headers=headers, timeout=60)
+                r.raise_for_status()
+                sizes[unum] = r.json()["cases"]
+                _serve_version(url, token, f"Carleton_{unum}", r.json()["version"], weights)
+            result["initial_cases"] = sizes
+            for n in range(rounds):
+                pattern = str(tmp / "aggregate" / f"Understudy_{{unum}}.round{n + 1}.lsf")
+                _, summary, stats = _imitation_match(
+                    tmp / f"round{n + 1}",
+                    url,
+                    token,
+                    weights,
+                    players,
+                    cycles,
+                    True,
+                    True,
+                    True,
+                    n,
+                    log,
+                    moves=moves,
+                    aggregate=pattern,
+                )
+                fidelity = stats.get("live_fidelity")
+                added, sizes = {}, {}
+                for unum in range(1, players + 1):
+                    path = Path(pattern.format(unum=unum))
+                    if not path.exists():
+                        continue
+                    r = httpx.post(
+                        url + f"/case-bases/Carleton_{unum}/logs",
+                        headers=headers,
+                        files=[("files", (path.name, path.read_bytes()))],
+                        timeout=600,
+                    )
+                    r.raise_for_status()
+                    body = r.json()
+                    added[unum] = sum(f.get("cases", 0) or 0 for f in body["files"])
+                    sizes[unum] = body["case_base"]["cases"]
+                    name = f"Carleton_{unum}"
+                    _serve_version(url, token, name, body["case_base"]["version"], weights)
+                entry = {
+                    "round": n + 1,
+                    "score": summary["score"],
+                    "live_fidelity": fidelity,
+                    "cases_added": added,
+                    "cases_after": sizes,
+                    "puppet_errors": [p["error"] for p in stats.get("puppets", []) if p["error"]],
+                }
+                result["rounds"].append(entry)
+                f = fidelity or {}
+                log(
+                    f"round {n + 1}: live fidelity kind {f.get('kind')} kind+params "
+                    f"{f.get('kind_params')} over {f.get('paired')} sees; "
+                    f"{sum(added.values())} labelled cases added"
+                )
+    log(json.dumps([{k: r[k] for k in ("round", "cases_after")} for r in result["rounds"]]))
+    return result
