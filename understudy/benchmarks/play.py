@@ -27,7 +27,7 @@ import httpx
 
 from services.agent_proxy.app import JOINED
 from understudy.benchmarks.wakeup import WakeupProbe
-from understudy.play.fidelity import BODY_KINDS
+from understudy.play.compare import team_figures
 from understudy.retrieve.weights import Weights
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -148,103 +148,6 @@ def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
         if p["team"] == team:
             c.update(p["commands"])
     return {k: v for k, v in sorted(c.items()) if k in ("dash", "turn", "kick", "move")}
-
-
-def mean_interval(values: list[float], confidence: float = 0.95) -> dict[str, Any]:
-    """The mean of `values` and its `confidence` interval (Student's t; none for one value).
-
-    >>> mean_interval([1.0, 2.0, 3.0])
-    {'mean': 2.0, 'low': -0.484, 'high': 4.484, 'n': 3, 'values': [1.0, 2.0, 3.0]}
-    """
-    from scipy import stats
-
-    n = len(values)
-    mean = sum(values) / n if n else None
-    low = high = None
-    if n > 1:
-        sem = float(stats.sem(values))
-        if sem > 0:
-            lo, hi = stats.t.interval(confidence, n - 1, loc=mean, scale=sem)
-            low, high = round(float(lo), 3), round(float(hi), 3)
-        else:
-            low = high = mean
-    return {
-        "mean": None if mean is None else round(mean, 3),
-        "low": low,
-        "high": high,
-        "n": n,
-        "values": values,
-    }
-
-
-def _fidelity_sum(parts: list[dict[str, Any]]) -> dict[str, Any] | None:
-    """Live fidelity of several matches together, from each one's `live_fidelity` JSON."""
-    if not parts:
-        return None
-    counts = {k: 0 for k in ("sees", "paired", "original_silent", "imitator_silent")}
-    by: dict[str, list[float]] = {}  # situation: [count, kind agreeing, kind+params agreeing]
-    for f in parts:
-        for k in counts:
-            counts[k] += f[k]
-        for name, sit in f["by_situation"].items():
-            t = by.setdefault(name, [0, 0.0, 0.0])
-            t[0] += sit["count"]
-            t[1] += (sit["kind"] or 0) * sit["count"]
-            t[2] += (sit["kind_params"] or 0) * sit["count"]
-
-    def share(x: float, n: float) -> float | None:
-        return round(x / n, 4) if n else None
-
-    n = sum(t[0] for t in by.values())
-    return {
-        **counts,
-        "kind": share(sum(t[1] for t in by.values()), n),
-        "kind_params": share(sum(t[2] for t in by.values()), n),
-        "by_situation": {
-            k: {"count": t[0], "kind": share(t[1], t[0]), "kind_params": share(t[2], t[0])}
-            for k, t in by.items()
-        },
-    }
-
-
-def team_figures(
-    summaries: list[dict[str, Any]], team: str, fidelity: list[dict[str, Any]] | None = None
-) -> dict[str, Any]:
-    """One team's match-level figures over matches (each a pitch summary): goals for and
-    against (mean, 95 % interval), action mix (shares of its body commands), share of its
-    player-cycles of play_on within 1 m of the ball, mean distance to the ball, kicks per player
-    (that reached the ball, and kick commands), and live fidelity from its puppets."""
-    goals_for, goals_against = [], []
-    mix: Counter[str] = Counter()
-    play = near = kicks = kick_commands = 0
-    distance = 0.0
-    players = 0
-    for s in summaries:
-        side = s["teams"].index(team)
-        goals_for.append(float(s["score"][side]))
-        goals_against.append(float(s["score"][1 - side]))
-        for p in s["players"]:
-            if p["team"] != team:
-                continue
-            players += 1
-            mix.update({k: v for k, v in p["commands"].items() if k in BODY_KINDS})
-            play += p.get("play_cycles", 0)
-            near += p.get("near_ball_cycles", 0)
-            distance += (p.get("ball_distance_mean") or 0.0) * p.get("play_cycles", 0)
-            kicks += p.get("ball_kicks", 0)
-            kick_commands += p["commands"].get("kick", 0)
-    total = sum(mix.values()) or 1
-    return {
-        "matches": len(summaries),
-        "goals_for": mean_interval(goals_for),
-        "goals_against": mean_interval(goals_against),
-        "mix": {k: round(v / total, 4) for k, v in sorted(mix.items())},
-        "near_ball_share": round(near / play, 4) if play else None,
-        "ball_distance_mean": round(distance / play, 3) if play else None,
-        "kicks_per_player": round(kicks / players, 3) if players else None,
-        "kick_commands_per_player": round(kick_commands / players, 3) if players else None,
-        "live_fidelity": _fidelity_sum(fidelity or []),
-    }
 
 
 def run_bench(

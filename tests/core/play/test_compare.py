@@ -1,0 +1,51 @@
+"""Match-level team figures from pitch summaries: each team's own side, its mix, play near the
+ball, kicks; goals with a t-interval."""
+
+from __future__ import annotations
+
+import pytest
+
+from understudy.play import compare
+
+
+def summary(score: list[int], teams: list[str], near: int, kicks: int) -> dict[str, object]:
+    player = {
+        "commands": {"dash": 6, "turn": 3, "kick": 1, "done": 9},
+        "play_cycles": 10,
+        "near_ball_cycles": near,
+        "ball_distance_mean": 2.0,
+        "ball_kicks": kicks,
+    }
+    return {
+        "score": score,
+        "teams": teams,
+        "players": [{**player, "team": teams[0]}, {**player, "team": teams[1]}],
+    }
+
+
+def test_team_figures_are_taken_from_the_teams_own_side() -> None:
+    matches = [
+        summary([2, 1], ["Us", "Them"], near=1, kicks=1),
+        summary([0, 3], ["Them", "Us"], near=3, kicks=0),
+        summary([1, 1], ["Us", "Them"], near=0, kicks=2),
+    ]
+    f = compare.team_figures(matches, "Us")
+    assert f["goals_for"]["values"] == [2.0, 3.0, 1.0]
+    assert f["goals_against"]["values"] == [1.0, 0.0, 1.0]
+    g = f["goals_for"]
+    assert g["mean"] == 2.0 and g["low"] < 2.0 < g["high"] and g["n"] == 3
+    assert f["mix"] == {"dash": 0.6, "kick": 0.1, "turn": 0.3}  # `done` is no action
+    assert f["near_ball_share"] == pytest.approx(4 / 30, abs=1e-4)
+    assert f["ball_distance_mean"] == 2.0
+    assert f["kicks_per_player"] == 1.0 and f["kick_commands_per_player"] == 1.0
+    assert f["live_fidelity"] is None
+
+
+def test_one_match_has_no_interval() -> None:
+    assert compare.mean_interval([3.0]) == {
+        "mean": 3.0,
+        "low": None,
+        "high": None,
+        "n": 1,
+        "values": [3.0],
+    }
