@@ -31,6 +31,7 @@ import asyncio
 import contextlib
 import shlex
 import subprocess
+import sys
 import time
 from collections import deque
 from pathlib import Path
@@ -51,11 +52,17 @@ from understudy.protocol import (
     parse_see,
 )
 
-__all__ = ["MAX_HELD", "Puppet", "check_template"]
+__all__ = ["MAX_HELD", "Puppet", "builtin", "check_template"]
 
 Addr = tuple[str, int]
 MAX_HELD: Final = 2000
 _FIELDS: Final = frozenset({"host", "port", "team", "unum"})
+
+
+def builtin(agent: str = "krislet") -> str:
+    """The puppet command of a built-in agent (`understudy agent NAME`), in this Python."""
+    args = [sys.executable, "-m", "understudy.cli.main", "agent", agent]
+    return " ".join(shlex.quote(a) for a in args) + " --server {host}:{port} --team {team}"
 
 
 def check_template(template: str) -> None:

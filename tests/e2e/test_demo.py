@@ -36,6 +36,10 @@ def demo_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
             "100",
             "--generations",
             "5",
+            "--matches",
+            "2",
+            "--match-cycles",
+            "200",
         ],
         cwd=ROOT,
         capture_output=True,
@@ -61,10 +65,21 @@ def test_the_output_folder_holds_everything(demo_out: Path) -> None:
     im = f["imitation"]
     assert im["imitators"]["players"] == 3 and im["imitators"]["queries"] > 0
     assert im["shadow"]["players"] == 3 and im["shadow"]["scored"] > 0
+    lf = im["live_fidelity"]  # from the imitators' puppets, the built-in Krislet
+    assert lf["paired"] > 0 and 0 <= lf["kind_params"] <= lf["kind"] <= 1
+    ml = f["match_level"]
+    assert ml["matches"] == 2 and ml["opponent"] == "Sparring"
+    for team in ("imitators", "original"):
+        t = ml[team]
+        assert t["goals_for"]["n"] == t["goals_against"]["n"] == 2
+        assert abs(sum(t["mix"].values()) - 1) < 1e-3
+    assert ml["imitators"]["live_fidelity"]["paired"] > 0
+    assert ml["original"]["live_fidelity"] is None
     for name in ("fitness.svg", "case.svg", "confusion-learned.svg", "weights-learned.svg"):
         assert (demo_out / "plots" / name).read_text().startswith("<svg")
     report = (demo_out / "report.html").read_text()
     assert report.count("<svg") >= 10 and 'id="case"' in report
+    assert "Live fidelity" in report and "Match level" in report
 
 
 async def test_the_report_loads_in_a_browser(demo_out: Path) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 import asyncio
 import json
 import os
-import shlex
 import subprocess
 import sys
 import tempfile
@@ -26,6 +25,7 @@ from typing import Any
 import httpx
 
 from services.agent_proxy.app import JOINED
+from services.agent_proxy.puppet import builtin
 from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.play.compare import team_figures
 from understudy.retrieve.weights import Weights
@@ -133,13 +133,6 @@ def _krislets(port: int, team: str, n: int, seed: int = 0) -> subprocess.Popen[b
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
-
-
-PUPPET = " ".join(
-    shlex.quote(a)
-    for a in _cli("agent", "krislet", "--server", "{host}:{port}", "--team", "{team}")
-)
-"""The built-in Krislet as each imitator's puppet (`proxy play --puppet`)."""
 
 
 def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
@@ -281,7 +274,7 @@ def _imitation_match(
             str(tmp / "play.json"),
             "--report-every",
             "60",
-            *(["--puppet", PUPPET, "--puppet-logs", str(tmp / "puppets")] if puppet else []),
+            *(["--puppet", builtin(), "--puppet-logs", str(tmp / "puppets")] if puppet else []),
             *(["--aggregate", aggregate] if aggregate is not None else []),
         ),
         cwd=ROOT,

@@ -55,6 +55,8 @@ class DemoSettings:
     players: int = 5  # per side
     cycles: int = 2000  # the recorded match's length in simulator cycles (two halves), fast
     play_cycles: int = 1000  # the imitation match's, in real time (100 ms a cycle)
+    matches: int = 3  # fast matches of each team against the sparring team (0: none)
+    match_cycles: int = 600  # each of those matches' cycles
     population: int = 20
     generations: int = 50
     base: int = 350  # the paper's case-base size
@@ -75,6 +77,8 @@ class DemoSettings:
             problems.append("--cycles must be at least 100 (a shorter match gives too few cases)")
         if self.play_cycles < 20:
             problems.append("--play-cycles must be at least 20")
+        if self.matches < 0 or self.match_cycles < 20:
+            problems.append("--matches must be 0 or more and --match-cycles at least 20")
         if self.population < 2:
             problems.append("--population must be at least 2")
         if self.generations < 1:
@@ -150,7 +154,10 @@ def plan(s: DemoSettings) -> list[Step]:
             f"{s.players} imitators ({IMITATORS}, `understudy proxy play`, learned weights) "
             f"against the original Krislets for {s.play_cycles} cycles in real time (a query "
             "per see, answered inside its 100 ms cycle); `understudy proxy shadow` asks the "
-            "imitator about every see of the originals too: live agreement",
+            "imitator about every see of the originals too: live agreement; each imitator "
+            "has the built-in Krislet as its puppet (`--puppet`): live fidelity on its own "
+            f"sees; then {s.matches} fast matches of {s.match_cycles} cycles of each team "
+            f"against {SPARRING} (on the pitch): goals, action mix, play near the ball",
         ),
         Step(
             "report",
@@ -206,8 +213,9 @@ def imitation_summary(
     match: Mapping[str, Any], play: Mapping[str, Any], shadow: Mapping[str, Any]
 ) -> dict[str, Any]:
     """The imitation match in a few figures: the score, the imitators' queries (latency,
-    deadline misses, fallbacks), both teams' action mix, and the shadow's live agreement (each
-    player's accuracy, pooled over the scored sees)."""
+    deadline misses, fallbacks), both teams' action mix, the shadow's live agreement (each
+    player's accuracy, pooled over the scored sees) and, with puppets, the imitators' live
+    fidelity on their own sees (`understudy.play.fidelity`)."""
     imitators = list(play.get("players") or [])
     shadowed = [p for p in shadow.get("players") or [] if p.get("scored")]
     sees = sum(int(p.get("sees") or 0) for p in imitators)
@@ -236,6 +244,7 @@ def imitation_summary(
             IMITATORS: _mix(match.get("players") or [], IMITATORS),
             ORIGINALS: _mix(match.get("players") or [], ORIGINALS),
         },
+        "live_fidelity": play.get("live_fidelity"),
         "shadow": {
             "players": len(shadowed),
             "scored": scored,

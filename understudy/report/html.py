@@ -246,6 +246,7 @@ def _imitation(f: Mapping[str, Any]) -> str:
     )
     return (
         f"<h2>5 · The imitators against the original team</h2>"
+        f"{_fidelity(im.get('live_fidelity'))}"
         f'<p><span class="big">{escape(str(teams[0]))} {score[0]} – {score[1]} '
         f'{escape(str(teams[1]))}</span> <span class="muted">after {im.get("cycles", "?")} '
         f"cycles</span></p><p>The imitators answered {q.get('sees', 0):,} sees with "
@@ -257,6 +258,73 @@ def _imitation(f: Mapping[str, Any]) -> str:
         f"sees (mean global F {_num(sh.get('global_f_mean'))}).</p>"
         f'<div class="grid">{per_player}<div class="card"><div class="muted">action mix'
         f"</div>{mix_svg}</div></div>"
+    )
+
+
+def _fidelity(lf: Mapping[str, Any] | None) -> str:
+    if not lf:
+        return ""
+    rows = [
+        [escape(k.replace("_", " ")), f"{v['count']:,}", _num(v["kind"]), _num(v["kind_params"])]
+        for k, v in (lf.get("by_situation") or {}).items()
+    ]
+    table = _table(["situation", "sees", "kind", "kind and parameters"], rows, {1, 2, 3})
+    return (
+        f"<p>Live fidelity: each imitator had the built-in Krislet as its puppet, fed the very "
+        f"messages the imitator got; on {lf.get('paired', 0):,} of the imitators' own sees the "
+        f"two commands were of the same kind in <b>{_num(lf.get('kind'), '{:.1%}')}</b>, of "
+        f"the same kind and effect (turn within 1°, power within 10 %, direction within 5°) "
+        f"in <b>{_num(lf.get('kind_params'), '{:.1%}')}</b> ({lf.get('original_silent', 0):,}"
+        f" sees the original left unanswered are not scored).</p>{table}"
+    )
+
+
+def _goals(g: Mapping[str, Any]) -> str:
+    if g.get("low") is None:
+        return _num(g.get("mean"), "{:.2f}")
+    return f"{g['mean']:.2f} [{g['low']:.2f}, {g['high']:.2f}]"
+
+
+def _match_level(f: Mapping[str, Any]) -> str:
+    ml = f.get("match_level") or {}
+    teams = [ml[k] for k in ("imitators", "original") if k in ml]
+    if not teams:
+        return ""
+    kinds = sorted({k for t in teams for k in t.get("mix") or {}})
+    rows = []
+    for t in teams:
+        lf = t.get("live_fidelity") or {}
+        rows.append(
+            [
+                escape(str(t.get("team"))),
+                _goals(t["goals_for"]),
+                _goals(t["goals_against"]),
+                *(_num((t.get("mix") or {}).get(k, 0.0), "{:.1%}") for k in kinds),
+                _num(t.get("near_ball_share"), "{:.1%}"),
+                _num(t.get("ball_distance_mean"), "{:.1f}"),
+                _num(t.get("kicks_per_player"), "{:.2f}"),
+                _num(lf.get("kind"), "{:.1%}") if lf else "–",
+                _num(lf.get("kind_params"), "{:.1%}") if lf else "–",
+            ]
+        )
+    head = [
+        "team",
+        "goals for (95 % interval)",
+        "goals against",
+        *kinds,
+        "within 1 m of the ball",
+        "distance to the ball (m)",
+        "kicks per player",
+        "live fidelity: kind",
+        "kind and parameters",
+    ]
+    return (
+        f"<h2>6 · Match level: both teams against {escape(str(ml.get('opponent')))}</h2>"
+        f'<p class="muted">{ml.get("matches")} fast matches of {ml.get("cycles")} cycles for '
+        "each team on the pitch (movement noise on, the agents' seeds differing from match to "
+        "match); goals with the mean and Student's t 95 % interval, the action mix as shares "
+        "of body commands, play near the ball from the pitch's true positions during play_on."
+        f"</p>{_table(head, rows, set(range(1, len(head))))}"
     )
 
 
@@ -273,5 +341,6 @@ def render_report(figures: Mapping[str, Any], case: Neighbourhood | None = None)
         f"{escape(str((figures.get('settings') or {}).get('where', 'the practice pitch')))}."
         f"</p></header><main><h2>Settings</h2>{_settings(figures)}{_record(figures)}"
         f"{_training(figures)}{_evaluation(figures)}{_case(case)}{_imitation(figures)}"
+        f"{_match_level(figures)}"
         f"<h2>Files</h2><ul>{files}</ul></main></body></html>"
     )

@@ -60,6 +60,10 @@ def demo(
     play_cycles: int = typer.Option(
         1000, "--play-cycles", help="the imitation match's cycles (real time: 100 ms each)"
     ),
+    matches: int = typer.Option(
+        3, "--matches", help="fast matches of each team against the sparring team (0: none)"
+    ),
+    match_cycles: int = typer.Option(600, "--match-cycles", help="each of those matches' cycles"),
     population: int = typer.Option(20, "--population", help="the GA's population"),
     generations: int = typer.Option(50, "--generations", help="the GA's generations"),
     base: int = typer.Option(350, "--base", help="case-base size for training and evaluation"),
@@ -85,6 +89,8 @@ def demo(
             players=players,
             cycles=cycles,
             play_cycles=play_cycles,
+            matches=matches,
+            match_cycles=match_cycles,
             population=population,
             generations=generations,
             base=base,

@@ -1,13 +1,19 @@
-"""Step 6, play: the imitators against the originals in real time, shadowed."""
+"""Step 6, play: the imitators against the originals in real time, shadowed, each imitator with
+the built-in Krislet as its puppet (live fidelity); then both teams at match level, several
+fast matches each against the sparring team."""
 
 from __future__ import annotations
 
 import socket
+from typing import Any
 
+from services.agent_proxy.app import JOINED
+from services.agent_proxy.puppet import builtin
 from services.processes import free_port
 from understudy.cli.demo.processes import json_out, wait_exit
 from understudy.cli.demo.run import DemoRun, fmt, read_json
-from understudy.report.demo import CASE_BASE, IMITATORS, ORIGINALS, imitation_summary
+from understudy.play.compare import team_figures
+from understudy.report.demo import CASE_BASE, IMITATORS, ORIGINALS, SPARRING, imitation_summary
 from understudy.retrieve.weights import Weights
 
 __all__ = ["play"]
@@ -71,13 +77,17 @@ def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
             # a query may take what is left of its cycle (less a margin), not just 50 ms
             "--query-timeout-ms",
             "90",
+            "--puppet",
+            builtin(),
+            "--puppet-logs",
+            str(run.out / "processes" / "puppets"),
             "--retrieval",
             url,
             *common,
         ],
         env=env,
     )
-    run.procs.wait_files(logs / "play", s.players, imitators)
+    run.procs.wait_files(logs / "play", s.players, imitators, timeout=120)
     originals = run.procs.start(
         f"agents-{ORIGINALS}-shadowed",
         ["agent", "krislet", "--server", listen, "--team", ORIGINALS, "--num", str(s.players)],
@@ -133,3 +143,105 @@ def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
         f"{fmt(sh['accuracy'], '{:.1%}')} over {sh['scored']:,} sees, mean global F "
         f"{fmt(sh['global_f_mean'], '{:.4f}')}"
     )
+    lf = summary.get("live_fidelity")
+    if lf:
+        run.say(
+            f"live fidelity against the built-in Krislet as puppet, on the imitators' own sees: "
+            f"kind {fmt(lf['kind'], '{:.1%}')}, kind and parameters "
+            f"{fmt(lf['kind_params'], '{:.1%}')} over {lf['paired']:,} sees"
+        )
+    if s.matches and s.server is None:
+        match_level(run, url, common, env)
+
+
+def _fast_match(
+    run: DemoRun, n: int, team: str, url: str, common: list[str], env: dict[str, str]
+) -> tuple[dict[str, Any], dict[str, Any] | None]:
+    """Match `n` of `team` (the imitators, or the originals) against the sparring Krislets in
+    fast mode, with the pitch's noise: its summary, and the imitators' live fidelity."""
+    s, logs = run.s, run.out / "logs"
+    name = f"{'imitators' if team == IMITATORS else 'originals'}-{n}"
+    summary_path = run.out / "matches" / f"{name}.json"
+    summary_path.parent.mkdir(parents=True, exist_ok=True)
+    target, pitch = run.target(f"pitch-{name}", summary_path, s.match_cycles, True, noise=True)
+    assert pitch is not None
+    stats_path = run.out / "matches" / f"{name}-play.json"
+    if team == IMITATORS:
+        side = run.procs.start(
+            f"imitators-{name}",
+            [
+                "proxy",
+                "play",
+                "--server",
+                target,
+                "--team",
+                IMITATORS,
+                "--players",
+                str(s.players),
+                "--moves-from",
+                str(logs / "record" / f"{ORIGINALS}_{{unum}}.lsf"),
+                "--stats",
+                str(stats_path),
+                "--puppet",
+                builtin(),
+                "--puppet-logs",
+                str(run.out / "processes" / f"puppets-{name}"),
+                "--retrieval",
+                url,
+                *common,
+            ],
+            env=env,
+        )
+        run.procs.wait_line(side, JOINED, timeout=120)
+    else:
+        joined = logs / "matches" / name
+        side = run.procs.start(
+            f"agents-{name}",
+            [*_krislets(target, team, s.players, 100 * n), "--log-dir", str(joined)],
+        )
+        run.procs.wait_files(joined, s.players, side)  # they join first: the left side
+    opponents = run.procs.start(
+        f"agents-{SPARRING}-{name}",
+        _krislets(target, SPARRING, s.players, 1000 + 100 * n),
+    )
+    run.follow_match(summary_path, [pitch], f"{name}: fast match", s.match_cycles)
+    wait_exit(side, 60)
+    wait_exit(opponents, 60)
+    fidelity = read_json(stats_path).get("live_fidelity") if team == IMITATORS else None
+    return read_json(summary_path), fidelity
+
+
+def _krislets(target: str, team: str, n: int, seed: int) -> list[str]:
+    where = ["--server", target, "--team", team]
+    return ["agent", "krislet", *where, "--num", str(n), "--seed", str(seed)]
+
+
+def match_level(run: DemoRun, url: str, common: list[str], env: dict[str, str]) -> None:
+    """Both teams against the same sparring team over `matches` fast matches each."""
+    s = run.s
+    figures: dict[str, Any] = {"matches": s.matches, "cycles": s.match_cycles, "opponent": SPARRING}
+    for team, key in ((IMITATORS, "imitators"), (ORIGINALS, "original")):
+        summaries, fidelity = [], []
+        for n in range(s.matches):
+            summary, f = _fast_match(run, n, team, url, common, env)
+            summaries.append(summary)
+            if f:
+                fidelity.append(f)
+        figures[key] = {"team": team, **team_figures(summaries, team, fidelity)}
+    run.figures["match_level"] = figures
+    for key in ("imitators", "original"):
+        t = figures[key]
+        gf, ga = t["goals_for"], t["goals_against"]
+        run.say(
+            f"{t['team']} against {SPARRING} over {s.matches} fast matches: goals for "
+            f"{_interval(gf)}, against {_interval(ga)}; "
+            + ", ".join(f"{k} {v:.1%}" for k, v in t["mix"].items())
+            + f"; within 1 m of the ball {fmt(t['near_ball_share'], '{:.1%}')}, "
+            f"kicks per player {fmt(t['kicks_per_player'], '{:.2f}')}"
+        )
+
+
+def _interval(g: dict[str, Any]) -> str:
+    if g["low"] is None:
+        return f"{g['mean']}"
+    return f"{g['mean']:.2f} [{g['low']:.2f}, {g['high']:.2f}]"

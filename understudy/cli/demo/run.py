@@ -107,7 +107,9 @@ class DemoRun:
                     f.unlink() if f.is_file() else f.rmdir()
         self.out.mkdir(parents=True, exist_ok=True)
 
-    def target(self, name: str, summary: Path, cycles: int, fast: bool) -> tuple[str, Proc | None]:
+    def target(
+        self, name: str, summary: Path, cycles: int, fast: bool, noise: bool = False
+    ) -> tuple[str, Proc | None]:
         if self.s.server is not None:
             return self.s.server, None
         port = free_port(socket.SOCK_DGRAM)
@@ -118,6 +120,7 @@ class DemoRun:
                 "--port",
                 str(port),
                 *(["--fast"] if fast else []),
+                *(["--noise"] if noise else []),
                 "--cycles",
                 str(cycles),
                 "--players",
