@@ -22,6 +22,7 @@ import json
 import signal
 import sys
 from collections.abc import Callable, Coroutine
+from functools import partial
 from pathlib import Path
 from string import Formatter
 from typing import Any, TypeVar
@@ -81,7 +82,7 @@ def _puppet(settings: ProxySettings, unum: int) -> Puppet | None:
         unum=unum,
         log=logs / f"{settings.team}_{unum}.puppet.log" if logs is not None else None,
         aggregate=(
-            aggregate_path(settings.aggregate, settings.team, unum)
+            partial(aggregate_path, settings.aggregate, settings.team)
             if settings.aggregate is not None
             else None
         ),
@@ -246,6 +247,10 @@ async def _play(
         )
         for i in range(settings.players)
     ]
+    # the puppets start together (a program takes seconds), then the players join in order
+    await asyncio.gather(
+        *(im.puppet.start(settings.join_timeout_s) for im in imitators if im.puppet is not None)
+    )
     tasks = []
     for im in imitators:
         tasks.append(asyncio.ensure_future(im.run()))

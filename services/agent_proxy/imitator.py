@@ -132,8 +132,11 @@ class Imitator(asyncio.DatagramProtocol):
         if self.log_path is not None:
             self._writer = LsfWriter(self.log_path)
         try:
-            if self.puppet is not None and not await self.puppet.start(self.join_timeout):
-                self.internal_errors.append(f"puppet: {self.puppet.error}")
+            puppet = self.puppet
+            if puppet is not None and not puppet.started:
+                await puppet.start(self.join_timeout)
+            if puppet is not None and puppet.error is not None:
+                self.internal_errors.append(f"puppet: {puppet.error}")
             if await self._join():
                 while not self._over.is_set():
                     with contextlib.suppress(TimeoutError):

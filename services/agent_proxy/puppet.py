@@ -16,9 +16,10 @@ team). The program talks to that socket as it would to a server:
   (`understudy.play.fidelity`); none is sent to the server. Its `(done)` in synch mode lets
   the imitator finish its cycle once the puppet has answered.
 
-With `aggregate`, the imitator's sees labelled with the puppet's answers are written as a
-LogServer-style `.lsf` (the imitator's init, its init reply, each see and the puppet's first
-body command after it), which `understudy import` turns into cases.
+With `aggregate` (the path for the uniform number the imitator got), the imitator's sees
+labelled with the puppet's answers are written as a LogServer-style `.lsf` (the imitator's
+init, its init reply, each see and the puppet's first body command after it), which
+`understudy import` turns into cases.
 
 The program is started in its own process group and dies with the proxy (`start_bound`); its
 stdout and stderr go to `log` (else its stdout is dropped and its stderr is the proxy's). A
@@ -34,6 +35,7 @@ import subprocess
 import sys
 import time
 from collections import deque
+from collections.abc import Callable
 from pathlib import Path
 from string import Formatter
 from typing import IO, Final
@@ -45,10 +47,12 @@ from understudy.pitch.server import split_commands
 from understudy.play.fidelity import BODY_KINDS, LiveFidelity
 from understudy.protocol import (
     Command,
+    Init,
     ProtocolError,
     clean,
     format_command,
     parse_command,
+    parse_message,
     parse_see,
 )
 
@@ -89,14 +93,15 @@ class Puppet(asyncio.DatagramProtocol):
         team: str,
         unum: int,
         log: Path | None = None,
-        aggregate: Path | None = None,
+        aggregate: Callable[[int], Path] | None = None,
     ) -> None:
         check_template(template)
         self.template = template
         self.team = team
         self.unum = unum
         self.log_path = log
-        self.aggregate_path = aggregate
+        self.aggregate = aggregate
+        self.aggregate_path: Path | None = None
         self.fidelity = LiveFidelity()
         self.proc: subprocess.Popen[bytes] | None = None
         self.error: str | None = None
@@ -116,6 +121,11 @@ class Puppet(asyncio.DatagramProtocol):
         self._labelled = True  # the current see has its label (or there is none yet)
 
     # -- lifecycle ----------------------------------------------------------------------------
+
+    @property
+    def started(self) -> bool:
+        """`start` has run (whether or not the program came up)."""
+        return self._transport is not None
 
     async def start(self, timeout: float = 30.0) -> bool:
         """Bind, start the program and wait (at most `timeout` s) for its init; False if it
@@ -205,7 +215,14 @@ class Puppet(asyncio.DatagramProtocol):
             t.sendto(data, self._peer)
 
     def _open_aggregate(self, own_init: Command, reply: str) -> None:
-        if self.aggregate_path is not None and self._writer is None:
+        if self.aggregate is None or self._writer is not None:
+            return
+        try:
+            msg = parse_message(reply)
+        except ProtocolError:
+            return
+        if isinstance(msg, Init):
+            self.aggregate_path = self.aggregate(msg.unum)
             self._writer = LsfWriter(self.aggregate_path)
             self._writer.write(format_command(own_init))
             self._writer.write(reply)

@@ -263,6 +263,17 @@ def parse(
     )
 
 
+def _krislet_weights(weights: str) -> Weights:
+    """`--weights`: expert (Krislet's), equal, or seven numbers."""
+    from understudy.learn.expert import expert_weights
+
+    w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
+    try:
+        return w if w is not None else Weights.parse(weights)
+    except ValueError as e:
+        raise typer.BadParameter(str(e), param_hint="--weights") from None
+
+
 @app.command("play")
 def play(
     players: int = typer.Option(5, help="imitators, and Krislets on the other side"),
@@ -285,13 +296,8 @@ def play(
     deadline misses, latency, live fidelity, and per team goals for and against (95 %
     interval), action mix, share of play within 1 m of the ball, distance to it, kicks."""
     from understudy.benchmarks.play import run_bench
-    from understudy.learn.expert import expert_weights
 
-    w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
-    try:
-        chosen = w if w is not None else Weights.parse(weights)
-    except ValueError as e:
-        raise typer.BadParameter(str(e), param_hint="--weights") from None
+    chosen = _krislet_weights(weights)
     result = run_bench(
         players=players,
         cycles=cycles,
@@ -324,13 +330,8 @@ def dagger(
     one's puppet, their sees labelled with its answers are imported into their case bases, and
     they play again; each round's live fidelity and case base sizes."""
     from understudy.benchmarks.dagger import run_rounds
-    from understudy.learn.expert import expert_weights
 
-    w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
-    try:
-        chosen = w if w is not None else Weights.parse(weights)
-    except ValueError as e:
-        raise typer.BadParameter(str(e), param_hint="--weights") from None
+    chosen = _krislet_weights(weights)
     result = run_rounds(
         rounds=rounds,
         players=players,

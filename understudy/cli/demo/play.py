@@ -5,6 +5,7 @@ fast matches each against the sparring team."""
 from __future__ import annotations
 
 import socket
+from pathlib import Path
 from typing import Any
 
 from services.agent_proxy.app import JOINED
@@ -60,30 +61,12 @@ def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
     imitators = run.procs.start(
         "imitators",
         [
-            "proxy",
-            "play",
-            "--server",
-            target,
-            "--team",
-            IMITATORS,
-            "--players",
-            str(s.players),
-            "--moves-from",
-            str(logs / "record" / f"{ORIGINALS}_{{unum}}.lsf"),
+            *_imitators(run, target, run.out / "play.json", "puppets", url, common),
             "--log-dir",
             str(logs / "play"),
-            "--stats",
-            str(run.out / "play.json"),
             # a query may take what is left of its cycle (less a margin), not just 50 ms
             "--query-timeout-ms",
             "90",
-            "--puppet",
-            builtin(),
-            "--puppet-logs",
-            str(run.out / "processes" / "puppets"),
-            "--retrieval",
-            url,
-            *common,
         ],
         env=env,
     )
@@ -154,6 +137,33 @@ def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
         match_level(run, url, common, env)
 
 
+def _imitators(
+    run: DemoRun, target: str, stats: Path, puppets: str, url: str, common: list[str]
+) -> list[str]:
+    """`proxy play` for the imitators, each with the built-in Krislet as its puppet."""
+    return [
+        "proxy",
+        "play",
+        "--server",
+        target,
+        "--team",
+        IMITATORS,
+        "--players",
+        str(run.s.players),
+        "--moves-from",
+        str(run.out / "logs" / "record" / f"{ORIGINALS}_{{unum}}.lsf"),
+        "--stats",
+        str(stats),
+        "--puppet",
+        builtin(),
+        "--puppet-logs",
+        str(run.out / "processes" / puppets),
+        "--retrieval",
+        url,
+        *common,
+    ]
+
+
 def _fast_match(
     run: DemoRun, n: int, team: str, url: str, common: list[str], env: dict[str, str]
 ) -> tuple[dict[str, Any], dict[str, Any] | None]:
@@ -169,27 +179,7 @@ def _fast_match(
     if team == IMITATORS:
         side = run.procs.start(
             f"imitators-{name}",
-            [
-                "proxy",
-                "play",
-                "--server",
-                target,
-                "--team",
-                IMITATORS,
-                "--players",
-                str(s.players),
-                "--moves-from",
-                str(logs / "record" / f"{ORIGINALS}_{{unum}}.lsf"),
-                "--stats",
-                str(stats_path),
-                "--puppet",
-                builtin(),
-                "--puppet-logs",
-                str(run.out / "processes" / f"puppets-{name}"),
-                "--retrieval",
-                url,
-                *common,
-            ],
+            _imitators(run, target, stats_path, f"puppets-{name}", url, common),
             env=env,
         )
         run.procs.wait_line(side, JOINED, timeout=120)
