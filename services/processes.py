@@ -65,7 +65,9 @@ def start_bound(
 ) -> subprocess.Popen[bytes]:
     """Start `args` (no shell) in its own process group, killed (SIGKILL) by the kernel when
     this process dies, however it dies (Linux's PR_SET_PDEATHSIG). A program that forks keeps
-    its children in the group, which `stop_group` stops; only the one started is bound to us."""
+    its children in the group, which `stop_group` stops; only the one started is bound to us.
+    The kernel binds it to the calling thread: call this from one that lives as long as the
+    child (the event loop's)."""
     return subprocess.Popen(
         args,
         stdin=subprocess.DEVNULL,
