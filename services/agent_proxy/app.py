@@ -248,9 +248,16 @@ async def _play(
         for i in range(settings.players)
     ]
     # the puppets start together (a program takes seconds), then the players join in order
-    await asyncio.gather(
-        *(im.puppet.start(settings.join_timeout_s) for im in imitators if im.puppet is not None)
-    )
+    puppets = [im.puppet for im in imitators if im.puppet is not None]
+    await asyncio.gather(*(p.start(settings.join_timeout_s) for p in puppets))
+    for pup in puppets:
+        if pup.error is not None:
+            say(f"puppet {pup.unum}: {pup.error}; its player plays without one")
+        elif pup.version is not None and pup.version != settings.version:
+            say(
+                f"puppet {pup.unum} asked for protocol {pup.version:g}; it gets the player's "
+                f"messages, in version {settings.version} (--version)"
+            )
     tasks = []
     for im in imitators:
         tasks.append(asyncio.ensure_future(im.run()))
@@ -282,7 +289,6 @@ async def _play(
     for p in players:
         say(_line(p))
     first = imitators[0]
-    puppets = [im.puppet for im in imitators if im.puppet is not None]
     fidelity: dict[str, Any] = {}
     if puppets:
         fidelity = {
