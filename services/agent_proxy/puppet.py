@@ -42,7 +42,7 @@ from typing import IO, Final
 
 from services.processes import start_bound, stop_group
 from understudy.cases.lsf import LsfWriter
-from understudy.evaluate.agreement import situation
+from understudy.evaluate.situations import situation
 from understudy.pitch.server import split_commands
 from understudy.play.fidelity import BODY_KINDS, LiveFidelity
 from understudy.protocol import (

@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 
 from understudy.benchmarks import play as bench
-from understudy.evaluate.agreement import SITUATIONS
+from understudy.evaluate.situations import SITUATIONS
 
 
 @pytest.mark.slow

@@ -13,7 +13,7 @@ The pairing, per see the imitator (and so the puppet) received:
   imitator never answered (the match ended first) in `imitator_silent`.
 
 Each scored pair counts for `kind` (the same command kind) and `kind_params`
-(`understudy.evaluate.agreement.agree`: the same effect within the tolerances), overall and by
+(`understudy.reuse.agreement.agree`: the same effect within the tolerances), overall and by
 the see's `situation` (ball unseen, far off-centre, far centred, within reach).
 
 In synch (fast) mode an agent answers the cycle's see before its `(done)`, so the pairing is
@@ -39,8 +39,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any, Final
 
-from understudy.evaluate.agreement import SITUATIONS, agree
+from understudy.evaluate.situations import SITUATIONS
 from understudy.protocol import Command
+from understudy.reuse.agreement import agree
 
 __all__ = ["BODY_KINDS", "MAX_OPEN", "LiveFidelity"]
 

@@ -28,7 +28,7 @@ from tests.services.agent_proxy.support import (
 )
 from tests.waiting import until, until_sync
 from understudy.cases.lsf import LogReader
-from understudy.evaluate.agreement import SITUATIONS
+from understudy.evaluate.situations import SITUATIONS
 from understudy.play.agents import make_agent
 from understudy.play.agents.runner import AgentRunner
 from understudy.play.fidelity import MAX_OPEN
