@@ -168,7 +168,11 @@ async def run(
 def _retrieval(settings: ProxySettings) -> Retrieval:
     token = settings.token.get_secret_value() if settings.token is not None else None
     return Retrieval.connect(
-        settings.retrieval, token, k=settings.k, weights=parse_weights_option(settings.weights)
+        settings.retrieval,
+        token,
+        k=settings.k,
+        weights=parse_weights_option(settings.weights),
+        reuse=settings.reuse,
     )
 
 

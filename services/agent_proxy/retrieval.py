@@ -48,10 +48,17 @@ class Retrieval:
     http: httpx.AsyncClient
     k: int = 5
     weights: str | list[float] | None = None
+    reuse: str = "adapted"  # or "verbatim": the service's `reuse` setting
 
     @classmethod
     def connect(
-        cls, url: str, token: str | None, *, k: int = 5, weights: str | list[float] | None = None
+        cls,
+        url: str,
+        token: str | None,
+        *,
+        k: int = 5,
+        weights: str | list[float] | None = None,
+        reuse: str = "adapted",
     ) -> Retrieval:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         # httpx's interface on a lean transport: its default one cost ~2 ms of CPU a request,
@@ -59,7 +66,7 @@ class Retrieval:
         http = httpx.AsyncClient(
             base_url=url.rstrip("/"), headers=headers, timeout=5.0, transport=KeepAliveTransport()
         )
-        return cls(http, k, weights)
+        return cls(http, k, weights, reuse)
 
     async def warm(self) -> bool:
         """Open a keep-alive connection (and load what the first request loads) before the
@@ -76,7 +83,9 @@ class Retrieval:
 
     async def action(self, case_base: str, see: str, team: str, timeout: float) -> Command:
         """The imitator's command for this see, within `timeout` seconds."""
-        body: dict[str, Any] = {"case_base": case_base, "see": see, "team": team, "k": self.k}
+        body: dict[str, Any] = {
+            "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
+        }  # fmt: skip
         if self.weights is not None:
             body["weights"] = self.weights
         try:

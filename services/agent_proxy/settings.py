@@ -10,6 +10,8 @@ from typing import Literal
 from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from understudy.reuse.adaptation import Reuse
+
 __all__ = ["ProxySettings", "parse_addr"]
 
 
@@ -48,6 +50,7 @@ class ProxySettings(BaseSettings):
     case_base: str = Field(default="", description="a case base, or a pattern: Carleton_{unum}")
     weights: str | None = Field(default=None, description="a weight set's name, or seven numbers")
     k: int = Field(default=5, ge=1, le=64)
+    reuse: Reuse = Field(default=Reuse.ADAPTED, description="adapted, or verbatim (the paper)")
     stats: Path | None = Field(default=None, description="the JSON stats go here at the end")
     report_every_s: float = Field(default=10.0, gt=0)
     # play

@@ -153,6 +153,7 @@ def run_bench(
     matches: int = 1,
     fast: bool = False,
     puppet: bool = True,
+    reuse: str = "adapted",
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -171,6 +172,7 @@ def run_bench(
         "matches": matches,
         "mode": "fast" if fast else "real time",
         "weights": weights.to_mapping(),
+        "reuse": reuse,
     }
     imitation: list[dict[str, Any]] = []
     original: list[dict[str, Any]] = []
@@ -202,8 +204,9 @@ def run_bench(
             for m in range(matches):
                 noise = matches > 1
                 figures, summary, stats = _imitation_match(
-                    tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m, log
-                )
+                    tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
+                    log, reuse=reuse,
+                )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures
                 imitation.append(summary)
@@ -240,6 +243,7 @@ def _imitation_match(
     *,
     moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
     aggregate: str | None = None,
+    reuse: str = "adapted",
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """One match of the imitators against Krislets: (figures, pitch summary, proxy stats);
     `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`."""
@@ -268,6 +272,8 @@ def _imitation_match(
             "Carleton_{unum}",
             "--weights",
             str(weights),
+            "--reuse",
+            reuse,
             "--moves-from",
             str(moves),
             "--stats",

@@ -11,6 +11,7 @@ from rich.table import Table
 
 from understudy.cli.progress import progress
 from understudy.retrieve.weights import Weights
+from understudy.reuse.adaptation import Reuse
 
 app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
 
@@ -288,6 +289,9 @@ def play(
     puppet: bool = typer.Option(
         True, help="each imitator's puppet, the built-in Krislet: live fidelity"
     ),
+    reuse: Reuse = typer.Option(
+        Reuse.ADAPTED, help="the imitators' reuse: adapted, or verbatim (the paper's)"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
@@ -307,6 +311,7 @@ def play(
         matches=matches,
         fast=fast,
         puppet=puppet,
+        reuse=str(reuse),
         log=(lambda _: None) if as_json else (lambda m: typer.echo(m, err=True)),
     )
     text = json.dumps(result, indent=2)

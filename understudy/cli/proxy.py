@@ -8,6 +8,8 @@ from typing import Any
 
 import typer
 
+from understudy.reuse.adaptation import Reuse
+
 app = typer.Typer(
     help="Record, shadow or play in a running match (the agent proxy).", no_args_is_help=True
 )
@@ -20,6 +22,11 @@ CaseBase = typer.Option(..., "--case-base", help="NAME, or a pattern such as Car
 Weights = typer.Option(None, "--weights", help="a weight set's name, or seven numbers a,b,...")
 Token = typer.Option(None, "--token", envvar="UNDERSTUDY_TOKEN", help="the team's API token")
 K = typer.Option(5, "--k", help="neighbours per query")
+ReuseOption = typer.Option(
+    Reuse.ADAPTED,
+    "--reuse",
+    help="parameters carried over relative to the scene (adapted) or copied (verbatim, the paper)",
+)
 Stats = typer.Option(None, "--stats", help="write the JSON stats here at the end")
 Every = typer.Option(10.0, "--report-every", help="seconds between progress lines")
 ClientTimeout = typer.Option(30.0, "--client-timeout", help="a silent client's session closes")
@@ -63,6 +70,7 @@ def shadow(
     weights: str | None = Weights,
     token: str | None = Token,
     k: int = K,
+    reuse: Reuse = ReuseOption,
     actions: str = typer.Option("kick,dash,turn", "--actions", help="the command kinds scored"),
     stats: Path | None = Stats,
     report_every: float = Every,
@@ -79,6 +87,7 @@ def shadow(
         weights=weights,
         token=token,
         k=k,
+        reuse=reuse,
         actions=actions,
         stats=stats,
         report_every_s=report_every,
@@ -98,6 +107,7 @@ def play(
     version: int = typer.Option(9, "--version", help="protocol version"),
     token: str | None = Token,
     k: int = K,
+    reuse: Reuse = ReuseOption,
     moves_from: str | None = typer.Option(
         None,
         "--moves-from",
@@ -149,6 +159,7 @@ def play(
         version=version,
         token=token,
         k=k,
+        reuse=reuse,
         moves_from=moves_from,
         log_dir=log_dir,
         margin_ms=margin_ms,

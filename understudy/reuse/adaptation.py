@@ -196,13 +196,8 @@ class Adaptation:
 
 def attribute_values(scenes: Sequence[Scene], attributes: Sequence[Attribute]) -> F64:
     """(len(scenes), len(attributes)): each scene's attributes, NaN where it does not show one."""
-    out = np.full((len(scenes), len(attributes)), np.nan)
-    for i, s in enumerate(scenes):
-        for j, a in enumerate(attributes):
-            v = a.value(s)
-            if v is not None:
-                out[i, j] = v
-    return out
+    rows = [_query_values(attributes, s) for s in scenes]
+    return np.array(rows, dtype=np.float64).reshape(len(scenes), len(attributes))
 
 
 def _fit(x: F64, y: F64) -> tuple[float, float]:

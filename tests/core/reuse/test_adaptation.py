@@ -12,10 +12,12 @@ from understudy.cases.pairing import read_cases
 from understudy.protocol import Command, parse_see
 from understudy.retrieve.knn import Neighbour
 from understudy.reuse.adaptation import (
+    CANDIDATES,
     Adaptation,
     Attribute,
     CaseAttributes,
     Rule,
+    attribute_values,
     learn_adaptation,
 )
 from understudy.reuse.agreement import agree
@@ -119,3 +121,37 @@ def test_selection_reuses_the_adapted_command_of_the_voted_kind() -> None:
     nb = [Neighbour(40, 0.1), Neighbour(41, 0.2)]
     assert select_action(nb, actions, adapt=adapter) == Command("turn", (17.0,))
     assert select_action(nb, actions) == actions[40]
+
+
+_OBJECT = st.sampled_from(
+    ["(b) {d} {a}", "(g l) {d} {a}", "(g r) {d} {a}", '(p "A" 2) {d} {a}', '(p "B") {d} {a}',
+     "(p) {d} {a}", "(f c) {d} {a}", "(b) {a}"]
+)  # fmt: skip
+
+
+@given(
+    st.lists(
+        st.lists(
+            st.tuples(_OBJECT, st.integers(1, 900), st.integers(-90, 90)), min_size=1, max_size=8
+        ),
+        min_size=1,
+        max_size=6,
+    )
+)
+def test_attribute_values_in_one_pass_equal_each_attributes_own_value(
+    scenes: list[list[tuple[str, int, int]]],
+) -> None:
+    import math
+
+    parsed = [
+        parse_see(
+            "(see 0 " + " ".join("(" + f.format(d=d / 10, a=a) + ")" for f, d, a in objs) + ")",
+            "A",
+        )
+        for objs in scenes
+    ]
+    got = attribute_values(parsed, CANDIDATES)
+    for i, s in enumerate(parsed):
+        for j, a in enumerate(CANDIDATES):
+            v = a.value(s)
+            assert (math.isnan(got[i, j]) and v is None) or got[i, j] == v

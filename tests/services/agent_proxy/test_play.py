@@ -231,3 +231,34 @@ async def test_sees_that_arrive_together_make_one_query(service: RetrievalProces
         server.close()
     assert stats.queries == 1 and dict(stats.fallbacks) == {"busy": 1}, stats.fallbacks
     assert not im.internal_errors
+
+
+async def test_the_players_reuse_is_the_services_reuse_setting(
+    service: RetrievalProcess, small_logs: list[Path]
+) -> None:
+    """`--reuse` reaches the service: each setting answers what `POST /retrieve` answers with
+    it, and on sees with the ball off-centre the two differ (adapted turns follow this see)."""
+    import httpx
+
+    from understudy.cases.pairing import read_cases
+
+    # another player's sees: the case base's own would find themselves, at distance 0
+    sees = [c.see_text for c in read_cases(small_logs[-1])[0] if c.action.kind == "turn"][:30]
+    name = PATTERN.format(unum=1)
+    answers: dict[str, list[Command]] = {}
+    for reuse in ("adapted", "verbatim"):
+        retrieval = Retrieval.connect(service.url, service.token, k=1, reuse=reuse)
+        try:
+            got = [await retrieval.action(name, s, "Imitators", 5.0) for s in sees]
+        finally:
+            await retrieval.close()
+        for s, cmd in zip(sees, got, strict=True):
+            r = httpx.post(
+                service.url + "/retrieve",
+                headers=service.headers,
+                json={"case_base": name, "see": s, "team": "Imitators", "k": 1, "reuse": reuse},
+            )
+            assert r.status_code == 200, r.text
+            assert cmd.text() == r.json()["action"]["command"]
+        answers[reuse] = got
+    assert answers["adapted"] != answers["verbatim"]
