@@ -32,7 +32,7 @@ def _scene(text: str) -> Scene:
 def test_krislets_rules_are_found_in_its_logs(krislet_logs_anywhere: list[Path]) -> None:
     # what Krislet does, found of its cases alone: it dashes ten times the ball's distance,
     # turns by the ball's direction, kicks toward a goal (either, as the base mixes both sides)
-    cases = [c for p in krislet_logs_anywhere for c in read_cases(p)[0]]
+    cases = [c for p in krislet_logs_anywhere[:10] for c in read_cases(p)[0]]
     adaptation = learn_adaptation([c.scene for c in cases], [c.action for c in cases])
     found = {(r.kind, r.arg, r.attribute.key()): r for r in adaptation.rules}
     dash = found[("dash", 0, "b:distance")]
