@@ -11,10 +11,11 @@ import sys
 import time
 from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
-from typing import cast
+from typing import Any, cast
 
 import httpx
 
+from services.agent_proxy.settings import ProxySettings
 from services.processes import stop
 from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
@@ -183,3 +184,29 @@ def retrieval_service(tmp: Path) -> Iterator[RetrievalProcess]:
 
 
 WARM_SEE = "(see 0 ((b) 10 0) ((f c) 5 -3) ((g r) 40 10))"
+PATTERN = "TeamA_{unum}"  # the case bases: one per uniform number, from the pitch match's TeamA
+THINK_TIMEOUT = 5.0  # generous: in fast mode it only bounds a stall on a busy machine
+SYNCH_BUDGET_MS = 2000.0
+
+
+def play_settings(
+    service: RetrievalProcess, port: int, tmp: Path, players: int, **extra: Any
+) -> ProxySettings:
+    """`proxy play` settings for the tests' imitators (team Imitators, case bases `PATTERN`) in
+    a match on the pitch at `port`; `extra` adds or overrides settings."""
+    return ProxySettings(
+        **{
+            "mode": "play",
+            "server": f"127.0.0.1:{port}",
+            "team": "Imitators",
+            "players": players,
+            "retrieval": service.url,
+            "token": service.token,
+            "case_base": PATTERN,
+            "stats": tmp / "stats.json",
+            "log_dir": tmp / "play",
+            "report_every_s": 3600,
+            "synch_budget_ms": SYNCH_BUDGET_MS,
+            **extra,
+        }
+    )

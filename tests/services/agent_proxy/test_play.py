@@ -15,8 +15,12 @@ from services.agent_proxy.imitator import Imitator, PlayerPlan
 from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
 from tests.services.agent_proxy.support import (
+    PATTERN,
+    SYNCH_BUDGET_MS,
+    THINK_TIMEOUT,
     WARM_SEE,
     RetrievalProcess,
+    play_settings,
     raw_client,
     retrieval_service,
     running_pitch,
@@ -27,13 +31,10 @@ from understudy.play.agents import make_agent
 from understudy.play.agents.runner import AgentRunner
 from understudy.protocol import Command, See
 
-PATTERN = "TeamA_{unum}"
 PLAYERS = 3
 # The pitch, the players and the test share one event loop here, on a machine that may be
-# busy, so the synch budget and the pitch's think timeout are generous: in fast mode they only
-# bound a stall. The figures that matter are measured in real time (see the issue note).
-THINK_TIMEOUT = 5.0
-SYNCH_BUDGET_MS = 2000.0
+# busy, so the synch budget and the pitch's think timeout are generous (support's): in fast
+# mode they only bound a stall. The figures that matter are measured in real time.
 STATS_KEYS = {
     "team",
     "unum",
@@ -59,24 +60,10 @@ def service(tmp_path: Path, small_logs: list[Path]) -> Iterator[RetrievalProcess
 
 
 def settings_for(
-    service: RetrievalProcess,
-    port: int,
-    logs: list[Path],
-    tmp: Path,
+    service: RetrievalProcess, port: int, logs: list[Path], tmp: Path
 ) -> ProxySettings:
-    return ProxySettings(
-        mode="play",
-        server=f"127.0.0.1:{port}",
-        team="Imitators",
-        players=PLAYERS,
-        retrieval=service.url,
-        token=service.token,
-        case_base=PATTERN,
-        moves_from=str(logs[0].parent / "TeamA_{unum}.lsf.gz"),
-        stats=tmp / "stats.json",
-        log_dir=tmp / "play",
-        report_every_s=3600,
-        synch_budget_ms=SYNCH_BUDGET_MS,
+    return play_settings(
+        service, port, tmp, PLAYERS, moves_from=str(logs[0].parent / "TeamA_{unum}.lsf.gz")
     )
 
 

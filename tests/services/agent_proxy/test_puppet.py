@@ -20,9 +20,12 @@ from services.agent_proxy.puppet import MAX_HELD, Puppet
 from services.agent_proxy.settings import ProxySettings
 from services.processes import child_pids, free_port, proc_stat, stop
 from tests.services.agent_proxy.support import (
+    PATTERN,
     ROOT,
+    THINK_TIMEOUT,
     WARM_SEE,
     RetrievalProcess,
+    play_settings,
     retrieval_service,
     running_pitch,
 )
@@ -35,9 +38,6 @@ from understudy.play.fidelity import MAX_OPEN
 from understudy.protocol import Command, See
 
 PLAYERS = 2
-PATTERN = "TeamA_{unum}"
-THINK_TIMEOUT = 5.0  # generous: in fast mode it only bounds a stall on a busy machine
-SYNCH_BUDGET_MS = 2000.0
 
 
 def krislet_puppet(log_dir: Path) -> str:
@@ -68,20 +68,8 @@ def service(tmp_path: Path, small_logs: list[Path]) -> Iterator[RetrievalProcess
 def settings_for(
     service: RetrievalProcess, port: int, tmp: Path, aggregate: str | None = None
 ) -> ProxySettings:
-    return ProxySettings(
-        mode="play",
-        server=f"127.0.0.1:{port}",
-        team="Imitators",
-        players=PLAYERS,
-        retrieval=service.url,
-        token=service.token,
-        case_base=PATTERN,
-        stats=tmp / "stats.json",
-        log_dir=tmp / "play",
-        report_every_s=3600,
-        synch_budget_ms=SYNCH_BUDGET_MS,
-        puppet=krislet_puppet(tmp / "puppets"),
-        aggregate=aggregate,
+    return play_settings(
+        service, port, tmp, PLAYERS, puppet=krislet_puppet(tmp / "puppets"), aggregate=aggregate
     )
 
 
