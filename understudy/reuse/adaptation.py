@@ -102,20 +102,7 @@ class Attribute:
 
     def value(self, scene: Scene) -> float | None:
         """The attribute in this scene, or None when the scene does not show it."""
-        player = _PLAYERS.get(self.target)
-        best: tuple[float, float] | None = None  # (distance, direction)
-        for o in scene.objects:
-            if o.distance is None:
-                continue
-            if player is not None:
-                if o.type == player and (best is None or o.distance < best[0]):
-                    best = (o.distance, o.direction)
-            elif o.name == self.target and not o.type.is_player:
-                best = (o.distance, o.direction)
-                break
-        if best is None:
-            return None
-        return best[1] if self.quantity == "direction" else best[0]
+        return _query_values((self,), scene)[0]
 
 
 CANDIDATES: Final = tuple(

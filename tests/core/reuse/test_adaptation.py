@@ -22,7 +22,7 @@ from understudy.reuse.adaptation import (
 )
 from understudy.reuse.agreement import agree
 from understudy.reuse.selection import select_action
-from understudy.soccer.scene import Scene
+from understudy.soccer.scene import ObjectType, Scene
 
 
 def _scene(text: str) -> Scene:
@@ -123,6 +123,22 @@ def test_selection_reuses_the_adapted_command_of_the_voted_kind() -> None:
     assert select_action(nb, actions) == actions[40]
 
 
+def _reference_value(a: Attribute, scene: Scene) -> float | None:
+    """What an attribute means, object by object: the first named object with a distance, or
+    the nearest player of the type."""
+    kinds = {"teammate": ObjectType.TEAMMATE, "opponent": ObjectType.OPPONENT}
+    if a.target in kinds:
+        seen = [o for o in scene.objects if o.type == kinds[a.target] and o.distance is not None]
+        best = min(seen, key=lambda o: o.distance or 0.0, default=None)
+    else:
+        best = next(
+            (o for o in scene.objects if o.name == a.target and o.distance is not None), None
+        )
+    if best is None:
+        return None
+    return best.direction if a.quantity == "direction" else best.distance
+
+
 _OBJECT = st.sampled_from(
     ["(b) {d} {a}", "(g l) {d} {a}", "(g r) {d} {a}", '(p "A" 2) {d} {a}', '(p "B") {d} {a}',
      "(p) {d} {a}", "(f c) {d} {a}", "(b) {a}"]
@@ -138,7 +154,7 @@ _OBJECT = st.sampled_from(
         max_size=6,
     )
 )
-def test_attribute_values_in_one_pass_equal_each_attributes_own_value(
+def test_attribute_values_in_one_pass_equal_the_reference(
     scenes: list[list[tuple[str, int, int]]],
 ) -> None:
     import math
@@ -153,5 +169,6 @@ def test_attribute_values_in_one_pass_equal_each_attributes_own_value(
     got = attribute_values(parsed, CANDIDATES)
     for i, s in enumerate(parsed):
         for j, a in enumerate(CANDIDATES):
-            v = a.value(s)
+            v = _reference_value(a, s)
+            assert a.value(s) == v
             assert (math.isnan(got[i, j]) and v is None) or got[i, j] == v
