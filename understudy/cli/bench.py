@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import typer
 from rich.console import Console
@@ -264,6 +266,19 @@ def parse(
     )
 
 
+def _progress(as_json: bool) -> Callable[[str], None]:
+    """Where a match benchmark's progress lines go: stderr, or nowhere under --json."""
+    return (lambda _: None) if as_json else (lambda m: typer.echo(m, err=True))
+
+
+def _emit(result: dict[str, Any], out: Path | None) -> None:
+    """A match benchmark's JSON result: on stdout, and in `out` when given."""
+    text = json.dumps(result, indent=2)
+    if out is not None:
+        out.write_text(text)
+    typer.echo(text)
+
+
 def _krislet_weights(weights: str) -> Weights:
     """`--weights`: expert (Krislet's), equal, or seven numbers."""
     from understudy.learn.expert import expert_weights
@@ -312,12 +327,9 @@ def play(
         fast=fast,
         puppet=puppet,
         reuse=str(reuse),
-        log=(lambda _: None) if as_json else (lambda m: typer.echo(m, err=True)),
+        log=_progress(as_json),
     )
-    text = json.dumps(result, indent=2)
-    if out is not None:
-        out.write_text(text)
-    typer.echo(text)
+    _emit(result, out)
 
 
 @app.command("dagger")
@@ -342,12 +354,9 @@ def dagger(
         players=players,
         cycles=cycles,
         weights=chosen,
-        log=(lambda _: None) if as_json else (lambda m: typer.echo(m, err=True)),
+        log=_progress(as_json),
     )
-    text = json.dumps(result, indent=2)
-    if out is not None:
-        out.write_text(text)
-    typer.echo(text)
+    _emit(result, out)
 
 
 @app.command("proxy")

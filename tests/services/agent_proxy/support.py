@@ -210,3 +210,26 @@ def play_settings(
             **extra,
         }
     )
+
+
+async def match_against_krislets(
+    pitch: PitchServer, settings: ProxySettings, players: int, join_timeout: float = 20.0
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The imitators of `settings` join the pitch, `players` built-in Krislets join the other
+    side, and the match is played to its end: (the pitch's summary, the proxy's result)."""
+    from services.agent_proxy.app import run
+    from tests.waiting import until
+    from understudy.play.agents import make_agent
+    from understudy.play.agents.runner import AgentRunner
+
+    play = asyncio.ensure_future(run(settings, signals=False, say=lambda _: None))
+    await until(lambda: len(pitch.clients) == settings.players, timeout=join_timeout)
+    krislets = [
+        AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
+        for i in range(players)
+    ]
+    opponents = [asyncio.ensure_future(k.run()) for k in krislets]
+    summary = await pitch.run(max_cycles=5000)  # a bound on a stall, not on the match
+    result = await play
+    await asyncio.gather(*opponents)
+    return summary, result

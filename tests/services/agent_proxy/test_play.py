@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from services.agent_proxy.app import planner, run
+from services.agent_proxy.app import planner
 from services.agent_proxy.imitator import Imitator, PlayerPlan
 from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
@@ -20,6 +20,7 @@ from tests.services.agent_proxy.support import (
     THINK_TIMEOUT,
     WARM_SEE,
     RetrievalProcess,
+    match_against_krislets,
     play_settings,
     raw_client,
     retrieval_service,
@@ -76,16 +77,7 @@ async def test_a_fast_half(
     """Every see is answered by the service in time; the originals' moves before kick-off."""
     async with running_pitch(cycles=300, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT) as pitch:
         settings = settings_for(service, pitch.port, small_logs, tmp_path)
-        play = asyncio.ensure_future(run(settings, signals=False, say=lambda _: None))
-        await until(lambda: len(pitch.clients) == PLAYERS)
-        krislets = [
-            AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
-            for i in range(PLAYERS)
-        ]
-        opponents = [asyncio.ensure_future(k.run()) for k in krislets]
-        summary = await pitch.run(max_cycles=5000)  # a bound on a stall, not on the match
-        result = await play
-        await asyncio.gather(*opponents)
+        summary, result = await match_against_krislets(pitch, settings, PLAYERS)
     assert summary["finished"], {k: summary.get(k) for k in ("time", "cycles", "play_mode")}
     assert summary["teams"] == ["Imitators", "Krislets"]
     assert json.loads((tmp_path / "stats.json").read_text()) == result

@@ -15,7 +15,6 @@ from pathlib import Path
 
 import pytest
 
-from services.agent_proxy.app import run
 from services.agent_proxy.puppet import MAX_HELD, Puppet
 from services.agent_proxy.settings import ProxySettings
 from services.processes import child_pids, free_port, proc_stat, stop
@@ -25,6 +24,7 @@ from tests.services.agent_proxy.support import (
     THINK_TIMEOUT,
     WARM_SEE,
     RetrievalProcess,
+    match_against_krislets,
     play_settings,
     retrieval_service,
     running_pitch,
@@ -32,8 +32,6 @@ from tests.services.agent_proxy.support import (
 from tests.waiting import until, until_sync
 from understudy.cases.lsf import LogReader
 from understudy.evaluate.situations import SITUATIONS
-from understudy.play.agents import make_agent
-from understudy.play.agents.runner import AgentRunner
 from understudy.play.fidelity import MAX_OPEN
 from understudy.protocol import Command, See
 
@@ -77,16 +75,7 @@ def settings_for(
 async def test_puppets_live_the_imitators_life(service: RetrievalProcess, tmp_path: Path) -> None:
     async with running_pitch(cycles=200, players=2 * PLAYERS, think_timeout=THINK_TIMEOUT) as pitch:
         settings = settings_for(service, pitch.port, tmp_path, aggregate=str(tmp_path / "agg"))
-        play = asyncio.ensure_future(run(settings, signals=False, say=lambda _: None))
-        await until(lambda: len(pitch.clients) == PLAYERS, timeout=120)
-        krislets = [
-            AgentRunner(make_agent("krislet", seed=i), team="Krislets", port=pitch.port)
-            for i in range(PLAYERS)
-        ]
-        opponents = [asyncio.ensure_future(k.run()) for k in krislets]
-        summary = await pitch.run(max_cycles=5000)  # a bound on a stall, not on the match
-        result = await play
-        await asyncio.gather(*opponents)
+        summary, result = await match_against_krislets(pitch, settings, PLAYERS, join_timeout=120)
     assert summary["finished"] and not result["internal_errors"], result["internal_errors"]
     # the puppets never joined the match: two players a side, and the imitators' commands are
     # exactly those the imitators sent
