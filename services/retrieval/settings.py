@@ -5,6 +5,7 @@ from __future__ import annotations
 from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
 from understudy.retrieve.similarity import Form
 from understudy.store.engine import DEFAULT_URL
 
@@ -37,6 +38,15 @@ class Settings(BaseSettings):
         default=512 * MiB, gt=0, description="largest log upload, all files"
     )
     max_file_bytes: int = Field(default=128 * MiB, gt=0, description="largest single uploaded log")
+    max_log_bytes: int = Field(
+        default=DEFAULT_LIMITS.max_bytes,
+        gt=0,
+        description="largest log once decompressed (checked while it streams)",
+    )
+    max_line_bytes: int = Field(
+        default=DEFAULT_LIMITS.max_line, gt=0, description="longest line in a log"
+    )
+    max_log_lines: int = Field(default=DEFAULT_LIMITS.max_lines, gt=0, description="most lines")
     similarity_form: Form = Form.BOUNDED
     preload: bool = Field(
         default=False,
@@ -49,3 +59,13 @@ class Settings(BaseSettings):
         description="how long token, case-base and weight-set lookups"
         " are reused (refreshed beside the requests after half of it)",
     )
+
+    @property
+    def log_limits(self) -> LogLimits:
+        """The caps an uploaded log is read under."""
+        return LogLimits(
+            max_bytes=self.max_log_bytes,
+            max_line=self.max_line_bytes,
+            max_lines=self.max_log_lines,
+            max_malformed=DEFAULT_LIMITS.max_malformed,
+        )

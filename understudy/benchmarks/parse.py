@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from understudy.cases.lsf import open_text
+from understudy.cases.limits import read_lines
 from understudy.protocol import parse_see
 from understudy.protocol.see_reference import parse_see_reference
 from understudy.soccer.scene import Scene
@@ -35,8 +35,7 @@ def load_sees(paths: Sequence[str | Path], limit: int | None = None) -> list[str
     """The see lines of some logs, in order."""
     out: list[str] = []
     for p in paths:
-        with open_text(p) as f:
-            out.extend(line.rstrip("\n") for line in f if line.startswith("(see"))
+        out.extend(line for _, line in read_lines(p) if line.startswith("(see"))
         if limit is not None and len(out) >= limit:
             return out[:limit]
     return out

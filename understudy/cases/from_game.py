@@ -507,7 +507,8 @@ def from_game(
     connection step its `init` arrived (see `SeeClock`). Messages of one window go out in the
     server's order: sense_body, referee, the sees of the window's first half, the commands the
     player sent in the window, the sees of its second half (the `.rcl` does not say when in the
-    window a command came, so this is the likelier order).
+    window a command came, so this is the likelier order). A game or command log past its
+    caps (`limits.GAME_LIMITS`) raises `LogTooLarge`, and the logs begun are removed.
     """
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -567,6 +568,12 @@ def from_game(
                 for later in cs[1:]:
                     w.writer.write(later.text)
                     w.commands += 1
+    except BaseException:
+        # a refused or broken game record leaves no half-rebuilt logs behind
+        for w in viewers.values():
+            w.writer.close()
+            w.path.unlink(missing_ok=True)
+        raise
     finally:
         for w in viewers.values():
             w.writer.close()

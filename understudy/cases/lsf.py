@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import IO
 
 from understudy.cases.case import PlayerId
+from understudy.cases.limits import DEFAULT_LIMITS, LogLimits, note_malformed, read_lines
 from understudy.protocol import (
     Command,
     Init,
@@ -26,18 +27,7 @@ from understudy.protocol import (
     skim,
 )
 
-__all__ = ["LogEntry", "LogReader", "LsfWriter", "open_text", "read_log"]
-
-_GZIP_MAGIC = b"\x1f\x8b"
-
-
-def open_text(path: str | Path) -> IO[str]:
-    """Open a log for reading as text, gunzipping when the content is gzip."""
-    with open(path, "rb") as probe:
-        head = probe.read(2)
-    if head == _GZIP_MAGIC:
-        return gzip.open(path, "rt", encoding="utf-8", errors="replace")
-    return open(path, encoding="utf-8", errors="replace")
+__all__ = ["LogEntry", "LogReader", "LsfWriter", "read_log"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,7 +45,9 @@ class LogReader:
 
     Teammates and opponents in a see are told apart by the team name of the player's own `init`,
     which comes first in every log; sees read before it have only unknown players.
-    Malformed lines are collected in `errors` (and their numbers in `malformed_lines`).
+    Malformed lines are collected in `errors` (and their numbers in `malformed_lines`). Reading
+    stops with `LogTooLarge` past one of `limits`; errors name the file as `source` (default:
+    its path).
 
     Server messages whose kind is in `skim` are not parsed, only checked for shape, and come as
     `Skimmed`: a reader that needs only sees and commands (an import) skips the cost of the
@@ -66,6 +58,8 @@ class LogReader:
     player: PlayerId | None = None
     skim: frozenset[str] = frozenset()
     errors: list[ProtocolError] = field(default_factory=list)
+    limits: LogLimits = DEFAULT_LIMITS
+    source: str | None = None
 
     @property
     def malformed_lines(self) -> list[int]:
@@ -73,26 +67,25 @@ class LogReader:
 
     def __iter__(self) -> Iterator[LogEntry]:
         team: str | None = None
-        source = str(self.path)
-        with open_text(self.path) as f:
-            for number, raw in enumerate(f, 1):
-                text = clean(raw)
-                if not text:
-                    continue
-                try:
-                    if self.skim and message_kind(text) in self.skim and not is_command(text):
-                        item = skim(text) or parse_line(text, team)
-                    else:
-                        item = parse_line(text, team)
-                except ProtocolError as e:
-                    self.errors.append(e.located(source=source, line=number))
-                    continue
-                if isinstance(item, Command) and item.kind in ("init", "reconnect"):
-                    team = str(item.args[0])
-                    self.player = PlayerId(team)
-                elif isinstance(item, Init) and self.player is not None:
-                    self.player = PlayerId(self.player.team, item.unum, item.side)
-                yield LogEntry(number, text, item)
+        source = str(self.path) if self.source is None else self.source
+        for number, raw in read_lines(self.path, self.limits, source=source):
+            text = clean(raw)
+            if not text:
+                continue
+            try:
+                if self.skim and message_kind(text) in self.skim and not is_command(text):
+                    item = skim(text) or parse_line(text, team)
+                else:
+                    item = parse_line(text, team)
+            except ProtocolError as e:
+                note_malformed(self.errors, e.located(source=source, line=number), self.limits)
+                continue
+            if isinstance(item, Command) and item.kind in ("init", "reconnect"):
+                team = str(item.args[0])
+                self.player = PlayerId(team)
+            elif isinstance(item, Init) and self.player is not None:
+                self.player = PlayerId(self.player.team, item.unum, item.side)
+            yield LogEntry(number, text, item)
 
 
 def read_log(path: str | Path) -> tuple[list[LogEntry], LogReader]:

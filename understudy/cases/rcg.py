@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
 
-from understudy.cases.lsf import open_text
+from understudy.cases.limits import GAME_LIMITS, LogLimits, note_malformed, read_lines
 from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
 from understudy.protocol import ProtocolError, parse_message
 from understudy.protocol.messages import PlayerParam, PlayerType, ServerParam
@@ -157,47 +157,49 @@ class GameLog:
     errors: list[ProtocolError] = field(default_factory=list)
     teams: dict[str, str] = field(default_factory=lambda: {"l": "", "r": ""})
     visible_angle: float = 90.0
+    limits: LogLimits = GAME_LIMITS
 
     def __iter__(self) -> Iterator[Record]:
         source = str(self.path)
         last_time = -1
         stall = 0
-        with open_text(self.path) as f:
-            header = f.readline().strip()
-            m = re.fullmatch(r"ULG(\d+)", header)
-            if m is None:
-                raise RcgFormatError(
-                    f"{source}: line 1: not a text game log (header "
-                    f"{header[:20]!r}; binary .rcg are not supported)"
-                )
-            self.version = int(m.group(1))
-            if self.version not in SUPPORTED_VERSIONS:
-                raise RcgFormatError(
-                    f"{source}: line 1: ULG{self.version} is not supported "
-                    f"(text ULG{', ULG'.join(map(str, SUPPORTED_VERSIONS))})"
-                )
-            for number, raw in enumerate(f, start=2):
-                line = raw.strip()
-                if not line:
-                    continue
-                try:
-                    record = self._record(line, number)
-                except ProtocolError as e:
-                    self.errors.append(e.located(source=source, line=number))
-                    continue
-                except ValueError as e:
-                    self.errors.append(ProtocolError(str(e), line, 0, source=source, line=number))
-                    continue
-                if record is None:
-                    continue
-                if isinstance(record, ShowRecord):
-                    stall = stall + 1 if record.time == last_time else 0
-                    last_time = record.time
-                    if stall:
-                        record = ShowRecord(
-                            record.line, record.time, stall, record.snapshot, record.info
-                        )
-                yield record
+        lines = read_lines(self.path, self.limits, source=source)
+        header = next(lines, (1, ""))[1].strip()
+        m = re.fullmatch(r"ULG(\d+)", header)
+        if m is None:
+            raise RcgFormatError(
+                f"{source}: line 1: not a text game log (header "
+                f"{header[:20]!r}; binary .rcg are not supported)"
+            )
+        self.version = int(m.group(1))
+        if self.version not in SUPPORTED_VERSIONS:
+            raise RcgFormatError(
+                f"{source}: line 1: ULG{self.version} is not supported "
+                f"(text ULG{', ULG'.join(map(str, SUPPORTED_VERSIONS))})"
+            )
+        for number, raw in lines:
+            line = raw.strip()
+            if not line:
+                continue
+            try:
+                record = self._record(line, number)
+            except ProtocolError as e:
+                note_malformed(self.errors, e.located(source=source, line=number), self.limits)
+                continue
+            except ValueError as e:
+                error = ProtocolError(str(e), line, 0, source=source, line=number)
+                note_malformed(self.errors, error, self.limits)
+                continue
+            if record is None:
+                continue
+            if isinstance(record, ShowRecord):
+                stall = stall + 1 if record.time == last_time else 0
+                last_time = record.time
+                if stall:
+                    record = ShowRecord(
+                        record.line, record.time, stall, record.snapshot, record.info
+                    )
+            yield record
 
     def _record(self, line: str, number: int) -> Record | None:
         if line.startswith("(show "):

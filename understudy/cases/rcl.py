@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
 
-from understudy.cases.lsf import open_text
+from understudy.cases.limits import GAME_LIMITS, LogLimits, note_malformed, read_lines
 from understudy.protocol import Command, ProtocolError, parse_command
 
 __all__ = ["ClientCommand", "CommandLog", "RefereeDecision"]
@@ -55,46 +55,39 @@ class CommandLog:
 
     path: str | Path
     errors: list[ProtocolError] = field(default_factory=list)
+    limits: LogLimits = GAME_LIMITS
 
     def __iter__(self) -> Iterator[ClientCommand | RefereeDecision]:
         source = str(self.path)
-        with open_text(self.path) as f:
-            for number, raw in enumerate(f, start=1):
-                line = raw.rstrip("\r\n")
-                if not line.strip():
-                    continue
-                m = _STAMP.fullmatch(line)
-                if m is None:
-                    self.errors.append(
-                        ProtocolError(
-                            "expected 'TIME[,STOPPAGE]<TAB>message'",
-                            line,
-                            0,
-                            source=source,
-                            line=number,
-                        )
-                    )
-                    continue
-                time, stoppage = int(m.group(1)), int(m.group(2) or 0)
-                body = m.group(3).strip()
-                if body.startswith("(referee "):
-                    yield RefereeDecision(number, time, stoppage, body[len("(referee ") : -1])
-                    continue
-                r = _RECV.fullmatch(body)
-                if r is None:
-                    continue  # what the server sent or said (Send ..., hear): not a command
-                team, who, text = r.group(1), r.group(2), r.group(3).strip()
-                try:
-                    command = parse_command(text)
-                except ProtocolError as e:
-                    self.errors.append(e.located(source=source, line=number))
-                    continue
-                yield ClientCommand(
-                    number,
-                    time,
-                    stoppage,
-                    team,
-                    None if who == "Coach" else int(who),
-                    text,
-                    command,
-                )
+        for number, line in read_lines(self.path, self.limits, source=source):
+            if not line.strip():
+                continue
+            m = _STAMP.fullmatch(line)
+            if m is None:
+                expected = "expected 'TIME[,STOPPAGE]<TAB>message'"
+                error = ProtocolError(expected, line, 0, source=source, line=number)
+                note_malformed(self.errors, error, self.limits)
+                continue
+            time, stoppage = int(m.group(1)), int(m.group(2) or 0)
+            body = m.group(3).strip()
+            if body.startswith("(referee "):
+                yield RefereeDecision(number, time, stoppage, body[len("(referee ") : -1])
+                continue
+            r = _RECV.fullmatch(body)
+            if r is None:
+                continue  # what the server sent or said (Send ..., hear): not a command
+            team, who, text = r.group(1), r.group(2), r.group(3).strip()
+            try:
+                command = parse_command(text)
+            except ProtocolError as e:
+                note_malformed(self.errors, e.located(source=source, line=number), self.limits)
+                continue
+            yield ClientCommand(
+                number,
+                time,
+                stoppage,
+                team,
+                None if who == "Coach" else int(who),
+                text,
+                command,
+            )

@@ -12,6 +12,7 @@ from rich.table import Table
 from understudy.cases.compare_sees import compare_sees
 from understudy.cases.from_game import fit_arrivals
 from understudy.cases.from_game import from_game as rebuild_from_game
+from understudy.cases.limits import LogTooLarge
 from understudy.cases.pairing import Pairing, summarise
 from understudy.cases.rcg import RcgFormatError
 
@@ -25,7 +26,11 @@ def summary(
     as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
 ) -> None:
     """Messages by kind, sees, commands by kind, cases, sees without a command, malformed lines."""
-    results = [summarise(p, pairing=pairing) for p in logs]
+    try:
+        results = [summarise(p, pairing=pairing) for p in logs]
+    except LogTooLarge as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(1) from None
     if as_json:
         typer.echo(json.dumps([r.to_json() for r in results], indent=2))
         return
@@ -109,7 +114,7 @@ def from_game(
         written = rebuild_from_game(
             rcg, rcl, out, team=team, player=player, version=version, arrivals=chosen
         )
-    except RcgFormatError as e:
+    except (RcgFormatError, LogTooLarge) as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
     if as_json:

@@ -13,16 +13,18 @@ import sys
 import tempfile
 import time
 from collections.abc import Awaitable, Callable
-from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
 from pathlib import Path
 from typing import TypeVar
 
 import typer
 
 from understudy.cases.from_game import from_game as rebuild_from_game
+from understudy.cases.limits import DEFAULT_LIMITS, KiB, LogTooLarge, MiB
 from understudy.cases.rcg import RcgFormatError
 from understudy.cli.progress import progress
 from understudy.store.engine import DEFAULT_URL, migrate
+from understudy.store.pool import parse_pool
 from understudy.store.records import FileReport, ImportFailed, StoreError
 from understudy.store.repository import LogFile, Store
 
@@ -56,6 +58,9 @@ def _run(url: str, job: Callable[[Store], Awaitable[T]]) -> T:
 
     try:
         return asyncio.run(main())
+    except ImportFailed as e:
+        typer.echo(f"error: {e.message}; nothing was imported", err=True)
+        raise typer.Exit(1) from None
     except StoreError as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
@@ -83,15 +88,48 @@ def import_logs(
     actions: str = typer.Option(
         "all", "--actions", help="the action kinds kept, e.g. kick,dash,turn (default all)"
     ),
+    max_log_mib: int = typer.Option(
+        DEFAULT_LIMITS.max_bytes // MiB,
+        "--max-log-mib",
+        min=1,
+        help="refuse a log larger than this once decompressed (a whole match is ~7 MiB)",
+    ),
+    max_line_kib: int = typer.Option(
+        DEFAULT_LIMITS.max_line // KiB,
+        "--max-line-kib",
+        min=1,
+        help="refuse a log with a longer line (a see is at most ~3 KiB)",
+    ),
+    max_lines: int = typer.Option(
+        DEFAULT_LIMITS.max_lines, "--max-lines", min=1, help="refuse a log with more lines"
+    ),
 ) -> None:
     """Import player logs into a case base: all of them in one transaction, or none."""
     start = time.perf_counter()
     if from_game:
         with tempfile.TemporaryDirectory(prefix="understudy-game-") as tmp:
             logs = _rebuild(logs, game_dir or Path(tmp), player)
-            import_logs(logs, case_base, team, url, force, jobs, from_game=False, actions=actions)
+            import_logs(
+                logs,
+                case_base,
+                team,
+                url,
+                force,
+                jobs,
+                from_game=False,
+                actions=actions,
+                max_log_mib=max_log_mib,
+                max_line_kib=max_line_kib,
+                max_lines=max_lines,
+            )
         return
     kinds = None if actions == "all" else [a.strip() for a in actions.split(",") if a.strip()]
+    limits = replace(
+        DEFAULT_LIMITS,
+        max_bytes=max_log_mib * MiB,
+        max_line=max_line_kib * KiB,
+        max_lines=max_lines,
+    )
 
     bar = progress()
     task = bar.add_task(f"importing {len(logs)} logs", total=len(logs))
@@ -107,18 +145,22 @@ def import_logs(
         cb = await store.ensure_case_base(t.id, case_base)
         files = [LogFile(p, p.name) for p in logs]
         if jobs > 1 and len(files) > 1:
-            with ProcessPoolExecutor(jobs) as pool:
+            with parse_pool(jobs) as pool:
                 return await store.import_logs(
-                    cb.id, files, force=force, executor=pool, progress=show, kinds=kinds
+                    cb.id,
+                    files,
+                    force=force,
+                    executor=pool,
+                    progress=show,
+                    kinds=kinds,
+                    limits=limits,
                 )
-        return await store.import_logs(cb.id, files, force=force, progress=show, kinds=kinds)
+        return await store.import_logs(
+            cb.id, files, force=force, progress=show, kinds=kinds, limits=limits
+        )
 
-    try:
-        with bar:
-            reports = _run(database_url(url), job)
-    except ImportFailed as e:
-        typer.echo(f"error: {e.message}; nothing was imported", err=True)
-        raise typer.Exit(1) from None
+    with bar:
+        reports = _run(database_url(url), job)
     n = sum(r.cases for r in reports if r.status == "imported")
     dt = time.perf_counter() - start
     typer.echo(
@@ -135,7 +177,7 @@ def _rebuild(files: list[Path], out: Path, player: str | None) -> list[Path]:
         written = rebuild_from_game(
             files[0], files[1] if len(files) > 1 else None, out, player=player
         )
-    except (RcgFormatError, OSError) as e:
+    except (RcgFormatError, LogTooLarge, OSError) as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
     return [w.path for w in written]

@@ -11,6 +11,7 @@ from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from understudy.cases.limits import DEFAULT_LIMITS, LogLimits, LogTooLarge
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import CASE_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import format_command
@@ -50,12 +51,17 @@ def parse_log(
     *,
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
+    limits: LogLimits = DEFAULT_LIMITS,
+    name: str | None = None,
 ) -> ParsedLog:
-    """The case rows of one log; a truncated, corrupt or case-less file sets `failure`."""
+    """The case rows of one log; a truncated, corrupt, case-less or oversized file (past one of
+    `limits`, checked while it streams) sets `failure`. Messages name the file `name` (default:
+    its path), so a server's temporary path never reaches a user."""
     digest, size = sha256_of(path)
     out = ParsedLog(str(path), digest, size)
-    reader = LogReader(path, skim=CASE_SKIM)
-    summary = LogSummary(str(path))
+    source = str(path) if name is None else name
+    reader = LogReader(path, skim=CASE_SKIM, limits=limits, source=source)
+    summary = LogSummary(source)
     rows = out.rows
     try:
         for case in cases_from_entries(reader, summary, pairing=pairing, kinds=kinds):
@@ -65,6 +71,10 @@ def parse_log(
             )
     except (EOFError, OSError, zlib.error) as e:
         out.failure = f"truncated or corrupt file: {e}"
+    except LogTooLarge as e:
+        # what was read of it is dropped now, not held until the whole import is refused
+        rows.clear()
+        out.failure = f"refused at {e.reason}"
     summary.player = reader.player
     summary.malformed = len(reader.errors)
     summary.malformed_lines = reader.malformed_lines

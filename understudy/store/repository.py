@@ -22,6 +22,7 @@ from sqlalchemy import Table, delete, func, insert, select, text, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
+from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
 from understudy.store.engine import make_engine
 from understudy.store.logfiles import CaseTuple, ParsedLog, parse_log
 from understudy.store.models import ApiToken, CaseBase, CaseRow, ImportRecord, Team, WeightSetRow
@@ -307,10 +308,13 @@ class Store:
         executor: Executor | None = None,
         progress: Progress | None = None,
         kinds: Collection[str] | None = None,
+        limits: LogLimits = DEFAULT_LIMITS,
     ) -> list[FileReport]:
         """Import logs into a case base in one transaction, and bump its version once.
 
-        `kinds` keeps only the cases whose action is of those kinds (None: every kind).
+        `kinds` keeps only the cases whose action is of those kinds (None: every kind). A file
+        past one of `limits` (bytes once decompressed, line length, lines) fails like a corrupt
+        one; its reading stops at the cap.
 
         A file already imported into this case base (same SHA-256) is skipped unless `force`.
         Any file that cannot be imported (truncated, corrupt, no cases) refuses the whole import
@@ -335,7 +339,10 @@ class Store:
                 if r.first() is None:
                     raise NotFound(f"no case base with id {case_base_id}")
                 jobs = [
-                    loop.run_in_executor(executor, partial(parse_log, f.path, kinds=kinds))
+                    loop.run_in_executor(
+                        executor,
+                        partial(parse_log, f.path, kinds=kinds, limits=limits, name=f.name),
+                    )
                     for f in files
                 ]
                 for f, job in zip(files, jobs, strict=True):

@@ -127,7 +127,9 @@ async def upload_logs(
             await _save(upload, path, file_name, settings.max_file_bytes)
             logs.append(LogFile(path, file_name))
         try:
-            reports = await store.import_logs(info.id, logs, force=force)
+            reports = await store.import_logs(
+                info.id, logs, force=force, limits=settings.log_limits
+            )
         except ImportFailed as e:
             return JSONResponse(
                 status_code=422,

@@ -12,7 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import shared_path
-from understudy.cases.lsf import open_text
+from understudy.cases.limits import read_lines
 from understudy.cases.rcg import read_snapshots
 from understudy.pitch.vision import (
     BallState,
@@ -35,8 +35,8 @@ def _compare(player: str, side: str, frames: int) -> Counter[str]:
         snaps = {s.time: s for s in itertools.islice(frames_iter, frames)}
     finally:
         frames_iter.close()
-    with open_text(base / "players" / f"{player}.lsf.gz") as f:
-        sees = [line.strip() for line in f if line.startswith("(see ")]
+    log = base / "players" / f"{player}.lsf.gz"
+    sees = [line.strip() for _, line in read_lines(log) if line.startswith("(see ")]
     times = Counter(s.split()[1] for s in sees)
     unum = int(player[-1])
     stats: Counter[str] = Counter()

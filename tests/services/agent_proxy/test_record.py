@@ -17,7 +17,8 @@ from tests.services.agent_proxy.support import (
     running_pitch,
 )
 from tests.waiting import until
-from understudy.cases.lsf import LogReader, open_text
+from understudy.cases.limits import read_lines
+from understudy.cases.lsf import LogReader
 from understudy.play.agents import make_agent
 from understudy.play.agents.runner import AgentRunner
 from understudy.protocol import clean, is_command
@@ -26,8 +27,7 @@ SYNCH = ("(think)", "(done)")
 
 
 def lines(path: Path) -> list[str]:
-    with open_text(path) as f:
-        return [line.rstrip("\n") for line in f]
+    return [line for _, line in read_lines(path)]
 
 
 class ScriptedServer(asyncio.DatagramProtocol):
