@@ -11,6 +11,10 @@ of each weight with probability `mutation_rate`, clipped at 0 and renormalised).
 population is the equal weight set plus uniform draws from the simplex. The same seed and the
 same fitness give the same weights.
 
+The fitness scores at most `CHUNK` individuals a call: its memory grows with the individuals it
+scores at once (a (P, queries) prediction and more), and between two calls a `stop` callable is
+asked, so a cancel lands inside a generation however large the population.
+
 >>> import numpy as np
 >>> target = np.array([0.4, 0.2, 0.0, 0.0, 0.4, 0.0, 0.0])
 >>> fit = lambda w: 1.0 - np.abs(w - target).sum(axis=1)
@@ -32,11 +36,21 @@ import numpy.typing as npt
 from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import OBJECT_TYPES
 
-__all__ = ["Fitness", "GAResult", "GASettings", "Progress", "ProgressCallback", "evolve"]
+__all__ = [
+    "CHUNK",
+    "Fitness",
+    "GAResult",
+    "GASettings",
+    "Progress",
+    "ProgressCallback",
+    "Stop",
+    "evolve",
+]
 
 F64 = npt.NDArray[np.float64]
 Fitness = Callable[[F64], F64]
 N_TYPES = len(OBJECT_TYPES)
+CHUNK = 64  # individuals per fitness call (the batched fitness is no slower per individual)
 
 
 @dataclass(frozen=True, slots=True)
@@ -117,6 +131,8 @@ class Progress:
 
 # Return False to cancel; anything else (None included) goes on.
 ProgressCallback = Callable[[Progress], bool | None]
+# Asked before each fitness call (and each generation): True cancels the run there.
+Stop = Callable[[], bool]
 
 
 @dataclass(frozen=True, slots=True)
@@ -153,8 +169,24 @@ def _normalise(w: F64, fallback: F64) -> F64:
     return np.asarray(w / w.sum(axis=1, keepdims=True), dtype=np.float64)
 
 
+def _score(fitness: Fitness, pop: F64, fit: F64, stop: Stop) -> bool:
+    """Score the individuals not scored yet, `CHUNK` at a time; False where `stop` cut it."""
+    if stop():
+        return False
+    todo = np.flatnonzero(np.isnan(fit))
+    for i in range(0, len(todo), CHUNK):
+        if i and stop():
+            return False
+        part = todo[i : i + CHUNK]
+        fit[part] = fitness(pop[part])
+    return True
+
+
 def evolve(
-    fitness: Fitness, settings: GASettings = GASettings(), progress: ProgressCallback | None = None
+    fitness: Fitness,
+    settings: GASettings = GASettings(),
+    progress: ProgressCallback | None = None,
+    stop: Stop | None = None,
 ) -> GAResult:
     """Run the GA: the best weight set found for this fitness, and how the search went."""
     s = settings
@@ -171,9 +203,9 @@ def evolve(
     since = 0
     reason = "completed"
     for g in range(1, s.generations + 1):
-        todo = np.isnan(fit)
-        if todo.any():
-            fit[todo] = fitness(pop[todo])
+        if not _score(fitness, pop, fit, stop or (lambda: False)):
+            reason = "cancelled"
+            break
         i = int(np.argmax(fit))  # first of equal bests
         if fit[i] > best_f:
             best_f, best_w, since = float(fit[i]), pop[i].copy(), 0

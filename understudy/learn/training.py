@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from understudy.evaluate.metrics import Metrics
-from understudy.learn.ga import GAResult, GASettings, ProgressCallback, evolve
+from understudy.learn.ga import GAResult, GASettings, ProgressCallback, Stop, evolve
 from understudy.learn.tensor import BatchedKnn, DistanceTensor
 from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
@@ -139,8 +139,10 @@ def train(
     plan: Plan,
     compare: dict[str, Weights] | None = None,
     progress: ProgressCallback | None = None,
+    stop: Stop | None = None,
 ) -> Trained:
-    """Learn weights; score them (as "learned") and any weight sets to compare on the test."""
+    """Learn weights; score them (as "learned") and any weight sets to compare on the test;
+    a run `stop` cut short scores nothing on the test (no test_metrics)."""
     rng = np.random.default_rng(plan.ga.seed)
     split = sample_split(
         len(cases),
@@ -155,7 +157,9 @@ def train(
     val = cases.pick(split.validation)
     tst = (cases if test_cases is None else test_cases).pick(split.test)
     vt = DistanceTensor.build(index, val.scenes, val.kinds())
-    ga = evolve(BatchedKnn(vt, plan.ga.k).fitness, plan.ga, progress)
+    ga = evolve(BatchedKnn(vt, plan.ga.k).fitness, plan.ga, progress, stop)
+    if stop is not None and ga.stop_reason == "cancelled":
+        return Trained(ga, split, {})  # nobody waits for the test's tensor of a stopped run
     tt = DistanceTensor.build(index, tst.scenes, tst.kinds())
     scorer = BatchedKnn(tt, plan.ga.k)
     weights = {**(compare or {}), "learned": ga.weights}

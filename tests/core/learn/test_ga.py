@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from understudy.cases.pairing import read_cases
-from understudy.learn.ga import GASettings, Progress, evolve
+from understudy.learn.ga import CHUNK, GASettings, Progress, evolve
 from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.retrieve.index import CaseIndex
 
@@ -62,6 +62,21 @@ def test_progress_every_generation_and_cancel() -> None:
     assert [p.generation for p in reports] == [1, 2, 3, 4, 5]
     assert all(p.generations == 100 and p.eta_s >= 0 for p in reports)
     assert reports[-1].best == r.fitness
+
+
+def test_a_stop_lands_inside_a_generation_and_scoring_is_chunked() -> None:
+    sizes: list[int] = []
+
+    def fit(w: np.ndarray) -> np.ndarray:  # type: ignore[type-arg]
+        sizes.append(len(w))
+        return toy(w)
+
+    # asked before the generation, then between chunks: the third ask stops it
+    asks = iter([False, False, True])
+    r = evolve(fit, GASettings(population=1000, generations=5), stop=lambda: next(asks))
+    assert sizes == [CHUNK, CHUNK] and r.stop_reason == "cancelled" and r.generations == 0
+    whole = evolve(fit, GASettings(population=1000, generations=1))
+    assert max(sizes) == CHUNK and whole.generations == 1  # never more than a chunk at once
 
 
 def test_early_stopping() -> None:
