@@ -1,8 +1,10 @@
 """A trainer worker: claim a job, run the GA in a thread, heartbeat, write the weight set.
 
 The GA runs in a thread; the event loop heartbeats every `heartbeat_s`, carrying the latest
-progress, and learns there whether the job was cancelled or its lease lost, which the GA's
-progress callback turns into a stop. Before each claim the worker reaps jobs whose worker died.
+progress, and learns there whether the job was cancelled or its lease lost. Either sets the
+run's stop flag, which the GA asks between chunks of individuals, so it stops inside a
+generation. SIGTERM (the supervisor stopping it) stops the worker the same way and puts its job
+back in the queue. Before each claim the worker reaps jobs whose worker died.
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import os
+import signal
 import socket
 import threading
 import traceback
@@ -52,11 +55,13 @@ class _Run:
     cancelled: bool = False
     lock: threading.Lock = field(default_factory=threading.Lock)
 
-    def progress(self, p: Progress) -> bool:
+    def progress(self, p: Progress) -> None:
         with self.lock:
             self.latest = p
             self.history.append(p.best)
-            return not self.stop
+
+    def stopped(self) -> bool:
+        return self.stop  # one read of a bool: no lock needed
 
 
 class Worker:
@@ -78,9 +83,15 @@ class Worker:
         self.poll_s = poll_s
         self.name = name or f"{socket.gethostname()}:{os.getpid()}:{uuid.uuid4().hex[:6]}"
         self._stopping = asyncio.Event()
+        self._current: _Run | None = None
 
     def stop(self) -> None:
+        """Stop: the running job (if any) stops inside its generation and is queued again."""
         self._stopping.set()
+        run = self._current
+        if run is not None:
+            with run.lock:
+                run.stop = True
 
     async def run(self) -> None:
         """The loop: reap, claim, run; sleep when there is nothing to do."""
@@ -99,7 +110,14 @@ class Worker:
         return True
 
     async def _run(self, job: JobInfo) -> None:
-        run = _Run()
+        # stopped between the claim and now: the job goes straight back
+        run = self._current = _Run(stop=self._stopping.is_set())
+        try:
+            await self._run_with(job, run)
+        finally:
+            self._current = None
+
+    async def _run_with(self, job: JobInfo, run: _Run) -> None:
         beat = asyncio.create_task(self._heartbeat(job, run))
         try:
             plan = plan_of(job.request)
@@ -108,7 +126,9 @@ class Worker:
                 None if job.test_case_base_id is None else await self._cases(job.test_case_base_id)
             )
             compare = {"equal": Weights.equal()}
-            trained = await asyncio.to_thread(train, cases, test, plan, compare, run.progress)
+            trained = await asyncio.to_thread(
+                train, cases, test, plan, compare, run.progress, run.stopped
+            )
         except Exception as e:  # any failure of the job is the job's, not the worker's
             beat.cancel()
             reason = f"{type(e).__name__}: {e}"
@@ -121,7 +141,10 @@ class Worker:
         if run.lost:
             return  # requeued under us: the new owner writes the result
         if trained.ga.stop_reason == "cancelled":
-            await self.jobs.end(job.id, self.name, "cancelled", "cancelled while running")
+            if run.cancelled:
+                await self.jobs.end(job.id, self.name, "cancelled", "cancelled while running")
+            else:  # stopped with its worker
+                await self.jobs.release(job.id, self.name)
             return
         metrics = {n: m.to_json() for n, m in trained.test_metrics.items()}
         result = {
@@ -173,9 +196,13 @@ class Worker:
 async def serve_worker(
     database_url: str, *, heartbeat_s: float, lease_s: float, poll_s: float
 ) -> None:
-    """One worker process's life: run until cancelled."""
+    """One worker process's life: run until SIGTERM or SIGINT (which put its job back in the
+    queue) or until cancelled."""
     store = Store.from_url(database_url)
     worker = Worker(store, heartbeat_s=heartbeat_s, lease_s=lease_s, poll_s=poll_s)
+    loop = asyncio.get_running_loop()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        loop.add_signal_handler(sig, worker.stop)
     try:
         await worker.run()
     finally:

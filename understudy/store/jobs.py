@@ -1,10 +1,13 @@
-"""Training jobs in the database: submit, list, cancel; claim, heartbeat, finish, reap.
+"""Training jobs in the database: submit, list, cancel; claim, heartbeat, finish, release, reap.
 
 Workers claim the oldest queued job in one statement: on Postgres the candidate row is locked
 with `FOR UPDATE SKIP LOCKED`, so concurrent workers never take the same job; SQLite serialises
 writers and runs one worker. Every write a worker makes after its claim is conditional on still
 owning the job (`id`, `worker`, `status = running`): a worker that lost its lease (the reaper
 requeued the job) cannot overwrite the new owner's progress or write a weight set.
+
+A worker that is stopped puts its job back at once (`release`); one that dies leaves it to the
+reaper, which requeues it a lease after its last heartbeat.
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from sqlalchemy.ext.asyncio import AsyncEngine
 from understudy.store.models import CaseBase, TrainingJob, WeightSetRow
 from understudy.store.records import WEIGHT_COLUMNS, Conflict, NotFound
 
-__all__ = ["MAX_ATTEMPTS", "JobInfo", "JobProgress", "Jobs"]
+__all__ = ["FINISHED", "MAX_ATTEMPTS", "JobInfo", "JobProgress", "Jobs"]
 
 MAX_ATTEMPTS = 2  # a job is claimed at most twice: requeued once after a lost worker
 FINISHED = ("succeeded", "failed", "cancelled")
@@ -253,6 +256,18 @@ class Jobs:
                 .where(_owned(job_id, worker))
                 .values(status=status, error=error, finished_at=_now())
             )
+            return r.rowcount == 1
+
+    async def release(self, job_id: str, worker: str) -> bool:
+        """Queue an owned running job again because its worker is stopping (the service
+        shuts down): at once, not a lease later, and the interrupted attempt is not counted."""
+        async with self.engine.begin() as conn:
+            r = await conn.execute(
+                update(TrainingJob)
+                .where(_owned(job_id, worker))
+                .values(status="queued", worker=None, attempts=TrainingJob.attempts - 1,
+                        error="requeued: its worker was stopped")
+            )  # fmt: skip
             return r.rowcount == 1
 
     async def reap(self, lease_s: float) -> tuple[int, int]:
