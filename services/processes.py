@@ -15,7 +15,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -61,18 +61,23 @@ def _bound_to(parent: int) -> Callable[[], None]:
 
 
 def start_bound(
-    args: list[str], *, stdout: int | IO[Any] | None, stderr: int | IO[Any] | None
+    args: list[str],
+    *,
+    stdout: int | IO[Any] | None,
+    stderr: int | IO[Any] | None,
+    env: Mapping[str, str] | None = None,
 ) -> subprocess.Popen[bytes]:
     """Start `args` (no shell) in its own process group, killed (SIGKILL) by the kernel when
     this process dies, however it dies (Linux's PR_SET_PDEATHSIG). A program that forks keeps
     its children in the group, which `stop_group` stops; only the one started is bound to us.
     The kernel binds it to the calling thread: call this from one that lives as long as the
-    child (the event loop's)."""
+    child (the event loop's). `env`: its environment (default: ours)."""
     return subprocess.Popen(
         args,
         stdin=subprocess.DEVNULL,
         stdout=stdout,
         stderr=stderr,
+        env=env,
         start_new_session=True,
         preexec_fn=_bound_to(os.getpid()),
     )

@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import asyncio
-import multiprocessing as mp
-
 import uvicorn
 from sqlalchemy.engine import make_url
 
 from services.trainer.app import create_app
 from services.trainer.settings import Settings
-from services.trainer.worker import serve_worker
+from services.trainer.supervisor import Supervisor
 
 __all__ = ["check_workers", "serve"]
 
@@ -21,34 +18,11 @@ def check_workers(settings: Settings) -> None:
         raise ValueError("SQLite runs one trainer worker; use Postgres for more")
 
 
-def _worker(settings: Settings) -> None:
-    asyncio.run(
-        serve_worker(
-            settings.database_url,
-            heartbeat_s=settings.heartbeat_s,
-            lease_s=settings.lease_s,
-            poll_s=settings.poll_s,
-        )
-    )
-
-
 def serve(settings: Settings) -> None:
-    """Serve until interrupted; a worker that dies is not restarted here (its job is requeued
-    by the others' reaper, or by this process's next start)."""
+    """Serve until SIGINT or SIGTERM; the workers start and stop with the API (see
+    `services.trainer.supervisor`), and die with it however it dies."""
     check_workers(settings)
-    ctx = mp.get_context("spawn")
-    procs = [
-        ctx.Process(target=_worker, args=(settings,), daemon=True) for _ in range(settings.workers)
-    ]
-    for p in procs:
-        p.start()
-    try:
-        uvicorn.run(
-            create_app(settings), host=settings.host, port=settings.port, log_level="warning",
-            access_log=False,
-        )  # fmt: skip
-    finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            p.join(5)
+    uvicorn.run(
+        create_app(settings, Supervisor(settings)), host=settings.host, port=settings.port,
+        log_level="warning", access_log=False,
+    )  # fmt: skip
