@@ -277,7 +277,11 @@ def create_app(settings: Settings | None = None, supervisor: Supervisor | None =
         "/jobs",
         status_code=202,
         response_model=JobOut,
-        responses={**UNAUTHORISED, 404: _error("the team has no such case base")},
+        responses={
+            400: _error("the body is not JSON"),
+            **UNAUTHORISED,
+            404: _error("the team has no such case base"),
+        },
     )
     async def submit(body: JobRequest, store: StoreDep, jobs: JobsDep, team: TeamDep) -> JobOut:
         """Queue a job; 202 and the job (its `id` to poll). 422 when a number is out of its
