@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import Callable
+from collections.abc import Awaitable, Callable
+from typing import TypeVar
+
+T = TypeVar("T")
 
 
 async def until(
@@ -15,6 +18,20 @@ async def until(
     while not condition():
         assert time.monotonic() < deadline, message
         await asyncio.sleep(0.01)
+
+
+async def until_awaited(
+    condition: Callable[[], Awaitable[T | None]],
+    timeout: float = 20.0,
+    message: str = "condition not met in time",
+) -> T:
+    """`until` for a condition that must be awaited (a database read): its first answer that
+    is not None or false."""
+    deadline = time.monotonic() + timeout
+    while not (got := await condition()):
+        assert time.monotonic() < deadline, message
+        await asyncio.sleep(0.05)
+    return got
 
 
 def until_sync(

@@ -89,7 +89,7 @@ async def test_cancel_queued_and_running(
     queued = await _submit(client, team)
     r = await client.delete(f"/jobs/{queued['id']}", headers=team.headers)
     assert r.status_code == 200 and r.json()["status"] == "cancelled"
-    long = await _submit(client, team, ga={"population": 10, "generations": 100_000})
+    long = await _submit(client, team, ga={"population": 10, "generations": 10_000})
     worker = Worker(store, heartbeat_s=0.05, lease_s=5, name="w")
     task = asyncio.create_task(worker.run_one())
     for _ in range(500):
@@ -101,7 +101,7 @@ async def test_cancel_queued_and_running(
     assert r.status_code == 200
     await asyncio.wait_for(task, 60)
     s = (await client.get(f"/jobs/{long['id']}", headers=team.headers)).json()
-    assert s["status"] == "cancelled" and s["generation"] < 100_000
+    assert s["status"] == "cancelled" and s["generation"] < 10_000
     with pytest.raises(Exception, match="no weight set"):
         await store.weight_set(team.id, "learned")
 
@@ -123,10 +123,11 @@ async def test_cancel_finished_is_a_conflict(
         ({"split": {"base": 10_000, "validation": 10, "test": 10}}, 422, "more than the"),
         ({"split": {"base": 10, "validation": 10, "test": 100_000}, "test_case_base": "k2"},
          422, "more than the"),
-        ({"ga": {"population": 1}}, 422, "population must be"),
+        ({"ga": {"population": 1}}, 422, "greater than or equal to 2"),
         ({"ga": {"mutation_rate": 7}}, 422, "mutation_rate"),
-        ({"ga": {"colour": "blue"}}, 422, "unknown GA settings"),
-        ({"ga": {"generations": "many"}}, 422, "must be an integer"),
+        ({"ga": {"colour": "blue"}}, 422, "Extra inputs are not permitted"),
+        ({"ga": {"generations": "many"}}, 422, "valid integer"),
+        ({"ga": {"population": 4, "elitism": 4}}, 422, "elitism must be"),
         ({"split": {"base": 0}}, 422, ""),
         ({"weight_set": "no spaces"}, 422, ""),
         ({"similarity": {"matching": "psychic"}}, 422, ""),

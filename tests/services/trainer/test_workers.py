@@ -8,7 +8,6 @@ import os
 import signal
 import subprocess
 import sys
-import time
 
 import httpx
 import pytest
@@ -18,6 +17,7 @@ from services.trainer.serve import check_workers
 from services.trainer.settings import Settings
 from tests.conftest import ROOT
 from tests.services.trainer.conftest import Team, job_body
+from tests.waiting import until_awaited
 from understudy.store.jobs import Jobs
 from understudy.store.repository import Store
 
@@ -42,16 +42,6 @@ def _stop(p: subprocess.Popen[bytes]) -> None:
         p.stderr.close()
 
 
-async def _until(check, timeout: float = 90.0):  # type: ignore[no-untyped-def]
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        got = await check()
-        if got:
-            return got
-        await asyncio.sleep(0.05)
-    raise AssertionError("condition not met in time")
-
-
 @pytest.mark.slow  # real worker processes: ~10 s each database
 async def test_killed_worker_job_is_requeued_and_finished_by_another(
     client: httpx.AsyncClient, team: Team, store: Store, database_url: str
@@ -68,7 +58,7 @@ async def test_killed_worker_job_is_requeued_and_finished_by_another(
             j = await jobs.get(job_id)
             return j if j.status == "running" and j.generation > 0 else None
 
-        running = await _until(progressing)
+        running = await until_awaited(progressing, 90)
         first.send_signal(signal.SIGKILL)
         first.wait(10)
         second = _worker(database_url)
@@ -78,7 +68,7 @@ async def test_killed_worker_job_is_requeued_and_finished_by_another(
                 j = await jobs.get(job_id)
                 return j if j.status in ("succeeded", "failed", "cancelled") else None
 
-            done = await _until(finished, 180)
+            done = await until_awaited(finished, 180)
         finally:
             _stop(second)
     finally:
@@ -121,7 +111,7 @@ async def test_two_workers_never_run_the_same_job(
             js = [await jobs.get(i) for i in ids]
             return js if all(j.status == "succeeded" for j in js) else None
 
-        done = await _until(all_done, 180)
+        done = await until_awaited(all_done, 180)
     finally:
         for p in procs:
             _stop(p)
