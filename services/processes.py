@@ -50,10 +50,23 @@ def stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], grace_s: float =
 _PR_SET_PDEATHSIG = 1
 
 
+def _prctl() -> Callable[..., int] | None:
+    with contextlib.suppress(OSError, AttributeError):
+        f: Callable[..., int] = ctypes.CDLL(None, use_errno=True).prctl
+        return f
+    return None  # not Linux
+
+
+# Looked up here, not in the child: dlopen between fork and exec can hang on the loader's lock
+# when another thread of ours held it at the fork (a trainer restarts workers from a process
+# with the database driver's threads).
+_PRCTL = _prctl()
+
+
 def _bound_to(parent: int) -> Callable[[], None]:
     def in_child() -> None:  # between fork and exec: only async-signal-safe work
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        if _PRCTL is not None:
+            _PRCTL(_PR_SET_PDEATHSIG, signal.SIGKILL)
         if os.getppid() != parent:
             os._exit(1)  # the parent died before the signal was armed
 
