@@ -15,7 +15,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import IO, Any
 
@@ -50,10 +50,23 @@ def stop(proc: subprocess.Popen[bytes] | subprocess.Popen[str], grace_s: float =
 _PR_SET_PDEATHSIG = 1
 
 
+def _prctl() -> Callable[..., int] | None:
+    with contextlib.suppress(OSError, AttributeError):
+        f: Callable[..., int] = ctypes.CDLL(None, use_errno=True).prctl
+        return f
+    return None  # not Linux
+
+
+# Looked up here, not in the child: dlopen between fork and exec can hang on the loader's lock
+# when another thread of ours held it at the fork (a trainer restarts workers from a process
+# with the database driver's threads).
+_PRCTL = _prctl()
+
+
 def _bound_to(parent: int) -> Callable[[], None]:
     def in_child() -> None:  # between fork and exec: only async-signal-safe work
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, signal.SIGKILL)
+        if _PRCTL is not None:
+            _PRCTL(_PR_SET_PDEATHSIG, signal.SIGKILL)
         if os.getppid() != parent:
             os._exit(1)  # the parent died before the signal was armed
 
@@ -61,18 +74,23 @@ def _bound_to(parent: int) -> Callable[[], None]:
 
 
 def start_bound(
-    args: list[str], *, stdout: int | IO[Any] | None, stderr: int | IO[Any] | None
+    args: list[str],
+    *,
+    stdout: int | IO[Any] | None,
+    stderr: int | IO[Any] | None,
+    env: Mapping[str, str] | None = None,
 ) -> subprocess.Popen[bytes]:
     """Start `args` (no shell) in its own process group, killed (SIGKILL) by the kernel when
     this process dies, however it dies (Linux's PR_SET_PDEATHSIG). A program that forks keeps
     its children in the group, which `stop_group` stops; only the one started is bound to us.
     The kernel binds it to the calling thread: call this from one that lives as long as the
-    child (the event loop's)."""
+    child (the event loop's). `env`: its environment (default: ours)."""
     return subprocess.Popen(
         args,
         stdin=subprocess.DEVNULL,
         stdout=stdout,
         stderr=stderr,
+        env=env,
         start_new_session=True,
         preexec_fn=_bound_to(os.getpid()),
     )
