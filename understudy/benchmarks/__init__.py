@@ -9,6 +9,8 @@ Every benchmark `understudy bench ...` runs lives here, one module each:
 - `ga`: the paper's full GA protocol, against direct k-NN fitness;
 - `importing`: cases per second into the database, against a plain insert;
 - `serve`: the retrieval service under a match's load and flat out;
+- `flood`: one team flooding `/retrieve/batch` beside another team's single queries, the
+  single client's latency alone and beside the flood, and what the flood was refused;
 - `proxy`: the delay the record proxy adds, against a direct round trip and a bare relay;
 - `play`: imitation matches on the pitch (real time, or fast), and the original team in the same
   setting: latency, live fidelity from puppets, and match-level figures per team;

@@ -35,14 +35,15 @@ from understudy.store.engine import migrate
 from understudy.store.logfiles import CaseTuple, parse_log
 from understudy.store.repository import Store
 
-__all__ = ["load", "run_bench"]
+__all__ = ["krislet_rows", "load", "rcss19_queries", "run_bench", "store_case_bases"]
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data"
 ADMIN = "bench-admin-token"
 
 
-def _rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:
+def krislet_rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:
+    """`n` case rows from the shared Krislet logs, parsed in order and repeated to the size."""
     logs = sorted((SHARED / "krislet-classic").glob("game*/*.lsf.gz"))
     if not logs:
         raise RuntimeError(f"the shared Krislet logs are absent ({SHARED})")
@@ -58,7 +59,27 @@ def _rows(n: int, log: Callable[[str], None]) -> list[CaseTuple]:
     return [base[i % len(base)] for i in range(n)]
 
 
-def _queries() -> list[dict[str, Any]]:
+async def store_case_bases(
+    db: str, rows: Sequence[CaseTuple], teams: Sequence[str]
+) -> dict[str, str]:
+    """Each team, created with a case base `bench` holding `rows` (a migrated database): a
+    token of each, by team."""
+    store = Store.from_url(db)
+    try:
+        tokens = {}
+        for name in teams:
+            team = await store.create_team(name)
+            cb = await store.create_case_base(team.id, "bench")
+            await store.add_cases(cb.id, "krislet-classic (repeated)", rows)
+            tokens[name] = await store.issue_token(name, "bench")
+        return tokens
+    finally:
+        await store.close()
+
+
+def rcss19_queries() -> list[dict[str, Any]]:
+    """Query bodies (`see` and `team`) from another match than the case base's: every tenth
+    see of four rcssserver 19 players."""
     out: list[dict[str, Any]] = []
     for p in sorted((SHARED / "rcss19-krislet-match2" / "players").glob("*.lsf.gz"))[:4]:
         cases, summary = read_cases(p)
@@ -177,28 +198,14 @@ def run_bench(
     with tempfile.TemporaryDirectory(prefix="understudy-bench-") as tmp:
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
         migrate(db)
-        rows = _rows(cases, log)
-
-        async def fill() -> None:
-            store = Store.from_url(db)
-            try:
-                team = await store.create_team("bench")
-                cb = await store.create_case_base(team.id, "bench")
-                await store.add_cases(cb.id, "krislet-classic (repeated)", rows)
-            finally:
-                await store.close()
-
-        asyncio.run(fill())
+        rows = krislet_rows(cases, log)
+        token = asyncio.run(store_case_bases(db, rows, ["bench"]))["bench"]
         log(f"stored {len(rows)} cases")
-        queries = _queries()
+        queries = rcss19_queries()
         pids: list[int] = []
         with running_server(
             db, ADMIN, workers=workers, preload=True, timeout=600, on_start=pids.append
         ) as url:
-            admin = {"Authorization": f"Bearer {ADMIN}"}
-            token = httpx.post(
-                url + "/admin/teams/bench/tokens", json={}, headers=admin, timeout=10
-            ).json()["token"]
             t = time.perf_counter()
             r = httpx.post(
                 url + "/retrieve",
