@@ -6,7 +6,9 @@
 - `knn`: the reference k nearest neighbours (one case at a time), ties to the case stored first;
 - `index`: the case base in a compact structure of arrays, scanned by the fused kernel of
   `index_kernel` (Numba); the same answers as the reference;
-- `index_numpy`: the plain NumPy index, kept as a second oracle.
+- `index_numpy`: the plain NumPy index, kept as a second oracle;
+- `cost`: what a request of many queries costs, estimated before it runs (the service's
+  budget).
 
 Layer 4 of the core: imports `soccer`, `protocol` and `cases`.
 """
