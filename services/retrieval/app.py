@@ -12,6 +12,7 @@ from fastapi.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from services.retrieval import ui
+from services.retrieval.fairness import FairPool
 from services.retrieval.indexes import IndexCache
 from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
@@ -47,11 +48,13 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             Similarity(form=settings.similarity_form),
             metrics,
         )
+        app.state.pool = FairPool(settings.work_threads, settings.team_concurrency)
         try:
             if settings.preload:
                 await app.state.indexes.preload()
             yield
         finally:
+            app.state.pool.close()
             await app.state.indexes.wait_built()
             await app.state.lookups.close()
             await store.close()

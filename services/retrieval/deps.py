@@ -11,6 +11,7 @@ from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
+from fastapi.security.utils import get_authorization_scheme_param
 
 from services.retrieval.indexes import IndexCache
 from services.retrieval.lookups import Lookups
@@ -19,7 +20,16 @@ from services.retrieval.settings import Settings
 from understudy.store.records import TeamInfo
 from understudy.store.repository import Store
 
-__all__ = ["Admin", "Indexes", "LookupsDep", "MetricsDep", "SettingsDep", "StoreDep", "TeamDep"]
+__all__ = [
+    "Admin",
+    "Indexes",
+    "LookupsDep",
+    "MetricsDep",
+    "SettingsDep",
+    "StoreDep",
+    "TeamDep",
+    "team_of",
+]
 
 _bearer = HTTPBearer(auto_error=False, description="a team token (or the admin token)")
 _UNAUTHORISED = {"WWW-Authenticate": "Bearer"}
@@ -78,6 +88,16 @@ async def _admin(settings: SettingsDep, credentials: Credentials) -> None:
     expected = settings.admin_token.get_secret_value().encode()
     if not hmac.compare_digest(credentials.credentials.encode(), expected):
         raise HTTPException(401, "wrong admin token", headers=_UNAUTHORISED)
+
+
+async def team_of(request: Request) -> TeamInfo | None:
+    """The team whose token the request carries, None for none or an unknown one: for what
+    runs before the route's dependencies (which then answer 401)."""
+    scheme, token = get_authorization_scheme_param(request.headers.get("Authorization"))
+    if scheme.lower() != "bearer" or not token:
+        return None
+    lookups: Lookups = request.app.state.lookups
+    return await lookups.team_for_token(token)
 
 
 TeamDep = Annotated[TeamInfo, Depends(_team)]

@@ -43,6 +43,41 @@ class Settings(BaseSettings):
         description="build every case base's index at start-up, before "
         "serving (within the memory budget)",
     )
+    retrieve_budget: int = Field(
+        default=50_000_000,
+        gt=0,
+        description="the most estimated work one /retrieve or /retrieve/batch may ask for, in"
+        " case comparisons (queries × cases × the matching's cost, understudy.retrieve.cost;"
+        " about a second of one core); past it 413, saying how to split the batch",
+    )
+    inline_work: int = Field(
+        default=250_000,
+        ge=0,
+        description="a single query estimated at no more than this is answered on the event"
+        " loop (a thread's hand-off costs more); batches and longer queries run in the pool",
+    )
+    work_threads: int = Field(
+        default=1,
+        ge=1,
+        le=64,
+        description="threads running batches and long queries, per server process (the event"
+        " loop keeps a core of its own for the short queries meanwhile)",
+    )
+    team_concurrency: int = Field(
+        default=2,
+        ge=1,
+        le=1024,
+        description="batches and long queries of one team in a server process at once,"
+        " running or waiting; past it 429 with Retry-After",
+    )
+    refusal_delay_s: float = Field(
+        default=1.0,
+        ge=0,
+        le=60,
+        description="how long a request over the budget (413) or past its team's limit (429)"
+        " waits for its answer: a client that sends again at once then costs one refusal per"
+        " connection per delay",
+    )
     lookup_ttl_s: float = Field(
         default=1.0,
         ge=0,
