@@ -80,6 +80,7 @@ async def _flood(
                 wait = dict((k.lower(), v) for k, v in headers).get(b"retry-after", b"1")
                 with contextlib.suppress(TimeoutError):
                     await asyncio.wait_for(stop.wait(), float(wait))
+                await conn.close()  # the server may have closed it meanwhile (keep-alive)
 
     tasks = [asyncio.create_task(flooder(c)) for c in conns]
     await stop.wait()
