@@ -26,6 +26,7 @@ __all__ = [
     "cpu_seconds",
     "free_port",
     "proc_stat",
+    "rss_bytes",
     "running_server",
     "start_bound",
     "stop",
@@ -182,6 +183,14 @@ def running_server(
 def proc_stat(pid: int | str) -> list[str]:
     """The fields of /proc/PID/stat after the command name (Linux); OSError when gone."""
     return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+
+
+def rss_bytes(pid: int) -> int:
+    """A process's resident memory now, in bytes (Linux /proc); OSError when gone."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) * 1024
+    raise OSError(f"no VmRSS for process {pid}")
 
 
 def child_pids(pid: int) -> list[int]:

@@ -8,7 +8,6 @@ from __future__ import annotations
 import subprocess
 import sys
 import tracemalloc
-import zlib
 from pathlib import Path
 
 import httpx
@@ -16,20 +15,10 @@ import pytest
 
 from tests.conftest import ROOT
 from tests.services.retrieval.conftest import MakeTeam, upload
+from understudy.benchmarks.bomb import gzip_of
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits, LogTooLarge, MiB, read_lines
 from understudy.cases.rcl import CommandLog
 from understudy.store.logfiles import parse_log
-
-
-def gzip_of(path: Path, chunk: bytes, repeat: int, *, head: bytes = b"") -> Path:
-    """Write a gzip of `head` then `chunk` × `repeat`, streamed (the bomb never sits in memory)."""
-    z = zlib.compressobj(9, zlib.DEFLATED, 31)  # 31: a gzip header and trailer
-    with open(path, "wb") as f:
-        f.write(z.compress(head))
-        for _ in range(repeat):
-            f.write(z.compress(chunk))
-        f.write(z.flush())
-    return path
 
 
 @pytest.fixture(scope="module")

@@ -17,6 +17,8 @@ from understudy.reuse.adaptation import Reuse
 
 app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
 
+MIB_TO_MB = (1 << 20) / 1e6
+
 # the shared Krislet logs beside the repository, the default data of the benchmarks
 _DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data" / "krislet-classic"
 
@@ -399,3 +401,55 @@ def proxy(
             f"CPU time per datagram: the proxy {r['cpu_us_per_datagram']:.1f} us, "
             f"a bare relay {b['cpu_us_per_datagram']:.1f} us"
         )
+
+
+@app.command("abuse")
+def abuse(
+    bomb_mib: int = typer.Option(1024, min=1, help="the gzip bomb's size once inflated, MiB"),
+    tiny_lines: int = typer.Option(5_000_000, min=1, help="lines in the tiny-lines log"),
+    flood_seconds: float = typer.Option(10.0, help="length of each phase of the batch flood"),
+    flood_cases: int = typer.Option(20_000, help="cases in each team's case base"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """The attacks of the hardening issue, each on a real service process: a gzip bomb and a
+    tiny-lines log uploaded (peak memory above the idle service; target under 100 MB), a
+    batch flood beside another team's single-query client (its p99 against its idle p99;
+    target within 5x)."""
+    from understudy.benchmarks.bomb import run_bomb
+    from understudy.benchmarks.flood import run_flood
+    from understudy.benchmarks.wakeup import WakeupProbe
+
+    say = _progress(as_json)
+    say(f"uploads: a {bomb_mib} MiB one-line bomb, {tiny_lines:,} tiny lines")
+    out: dict[str, Any] = {"uploads": run_bomb(inflated_mib=bomb_mib, tiny_lines=tiny_lines)}
+    say("the batch flood")
+    with WakeupProbe(2 * flood_seconds) as probe:
+        out["flood"] = run_flood(cases=flood_cases, seconds=flood_seconds, log=say)
+    out["flood"]["machine_wakeup"] = probe.result.to_json() if probe.result else None
+    peak = max(out["uploads"][k]["peak_rss_above_idle_mib"] for k in ("bomb", "tiny_lines"))
+    out["targets"] = {
+        "bomb_peak_rss_under_100_mb": peak * MIB_TO_MB < 100,
+        "flood_p99_within_5x": out["flood"]["p99_ratio"] <= 5,
+    }
+    if as_json:
+        typer.echo(json.dumps(out, indent=2))
+        return
+    u = out["uploads"]
+    for name in ("bomb", "tiny_lines", "reference"):
+        r = u[name]
+        typer.echo(
+            f"{name}: {r['file_bytes']:,} B uploaded -> {r['status']} in {r['seconds']:.2f} s "
+            f"({r['server_cpu_s']:.2f} s server CPU), peak RSS +{r['peak_rss_above_idle_mib']} "
+            f"MiB over the idle {u['idle_rss_mib']} MiB, +{r['rss_after_above_idle_mib']} MiB "
+            f"after{': ' + r['detail'] if r['detail'] else ''}"
+        )
+    f = out["flood"]
+    typer.echo(
+        f"flood: the other team's p99 {f['flooded']['p99_ms']:.1f} ms beside it vs "
+        f"{f['idle']['p99_ms']:.1f} ms idle ({f['p99_ratio']:.2f}x); the flood got "
+        f"{f['flood']['refused_413']} x 413, {f['flood']['refused_429']} x 429, "
+        f"{f['flood']['answered']} answered; meanwhile a sleeping process woke p99 "
+        f"{(f['machine_wakeup'] or {}).get('p99_ms', float('nan')):.1f} ms, p99.9 "
+        f"{(f['machine_wakeup'] or {}).get('p999_ms', float('nan')):.1f} ms late"
+    )
+    typer.echo(f"targets: {out['targets']}")
