@@ -2,10 +2,18 @@
 
 from __future__ import annotations
 
-from datetime import datetime
-from typing import Any, Literal
+from datetime import UTC, datetime
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    AwareDatetime,
+    BaseModel,
+    ConfigDict,
+    Field,
+    StringConstraints,
+    field_validator,
+    model_validator,
+)
 
 from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import TYPE_LABELS
@@ -23,6 +31,8 @@ __all__ = [
     "CaseBaseOut",
     "FileReportOut",
     "ImportOut",
+    "Label",
+    "Name",
     "NeighbourOut",
     "ObjectIn",
     "Problem",
@@ -30,15 +40,34 @@ __all__ = [
     "RetrieveResponse",
     "SceneIn",
     "TeamCreate",
+    "TeamName",
     "TeamOut",
     "TokenCreate",
+    "TokenListed",
     "TokenOut",
     "UploadOut",
     "WeightSetIn",
     "WeightSetOut",
 ]
 
-Name = Field(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
+# Every name (team, case base, weight set, job) in a body, a path or a query is one of these,
+# checked before anything reaches the database: Postgres refuses NUL in text and values longer
+# than their column, which came back as a 500.
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$"
+_NAME_DOC = "letters, digits, `_`, `.` and `-`, starting with a letter or digit"
+Name = Annotated[
+    str,
+    StringConstraints(min_length=1, max_length=128, pattern=NAME_PATTERN),
+    Field(description=_NAME_DOC),
+]
+TeamName = Annotated[
+    str,
+    StringConstraints(min_length=1, max_length=64, pattern=NAME_PATTERN),
+    Field(description=_NAME_DOC),
+]
+# free text that is stored (a token's label, a job id): no control characters (NUL above all)
+_TEXT_PATTERN = r"^[^\x00-\x1f\x7f]*$"
+Label = Annotated[str, StringConstraints(max_length=128, pattern=_TEXT_PATTERN)]
 _LABEL_TYPE = {t.label: t for t in ObjectType}
 _NAMES: dict[ObjectType, frozenset[str]] = {
     ObjectType.BALL: frozenset({"b"}),
@@ -159,10 +188,10 @@ class _Query(BaseModel):
 class _Settings(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
-    case_base: str = Field(min_length=1, max_length=128, examples=["krislet"])
+    case_base: Name = Field(examples=["krislet"])
     k: int = Field(5, ge=1, le=64)
     matching: Matching = Matching.GREEDY
-    weights: str | list[float] | dict[str, float] | None = Field(
+    weights: Name | list[float] | dict[str, float] | None = Field(
         None,
         description="a stored weight set's name, seven numbers (ball, goal, flag, line,"
         " teammate, opponent, unknown), or numbers by type; equal weights when left out",
@@ -290,7 +319,7 @@ class BatchResponse(BaseModel):
 
 class TeamCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    name: str = Name
+    name: TeamName
 
 
 class TeamOut(BaseModel):
@@ -310,7 +339,7 @@ class TokenOut(BaseModel):
 
 class CaseBaseCreate(BaseModel):
     model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"name": "krislet"}]})
-    name: str = Name
+    name: Name
 
 
 class CaseBaseOut(BaseModel):
@@ -402,7 +431,7 @@ class WeightSetIn(BaseModel):
         description="seven numbers in type order, or numbers by type (missing types weigh 0)"
     )
     origin: Literal["equal", "expert", "trainer"] = "expert"
-    job_id: str | None = Field(None, max_length=64)
+    job_id: Annotated[str, StringConstraints(max_length=64, pattern=_TEXT_PATTERN)] | None = None
     metrics: dict[str, float] | None = None
 
     @field_validator("weights")

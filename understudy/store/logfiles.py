@@ -14,6 +14,7 @@ from pathlib import Path
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import CASE_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import format_command
+from understudy.store.models import TEAM_NAME_MAX
 
 __all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]
 
@@ -70,6 +71,11 @@ def parse_log(
     summary.malformed_lines = reader.malformed_lines
     out.summary = summary
     out.errors = [str(e) for e in reader.errors[:MAX_ERRORS_KEPT]]
+    longest = max((len(team) for _, _, team, _, _ in rows if team), default=0)
+    if not out.failure and longest > TEAM_NAME_MAX:
+        out.failure = (
+            f"the player's team name is {longest} characters long: at most {TEAM_NAME_MAX} are kept"
+        )
     if not out.failure and not rows:
         out.failure = (
             f"no cases in the file ({summary.sees} sees, "

@@ -27,6 +27,7 @@ from sqlalchemy import (
 from sqlalchemy.orm import DeclarativeBase, Mapped, mapped_column
 
 __all__ = [
+    "TEAM_NAME_MAX",
     "ApiToken",
     "Base",
     "CaseBase",
@@ -46,6 +47,9 @@ NAMING = {
     "pk": "pk_%(table_name)s",
 }
 
+TEAM_NAME_MAX = 64
+"""The longest team name kept (a team's, and a case's viewer team read from its log)."""
+
 # SQLite autoincrements only INTEGER PRIMARY KEY; Postgres gets a 64-bit id for cases.
 _BigId = BigInteger().with_variant(Integer(), "sqlite")
 
@@ -62,7 +66,7 @@ class Team(Base):
     __tablename__ = "teams"
 
     id: Mapped[int] = mapped_column(Integer, primary_key=True)
-    name: Mapped[str] = mapped_column(String(64), unique=True)
+    name: Mapped[str] = mapped_column(String(TEAM_NAME_MAX), unique=True)
     created_at: Mapped[datetime] = mapped_column(DateTime(timezone=True), default=_now)
 
 
@@ -125,7 +129,7 @@ class CaseRow(Base):
     import_id: Mapped[int] = mapped_column(ForeignKey("imports.id", ondelete="CASCADE"), index=True)
     kind: Mapped[str] = mapped_column(String(32))
     action: Mapped[str] = mapped_column(Text)
-    team: Mapped[str | None] = mapped_column(String(64), nullable=True)
+    team: Mapped[str | None] = mapped_column(String(TEAM_NAME_MAX), nullable=True)
     see: Mapped[str] = mapped_column(Text)
     line: Mapped[int] = mapped_column(Integer)
 

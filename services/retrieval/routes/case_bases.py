@@ -18,6 +18,7 @@ from services.retrieval.schemas import (
     CaseBaseOut,
     FileReportOut,
     ImportOut,
+    Name,
     Problem,
     RuleOut,
     UploadOut,
@@ -29,6 +30,7 @@ router = APIRouter(prefix="/case-bases", tags=["case bases"], responses={401: {"
 
 _SUFFIXES = (".lsf", ".lsf.gz")
 _CHUNK = 1 << 20
+_NAME_MAX = 255  # a file system's limit for one name (the column holds 512)
 
 
 def _out(c: CaseBaseInfo) -> CaseBaseOut:
@@ -52,7 +54,7 @@ async def list_case_bases(store: StoreDep, team: TeamDep) -> list[CaseBaseOut]:
 
 
 @router.get("/{name}", response_model=CaseBaseDetailOut, responses={404: {"model": Problem}})
-async def show_case_base(name: str, store: StoreDep, team: TeamDep) -> CaseBaseDetailOut:
+async def show_case_base(name: Name, store: StoreDep, team: TeamDep) -> CaseBaseDetailOut:
     d = await store.case_base_detail(team.id, name)
     imports = [
         ImportOut(
@@ -83,7 +85,7 @@ async def show_case_base(name: str, store: StoreDep, team: TeamDep) -> CaseBaseD
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
 async def delete_case_base(
-    name: str, store: StoreDep, team: TeamDep, indexes: Indexes, lookups: LookupsDep
+    name: Name, store: StoreDep, team: TeamDep, indexes: Indexes, lookups: LookupsDep
 ) -> Response:
     info = await store.case_base(team.id, name)
     await store.delete_case_base(team.id, name)
@@ -106,7 +108,7 @@ async def delete_case_base(
     },
 )
 async def upload_logs(
-    name: str,
+    name: Name,
     store: StoreDep,
     team: TeamDep,
     indexes: Indexes,
@@ -120,10 +122,9 @@ async def upload_logs(
     with tempfile.TemporaryDirectory(prefix="understudy-upload-") as tmp:
         logs = []
         for i, upload in enumerate(files):
-            file_name = PurePath(upload.filename or f"upload-{i}.lsf").name
-            if not file_name.endswith(_SUFFIXES):
-                raise HTTPException(422, f"{file_name}: expected a .lsf or .lsf.gz log")
-            path = FsPath(tmp) / f"{i}-{file_name}"
+            file_name = _file_name(upload, i)
+            # named by its place, not by the client: the name is recorded and shown instead
+            path = FsPath(tmp) / f"{i}.log"
             await _save(upload, path, file_name, settings.max_file_bytes)
             logs.append(LogFile(path, file_name))
         try:
@@ -137,6 +138,20 @@ async def upload_logs(
     lookups.forget(team.id, name)
     indexes.refresh(after.id, after.version)
     return UploadOut(case_base=_out(after), files=[FileReportOut(**r.to_json()) for r in reports])
+
+
+def _file_name(upload: UploadFile, i: int) -> str:
+    """The uploaded file's own name (folders dropped), as it will be recorded and shown."""
+    name = PurePath(upload.filename or f"upload-{i + 1}.lsf").name
+    if len(name) > _NAME_MAX or not name.isprintable():
+        raise HTTPException(
+            422,
+            f"file {i + 1}: a file name must be printable and at most {_NAME_MAX} characters,"
+            f" not {name[:40]!r}{'...' if len(name) > 40 else ''}",
+        )
+    if not name.endswith(_SUFFIXES):
+        raise HTTPException(422, f"{name}: expected a .lsf or .lsf.gz log")
+    return name
 
 
 async def _save(upload: UploadFile, path: FsPath, file_name: str, limit: int) -> None:

@@ -2,16 +2,14 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, HTTPException, Path, Response
+from fastapi import APIRouter, HTTPException, Response
 
 from services.retrieval.deps import LookupsDep, StoreDep, TeamDep
-from services.retrieval.schemas import Problem, WeightSetIn, WeightSetOut
+from services.retrieval.schemas import Name, Problem, WeightSetIn, WeightSetOut
 from understudy.retrieve.weights import Weights
 from understudy.store.records import WeightSetInfo
 
 router = APIRouter(prefix="/weight-sets", tags=["weight sets"], responses={401: {"model": Problem}})
-
-NamePath = Path(min_length=1, max_length=128, pattern=r"^[A-Za-z0-9][A-Za-z0-9_.\-]*$")
 
 
 def _out(w: WeightSetInfo) -> WeightSetOut:
@@ -35,7 +33,7 @@ def parse_weights(raw: list[float] | dict[str, float]) -> Weights:
 
 @router.put("/{name}", response_model=WeightSetOut, responses={422: {"model": Problem}})
 async def put_weight_set(
-    body: WeightSetIn, store: StoreDep, team: TeamDep, lookups: LookupsDep, name: str = NamePath
+    name: Name, body: WeightSetIn, store: StoreDep, team: TeamDep, lookups: LookupsDep
 ) -> WeightSetOut:
     w = parse_weights(body.weights)
     stored = await store.put_weight_set(
@@ -51,13 +49,13 @@ async def list_weight_sets(store: StoreDep, team: TeamDep) -> list[WeightSetOut]
 
 
 @router.get("/{name}", response_model=WeightSetOut, responses={404: {"model": Problem}})
-async def get_weight_set(name: str, store: StoreDep, team: TeamDep) -> WeightSetOut:
+async def get_weight_set(name: Name, store: StoreDep, team: TeamDep) -> WeightSetOut:
     return _out(await store.weight_set(team.id, name))
 
 
 @router.delete("/{name}", status_code=204, responses={404: {"model": Problem}})
 async def delete_weight_set(
-    name: str, store: StoreDep, team: TeamDep, lookups: LookupsDep
+    name: Name, store: StoreDep, team: TeamDep, lookups: LookupsDep
 ) -> Response:
     await store.delete_weight_set(team.id, name)
     lookups.forget_weight_set(team.id, name)
