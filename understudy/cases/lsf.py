@@ -66,6 +66,7 @@ class LogReader:
     player: PlayerId | None = None
     skim: frozenset[str] = frozenset()
     errors: list[ProtocolError] = field(default_factory=list)
+    name: str | None = None  # what errors call the file (an upload's own name); its path if None
 
     @property
     def malformed_lines(self) -> list[int]:
@@ -73,7 +74,7 @@ class LogReader:
 
     def __iter__(self) -> Iterator[LogEntry]:
         team: str | None = None
-        source = str(self.path)
+        source = self.name or str(self.path)
         with open_text(self.path) as f:
             for number, raw in enumerate(f, 1):
                 text = clean(raw)

@@ -51,11 +51,14 @@ def parse_log(
     *,
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
+    name: str | None = None,
 ) -> ParsedLog:
-    """The case rows of one log; a truncated, corrupt or case-less file sets `failure`."""
+    """The case rows of one log; a truncated, corrupt or case-less file sets `failure`. Its
+    errors call the file `name` (an upload's own name, not where the server keeps it), else its
+    path."""
     digest, size = sha256_of(path)
     out = ParsedLog(str(path), digest, size)
-    reader = LogReader(path, skim=CASE_SKIM)
+    reader = LogReader(path, skim=CASE_SKIM, name=name)
     summary = LogSummary(str(path))
     rows = out.rows
     try:

@@ -335,7 +335,9 @@ class Store:
                 if r.first() is None:
                     raise NotFound(f"no case base with id {case_base_id}")
                 jobs = [
-                    loop.run_in_executor(executor, partial(parse_log, f.path, kinds=kinds))
+                    loop.run_in_executor(
+                        executor, partial(parse_log, f.path, kinds=kinds, name=f.name)
+                    )
                     for f in files
                 ]
                 for f, job in zip(files, jobs, strict=True):
