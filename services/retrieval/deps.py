@@ -66,7 +66,7 @@ async def _team(request: Request, credentials: Credentials) -> TeamInfo:
     lookups: Lookups = request.app.state.lookups  # not a sub-dependency: each costs ~50 µs
     team = await lookups.team_for_token(credentials.credentials)
     if team is None:
-        raise HTTPException(401, "unknown token", headers=_UNAUTHORISED)
+        raise HTTPException(401, "unknown, revoked or expired token", headers=_UNAUTHORISED)
     return team
 
 

@@ -72,6 +72,14 @@ class Lookups:
         """A weight set changed through this service: the next request looks it up anew."""
         self._forget(("weight_set", (team_id, name)))
 
+    def forget_tokens(self) -> None:
+        """A token was revoked through this service: every token is looked up anew (the
+        cache keys hashes, and a revocation names a token by its id)."""
+        self._epoch += 1
+        for key in [k for k in (*self._values, *self._fetching) if k[0] == "team"]:
+            self._values.pop(key, None)
+            self._fetching.pop(key, None)
+
     async def close(self) -> None:
         """Wait for the lookups under way (before the store closes)."""
         await asyncio.gather(*self._fetching.values(), return_exceptions=True)

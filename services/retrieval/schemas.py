@@ -329,12 +329,32 @@ class TeamOut(BaseModel):
 
 class TokenCreate(BaseModel):
     model_config = ConfigDict(extra="forbid")
-    label: str = Field("", max_length=128)
+    label: Label = ""
+    expires_at: AwareDatetime | None = Field(
+        None, description="when the token stops working (with its offset); never when left out"
+    )
+
+    @field_validator("expires_at")
+    @classmethod
+    def _in_the_future(cls, v: datetime | None) -> datetime | None:
+        if v is not None and v <= datetime.now(UTC):
+            raise ValueError("expires_at must be in the future")
+        return v
+
+
+class TokenListed(BaseModel):
+    id: int = Field(description="what `DELETE /admin/teams/{team}/tokens/{id}` revokes")
+    label: str
+    created_at: datetime
+    expires_at: datetime | None
+    revoked_at: datetime | None
 
 
 class TokenOut(BaseModel):
+    id: int = Field(description="what `DELETE /admin/teams/{team}/tokens/{id}` revokes")
     team: str
     token: str = Field(description="shown once; only its hash is stored")
+    expires_at: datetime | None
 
 
 class CaseBaseCreate(BaseModel):

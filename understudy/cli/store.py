@@ -14,6 +14,7 @@ import tempfile
 import time
 from collections.abc import Awaitable, Callable
 from concurrent.futures import ProcessPoolExecutor
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import TypeVar
 
@@ -23,7 +24,13 @@ from understudy.cases.from_game import from_game as rebuild_from_game
 from understudy.cases.rcg import RcgFormatError
 from understudy.cli.progress import progress
 from understudy.store.engine import DEFAULT_URL, migrate
-from understudy.store.records import FileReport, ImportFailed, StoreError
+from understudy.store.records import (
+    FileReport,
+    ImportFailed,
+    IssuedToken,
+    StoreError,
+    TokenInfo,
+)
 from understudy.store.repository import LogFile, Store
 
 __all__ = ["casebase_app", "db_app", "import_logs", "team_app"]
@@ -214,18 +221,89 @@ def create_team(name: str, url: str | None = DatabaseUrl) -> None:
     typer.echo(f"created team {name}")
 
 
+_UNITS = {"s": 1, "m": 60, "h": 3600, "d": 86400}
+
+
+def _duration(text: str) -> timedelta:
+    """`--expires-in`: a number and a unit, s, m, h or d (30d, 12h, 90m, 3600s)."""
+    unit = text[-1:].lower()
+    try:
+        n = float(text[:-1])
+    except ValueError:
+        n = float("nan")
+    if unit not in _UNITS or not 0 < n * _UNITS.get(unit, 0) < 100 * 365 * 86400:
+        raise typer.BadParameter(
+            f"a positive number and a unit (s, m, h or d) under 100 years, like 30d, not {text!r}",
+            param_hint="--expires-in",
+        )
+    return timedelta(seconds=n * _UNITS[unit])
+
+
 @team_app.command("token")
 def issue_token(
     name: str,
     label: str = typer.Option("", help="what the token is for"),
+    expires_in: str | None = typer.Option(
+        None,
+        "--expires-in",
+        help="how long it works: 30d, 12h, 90m, 3600s (default: until revoked)",
+    ),
     url: str | None = DatabaseUrl,
 ) -> None:
-    """Issue a new API token for a team and print it (only its hash is kept)."""
+    """Issue a new API token for a team and print it (only its hash is kept); its id, which
+    `team revoke` takes, goes to stderr."""
+    expires_at = None if expires_in is None else datetime.now(UTC) + _duration(expires_in)
 
-    async def job(store: Store) -> str:
-        return await store.issue_token(name, label)
+    async def job(store: Store) -> IssuedToken:
+        return await store.new_token(name, label, expires_at=expires_at)
 
-    typer.echo(_run(database_url(url), job))
+    issued = _run(database_url(url), job)
+    typer.echo(issued.token)
+    until = "until revoked" if expires_at is None else f"until {expires_at:%Y-%m-%d %H:%M:%S} UTC"
+    typer.echo(f"token {issued.info.id} of team {name}, in force {until}", err=True)
+
+
+@team_app.command("tokens")
+def list_tokens(
+    name: str, url: str | None = DatabaseUrl, as_json: bool = typer.Option(False, "--json")
+) -> None:
+    """A team's tokens: id, label, when issued, when they expire, whether revoked."""
+
+    async def job(store: Store) -> list[TokenInfo]:
+        return await store.tokens(name)
+
+    rows = [
+        {
+            "id": t.id,
+            "label": t.label,
+            "created_at": t.created_at.isoformat(),
+            "expires_at": None if t.expires_at is None else t.expires_at.isoformat(),
+            "revoked_at": None if t.revoked_at is None else t.revoked_at.isoformat(),
+        }
+        for t in _run(database_url(url), job)
+    ]
+    if as_json:
+        typer.echo(json.dumps(rows))
+        return
+    for r in rows:
+        state = f"revoked {r['revoked_at']}" if r["revoked_at"] else f"expires {r['expires_at']}"
+        typer.echo(f"{r['id']}\t{r['label'] or '-'}\tissued {r['created_at']}\t{state}")
+
+
+@team_app.command("revoke")
+def revoke_token(
+    name: str,
+    token_id: int = typer.Argument(..., help="the token's id (`understudy team tokens NAME`)"),
+    url: str | None = DatabaseUrl,
+) -> None:
+    """Revoke one of a team's tokens: refused everywhere from now on (within the services'
+    lookup TTL)."""
+
+    async def job(store: Store) -> None:
+        await store.revoke_token(name, token_id)
+
+    _run(database_url(url), job)
+    typer.echo(f"revoked token {token_id} of team {name}")
 
 
 @db_app.command("upgrade")

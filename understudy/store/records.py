@@ -14,10 +14,12 @@ __all__ = [
     "FileReport",
     "ImportFailed",
     "ImportInfo",
+    "IssuedToken",
     "NotFound",
     "StoreError",
     "StoredCase",
     "TeamInfo",
+    "TokenInfo",
     "WeightSetInfo",
 ]
 
@@ -41,6 +43,26 @@ class Conflict(StoreError):
 class TeamInfo:
     id: int
     name: str
+
+
+@dataclass(frozen=True, slots=True)
+class TokenInfo:
+    """A team's API token as it is kept: never the token itself."""
+
+    id: int
+    team: str
+    label: str
+    created_at: datetime
+    expires_at: datetime | None
+    revoked_at: datetime | None
+
+
+@dataclass(frozen=True, slots=True)
+class IssuedToken:
+    """A token just issued: the secret, shown once, and what is kept of it."""
+
+    token: str
+    info: TokenInfo
 
 
 @dataclass(frozen=True, slots=True)

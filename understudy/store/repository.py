@@ -18,7 +18,7 @@ from functools import partial
 from pathlib import Path
 from typing import Any, cast
 
-from sqlalchemy import Table, delete, func, insert, select, text, update
+from sqlalchemy import Table, delete, func, insert, or_, select, text, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
@@ -33,9 +33,11 @@ from understudy.store.records import (
     FileReport,
     ImportFailed,
     ImportInfo,
+    IssuedToken,
     NotFound,
     StoredCase,
     TeamInfo,
+    TokenInfo,
     WeightSetInfo,
 )
 
@@ -52,6 +54,15 @@ def hash_token(token: str) -> str:
 
 def _now() -> datetime:
     return datetime.now(UTC)
+
+
+def _utc(t: datetime) -> datetime:
+    # SQLite hands back the UTC it was given without its offset
+    return t.replace(tzinfo=UTC) if t.tzinfo is None else t.astimezone(UTC)
+
+
+def _utc_or_none(t: datetime | None) -> datetime | None:
+    return None if t is None else _utc(t)
 
 
 @dataclass(frozen=True, slots=True)
@@ -116,26 +127,82 @@ class Store:
             except Conflict:  # created meanwhile
                 return await self.team(name)
 
-    async def issue_token(self, team: str, label: str = "") -> str:
-        """A new API token for a team; it is shown once, only its hash is kept."""
+    async def new_token(
+        self, team: str, label: str = "", *, expires_at: datetime | None = None
+    ) -> IssuedToken:
+        """A new API token for a team, in force until `expires_at` (None: until revoked). The
+        secret is in the answer only: the store keeps its hash."""
         info = await self.team(team)
         token = "us_" + secrets.token_urlsafe(32)
+        now = _now()
+        expires = None if expires_at is None else _utc(expires_at)
         async with self.engine.begin() as conn:
-            await conn.execute(
-                insert(ApiToken).values(
-                    team_id=info.id, token_hash=hash_token(token), label=label, created_at=_now()
+            r = await conn.execute(
+                insert(ApiToken)
+                .values(
+                    team_id=info.id,
+                    token_hash=hash_token(token),
+                    label=label,
+                    created_at=now,
+                    expires_at=expires,
                 )
+                .returning(ApiToken.id)
             )
-        return token
+            token_id: int = r.scalar_one()
+        return IssuedToken(token, TokenInfo(token_id, team, label, now, expires, None))
+
+    async def issue_token(
+        self, team: str, label: str = "", *, expires_at: datetime | None = None
+    ) -> str:
+        """`new_token`'s secret alone, for the callers that only hand it on."""
+        return (await self.new_token(team, label, expires_at=expires_at)).token
+
+    async def tokens(self, team: str) -> list[TokenInfo]:
+        """A team's tokens, expired and revoked ones too, oldest first."""
+        info = await self.team(team)
+        async with self.engine.connect() as conn:
+            rows = await conn.execute(
+                select(
+                    ApiToken.id,
+                    ApiToken.label,
+                    ApiToken.created_at,
+                    ApiToken.expires_at,
+                    ApiToken.revoked_at,
+                )
+                .where(ApiToken.team_id == info.id)
+                .order_by(ApiToken.id)
+            )
+            return [
+                TokenInfo(i, team, label, _utc(created), _utc_or_none(ex), _utc_or_none(rev))
+                for i, label, created, ex, rev in rows
+            ]
+
+    async def revoke_token(self, team: str, token_id: int) -> None:
+        """Revoke one of a team's tokens for good (again: a no-op); NotFound for a token of
+        another team or none."""
+        info = await self.team(team)
+        async with self.engine.begin() as conn:
+            r = await conn.execute(
+                update(ApiToken)
+                .where(ApiToken.id == token_id, ApiToken.team_id == info.id)
+                .values(revoked_at=func.coalesce(ApiToken.revoked_at, _now()))
+            )
+            if r.rowcount == 0:
+                raise NotFound(f"team {team!r} has no token {token_id}")
 
     async def team_for_token(self, token: str) -> TeamInfo | None:
+        """The team of a token in force; None for one unknown, expired or revoked."""
         digest = hash_token(token)
         async with self.engine.connect() as conn:
             row = (
                 await conn.execute(
                     select(ApiToken.token_hash, Team.id, Team.name)
                     .join(Team, Team.id == ApiToken.team_id)
-                    .where(ApiToken.token_hash == digest)
+                    .where(
+                        ApiToken.token_hash == digest,
+                        ApiToken.revoked_at.is_(None),
+                        or_(ApiToken.expires_at.is_(None), ApiToken.expires_at > _now()),
+                    )
                 )
             ).first()
         if row is None or not hmac.compare_digest(row[0], digest):

@@ -1,11 +1,24 @@
-"""Admin: create teams and issue their tokens."""
+"""Admin: create teams, issue their tokens (optionally expiring), list and revoke them."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Annotated
 
-from services.retrieval.deps import Admin, StoreDep
-from services.retrieval.schemas import Problem, TeamCreate, TeamOut, TokenCreate, TokenOut
+from fastapi import APIRouter, Path, Response
+
+from services.retrieval.deps import Admin, LookupsDep, StoreDep
+from services.retrieval.schemas import (
+    Problem,
+    TeamCreate,
+    TeamName,
+    TeamOut,
+    TokenCreate,
+    TokenListed,
+    TokenOut,
+)
+
+# an id beyond the column's 32 bits would reach Postgres and fail there
+TokenId = Annotated[int, Path(ge=1, lt=2**31)]
 
 router = APIRouter(
     prefix="/admin",
@@ -32,6 +45,38 @@ async def list_teams(store: StoreDep) -> list[TeamOut]:
     response_model=TokenOut,
     responses={404: {"model": Problem}},
 )
-async def issue_token(team: str, body: TokenCreate, store: StoreDep) -> TokenOut:
-    token = await store.issue_token(team, body.label)
-    return TokenOut(team=team, token=token)
+async def issue_token(team: TeamName, body: TokenCreate, store: StoreDep) -> TokenOut:
+    issued = await store.new_token(team, body.label, expires_at=body.expires_at)
+    return TokenOut(
+        id=issued.info.id, team=team, token=issued.token, expires_at=issued.info.expires_at
+    )
+
+
+@router.get(
+    "/teams/{team}/tokens", response_model=list[TokenListed], responses={404: {"model": Problem}}
+)
+async def list_tokens(team: TeamName, store: StoreDep) -> list[TokenListed]:
+    """A team's tokens, expired and revoked ones too (never the tokens themselves)."""
+    return [
+        TokenListed(
+            id=t.id,
+            label=t.label,
+            created_at=t.created_at,
+            expires_at=t.expires_at,
+            revoked_at=t.revoked_at,
+        )
+        for t in await store.tokens(team)
+    ]
+
+
+@router.delete(
+    "/teams/{team}/tokens/{token_id}", status_code=204, responses={404: {"model": Problem}}
+)
+async def revoke_token(
+    team: TeamName, token_id: TokenId, store: StoreDep, lookups: LookupsDep
+) -> Response:
+    """Revoke a token: refused from now on by this process, by the others within
+    `UNDERSTUDY_LOOKUP_TTL_S`."""
+    await store.revoke_token(team, token_id)
+    lookups.forget_tokens()
+    return Response(status_code=204)
