@@ -5,6 +5,8 @@
 (0.5, 0.25, 0.0, 0.0, 0.25, 0.0, 0.0)
 >>> w.to_mapping()["ball"]
 0.5
+>>> Weights.of([1e308] * 7).values[0] == 1 / 7
+True
 """
 
 from __future__ import annotations
@@ -37,6 +39,10 @@ class Weights:
         if any(not math.isfinite(v) or v < 0 for v in self.values):
             raise ValueError(f"weights must be finite and non-negative: {self.values}")
         total = sum(self.values)
+        if math.isinf(total):  # finite weights whose sum overflows: scale them down first
+            top = max(self.values)
+            object.__setattr__(self, "values", tuple(v / top for v in self.values))
+            total = sum(self.values)
         if total <= 0:
             raise ValueError("at least one weight must be positive")
         if not math.isclose(total, 1.0, rel_tol=0, abs_tol=1e-12):
