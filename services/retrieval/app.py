@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import time
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
@@ -9,6 +10,7 @@ from typing import Any
 
 from fastapi import FastAPI, HTTPException, Request
 from fastapi.responses import JSONResponse
+from fastapi.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from services.retrieval import ui
@@ -22,6 +24,8 @@ from understudy.store.records import Conflict, ImportFailed, NotFound
 from understudy.store.repository import Store
 
 __all__ = ["create_app"]
+
+log = logging.getLogger(__name__)
 
 DESCRIPTION = """
 k-NN action queries over case bases of observed RoboCup players, for many teams at once.
@@ -66,6 +70,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for r in (retrieve.router, health.router, admin.router, case_bases.router, weight_sets.router):
         app.include_router(r)
     app.include_router(ui.router)
+    app.mount("/ui/static", StaticFiles(directory=ui.STATIC), name="ui-static")
 
     async def not_found(_: Request, e: Exception) -> JSONResponse:
         return JSONResponse(status_code=404, content={"detail": str(e)})
@@ -86,12 +91,38 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(Conflict, conflict)
     app.add_exception_handler(ImportFailed, import_failed)
     app.add_exception_handler(ValueError, bad_value)
+    app.add_exception_handler(ui.Answered, ui.answered)
     app.add_middleware(Guard, settings=settings, metrics=metrics)
     return app
 
 
+# The pages' own script and style only, nothing framed, no Referer: every response gets these.
+_CSP = (
+    "default-src 'none'; script-src 'self'; style-src 'self'; img-src 'self' data:; "
+    "connect-src 'self'; form-action 'self'; frame-ancestors 'none'; base-uri 'none'"
+)
+# FastAPI's /docs and /redoc load Swagger UI and ReDoc from their CDN, start them with an inline
+# script and style themselves inline; they show nothing but our own OpenAPI document.
+_DOCS_CSP = (
+    "default-src 'none'; script-src 'unsafe-inline' https://cdn.jsdelivr.net; "
+    "style-src 'unsafe-inline' https://cdn.jsdelivr.net https://fonts.googleapis.com; "
+    "font-src https://fonts.gstatic.com; img-src 'self' data: https://fastapi.tiangolo.com "
+    "https://cdn.redoc.ly; connect-src 'self'; worker-src blob:; frame-ancestors 'none'; "
+    "base-uri 'none'"
+)
+_SECURITY: list[tuple[bytes, bytes]] = [
+    (b"x-frame-options", b"DENY"),
+    (b"referrer-policy", b"no-referrer"),
+    (b"x-content-type-options", b"nosniff"),
+]
+_DOCS = ("/docs", "/redoc")
+
+
 class Guard:
-    """Refuses oversized bodies (413, by header or as they stream) and times every request."""
+    """Refuses oversized bodies (413, by header or as they stream), answers an unhandled error
+    with a 500 of problem JSON (a proper response: Starlette's own re-raises it after answering,
+    and uvicorn then drops the keep-alive connection), puts the security headers on every
+    response, and times every request."""
 
     def __init__(self, app: ASGIApp, settings: Settings, metrics: Metrics) -> None:
         self.app = app
@@ -111,11 +142,17 @@ class Guard:
         )
         status = 500
         started = False
+        csp = (_DOCS_CSP if path.startswith(_DOCS) else _CSP).encode()
 
         async def send_timed(message: Message) -> None:
             nonlocal status, started
             if message["type"] == "http.response.start":
                 status, started = message["status"], True
+                message["headers"] = [
+                    *message.get("headers", ()),
+                    *_SECURITY,
+                    (b"content-security-policy", csp),
+                ]
             await send(message)
 
         received = 0
@@ -143,6 +180,15 @@ class Guard:
             if started:
                 raise
             await _send_json(send_timed, e.status_code, {"detail": e.detail})
+        except Exception:
+            if started:  # half a response went out: only closing the connection ends it
+                raise
+            log.exception("%s %s failed", scope["method"], path)
+            await _send_json(
+                send_timed,
+                500,
+                {"detail": "the service failed on this request (the error is in its log)"},
+            )
         finally:
             route = scope.get("route")
             label = getattr(route, "path", "unmatched")

@@ -3,26 +3,35 @@ drawn on the pitch with its nearest neighbours and the per-type parts of each di
 sets as bars with their test metrics, and trainer jobs with their fitness curves (live while
 they run).
 
-Server-rendered: Jinja2 templates and the SVG of `understudy.report.drawing`, plus a few lines of
-JavaScript that refresh a running job's curve. A browser sends no bearer header, so the team
-token travels in a cookie: `/ui/login` sets it (from its form, or from `?token=` on any page,
-which is what the demo prints).
+Server-rendered: Jinja2 templates and the SVG of `understudy.report.drawing`, plus a static
+script that refreshes a running job's curve and a static style sheet (no inline script or
+style: the pages keep to a strict Content-Security-Policy). A browser sends no bearer header, so
+the team token travels in a cookie: `/ui/login` sets it from its form (which carries a CSRF
+token, so that another site cannot sign a browser in as its own team), and `?token=` on any page
+(the link the demo prints) sets it and redirects to the same page without it.
+
+What the store holds in a weight set's metrics is drawn only where it has the shape the trainer
+writes (`_Evaluation`, `_Provenance`): a PUT may store any numbers under any name.
 """
 
 from __future__ import annotations
 
 import asyncio
+import hmac
 import random
+import secrets
 from pathlib import Path
-from typing import Any
-from urllib.parse import quote
+from typing import Annotated, Any, TypeVar
+from urllib.parse import quote, urlencode
 
-from fastapi import APIRouter, Form, Request
+from fastapi import APIRouter, Depends, Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from fastapi.templating import Jinja2Templates
 from markupsafe import Markup
+from pydantic import BaseModel, Field, TypeAdapter, ValidationError
 
 from services.retrieval.deps import Indexes, LookupsDep, StoreDep
+from services.retrieval.schemas import Name
 from understudy.protocol import ProtocolError, parse_command, parse_see
 from understudy.report import drawing
 from understudy.retrieve.weights import Weights
@@ -30,47 +39,112 @@ from understudy.reuse.agreement import agree
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES
 from understudy.store.jobs import FINISHED, JobInfo, Jobs
-from understudy.store.records import NotFound, TeamInfo
+from understudy.store.records import NotFound, TeamInfo, WeightSetInfo
 from understudy.store.repository import Store
 
 __all__ = ["router"]
 
 COOKIE = "understudy_token"
+CSRF_COOKIE = "understudy_csrf"
+STATIC = Path(__file__).with_name("static")
 TEMPLATES = Jinja2Templates(directory=Path(__file__).with_name("templates"))
 TEMPLATES.env.filters["svg"] = lambda s: Markup(s)  # our own drawing output, escaped inside
 
-router = APIRouter(prefix="/ui", include_in_schema=False)
+
+class Answered(Exception):
+    """A page answered before its handler ran (the sign-in page, a redirect); the app turns it
+    into its response (`answered`)."""
+
+    def __init__(self, response: Response) -> None:
+        self.response = response
 
 
-class _Login(Exception):
-    """The page needs a team token (none, or a wrong one)."""
+async def answered(_: Request, e: Exception) -> Response:
+    assert isinstance(e, Answered)
+    return e.response
 
-    def __init__(self, message: str) -> None:
-        self.message = message
+
+def _keep(response: Response, request: Request, name: str, value: str) -> None:
+    """A cookie of these pages: no script reads it, no other site's request carries it, and
+    over TLS (uvicorn takes the scheme from X-Forwarded-Proto of a trusted proxy) it never
+    travels in the clear."""
+    response.set_cookie(
+        name,
+        value,
+        httponly=True,
+        samesite="strict",
+        path="/ui",
+        secure=request.url.scheme == "https",
+    )
+
+
+async def _token_out_of_url(request: Request) -> None:
+    """`?token=` goes into the cookie, and the browser to the same page without it: a token in
+    a URL stays in the history, in logs and in what is shared. A link followed from another site
+    signs nobody in (login CSRF): it only loses its token."""
+    token = request.query_params.get("token")
+    if token is None or request.method != "GET":
+        return
+    rest = urlencode([(k, v) for k, v in request.query_params.multi_items() if k != "token"])
+    response = RedirectResponse(request.url.path + (f"?{rest}" if rest else ""), 303)
+    if token and request.headers.get("sec-fetch-site", "none") in ("none", "same-origin"):
+        _keep(response, request, COOKIE, token)
+    raise Answered(response)
+
+
+router = APIRouter(prefix="/ui", include_in_schema=False, dependencies=[Depends(_token_out_of_url)])
 
 
 async def _team(request: Request, lookups: LookupsDep) -> TeamInfo:
-    token = request.query_params.get("token") or request.cookies.get(COOKIE)
+    token = request.cookies.get(COOKIE)
     if not token:
-        raise _Login("sign in with your team's token")
+        raise Answered(_login(request, "sign in with your team's token"))
     team = await lookups.team_for_token(token)
     if team is None:
-        raise _Login(
-            "that token is not known here: ask for a new one (`understudy team token NAME`)"
+        raise Answered(
+            _login(
+                request,
+                "that token is not known here, or was revoked or has expired: ask for a new"
+                " one (`understudy team token NAME`)",
+            )
         )
     return team
 
 
+UiTeam = Annotated[TeamInfo, Depends(_team)]
+
+
 def _page(request: Request, template: str, status: int = 200, **context: Any) -> Response:
-    response = TEMPLATES.TemplateResponse(request, template, context, status_code=status)
-    token = request.query_params.get("token")
-    if token:  # came from a printed link: keep the token in a cookie from now on
-        response.set_cookie(COOKIE, token, httponly=True, samesite="strict", path="/ui")
+    return TEMPLATES.TemplateResponse(request, template, context, status_code=status)
+
+
+def _login(request: Request, message: str, status: int = 401, next: str | None = None) -> Response:
+    """The sign-in form; its CSRF field matches a cookie that only our own pages' requests
+    carry (SameSite)."""
+    csrf = request.cookies.get(CSRF_COOKIE) or secrets.token_urlsafe(24)
+    response = _page(
+        request,
+        "login.html",
+        status,
+        message=message,
+        next=next or request.url.path,
+        csrf=csrf,
+    )
+    _keep(response, request, CSRF_COOKIE, csrf)
     return response
 
 
-def _login(request: Request, message: str) -> Response:
-    return _page(request, "login.html", 401, message=message, next=request.url.path)
+def _from_our_form(request: Request, csrf: str) -> bool:
+    """Whether a sign-in came from our own form: another site's form lacks our cookie, and its
+    browser names its origin (ours send `null` or nothing: Referrer-Policy no-referrer)."""
+    expected = request.cookies.get(CSRF_COOKIE, "")
+    origin = request.headers.get("origin", "null")
+    own = f"{request.url.scheme}://{request.url.netloc}"
+    return (
+        origin in ("null", own)
+        and bool(expected)
+        and hmac.compare_digest(expected.encode(), csrf.encode())
+    )
 
 
 def _missing(request: Request, team: TeamInfo, message: str) -> Response:
@@ -79,26 +153,36 @@ def _missing(request: Request, team: TeamInfo, message: str) -> Response:
 
 @router.get("/login", response_class=HTMLResponse)
 async def login_form(request: Request) -> Response:
-    return _page(request, "login.html", message="", next="/ui/")
+    return _login(request, "", 200, "/ui/")
 
 
 @router.post("/login")
 async def login(
-    request: Request, lookups: LookupsDep, token: str = Form(""), next: str = Form("/ui/")
+    request: Request,
+    lookups: LookupsDep,
+    token: str = Form(""),
+    next: str = Form("/ui/"),
+    csrf: str = Form(""),
 ) -> Response:
+    if not _from_our_form(request, csrf):
+        return _login(
+            request,
+            "that sign-in did not come from this page's own form: sign in here",
+            403,
+            next,
+        )
     team = await lookups.team_for_token(token.strip()) if token.strip() else None
     if team is None:
-        return _page(
+        return _login(
             request,
-            "login.html",
+            "that token is not known here, or was revoked or has expired: check it, or issue"
+            " a new one with `understudy team token NAME`",
             401,
-            next=next,
-            message="that token is not known here: check it, or issue a new one "
-            "with `understudy team token NAME`",
+            next,
         )
     target = next if next.startswith("/ui") else "/ui/"
     response = RedirectResponse(target, status_code=303)
-    response.set_cookie(COOKIE, token.strip(), httponly=True, samesite="strict", path="/ui")
+    _keep(response, request, COOKIE, token.strip())
     return response
 
 
@@ -134,11 +218,7 @@ async def _names(store: Store, team: TeamInfo) -> dict[int, str]:
 
 @router.get("", response_class=HTMLResponse)
 @router.get("/", response_class=HTMLResponse)
-async def overview(request: Request, store: StoreDep, lookups: LookupsDep) -> Response:
-    try:
-        team = await _team(request, lookups)
-    except _Login as e:
-        return _login(request, e.message)
+async def overview(request: Request, store: StoreDep, team: UiTeam) -> Response:
     infos = await store.case_bases(team.id)
     case_bases = []
     for c in infos:
@@ -150,14 +230,7 @@ async def overview(request: Request, store: StoreDep, lookups: LookupsDep) -> Re
                 "mix": drawing.action_mix_svg(detail.kinds, width=320),
             }
         )
-    weight_sets = [
-        {
-            "info": w,
-            "test": (w.metrics or {}).get("test"),
-            "bars": drawing.weights_svg(Weights(w.values).to_mapping(), width=300),
-        }
-        for w in await store.weight_sets(team.id)
-    ]
+    weight_sets = [weight_set_card(w) for w in await store.weight_sets(team.id)]
     names = {c.id: c.name for c in infos}
     jobs = [_job_row(j, names) for j in await Jobs(store.engine).jobs(team.id, limit=20)]
     return _page(
@@ -173,19 +246,16 @@ async def overview(request: Request, store: StoreDep, lookups: LookupsDep) -> Re
 @router.get("/case-bases/{name}", response_class=HTMLResponse)
 async def case_view(
     request: Request,
-    name: str,
+    name: Name,
     store: StoreDep,
     lookups: LookupsDep,
     indexes: Indexes,
+    team: UiTeam,
     case: int | None = None,
     k: int = 5,
-    weights: str = "equal",
+    weights: Name = "equal",
 ) -> Response:
     """One case drawn as its player saw it, and its k nearest other cases."""
-    try:
-        team = await _team(request, lookups)
-    except _Login as e:
-        return _login(request, e.message)
     try:
         case_base_id, version = await lookups.case_base_version(team.id, name)
         w = (
@@ -272,53 +342,105 @@ def _case_link(name: str, position: int | None, k: int, weights: str) -> str:
 
 
 @router.get("/weight-sets/{name}", response_class=HTMLResponse)
-async def weight_set_view(
-    request: Request, name: str, store: StoreDep, lookups: LookupsDep
-) -> Response:
-    try:
-        team = await _team(request, lookups)
-    except _Login as e:
-        return _login(request, e.message)
+async def weight_set_view(request: Request, name: Name, store: StoreDep, team: UiTeam) -> Response:
     try:
         ws = await store.weight_set(team.id, name)
     except NotFound as e:
         return _missing(request, team, str(e))
-    metrics = ws.metrics or {}
-    evaluations = []
-    if metrics.get("test"):
-        evaluations.append(_evaluation(f"{name} on its job's test cases", metrics["test"]))
-    return _page(
-        request,
-        "weight_set.html",
-        team=team,
-        ws=ws,
-        values=Weights(ws.values).to_mapping(),
-        bars=drawing.weights_svg(Weights(ws.values).to_mapping(), width=420),
-        evaluations=evaluations,
-        provenance=metrics.get("provenance"),
-        validation=metrics.get("validation_fitness"),
+    return _page(request, "weight_set.html", team=team, **weight_set_page(ws))
+
+
+_Share = Annotated[float, Field(ge=0, le=1)]
+_Count = Annotated[int, Field(ge=0, lt=2**53)]
+
+
+class _Scores(BaseModel):
+    precision: _Share
+    recall: _Share
+    f1: _Share
+    support: _Count
+
+
+class _Evaluation(BaseModel):
+    """Metrics on test cases as `understudy.evaluate` writes them (the trainer stores them)."""
+
+    accuracy: _Share
+    global_f: _Share
+    per_action: dict[str, _Scores] = Field(default_factory=dict, max_length=64)
+    confusion: dict[str, Annotated[dict[str, _Count], Field(max_length=64)]] = Field(
+        default_factory=dict, max_length=64
     )
 
 
-def _evaluation(title: str, m: dict[str, Any]) -> dict[str, Any]:
-    """A metrics JSON object (accuracy, global_f, per_action, confusion) with its pictures."""
+class _Provenance(BaseModel):
+    """Which job trained a weight set, as the trainer's worker writes it."""
+
+    job_id: str
+    case_base: str
+    test_case_base: str | None = None
+
+
+M = TypeVar("M")
+_AS_EVALUATION = TypeAdapter(_Evaluation)
+_AS_PROVENANCE = TypeAdapter(_Provenance)
+_AS_SHARE = TypeAdapter(_Share)
+
+
+def _shaped(adapter: TypeAdapter[M], value: Any) -> M | None:
+    """`value` read by `adapter`, or None where it has another shape."""
+    try:
+        return adapter.validate_python(value)
+    except ValidationError:
+        return None
+
+
+def _metrics(ws: WeightSetInfo) -> dict[str, Any]:
+    return ws.metrics if isinstance(ws.metrics, dict) else {}
+
+
+def weight_set_card(ws: WeightSetInfo) -> dict[str, Any]:
+    """A weight set on the overview: its bars, and its test figures where it has them."""
+    return {
+        "info": ws,
+        "test": _shaped(_AS_EVALUATION, _metrics(ws).get("test")),
+        "bars": drawing.weights_svg(Weights(ws.values).to_mapping(), width=300),
+    }
+
+
+def weight_set_page(ws: WeightSetInfo) -> dict[str, Any]:
+    """What a weight set's page shows, of whatever its metrics hold."""
+    metrics = _metrics(ws)
+    test = _evaluation(f"{ws.name} on its job's test cases", metrics.get("test"))
+    return {
+        "ws": ws,
+        "values": Weights(ws.values).to_mapping(),
+        "bars": drawing.weights_svg(Weights(ws.values).to_mapping(), width=420),
+        "evaluations": [test] if test else [],
+        "provenance": _shaped(_AS_PROVENANCE, metrics.get("provenance")),
+        "validation": _shaped(_AS_SHARE, metrics.get("validation_fitness")),
+    }
+
+
+def _evaluation(title: str, m: Any) -> dict[str, Any] | None:
+    """Test metrics (accuracy, global_f, per_action, confusion) with their pictures; None for
+    a value of another shape."""
+    e = _shaped(_AS_EVALUATION, m)
+    if e is None:
+        return None
+    per_action = {k: s.model_dump() for k, s in e.per_action.items()}
     return {
         "title": title,
-        "accuracy": m.get("accuracy"),
-        "global_f": m.get("global_f"),
-        "per_action": m.get("per_action") or {},
-        "prf": drawing.prf_svg(m["per_action"]) if m.get("per_action") else "",
-        "confusion": drawing.confusion_svg(m["confusion"]) if m.get("confusion") else "",
+        "accuracy": e.accuracy,
+        "global_f": e.global_f,
+        "per_action": per_action,
+        "prf": drawing.prf_svg(per_action) if per_action else "",
+        "confusion": drawing.confusion_svg(e.confusion) if e.confusion else "",
     }
 
 
 async def _job(
-    request: Request, job_id: str, store: Store, lookups: LookupsDep
+    request: Request, job_id: str, store: Store, team: TeamInfo
 ) -> tuple[TeamInfo, dict[str, Any]] | Response:
-    try:
-        team = await _team(request, lookups)
-    except _Login as e:
-        return _login(request, e.message)
     try:
         job = await Jobs(store.engine).job(team.id, job_id)
     except NotFound as e:
@@ -327,22 +449,24 @@ async def _job(
 
 
 @router.get("/jobs/{job_id}", response_class=HTMLResponse)
-async def job_view(request: Request, job_id: str, store: StoreDep, lookups: LookupsDep) -> Response:
-    found = await _job(request, job_id, store, lookups)
+async def job_view(request: Request, job_id: Name, store: StoreDep, team: UiTeam) -> Response:
+    found = await _job(request, job_id, store, team)
     if isinstance(found, Response):
         return found
     team, job = found
+    tested = job["result"].get("test_metrics")
     evaluations = [
-        _evaluation(f"{ws} weights on the test cases", m)
-        for ws, m in (job["result"].get("test_metrics") or {}).items()
+        e
+        for ws, m in (tested.items() if isinstance(tested, dict) else ())
+        if (e := _evaluation(f"{ws} weights on the test cases", m)) is not None
     ]
     return _page(request, "job.html", team=team, job=job, evaluations=evaluations)
 
 
 @router.get("/jobs/{job_id}/live", response_class=HTMLResponse)
-async def job_live(request: Request, job_id: str, store: StoreDep, lookups: LookupsDep) -> Response:
+async def job_live(request: Request, job_id: Name, store: StoreDep, team: UiTeam) -> Response:
     """The part of a job's page that changes while it runs (the page polls it)."""
-    found = await _job(request, job_id, store, lookups)
+    found = await _job(request, job_id, store, team)
     if isinstance(found, Response):
         return found
     _, job = found

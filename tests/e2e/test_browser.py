@@ -5,6 +5,7 @@ when it is set (to look at them), else to the test's temporary folder."""
 from __future__ import annotations
 
 import asyncio
+import json
 import os
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -13,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from services.processes import running_server
-from tests.browser import chromium, chromium_or_skip, save_screenshot
+from tests.browser import Browser, chromium, chromium_or_skip, save_screenshot
 from understudy.learn.expert import expert_weights
 from understudy.protocol import parse_see
 from understudy.store.engine import migrate
@@ -98,6 +99,21 @@ def site(tmp_path: Path, small_logs: list[Path]) -> Iterator[Site]:
         yield Site(url, token, job, running, objects)
 
 
+async def _until_shown(browser: Browser, session: str, path: str, timeout: float = 30) -> None:
+    """Wait until the tab has loaded `path` (after a form's submission navigated it)."""
+    loop = asyncio.get_running_loop()
+    deadline = loop.time() + timeout
+    check = f"location.pathname === {json.dumps(path)} && document.readyState === 'complete'"
+    while True:
+        try:
+            if await browser.evaluate(session, check):
+                return
+        except RuntimeError:  # the old document went away under the call
+            pass
+        assert loop.time() < deadline, f"{path} was not shown in {timeout} s"
+        await asyncio.sleep(0.05)  # polling for a condition, bounded by the deadline
+
+
 def _shots(tmp_path: Path) -> Path:
     return Path(os.environ.get("UNDERSTUDY_SCREENSHOTS") or tmp_path / "screenshots")
 
@@ -121,6 +137,15 @@ async def test_every_page_loads_without_console_errors(site: Site, tmp_path: Pat
             assert page.errors == [], f"{name}: {page.errors}"
             title = await browser.evaluate(session, "document.title")
             assert "Understudy" in title
+            if name == "login":  # sign in through the form: its CSRF field, under the CSP
+                await browser.evaluate(
+                    session,
+                    f"document.getElementById('token').value = {json.dumps(site.token)};"
+                    " document.forms[0].submit()",
+                )
+                await _until_shown(browser, session, "/ui/")
+                title = await browser.evaluate(session, "document.title")
+                assert title.startswith("Overview"), title
             if name.startswith("case"):
                 position = min(site.objects) if name == "case" else max(site.objects)
                 drawn = await browser.evaluate(

@@ -34,22 +34,27 @@ async def test_pages_need_a_token_and_keep_it_in_a_cookie(
 ) -> None:
     r = await client.get("/ui/")
     assert r.status_code == 401 and "Sign in" in r.text
-    r = await client.get("/ui/", params={"token": "nonsense"})
+    r = await client.get("/ui/", params={"token": "nonsense"}, follow_redirects=True)
     assert r.status_code == 401 and "not known" in r.text
     r = await client.get("/ui/", params={"token": _token(loaded)})
-    assert r.status_code == 200 and r.cookies.get(COOKIE) == _token(loaded)
+    assert r.status_code == 303 and r.cookies.get(COOKIE) == _token(loaded)
+    assert (await client.get(r.headers["location"])).status_code == 200
     client.cookies.clear()
-    r = await client.post("/ui/login", data={"token": _token(loaded), "next": "/ui/"})
+    form = await client.get("/ui/login")
+    csrf = re.search(r'name="csrf" value="([^"]+)"', form.text)
+    assert csrf is not None
+    signed = {"token": _token(loaded), "next": "/ui/", "csrf": csrf.group(1)}
+    r = await client.post("/ui/login", data=signed)
     assert r.status_code == 303 and r.headers["location"] == "/ui/"
     assert (await client.get("/ui/")).status_code == 200  # the cookie alone is enough now
-    r = await client.post("/ui/login", data={"token": "wrong"})
+    r = await client.post("/ui/login", data={**signed, "token": "wrong"})
     assert r.status_code == 401
 
 
 async def test_overview_lists_case_bases_with_their_action_mix(
     client: httpx.AsyncClient, loaded: Headers
 ) -> None:
-    r = await client.get("/ui/", params={"token": _token(loaded)})
+    r = await client.get("/ui/", params={"token": _token(loaded)}, follow_redirects=True)
     assert "<b>k</b>" in r.text
     detail = (await client.get("/case-bases/k", headers=loaded)).json()
     for kind, n in detail["kinds"].items():
@@ -64,7 +69,7 @@ async def test_case_view_draws_the_case_and_its_neighbours(
     client.cookies.set(COOKIE, _token(loaded))
     r = await client.get("/ui/case-bases/k", params={"case": 10**6, "k": 3})  # the last one
     assert r.status_code == 200, r.text
-    see = re.search(r'word-break:break-all">(.*?)</code>', r.text, re.S)
+    see = re.search(r'class="see-text">(.*?)</code>', r.text, re.S)
     assert see is not None
     store: Store = app.state.store
     team = await store.team("alpha")
