@@ -110,11 +110,13 @@ _DOCS_CSP = (
     "https://cdn.redoc.ly; connect-src 'self'; worker-src blob:; frame-ancestors 'none'; "
     "base-uri 'none'"
 )
-_SECURITY: list[tuple[bytes, bytes]] = [
+_SECURITY = [
     (b"x-frame-options", b"DENY"),
     (b"referrer-policy", b"no-referrer"),
     (b"x-content-type-options", b"nosniff"),
 ]
+_HEADERS = [*_SECURITY, (b"content-security-policy", _CSP.encode())]
+_DOCS_HEADERS = [*_SECURITY, (b"content-security-policy", _DOCS_CSP.encode())]
 _DOCS = ("/docs", "/redoc")
 
 
@@ -142,17 +144,13 @@ class Guard:
         )
         status = 500
         started = False
-        csp = (_DOCS_CSP if path.startswith(_DOCS) else _CSP).encode()
+        security = _DOCS_HEADERS if path.startswith(_DOCS) else _HEADERS
 
         async def send_timed(message: Message) -> None:
             nonlocal status, started
             if message["type"] == "http.response.start":
                 status, started = message["status"], True
-                message["headers"] = [
-                    *message.get("headers", ()),
-                    *_SECURITY,
-                    (b"content-security-policy", csp),
-                ]
+                message["headers"] = [*message.get("headers", ()), *security]
             await send(message)
 
         received = 0

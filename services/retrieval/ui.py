@@ -143,7 +143,7 @@ def _from_our_form(request: Request, csrf: str) -> bool:
     return (
         origin in ("null", own)
         and bool(expected)
-        and hmac.compare_digest(expected.encode(), csrf.encode())
+        and hmac.compare_digest(expected.encode(errors="replace"), csrf.encode(errors="replace"))
     )
 
 
@@ -411,10 +411,11 @@ def weight_set_page(ws: WeightSetInfo) -> dict[str, Any]:
     """What a weight set's page shows, of whatever its metrics hold."""
     metrics = _metrics(ws)
     test = _evaluation(f"{ws.name} on its job's test cases", metrics.get("test"))
+    values = Weights(ws.values).to_mapping()
     return {
         "ws": ws,
-        "values": Weights(ws.values).to_mapping(),
-        "bars": drawing.weights_svg(Weights(ws.values).to_mapping(), width=420),
+        "values": values,
+        "bars": drawing.weights_svg(values, width=420),
         "evaluations": [test] if test else [],
         "provenance": _shaped(_AS_PROVENANCE, metrics.get("provenance")),
         "validation": _shaped(_AS_SHARE, metrics.get("validation_fitness")),
@@ -440,20 +441,19 @@ def _evaluation(title: str, m: Any) -> dict[str, Any] | None:
 
 async def _job(
     request: Request, job_id: str, store: Store, team: TeamInfo
-) -> tuple[TeamInfo, dict[str, Any]] | Response:
+) -> dict[str, Any] | Response:
     try:
         job = await Jobs(store.engine).job(team.id, job_id)
     except NotFound as e:
         return _missing(request, team, str(e))
-    return team, _job_row(job, await _names(store, team))
+    return _job_row(job, await _names(store, team))
 
 
 @router.get("/jobs/{job_id}", response_class=HTMLResponse)
 async def job_view(request: Request, job_id: Name, store: StoreDep, team: UiTeam) -> Response:
-    found = await _job(request, job_id, store, team)
-    if isinstance(found, Response):
-        return found
-    team, job = found
+    job = await _job(request, job_id, store, team)
+    if isinstance(job, Response):
+        return job
     tested = job["result"].get("test_metrics")
     evaluations = [
         e
@@ -466,10 +466,9 @@ async def job_view(request: Request, job_id: Name, store: StoreDep, team: UiTeam
 @router.get("/jobs/{job_id}/live", response_class=HTMLResponse)
 async def job_live(request: Request, job_id: Name, store: StoreDep, team: UiTeam) -> Response:
     """The part of a job's page that changes while it runs (the page polls it)."""
-    found = await _job(request, job_id, store, team)
-    if isinstance(found, Response):
-        return found
-    _, job = found
+    job = await _job(request, job_id, store, team)
+    if isinstance(job, Response):
+        return job
     response = _page(request, "job_live.html", job=job)
     response.headers["X-Job-Finished"] = "1" if job["finished"] else "0"
     return response
