@@ -3,7 +3,9 @@
 It connects with `(init Team (version V))`, follows the server's switch to the per-client port,
 keeps the agent's `Perception` up to date and asks the policy for commands once per cycle: on
 `(think)` when the server runs in synch (fast) mode, answered with `(done)`, otherwise on each
-`sense_body`. Every message both ways goes to an `.lsf` log, as a LogServer proxy would write
+`sense_body`; and once on the init reply, as Krislet's brain does when it starts (its move
+before kick-off goes out at once: a record proxy serves a client in full once it has spoken from
+its own port). Every message both ways goes to an `.lsf` log, as a LogServer proxy would write
 it (the fast-mode `(think)`/`(done)` handshake excepted: it is transport, not play).
 """
 
@@ -158,6 +160,7 @@ class AgentRunner:
         if isinstance(msg, Init):
             p.side, p.unum, p.play_mode = msg.side, msg.unum, msg.play_mode
             self.result.side, self.result.unum = msg.side, msg.unum
+            self._think()
         elif isinstance(msg, Reconnect):
             p.side, p.play_mode = msg.side, msg.play_mode
         elif isinstance(msg, See):
