@@ -5,7 +5,8 @@
 - play: `players` imitators until the match is over or SIGINT/SIGTERM, which makes each send
   `(bye)`; then the stats.
 
-Progress goes to stderr every `report_every_s` seconds; `--stats` gets one JSON object whose
+Progress goes to stderr every `report_every_s` seconds (in record and shadow, a line of what
+the limits on peers caught, when that changed); `--stats` gets one JSON object whose
 `players` list has, per player, team, unum, sees, queries, p50_ms, p99_ms, deadline_misses,
 fallbacks, actions (and for shadow accuracy and per_action). In play with `--puppet`, each
 player has `live_fidelity` (`understudy.play.fidelity`) and the object has the team's
@@ -29,7 +30,7 @@ from typing import Any, TypeVar
 
 from services.agent_proxy.imitator import Imitator, PlayerPlan
 from services.agent_proxy.puppet import Puppet
-from services.agent_proxy.relay import RecordProxy
+from services.agent_proxy.relay import PeerCounts, RecordProxy
 from services.agent_proxy.retrieval import Retrieval, parse_weights_option
 from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
@@ -143,6 +144,30 @@ async def _report(every: float, players: Callable[[], list[dict[str, Any]]], say
             say(_line(p))
 
 
+def _peers_line(c: PeerCounts) -> str:
+    """What the record proxy's limits on peers caught, in one line."""
+    return (
+        f"  peers: {c.peers_seen} seen, evicted {c.unidentified_evicted} unidentified "
+        f"{c.unverified_evicted} unverified; datagrams refused {c.refused_datagrams}, "
+        f"dropped {c.dropped_before_answer} before the server answered "
+        f"{c.dropped_waiting} waiting {c.dropped_withheld} withheld, withheld "
+        f"{c.withheld_datagrams}, unlogged {c.unlogged_datagrams}; unidentified logs "
+        f"{c.unidentified_logs} ({c.unidentified_log_bytes} B) dropped "
+        f"{c.unidentified_logs_dropped}; held {c.held_bytes} B (peak {c.held_bytes_peak} B)"
+    )
+
+
+async def _report_peers(every: float, counts: PeerCounts, say: Say) -> None:
+    """`_peers_line` every `every` seconds when something other than the bytes held changed."""
+    said: dict[str, int] = {}
+    while True:
+        await asyncio.sleep(every)
+        now = {k: v for k, v in counts.to_json().items() if not k.startswith("held_bytes")}
+        if now != said and any(v for k, v in now.items() if k != "peers_seen"):
+            say(_peers_line(counts))
+            said = now
+
+
 async def run(
     settings: ProxySettings,
     *,
@@ -192,6 +217,7 @@ async def _relay(
         out=settings.out,
         observer=shadow,
         client_timeout=settings.client_timeout_s,
+        limits=settings.peer_limits(),
     )
     port = await proxy.start()
     say(
@@ -200,17 +226,20 @@ async def _relay(
     )
     if ready is not None:
         ready(port)
-    reporter = None
+    reporters = [asyncio.ensure_future(_report_peers(settings.report_every_s, proxy.counts, say))]
     if shadow is not None:
-        reporter = asyncio.ensure_future(
-            _report(settings.report_every_s, lambda: [p.to_json() for p in shadow.order], say)
+        reporters.append(
+            asyncio.ensure_future(
+                _report(settings.report_every_s, lambda: [p.to_json() for p in shadow.order], say)
+            )
         )
     try:
         await stop.wait()
     finally:
-        if reporter is not None:
+        for reporter in reporters:
             reporter.cancel()
         proxy.close()
+        say(_peers_line(proxy.counts))
         if shadow is not None:
             await shadow.drain()
         if retrieval is not None:

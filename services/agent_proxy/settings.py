@@ -1,15 +1,18 @@
 """The agent proxy's settings: one object for the CLI and for `python -m services.agent_proxy`
 (which reads `UNDERSTUDY_PROXY_*` environment variables; the team token also from
-`UNDERSTUDY_TOKEN`)."""
+`UNDERSTUDY_TOKEN`). The record and shadow modes' limits on peers that are not (yet) players
+(`PeerLimits`) come from the environment only, e.g. `UNDERSTUDY_PROXY_MAX_SESSIONS`."""
 
 from __future__ import annotations
 
+from dataclasses import fields
 from pathlib import Path
 from typing import Literal
 
 from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from services.agent_proxy.relay import PeerLimits
 from understudy.reuse.adaptation import Reuse
 
 __all__ = ["ProxySettings", "parse_addr"]
@@ -41,6 +44,42 @@ class ProxySettings(BaseSettings):
         default=30.0, gt=0, description="a silent client's session closes"
     )
     actions: str = Field(default="kick,dash,turn", description="shadow: the command kinds scored")
+    # record and shadow: what a peer that is not (yet) a player may cost (relay.PeerLimits)
+    max_sessions: int = Field(
+        default=PeerLimits.max_sessions,
+        ge=1,
+        description="peers that sent a valid init; when full, one that never spoke from its own"
+        " port gives way",
+    )
+    max_unidentified: int = Field(
+        default=PeerLimits.max_unidentified,
+        ge=1,
+        description="peers that have not sent a valid init; the oldest is evicted for a new one",
+    )
+    unidentified_bytes: int = Field(
+        default=PeerLimits.unidentified_bytes,
+        ge=0,
+        description="the log kept in memory for one unidentified peer",
+    )
+    session_bytes: int = Field(
+        default=PeerLimits.session_bytes,
+        ge=0,
+        description="what a session holds until it is named and has spoken from its own port",
+    )
+    held_bytes: int = Field(
+        default=PeerLimits.held_bytes, ge=0, description="all that together, for every peer"
+    )
+    unidentified_disk_bytes: int = Field(
+        default=PeerLimits.unidentified_disk_bytes,
+        ge=0,
+        description="unidentified/ on disk; beyond it (or unidentified_files) a log is dropped",
+    )
+    unidentified_files: int = Field(default=PeerLimits.unidentified_files, ge=0)
+    reflect_ratio: float = Field(
+        default=PeerLimits.reflect_ratio,
+        ge=0,
+        description="bytes sent to a peer that never spoke from its own port, per byte received",
+    )
     # shadow and play
     retrieval: str = "http://127.0.0.1:8000"
     token: SecretStr | None = Field(
@@ -82,6 +121,10 @@ class ProxySettings(BaseSettings):
         description="play, with a puppet: the imitator's sees labelled with the puppet's"
         " answers as .lsf logs, a folder or a pattern with {unum} (and {team})",
     )
+
+    def peer_limits(self) -> PeerLimits:
+        """The record proxy's limits on peers, from these settings."""
+        return PeerLimits(**{f.name: getattr(self, f.name) for f in fields(PeerLimits)})
 
     @field_validator("puppet")
     @classmethod

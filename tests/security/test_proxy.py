@@ -1,0 +1,198 @@
+"""Issue 16, item 6: the record proxy against peers that never become players (real UDP on
+127.0.0.1). Unidentified peers are cheap and bounded in count, memory and disk; a real init
+gets through a flood; a peer that has not shown it receives what the proxy sends gets back no
+more than it sent (a spoofed source cannot turn the proxy into an amplifier)."""
+
+from __future__ import annotations
+
+import asyncio
+import socket
+from collections.abc import AsyncIterator, Callable
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from services.agent_proxy import relay
+from services.agent_proxy.relay import RecordProxy
+from tests.services.agent_proxy.support import RawClient, raw_client, running_pitch
+from tests.waiting import until
+from understudy.pitch.server import PitchServer
+
+INIT = b"(init Victim (version 9))"  # 25 bytes, as in the issue
+
+
+def spray(port: int, peers: int, payload: bytes = b"junk\x00") -> None:
+    """One datagram from each of `peers` fresh source ports (each socket closed at once)."""
+    for _ in range(peers):
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+            s.bind(("127.0.0.1", 0))
+            s.sendto(payload, ("127.0.0.1", port))
+
+
+@pytest.fixture
+async def pitch() -> AsyncIterator[PitchServer]:
+    """A pitch in fast mode whose cycles run on their own (a short think timeout)."""
+    async with running_pitch(cycles=100000, players=None, think_timeout=0.01) as p:
+        run = asyncio.ensure_future(p.run())
+        yield p
+        p.stop()
+        await run
+
+
+async def started(pitch: PitchServer, out: Path, **limits: Any) -> tuple[RecordProxy, int]:
+    proxy = RecordProxy(
+        ("127.0.0.1", pitch.port),
+        listen=("127.0.0.1", 0),
+        out=out,
+        limits=relay.PeerLimits(**limits),
+    )
+    return proxy, await proxy.start()
+
+
+def kept(proxy: RecordProxy, client: tuple[str, int]) -> int:
+    """What the proxy holds in memory for one peer, counted from its buffers themselves."""
+    s = proxy.sessions[client]
+    buffers = [*s.lines, *(d for d, _ in s.waiting), *(d for d, _ in s.withheld)]
+    return sum(len(d) for d in buffers)
+
+
+def arrived(proxy: RecordProxy, client: RawClient, n: int) -> Callable[[], bool]:
+    """Whether `n` of the client's datagrams have reached the proxy."""
+
+    def condition() -> bool:
+        s = proxy.sessions.get(("127.0.0.1", client.port))
+        return s is not None and s.got_n >= n
+
+    return condition
+
+
+async def test_a_flood_of_source_ports_does_not_keep_a_real_player_out(
+    pitch: PitchServer, tmp_path: Path
+) -> None:
+    proxy, port = await started(pitch, tmp_path)
+    player = await raw_client()
+    try:
+        spray(port, 250)  # more than max_sessions (128) and max_unidentified
+        player.send(b"(init Real (version 9))\x00", ("127.0.0.1", port))
+        await until(lambda: bool(player.received), timeout=10, message="no init reply")
+        reply, own_port = player.received[0]
+        assert reply.startswith(b"(init l 1 ")
+        # its first command shows it gets what is sent to it: the parameters follow
+        player.send(b"(move -10 0)\x00", own_port)
+        await until(lambda: any(d.startswith(b"(server_param") for d, _ in player.received))
+        counts = proxy.counts
+        assert counts.unidentified_evicted >= 250 - proxy.limits.max_unidentified
+        assert len(proxy.sessions) <= proxy.limits.max_unidentified + 1
+        assert counts.refused_datagrams == 0
+    finally:
+        player.close()
+        proxy.close()
+    assert not proxy.internal_errors
+
+
+async def test_an_init_flood_gives_way_to_a_player_that_answers(
+    pitch: PitchServer, tmp_path: Path
+) -> None:
+    """Sessions that sent an init but never spoke from their own port are the ones evicted
+    when every session is taken; a player that did is never evicted."""
+    proxy, port = await started(pitch, tmp_path, max_sessions=2)
+    a, b, c = await raw_client(), await raw_client(), await raw_client()
+    try:
+        a.send(b"(init A (version 9))\x00", ("127.0.0.1", port))
+        await until(lambda: bool(a.received))
+        a.send(b"(move -10 0)\x00", a.received[0][1])
+        await until(lambda: proxy.sessions[("127.0.0.1", a.port)].verified)
+        b.send(b"(init B (version 9))\x00", ("127.0.0.1", port))  # and never a word more
+        await until(lambda: bool(b.received))
+        c.send(b"(init C (version 9))\x00", ("127.0.0.1", port))
+        await until(lambda: bool(c.received))
+        assert ("127.0.0.1", b.port) not in proxy.sessions
+        assert ("127.0.0.1", a.port) in proxy.sessions
+        assert proxy.counts.unverified_evicted == 1
+    finally:
+        for x in (a, b, c):
+            x.close()
+        proxy.close()
+
+
+async def test_a_sender_that_never_inits_is_kept_within_its_cap(
+    pitch: PitchServer, tmp_path: Path
+) -> None:
+    proxy, port = await started(pitch, tmp_path)
+    hoarder = await raw_client()
+    sent = 0
+    try:
+        for burst in range(1, 11):  # bursts a socket buffer holds, so that none is lost
+            for _ in range(20):
+                hoarder.send(b"x" * 1000, ("127.0.0.1", port))
+                sent += 1000
+            await until(arrived(proxy, hoarder, 20 * burst))
+        held = kept(proxy, ("127.0.0.1", hoarder.port))
+        assert held <= sent // 10, f"{held} of {sent} bytes kept for a peer that never sent init"
+        assert held <= proxy.limits.unidentified_bytes
+        assert proxy.counts.held_bytes == held  # the proxy's own accounting agrees
+        assert proxy.counts.unlogged_datagrams > 0
+    finally:
+        hoarder.close()
+        proxy.close()
+    assert proxy.counts.held_bytes == 0  # given back once the peer is gone
+
+
+async def test_unidentified_logs_stay_under_their_disk_cap(
+    pitch: PitchServer, tmp_path: Path
+) -> None:
+    proxy, port = await started(
+        pitch, tmp_path, max_unidentified=4, unidentified_files=10, unidentified_disk_bytes=3000
+    )
+    try:
+        for n in range(1, 41):  # one after another, each forwarded (and answered) in turn
+            spray(port, 1, b"y" * 500)
+            await until(partial(lambda n: pitch.garbage == n, n))
+        await until(lambda: proxy.counts.unidentified_evicted == 36)
+    finally:
+        proxy.close()
+    files = list((tmp_path / "unidentified").glob("*.lsf"))
+    assert 0 < len(files) <= 10
+    assert sum(f.stat().st_size for f in files) <= 3000
+    assert proxy.counts.unidentified_logs == len(files)
+    assert proxy.counts.unidentified_logs_dropped == 40 - len(files)
+
+
+async def test_one_small_init_from_an_unverified_peer_gets_back_only_its_reply(
+    pitch: PitchServer, tmp_path: Path
+) -> None:
+    proxy, port = await started(pitch, tmp_path)
+    victim = await raw_client()  # stands for a spoofed source: it never answers
+    try:
+        victim.send(INIT, ("127.0.0.1", port))
+        await until(lambda: bool(victim.received))
+        first = pitch.world.cycles
+        # twenty cycles, each with a sense_body (and sees) for that player, after its params
+        await until(lambda: pitch.world.cycles >= first + 20)
+        got = sum(len(d) for d, _ in victim.received)
+        assert [d[:6] for d, _ in victim.received] == [b"(init "]
+        assert got <= proxy.limits.reflect_ratio * len(INIT)
+    finally:
+        victim.close()
+        proxy.close()
+
+
+async def test_before_the_server_answers_only_the_init_goes_through(tmp_path: Path) -> None:
+    server = await raw_client()  # a server that never answers
+    proxy = RecordProxy(("127.0.0.1", server.port), listen=("127.0.0.1", 0), out=tmp_path)
+    port = await proxy.start()
+    peer = await raw_client()
+    try:
+        peer.send(INIT, ("127.0.0.1", port))
+        for i in range(50):
+            peer.send(f"(dash {i})".encode(), ("127.0.0.1", port))
+
+        # everything forwarded (the defect), or dropped and counted
+        await until(lambda: len(server.received) > 1 or proxy.counts.dropped_before_answer == 50)
+        assert [d for d, _ in server.received] == [INIT]
+    finally:
+        peer.close()
+        server.close()
+        proxy.close()
