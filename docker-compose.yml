@@ -7,6 +7,9 @@
 #   POSTGRES_PASSWORD, UNDERSTUDY_ADMIN_TOKEN, UNDERSTUDY_TOKEN (a team's token, for the proxy),
 #   RCSSSERVER (host:port of the rcssserver), RETRIEVAL_PORT, TRAINER_PORT, TRAINER_WORKERS,
 #   RECORD_LISTEN, PLAY_TEAM, PLAY_PLAYERS, PLAY_CASE_BASE, PLAY_WEIGHTS.
+# Nothing listens beyond this host unless asked: the services are published on UNDERSTUDY_BIND
+# (default 127.0.0.1; 0.0.0.0 for every interface), the record proxy on RECORD_LISTEN (default
+# 127.0.0.1:6100; 0.0.0.0:6100 for players on other machines).
 
 x-understudy: &understudy
   image: understudy:latest
@@ -46,7 +49,7 @@ services:
       <<: *env
       UNDERSTUDY_ADMIN_TOKEN: ${UNDERSTUDY_ADMIN_TOKEN:?set UNDERSTUDY_ADMIN_TOKEN (it creates teams and tokens)}
     ports:
-      - "${RETRIEVAL_PORT:-8000}:8000"
+      - "${UNDERSTUDY_BIND:-127.0.0.1}:${RETRIEVAL_PORT:-8000}:8000"
     depends_on:
       migrate:
         condition: service_completed_successfully
@@ -60,7 +63,7 @@ services:
     <<: *understudy
     command: ["serve", "trainer", "--host", "0.0.0.0", "--port", "8001", "--workers", "${TRAINER_WORKERS:-2}"]
     ports:
-      - "${TRAINER_PORT:-8001}:8001"
+      - "${UNDERSTUDY_BIND:-127.0.0.1}:${TRAINER_PORT:-8001}:8001"
     depends_on:
       migrate:
         condition: service_completed_successfully
@@ -76,7 +79,7 @@ services:
     <<: *understudy
     profiles: ["record"]
     network_mode: host
-    command: ["proxy", "record", "--server", "${RCSSSERVER:-127.0.0.1:6000}", "--listen", "${RECORD_LISTEN:-0.0.0.0:6100}", "--out", "/data/logs"]
+    command: ["proxy", "record", "--server", "${RCSSSERVER:-127.0.0.1:6000}", "--listen", "${RECORD_LISTEN:-127.0.0.1:6100}", "--out", "/data/logs"]
 
   agent_proxy_play:
     <<: *understudy

@@ -1,21 +1,27 @@
 """Issue 16, item 6: the record proxy against peers that never become players (real UDP on
 127.0.0.1). Unidentified peers are cheap and bounded in count, memory and disk; a real init
-gets through a flood; a peer that has not shown it receives what the proxy sends gets back no
-more than it sent (a spoofed source cannot turn the proxy into an amplifier)."""
+gets through a flood; a peer that has not shown it receives what the proxy sends gets back only
+the reply to its init, a small multiple of what it sent (a forged source cannot turn the proxy
+into an amplifier). And docker-compose publishes on 127.0.0.1 unless asked."""
 
 from __future__ import annotations
 
 import asyncio
+import os
+import re
 import socket
+import subprocess
 from collections.abc import AsyncIterator, Callable
 from functools import partial
 from pathlib import Path
 from typing import Any
 
 import pytest
+import yaml
 
 from services.agent_proxy import relay
 from services.agent_proxy.relay import RecordProxy
+from tests.cli.test_compose import COMPOSE, _compose_command
 from tests.services.agent_proxy.support import RawClient, raw_client, running_pitch
 from tests.waiting import until
 from understudy.pitch.server import PitchServer
@@ -196,3 +202,34 @@ async def test_before_the_server_answers_only_the_init_goes_through(tmp_path: Pa
         peer.close()
         server.close()
         proxy.close()
+
+
+def _defaults(text: str) -> str:
+    """Compose's interpolation with nothing set: `${X:-d}` is d, `${X:?e}` and `${X}` empty."""
+    return re.sub(r"\$\{[A-Z_]+(?::?-([^}]*))?(?::?\?[^}]*)?\}", lambda m: m.group(1) or "", text)
+
+
+def test_compose_publishes_on_loopback_unless_asked() -> None:
+    services: dict[str, Any] = yaml.safe_load(_defaults(COMPOSE.read_text()))["services"]
+    for name, s in services.items():
+        for mapping in s.get("ports", []):
+            assert str(mapping).startswith("127.0.0.1:"), f"{name} publishes {mapping}"
+        if s.get("network_mode") == "host":  # the host's own interfaces: no 0.0.0.0 there
+            assert "0.0.0.0" not in " ".join(s["command"]), f"{name}: {s['command']}"
+    compose = _compose_command()
+    if compose is None:
+        return
+    env = {**os.environ, "UNDERSTUDY_ADMIN_TOKEN": "check"}
+    env.pop("UNDERSTUDY_BIND", None)
+    for bind, expected in ((None, "127.0.0.1"), ("0.0.0.0", "0.0.0.0")):
+        if bind is not None:
+            env["UNDERSTUDY_BIND"] = bind
+        r = subprocess.run(
+            [*compose, "-f", str(COMPOSE), "config"], capture_output=True, text=True, env=env
+        )
+        assert r.returncode == 0, r.stderr
+        published = yaml.safe_load(r.stdout)["services"]
+        for name in ("retrieval", "trainer"):
+            for p in published[name]["ports"]:
+                host = p.get("host_ip") if isinstance(p, dict) else str(p).rsplit(":", 2)[0]
+                assert host == expected, f"{name}: {p} with UNDERSTUDY_BIND={bind}"
