@@ -26,6 +26,7 @@ __all__ = [
     "cpu_seconds",
     "free_port",
     "proc_stat",
+    "rss_bytes",
     "running_server",
     "start_bound",
     "stop",
@@ -190,3 +191,12 @@ def cpu_seconds(pid: int, *, children: bool = False) -> float | None:
             continue  # a child gone meanwhile
         ticks += int(fields[11]) + int(fields[12])
     return ticks / os.sysconf("SC_CLK_TCK")
+
+
+def rss_bytes(pid: int) -> int | None:
+    """A process's resident memory now, None where unknown (Linux /proc)."""
+    try:
+        pages = int(proc_stat(pid)[21])
+    except (OSError, IndexError, ValueError):
+        return None
+    return pages * os.sysconf("SC_PAGE_SIZE")

@@ -10,6 +10,9 @@ Every benchmark `understudy bench ...` runs lives here, one module each:
 - `importing`: cases per second into the database, against a plain insert;
 - `serve`: the retrieval service under a match's load and flat out;
 - `proxy`: the delay the record proxy adds, against a direct round trip and a bare relay;
+- `udp_flood`: the record proxy flooded from many source ports and by a hoarder: whether a
+  real player still joins, the reflection to a forged source, and what the flood costs in
+  memory and on disk;
 - `play`: imitation matches on the pitch (real time, or fast), and the original team in the same
   setting: latency, live fidelity from puppets, and match-level figures per team;
 - `dagger`: rounds of play with puppets, import of the labelled sees, and play again (DAgger),

@@ -41,7 +41,14 @@ import numpy as np
 
 from services.processes import cpu_seconds
 
-__all__ = ["bare_relay", "record_proxy", "run_bench", "serve_bare_relay", "serve_echo"]
+__all__ = [
+    "bare_relay",
+    "record_proxy",
+    "run_bench",
+    "serve_bare_relay",
+    "serve_echo",
+    "start_relay",
+]
 
 ROOT = Path(__file__).resolve().parents[2]
 Addr = tuple[str, int]
@@ -333,9 +340,16 @@ def bare_relay(peer: Addr, out: str) -> list[str]:
     ]
 
 
-async def _start_relay(cmd: list[str]) -> tuple[Any, int]:
+async def start_relay(cmd: list[str], env: dict[str, str] | None = None) -> tuple[Any, int]:
+    """A relay's command started (with `env`, else ours): the process and its listen port, from
+    the line it says first."""
     proc = await asyncio.create_subprocess_exec(
-        *cmd, cwd=ROOT, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+        *cmd,
+        cwd=ROOT,
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
     )
     assert proc.stderr is not None
     line = (await asyncio.wait_for(proc.stderr.readline(), 30)).decode()
@@ -365,7 +379,7 @@ async def _run(
             peer: Addr = ("127.0.0.1", int(await asyncio.wait_for(echo.stdout.readline(), 30)))
             groups["direct"] = await _join(peer, clients)
             for name, relay in relays.items():
-                proc, port = await _start_relay(relay(peer, str(Path(tmp) / name)))
+                proc, port = await start_relay(relay(peer, str(Path(tmp) / name)))
                 procs.append(proc)
                 groups[name] = await _join(("127.0.0.1", port), clients)
             # a full collection of the imports would stall the senders (not the timing)
