@@ -30,7 +30,8 @@ Peers are not all players, and UDP sources can be forged, so what a peer can cos
   peer the proxy sends at most one datagram per datagram it received from it, and at most
   `reflect_ratio` times its bytes: the reply to its init, not the parameters and the sensing
   that follow; those wait, up to `session_bytes`, and go as soon as the client speaks from its
-  port, as every player does (librcsc sends its settings, Krislet its move). When all
+  port, as every player does (librcsc sends its settings, Krislet its move). (What goes beyond
+  that to an unidentified peer, the server's answer to a stray datagram, is dropped.) When all
   `max_sessions` places are taken, an unverified session gives its place to a new init (one
   the server refused first, one still waiting for the server's answer last); a verified one
   never does, and a new init is refused only when every session is verified.
@@ -103,8 +104,8 @@ class PeerCounts:
     refused_datagrams: int = 0  # a new session's init while every session is verified
     dropped_before_answer: int = 0  # a session's datagrams before the server answered its init
     dropped_waiting: int = 0  # before a peer's sockets were open, beyond its cap
-    withheld_datagrams: int = 0  # from the server to an unverified peer, held back
-    dropped_withheld: int = 0  # ... beyond its cap: never sent
+    withheld_datagrams: int = 0  # from the server to an unverified session, held back
+    dropped_withheld: int = 0  # ... beyond its cap, or to an unidentified peer: never sent
     unlogged_datagrams: int = 0  # forwarded, but beyond an unnamed log's cap
     unidentified_logs: int = 0  # written to unidentified/ by this proxy
     unidentified_log_bytes: int = 0
@@ -298,7 +299,7 @@ class Session:
             self._learn(data)
         if self.verified or (not self.withheld and self._may_send(len(data))):
             self._send_down(data, main)
-        elif self.proxy._keep(self, len(data)):
+        elif self.claimed and self.proxy._keep(self, len(data)):  # it may yet speak from its port
             self.withheld.append((data, main))
             self.proxy.counts.withheld_datagrams += 1
         else:
