@@ -7,11 +7,12 @@ into an amplifier). And docker-compose publishes on 127.0.0.1 unless asked."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import os
 import re
 import socket
 import subprocess
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Iterator
 from functools import partial
 from pathlib import Path
 from typing import Any
@@ -29,12 +30,19 @@ from understudy.pitch.server import PitchServer
 INIT = b"(init Victim (version 9))"  # 25 bytes, as in the issue
 
 
-def spray(port: int, peers: int, payload: bytes = b"junk\x00") -> None:
-    """One datagram from each of `peers` fresh source ports (each socket closed at once)."""
-    for _ in range(peers):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-            s.bind(("127.0.0.1", 0))
-            s.sendto(payload, ("127.0.0.1", port))
+@contextlib.contextmanager
+def sprayer(port: int) -> Iterator[Callable[[int, bytes], None]]:
+    """`spray(n, payload)`: one datagram from each of n new source ports, all different while
+    this lasts (the sockets stay open: a closed one's port may come again, as the same peer)."""
+    with contextlib.ExitStack() as stack:
+
+        def spray(peers: int, payload: bytes = b"junk\x00") -> None:
+            for _ in range(peers):
+                s = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
+                s.bind(("127.0.0.1", 0))
+                s.sendto(payload, ("127.0.0.1", port))
+
+        yield spray
 
 
 @pytest.fixture
@@ -79,22 +87,25 @@ async def test_a_flood_of_source_ports_does_not_keep_a_real_player_out(
 ) -> None:
     proxy, port = await started(pitch, tmp_path)
     player = await raw_client()
-    try:
-        spray(port, 250)  # more than max_sessions (128) and max_unidentified
-        player.send(b"(init Real (version 9))\x00", ("127.0.0.1", port))
-        await until(lambda: bool(player.received), timeout=10, message="no init reply")
-        reply, own_port = player.received[0]
-        assert reply.startswith(b"(init l 1 ")
-        # its first command shows it gets what is sent to it: the parameters follow
-        player.send(b"(move -10 0)\x00", own_port)
-        await until(lambda: any(d.startswith(b"(server_param") for d, _ in player.received))
-        counts = proxy.counts
-        assert counts.unidentified_evicted >= 250 - proxy.limits.max_unidentified
-        assert len(proxy.sessions) <= proxy.limits.max_unidentified + 1
-        assert counts.refused_datagrams == 0
-    finally:
-        player.close()
-        proxy.close()
+    with sprayer(port) as spray:
+        try:
+            for n in range(50, 251, 50):  # more than max_sessions (128) and max_unidentified (64)
+                spray(50)  # at a time: a socket buffer holds that many, none is lost
+                await until(partial(lambda n: proxy.counts.peers_seen == n, n))
+            player.send(b"(init Real (version 9))\x00", ("127.0.0.1", port))
+            await until(lambda: bool(player.received), timeout=10, message="no init reply")
+            reply, own_port = player.received[0]
+            assert reply.startswith(b"(init l 1 ")
+            # its first command shows it gets what is sent to it: the parameters follow
+            player.send(b"(move -10 0)\x00", own_port)
+            await until(lambda: any(d.startswith(b"(server_param") for d, _ in player.received))
+            counts = proxy.counts
+            assert counts.unidentified_evicted >= 250 - proxy.limits.max_unidentified
+            assert len(proxy.sessions) <= proxy.limits.max_unidentified + 1
+            assert counts.refused_datagrams == 0
+        finally:
+            player.close()
+            proxy.close()
     assert not proxy.internal_errors
 
 
@@ -152,13 +163,14 @@ async def test_unidentified_logs_stay_under_their_disk_cap(
     proxy, port = await started(
         pitch, tmp_path, max_unidentified=4, unidentified_files=10, unidentified_disk_bytes=3000
     )
-    try:
-        for n in range(1, 41):  # one after another, each forwarded (and answered) in turn
-            spray(port, 1, b"y" * 500)
-            await until(partial(lambda n: pitch.garbage == n, n))
-        await until(lambda: proxy.counts.unidentified_evicted == 36)
-    finally:
-        proxy.close()
+    with sprayer(port) as spray:
+        try:
+            for n in range(1, 41):  # one after another, each forwarded (and answered) in turn
+                spray(1, b"y" * 500)
+                await until(partial(lambda n: pitch.garbage == n, n))
+            await until(lambda: proxy.counts.unidentified_evicted == 36)
+        finally:
+            proxy.close()
     files = list((tmp_path / "unidentified").glob("*.lsf"))
     assert 0 < len(files) <= 10
     assert sum(f.stat().st_size for f in files) <= 3000
