@@ -116,7 +116,8 @@ async def test_bytes_both_ways_and_the_port_switch(tmp_path: Path) -> None:
 
 async def test_a_match_through_the_proxy(tmp_path: Path) -> None:
     """Ten Krislets at once: each proxy log holds exactly what its client logged itself (the
-    client leaves out only the synch handshake), each direction in order. (The client logs a
+    client leaves out only the synch handshake, and what came after the match ended), each
+    direction in order. (The client logs a
     message when it handles it, so a command can come before a message already on its way;
     the proxy writes the order on the wire.)"""
     async with running_pitch(cycles=200, players=10) as pitch:
@@ -150,6 +151,10 @@ async def test_a_match_through_the_proxy(tmp_path: Path) -> None:
     for r in results:
         name = f"{r.team}_{r.unum}.lsf"
         mine = [x for x in lines(tmp_path / "proxy" / name) if x not in SYNCH]
+        # the client stops reading at the referee's time_over: a see of that last cycle, sent
+        # after it, is on the wire (in the proxy's log) but never read
+        over = next(i for i, x in enumerate(mine) if "referee time_over" in x)
+        mine = [x for i, x in enumerate(mine) if i <= over or is_command(x)]
         theirs = lines(tmp_path / "client" / name)
         for side in (True, False):
             assert [x for x in mine if is_command(x) is side] == [
