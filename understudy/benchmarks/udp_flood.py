@@ -79,8 +79,11 @@ async def _until(condition: Any, timeout: float) -> bool:
 
 
 def _spray(target: Addr, peers: int, payload: bytes) -> None:
-    for _ in range(peers):
-        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+    """One datagram from each of `peers` source ports, all different (a closed socket's port
+    may come again: they stay open until the last one has sent)."""
+    with contextlib.ExitStack() as stack:
+        for _ in range(peers):
+            s = stack.enter_context(socket.socket(socket.AF_INET, socket.SOCK_DGRAM))
             s.bind(("127.0.0.1", 0))
             s.sendto(payload, target)
 
