@@ -185,14 +185,6 @@ def proc_stat(pid: int | str) -> list[str]:
     return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
 
 
-def rss_bytes(pid: int) -> int:
-    """A process's resident memory now, in bytes (Linux /proc); OSError when gone."""
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) * 1024
-    raise OSError(f"no VmRSS for process {pid}")
-
-
 def child_pids(pid: int) -> list[int]:
     """The live children of a process (Linux /proc: uvicorn's workers are the server's)."""
     out = []

@@ -50,22 +50,29 @@ def _real_shaped(path: Path, sees: int) -> Path:
     return gzip_of(path, b"\n".join(lines) + b"\n", 1)
 
 
+def _rss(pid: int) -> int:
+    rss = rss_bytes(pid)
+    if rss is None:
+        raise RuntimeError(f"the service (process {pid}) is gone")
+    return rss
+
+
 class _Peak:
     """Polls a process's resident memory in a thread, keeping the highest seen."""
 
     def __init__(self, pid: int, every_s: float = 0.002) -> None:
         self.pid = pid
         self.every_s = every_s
-        self.peak = rss_bytes(pid)
+        self.peak = _rss(pid)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            try:
-                self.peak = max(self.peak, rss_bytes(self.pid))
-            except OSError:
+            now = rss_bytes(self.pid)
+            if now is None:
                 return
+            self.peak = max(self.peak, now)
             self._stop.wait(self.every_s)
 
     @contextmanager
@@ -98,7 +105,7 @@ def _upload(
         "seconds": round(time.perf_counter() - t, 3),
         "server_cpu_s": round((cpu_seconds(pid) or 0.0) - cpu0, 3),
         "peak_rss_above_idle_mib": round((peak.peak - idle) / MiB, 1),
-        "rss_after_above_idle_mib": round((rss_bytes(pid) - idle) / MiB, 1),
+        "rss_after_above_idle_mib": round((_rss(pid) - idle) / MiB, 1),
     }
 
 
@@ -126,7 +133,7 @@ def run_bomb(
             h = {"Authorization": f"Bearer {r.json()['token']}"}
             client.post("/case-bases", json={"name": "k"}, headers=h).raise_for_status()
             pid = pids[0]
-            idle = rss_bytes(pid)
+            idle = _rss(pid)
             out: dict[str, Any] = {"idle_rss_mib": round(idle / MiB, 1)}
             out["bomb"] = _upload(client, pid, h, bomb, idle)
             out["bomb"]["inflated_mib"] = inflated_mib

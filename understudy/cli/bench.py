@@ -409,14 +409,17 @@ def abuse(
     tiny_lines: int = typer.Option(5_000_000, min=1, help="lines in the tiny-lines log"),
     flood_seconds: float = typer.Option(10.0, help="length of each phase of the batch flood"),
     flood_cases: int = typer.Option(20_000, help="cases in each team's case base"),
+    udp_ports: int = typer.Option(1000, min=1, help="source ports in the UDP session flood"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """The attacks of the hardening issue, each on a real service process: a gzip bomb and a
     tiny-lines log uploaded (peak memory above the idle service; target under 100 MB), a
     batch flood beside another team's single-query client (its p99 against its idle p99;
-    target within 5x)."""
+    target within 5x), and a UDP flood of source ports and a hoarder beside a real player
+    (its init reply: target always; what the proxy kept in memory and on disk)."""
     from understudy.benchmarks.bomb import run_bomb
     from understudy.benchmarks.flood import run_flood
+    from understudy.benchmarks.udp_flood import run_udp_flood
     from understudy.benchmarks.wakeup import WakeupProbe
 
     say = _progress(as_json)
@@ -426,10 +429,13 @@ def abuse(
     with WakeupProbe(2 * flood_seconds) as probe:
         out["flood"] = run_flood(cases=flood_cases, seconds=flood_seconds, log=say)
     out["flood"]["machine_wakeup"] = probe.result.to_json() if probe.result else None
+    say(f"the UDP flood: {udp_ports} source ports and a hoarder, then a real player")
+    out["udp"] = run_udp_flood(ports=udp_ports)
     peak = max(out["uploads"][k]["peak_rss_above_idle_mib"] for k in ("bomb", "tiny_lines"))
     out["targets"] = {
         "bomb_peak_rss_under_100_mb": peak * MIB_TO_MB < 100,
         "flood_p99_within_5x": out["flood"]["p99_ratio"] <= 5,
+        "real_player_got_its_init_reply": out["udp"]["init_reply"],
     }
     if as_json:
         typer.echo(json.dumps(out, indent=2))
@@ -451,5 +457,17 @@ def abuse(
         f"{f['flood']['answered']} answered; meanwhile a sleeping process woke p99 "
         f"{(f['machine_wakeup'] or {}).get('p99_ms', float('nan')):.1f} ms, p99.9 "
         f"{(f['machine_wakeup'] or {}).get('p999_ms', float('nan')):.1f} ms late"
+    )
+    d = out["udp"]
+    reply = f"in {d['init_reply_s'] * 1e3:.1f} ms" if d["init_reply"] else "NONE"
+    rss = d["proxy_rss_delta_bytes"]
+    typer.echo(
+        f"udp: {d['ports']} source ports and a hoarder ({d['hoarder_datagrams']} x "
+        f"{d['hoarder_bytes']} B); the real player's init reply {reply} "
+        f"({d['init_tries']} tries); the proxy held at most {d['proxy_held_bytes_peak']:,} B "
+        f"for peers (RSS +{(rss or 0) / 1e6:.1f} MB), {d['unidentified_files']} unidentified "
+        f"logs, {d['unidentified_disk_bytes']:,} B on disk; one {d['reflection']['init_bytes']}"
+        f" B init got {d['reflection']['bytes_back']} B back "
+        f"(x{d['reflection']['factor']:.2f})"
     )
     typer.echo(f"targets: {out['targets']}")
