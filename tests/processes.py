@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 from services.processes import proc_stat
+from tests.waiting import until_sync
 
 
 def running(pid: int) -> bool:
@@ -13,3 +16,9 @@ def running(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+def until_gone(pids: Iterable[int], message: str, timeout: float = 15.0) -> None:
+    """Wait until none of these processes runs, bounded by `timeout` (failing with `message`)."""
+    waiting = list(pids)
+    until_sync(lambda: not any(running(p) for p in waiting), timeout, message)

@@ -3,26 +3,14 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
-from tests.conftest import FIXTURES, ROOT
+from tests.commands import understudy as _run
+from tests.conftest import FIXTURES
 from understudy.evaluate.offline import load_cases
 
 TRAIN = FIXTURES / "pitch-match" / "TeamB_3.lsf.gz"
 TEST = FIXTURES / "pitch-match" / "TeamA_3.lsf.gz"
-
-
-def _run(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "understudy.cli.main", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
 
 
 def test_experiment_json_and_report_files(tmp_path: Path) -> None:

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 import sys
 import time
@@ -14,15 +13,9 @@ import httpx
 import pytest
 
 from services.processes import free_port, stop
+from tests.commands import understudy as _cli
 from tests.conftest import FIXTURES, ROOT
 from understudy.evaluate.offline import load_cases
-
-
-def _cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "understudy.cli.main", *args], cwd=ROOT, capture_output=True,
-        text=True, timeout=300, check=False, env={**os.environ, **(env or {})},
-    )  # fmt: skip
 
 
 @pytest.mark.slow  # a server, a worker process and several CLI processes

@@ -10,26 +10,19 @@ import os
 import shutil
 import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from services.processes import child_pids
-from tests.conftest import ROOT
-from tests.processes import running
+from tests.commands import start_understudy
+from tests.processes import running, until_gone
 from tests.waiting import until_sync
 
 
 def _import(url: str, logs: list[Path]) -> subprocess.Popen[str]:
     args = ["import", *map(str, logs), "--case-base", "k", "--jobs", "2"]
-    return subprocess.Popen(
-        [sys.executable, "-m", "understudy.cli.main", *args, "--database-url", url],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    return start_understudy(*args, "--database-url", url)
 
 
 def test_a_killed_import_leaves_no_worker_and_no_lock(
@@ -50,11 +43,7 @@ def test_a_killed_import_leaves_no_worker_and_no_lock(
         workers += [p for p in child_pids(proc.pid) if running(p)]
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
-        until_sync(
-            lambda: not any(running(p) for p in workers),
-            timeout=10,
-            message=f"parse workers {workers} outlived the killed import",
-        )
+        until_gone(workers, f"parse workers {workers} outlived the killed import", timeout=10)
     finally:
         proc.kill()
         proc.wait()

@@ -5,15 +5,13 @@ nothing of it is kept."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 import tracemalloc
 from pathlib import Path
 
 import httpx
 import pytest
 
-from tests.conftest import ROOT
+from tests.commands import understudy as _cli
 from tests.services.retrieval.conftest import MakeTeam, upload
 from understudy.benchmarks.bomb import gzip_of
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits, LogTooLarge, MiB, read_lines
@@ -76,16 +74,6 @@ async def test_an_uploaded_bomb_is_refused_naming_the_file_and_nothing_is_writte
     assert "max_line" in detail and "/tmp" not in r.text
     after = (await client.get("/case-bases/k", headers=h)).json()
     assert (after["version"], after["cases"], after["imports"]) == (0, 0, [])
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "understudy.cli.main", *args],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
 
 
 def test_understudy_import_refuses_a_bomb_and_imports_nothing(

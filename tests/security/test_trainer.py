@@ -29,7 +29,7 @@ from services.trainer import Settings, create_app
 from services.trainer.supervisor import Supervisor
 from services.trainer.worker import Worker
 from tests.conftest import ROOT
-from tests.processes import running
+from tests.processes import running, until_gone
 from tests.services.asgi import asgi_client, started
 from tests.services.trainer import conftest as trainer
 from tests.services.trainer.conftest import Team, job_body
@@ -90,11 +90,7 @@ def test_workers_stop_with_serve(tmp_path: Path, sig: signal.Signals) -> None:
         try:
             proc.send_signal(sig)
             proc.wait(30)
-            until_sync(
-                lambda: not any(running(p) for p in workers),
-                timeout=15,
-                message=f"workers {workers} outlived serve trainer's {sig.name}",
-            )
+            until_gone(workers, f"workers {workers} outlived serve trainer's {sig.name}")
         finally:
             _kill(workers)
 

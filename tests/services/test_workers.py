@@ -17,7 +17,7 @@ import uvicorn
 
 from services.processes import child_pids, free_port, stop
 from services.workers import serve_workers
-from tests.processes import running
+from tests.processes import until_gone
 from tests.waiting import until_sync
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -86,7 +86,7 @@ def test_sigterm_stops_every_worker() -> None:
         children = child_pids(proc.pid)
         proc.terminate()
         assert proc.wait(30) == 0
-    until_sync(lambda: not any(running(p) for p in children), 10, "a worker was left running")
+    until_gone(children, "a worker was left running", timeout=10)
 
 
 def test_a_port_in_use_is_refused_with_a_message(capsys: pytest.CaptureFixture[str]) -> None:

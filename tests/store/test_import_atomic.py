@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -13,6 +12,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from tests.commands import start_understudy as _cli
 from tests.conftest import ROOT
 from understudy.cli.main import app
 from understudy.store.repository import Store
@@ -26,17 +26,6 @@ async def _state(url: str) -> tuple[int, int, int]:
         return d.case_base.version, d.case_base.cases, len(d.imports)
     finally:
         await store.close()
-
-
-def _cli(*args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen(
-        [sys.executable, "-m", "understudy.cli.main", *args],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env={**os.environ, "PYTHONUNBUFFERED": "1"},
-    )
 
 
 @pytest.mark.slow  # two CLI processes per database
