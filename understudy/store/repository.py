@@ -25,7 +25,15 @@ from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
 from understudy.store.engine import make_engine
 from understudy.store.logfiles import CaseTuple, ParsedLog, parse_log
-from understudy.store.models import ApiToken, CaseBase, CaseRow, ImportRecord, Team, WeightSetRow
+from understudy.store.models import (
+    ApiToken,
+    CaseBase,
+    CaseRow,
+    ImportRecord,
+    Team,
+    WeightSetRow,
+    as_utc,
+)
 from understudy.store.records import (
     WEIGHT_COLUMNS,
     CaseBaseDetail,
@@ -55,15 +63,6 @@ def hash_token(token: str) -> str:
 
 def _now() -> datetime:
     return datetime.now(UTC)
-
-
-def _utc(t: datetime) -> datetime:
-    # SQLite hands back the UTC it was given without its offset
-    return t.replace(tzinfo=UTC) if t.tzinfo is None else t.astimezone(UTC)
-
-
-def _utc_or_none(t: datetime | None) -> datetime | None:
-    return None if t is None else _utc(t)
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,7 +135,7 @@ class Store:
         info = await self.team(team)
         token = "us_" + secrets.token_urlsafe(32)
         now = _now()
-        expires = None if expires_at is None else _utc(expires_at)
+        expires = None if expires_at is None else as_utc(expires_at)
         async with self.engine.begin() as conn:
             r = await conn.execute(
                 insert(ApiToken)
@@ -174,8 +173,7 @@ class Store:
                 .order_by(ApiToken.id)
             )
             return [
-                TokenInfo(i, team, label, _utc(created), _utc_or_none(ex), _utc_or_none(rev))
-                for i, label, created, ex, rev in rows
+                TokenInfo(i, team, label, created, ex, rev) for i, label, created, ex, rev in rows
             ]
 
     async def revoke_token(self, team: str, token_id: int) -> None:
