@@ -13,12 +13,14 @@ from fastapi.responses import JSONResponse
 from fastapi.staticfiles import StaticFiles
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from services.conformance import conform
 from services.retrieval import ui
 from services.retrieval.fairness import FairPool
 from services.retrieval.indexes import IndexCache
 from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
 from services.retrieval.routes import admin, case_bases, health, retrieve, weight_sets
+from services.retrieval.schemas import Problem
 from services.retrieval.settings import Settings
 from understudy.retrieve.similarity import Similarity
 from understudy.store.records import Conflict, ImportFailed, NotFound
@@ -96,6 +98,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.add_exception_handler(ValueError, bad_value)
     app.add_exception_handler(ui.Answered, ui.answered)
     app.add_middleware(Guard, settings=settings, metrics=metrics)
+    conform(app, Problem)
     return app
 
 

@@ -9,12 +9,16 @@ from pydantic import (
     AwareDatetime,
     BaseModel,
     ConfigDict,
+    Discriminator,
     Field,
     StringConstraints,
+    Tag,
+    WithJsonSchema,
     field_validator,
     model_validator,
 )
 
+from services.conformance import Integer, RequestBody
 from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import TYPE_LABELS
 from understudy.reuse.adaptation import Reuse
@@ -36,9 +40,14 @@ __all__ = [
     "NeighbourOut",
     "ObjectIn",
     "Problem",
+    "Query",
     "RetrieveRequest",
     "RetrieveResponse",
+    "RetrieveSceneRequest",
+    "RetrieveSeeRequest",
     "SceneIn",
+    "SceneQuery",
+    "SeeQuery",
     "TeamCreate",
     "TeamName",
     "TeamOut",
@@ -46,6 +55,8 @@ __all__ = [
     "TokenListed",
     "TokenOut",
     "UploadOut",
+    "WeightList",
+    "WeightMap",
     "WeightSetIn",
     "WeightSetOut",
 ]
@@ -76,6 +87,19 @@ _NAMES: dict[ObjectType, frozenset[str]] = {
     ObjectType.LINE: frozenset(LINES),
 }
 _PLAYER_NAMES = frozenset({"p", "P"})
+# ... and as the schema's alternatives, one per kind of object (`ObjectIn` checks the same)
+_NAMES_BY_TYPE: list[Any] = [
+    *(
+        {"properties": {"type": {"const": t.label}, "name": {"enum": sorted(names)}}}
+        for t, names in _NAMES.items()
+    ),
+    {
+        "properties": {
+            "type": {"enum": [label for label, t in _LABEL_TYPE.items() if t.is_player]},
+            "name": {"enum": sorted(_PLAYER_NAMES)},
+        }
+    },
+]
 Finite = Field(allow_inf_nan=False)
 
 SEE_EXAMPLE = (
@@ -85,18 +109,48 @@ SEE_EXAMPLE = (
 WEIGHTS_EXAMPLE: list[Any] = [0.4, 0.18, 0.0, 0.05, 0.37, 0.0, 0.0]
 
 
+# What `understudy.retrieve.weights.Weights` takes, told to the schema (Weights checks it, its
+# errors naming the rule): seven numbers, or numbers by type label; none below 0, one above.
+_WEIGHT: dict[str, Any] = {"type": "number", "minimum": 0}
+WeightList = Annotated[
+    list[float],
+    WithJsonSchema(
+        {
+            "type": "array",
+            "items": _WEIGHT,
+            "minItems": len(TYPE_LABELS),
+            "maxItems": len(TYPE_LABELS),
+            "contains": {"type": "number", "exclusiveMinimum": 0},
+        }
+    ),
+]
+WeightMap = Annotated[
+    dict[str, float],
+    WithJsonSchema(
+        {
+            "type": "object",
+            "propertyNames": {"enum": list(TYPE_LABELS)},
+            "additionalProperties": _WEIGHT,
+            "anyOf": [
+                {"required": [t], "properties": {t: {"exclusiveMinimum": 0}}} for t in TYPE_LABELS
+            ],
+        }
+    ),
+]
+
+
 class Problem(BaseModel):
     """An error: what was wrong."""
 
     detail: Any = Field(examples=["no case base 'krislet'"])
 
 
-class ObjectIn(BaseModel):
+class ObjectIn(RequestBody):
     """One seen object, as the see message gives it (egocentric polar, degrees, metres)."""
 
     model_config = ConfigDict(
-        extra="forbid",
         json_schema_extra={
+            "anyOf": _NAMES_BY_TYPE,
             "examples": [
                 {"type": "ball", "name": "b", "distance": 5.5, "direction": -3},
                 {
@@ -107,7 +161,7 @@ class ObjectIn(BaseModel):
                     "team": "Carleton",
                     "unum": 3,
                 },
-            ]
+            ],
         },
     )
 
@@ -121,7 +175,7 @@ class ObjectIn(BaseModel):
     head_dir: float | None = Field(None, allow_inf_nan=False)
     point_dir: float | None = Field(None, allow_inf_nan=False)
     team: str | None = Field(None, max_length=64)
-    unum: int | None = Field(None, ge=1, le=99)
+    unum: Integer | None = Field(None, ge=1, le=99)
     goalie: bool = False
     close: bool = False
 
@@ -151,23 +205,31 @@ class ObjectIn(BaseModel):
         )
 
 
-class SceneIn(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    time: int = Field(0, ge=0, le=10**9)
+class SceneIn(RequestBody):
+    time: Integer = Field(0, ge=0, le=10**9)
     objects: list[ObjectIn] = Field(min_length=1, max_length=256)
 
     def scene(self) -> Scene:
         return Scene(self.time, tuple(o.seen() for o in self.objects))
 
 
-class _Query(BaseModel):
-    """A scene: either JSON objects, or the raw see text with the viewer's team name."""
+class SceneQuery(RequestBody):
+    """A scene as JSON objects (each player's type says whose side it is on)."""
 
-    model_config = ConfigDict(extra="forbid")
+    scene: SceneIn
 
-    scene: SceneIn | None = None
-    see: str | None = Field(None, min_length=1, max_length=16_384, examples=[SEE_EXAMPLE])
+    @model_validator(mode="before")
+    @classmethod
+    def _no_team(cls, data: Any) -> Any:
+        if isinstance(data, dict) and "team" in data:
+            raise ValueError("`team` goes with `see`; in `scene`, give each player's type")
+        return data
+
+
+class SeeQuery(RequestBody):
+    """A scene as the raw see text, with the viewer's team name."""
+
+    see: str = Field(min_length=1, max_length=16_384, examples=[SEE_EXAMPLE])
     team: str | None = Field(
         None,
         min_length=1,
@@ -176,30 +238,39 @@ class _Query(BaseModel):
         examples=["Carleton"],
     )
 
-    @model_validator(mode="after")
-    def _one_scene(self) -> _Query:
-        if (self.scene is None) == (self.see is None):
-            raise ValueError("give exactly one of `scene` (JSON objects) and `see` (raw text)")
-        if self.scene is not None and self.team is not None:
-            raise ValueError("`team` goes with `see`; in `scene`, give each player's type")
-        return self
+
+def _query_kind(v: Any) -> str | None:
+    if isinstance(v, SceneQuery | SeeQuery):
+        return "scene" if isinstance(v, SceneQuery) else "see"
+    if not isinstance(v, dict):
+        return "see"  # not an object: that variant's error says so
+    scene, see = "scene" in v, "see" in v
+    return None if scene == see else ("scene" if scene else "see")
 
 
-class _Settings(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+# Exactly one of the two, in the schema (`oneOf` of two closed objects) as in the validation
+_ONE_SCENE = Discriminator(
+    _query_kind,
+    custom_error_type="one_scene",
+    custom_error_message="give exactly one of `scene` (JSON objects) and `see` (raw text)",
+)
+Query = Annotated[Annotated[SceneQuery, Tag("scene")] | Annotated[SeeQuery, Tag("see")], _ONE_SCENE]
 
+
+class _Settings(RequestBody):
     case_base: Name = Field(examples=["krislet"])
-    k: int = Field(5, ge=1, le=64)
-    matching: Matching = Matching.GREEDY
-    weights: Name | list[float] | dict[str, float] | None = Field(
+    k: Integer = Field(5, ge=1, le=64)
+    matching: Matching = Field(default=Matching.GREEDY, strict=False)
+    weights: Name | WeightList | WeightMap | None = Field(
         None,
         description="a stored weight set's name, seven numbers (ball, goal, flag, line,"
         " teammate, opponent, unknown), or numbers by type; equal weights when left out",
         examples=["paper", WEIGHTS_EXAMPLE],
     )
-    selection: Selection = Selection.NEAREST
+    selection: Selection = Field(default=Selection.NEAREST, strict=False)
     reuse: Reuse = Field(
         Reuse.ADAPTED,
+        strict=False,
         description="`adapted`: each parameter carried over relative to the scene attribute it"
         " follows (learned of the case base); `verbatim`: the neighbour's numbers (the paper)",
     )
@@ -217,20 +288,10 @@ class _Settings(BaseModel):
         return v
 
 
-class RetrieveRequest(_Settings, _Query):
+class RetrieveSceneRequest(_Settings, SceneQuery):
     model_config = ConfigDict(
-        extra="forbid",
         json_schema_extra={
             "examples": [
-                {
-                    "case_base": "krislet",
-                    "see": SEE_EXAMPLE,
-                    "team": "Carleton",
-                    "k": 5,
-                    "matching": "greedy",
-                    "weights": WEIGHTS_EXAMPLE,
-                    "selection": "nearest",
-                },
                 {
                     "case_base": "krislet",
                     "scene": {
@@ -241,15 +302,38 @@ class RetrieveRequest(_Settings, _Query):
                         ],
                     },
                     "k": 3,
-                },
+                }
             ]
         },
     )
 
 
+class RetrieveSeeRequest(_Settings, SeeQuery):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "case_base": "krislet",
+                    "see": SEE_EXAMPLE,
+                    "team": "Carleton",
+                    "k": 5,
+                    "matching": "greedy",
+                    "weights": WEIGHTS_EXAMPLE,
+                    "selection": "nearest",
+                }
+            ]
+        },
+    )
+
+
+RetrieveRequest = Annotated[
+    Annotated[RetrieveSceneRequest, Tag("scene")] | Annotated[RetrieveSeeRequest, Tag("see")],
+    _ONE_SCENE,
+]
+
+
 class BatchRequest(_Settings):
     model_config = ConfigDict(
-        extra="forbid",
         json_schema_extra={
             "examples": [
                 {
@@ -270,7 +354,7 @@ class BatchRequest(_Settings):
         },
     )
 
-    queries: list[_Query] = Field(min_length=1, max_length=1024)
+    queries: list[Query] = Field(min_length=1, max_length=1024)
 
 
 class ActionOut(BaseModel):
@@ -317,8 +401,7 @@ class BatchResponse(BaseModel):
     elapsed_ms: float
 
 
-class TeamCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+class TeamCreate(RequestBody):
     name: TeamName
 
 
@@ -327,11 +410,12 @@ class TeamOut(BaseModel):
     name: str
 
 
-class TokenCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+class TokenCreate(RequestBody):
     label: Label = ""
     expires_at: AwareDatetime | None = Field(
-        None, description="when the token stops working (with its offset); never when left out"
+        None,
+        strict=False,
+        description="when the token stops working (with its offset); never when left out",
     )
 
     @field_validator("expires_at")
@@ -357,8 +441,8 @@ class TokenOut(BaseModel):
     expires_at: datetime | None
 
 
-class CaseBaseCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [{"name": "krislet"}]})
+class CaseBaseCreate(RequestBody):
+    model_config = ConfigDict(json_schema_extra={"examples": [{"name": "krislet"}]})
     name: Name
 
 
@@ -431,9 +515,8 @@ class UploadOut(BaseModel):
     files: list[FileReportOut]
 
 
-class WeightSetIn(BaseModel):
+class WeightSetIn(RequestBody):
     model_config = ConfigDict(
-        extra="forbid",
         json_schema_extra={
             "examples": [
                 {"weights": WEIGHTS_EXAMPLE, "origin": "expert"},
@@ -447,7 +530,7 @@ class WeightSetIn(BaseModel):
         },
     )
 
-    weights: list[float] | dict[str, float] = Field(
+    weights: WeightList | WeightMap = Field(
         description="seven numbers in type order, or numbers by type (missing types weigh 0)"
     )
     origin: Literal["equal", "expert", "trainer"] = "expert"

@@ -24,6 +24,7 @@ from fastapi.responses import JSONResponse
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from services.conformance import Integer, RequestBody, conform
 from services.trainer.settings import ENV_PREFIX, Settings
 from services.trainer.supervisor import Supervisor
 from understudy.learn.ga import GASettings
@@ -50,29 +51,28 @@ SEEDS = 2**32
 _GA: dict[str, Any] = {f.name: f.default for f in fields(GASettings)}
 
 
-class SplitIn(BaseModel):
+class SplitIn(RequestBody):
     """Sizes: base and validation cases from the case base; test cases from the test case
     base when one is named, otherwise a third disjoint part of the case base."""
 
-    model_config = ConfigDict(extra="forbid")
-    base: int = Field(default=350, ge=1, le=MAX_CASES)
-    validation: int = Field(default=3000, ge=1, le=MAX_CASES)
-    test: int = Field(default=3000, ge=1, le=MAX_CASES)
+    base: Integer = Field(default=350, ge=1, le=MAX_CASES)
+    validation: Integer = Field(default=3000, ge=1, le=MAX_CASES)
+    test: Integer = Field(default=3000, ge=1, le=MAX_CASES)
 
 
-class GAIn(BaseModel):
+class GAIn(RequestBody):
     """The GA's settings; the defaults are the paper's (`understudy.learn.ga.GASettings`)."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    population: int = Field(default=_GA["population"], ge=2, le=MAX_POPULATION)
-    generations: int = Field(default=_GA["generations"], ge=1, le=MAX_GENERATIONS)
-    tournament: int = Field(default=_GA["tournament"], ge=1, le=MAX_TOURNAMENT)
+    model_config = ConfigDict(allow_inf_nan=False)
+    population: Integer = Field(default=_GA["population"], ge=2, le=MAX_POPULATION)
+    generations: Integer = Field(default=_GA["generations"], ge=1, le=MAX_GENERATIONS)
+    tournament: Integer = Field(default=_GA["tournament"], ge=1, le=MAX_TOURNAMENT)
     crossover_rate: float = Field(default=_GA["crossover_rate"], ge=0, le=1)
     mutation_rate: float = Field(default=_GA["mutation_rate"], ge=0, le=1)
     mutation_scale: float = Field(default=_GA["mutation_scale"], ge=0, le=1)
-    elitism: int = Field(default=_GA["elitism"], ge=0, lt=MAX_POPULATION)
-    patience: int | None = Field(default=_GA["patience"], ge=1, le=MAX_GENERATIONS)
-    k: int = Field(default=_GA["k"], ge=1, le=MAX_K)
+    elitism: Integer = Field(default=_GA["elitism"], ge=0, lt=MAX_POPULATION)
+    patience: Integer | None = Field(default=_GA["patience"], ge=1, le=MAX_GENERATIONS)
+    k: Integer = Field(default=_GA["k"], ge=1, le=MAX_K)
 
     @model_validator(mode="after")
     def _consistent(self) -> GAIn:
@@ -83,22 +83,34 @@ class GAIn(BaseModel):
         return GASettings(**self.model_dump(), seed=seed)
 
 
-class SimilarityIn(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
-    form: Form = Form.BOUNDED
-    matching: Matching = Matching.GREEDY
+class SimilarityIn(RequestBody):
+    model_config = ConfigDict(allow_inf_nan=False)
+    form: Form = Field(default=Form.BOUNDED, strict=False)
+    matching: Matching = Field(default=Matching.GREEDY, strict=False)
     penalty: float = Field(default=10.0, ge=0, le=MAX_SIMILARITY)
     falloff: float = Field(default=1.0, ge=0, le=MAX_SIMILARITY)
 
 
-class JobRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
+class JobRequest(RequestBody):
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [  # a quick one: the defaults are the paper's run
+                {
+                    "case_base": "krislet",
+                    "weight_set": "learned",
+                    "split": {"base": 40, "validation": 60, "test": 50},
+                    "ga": {"population": 8, "generations": 5},
+                    "seed": 0,
+                }
+            ]
+        },
+    )
     case_base: str = Field(min_length=1, max_length=128, pattern=NAME)
     test_case_base: str | None = Field(default=None, min_length=1, max_length=128, pattern=NAME)
     split: SplitIn = Field(default_factory=lambda: SplitIn())
     ga: GAIn = Field(default_factory=lambda: GAIn())
     similarity: SimilarityIn = Field(default_factory=lambda: SimilarityIn())
-    seed: int = Field(default=0, ge=0, lt=SEEDS, description="seeds the split and the GA")
+    seed: Integer = Field(default=0, ge=0, lt=SEEDS, description="seeds the split and the GA")
     weight_set: str = Field(min_length=1, max_length=128, pattern=NAME)
 
 
@@ -198,6 +210,13 @@ Responses = dict[int | str, dict[str, Any]]
 UNAUTHORISED: Responses = {401: _error("no token, or one the service does not know")}
 NO_JOB: Responses = {404: _error("the team has no such job")}
 JobId = Annotated[str, Path(pattern=JOB_ID, description="a job's id (32 hex digits)")]
+_JOB_LINKS = {
+    f"{method}TheJob": {
+        "operationRef": f"#/paths/~1jobs~1{{job_id}}/{method}",
+        "parameters": {"job_id": "$response.body#/id"},
+    }
+    for method in ("get", "delete")
+}
 
 
 def _refuse(loc: tuple[str, ...], message: str) -> RequestValidationError:
@@ -278,7 +297,7 @@ def create_app(settings: Settings | None = None, supervisor: Supervisor | None =
         status_code=202,
         response_model=JobOut,
         responses={
-            400: _error("the body is not JSON"),
+            202: {"links": _JOB_LINKS},
             **UNAUTHORISED,
             404: _error("the team has no such case base"),
         },
@@ -341,4 +360,5 @@ def create_app(settings: Settings | None = None, supervisor: Supervisor | None =
 
     app.add_exception_handler(NotFound, not_found)
     app.add_exception_handler(Conflict, conflict)
+    conform(app, ErrorOut)
     return app

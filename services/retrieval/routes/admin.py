@@ -28,7 +28,22 @@ router = APIRouter(
 )
 
 
-@router.post("/teams", status_code=201, response_model=TeamOut, responses={409: {"model": Problem}})
+# A team's routes take its name, not its id (what a client would guess from the answer's fields)
+_TEAM_LINKS = {
+    f"{method}TokensOfTheTeam": {
+        "operationRef": f"#/paths/~1admin~1teams~1{{team}}~1tokens/{method}",
+        "parameters": {"team": "$response.body#/name"},
+    }
+    for method in ("get", "post")
+}
+
+
+@router.post(
+    "/teams",
+    status_code=201,
+    response_model=TeamOut,
+    responses={201: {"links": _TEAM_LINKS}, 409: {"model": Problem}},
+)
 async def create_team(body: TeamCreate, store: StoreDep) -> TeamOut:
     team = await store.create_team(body.name)
     return TeamOut(id=team.id, name=team.name)

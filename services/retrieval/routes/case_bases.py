@@ -114,7 +114,9 @@ async def upload_logs(
     indexes: Indexes,
     lookups: LookupsDep,
     settings: SettingsDep,
-    files: Annotated[list[UploadFile], File(description=".lsf or .lsf.gz player logs")],
+    files: Annotated[
+        list[UploadFile], File(min_length=1, description=".lsf or .lsf.gz player logs")
+    ],
     force: Annotated[bool, Query(description="import files already imported")] = False,
 ) -> UploadOut | JSONResponse:
     """Import logs in one transaction: all of them, or (when one cannot be read) none."""

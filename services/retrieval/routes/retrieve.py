@@ -31,7 +31,8 @@ from services.retrieval.schemas import (
     Problem,
     RetrieveRequest,
     RetrieveResponse,
-    _Query,
+    SceneQuery,
+    SeeQuery,
     _Settings,
 )
 from services.retrieval.settings import Settings
@@ -89,10 +90,9 @@ async def _serving(request: Request, team: TeamDep) -> _Serving:
 ServingDep = Annotated[_Serving, Depends(_serving)]
 
 
-def _scene(q: _Query, where: str = "see") -> Scene:
-    if q.scene is not None:
+def _scene(q: SceneQuery | SeeQuery, where: str = "see") -> Scene:
+    if isinstance(q, SceneQuery):
         return q.scene.scene()
-    assert q.see is not None
     try:
         scene = parse_see(q.see, q.team)
     except ProtocolError as e:

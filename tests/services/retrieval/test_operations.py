@@ -60,7 +60,8 @@ async def test_openapi_document(client: httpx.AsyncClient) -> None:
         "/metrics",
     ):
         assert p in paths, p
-    assert doc["components"]["schemas"]["RetrieveRequest"]["examples"]
+    for variant in ("RetrieveSceneRequest", "RetrieveSeeRequest"):  # the body is one of them
+        assert doc["components"]["schemas"][variant]["examples"]
     assert doc["components"]["securitySchemes"]["HTTPBearer"]["scheme"] == "bearer"
 
 
