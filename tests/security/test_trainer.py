@@ -45,15 +45,17 @@ settings, store, team, app, client = (
 
 
 @contextlib.contextmanager
-def served(database_url: str, lease_s: float = 1.0) -> Iterator[tuple[str, subprocess.Popen[str]]]:
-    """`understudy serve trainer` with its one worker, short heartbeats and lease; its URL once
-    /health answers 200."""
+def served(
+    database_url: str, lease_s: float = 1.0, workers: int = 1
+) -> Iterator[tuple[str, subprocess.Popen[str]]]:
+    """`understudy serve trainer` with `workers` workers (default: its one), short heartbeats
+    and lease; its URL once /health answers 200."""
     port = free_port()
     env = {**os.environ, "UNDERSTUDY_HEARTBEAT_S": "0.1", "UNDERSTUDY_POLL_S": "0.05"}
     with tempfile.TemporaryFile("w+") as err:  # a file: a full pipe would block the server
         proc = subprocess.Popen(
             [sys.executable, "-m", "understudy.cli.main", "serve", "trainer", "--port",
-             str(port), "--workers", "1", "--database-url", database_url, "--lease-s",
+             str(port), "--workers", str(workers), "--database-url", database_url, "--lease-s",
              str(lease_s)],
             cwd=ROOT, env=env, stdout=subprocess.DEVNULL, stderr=err, text=True,
         )  # fmt: skip

@@ -1,5 +1,5 @@
-"""The service as it runs: a real uvicorn process on a free port, and a schemathesis run over
-its OpenAPI document that finds no 5xx."""
+"""The service as it runs: a real uvicorn process on a free port (schemathesis runs over it in
+tests/security/test_schemathesis.py)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,6 @@ from pathlib import Path
 
 import httpx
 import pytest
-import schemathesis
-from hypothesis import HealthCheck, given, settings
 
 from services.processes import child_pids, running_server
 from tests.processes import running
@@ -35,8 +33,8 @@ def served(database_url: str, small_logs: list[Path]) -> Iterator[Served]:
         yield Served(url, {"Authorization": f"Bearer {token}"})
 
 
-def _team_with_case_base(url: str, team: str, case_base: str, log: Path) -> str:
-    """A new team (its token returned) with one case base holding one log, via the routes."""
+def _team_with_case_base(url: str, team: str, case_base: str, *logs: Path) -> str:
+    """A new team (its token returned) with one case base holding the logs, via the routes."""
     admin = {"Authorization": f"Bearer {ADMIN}"}
     assert httpx.post(url + "/admin/teams", json={"name": team}, headers=admin).status_code == 201
     token: str = httpx.post(url + f"/admin/teams/{team}/tokens", json={}, headers=admin).json()[
@@ -50,7 +48,7 @@ def _team_with_case_base(url: str, team: str, case_base: str, log: Path) -> str:
     r = httpx.post(
         url + f"/case-bases/{case_base}/logs",
         headers=headers,
-        files=[("files", (log.name, log.read_bytes()))],
+        files=[("files", (log.name, log.read_bytes())) for log in logs],
     )
     assert r.status_code == 200, r.text
     return token
@@ -79,30 +77,6 @@ def test_real_server(served: Served, small_logs: list[Path]) -> None:
         assert "understudy_retrievals_total 20.0" in http.get("/metrics").text
         doc = http.get("/openapi.json").json()
         assert "/retrieve" in doc["paths"]
-
-
-@pytest.mark.slow  # starts a uvicorn process
-def test_no_server_errors(served: Served) -> None:
-    """Every operation, a bounded number of generated requests each: none gets a 5xx."""
-    schema = schemathesis.openapi.from_url(served.url + "/openapi.json")
-    checked = 0
-    statuses: list[int] = []
-    for result in schema.get_all_operations():
-        operation = result.ok()
-
-        @given(operation.as_strategy())
-        @settings(
-            max_examples=6, deadline=None, database=None, suppress_health_check=list(HealthCheck)
-        )
-        def call(case: schemathesis.Case) -> None:
-            response = case.call(headers=served.headers)
-            statuses.append(response.status_code)
-            assert response.status_code < 500, (case.method, case.path, response.text)
-
-        call()
-        checked += 1
-    assert checked >= 14
-    assert len(statuses) >= 3 * checked  # the run really sent requests
 
 
 def _queries(log: Path, n: int) -> list[dict[str, str | None]]:
