@@ -24,7 +24,6 @@ first one, from the players' `move` commands) with the `turn`s of the `.rcl` app
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, fields, replace
@@ -42,6 +41,7 @@ from understudy.pitch.params import (
     player_type_message,
     server_param_message,
 )
+from understudy.pitch.see_timer import TIMER_MS, SeeTimer, see_interval
 from understudy.pitch.sensors import change_player_type_message, referee_message, sense_body_message
 from understudy.pitch.vision import (
     BallState,
@@ -67,10 +67,6 @@ __all__ = [
     "from_game",
     "game_steps",
 ]
-
-_TIMER_MS: Final = 10  # rcssserver's timer resolution (TIMEDELTA)
-_INTERVAL: Final = {"narrow": 2, "normal": 4, "wide": 8}
-_SYNCH_INTERVAL: Final = {"narrow": 1, "normal": 2, "wide": 3}
 
 
 @dataclass(frozen=True, slots=True)
@@ -363,22 +359,16 @@ class SeeClock:
     _period_steps: int = 3
 
     def __post_init__(self) -> None:
-        period = math.lcm(self.sim_step, self.send_step, _TIMER_MS)
-        quarter = self.send_step / 4
-        ticks = []
-        for c in range(1, round(period / quarter) + 1):
-            t = math.ceil(c * quarter / _TIMER_MS - 1e-9) * _TIMER_MS
-            ticks.append(divmod(t, self.sim_step))
-        self._period_steps = period // self.sim_step
-        # a tick at the end of the period belongs to the first step of the next
-        self._ticks = tuple(sorted((s % self._period_steps, o) for s, o in ticks))
+        timer = SeeTimer(self.sim_step, self.send_step)
+        self._period_steps = timer.period // self.sim_step
+        self._ticks = tuple(divmod(t, self.sim_step) for t in timer.period_offers())
 
     @staticmethod
     def likely_arrival(step: int, sim_step: int = 100, send_step: int = 150) -> int:
         """The arrival slot (ms after `step`) whose see phase is the most probable one."""
         votes: Counter[tuple[int, ...]] = Counter()
         first: dict[tuple[int, ...], int] = {}
-        for a in range(_TIMER_MS, sim_step + 1, _TIMER_MS):
+        for a in range(TIMER_MS, sim_step + 1, TIMER_MS):
             c = SeeClock(sim_step, send_step, 9, a)
             c.connect(step)
             c.sees(step, "normal", "high")
@@ -397,7 +387,7 @@ class SeeClock:
         if self._connected is None or step < self._connected:
             return []
         if self.version >= 18:
-            n = _SYNCH_INTERVAL.get(width, 2)
+            n = see_interval(width, quality, synch=True)
             if step == self._connected:
                 return []
             self._count += 1
@@ -405,9 +395,7 @@ class SeeClock:
                 self._count = 0
                 return [30]
             return []
-        n = _INTERVAL.get(width, 4)
-        if quality == "low":
-            n = max(1, n // 2)
+        n = see_interval(width, quality, synch=False)
         arrival = (
             self.arrival_ms
             if self.arrival_ms is not None
@@ -673,8 +661,8 @@ def fit_arrival(
     """
     wanted = Counter(real_sees)
     labels = list(steps)
-    best, best_hits = _TIMER_MS, -1
-    for a in range(_TIMER_MS, sim_step + 1, _TIMER_MS):
+    best, best_hits = TIMER_MS, -1
+    for a in range(TIMER_MS, sim_step + 1, TIMER_MS):
         clock = SeeClock(sim_step, send_step, version, a)
         clock.connect(connect)
         got: Counter[tuple[int, int]] = Counter()
