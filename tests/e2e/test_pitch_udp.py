@@ -16,6 +16,7 @@ from tests.waiting import until
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import read_cases, summarise
 from understudy.pitch.params import PlayerParams, ServerParams, server_param_message
+from understudy.pitch.see_timer import SeeCount, SeeTimer
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
 from understudy.play.agents.base import locate
@@ -110,6 +111,169 @@ async def test_a_late_joiner_gets_no_backlog_of_sees() -> None:
         server.close()
 
 
+class _Player:
+    """A client that answers every (think) with (done) and notes what came when."""
+
+    def __init__(self, port: int, team: str) -> None:
+        self.c = Client(port)
+        self.team = team
+        self.events: list[str] = []  # "sb", "see", "think", in arrival order
+        self.reply = ""
+        self.cycles = asyncio.Event()  # set once it had `cycles` sense_bodies
+
+    def join(self) -> None:
+        self.c.send(f"(init {self.team} (version 9))")
+
+    async def play(self, cycles: int) -> None:
+        """Until cancelled: the server waits for every player's (done)."""
+        while True:
+            if self.events.count("sb") >= cycles:
+                self.cycles.set()
+            m = await self.c.recv()
+            if m.startswith("(init "):
+                self.reply = m
+            elif m.startswith("(sense_body"):
+                self.events.append("sb")
+            elif m.startswith("(see"):
+                self.events.append("see")
+            elif m == "(think)":
+                self.events.append("think")
+                self.c.send("(done)")
+
+
+def _synch_sees(joined_cycle: int, cycles: int) -> list[tuple[int, str]]:
+    """(cycle, before/after the think) of the sees the see timer gives a synch-mode joiner."""
+    timer = SeeTimer()
+    count = SeeCount(timer.joined_synch(joined_cycle))
+    out = []
+    for n in range(joined_cycle, joined_cycle + cycles):
+        start = timer.cycle_start(n)
+        for at in timer.offers(start, start + timer.sim_step):
+            if count.offer(at, 4):
+                out.append((n, "early" if at - start <= timer.synch_offset else "late"))
+    return out
+
+
+def _observed(events: list[str], joined_cycle: int) -> list[tuple[int, str]]:
+    out = []
+    cycle, thought = joined_cycle, True  # it joined while the server waited for (done)
+    for e in events:
+        if e == "sb":
+            cycle, thought = cycle + 1, False
+        elif e == "think":
+            thought = True
+        else:
+            out.append((cycle, "late" if thought else "early"))
+    return out
+
+
+async def test_fast_mode_sees_keep_the_phase_of_the_connection_cycle() -> None:
+    # synch mode takes an init while it waits for the (done)s, 60 ms into the cycle, so
+    # players joining in consecutive cycles count the see offers from different instants of
+    # the 300 ms offer period; a see due up to 60 ms into its cycle comes before the (think),
+    # a later one after the (done)s, before the next cycle
+    server = PitchServer(World(ServerParams(half_time=300)), port=0, fast=True, think_timeout=2)
+    await server.start()
+    task = asyncio.ensure_future(server.run())
+    host = _Player(server.port, "Host")
+    players = [_Player(server.port, "Alpha") for _ in range(3)]
+    joined: list[int] = []
+    plays: list[asyncio.Future[None]] = []
+    try:
+        host.join()
+        await host.c.until("(init ")
+        for p in players:
+            await host.c.until("(think)")
+            joined.append(server.world.cycles)
+            p.join()
+            await p.c.until("(init ")
+            plays.append(asyncio.ensure_future(p.play(12)))
+            host.c.send("(done)")
+        plays.append(asyncio.ensure_future(host.play(12)))
+        await asyncio.wait_for(asyncio.gather(*(p.cycles.wait() for p in players)), 20)
+        assert joined == [joined[0], joined[0] + 1, joined[0] + 2]
+        seen = [
+            [(n, when) for n, when in _observed(p.events, j) if n < j + 12]
+            for p, j in zip(players, joined, strict=True)
+        ]
+        for got, j in zip(seen, joined, strict=True):
+            assert got == _synch_sees(j, 12), (j, got)
+        # three instants, three phases: which cycles of the period, before or after the think
+        patterns = {frozenset((n % 3, when) for n, when in got) for got in seen}
+        assert len(patterns) == 3, patterns
+    finally:
+        server.stop()
+        await task
+        for play in plays:
+            play.cancel()
+        await asyncio.gather(*plays, return_exceptions=True)
+        for p in (host, *players):
+            p.c.close()
+        server.close()
+
+
+def _per_cycle(events: list[str]) -> list[int]:
+    """Sees before the first sense_body, then in each cycle (up to the next sense_body)."""
+    out = [0]
+    for e in events:
+        if e == "sb":
+            out.append(0)
+        elif e == "see":
+            out[-1] += 1
+    return out
+
+
+async def test_real_time_sees_follow_the_phase_of_the_connection_instant() -> None:
+    # players joining at three instants of a cycle: each counts the see offers from the 10 ms
+    # turn after its init came, so which cycles bring it a see is the rule's (the order of
+    # sees and sense_bodies is checked, not their timing)
+    server = PitchServer(World(ServerParams(half_time=300)), port=0)
+    await server.start()
+    task = asyncio.ensure_future(server.run())
+    host = _Player(server.port, "Host")
+    players = [_Player(server.port, "Alpha") for _ in range(3)]
+    plays: list[asyncio.Future[None]] = []
+    cycles_at_join: list[int] = []
+    loop = asyncio.get_running_loop()
+
+    def join(p: _Player) -> None:
+        cycles_at_join.append(server.world.cycles)
+        p.join()
+
+    try:
+        host.join()
+        await host.c.until("(sense_body")
+        for p, delay in zip(players, (0.005, 0.045, 0.085), strict=True):
+            loop.call_later(delay, join, p)
+            p.reply = await p.c.until("(init ")
+            plays.append(asyncio.ensure_future(p.play(10)))
+            await host.c.until("(sense_body")
+        await asyncio.wait_for(asyncio.gather(*(p.cycles.wait() for p in players)), 20)
+        timer = server.see_timer
+        for p, k in zip(players, cycles_at_join, strict=True):
+            side, unum = p.reply.split()[1:3]
+            joined = server.records[(side, int(unum))].see_count.joined
+            # taken in the cycle it was sent in, or with the next one's first turn
+            assert timer.cycle_start(k) <= joined <= timer.cycle_start(k + 1), (k, joined)
+            got = _per_cycle(p.events)[:10]
+            count = SeeCount(joined)
+            want = []
+            for n in range(k, k + 10):
+                start = timer.cycle_start(n)
+                offers = timer.offers(start, start + timer.sim_step)
+                want.append(sum(count.offer(at, 4) for at in offers))
+            assert got == want[:10], (joined, got, want)
+    finally:
+        server.stop()
+        await task
+        for play in plays:
+            play.cancel()
+        await asyncio.gather(*plays, return_exceptions=True)
+        for p in (host, *players):
+            p.c.close()
+        server.close()
+
+
 async def test_error_replies_like_the_real_server() -> None:
     server, task = await _serve()
     a, b, third = Client(server.port), Client(server.port), Client(server.port)
@@ -176,11 +340,14 @@ def _mix(paths: list[Path]) -> Counter[str]:
 async def test_fast_krislet_match_scores_and_resembles_the_real_logs(tmp_path: Path) -> None:
     # two real players are enough for the mix (reading all ten costs half a minute)
     real = sorted(shared_path("rcss19-krislet-match2", "players").glob("*.lsf.gz"))[::5]
+    # with noise, as the real server: noise-free, ten Krislets can lock in a pile round the
+    # ball, each between it and the goal it attacks, turning 40 for hundreds of cycles
     summary = await play_match(
         TeamSpec("krislet", 5, "TeamA"),
         TeamSpec("krislet", 5, "TeamB"),
         cycles=1200,
         fast=True,
+        noise=True,
         out=tmp_path,
     )
     assert summary["cycles"] >= 1200 and summary["players"] and len(summary["players"]) == 10

@@ -7,14 +7,19 @@ to that port. Each cycle the server steps the world, sends every player its `sen
 
 Two clocks:
 
-- real time: a cycle every `simulator_step` ms; up to protocol 17 a see every `send_step` ms
-  (150 ms in normal view, half in narrow, twice in wide, half again in low quality), sent at
-  its offset inside the cycle; from 18, synch see: a see with the sense_body every 1, 2 or 3
-  cycles (narrow, normal, wide).
+- real time: a cycle every `simulator_step` ms.
 - fast (rcssserver's synch mode): after a cycle's messages every client gets `(think)`; the next
   cycle starts as soon as every client has answered `(done)` (a client that never sends done
-  counts as done once it sent any command that cycle), or after `think_timeout` seconds. Sees
-  keep their simulated timing.
+  counts as done once it sent any command that cycle), or after `think_timeout` seconds.
+
+Sees come when rcssserver would send them (`understudy.pitch.see_timer`): up to protocol 17 a
+see every `send_step` ms (150 ms in normal view, half in narrow, twice in wide, half again in
+low quality) at a phase in the cycle fixed by the 10 ms turn in which the player's `init` was
+taken; from 18 (or after `(synch_see)`) a see with the sense_body every 1, 2 or 3 cycles
+(narrow, normal, wide), which ones counted from the connection. In real time each see goes out
+at its offset inside the cycle; in fast mode the sees due up to `synch_offset` ms into the cycle
+go before the `(think)` and the later ones once the cycle's `(done)`s are in, before the next
+step, as in rcssserver's synch mode.
 """
 
 from __future__ import annotations
@@ -34,6 +39,7 @@ from understudy.pitch.params import (
     player_type_message,
     server_param_message,
 )
+from understudy.pitch.see_timer import SeeCount, SeeTimer, see_interval
 from understudy.pitch.sensors import (
     change_player_type_message,
     referee_message,
@@ -88,7 +94,7 @@ class _Client:
     addr: tuple[str, int]
     transport: asyncio.DatagramTransport
     version: int
-    next_see_ms: float = 0.0
+    see_count: SeeCount
     synch_see: bool = False
     thinks: int = 0  # (think) sent
     dones: int = 0  # (done) received; a late done only pays off an old think
@@ -155,7 +161,16 @@ class PitchServer:
         self._main: asyncio.DatagramTransport | None = None
         self._stop = asyncio.Event()
         self._wake = asyncio.Event()
-        self._sim_ms = 0.0
+        p = self.world.params
+        self.see_timer = SeeTimer(
+            int(p.num("simulator_step")),
+            int(p.num("send_step")),
+            int(p.num("synch_see_offset")),
+            int(p.num("synch_offset")),
+        )
+        self._cycle_no = 0  # cycles run; cycle k starts at see_timer.cycle_start(k)
+        self._cycle_t: float | None = None  # the loop time at which the current cycle started
+        self._late_offers: list[tuple[int, bool]] = []  # fast mode: due after the think
         self._connecting: set[tuple[str, int]] = set()
         self._tasks: set[asyncio.Future[None]] = set()
         self._timers: list[asyncio.TimerHandle] = []
@@ -180,7 +195,8 @@ class PitchServer:
             await self.start()
         loop = asyncio.get_running_loop()
         step_s = self.world.params.num("simulator_step") / 1000.0
-        next_t = loop.time() + step_s
+        self._cycle_t = loop.time()  # the see timer starts with the match clock
+        next_t = self._cycle_t + step_s
         while not self._stop.is_set():
             if self.fast and self.clients:
                 await self._wait_for_done()
@@ -212,7 +228,12 @@ class PitchServer:
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.think_timeout
         while not self._stop.is_set():
-            if all(c.dones >= c.thinks if c.uses_done else c.acted for c in self.clients.values()):
+            # as rcssserver, it waits only for those it sent a think: not one joining meanwhile
+            if all(
+                c.dones >= c.thinks if c.uses_done else c.acted
+                for c in self.clients.values()
+                if c.thinks
+            ):
                 break
             left = deadline - loop.time()
             if left <= 0:
@@ -224,10 +245,14 @@ class PitchServer:
     def _cycle(self, loop: asyncio.AbstractEventLoop) -> None:
         w = self.world
         self._timers = [t for t in self._timers if not t.cancelled() and t.when() > loop.time()]
+        for at, synch in self._late_offers:  # the last cycle's, after its (done)s
+            self._offer_see(at, synch)
+        self._late_offers = []
         w.step()
-        start_ms = self._sim_ms
-        step_ms = w.params.num("simulator_step")
-        self._sim_ms += step_ms
+        self._cycle_no += 1
+        self._cycle_t = loop.time()
+        timer = self.see_timer
+        start_ms = timer.cycle_start(self._cycle_no)
         heard: list[str] = []
         for e in w.events:
             if e.startswith("change_player_type "):
@@ -244,29 +269,47 @@ class PitchServer:
                 c.send(referee_message(w.time, mode))
             for h in c.body.heard:
                 c.send(h)
-            if c.synch_see:
-                interval = {"narrow": 1, "normal": 2, "wide": 3}[c.body.view.width]
-                if w.cycles % interval == 0:
-                    self._send_see(c)
-                continue
-            while c.next_see_ms < start_ms + step_ms:
-                offset = max(0.0, c.next_see_ms - start_ms) / 1000.0
-                c.next_see_ms += self._see_interval(c)
-                if self.fast or offset == 0.0:
-                    self._send_see(c)
-                else:
-                    self._timers.append(loop.call_later(offset, self._send_see, c))
+        # at one instant the server offers the timed sees before the synch ones
+        offers = [(at, False) for at in timer.offers(start_ms, start_ms + timer.sim_step)]
+        offers = sorted([*offers, (timer.synch_offer(self._cycle_no), True)])
         if self.fast:
+            think = start_ms + timer.synch_offset
+            for at, synch in offers:
+                if at <= think:
+                    self._offer_see(at, synch)
+            self._late_offers = [(at, synch) for at, synch in offers if at > think]
             for c in self.clients.values():
                 c.thinks += 1
                 c.send("(think)")
+            return
+        for at, synch in offers:
+            if at == start_ms:
+                self._offer_see(at, synch)
+            else:
+                delay = (at - start_ms) / 1000.0
+                self._timers.append(loop.call_later(delay, self._offer_see, at, synch))
 
-    def _see_interval(self, c: _Client) -> float:
-        base = self.world.params.num("send_step")
-        factor = {"narrow": 0.5, "normal": 1.0, "wide": 2.0}[c.body.view.width]
-        if c.body.view.quality == "low":
-            factor *= 0.5
-        return base * factor
+    def _offer_see(self, at: int, synch: bool) -> None:
+        """The server's see offer at `at` to every player on that timer (timed or synch)."""
+        for c in list(self.clients.values()):
+            if c.synch_see != synch:
+                continue
+            view = c.body.view
+            if c.see_count.offer(at, see_interval(view.width, view.quality, synch)):
+                self._send_see(c)
+
+    def _joined_ms(self) -> int:
+        """From which simulated instant a player connecting now counts its see offers."""
+        timer = self.see_timer
+        if self.fast:
+            return timer.joined_synch(self._cycle_no)
+        start = timer.cycle_start(self._cycle_no)
+        if self._cycle_t is None:
+            return start
+        loop = asyncio.get_running_loop()
+        # a cycle run late: the init is taken at the latest with the next cycle's first turn
+        into = min((loop.time() - self._cycle_t) * 1000.0, float(timer.sim_step))
+        return timer.joined_real_time(start + max(0.0, into))
 
     def _send_see(self, c: _Client) -> None:
         if not c.connected or (c.body.side, c.body.unum) not in self.world.players:
@@ -313,13 +356,14 @@ class PitchServer:
         if addr in self._connecting:
             return
         self._connecting.add(addr)
-        task = asyncio.ensure_future(self._connect(cmd, addr, ep.transport))
+        joined = self._joined_ms()
+        task = asyncio.ensure_future(self._connect(cmd, addr, ep.transport, joined))
         self._tasks.add(task)
         task.add_done_callback(self._tasks.discard)
         task.add_done_callback(lambda _t: self._connecting.discard(addr))
 
     async def _connect(
-        self, cmd: Command, addr: tuple[str, int], main: asyncio.DatagramTransport
+        self, cmd: Command, addr: tuple[str, int], main: asyncio.DatagramTransport, joined: int
     ) -> None:
         w = self.world
         team = str(cmd.args[0])
@@ -342,9 +386,10 @@ class PitchServer:
         transport, proto = await loop.create_datagram_endpoint(
             lambda: _Endpoint(self), local_addr=(self.host, 0)
         )
-        client = _Client(body, addr, transport, version)
+        # it counts no offer made while its port was being opened
+        joined = max(joined, self._joined_ms())
+        client = _Client(body, addr, transport, version, SeeCount(joined))
         client.synch_see = version >= 18
-        client.next_see_ms = self._sim_ms  # sees from the next cycle on, not a backlog
         proto.client = client
         if old is not None:
             old.connected = False
