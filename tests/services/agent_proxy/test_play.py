@@ -89,7 +89,11 @@ async def test_a_fast_half(
         # a see with nothing in sight is not queried: the safe command answers it
         empty = p["fallback_reasons"].get("empty_see", 0)
         assert p["answered"] == p["sees"] == p["queries"] + empty
-        assert p["deadline_misses"] == 0 and p["fallbacks"] == empty, p["fallback_reasons"]
+        # the pitch sends a see due after synch_offset (60 ms into the cycle) once the cycle's
+        # (done)s are in, as rcssserver's synch mode does, so its answer lands in the next
+        # cycle: at most one of a normal view's two see phases (0/50, 20/70, 30/80, 40/90)
+        assert p["deadline_misses"] <= p["sees"] // 2 + 1, p
+        assert p["fallbacks"] == empty, p["fallback_reasons"]
         assert p["p99_ms"] is not None  # a latency is measured; its size is a benchmark figure
         assert p["actions"]["move"] >= 2  # before each half's kick-off
         assert set(p["actions"]) <= {"move", "dash", "turn", "kick"}
@@ -174,7 +178,7 @@ async def test_the_service_killed_mid_match(
     for im, s in zip(imitators, stats, strict=True):
         assert not im.internal_errors
         assert s.answered == s.sees
-        assert s.deadline_misses == 0
+        assert s.deadline_misses <= s.sees // 2 + 1  # see test_a_fast_half
         assert set(s.fallbacks) <= {"unavailable", "transport", "timeout", "empty_see"}
         assert s.fallbacks["unavailable"] + s.fallbacks["transport"] >= 20
         # the players played on: commands for every see, the safe ones while it was down
