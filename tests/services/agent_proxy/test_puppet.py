@@ -10,6 +10,7 @@ import shlex
 import signal
 import subprocess
 import sys
+from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -33,7 +34,7 @@ from tests.waiting import until, until_sync
 from understudy.cases.lsf import LogReader
 from understudy.evaluate.situations import SITUATIONS
 from understudy.play.fidelity import MAX_OPEN
-from understudy.protocol import Command, See
+from understudy.protocol import Command, Hear, See
 
 PLAYERS = 2
 
@@ -82,8 +83,17 @@ async def test_puppets_live_the_imitators_life(service: RetrievalProcess, tmp_pa
     assert len(summary["players"]) == 2 * PLAYERS
     on_pitch = {p["unum"]: p["commands"] for p in summary["players"] if p["team"] == "Imitators"}
     for p in result["players"]:
+        # while the match ran: the answer to a see the pitch sent after the last think (due
+        # after synch_offset, as in rcssserver's synch mode) may go out after time_over
+        sent: Counter[str] = Counter()
+        for e in LogReader(tmp_path / "play" / f"Imitators_{p['unum']}.lsf"):
+            if isinstance(e.item, Hear) and e.item.message == "time_over":
+                break
+            if isinstance(e.item, Command):
+                sent[e.item.kind] += 1
         for kind in ("dash", "turn", "kick"):
-            assert on_pitch[p["unum"]].get(kind, 0) == p["actions"].get(kind, 0)
+            assert on_pitch[p["unum"]].get(kind, 0) == sent[kind], (kind, p["actions"])
+            assert p["actions"].get(kind, 0) - sent[kind] in (0, 1)
     # each puppet got the init reply of its imitator: its side and uniform number, and the
     # imitator's sees
     for i, p in enumerate(result["players"], 1):
