@@ -16,7 +16,7 @@ from tests.waiting import until
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import read_cases, summarise
 from understudy.pitch.params import PlayerParams, ServerParams, server_param_message
-from understudy.pitch.see_timer import SeeCount, SeeTimer
+from understudy.pitch.see_timer import SeeTimer
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
 from understudy.play.agents.base import locate
@@ -144,14 +144,26 @@ class _Player:
 def _synch_sees(joined_cycle: int, cycles: int) -> list[tuple[int, str]]:
     """(cycle, before/after the think) of the sees the see timer gives a synch-mode joiner."""
     timer = SeeTimer()
-    count = SeeCount(timer.joined_synch(joined_cycle))
-    out = []
-    for n in range(joined_cycle, joined_cycle + cycles):
-        start = timer.cycle_start(n)
-        for at in timer.offers(start, start + timer.sim_step):
-            if count.offer(at, 4):
-                out.append((n, "early" if at - start <= timer.synch_offset else "late"))
-    return out
+    sees = timer.schedule(
+        timer.joined_synch(joined_cycle), range(joined_cycle, joined_cycle + cycles)
+    )
+    return [(n, "early" if o <= timer.synch_offset else "late") for n, o in sees]
+
+
+async def _close(
+    server: PitchServer,
+    task: asyncio.Future[Any],
+    plays: list[asyncio.Future[None]],
+    clients: list[_Player],
+) -> None:
+    server.stop()
+    await task
+    for play in plays:
+        play.cancel()
+    await asyncio.gather(*plays, return_exceptions=True)
+    for p in clients:
+        p.c.close()
+    server.close()
 
 
 def _observed(events: list[str], joined_cycle: int) -> list[tuple[int, str]]:
@@ -202,14 +214,7 @@ async def test_fast_mode_sees_keep_the_phase_of_the_connection_cycle() -> None:
         patterns = {frozenset((n % 3, when) for n, when in got) for got in seen}
         assert len(patterns) == 3, patterns
     finally:
-        server.stop()
-        await task
-        for play in plays:
-            play.cancel()
-        await asyncio.gather(*plays, return_exceptions=True)
-        for p in (host, *players):
-            p.c.close()
-        server.close()
+        await _close(server, task, plays, [host, *players])
 
 
 def _per_cycle(events: list[str]) -> list[int]:
@@ -256,22 +261,11 @@ async def test_real_time_sees_follow_the_phase_of_the_connection_instant() -> No
             # taken in the cycle it was sent in, or with the next one's first turn
             assert timer.cycle_start(k) <= joined <= timer.cycle_start(k + 1), (k, joined)
             got = _per_cycle(p.events)[:10]
-            count = SeeCount(joined)
-            want = []
-            for n in range(k, k + 10):
-                start = timer.cycle_start(n)
-                offers = timer.offers(start, start + timer.sim_step)
-                want.append(sum(count.offer(at, 4) for at in offers))
-            assert got == want[:10], (joined, got, want)
+            sees = Counter(n for n, _ in timer.schedule(joined, range(k, k + 10)))
+            want = [sees[n] for n in range(k, k + 10)]
+            assert got == want, (joined, got, want)
     finally:
-        server.stop()
-        await task
-        for play in plays:
-            play.cancel()
-        await asyncio.gather(*plays, return_exceptions=True)
-        for p in (host, *players):
-            p.c.close()
-        server.close()
+        await _close(server, task, plays, [host, *players])
 
 
 async def test_error_replies_like_the_real_server() -> None:

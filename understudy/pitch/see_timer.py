@@ -78,6 +78,18 @@ class SeeTimer:
             base += self.period
         return out
 
+    def schedule(self, joined: float, cycles: range, interval: int = 4) -> list[tuple[int, int]]:
+        """(cycle, ms into it) of each timed see in `cycles` of a player counting offers from
+        `joined`, its view unchanged (4: normal, high quality)."""
+        count = SeeCount(joined)
+        out = []
+        for n in cycles:
+            start = self.cycle_start(n)
+            for at in self.offers(start, start + self.sim_step):
+                if count.offer(at, interval):
+                    out.append((n, at - start))
+        return out
+
     def cycle_start(self, cycle: int) -> int:
         """When cycle `cycle` (1, 2, ...) starts: its step and sense_body."""
         return cycle * self.sim_step

@@ -14,18 +14,6 @@ from understudy.pitch.see_timer import SeeCount, SeeTimer, see_interval
 TIMER = SeeTimer()
 
 
-def _sees(joined: float, cycles: range, interval: int = 4) -> list[tuple[int, int]]:
-    """(cycle, ms into it) of each see a player counting offers from `joined` gets."""
-    count = SeeCount(joined)
-    out = []
-    for n in cycles:
-        start = TIMER.cycle_start(n)
-        for at in TIMER.offers(start, start + TIMER.sim_step):
-            if count.offer(at, interval):
-                out.append((n, at - start))
-    return out
-
-
 def test_offers_come_every_quarter_send_step_on_the_10ms_timer() -> None:
     assert TIMER.period == 300
     assert TIMER.period_offers() == (0, 40, 80, 120, 150, 190, 230, 270)
@@ -41,7 +29,7 @@ def test_intervals_follow_the_view() -> None:
 def test_the_connection_turn_fixes_one_of_four_phases() -> None:
     phases = {}
     for arrival in range(300, 600, 10):
-        sees = _sees(TIMER.joined_real_time(arrival - 3), range(3, 40))
+        sees = TIMER.schedule(TIMER.joined_real_time(arrival - 3), range(3, 40))
         offsets = {o for _, o in sees}
         phases[arrival] = tuple(sorted(offsets))
         # every 150 ms, so in 2 of every 3 cycles
@@ -61,9 +49,9 @@ def test_an_offer_in_the_connection_turn_counts_in_real_time_but_not_in_synch_mo
     # real time: the datagrams are read first in a turn, so the init taken at 340 counts the
     # offer at 340; synch mode reads them while waiting for (done), after that turn's offers
     assert TIMER.joined_real_time(331) == 340
-    assert _sees(340, range(3, 6))[0] == (4, 50)  # 340, 380, 420, 450
+    assert TIMER.schedule(340, range(3, 6))[0] == (4, 50)  # 340, 380, 420, 450
     assert TIMER.joined_synch(3) == 370
-    assert _sees(370, range(3, 6))[0] == (4, 90)  # 380, 420, 450, 490
+    assert TIMER.schedule(370, range(3, 6))[0] == (4, 90)  # 380, 420, 450, 490
 
 
 def test_a_view_change_keeps_the_count() -> None:
@@ -125,7 +113,7 @@ def test_the_rule_gives_the_real_servers_phases_from_the_connection_times() -> N
             into = (log.init - grid[n1 - 1]) if n1 > 0 else cycle_s - (grid[0] - log.init)
             arrival = TIMER.cycle_start(n1 - 1 + anchor) + into * 1000.0
             joined = TIMER.joined_real_time(arrival)
-            want = _sees(joined, range(n1 - 1 + anchor, n1 + anchor + cycles))
+            want = TIMER.schedule(joined, range(n1 - 1 + anchor, n1 + anchor + cycles))
             # offsets in the server's 10 ms turns, which run a little long (cycle_s / 10); a
             # few sees come a turn late, while other players connect and at the half
             got = [(n1 + i, round(dt / cycle_s * 10) * 10) for i, dt in log.sees]
