@@ -93,7 +93,7 @@ class Body:
     kicked: bool = False
     tackle_cycles: int = 0
     collided: set[str] = field(default_factory=set)
-    heard: list[str] = field(default_factory=list)
+    heard: list[str] = field(default_factory=list)  # the (hear ...) messages of this cycle
     play_cycles: int = 0  # cycles of play_on this player was on the pitch
     near_ball_cycles: int = 0  # of those, the ones it ended within NEAR_BALL of the ball
     ball_distance_sum: float = 0.0  # its distance to the ball summed over those cycles
@@ -258,6 +258,9 @@ class World:
                 b.tackle_cycles -= 1
         self.cycles += 1
         self._referee()
+        # what was said is heard in the new cycle, stamped with its time, as rcssserver does
+        for b in self.players.values():
+            b.heard = [f"(hear {self.time} {h}" for h in b.heard]
 
     def _execute(self, b: Body, cmd: Command) -> None:
         sp = self.params
@@ -343,7 +346,7 @@ class World:
         for o in self.players.values():
             if o is b:
                 if o.version < 8:
-                    o.heard.append(f"(hear {self.time} self {message})")
+                    o.heard.append(f"self {message})")
                 continue
             if math.hypot(o.x - b.x, o.y - b.y) > cut:
                 continue
@@ -351,12 +354,10 @@ class World:
             if o.version >= 8:
                 who = "our" if o.side == b.side else "opp"
                 o.heard.append(
-                    f"(hear {self.time} {d} {who} {b.unum} {message})"
-                    if who == "our"
-                    else f"(hear {self.time} {d} {who} {message})"
+                    f"{d} {who} {b.unum} {message})" if who == "our" else f"{d} {who} {message})"
                 )
             else:
-                o.heard.append(f"(hear {self.time} {d} {message})")
+                o.heard.append(f"{d} {message})")
 
     def _move_objects(self) -> None:
         sp = self.params

@@ -186,3 +186,21 @@ def test_play_near_the_ball_distance_and_kicks_are_counted_from_true_positions()
     assert (p.play_cycles, p.near_ball_cycles, p.ball_kicks) == (1, 1, 1)
     assert (q.play_cycles, q.near_ball_cycles, q.ball_kicks) == (1, 0, 0)
     assert q.ball_distance_sum == pytest.approx(math.hypot(30.0 - w.ball[0], w.ball[1]))
+
+
+def test_a_say_is_heard_in_the_next_cycle_stamped_with_its_time() -> None:
+    # rcssserver stamps a teammate's hear with the cycle it is heard in (the one of the
+    # sense_body before it), not the cycle of the say
+    w = started(2, 1)
+    speaker, mate, opp = w.players[("l", 1)], w.players[("l", 2)], w.players[("r", 1)]
+    speaker.x, speaker.y, mate.x, mate.y, opp.x, opp.y = -10.0, 0.0, -10.0, 5.0, 5.0, 0.0
+    w.step()
+    said_at = w.time
+    w.command(speaker, Command("say", ("hello",)))
+    w.step()
+    assert w.time == said_at + 1
+    assert [h.split()[1] for h in mate.heard + opp.heard] == [str(w.time)] * 2
+    assert mate.heard[0].endswith(" our 1 hello)") and opp.heard[0].endswith(" opp hello)")
+    assert speaker.heard == []  # protocol 9: no hear of its own say
+    w.step()
+    assert mate.heard == []
