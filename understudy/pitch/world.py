@@ -150,7 +150,7 @@ class World:
         self._ball_accel = [0.0, 0.0]
         self._last_touch: str | None = None
         self._mode_since = 0  # cycle count when the current play mode began
-        self._pause = 0  # cycles left in a stopped-clock pause (after a goal, at half time)
+        self._pause = 0  # cycles left in a stopped-clock pause (after a goal)
         self._after_pause: str | None = None
         self._kick_off_side = "l"
         self._second_half = False
@@ -483,11 +483,8 @@ class World:
             self._pause -= 1
             if self._pause == 0 and self._after_pause is not None:
                 mode, self._after_pause = self._after_pause, None
-                if mode == "before_kick_off":
-                    self._set_mode(mode)
-                else:
-                    self._reset_ball()
-                    self._set_mode(mode)
+                self._reset_ball()
+                self._set_mode(mode)
             return
         if self.play_mode == "before_kick_off":
             self._maybe_kick_off()
@@ -500,11 +497,14 @@ class World:
                 self._set_mode("play_on")
         self._check_ball()
         if self.time >= self.half_cycles and not self._second_half:
+            # rcssserver (callHalfTime): half_time and before_kick_off in the same step, then
+            # kick_off_wait cycles, the clock stopped, before the second half's kick-off
             self._second_half = True
             self._set_mode("half_time")
             self._kick_off_side = "r"
-            self._pause = 1
-            self._after_pause = "before_kick_off"
+            self._reset_ball()
+            self._set_mode("before_kick_off")
+            self._waiting = 0
         elif self.time >= 2 * self.half_cycles:
             self._set_mode("time_over")
             self.finished = True

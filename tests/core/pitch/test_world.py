@@ -204,3 +204,21 @@ def test_a_say_is_heard_in_the_next_cycle_stamped_with_its_time() -> None:
     assert speaker.heard == []  # protocol 9: no hear of its own say
     w.step()
     assert mate.heard == []
+
+
+def test_half_time_is_before_kick_off_at_once_then_kick_off_wait_cycles() -> None:
+    # rcssserver's callHalfTime: half_time and before_kick_off in one step; the second half
+    # kicks off after kick_off_wait cycles with the clock stopped
+    w = World(ServerParams(half_time=1, kick_off_wait=5))  # 10 cycles a half
+    w.add_player("A", 9)
+    w.add_player("B", 9)
+    w.kick_off()
+    while "half_time" not in w.events:
+        w.step()
+    assert w.events == ["half_time", "before_kick_off"] and w.time == 10
+    stopped = 0
+    while "kick_off_r" not in w.events:
+        w.step()
+        stopped += 1
+        assert w.time == 10
+    assert stopped == 5
