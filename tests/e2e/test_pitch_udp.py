@@ -118,6 +118,7 @@ class _Player:
         self.c = Client(port)
         self.team = team
         self.events: list[str] = []  # "sb", "see", "think", in arrival order
+        self.messages: list[str] = []  # all it got, in order
         self.reply = ""
         self.cycles = asyncio.Event()  # set once it had `cycles` sense_bodies
 
@@ -130,6 +131,7 @@ class _Player:
             if self.events.count("sb") >= cycles:
                 self.cycles.set()
             m = await self.c.recv()
+            self.messages.append(m)
             if m.startswith("(init "):
                 self.reply = m
             elif m.startswith("(sense_body"):
@@ -160,9 +162,9 @@ async def _close(
     await task
     for play in plays:
         play.cancel()
-    await asyncio.gather(*plays, return_exceptions=True)
     for p in clients:
-        p.c.close()
+        p.c.close()  # before awaiting: a recv being cancelled waits out its timeout
+    await asyncio.gather(*plays, return_exceptions=True)
     server.close()
 
 
@@ -266,6 +268,33 @@ async def test_real_time_sees_follow_the_phase_of_the_connection_instant() -> No
             assert got == want, (joined, got, want)
     finally:
         await _close(server, task, plays, [host, *players])
+
+
+async def test_the_referee_speaks_before_the_sense_body() -> None:
+    # rcssserver: the kick-off (and any change of the step) comes stamped with the new cycle
+    # before its sense_body; the pitch sent it after, and Pyrus2D then decided twice a cycle
+    server = PitchServer(World(ServerParams(half_time=30, kick_off_wait=2)), port=0, fast=True)
+    await server.start()
+    task = asyncio.ensure_future(server.run())
+    players = [_Player(server.port, team) for team in ("Alpha", "Beta")]
+    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    try:
+        for p in players:
+            p.join()
+        kick_off = "(hear {} referee kick_off_l)"
+        msgs = players[0].messages
+
+        def heard() -> int | None:
+            return next((i for i, m in enumerate(msgs[:-1]) if m.startswith("(hear ")), None)
+
+        await until(lambda: heard() is not None, 10.0, "no referee message")
+        i = heard()
+        assert i is not None
+        t = msgs[i].split()[1]
+        assert msgs[i] == kick_off.format(t)
+        assert msgs[i + 1].startswith(f"(sense_body {t} "), msgs[i - 1 : i + 2]
+    finally:
+        await _close(server, task, plays, players)
 
 
 async def test_error_replies_like_the_real_server() -> None:

@@ -2,8 +2,9 @@
 
 A thin asyncio shell. A client sends `(init Team (version V) [(goalie)])` to the server's port
 and gets its answers from a fresh per-client port, as with rcssserver; every later command goes
-to that port. Each cycle the server steps the world, sends every player its `sense_body`, its
-`see` when one is due and what it heard.
+to that port. Each cycle the server steps the world, sends every player the referee's messages
+(before the `sense_body`, as rcssserver), its `sense_body`, what it heard and its `see`s when
+they are due.
 
 Two clocks:
 
@@ -253,20 +254,17 @@ class PitchServer:
         self._cycle_t = loop.time()
         timer = self.see_timer
         start_ms = timer.cycle_start(self._cycle_no)
-        heard: list[str] = []
-        for e in w.events:
-            if e.startswith("change_player_type "):
-                continue
-            heard.append(e)
         for c in list(self.clients.values()):
             c.acted = False
             for e in w.events:
                 if e.startswith("change_player_type "):
                     _, side, unum, tid = e.split()
                     c.send(change_player_type_message(c.body.side, side, int(unum), int(tid)))
+            # as rcssserver: the referee before the sense_body (one a command caused came when
+            # the command did, in the cycle before, so before this sense_body too)
+            for t, mode in w.referee:
+                c.send(referee_message(t, mode))
             c.send(sense_body_message(c.body, w.time, c.version))
-            for mode in heard:
-                c.send(referee_message(w.time, mode))
             for h in c.body.heard:
                 c.send(h)
         # at one instant the server offers the timed sees before the synch ones

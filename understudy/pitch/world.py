@@ -139,6 +139,10 @@ class World:
     players: dict[tuple[str, int], Body] = field(default_factory=dict)
     ball: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     events: list[str] = field(default_factory=list)
+    # the referee's messages of the last step with their time: a change the step made (goal,
+    # ball out, drop ball, half time) has the new cycle's, one a command made (a set play
+    # taken) the cycle it was sent in, as rcssserver stamps them
+    referee: list[tuple[int, str]] = field(default_factory=list)
     errors: Counter[tuple[str, int]] = field(default_factory=Counter)
     finished: bool = False
     cycles: int = 0
@@ -236,6 +240,7 @@ class World:
     def step(self) -> None:
         """Advance one cycle: execute the queued commands, move everything, referee."""
         self.events = []
+        self.referee = []
         for b in self.players.values():
             b.kicked = False
             b.collided = set()
@@ -471,6 +476,7 @@ class World:
         self.play_mode = mode
         self._mode_since = self.cycles
         self.events.append(mode)
+        self.referee.append((self.time, mode))
 
     def _reset_ball(self, x: float = 0.0, y: float = 0.0) -> None:
         self.ball = [x, y, 0.0, 0.0]
@@ -494,6 +500,7 @@ class World:
             self._keep_distance()
             if self.cycles - self._mode_since >= int(self.params.num("drop_ball_time")):
                 self.events.append("drop_ball")
+                self.referee.append((self.time, "drop_ball"))
                 self._set_mode("play_on")
         self._check_ball()
         if self.time >= self.half_cycles and not self._second_half:

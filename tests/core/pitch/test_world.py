@@ -222,3 +222,19 @@ def test_half_time_is_before_kick_off_at_once_then_kick_off_wait_cycles() -> Non
         stopped += 1
         assert w.time == 10
     assert stopped == 5
+
+
+def test_referee_stamps_a_step_change_with_the_new_cycle_and_a_command_one_with_the_old() -> None:
+    # rcssserver: a kick-off taken (a command) is announced when the kick comes, in the cycle
+    # it was sent in; a goal (the step) in the cycle the step starts
+    w = started()
+    p = w.players[("l", 1)]
+    p.x, p.y, p.body = -0.8, 0.0, 0.0
+    sent_in = w.time
+    w.command(p, Command("kick", (100.0, 0.0)))
+    w.step()
+    assert w.referee == [(sent_in, "play_on")] and w.time == sent_in + 1
+    w.players[("r", 1)].x = 40.0
+    w.ball = [50.0, 0.0, 3.0, 0.0]
+    w.step()
+    assert w.referee == [(w.time, "goal_l_1")] and w.time == sent_in + 2
