@@ -94,6 +94,7 @@ class Body:
     tackle_cycles: int = 0
     collided: set[str] = field(default_factory=set)
     heard: list[str] = field(default_factory=list)  # the (hear ...) messages of this cycle
+    hear_next: list[str] = field(default_factory=list)  # said in this step, for the next
     play_cycles: int = 0  # cycles of play_on this player was on the pitch
     near_ball_cycles: int = 0  # of those, the ones it ended within NEAR_BALL of the ball
     ball_distance_sum: float = 0.0  # its distance to the ball summed over those cycles
@@ -263,9 +264,10 @@ class World:
                 b.tackle_cycles -= 1
         self.cycles += 1
         self._referee()
-        # what was said is heard in the new cycle, stamped with its time, as rcssserver does
+        # from protocol 8 rcssserver keeps what was said for the next cycle, stamped with it
         for b in self.players.values():
-            b.heard = [f"(hear {self.time} {h}" for h in b.heard]
+            b.heard += [f"(hear {self.time} {h}" for h in b.hear_next]
+            b.hear_next = []
 
     def _execute(self, b: Body, cmd: Command) -> None:
         sp = self.params
@@ -347,22 +349,29 @@ class World:
             self._set_mode("play_on")  # the set play is taken
 
     def _say(self, b: Body, message: str) -> None:
+        # rcssserver: below protocol 8 a say is heard at once, stamped with the cycle it was
+        # sent in; from 8 in the next cycle, stamped with it, the speaker's own included
         cut = self.params.num("audio_cut_dist")
         for o in self.players.values():
             if o is b:
-                if o.version < 8:
-                    o.heard.append(f"self {message})")
+                self._hear(o, f"self {message})")
                 continue
             if math.hypot(o.x - b.x, o.y - b.y) > cut:
                 continue
             d = round(norm_deg(math.degrees(math.atan2(b.y - o.y, b.x - o.x)) - o.body - o.neck))
             if o.version >= 8:
                 who = "our" if o.side == b.side else "opp"
-                o.heard.append(
-                    f"{d} {who} {b.unum} {message})" if who == "our" else f"{d} {who} {message})"
+                self._hear(
+                    o, f"{d} {who} {b.unum} {message})" if who == "our" else f"{d} {who} {message})"
                 )
             else:
-                o.heard.append(f"{d} {message})")
+                self._hear(o, f"{d} {message})")
+
+    def _hear(self, o: Body, rest: str) -> None:
+        if o.version >= 8:
+            o.hear_next.append(rest)
+        else:
+            o.heard.append(f"(hear {self.time} {rest}")
 
     def _move_objects(self) -> None:
         sp = self.params

@@ -201,9 +201,22 @@ def test_a_say_is_heard_in_the_next_cycle_stamped_with_its_time() -> None:
     assert w.time == said_at + 1
     assert [h.split()[1] for h in mate.heard + opp.heard] == [str(w.time)] * 2
     assert mate.heard[0].endswith(" our 1 hello)") and opp.heard[0].endswith(" opp hello)")
-    assert speaker.heard == []  # protocol 9: no hear of its own say
+    assert speaker.heard == [f"(hear {w.time} self hello)"]  # its own too, from protocol 8
     w.step()
     assert mate.heard == []
+
+
+def test_below_protocol_8_a_say_is_heard_stamped_with_its_own_cycle() -> None:
+    w = World(ServerParams(half_time=30))
+    speaker, mate = w.add_player("A", 7), w.add_player("A", 7)
+    w.add_player("B", 7)
+    w.kick_off()
+    speaker.x, mate.x = -10.0, -5.0
+    w.step()
+    said_at = w.time
+    w.command(speaker, Command("say", ("hello",)))
+    w.step()
+    assert [h.split()[1] for h in speaker.heard + mate.heard] == [str(said_at)] * 2
 
 
 def test_half_time_is_before_kick_off_at_once_then_kick_off_wait_cycles() -> None:
