@@ -260,11 +260,13 @@ async def test_real_time_sees_follow_the_phase_of_the_connection_instant() -> No
         for p, k in zip(players, cycles_at_join, strict=True):
             side, unum = p.reply.split()[1:3]
             joined = server.records[(side, int(unum))].see_count.joined
-            # taken in the cycle it was sent in, or with the next one's first turn
-            assert timer.cycle_start(k) <= joined <= timer.cycle_start(k + 1), (k, joined)
+            # taken when it came: in the cycle it was sent in or, on a late loop, the next
+            assert timer.cycle_start(k) <= joined < timer.cycle_start(k + 2), (k, joined)
+            # its first sense_body is that of the first cycle starting at or after `joined`
+            first = math.ceil(joined / timer.sim_step)
             got = _per_cycle(p.events)[:10]
-            sees = Counter(n for n, _ in timer.schedule(joined, range(k, k + 10)))
-            want = [sees[n] for n in range(k, k + 10)]
+            sees = Counter(n for n, _ in timer.schedule(joined, range(first - 1, first + 9)))
+            want = [sees[n] for n in range(first - 1, first + 9)]
             assert got == want, (joined, got, want)
     finally:
         await _close(server, task, plays, [host, *players])
