@@ -93,7 +93,8 @@ class Body:
     kicked: bool = False
     tackle_cycles: int = 0
     collided: set[str] = field(default_factory=set)
-    heard: list[str] = field(default_factory=list)
+    heard: list[str] = field(default_factory=list)  # the (hear ...) messages of this cycle
+    hear_next: list[str] = field(default_factory=list)  # said in this step, for the next
     play_cycles: int = 0  # cycles of play_on this player was on the pitch
     near_ball_cycles: int = 0  # of those, the ones it ended within NEAR_BALL of the ball
     ball_distance_sum: float = 0.0  # its distance to the ball summed over those cycles
@@ -139,6 +140,10 @@ class World:
     players: dict[tuple[str, int], Body] = field(default_factory=dict)
     ball: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0, 0.0])
     events: list[str] = field(default_factory=list)
+    # the referee's messages of the last step with their time: a change the step made (goal,
+    # ball out, drop ball, half time) has the new cycle's, one a command made (a set play
+    # taken) the cycle it was sent in, as rcssserver stamps them
+    referee: list[tuple[int, str]] = field(default_factory=list)
     errors: Counter[tuple[str, int]] = field(default_factory=Counter)
     finished: bool = False
     cycles: int = 0
@@ -150,7 +155,7 @@ class World:
         self._ball_accel = [0.0, 0.0]
         self._last_touch: str | None = None
         self._mode_since = 0  # cycle count when the current play mode began
-        self._pause = 0  # cycles left in a stopped-clock pause (after a goal, at half time)
+        self._pause = 0  # cycles left in a stopped-clock pause (after a goal)
         self._after_pause: str | None = None
         self._kick_off_side = "l"
         self._second_half = False
@@ -236,6 +241,7 @@ class World:
     def step(self) -> None:
         """Advance one cycle: execute the queued commands, move everything, referee."""
         self.events = []
+        self.referee = []
         for b in self.players.values():
             b.kicked = False
             b.collided = set()
@@ -258,6 +264,10 @@ class World:
                 b.tackle_cycles -= 1
         self.cycles += 1
         self._referee()
+        # from protocol 8 rcssserver keeps what was said for the next cycle, stamped with it
+        for b in self.players.values():
+            b.heard += [f"(hear {self.time} {h}" for h in b.hear_next]
+            b.hear_next = []
 
     def _execute(self, b: Body, cmd: Command) -> None:
         sp = self.params
@@ -339,24 +349,29 @@ class World:
             self._set_mode("play_on")  # the set play is taken
 
     def _say(self, b: Body, message: str) -> None:
+        # rcssserver: below protocol 8 a say is heard at once, stamped with the cycle it was
+        # sent in; from 8 in the next cycle, stamped with it, the speaker's own included
         cut = self.params.num("audio_cut_dist")
         for o in self.players.values():
             if o is b:
-                if o.version < 8:
-                    o.heard.append(f"(hear {self.time} self {message})")
+                self._hear(o, f"self {message})")
                 continue
             if math.hypot(o.x - b.x, o.y - b.y) > cut:
                 continue
             d = round(norm_deg(math.degrees(math.atan2(b.y - o.y, b.x - o.x)) - o.body - o.neck))
             if o.version >= 8:
                 who = "our" if o.side == b.side else "opp"
-                o.heard.append(
-                    f"(hear {self.time} {d} {who} {b.unum} {message})"
-                    if who == "our"
-                    else f"(hear {self.time} {d} {who} {message})"
+                self._hear(
+                    o, f"{d} {who} {b.unum} {message})" if who == "our" else f"{d} {who} {message})"
                 )
             else:
-                o.heard.append(f"(hear {self.time} {d} {message})")
+                self._hear(o, f"{d} {message})")
+
+    def _hear(self, o: Body, rest: str) -> None:
+        if o.version >= 8:
+            o.hear_next.append(rest)
+        else:
+            o.heard.append(f"(hear {self.time} {rest}")
 
     def _move_objects(self) -> None:
         sp = self.params
@@ -470,6 +485,7 @@ class World:
         self.play_mode = mode
         self._mode_since = self.cycles
         self.events.append(mode)
+        self.referee.append((self.time, mode))
 
     def _reset_ball(self, x: float = 0.0, y: float = 0.0) -> None:
         self.ball = [x, y, 0.0, 0.0]
@@ -482,11 +498,8 @@ class World:
             self._pause -= 1
             if self._pause == 0 and self._after_pause is not None:
                 mode, self._after_pause = self._after_pause, None
-                if mode == "before_kick_off":
-                    self._set_mode(mode)
-                else:
-                    self._reset_ball()
-                    self._set_mode(mode)
+                self._reset_ball()
+                self._set_mode(mode)
             return
         if self.play_mode == "before_kick_off":
             self._maybe_kick_off()
@@ -496,14 +509,18 @@ class World:
             self._keep_distance()
             if self.cycles - self._mode_since >= int(self.params.num("drop_ball_time")):
                 self.events.append("drop_ball")
+                self.referee.append((self.time, "drop_ball"))
                 self._set_mode("play_on")
         self._check_ball()
         if self.time >= self.half_cycles and not self._second_half:
+            # rcssserver (callHalfTime): half_time and before_kick_off in the same step, then
+            # kick_off_wait cycles, the clock stopped, before the second half's kick-off
             self._second_half = True
             self._set_mode("half_time")
             self._kick_off_side = "r"
-            self._pause = 1
-            self._after_pause = "before_kick_off"
+            self._reset_ball()
+            self._set_mode("before_kick_off")
+            self._waiting = 0
         elif self.time >= 2 * self.half_cycles:
             self._set_mode("time_over")
             self.finished = True

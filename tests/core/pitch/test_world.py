@@ -186,3 +186,68 @@ def test_play_near_the_ball_distance_and_kicks_are_counted_from_true_positions()
     assert (p.play_cycles, p.near_ball_cycles, p.ball_kicks) == (1, 1, 1)
     assert (q.play_cycles, q.near_ball_cycles, q.ball_kicks) == (1, 0, 0)
     assert q.ball_distance_sum == pytest.approx(math.hypot(30.0 - w.ball[0], w.ball[1]))
+
+
+def test_a_say_is_heard_in_the_next_cycle_stamped_with_its_time() -> None:
+    # rcssserver stamps a teammate's hear with the cycle it is heard in (the one of the
+    # sense_body before it), not the cycle of the say
+    w = started(2, 1)
+    speaker, mate, opp = w.players[("l", 1)], w.players[("l", 2)], w.players[("r", 1)]
+    speaker.x, speaker.y, mate.x, mate.y, opp.x, opp.y = -10.0, 0.0, -10.0, 5.0, 5.0, 0.0
+    w.step()
+    said_at = w.time
+    w.command(speaker, Command("say", ("hello",)))
+    w.step()
+    assert w.time == said_at + 1
+    assert [h.split()[1] for h in mate.heard + opp.heard] == [str(w.time)] * 2
+    assert mate.heard[0].endswith(" our 1 hello)") and opp.heard[0].endswith(" opp hello)")
+    assert speaker.heard == [f"(hear {w.time} self hello)"]  # its own too, from protocol 8
+    w.step()
+    assert mate.heard == []
+
+
+def test_below_protocol_8_a_say_is_heard_stamped_with_its_own_cycle() -> None:
+    w = World(ServerParams(half_time=30))
+    speaker, mate = w.add_player("A", 7), w.add_player("A", 7)
+    w.add_player("B", 7)
+    w.kick_off()
+    speaker.x, mate.x = -10.0, -5.0
+    w.step()
+    said_at = w.time
+    w.command(speaker, Command("say", ("hello",)))
+    w.step()
+    assert [h.split()[1] for h in speaker.heard + mate.heard] == [str(said_at)] * 2
+
+
+def test_half_time_is_before_kick_off_at_once_then_kick_off_wait_cycles() -> None:
+    # rcssserver's callHalfTime: half_time and before_kick_off in one step; the second half
+    # kicks off after kick_off_wait cycles with the clock stopped
+    w = World(ServerParams(half_time=1, kick_off_wait=5))  # 10 cycles a half
+    w.add_player("A", 9)
+    w.add_player("B", 9)
+    w.kick_off()
+    while "half_time" not in w.events:
+        w.step()
+    assert w.events == ["half_time", "before_kick_off"] and w.time == 10
+    stopped = 0
+    while "kick_off_r" not in w.events:
+        w.step()
+        stopped += 1
+        assert w.time == 10
+    assert stopped == 5
+
+
+def test_referee_stamps_a_step_change_with_the_new_cycle_and_a_command_one_with_the_old() -> None:
+    # rcssserver: a kick-off taken (a command) is announced when the kick comes, in the cycle
+    # it was sent in; a goal (the step) in the cycle the step starts
+    w = started()
+    p = w.players[("l", 1)]
+    p.x, p.y, p.body = -0.8, 0.0, 0.0
+    sent_in = w.time
+    w.command(p, Command("kick", (100.0, 0.0)))
+    w.step()
+    assert w.referee == [(sent_in, "play_on")] and w.time == sent_in + 1
+    w.players[("r", 1)].x = 40.0
+    w.ball = [50.0, 0.0, 3.0, 0.0]
+    w.step()
+    assert w.referee == [(w.time, "goal_l_1")] and w.time == sent_in + 2
