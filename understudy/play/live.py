@@ -4,11 +4,14 @@
   answering the latest see still has. A `sense_body` opens every cycle, so the clock counts them:
   a command answers its see in time when no later `sense_body` arrived before it was sent.
 - `PlayState`: the referee's play mode, goals, half time and time over, from `hear`.
-- `safe_command`: what a player does when its imitation answer is late or missing.
+- `safe_command`: what a player does when its imitation answer is missing (or late, with
+  `LatePolicy.FALLBACK`).
+- `LatePolicy`: what a player does with an answer that would land after the cycle ends.
 - `kickoff_move`: the `move` an original made before kick-off, read from its log.
-- `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, fallbacks and
-  the action mix, and with a puppet its live fidelity (`understudy.play.fidelity`); `to_json()`
-  is the stable shape of `understudy proxy play --stats`.
+- `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, late answers
+  sent, fallbacks and the action mix, and with a puppet its live fidelity
+  (`understudy.play.fidelity`); `to_json()` is the stable shape of `understudy proxy play
+  --stats`.
 - `ShadowScore`: the imitator's prediction for each see against the command the real player
   sent next (the pairing of `understudy.cases.pairing`: a command answers the most recent
   see), scored with `understudy.evaluate.metrics.score`.
@@ -19,6 +22,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Collection, Iterable
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Final
 
@@ -35,6 +39,7 @@ __all__ = [
     "DEFAULT_FORMATION",
     "SAFE_TURN",
     "CycleClock",
+    "LatePolicy",
     "PlayState",
     "PlayerStats",
     "ShadowScore",
@@ -128,9 +133,23 @@ class PlayState:
         return self.move_allowed and (not before or message.startswith("goal_"))
 
 
+class LatePolicy(StrEnum):
+    """What a player does, in real time, when the retrieval answer may land after the cycle ends.
+
+    `SEND` waits for the answer up to the query timeout even past the cycle's end and sends it
+    (the server applies it in the cycle it arrives in, as the original's own timer often does);
+    `FALLBACK` sends the safe command when the cycle's time is up. Synch mode always falls back:
+    its `(done)` may not wait.
+    """
+
+    SEND = "send"
+    FALLBACK = "fallback"
+
+
 def safe_command(scene: Scene | None) -> Command:
-    """The command sent when the imitation answer is late or failed: look for the ball, turn to
-    it, run to it. It never kicks (a blind kick can score for the other side).
+    """The command sent when the imitation answer is missing (or late, with `FALLBACK`): look
+    for the ball, turn to it, run to it. It never kicks (a blind kick can score for the other
+    side).
 
     - no see yet, or no ball in it: `(turn 30)`;
     - the ball more than 10° off: turn by its direction;
@@ -197,7 +216,8 @@ class PlayerStats:
 
     `queries` counts retrieval requests; every see is `answered` by one command, either the
     service's answer or the safe command (a fallback, counted by reason). A deadline miss is a
-    command sent after the next cycle had started.
+    command sent after the next cycle had started; `late_sent` counts those that were the
+    service's answer all the same (not fallbacks).
     """
 
     team: str
@@ -206,6 +226,7 @@ class PlayerStats:
     queries: int = 0
     answered: int = 0
     deadline_misses: int = 0
+    late_sent: int = 0
     fallbacks: Counter[str] = field(default_factory=Counter)
     actions: Counter[str] = field(default_factory=Counter)
     server_errors: Counter[str] = field(default_factory=Counter)
@@ -223,6 +244,8 @@ class PlayerStats:
         self.deadline_misses += late
         if fallback is not None:
             self.fallbacks[fallback] += 1
+        elif late:
+            self.late_sent += 1
 
     def to_json(self) -> dict[str, object]:
         p50, p99 = percentiles_ms(self.latencies_s)
@@ -236,6 +259,7 @@ class PlayerStats:
             "p50_ms": p50,
             "p99_ms": p99,
             "deadline_misses": self.deadline_misses,
+            "late_sent": self.late_sent,
             "fallbacks": sum(self.fallbacks.values()),
             "fallback_reasons": dict(self.fallbacks),
             "actions": dict(self.actions),

@@ -114,9 +114,10 @@ def test_stats_shape() -> None:
     s.sees = 3
     s.answer(0.002, Command("dash", (50.0,)), late=False)
     s.answer(0.004, Command("turn", (30.0,)), late=True, fallback="timeout")
+    s.answer(0.003, Command("kick", (80.0, 0.0)), late=True)  # the service's answer, sent late
     j = s.to_json()
-    assert j["deadline_misses"] == 1 and j["fallbacks"] == 1
+    assert j["deadline_misses"] == 2 and j["fallbacks"] == 1 and j["late_sent"] == 1
     assert j["fallback_reasons"] == {"timeout": 1}
-    assert j["actions"] == {"dash": 1, "turn": 1}
+    assert j["actions"] == {"dash": 1, "turn": 1, "kick": 1}
     assert j["p50_ms"] == pytest.approx(3.0)
     assert percentiles_ms([]) == (None, None)
