@@ -133,7 +133,7 @@ def _line(p: dict[str, Any]) -> str:
     p99 = "-" if p["p99_ms"] is None else f"{p['p99_ms']:.1f}"
     return (
         f"  {p['team']}_{p['unum']}: sees {p['sees']} queries {p['queries']} p99 {p99} ms "
-        f"misses {p['deadline_misses']} fallbacks {p['fallbacks']}{acc}"
+        f"misses {p['deadline_misses']} late sent {p['late_sent']} fallbacks {p['fallbacks']}{acc}"
     )
 
 
@@ -274,6 +274,7 @@ async def _play(
             margin_s=settings.margin_ms / 1000,
             synch_budget_s=settings.synch_budget_ms / 1000,
             query_timeout_s=settings.query_timeout_ms / 1000,
+            late=settings.late,
             join_timeout=settings.join_timeout_s,
             log=settings.log_dir / f"{settings.team}_{i + 1}.lsf" if settings.log_dir else None,
             puppet=_puppet(settings, i + 1),

@@ -1,11 +1,13 @@
 """One imitating player on UDP: init, then for every see a retrieval query and a command in time.
 
-The see's raw text goes to the retrieval service with a timeout of the time left in the cycle
-less a margin, and at most `query_timeout_s` (a slow service then leaves room for the safe
-command on a busy machine); the answer goes to the server as soon as it comes. A query that
-is late or fails, or answers a `move` (the server refuses it in play), is replaced by
-`understudy.play.live.safe_command` and counted by reason; so is a see with nothing in sight,
-which is not queried (the service refuses empty scenes). Before kick-off and after goals the
+The see's raw text goes to the retrieval service; the answer goes to the server as soon as it
+comes. With `late=LatePolicy.SEND` (the default) the query waits up to `query_timeout_s` even
+past the cycle's end, and an answer landing in the next cycle is sent (counted `late_sent`);
+with `LatePolicy.FALLBACK`, and always in synch mode, its timeout is the time left in the cycle
+less a margin, at most `query_timeout_s`. A query that times out or fails, or answers a `move`
+(the server refuses it in play), is replaced by `understudy.play.live.safe_command` and counted
+by reason; so is a see with nothing in sight, which is not queried (the service refuses empty
+scenes). Before kick-off and after goals the
 player sends its `move` (the original's, from its log, or a formation position). In synch
 (fast) mode it answers every `(think)` with `(done)` once the pending query is settled.
 
@@ -33,7 +35,7 @@ from typing import Any, TypeVar, cast
 from services.agent_proxy.puppet import Puppet
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
 from understudy.cases.lsf import LsfWriter
-from understudy.play.live import CycleClock, PlayerStats, PlayState, safe_command
+from understudy.play.live import CycleClock, LatePolicy, PlayerStats, PlayState, safe_command
 from understudy.protocol import (
     Command,
     Hear,
@@ -84,6 +86,7 @@ class Imitator(asyncio.DatagramProtocol):
         goalie: bool = False,
         margin_s: float = 0.01,
         query_timeout_s: float = 0.05,
+        late: LatePolicy = LatePolicy.SEND,
         synch_budget_s: float = 0.04,
         join_timeout: float = 30.0,
         silence_timeout: float = 5.0,
@@ -98,6 +101,7 @@ class Imitator(asyncio.DatagramProtocol):
         self.goalie = goalie
         self.margin_s = margin_s
         self.query_timeout_s = query_timeout_s
+        self.late = late
         self.join_timeout = join_timeout
         self.silence_timeout = silence_timeout
         self.log_path = log
@@ -274,7 +278,9 @@ class Imitator(asyncio.DatagramProtocol):
         cycle = self.clock.cycles
         left = self.clock.time_left(now) - self.margin_s
         if not self.clock.synch:
-            left = min(left, self.query_timeout_s)
+            # sending late beats the safe command, which the original would not send
+            late_ok = self.late is LatePolicy.SEND
+            left = self.query_timeout_s if late_ok else min(left, self.query_timeout_s)
         if "(" not in text[1:]:
             # nothing in sight: the service refuses an empty scene, and the safe command
             # (turn to look for the ball) is what the original does then too

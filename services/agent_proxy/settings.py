@@ -13,6 +13,7 @@ from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from services.agent_proxy.relay import PeerLimits
+from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
 
 __all__ = ["ProxySettings", "parse_addr"]
@@ -106,6 +107,10 @@ class ProxySettings(BaseSettings):
         default=50.0, gt=0, description="a query's longest wait in real time"
     )
     margin_ms: float = Field(default=10.0, ge=0, description="kept free before the cycle ends")
+    late: LatePolicy = Field(
+        default=LatePolicy.SEND,
+        description="play, real time: send an answer landing in the next cycle, or the fallback",
+    )
     synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
     join_timeout_s: float = Field(default=30.0, gt=0)
     puppet: str | None = Field(

@@ -8,6 +8,7 @@ from typing import Any
 
 import typer
 
+from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
 
 app = typer.Typer(
@@ -119,6 +120,11 @@ def play(
     query_timeout_ms: float = typer.Option(
         50.0, "--query-timeout-ms", help="a query's longest wait (real time)"
     ),
+    late: LatePolicy = typer.Option(
+        LatePolicy.SEND,
+        "--late",
+        help="real time: send an answer that lands in the next cycle, or the safe command",
+    ),
     synch_budget_ms: float = typer.Option(
         40.0,
         "--synch-budget-ms",
@@ -164,6 +170,7 @@ def play(
         log_dir=log_dir,
         margin_ms=margin_ms,
         query_timeout_ms=query_timeout_ms,
+        late=late,
         synch_budget_ms=synch_budget_ms,
         puppet=puppet,
         puppet_logs=puppet_logs,

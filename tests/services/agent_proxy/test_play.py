@@ -30,7 +30,8 @@ from tests.waiting import until
 from understudy.cases.lsf import LogReader
 from understudy.play.agents import make_agent
 from understudy.play.agents.runner import AgentRunner
-from understudy.protocol import Command, See
+from understudy.play.live import LatePolicy, safe_command
+from understudy.protocol import Command, See, parse_see
 
 PLAYERS = 3
 # The pitch, the players and the test share one event loop here, on a machine that may be
@@ -44,6 +45,7 @@ STATS_KEYS = {
     "p50_ms",
     "p99_ms",
     "deadline_misses",
+    "late_sent",
     "fallbacks",
     "actions",
 }
@@ -213,6 +215,55 @@ async def test_sees_that_arrive_together_make_one_query(service: RetrievalProces
         await retrieval.close()
         server.close()
     assert stats.queries == 1 and dict(stats.fallbacks) == {"busy": 1}, stats.fallbacks
+    assert not im.internal_errors
+
+
+@pytest.mark.parametrize("late", list(LatePolicy))
+async def test_an_answer_that_lands_in_the_next_cycle(
+    service: RetrievalProcess, late: LatePolicy
+) -> None:
+    """A see with no time left in its cycle (a 5 ms step, a 10 ms margin), and the next cycle
+    starts before the service can answer: `send` sends the service's answer late (late_sent,
+    not a fallback), `fallback` the safe command (no_time) without asking."""
+    server = await raw_client()
+    retrieval = Retrieval.connect(service.url, service.token)
+    assert await retrieval.warm()
+    expected = {
+        LatePolicy.SEND: await retrieval.action("TeamA_1", WARM_SEE, "Imitators", 5.0),
+        LatePolicy.FALLBACK: safe_command(parse_see(WARM_SEE, "Imitators")),
+    }[late]
+    im = Imitator(
+        team="Imitators",
+        server=("127.0.0.1", server.port),
+        retrieval=retrieval,
+        plan=lambda _: PlayerPlan("TeamA_1", Command("move", (-10.0, 0.0))),
+        query_timeout_s=5.0,
+        late=late,
+    )
+    player = asyncio.ensure_future(im.run())
+    try:
+        _, addr = await server.get()
+        server.send(b"(init l 1 play_on)\x00", addr)
+        await until(lambda: im.stats.unum == 1)
+        here = ("127.0.0.1", server.port)
+        im.datagram_received(b"(server_param (simulator_step 5))\x00", here)
+        # in one turn of the loop: the query cannot be answered before the next cycle starts
+        for msg in ("(sense_body 1 (view_mode high normal))", WARM_SEE, "(sense_body 2)"):
+            im.datagram_received(msg.encode() + b"\x00", here)
+        await until(lambda: im.stats.answered == 1)
+        sent, _ = await server.get()
+    finally:
+        im.stop()
+        stats = await player
+        await retrieval.close()
+        server.close()
+    assert sent.rstrip(b"\x00").decode() == expected.text()
+    counts = (stats.queries, stats.deadline_misses, stats.late_sent, dict(stats.fallbacks))
+    if late is LatePolicy.SEND:
+        assert counts == (1, 1, 1, {})
+    else:  # sent at once, in its cycle
+        assert counts == (0, 0, 0, {"no_time": 1})
+    assert stats.to_json()["late_sent"] == stats.late_sent
     assert not im.internal_errors
 
 
