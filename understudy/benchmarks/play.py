@@ -154,6 +154,7 @@ def run_bench(
     fast: bool = False,
     puppet: bool = True,
     reuse: str = "adapted",
+    late: str = "send",
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -173,6 +174,7 @@ def run_bench(
         "mode": "fast" if fast else "real time",
         "weights": weights.to_mapping(),
         "reuse": reuse,
+        "late": late,
     }
     imitation: list[dict[str, Any]] = []
     original: list[dict[str, Any]] = []
@@ -205,7 +207,7 @@ def run_bench(
                 noise = matches > 1
                 figures, summary, stats = _imitation_match(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
-                    log, reuse=reuse,
+                    log, reuse=reuse, late=late,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures
@@ -244,6 +246,7 @@ def _imitation_match(
     moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
     aggregate: str | None = None,
     reuse: str = "adapted",
+    late: str = "send",
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """One match of the imitators against Krislets: (figures, pitch summary, proxy stats);
     `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`."""
@@ -274,6 +277,8 @@ def _imitation_match(
             str(weights),
             "--reuse",
             reuse,
+            "--late",
+            late,
             "--moves-from",
             str(moves),
             "--stats",
@@ -313,6 +318,7 @@ def _imitation_match(
         "sees": sees,
         "deadline_misses": misses,
         "misses_per_1000_sees": 1000 * misses / sees if sees else None,
+        "late_sent": sum(p["late_sent"] for p in stats["players"]),
         "fallbacks": sum(p["fallbacks"] for p in stats["players"]),
         "p50_ms_max": max(p["p50_ms"] or 0 for p in stats["players"]),
         "p99_ms_max": max(p["p99_ms"] or 0 for p in stats["players"]),
@@ -322,7 +328,8 @@ def _imitation_match(
         "live_fidelity": stats.get("live_fidelity"),
         "players": stats["players"],
     }
-    log(json.dumps({k: figures[k] for k in ("score", "sees", "fallbacks", "live_fidelity")}))
+    shown = ("score", "sees", "late_sent", "fallbacks", "live_fidelity")
+    log(json.dumps({k: figures[k] for k in shown}))
     return figures, summary, stats
 
 

@@ -12,6 +12,7 @@ from rich.console import Console
 from rich.table import Table
 
 from understudy.cli.progress import progress
+from understudy.play.live import LatePolicy
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
 
@@ -309,6 +310,9 @@ def play(
     reuse: Reuse = typer.Option(
         Reuse.ADAPTED, help="the imitators' reuse: adapted, or verbatim (the paper's)"
     ),
+    late: LatePolicy = typer.Option(
+        LatePolicy.SEND, help="the imitators' late answers: send, or the safe command"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
@@ -329,6 +333,7 @@ def play(
         fast=fast,
         puppet=puppet,
         reuse=str(reuse),
+        late=str(late),
         log=_progress(as_json),
     )
     _emit(result, out)
