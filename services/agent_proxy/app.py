@@ -8,10 +8,10 @@
 Progress goes to stderr every `report_every_s` seconds (in record and shadow, a line of what
 the limits on peers caught, when that changed); `--stats` gets one JSON object whose
 `players` list has, per player, team, unum, sees, queries, p50_ms, p99_ms, deadline_misses,
-late_sent (the service's answers sent after their cycle), fallbacks, actions (and for shadow accuracy and per_action). In play with `--puppet`, each
-player has `live_fidelity` (`understudy.play.fidelity`) and the object has the team's
-(`live_fidelity`, the players' tallies together) and `puppets` (each program's pid, errors and
-aggregate log).
+late_sent (the service's answers sent after their cycle), fallbacks, actions (and for shadow
+accuracy and per_action). In play with `--puppet`, each player has `live_fidelity`
+(`understudy.play.fidelity`) and the object has the team's (`live_fidelity`, the players'
+tallies together) and `puppets` (each program's pid, errors and aggregate log).
 """
 
 from __future__ import annotations

@@ -4,8 +4,9 @@ retrieval service process, which is killed mid-match and started again."""
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 
 import pytest
@@ -19,6 +20,7 @@ from tests.services.agent_proxy.support import (
     SYNCH_BUDGET_MS,
     THINK_TIMEOUT,
     WARM_SEE,
+    RawClient,
     RetrievalProcess,
     match_against_krislets,
     play_settings,
@@ -187,9 +189,12 @@ async def test_the_service_killed_mid_match(
         assert sum(v for k, v in s.actions.items() if k != "move") == s.answered
 
 
-async def test_sees_that_arrive_together_make_one_query(service: RetrievalProcess) -> None:
-    """Two sees in one turn of the loop: the first is queried, the second finds the query out
-    and gets the safe command (one query at a time at the service, as the stats say)."""
+@contextlib.asynccontextmanager
+async def joined_player(
+    service: RetrievalProcess, late: LatePolicy = LatePolicy.SEND
+) -> AsyncIterator[tuple[Imitator, RawClient, Retrieval]]:
+    """One imitator of TeamA_1's case base, joined in play to a raw client as its server; it
+    leaves on exit (its stats then final)."""
     server = await raw_client()
     retrieval = Retrieval.connect(service.url, service.token)
     assert await retrieval.warm()
@@ -199,6 +204,7 @@ async def test_sees_that_arrive_together_make_one_query(service: RetrievalProces
         retrieval=retrieval,
         plan=lambda _: PlayerPlan("TeamA_1", Command("move", (-10.0, 0.0))),
         query_timeout_s=5.0,
+        late=late,
     )
     player = asyncio.ensure_future(im.run())
     try:
@@ -206,14 +212,22 @@ async def test_sees_that_arrive_together_make_one_query(service: RetrievalProces
         assert init.startswith(b"(init Imitators")
         server.send(b"(init l 1 play_on)\x00", addr)
         await until(lambda: im.stats.unum == 1)
+        yield im, server, retrieval
+    finally:
+        im.stop()
+        await player
+        await retrieval.close()
+        server.close()
+
+
+async def test_sees_that_arrive_together_make_one_query(service: RetrievalProcess) -> None:
+    """Two sees in one turn of the loop: the first is queried, the second finds the query out
+    and gets the safe command (one query at a time at the service, as the stats say)."""
+    async with joined_player(service) as (im, server, _):
         for _ in range(2):
             im.datagram_received(WARM_SEE.encode() + b"\x00", ("127.0.0.1", server.port))
         await until(lambda: im.stats.answered == 2)
-    finally:
-        im.stop()
-        stats = await player
-        await retrieval.close()
-        server.close()
+    stats = im.stats
     assert stats.queries == 1 and dict(stats.fallbacks) == {"busy": 1}, stats.fallbacks
     assert not im.internal_errors
 
@@ -225,26 +239,11 @@ async def test_an_answer_that_lands_in_the_next_cycle(
     """A see with no time left in its cycle (a 5 ms step, a 10 ms margin), and the next cycle
     starts before the service can answer: `send` sends the service's answer late (late_sent,
     not a fallback), `fallback` the safe command (no_time) without asking."""
-    server = await raw_client()
-    retrieval = Retrieval.connect(service.url, service.token)
-    assert await retrieval.warm()
-    expected = {
-        LatePolicy.SEND: await retrieval.action("TeamA_1", WARM_SEE, "Imitators", 5.0),
-        LatePolicy.FALLBACK: safe_command(parse_see(WARM_SEE, "Imitators")),
-    }[late]
-    im = Imitator(
-        team="Imitators",
-        server=("127.0.0.1", server.port),
-        retrieval=retrieval,
-        plan=lambda _: PlayerPlan("TeamA_1", Command("move", (-10.0, 0.0))),
-        query_timeout_s=5.0,
-        late=late,
-    )
-    player = asyncio.ensure_future(im.run())
-    try:
-        _, addr = await server.get()
-        server.send(b"(init l 1 play_on)\x00", addr)
-        await until(lambda: im.stats.unum == 1)
+    async with joined_player(service, late) as (im, server, retrieval):
+        expected = {
+            LatePolicy.SEND: await retrieval.action("TeamA_1", WARM_SEE, "Imitators", 5.0),
+            LatePolicy.FALLBACK: safe_command(parse_see(WARM_SEE, "Imitators")),
+        }[late]
         here = ("127.0.0.1", server.port)
         im.datagram_received(b"(server_param (simulator_step 5))\x00", here)
         # in one turn of the loop: the query cannot be answered before the next cycle starts
@@ -252,11 +251,7 @@ async def test_an_answer_that_lands_in_the_next_cycle(
             im.datagram_received(msg.encode() + b"\x00", here)
         await until(lambda: im.stats.answered == 1)
         sent, _ = await server.get()
-    finally:
-        im.stop()
-        stats = await player
-        await retrieval.close()
-        server.close()
+    stats = im.stats
     assert sent.rstrip(b"\x00").decode() == expected.text()
     counts = (stats.queries, stats.deadline_misses, stats.late_sent, dict(stats.fallbacks))
     if late is LatePolicy.SEND:
