@@ -296,7 +296,7 @@ class Imitator(asyncio.DatagramProtocol):
         # handled: sees that arrive together then find it busy instead of queueing beside it
         self.stats.queries += 1
         self._request = self._spawn(
-            self.retrieval.action(self.plan.case_base, text, self.team, _REQUEST_LIMIT_S)
+            self.retrieval.action(self.plan.case_base, text, self.team, self.side, _REQUEST_LIMIT_S)
         )
         self._pending = self._spawn(self._query(self._request, text, see, cycle, now, left))
 
@@ -333,7 +333,7 @@ class Imitator(asyncio.DatagramProtocol):
     ) -> None:
         if cmd is None:
             try:
-                scene = parse_see(text, self.team)
+                scene = parse_see(text, self.team, self.side)
             except ProtocolError:
                 scene = None
             cmd = safe_command(scene)

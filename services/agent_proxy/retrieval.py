@@ -81,11 +81,16 @@ class Retrieval:
     async def close(self) -> None:
         await self.http.aclose()
 
-    async def action(self, case_base: str, see: str, team: str, timeout: float) -> Command:
-        """The imitator's command for this see, within `timeout` seconds."""
+    async def action(
+        self, case_base: str, see: str, team: str, side: str | None, timeout: float
+    ) -> Command:
+        """The imitator's command for this see of a player of `team` on `side`, within `timeout`
+        seconds."""
         body: dict[str, Any] = {
             "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
         }  # fmt: skip
+        if side is not None:
+            body["side"] = side
         if self.weights is not None:
             body["weights"] = self.weights
         try:

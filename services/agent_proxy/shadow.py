@@ -94,7 +94,7 @@ class Shadow:
             assert session.team is not None and session.unum is not None
             cb = self.case_base(session.team, session.unum)
             task = asyncio.ensure_future(
-                self._query(p, cb, session.team, text, see, p.clock.cycles, now)
+                self._query(p, cb, session.team, session.side, text, see, p.clock.cycles, now)
             )
             self._tasks.add(task)
             task.add_done_callback(self._tasks.discard)
@@ -103,11 +103,19 @@ class Shadow:
         self.players.pop(id(session), None)
 
     async def _query(
-        self, p: ShadowPlayer, case_base: str, team: str, text: str, see: int, cycle: int, t0: float
+        self,
+        p: ShadowPlayer,
+        case_base: str,
+        team: str,
+        side: str | None,
+        text: str,
+        see: int,
+        cycle: int,
+        t0: float,
     ) -> None:
         p.stats.queries += 1
         try:
-            cmd = await self.retrieval.action(case_base, text, team, self.timeout_s)
+            cmd = await self.retrieval.action(case_base, text, team, side, self.timeout_s)
         except RetrievalFailed as e:
             p.stats.fallbacks[e.reason] += 1
             return

@@ -213,10 +213,19 @@ class SceneIn(RequestBody):
         return Scene(self.time, tuple(o.seen() for o in self.objects))
 
 
+_SIDE_DOC = (
+    "the viewer's side, l or r: the scene's goals, flags and lines are then named as a left-side "
+    "player names them (for r every l/r and t/b swapped, so `g l` is always the viewer's own "
+    "goal), as the case base's cases are; leave it out only where the case base's logs had no "
+    "init reply either"
+)
+
+
 class SceneQuery(RequestBody):
     """A scene as JSON objects (each player's type says whose side it is on)."""
 
     scene: SceneIn
+    side: Literal["l", "r"] | None = Field(None, description=_SIDE_DOC)
 
     @model_validator(mode="before")
     @classmethod
@@ -237,6 +246,7 @@ class SeeQuery(RequestBody):
         description="the viewer's team: tells teammates from opponents",
         examples=["Carleton"],
     )
+    side: Literal["l", "r"] | None = Field(None, description=_SIDE_DOC, examples=["l"])
 
 
 def _query_kind(v: Any) -> str | None:

@@ -279,7 +279,7 @@ async def case_view(
     stored = await store.stored_cases(case_base_id, [int(loaded.ids[position])])
     me = stored[int(loaded.ids[position])]
     try:
-        scene = parse_see(me.see, me.team)
+        scene = parse_see(me.see, me.team, me.side)
         action = parse_command(me.action)
     except ProtocolError as e:
         return _missing(request, team, f"case {position} cannot be read back: {e}")
@@ -301,7 +301,7 @@ async def case_view(
         rows.append({
             "rank": rank, "position": nb.index, "distance": nb.distance, "case": t,
             "action": index.actions[nb.index].text(),
-            "picture": drawing.case_svg(parse_see(t.see, t.team), index.actions[nb.index],
+            "picture": drawing.case_svg(parse_see(t.see, t.team, t.side), index.actions[nb.index],
                                         width=300, height=250, legend=False,
                                         title=f"#{rank} · case {nb.index}"),
             "breakdown": drawing.breakdown_svg(parts, w.values, scale=scale, width=220),

@@ -54,10 +54,11 @@ async def _timed_insert(store: Store, rows: Sequence[CaseTuple], *, reference: b
                             "kind": k,
                             "action": a,
                             "team": t,
+                            "side": side,
                             "see": s,
                             "line": n,
                         }
-                        for k, a, t, s, n in rows[i : i + _BATCH]
+                        for k, a, t, side, s, n in rows[i : i + _BATCH]
                     ],
                 )
         else:

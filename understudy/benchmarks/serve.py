@@ -78,13 +78,13 @@ async def store_case_bases(
 
 
 def rcss19_queries() -> list[dict[str, Any]]:
-    """Query bodies (`see` and `team`) from another match than the case base's: every tenth
-    see of four rcssserver 19 players."""
+    """Query bodies (`see`, `team` and `side`) from another match than the case base's: every
+    tenth see of four rcssserver 19 players."""
     out: list[dict[str, Any]] = []
     for p in sorted((SHARED / "rcss19-krislet-match2" / "players").glob("*.lsf.gz"))[:4]:
         cases, summary = read_cases(p)
-        team = summary.player.team if summary.player else None
-        out += [{"see": c.see_text, "team": team} for c in cases[::10]]
+        team, side = (summary.player.team, summary.player.side) if summary.player else (None, None)
+        out += [{"see": c.see_text, "team": team, "side": side} for c in cases[::10]]
     return out
 
 

@@ -20,6 +20,7 @@ from understudy.protocol import (
     Init,
     Message,
     ProtocolError,
+    Reconnect,
     clean,
     is_command,
     message_kind,
@@ -44,7 +45,9 @@ class LogReader:
     """Streams a log's entries, learning the player's identity from the init exchange.
 
     Teammates and opponents in a see are told apart by the team name of the player's own `init`,
-    which comes first in every log; sees read before it have only unknown players.
+    which comes first in every log; sees read before it have only unknown players. The side of
+    the server's init (or reconnect) reply names every later see's goals and flags relative to
+    the player's side (`understudy.soccer.sides`), so that left and right players' cases agree.
     Malformed lines are collected in `errors` (and their numbers in `malformed_lines`). Reading
     stops with `LogTooLarge` past one of `limits`; errors name the file as `source` (default:
     its path).
@@ -67,6 +70,7 @@ class LogReader:
 
     def __iter__(self) -> Iterator[LogEntry]:
         team: str | None = None
+        side: str | None = None
         source = str(self.path) if self.source is None else self.source
         for number, raw in read_lines(self.path, self.limits, source=source):
             text = clean(raw)
@@ -74,17 +78,21 @@ class LogReader:
                 continue
             try:
                 if self.skim and message_kind(text) in self.skim and not is_command(text):
-                    item = skim(text) or parse_line(text, team)
+                    item = skim(text) or parse_line(text, team, side)
                 else:
-                    item = parse_line(text, team)
+                    item = parse_line(text, team, side)
             except ProtocolError as e:
                 note_malformed(self.errors, e.located(source=source, line=number), self.limits)
                 continue
             if isinstance(item, Command) and item.kind in ("init", "reconnect"):
-                team = str(item.args[0])
+                team, side = str(item.args[0]), None
                 self.player = PlayerId(team)
             elif isinstance(item, Init) and self.player is not None:
+                side = item.side
                 self.player = PlayerId(self.player.team, item.unum, item.side)
+            elif isinstance(item, Reconnect) and self.player is not None:
+                side = item.side
+                self.player = PlayerId(self.player.team, self.player.unum, item.side)
             yield LogEntry(number, text, item)
 
 

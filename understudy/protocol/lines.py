@@ -51,8 +51,9 @@ def is_command(text: str) -> bool:
     return True
 
 
-def parse_line(text: str, team: str | None = None) -> Message | Command:
-    """Parse one logged line as a command or a server message, whichever its form says."""
+def parse_line(text: str, team: str | None = None, side: str | None = None) -> Message | Command:
+    """Parse one logged line as a command or a server message, whichever its form says (a see
+    for the viewer's `team` and `side`, as `parse_message` reads it)."""
     if is_command(text):
         return parse_command(text)
-    return parse_message(text, team)
+    return parse_message(text, team, side)

@@ -253,11 +253,12 @@ def message_kind(text: str) -> str:
     return m.group(1) if m else ""
 
 
-def parse_message(text: str, team: str | None = None) -> Message:
-    """Parse one server message; `team` (the viewer's) tells teammates from opponents in a see."""
+def parse_message(text: str, team: str | None = None, side: str | None = None) -> Message:
+    """Parse one server message; `team` (the viewer's) tells teammates from opponents in a see,
+    and `side` (the viewer's) names its goals and flags relative to that side (`parse_see`)."""
     kind = message_kind(text)
     if kind == "see":
-        s = parse_see(text, team)
+        s = parse_see(text, team, side)
         return See(s.time, s)
     if kind == "":
         raise ProtocolError("a message starts with '('", text, 0)
@@ -267,10 +268,10 @@ def parse_message(text: str, team: str | None = None) -> Message:
     if kind == "init":
         if len(args) != 3:
             raise ProtocolError("init takes side, unum and play mode", text, 0)
-        side = args[0]
-        if side not in ("l", "r"):
-            raise ProtocolError(f"side must be l or r, not {format_sexpr(side)}", text, 6)
-        return Init(str(side), _int(args[1], text), str(args[2]))
+        told = args[0]
+        if told not in ("l", "r"):
+            raise ProtocolError(f"side must be l or r, not {format_sexpr(told)}", text, 6)
+        return Init(str(told), _int(args[1], text), str(args[2]))
     if kind == "reconnect":
         if len(args) != 2 or not all(isinstance(a, str) for a in args):
             raise ProtocolError("reconnect takes side and play mode", text, 0)

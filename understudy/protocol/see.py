@@ -26,6 +26,7 @@ from typing import Final, cast
 from understudy.protocol.errors import ProtocolError
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import ObjectType, Scene, SeenObject
+from understudy.soccer.sides import SIDES, mirrored
 
 __all__ = ["parse_see"]
 
@@ -54,10 +55,10 @@ _Resolved = tuple[ObjectType, str, str | None, int | None, bool, bool]
 _NAMES: dict[str, _Resolved] = {}
 _NAME_CACHE_MAX: Final = 50_000
 _FIRST_PLAYER: Final = int(ObjectType.TEAMMATE)
-# The fast path's names, per viewer team: the text before an item's first ')', with its " (("
-# (which the lookup checks, so a hit proves the name well formed) -> the resolved name with the
-# player type already told from the team.
-_BY_TEAM: dict[str | None, dict[str, _Resolved]] = {}
+# The fast path's names, per viewer team and side: the text before an item's first ')', with its
+# " ((" (which the lookup checks, so a hit proves the name well formed) -> the resolved name with
+# the player type already told from the team and the name made relative to the side.
+_BY_TEAM: dict[tuple[str | None, bool], dict[str, _Resolved]] = {}
 _TEAMS_MAX: Final = 16
 _TEAM_NAMES_MAX: Final = _NAME_CACHE_MAX // _TEAMS_MAX  # all teams together: _NAMES's bound
 
@@ -125,71 +126,90 @@ def _lookup(name: str) -> _Resolved | None:
     return hit
 
 
-def _team_names(team: str | None) -> dict[str, _Resolved]:
+def _team_names(key: tuple[str | None, bool]) -> dict[str, _Resolved]:
     if len(_BY_TEAM) >= _TEAMS_MAX:
         _BY_TEAM.clear()  # bounded like _NAMES: callers choose the team strings
     out: dict[str, _Resolved] = {}
-    _BY_TEAM[team] = out
+    _BY_TEAM[key] = out
     return out
 
 
-def _fast_name(key: str, team: str | None, names: dict[str, _Resolved]) -> _Resolved | None:
-    """Resolve a fast-path key (' ((' and the name's text) for `team`, or None if it is not one."""
+def _for_viewer(res: _Resolved, team: str | None, right: bool) -> _Resolved:
+    """A resolved name with the player type told from `team` and the name relative to the side."""
+    typ, canon, oteam, unum, goalie, close = res
+    if typ >= _FIRST_PLAYER and oteam is not None and team is not None:
+        typ = ObjectType.TEAMMATE if oteam == team else ObjectType.OPPONENT
+    elif right:
+        canon = mirrored(canon)
+    return (typ, canon, oteam, unum, goalie, close)
+
+
+def _fast_name(
+    key: str, team: str | None, right: bool, names: dict[str, _Resolved]
+) -> _Resolved | None:
+    """Resolve a fast-path key (' ((' and the name's text) for the viewer, or None if it is not
+    one."""
     if not key.startswith(" ((") or "(" in key[3:]:
         return None
     res = _lookup(key[3:])
     if res is None:
         return None
-    typ, canon, oteam, unum, goalie, close = res
-    if typ >= _FIRST_PLAYER and oteam is not None and team is not None:
-        typ = ObjectType.TEAMMATE if oteam == team else ObjectType.OPPONENT
-        res = (typ, canon, oteam, unum, goalie, close)
+    res = _for_viewer(res, team, right)
     if len(names) >= _TEAM_NAMES_MAX:
         names.clear()
     names[key] = res
     return res
 
 
-def parse_see(text: str, team: str | None = None) -> Scene:
-    """Parse a see message; `team` is the viewer's team name, which tells teammates from opponents.
+def parse_see(text: str, team: str | None = None, side: str | None = None) -> Scene:
+    """Parse a see message; `team` is the viewer's team name, which tells teammates from opponents,
+    and `side` (`l` or `r`) the viewer's side, which names the scene's goals, flags and lines as a
+    left-side viewer would (`understudy.soccer.sides`; None keeps the server's names).
 
     Players whose team is not visible, and every player when `team` is None, are UNKNOWN.
     Raises ProtocolError naming the position of the first thing that does not fit the grammar.
+
+    >>> parse_see("(see 3 ((g l) 20 5))", side="r").objects[0].name
+    'g r'
     """
+    if side is not None and side not in SIDES:
+        raise ValueError(f"side must be l, r or None, not {side!r}")
+    right = side == "r"
     # Every check below that fails hands the text to the general path, which parses what the
     # fast path does not take and locates errors; none of them raises here.
     if not text.startswith("(see "):
-        return _parse_located(text, team)
+        return _parse_located(text, team, right)
     j = text.find(" ", 5)
     time = text[5:j]
     if j < 0 or not (time.isdigit() and time.isascii()):
-        return _parse_located(text, team)
+        return _parse_located(text, team, right)
     # " ((N1) R1) ((N2) R2))" -> [" ((N1", " R1", " ((N2", " R2", "", ""]: once each name is
     # known and each value text is in the alphabet, the text is exactly the grammar's.
     parts = text[j:].split(")")
     raws = parts[1:-2:2]
     if len(parts) % 2 or parts[-1] or parts[-2] or not raws:
-        return _parse_located(text, team)
+        return _parse_located(text, team, right)
     joined = " ".join(raws)
     if _FAST_VALUES.fullmatch(joined) is None:
-        return _parse_located(text, team)
+        return _parse_located(text, team, right)
     try:
         vals = list(map(float, joined.split()))
     except ValueError:
-        return _parse_located(text, team)
+        return _parse_located(text, team, right)
     if ("e" in joined or "E" in joined) and not all(map(math.isfinite, vals)):
-        return _parse_located(text, team)
-    names = _BY_TEAM.get(team)
+        return _parse_located(text, team, right)
+    viewer = (team, right)
+    names = _BY_TEAM.get(viewer)
     if names is None:
-        names = _team_names(team)
+        names = _team_names(viewer)
     keys = parts[0:-2:2]
     got = list(map(names.get, keys))
     if None in got:
         for k, key in enumerate(keys):
             if got[k] is None:
-                got[k] = _fast_name(key, team, names)
+                got[k] = _fast_name(key, team, right, names)
                 if got[k] is None:
-                    return _parse_located(text, team)
+                    return _parse_located(text, team, right)
     resolved = cast("list[_Resolved]", got)
     objects: list[SeenObject] = []
     append = objects.append
@@ -263,7 +283,7 @@ def parse_see(text: str, team: str | None = None) -> Scene:
                 ),
             )
         elif typ < _FIRST_PLAYER:
-            return _parse_located(text, team)
+            return _parse_located(text, team, right)
         elif n == 6:
             obj = new(
                 SeenObject,
@@ -325,7 +345,7 @@ def parse_see(text: str, team: str | None = None) -> Scene:
                 ),
             )
         else:
-            return _parse_located(text, team)
+            return _parse_located(text, team, right)
         append(obj)
         i += n
     return Scene(int(time), tuple(objects))
@@ -351,7 +371,7 @@ def _seen(res: _Resolved, v: Sequence[float], flag: str | None) -> SeenObject:
     )
 
 
-def _parse_located(text: str, team: str | None) -> Scene:
+def _parse_located(text: str, team: str | None, right: bool = False) -> Scene:
     """The general path: item by item, so that an error names its position."""
     m = _HEAD.match(text)
     if m is None:
@@ -369,7 +389,7 @@ def _parse_located(text: str, team: str | None) -> Scene:
         res = _NAMES.get(name) or _lookup(name)
         if res is None:
             raise ProtocolError(f"unknown object name {name!r}", text, im.start(1))
-        typ, canon, oteam, unum, goalie, close = res
+        typ, canon, oteam, unum, goalie, close = _for_viewer(res, team, right)
         parts = raw.split()
         flag = None
         if parts and parts[-1] in ("t", "k"):
@@ -383,8 +403,6 @@ def _parse_located(text: str, team: str | None) -> Scene:
             raise ProtocolError("non-finite number", text, im.start(2))
         n = len(vals)
         if typ >= _FIRST_PLAYER:
-            if oteam is not None and team is not None:
-                typ = ObjectType.TEAMMATE if oteam == team else ObjectType.OPPONENT
             if n not in _PLAYER_COUNTS:
                 raise ProtocolError(f"a player takes 1-7 values, not {n}", text, im.start(2))
         elif flag is not None:

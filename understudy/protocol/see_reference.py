@@ -11,6 +11,7 @@ import math
 from understudy.protocol.errors import ProtocolError
 from understudy.protocol.sexpr import SExpr, parse_sexpr
 from understudy.soccer.scene import ObjectType, Scene, SeenObject
+from understudy.soccer.sides import relative_to_side
 
 __all__ = ["parse_see_reference"]
 
@@ -127,8 +128,8 @@ def _object(name: list[SExpr], values: list[str], team: str | None, text: str) -
     )
 
 
-def parse_see_reference(text: str, team: str | None = None) -> Scene:
-    """Parse a see message through the generic s-expression tree."""
+def parse_see_reference(text: str, team: str | None = None, side: str | None = None) -> Scene:
+    """Parse a see message through the generic s-expression tree, named for the viewer's side."""
     tree = parse_sexpr(text)
     if not isinstance(tree, list) or len(tree) < 2 or tree[0] != "see":
         raise ProtocolError("not a see message", text, 0)
@@ -143,4 +144,4 @@ def parse_see_reference(text: str, team: str | None = None) -> Scene:
         if not all(isinstance(v, str) for v in values):
             raise ProtocolError("nested values", text, 0)
         objects.append(_object(item[0], [str(v) for v in values], team, text))
-    return Scene(int(time_atom), tuple(objects))
+    return relative_to_side(Scene(int(time_atom), tuple(objects)), side)

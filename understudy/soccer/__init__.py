@@ -2,7 +2,8 @@
 
 - `field`: the field's size, its goals and the positions of its 55 flags and 4 lines;
 - `angles`: degrees folded the way the server folds them;
-- `scene`: what a player sees, as values: the seven object types, a seen object, a scene.
+- `scene`: what a player sees, as values: the seven object types, a seen object, a scene;
+- `sides`: scenes named as a left-side viewer names them, whichever side the viewer plays on.
 
 Layer 0 of the core: imports nothing of Understudy (the standard library only).
 """

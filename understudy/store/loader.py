@@ -20,7 +20,7 @@ from understudy.store.repository import Store
 
 __all__ = ["LoadedCases", "decode_rows", "load_cases"]
 
-Row = tuple[int, str, str | None, str, str]
+Row = tuple[int, str, str | None, str | None, str, str]
 
 
 @dataclass(frozen=True, slots=True)
@@ -37,12 +37,13 @@ class LoadedCases:
 
 
 def decode_rows(version: int, rows: Sequence[Row]) -> LoadedCases:
-    """Parse stored rows (id, see, team, kind, action) back into scenes and commands."""
+    """Parse stored rows (id, see, team, side, kind, action) back into scenes (named relative to
+    the viewer's side) and commands."""
     commands: dict[str, Command] = {}  # a case base repeats few distinct commands
     scenes: list[Scene] = []
     actions: list[Command] = []
-    for _id, see, team, _kind, action in rows:
-        scenes.append(parse_see(see, team))
+    for _id, see, team, side, _kind, action in rows:
+        scenes.append(parse_see(see, team, side))
         cmd = commands.get(action)
         if cmd is None:
             cmd = commands[action] = parse_command(action)

@@ -19,8 +19,9 @@ from understudy.store.models import TEAM_NAME_MAX
 
 __all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]
 
-CaseTuple = tuple[str, str, str | None, str, int]
-"""(kind, command text, viewer team, see text, line): one case as the store keeps it."""
+CaseTuple = tuple[str, str, str | None, str | None, str, int]
+"""(kind, command text, viewer team, viewer side, see text, line): one case as the store keeps
+it."""
 
 MAX_ERRORS_KEPT = 20
 
@@ -66,10 +67,10 @@ def parse_log(
     rows = out.rows
     try:
         for case in cases_from_entries(reader, summary, pairing=pairing, kinds=kinds):
-            team = reader.player.team if reader.player is not None else None
-            rows.append(
-                (case.action.kind, format_command(case.action), team, case.see_text, case.line)
-            )
+            player = reader.player
+            team, side = (player.team, player.side) if player is not None else (None, None)
+            action = format_command(case.action)
+            rows.append((case.action.kind, action, team, side, case.see_text, case.line))
     except (EOFError, OSError, zlib.error) as e:
         out.failure = f"truncated or corrupt file: {e}"
     except LogTooLarge as e:
@@ -81,7 +82,7 @@ def parse_log(
     summary.malformed_lines = reader.malformed_lines
     out.summary = summary
     out.errors = [str(e) for e in reader.errors[:MAX_ERRORS_KEPT]]
-    longest = max((len(team) for _, _, team, _, _ in rows if team), default=0)
+    longest = max((len(team) for _, _, team, _, _, _ in rows if team), default=0)
     if not out.failure and longest > TEAM_NAME_MAX:
         out.failure = (
             f"the player's team name is {longest} characters long: at most {TEAM_NAME_MAX} are kept"

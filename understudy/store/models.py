@@ -156,6 +156,9 @@ class CaseRow(Base):
     kind: Mapped[str] = mapped_column(String(32))
     action: Mapped[str] = mapped_column(Text)
     team: Mapped[str | None] = mapped_column(String(TEAM_NAME_MAX), nullable=True)
+    # the viewer's side (l or r), which names the see's goals and flags relative to it; None
+    # where it is not known (rows stored before it was kept, logs without an init reply)
+    side: Mapped[str | None] = mapped_column(String(1), nullable=True)
     see: Mapped[str] = mapped_column(Text)
     line: Mapped[int] = mapped_column(Integer)
 

@@ -107,6 +107,7 @@ class StoredCase:
     id: int
     see: str
     team: str | None  # the viewer's team (teammate vs opponent)
+    side: str | None  # the viewer's side (names relative to it), None where not known
     action: str
     file_name: str
     line: int

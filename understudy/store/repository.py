@@ -536,7 +536,16 @@ class Store:
             assert pg is not None
             await pg.copy_records_to_table(
                 "cases",
-                columns=["case_base_id", "import_id", "kind", "action", "team", "see", "line"],
+                columns=[
+                    "case_base_id",
+                    "import_id",
+                    "kind",
+                    "action",
+                    "team",
+                    "side",
+                    "see",
+                    "line",
+                ],
                 records=[(case_base_id, import_id, *r) for r in rows],
                 schema_name=await pg.fetchval("SELECT current_schema()"),
             )
@@ -551,10 +560,11 @@ class Store:
                         "kind": k,
                         "action": a,
                         "team": t,
+                        "side": side,
                         "see": s,
                         "line": n,
                     }
-                    for k, a, t, s, n in rows[start : start + _BATCH]
+                    for k, a, t, side, s, n in rows[start : start + _BATCH]
                 ],
             )
 
@@ -628,8 +638,8 @@ class Store:
 
     async def case_rows(
         self, case_base_id: int
-    ) -> tuple[int, list[tuple[int, str, str | None, str, str]]]:
-        """A consistent snapshot of a case base: its version and its (id, see, team, kind,
+    ) -> tuple[int, list[tuple[int, str, str | None, str | None, str, str]]]:
+        """A consistent snapshot of a case base: its version and its (id, see, team, side, kind,
         action) rows in storage order."""
         async with self.engine.connect() as conn:
             if conn.dialect.name == "postgresql":
@@ -641,11 +651,18 @@ class Store:
                 if version is None:
                     raise NotFound(f"no case base with id {case_base_id}")
                 rows = await conn.execute(
-                    select(_CASES.c.id, _CASES.c.see, _CASES.c.team, _CASES.c.kind, _CASES.c.action)
+                    select(
+                        _CASES.c.id,
+                        _CASES.c.see,
+                        _CASES.c.team,
+                        _CASES.c.side,
+                        _CASES.c.kind,
+                        _CASES.c.action,
+                    )
                     .where(_CASES.c.case_base_id == case_base_id)
                     .order_by(_CASES.c.id)
                 )
-                return version, [(r[0], r[1], r[2], r[3], r[4]) for r in rows]
+                return version, [(r[0], r[1], r[2], r[3], r[4], r[5]) for r in rows]
 
     async def stored_cases(self, case_base_id: int, ids: Sequence[int]) -> dict[int, StoredCase]:
         """Some cases of a case base by database id, with the file and line each came from."""
@@ -657,6 +674,7 @@ class Store:
                     _CASES.c.id,
                     _CASES.c.see,
                     _CASES.c.team,
+                    _CASES.c.side,
                     _CASES.c.action,
                     ImportRecord.file_name,
                     _CASES.c.line,
@@ -664,7 +682,7 @@ class Store:
                 .join(ImportRecord, ImportRecord.id == _CASES.c.import_id)
                 .where(_CASES.c.case_base_id == case_base_id, _CASES.c.id.in_(list(ids)))
             )
-            return {r[0]: StoredCase(r[0], r[1], r[2], r[3], r[4], r[5]) for r in rows}
+            return {r[0]: StoredCase(*r) for r in rows}
 
 
 def _weight_set(row: Any) -> WeightSetInfo:

@@ -44,6 +44,7 @@ from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import Scene
+from understudy.soccer.sides import relative_to_side
 from understudy.store.records import TeamInfo
 
 router = APIRouter(
@@ -92,9 +93,9 @@ ServingDep = Annotated[_Serving, Depends(_serving)]
 
 def _scene(q: SceneQuery | SeeQuery, where: str = "see") -> Scene:
     if isinstance(q, SceneQuery):
-        return q.scene.scene()
+        return relative_to_side(q.scene.scene(), q.side)
     try:
-        scene = parse_see(q.see, q.team)
+        scene = parse_see(q.see, q.team, q.side)
     except ProtocolError as e:
         raise HTTPException(422, f"{where}: {e}") from None
     if not scene.objects:

@@ -62,6 +62,37 @@ def test_command_pairs_with_the_most_recent_see(tmp_path: Path) -> None:
     assert s.player is not None and (s.player.team, s.player.unum, s.player.side) == ("T", 3, "l")
 
 
+def test_a_right_side_players_scenes_are_named_as_the_left_side_names_them(
+    tmp_path: Path,
+) -> None:
+    log = tmp_path / "r.lsf"
+    log.write_text(
+        "(see 0 ((g l) 9 0))\n(turn 1)\n"  # before the init reply: the server's names
+        "(init T (version 9))\n(init r 2 before_kick_off)\n"
+        "(see 0 ((g l) 10 0) ((f t l 20) 30 5) ((l b) 5 80) ((b) 2 0))\n(dash 20.0)\n"
+        "(reconnect T 2)\n(reconnect l play_on)\n(see 1 ((g l) 11 0))\n(turn 5.0)\n"
+    )
+    cases, s = read_cases(log)
+    assert [[o.name for o in c.scene.objects] for c in cases] == [
+        ["g l"],
+        ["g r", "f b r 20", "l t", "b"],
+        ["g l"],  # the reconnect reply put the player on the left
+    ]
+    assert s.player is not None and s.player.side == "l"
+
+
+def test_recorded_right_side_logs_are_mirrored(pitch_logs: list[Path]) -> None:
+    from understudy.protocol import parse_see
+
+    right = [p for p in pitch_logs if read_cases(p)[1].player.side == "r"]  # type: ignore[union-attr]
+    assert right, "the project's match has right-side players"
+    cases, s = read_cases(right[0])
+    assert s.player is not None
+    for c in cases[:300]:
+        assert c.scene == parse_see(c.see_text, s.player.team, "r")
+    assert any(c.scene != parse_see(c.see_text, s.player.team) for c in cases)
+
+
 def test_malformed_lines_are_reported_and_skipped(tmp_path: Path) -> None:
     log = tmp_path / "bad.lsf.gz"
     with gzip.open(log, "wt") as f:

@@ -295,28 +295,35 @@ _values = st.lists(
 ).map(" ".join)
 
 
+_sides = st.sampled_from([None, "l", "r"])
+
+
 @settings(max_examples=500, deadline=None)
-@given(st.lists(st.tuples(_names, _values), max_size=8), st.sampled_from([None, "T"]))
+@given(st.lists(st.tuples(_names, _values), max_size=8), st.sampled_from([None, "T"]), _sides)
 def test_fast_see_parser_equals_the_reference(
-    objs: list[tuple[str, str]], team: str | None
+    objs: list[tuple[str, str]], team: str | None, side: str | None
 ) -> None:
     text = "(see 3 " + " ".join(f"(({n}) {v})" for n, v in objs) + ")"
     try:
-        expected = parse_see_reference(text, team)
+        expected = parse_see_reference(text, team, side)
     except ProtocolError:
         with pytest.raises(ProtocolError):
-            parse_see(text, team)
+            parse_see(text, team, side)
         return
-    assert parse_see(text, team) == expected
+    assert parse_see(text, team, side) == expected
 
 
-def test_fast_see_parser_equals_the_reference_on_recorded_sees(player_logs: list[Path]) -> None:
+@pytest.mark.parametrize("side", [None, "r"])
+def test_fast_see_parser_equals_the_reference_on_recorded_sees(
+    player_logs: list[Path], side: str | None
+) -> None:
     sees = [line for line in _lines(player_logs[0]) if line.startswith("(see")][:500]
+    right = side == "r"
     for text in sees:
-        expected = parse_see_reference(text, "Carleton")
-        assert parse_see(text, "Carleton") == expected
+        expected = parse_see_reference(text, "Carleton", side)
+        assert parse_see(text, "Carleton", side) == expected
         # Real sees take the fast path; the general one, which takes the rest, must agree too.
-        assert _parse_located(text, "Carleton") == expected
+        assert _parse_located(text, "Carleton", right) == expected
 
 
 # Where the fast path hands over to the general one: a see in the server's layout, then a few
@@ -355,17 +362,17 @@ _odd_tokens = [
 _odd_spaces = ["", "  ", "\t", "\n", " \t"]
 
 
-def _outcome(parse: Callable[[str, str | None], Scene], text: str, team: str | None) -> object:
+def _outcome(parse: Callable[[], Scene]) -> object:
     try:
-        return parse(text, team)
+        return parse()
     except ProtocolError as e:
         return (e.reason, e.position)
 
 
 @settings(max_examples=1000, deadline=None)
-@given(st.data(), st.sampled_from([None, "T"]))
+@given(st.data(), st.sampled_from([None, "T"]), _sides)
 def test_fast_see_path_equals_the_general_path_near_the_server_layout(
-    data: st.DataObject, team: str | None
+    data: st.DataObject, team: str | None, side: str | None
 ) -> None:
     items = []
     for name, counts in data.draw(st.lists(st.sampled_from(_layout_names), max_size=6)):
@@ -383,4 +390,6 @@ def test_fast_see_path_equals_the_general_path_near_the_server_layout(
             i = data.draw(st.integers(0, len(text)))
             j = data.draw(st.integers(i, min(len(text), i + 3)))
             text = text[:i] + data.draw(st.sampled_from(_odd_tokens + _odd_spaces)) + text[j:]
-    assert _outcome(parse_see, text, team) == _outcome(_parse_located, text, team)
+    assert _outcome(lambda: parse_see(text, team, side)) == _outcome(
+        lambda: _parse_located(text, team, side == "r")
+    )

@@ -241,7 +241,7 @@ async def test_an_answer_that_lands_in_the_next_cycle(
     not a fallback), `fallback` the safe command (no_time) without asking."""
     async with joined_player(service, late) as (im, server, retrieval):
         expected = {
-            LatePolicy.SEND: await retrieval.action("TeamA_1", WARM_SEE, "Imitators", 5.0),
+            LatePolicy.SEND: await retrieval.action("TeamA_1", WARM_SEE, "Imitators", "l", 5.0),
             LatePolicy.FALLBACK: safe_command(parse_see(WARM_SEE, "Imitators")),
         }[late]
         here = ("127.0.0.1", server.port)
@@ -278,14 +278,21 @@ async def test_the_players_reuse_is_the_services_reuse_setting(
     for reuse in ("adapted", "verbatim"):
         retrieval = Retrieval.connect(service.url, service.token, k=1, reuse=reuse)
         try:
-            got = [await retrieval.action(name, s, "Imitators", 5.0) for s in sees]
+            got = [await retrieval.action(name, s, "Imitators", "l", 5.0) for s in sees]
         finally:
             await retrieval.close()
         for s, cmd in zip(sees, got, strict=True):
             r = httpx.post(
                 service.url + "/retrieve",
                 headers=service.headers,
-                json={"case_base": name, "see": s, "team": "Imitators", "k": 1, "reuse": reuse},
+                json={
+                    "case_base": name,
+                    "see": s,
+                    "team": "Imitators",
+                    "side": "l",
+                    "k": 1,
+                    "reuse": reuse,
+                },
             )
             assert r.status_code == 200, r.text
             assert cmd.text() == r.json()["action"]["command"]

@@ -7,12 +7,15 @@ from pathlib import Path
 import httpx
 
 from tests.services.retrieval.conftest import Headers, MakeTeam, upload
+from tests.sides import from_both_sides, situation
 from understudy.cases.pairing import read_cases
+from understudy.protocol import parse_see
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Matching, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import CaseAttributes
 from understudy.reuse.selection import Selection, select_action
+from understudy.soccer.scene import Scene
 
 
 def _query_cases(small_logs: list[Path]) -> list[tuple[str, str]]:
@@ -46,8 +49,6 @@ async def test_retrieve_matches_the_core(
             )
             assert r.status_code == 200, r.text
             body = r.json()
-            from understudy.protocol import parse_see
-
             expected = index.knn(parse_see(see, team), weights, 7)
             assert [n["distance"] for n in body["neighbours"]] == [n.distance for n in expected]
             assert [n["kind"] for n in body["neighbours"]] == [
@@ -60,45 +61,64 @@ async def test_retrieve_matches_the_core(
             assert body["case_base_version"] == 1
 
 
-async def test_json_scene_equals_see_text(
-    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
-) -> None:
-    from understudy.protocol import parse_see
-
-    see, team = _query_cases(small_logs)[3]
-    scene = parse_see(see, team)
-    objects = [
+def _objects(scene: Scene) -> list[dict[str, object]]:
+    """A scene's objects as `POST /retrieve` takes them in `scene`."""
+    fields = ("dist_change", "dir_change", "body_dir", "head_dir", "team", "unum")
+    return [
         {
-            k: v
-            for k, v in {
-                "type": o.type.label,
-                "name": o.name,
-                "distance": o.distance,
-                "direction": o.direction,
-                "dist_change": o.dist_change,
-                "dir_change": o.dir_change,
-                "body_dir": o.body_dir,
-                "head_dir": o.head_dir,
-                "team": o.team,
-                "unum": o.unum,
-                "goalie": o.goalie,
-                "close": o.close,
-            }.items()
-            if v is not None
+            "type": o.type.label,
+            "name": o.name,
+            "distance": o.distance,
+            "direction": o.direction,
+            "goalie": o.goalie,
+            "close": o.close,
+            **{f: getattr(o, f) for f in fields if getattr(o, f) is not None},
         }
         for o in scene.objects
     ]
+
+
+async def test_json_scene_equals_see_text(
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
+) -> None:
+    see, team = _query_cases(small_logs)[3]
+    scene = parse_see(see, team)
     a = await client.post(
         "/retrieve", headers=loaded, json={"case_base": "k", "see": see, "team": team}
     )
     b = await client.post(
         "/retrieve",
         headers=loaded,
-        json={"case_base": "k", "scene": {"time": scene.time, "objects": objects}},
+        json={"case_base": "k", "scene": {"time": scene.time, "objects": _objects(scene)}},
     )
     assert a.status_code == b.status_code == 200, (a.text, b.text)
     assert a.json()["neighbours"] == b.json()["neighbours"]
     assert a.json()["action"] == b.json()["action"]
+
+
+async def test_one_situation_seen_from_either_side_gets_one_answer(
+    client: httpx.AsyncClient, loaded: Headers
+) -> None:
+    for me, ball in [((-20.0, 5.0, 10.0), (-14.0, 6.0)), ((30.0, -10.0, -150.0), (31.0, -10.5))]:
+        left, right = from_both_sides(situation(me, ball, [(-10.0, 0.0), (5.0, 5.0)]))
+        server_names = parse_see(right, "A")  # as JSON objects, named as the server names them
+        bodies = [
+            {"see": left, "team": "A", "side": "l"},
+            {"see": right, "team": "A", "side": "r"},
+            {"scene": {"time": 5, "objects": _objects(server_names)}, "side": "r"},
+        ]
+        answers = []
+        for body in bodies:
+            r = await client.post("/retrieve", headers=loaded, json={"case_base": "k", **body})
+            assert r.status_code == 200, r.text
+            answers.append((r.json()["action"], r.json()["neighbours"]))
+        assert answers[0] == answers[1] == answers[2]
+        # the same see without its side is another scene: the right-hand player's own goal is
+        # then named as the one it attacks
+        r = await client.post(
+            "/retrieve", headers=loaded, json={"case_base": "k", "see": right, "team": "A"}
+        )
+        assert r.json()["neighbours"] != answers[0][1]
 
 
 async def test_batch_answers_each_query(

@@ -75,7 +75,7 @@ async def test_case_view_draws_the_case_and_its_neighbours(
     team = await store.team("alpha")
     info = await store.case_base(team.id, "k")
     _, rows = await store.case_rows(info.id)
-    scene = parse_see(rows[-1][1], rows[-1][2])
+    scene = parse_see(rows[-1][1], rows[-1][2], rows[-1][3])
     svgs = _svgs(r.text)
     # the case, three neighbours' breakdown bars, then three neighbours drawn
     assert _objects(svgs[0]) == len(scene.objects)
