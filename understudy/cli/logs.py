@@ -15,6 +15,9 @@ from understudy.cases.from_game import from_game as rebuild_from_game
 from understudy.cases.limits import LogTooLarge
 from understudy.cases.pairing import Pairing, summarise
 from understudy.cases.rcg import RcgFormatError
+from understudy.cli.weights import resolve_weights
+from understudy.evaluate.conflicts import find_conflicts, observe
+from understudy.soccer.scene import OBJECT_TYPES
 
 app = typer.Typer(help="Inspect .lsf logs.", no_args_is_help=True)
 
@@ -145,3 +148,47 @@ def compare_sees_command(
         f"{c.same_objects_fraction:.2%}; values equal {c.values_equal_fraction:.2%}, "
         f"within one step {c.values_within_step_fraction:.2%}"
     )
+
+
+@app.command("conflicts")
+def conflicts(
+    logs: list[Path] = typer.Argument(..., exists=True, dir_okay=False, help=".lsf or .lsf.gz"),
+    weights: str = typer.Option(
+        "equal",
+        help="the inputs are the object types weighed above 0: equal | expert | w,... | FILE",
+    ),
+    agent: str = typer.Option("krislet", help="whose expert weights 'expert' means"),
+    grid: float = typer.Option(
+        0.0, min=0.0, help="metres: positions snapped to this grid (0: as the server sent them)"
+    ),
+    examples: int = typer.Option(5, min=0, max=20, help="input groups shown"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
+) -> None:
+    """Cases whose inputs are the same but whose actions differ, by action, with examples, and
+    what each context a see does not show (body, play mode, change values, last action, memory)
+    leaves unexplained."""
+    try:
+        w = resolve_weights(weights, agent)
+        observed = [o for p in logs for o in observe(p)[0]]
+    except (ValueError, LogTooLarge) as e:
+        typer.echo(f"error: {e}", err=True)
+        raise typer.Exit(1) from None
+    types = frozenset(t for t, v in zip(OBJECT_TYPES, w.values, strict=True) if v > 0)
+    report = find_conflicts(observed, types, grid, examples)
+    if as_json:
+        typer.echo(json.dumps(report.to_json(), indent=2))
+        return
+    table = Table("action", "cases", "conflicting", "share")
+    for kind, (n, c) in sorted(report.by_action.items()):
+        table.add_row(kind, f"{n:,}", f"{c:,}", f"{c / n:.1%}" if n else "-")
+    table.add_row("all", f"{report.cases:,}", f"{report.conflicting:,}", f"{report.share:.1%}")
+    Console().print(table)
+    if report.unexplained:
+        left = Table("context added", "still mispredicted", "of")
+        for context, still in report.left_with.items():
+            left.add_row(context, f"{still:,}", f"{report.unexplained:,}")
+        Console().print(left)
+    for example in report.examples:
+        acts = ", ".join(f"{k} ×{n}" for k, n in example.actions)
+        typer.echo(f"line {example.line}: {acts}\n  {example.see[:200]}")
+    typer.echo(report.verdict())

@@ -3,6 +3,8 @@
 - `metrics`: accuracy, per-action precision, recall and F, the global F, the confusion matrix;
 - `situations`: the situation a see is in, by what it shows of the ball (what live fidelity is
   broken down by);
+- `conflicts`: cases whose inputs are the same but whose actions differ, and which context a
+  see does not show explains them (the sign of a player with state);
 - `offline`: the paper's evaluation on logs: a base drawn from training logs, test cases from
   others, k-NN and action selection on each, scored; and cross-validation over logs.
 
