@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from services.retrieval.metrics import Metrics
+from understudy.evaluate.conflicts import ConflictReport, Observed, find_conflicts
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.reuse.adaptation import Adaptation, CaseAttributes
@@ -35,6 +36,8 @@ class LoadedIndex:
     ids: npt.NDArray[np.int64]  # database id of each indexed case
     index: CaseIndex
     adapted: CaseAttributes  # adapted reuse: the rules learned of the cases and their values
+    # cases sharing their inputs (every object type) with one that did something else (/ui)
+    conflicts: ConflictReport
     variants: dict[Similarity, CaseIndex] = field(default_factory=dict)
 
     def with_similarity(self, sim: Similarity) -> CaseIndex:
@@ -129,7 +132,9 @@ class IndexCache:
                 if known is None
                 else CaseAttributes.of(known, loaded.scenes, loaded.actions)
             )
-            return LoadedIndex(case_base_id, version, loaded.ids, index, adapted)
+            observed = [Observed(s, a) for s, a in zip(loaded.scenes, loaded.actions, strict=True)]
+            conflicts = find_conflicts(observed)
+            return LoadedIndex(case_base_id, version, loaded.ids, index, adapted, conflicts)
 
         entry = await asyncio.to_thread(build)
         if known is None:  # kept with the case base for this version (the next build, /ui)

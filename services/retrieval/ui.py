@@ -326,6 +326,11 @@ async def case_view(
         agrees=chosen.kind == action.kind,
         same_effect=agree(chosen, action),
         rules=[r.to_json() for r in loaded.adapted.adaptation.rules],
+        conflicts=loaded.conflicts,
+        conflict_links=[
+            (_case_link(name, e.position, k, weights), dict(e.actions))
+            for e in loaded.conflicts.examples
+        ],
         rows=rows,
         objects=len(scene.objects),
         picture=drawing.case_svg(scene, action, title=f"case {position} of {name}"),

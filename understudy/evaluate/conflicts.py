@@ -29,6 +29,7 @@ cases x1, x2 with C(x1) = C(x2) and a(x1) != a(x2), which no similarity over see
 
 from __future__ import annotations
 
+import math
 from collections import Counter, defaultdict
 from collections.abc import Hashable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -53,6 +54,8 @@ CONTEXTS: Final = ("body", "play_mode", "change", "last_action", "memory")
   ago."""
 
 _REMEMBERED: Final = ("b", "g l", "g r")
+_FIRST_PLAYER: Final = int(ObjectType.TEAMMATE)
+_UNNAMED: Final = frozenset({"F", "G"})
 _EXAMPLES_KEPT: Final = 20
 
 
@@ -75,15 +78,23 @@ def inputs(scene: Scene, types: frozenset[ObjectType], grid: float = 0.0) -> tup
     >>> inputs(parse_see("(see 0 ((b) 5 0) ((f c) 20 3))"), frozenset({ObjectType.BALL}))
     ((0, 'b', 5.0, 0.0),)
     """
+    # plain tuple fields, not the objects' properties: this runs once per case of a case base
+    # (and ObjectType's hash is Python code: types are looked up, and keyed, as plain ints)
+    wanted = [t in types for t in OBJECT_TYPES]
     out: list[tuple[int, str, float, float]] = []
     for o in scene.objects:
-        if o.type not in types or o.distance is None or not (o.named or o.type.is_player):
+        t, name, d, a = o[0] + 0, o[1], o[2], o[3]
+        if d is None or not wanted[t]:
             continue
-        name = o.name if o.named else ""
+        if t >= _FIRST_PLAYER:
+            name = ""  # players match within their type, by position alone
+        elif o[11] and name in _UNNAMED:
+            continue  # a close (F)/(G): which flag or goal, the see does not say
         if grid > 0:
-            out.append((int(o.type), name, round(o.x / grid) * grid, round(o.y / grid) * grid))
+            r = math.radians(a)
+            out.append((t, name, round(d * math.cos(r) / grid), round(d * math.sin(r) / grid)))
         else:
-            out.append((int(o.type), name, o.distance, o.direction))
+            out.append((t, name, d, a))
     return tuple(sorted(out))
 
 
@@ -153,8 +164,10 @@ class _Context:
 
 @dataclass(frozen=True, slots=True)
 class Example:
-    """One input group whose cases did different things: a case of it, and the kinds' counts."""
+    """One input group whose cases did different things: its first case (position among the
+    cases given, see text, log line), and the kinds' counts."""
 
+    position: int
     see: str
     line: int
     actions: tuple[tuple[str, int], ...]
@@ -220,7 +233,8 @@ class ConflictReport:
             "unexplained": self.unexplained,
             "left_with": dict(self.left_with),
             "examples": [
-                {"see": e.see, "line": e.line, "actions": dict(e.actions)} for e in self.examples
+                {"position": e.position, "see": e.see, "line": e.line, "actions": dict(e.actions)}
+                for e in self.examples
             ],
             "verdict": self.verdict(),
         }
@@ -256,7 +270,9 @@ def find_conflicts(
         conflicting += len(members)
         if len(found) < min(examples, _EXAMPLES_KEPT):
             first = observed[members[0]]
-            found.append(Example(first.see_text, first.line, tuple(kinds.most_common())))
+            found.append(
+                Example(members[0], first.see_text, first.line, tuple(kinds.most_common()))
+            )
         # per context, the kinds of the group's cases by value: one pass, not one per case
         by_value: dict[str, dict[Hashable, Counter[str]]] = {
             c: defaultdict(Counter) for c in CONTEXTS

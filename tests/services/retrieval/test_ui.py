@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import re
 import xml.etree.ElementTree as ET
+from pathlib import Path
 
 import httpx
 from fastapi import FastAPI
 
 from services.retrieval.ui import COOKIE
-from tests.services.retrieval.conftest import Headers
+from tests.services.retrieval.conftest import Headers, MakeTeam, upload
+from understudy.cases.lsf import LsfWriter
 from understudy.protocol import parse_see
 from understudy.store.jobs import JobProgress, Jobs
 from understudy.store.repository import Store
@@ -87,6 +89,26 @@ async def test_case_view_draws_the_case_and_its_neighbours(
     assert sum(1 for s in svgs if _objects(s) > 0) == 4
     # a random case when none is asked for
     assert (await client.get("/ui/case-bases/k")).status_code == 200
+
+
+async def test_case_page_shows_the_case_bases_conflicts(
+    client: httpx.AsyncClient, make_team: MakeTeam, tmp_path: Path
+) -> None:
+    h = await make_team("beta")
+    assert (await client.post("/case-bases", json={"name": "c"}, headers=h)).status_code == 201
+    lines = ["(init T (version 9))", "(init l 1 before_kick_off)"]
+    for t in range(6):  # one see answered three times with a dash and three with a turn
+        lines += ["(see 3 ((b) 10 0) ((g r) 40 5))", "(dash 100)" if t % 2 else "(turn 30)"]
+    lines += ["(see 4 ((b) 2 0))", "(dash 20)"]
+    with LsfWriter(tmp_path / "alt.lsf") as w:
+        w.write_all(lines)
+    assert (await upload(client, h, "c", [tmp_path / "alt.lsf"])).status_code == 200
+    client.cookies.set(COOKIE, _token(h))
+    r = await client.get("/ui/case-bases/c", params={"case": 6})
+    assert r.status_code == 200, r.text
+    section = r.text.split('<section class="conflicts">')[1].split("</section>")[0]
+    assert "6 of 7 cases" in section and "dash: 3 of 4; turn: 3 of 3." in section
+    assert "case=0&amp;" in section  # a link to the group's first case
 
 
 async def test_unknown_names_get_a_page_that_says_so(
