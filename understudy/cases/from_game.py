@@ -62,6 +62,7 @@ __all__ = [
     "PlayerLog",
     "SeeClock",
     "Step",
+    "connections",
     "fit_arrival",
     "fit_arrivals",
     "from_game",
@@ -672,6 +673,29 @@ def fit_arrival(
         if hits > best_hits:
             best, best_hits = a, hits
     return best
+
+
+def connections(
+    rcg: str | Path,
+    rcl: str | Path,
+    *,
+    team: str | None = None,
+    player: str | None = None,
+    version: int | None = None,
+) -> tuple[tuple[int, int], dict[str, tuple[int, int]]]:
+    """The server's (simulator_step, send_step), and for each player (`TEAM_UNUM`, or only the
+    chosen ones) the step its `init` came in and its protocol version (`version` overrides)."""
+    stream = _GameStream(rcg, rcl)
+    joined: dict[str, tuple[int, int]] = {}
+    for step in stream.steps():
+        for c in step.commands:
+            name = f"{c.team}_{c.unum}"
+            wanted = c.unum is not None and _wanted(c.team, c.unum, team, player)
+            if c.command.kind == "init" and name not in joined and wanted:
+                joined[name] = (step.index, version or _init_version(c, 9))
+    sim = int(stream.params.number("simulator_step", 100))
+    send = int(stream.params.number("send_step", 150))
+    return (sim, send), joined
 
 
 def fit_arrivals(rcg: str | Path, rcl: str | Path, recorded: dict[str, Path]) -> dict[str, int]:

@@ -17,6 +17,7 @@ from understudy.cases.pairing import Pairing, summarise
 from understudy.cases.rcg import RcgFormatError
 from understudy.cli.weights import resolve_weights
 from understudy.evaluate.conflicts import find_conflicts, observe
+from understudy.evaluate.phases import infer_arrivals
 from understudy.soccer.scene import OBJECT_TYPES
 
 app = typer.Typer(help="Inspect .lsf logs.", no_args_is_help=True)
@@ -102,29 +103,60 @@ def from_game(
         help="folder of recorded TEAM_UNUM.lsf[.gz] of this "
         "match: fit those players' see phase to them",
     ),
+    infer_phase: bool = typer.Option(
+        True,
+        "--infer-phase/--no-infer-phase",
+        help="read each player's see phase off the records (the schedule under which its "
+        "commands follow its sees best; a few rebuilds a player) where none is given or fitted",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
 ) -> None:
     """Rebuild each player's log from a match's game record and command log."""
     try:
-        chosen = _arrivals(arrival, arrivals)
+        given = _arrivals(arrival, arrivals)
+        how = dict.fromkeys(given, "given")
+        fitted: dict[str, int] = {}
         if fit_to is not None and rcl is not None:
             recorded = {
                 p.name.split(".")[0]: p
                 for p in sorted(fit_to.iterdir())
                 if p.name.endswith((".lsf", ".lsf.gz"))
             }
-            chosen = {**fit_arrivals(rcg, rcl, recorded), **chosen}
+            fitted = fit_arrivals(rcg, rcl, recorded)
+            how = {**dict.fromkeys(fitted, "fitted"), **how}
+        inferred = {}
+        if infer_phase and rcl is not None:
+            inferred = {
+                name: choice
+                for name, choice in infer_arrivals(
+                    rcg, rcl, team=team, player=player, version=version
+                ).items()
+                if name not in how
+            }
+        chosen = {**{n: c.arrival_ms for n, c in inferred.items()}, **fitted, **given}
         written = rebuild_from_game(
             rcg, rcl, out, team=team, player=player, version=version, arrivals=chosen
         )
     except (RcgFormatError, LogTooLarge) as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
-    if as_json:
-        typer.echo(json.dumps([w.to_json() for w in written], indent=2))
-        return
+    rows = []
     for w in written:
-        typer.echo(f"{w.path}: {w.team} {w.unum}, {w.sees} sees, {w.commands} commands")
+        name = f"{w.team}_{w.unum}"
+        choice = inferred.get(name)
+        said = how.get(name, "inferred" if choice else "likely")
+        evidence: dict[str, object] = {"how": said}
+        if choice is not None:
+            evidence["trials"] = [t.to_json() for t in choice.trials]
+        rows.append({**w.to_json(), "phase": chosen.get(name), "phase_evidence": evidence})
+        if not as_json:
+            phase = f"{chosen[name]} ms" if name in chosen else "the likeliest"
+            typer.echo(
+                f"{w.path}: {w.team} {w.unum}, {w.sees} sees, {w.commands} commands, "
+                f"init arrival {phase} ({said})"
+            )
+    if as_json:
+        typer.echo(json.dumps(rows, indent=2))
 
 
 @app.command("compare-sees")

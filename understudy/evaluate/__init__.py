@@ -5,6 +5,8 @@
   broken down by);
 - `conflicts`: cases whose inputs are the same but whose actions differ, and which context a
   see does not show explains them (the sign of a player with state);
+- `phases`: a player's see phase read off a match's records, the schedule under which its
+  commands are best explained by what it saw (for `logs from-game`);
 - `offline`: the paper's evaluation on logs: a base drawn from training logs, test cases from
   others, k-NN and action selection on each, scored; and cross-validation over logs.
 

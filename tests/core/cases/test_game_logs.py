@@ -176,7 +176,13 @@ def test_from_game_cli_json(short_match: tuple[Path, Path], tmp_path: Path) -> N
     rows = json.loads(run.stdout)
     assert [(r["team"], r["unum"]) for r in rows] == [("TeamB", u) for u in range(1, 6)]
     assert all(Path(r["path"]).exists() and r["sees"] > 250 and r["commands"] > 100 for r in rows)
-    assert set(rows[0]) == {"team", "unum", "path", "sees", "commands"}
+    assert set(rows[0]) == {"team", "unum", "path", "sees", "commands", "phase", "phase_evidence"}
+    # each phase read off the records, with the trials that chose it
+    for r in rows:
+        trials = r["phase_evidence"]["trials"]
+        assert r["phase_evidence"]["how"] == "inferred" and len(trials) >= 2
+        best = max(trials, key=lambda t: t["explained"])
+        assert r["phase"] in best["slots"]
 
 
 def test_import_from_game(short_match: tuple[Path, Path], database_url: str) -> None:
