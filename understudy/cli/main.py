@@ -52,6 +52,7 @@ COMMANDS: dict[str, Callable[[typer.Typer, str], None]] = {
     "train": _command("trainer", "train_command"),
     "jobs": _group("trainer", "jobs_app"),
     "experiment": _command("experiment", "experiment"),
+    "paper": _command("paper", "paper"),
     "proxy": _group("proxy"),
     "demo": _command("demo", "demo"),
 }

@@ -4,6 +4,7 @@
   charts (fitness, weights, confusion, precision/recall/F, action mix) the pages and the
   report share;
 - `html`: the demo's self-contained `report.html`;
+- `paper`: the paper's Tables 1-3 with our figures beside the paper's (`understudy paper`);
 - `demo`: the demo's plan: its settings, its seven steps in words, the split it fits to a
   short match, and the tables and summaries of its figures.
 

@@ -1,0 +1,46 @@
+"""`understudy paper`: agents recorded on the pitch, the paper's protocol, Tables 1-3 written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from tests.commands import understudy
+
+
+def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
+    out = tmp_path / "paper"
+    args = ["--matches", "2", "--cycles", "200", "--runs", "2", "--generations", "2"]
+    args += ["--population", "4", "--base", "60", "--validation", "100", "--test-size", "100"]
+    r = understudy("paper", "--out", str(out), "--agents", "linerun,two-role", *args, "--json")
+    assert r.returncode == 0, r.stderr
+    body = json.loads(r.stdout)
+    assert body == json.loads((out / "paper.json").read_text())
+    assert list(body["agents"]) == ["linerun", "two-role"]
+    for agent, team in (("linerun", "LineRun"), ("two-role", "TwoRole")):
+        a = body["agents"][agent]
+        # every match's logs of the agent's team, recorded through the proxy
+        assert sorted(p.name for p in (out / "logs" / agent / "match2").glob(f"{team}_*.lsf")) == [
+            f"{team}_{u}.lsf" for u in range(1, 6)
+        ]
+        assert a["train_cases"] > 160 and a["test_cases"] > 100
+        e = a["experiment"]
+        assert {"equal", "expert", "learned", "t_tests"} <= set(e)
+        assert len(e["runs"]) == 2 and 0 <= e["equal"]["accuracy_mean"] <= 1
+        assert set(a["whole_base"]) == {"equal", "expert"}
+        assert a["whole_base"]["equal"]["test_size"] == a["test_cases"]
+    md = (out / "paper.md").read_text()
+    for heading in ("## Table 1", "## Table 2", "## Table 3"):
+        assert heading in md
+    assert "| LineRun |" in md and "93.51%" in md  # ours beside the paper's
+    assert "| NewKrislet (attacker/defender) | learned |" in md
+
+
+def test_paper_refuses_an_unknown_agent_and_too_few_cases(tmp_path: Path) -> None:
+    r = understudy("paper", "--out", str(tmp_path), "--agents", "cmunited")
+    assert r.returncode == 2 and "cmunited" in r.stderr
+    r = understudy(
+        "paper", "--out", str(tmp_path), "--agents", "linerun", "--matches", "2",
+        "--cycles", "100", "--runs", "1", "--generations", "1",
+    )  # fmt: skip
+    assert r.returncode == 1 and "record more" in r.stderr
