@@ -67,6 +67,7 @@ __all__ = [
     "fit_arrivals",
     "from_game",
     "game_steps",
+    "schedules",
 ]
 
 
@@ -366,17 +367,9 @@ class SeeClock:
 
     @staticmethod
     def likely_arrival(step: int, sim_step: int = 100, send_step: int = 150) -> int:
-        """The arrival slot (ms after `step`) whose see phase is the most probable one."""
-        votes: Counter[tuple[int, ...]] = Counter()
-        first: dict[tuple[int, ...], int] = {}
-        for a in range(TIMER_MS, sim_step + 1, TIMER_MS):
-            c = SeeClock(sim_step, send_step, 9, a)
-            c.connect(step)
-            c.sees(step, "normal", "high")
-            pattern = tuple(i for i in range(step + 1, step + 13) if c.sees(i, "normal", "high"))
-            votes[pattern] += 1
-            first.setdefault(pattern, a)
-        return first[votes.most_common(1)[0][0]]
+        """The arrival slot (ms after `step`) whose see phase is the most probable one: the
+        first slot of the schedule the most slots give."""
+        return max(schedules(step, sim_step, send_step), key=len)[0]
 
     def connect(self, step: int) -> None:
         """The player's `init` arrived in the window after global step `step`."""
@@ -413,6 +406,26 @@ class SeeClock:
                 self._count = 0
                 out.append(offset)
         return out
+
+
+def schedules(connect: int, sim_step: int = 100, send_step: int = 150) -> list[tuple[int, ...]]:
+    """The arrival slots (ms into the connection step) grouped by the see schedule they give,
+    in slot order.
+
+    >>> schedules(11)
+    [(10, 20, 30), (40, 50, 60, 70), (80, 90, 100)]
+    """
+    groups: dict[tuple[tuple[int, ...], ...], list[int]] = {}
+    period = SeeTimer(sim_step, send_step).period // sim_step
+    for a in range(TIMER_MS, sim_step + 1, TIMER_MS):
+        c = SeeClock(sim_step, send_step, 9, a)
+        c.connect(connect)
+        # two whole periods of the see pattern after the connection step fix the schedule
+        pattern = tuple(
+            tuple(c.sees(g, "normal", "high")) for g in range(connect, connect + 1 + 8 * period)
+        )
+        groups.setdefault(pattern, []).append(a)
+    return [tuple(g) for g in groups.values()]
 
 
 @dataclass(frozen=True, slots=True)

@@ -16,12 +16,11 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-from understudy.cases.from_game import SeeClock, connections, from_game
+from understudy.cases.from_game import SeeClock, connections, from_game, schedules
 from understudy.cases.pairing import read_cases
-from understudy.pitch.see_timer import TIMER_MS, SeeTimer
 from understudy.reuse.adaptation import learn_adaptation
 
-__all__ = ["PhaseChoice", "PhaseTrial", "infer_arrivals", "schedules"]
+__all__ = ["PhaseChoice", "PhaseTrial", "infer_arrivals"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,26 +46,6 @@ class PhaseChoice:
 
     def to_json(self) -> dict[str, object]:
         return {"arrival_ms": self.arrival_ms, "trials": [t.to_json() for t in self.trials]}
-
-
-def schedules(connect: int, sim_step: int = 100, send_step: int = 150) -> list[tuple[int, ...]]:
-    """The arrival slots (ms into the connection step) grouped by the see schedule they give,
-    in slot order.
-
-    >>> schedules(11)
-    [(10, 20, 30), (40, 50, 60, 70), (80, 90, 100)]
-    """
-    groups: dict[tuple[tuple[int, ...], ...], list[int]] = {}
-    period = SeeTimer(sim_step, send_step).period // sim_step
-    for a in range(TIMER_MS, sim_step + 1, TIMER_MS):
-        c = SeeClock(sim_step, send_step, 9, a)
-        c.connect(connect)
-        # two whole periods of the see pattern after the connection step fix the schedule
-        pattern = tuple(
-            tuple(c.sees(g, "normal", "high")) for g in range(connect, connect + 1 + 8 * period)
-        )
-        groups.setdefault(pattern, []).append(a)
-    return [tuple(g) for g in groups.values()]
 
 
 def infer_arrivals(

@@ -6,8 +6,8 @@ from pathlib import Path
 
 from tests.conftest import shared_path
 from understudy.cases.compare_sees import compare_sees
-from understudy.cases.from_game import SeeClock, connections, from_game
-from understudy.evaluate.phases import infer_arrivals, schedules
+from understudy.cases.from_game import SeeClock, connections, from_game, schedules
+from understudy.evaluate.phases import infer_arrivals
 
 MATCH = "rcss19-krislet-match2"
 
