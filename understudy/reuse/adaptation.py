@@ -162,23 +162,36 @@ class Rule:
 
 @dataclass(frozen=True, slots=True)
 class Adaptation:
-    """The rules of one case base, in the order they are tried."""
+    """The rules of one case base, in the order they are tried, and per action kind the objects
+    every case of that kind saw (`requires`: a kind is not reused for a see without them)."""
 
     rules: tuple[Rule, ...] = ()
+    requires: tuple[tuple[str, tuple[str, ...]], ...] = ()
 
     @property
     def attributes(self) -> tuple[Attribute, ...]:
         """The attributes the rules read, each once, in first use order."""
         return tuple(dict.fromkeys(r.attribute for r in self.rules))
 
+    def required(self, kind: str) -> tuple[str, ...]:
+        """The objects every case of `kind` saw (none for a kind not learned)."""
+        return dict(self.requires).get(kind, ())
+
     def to_json(self) -> dict[str, Any]:
-        return {"rules": [r.to_json() for r in self.rules]}
+        return {
+            "rules": [r.to_json() for r in self.rules],
+            "requires": {kind: list(names) for kind, names in self.requires},
+        }
 
     @classmethod
     def from_json(cls, d: Mapping[str, Any] | None) -> Adaptation:
         if not d:
             return cls()
-        return cls(tuple(Rule.from_json(r) for r in d.get("rules", ())))
+        requires = d.get("requires") or {}
+        return cls(
+            tuple(Rule.from_json(r) for r in d.get("rules", ())),
+            tuple((str(k), tuple(str(n) for n in v)) for k, v in sorted(requires.items())),
+        )
 
 
 def attribute_values(scenes: Sequence[Scene], attributes: Sequence[Attribute]) -> F64:
@@ -289,7 +302,26 @@ def learn_adaptation(
                 )
             )
             left &= ~explained
-    return Adaptation(tuple(rules))
+    return Adaptation(tuple(rules), _requires(values, candidates, actions, min_cases))
+
+
+def _requires(
+    values: F64, candidates: Sequence[Attribute], actions: Sequence[Command], min_cases: int
+) -> tuple[tuple[str, tuple[str, ...]], ...]:
+    """Per action kind of at least `min_cases` cases, the named objects (of the candidates'
+    targets) that every one of its cases saw: with no exception among them, the player never
+    did that without seeing them (Krislet kicks only with the goal it attacks in view)."""
+    named = {a.target: j for j, a in enumerate(candidates) if a.target not in _PLAYERS}
+    kinds = np.array([a.kind for a in actions], dtype=object)
+    out = []
+    for kind in sorted(set(kinds.tolist())):
+        rows = kinds == kind
+        if rows.sum() < min_cases:
+            continue
+        seen = tuple(t for t, j in named.items() if not np.isnan(values[rows, j]).any())
+        if seen:
+            out.append((kind, seen))
+    return tuple(out)
 
 
 def _tidy(v: float) -> float:
@@ -354,8 +386,8 @@ class CaseAttributes:
         return cls.of(learn_adaptation(scenes, actions), scenes, actions)
 
     def adapter(self, query: Scene) -> Adapter | None:
-        """The adapter for one query, or None when there is nothing to adapt."""
-        if not self.adaptation.rules:
+        """The adapter for one query, or None when there is nothing to adapt or require."""
+        if not self.adaptation.rules and not self.adaptation.requires:
             return None
         return Adapter(self, query)
 
@@ -391,11 +423,17 @@ def _query_values(attributes: Sequence[Attribute], query: Scene) -> list[float |
 class Adapter:
     """The adapted command of any case for one query (what `select_action` reuses)."""
 
-    __slots__ = ("_cases", "_query")
+    __slots__ = ("_cases", "_query", "_shown")
 
     def __init__(self, cases: CaseAttributes, query: Scene) -> None:
         self._cases = cases
         self._query = _query_values(cases.attributes, query)
+        wanted = {n for _, names in cases.adaptation.requires for n in names}
+        self._shown = {o.name for o in query.objects if o.name in wanted and o.distance is not None}
+
+    def applicable(self, kind: str) -> bool:
+        """Whether the query shows every object each case of `kind` saw."""
+        return all(n in self._shown for n in self._cases.adaptation.required(kind))
 
     def carries(self, case: int) -> bool:
         """Whether some parameter of the case follows an attribute that the query shows too

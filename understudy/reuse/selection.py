@@ -33,8 +33,10 @@ def select_action(
     """Majority vote over the neighbours' action kinds (tie: the closest case's kind).
 
     `adapt` gives a case's command as reused for this query (`adaptation.Adapter`: the nearest
-    case of the voted kind that it can carry over, else the nearest); without it the
-    neighbours' commands are taken verbatim, as the paper does.
+    case of the voted kind that it can carry over, else the nearest), and leaves out of the
+    vote the neighbours of a kind this see lacks an object for that every case of the kind saw
+    (unless that leaves none); without it the neighbours' commands are taken verbatim, as the
+    paper does.
 
     >>> n = [Neighbour(0, 0.1), Neighbour(1, 0.2), Neighbour(2, 0.3)]
     >>> acts = [Command("turn", (30.0,)), Command("dash", (50.0,)), Command("dash", (70.0,))]
@@ -45,6 +47,10 @@ def select_action(
     """
     if not neighbours:
         raise ValueError("no neighbours to choose from")
+    if adapt is not None:
+        neighbours = [
+            n for n in neighbours if adapt.applicable(actions[n.index].kind)
+        ] or neighbours
     kinds = [actions[n.index].kind for n in neighbours]
     votes = Counter(kinds)
     top = max(votes.values())

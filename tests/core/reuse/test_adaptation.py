@@ -31,7 +31,8 @@ def _scene(text: str) -> Scene:
 
 def test_krislets_rules_are_found_in_its_logs(krislet_logs_anywhere: list[Path]) -> None:
     # what Krislet does, found of its cases alone: it dashes ten times the ball's distance,
-    # turns by the ball's direction, kicks toward a goal (either, as the base mixes both sides)
+    # turns by the ball's direction, kicks toward the goal it attacks (`g r` for either side,
+    # as scenes are named relative to it), and never kicks without seeing the ball and it
     cases = [c for p in krislet_logs_anywhere[:10] for c in read_cases(p)[0]]
     adaptation = learn_adaptation([c.scene for c in cases], [c.action for c in cases])
     found = {(r.kind, r.arg, r.attribute.key()): r for r in adaptation.rules}
@@ -40,8 +41,10 @@ def test_krislets_rules_are_found_in_its_logs(krislet_logs_anywhere: list[Path])
     turn = found[("turn", 0, "b:direction")]
     assert turn.slope == pytest.approx(1, abs=0.01) and turn.share > 0.5
     kicks = {k[2] for k in found if k[:2] == ("kick", 1)}
-    assert kicks <= {"g l:direction", "g r:direction"} and kicks
+    assert kicks == {"g r:direction"}
     assert not any(k[:2] == ("kick", 0) for k in found)  # always 100: reused verbatim
+    assert set(adaptation.required("kick")) == {"b", "g r"}
+    assert adaptation.required("turn") == ()  # its search turns see no ball
 
 
 def test_a_parameter_that_follows_two_things_gets_a_rule_for_each() -> None:
@@ -81,9 +84,14 @@ def test_no_rule_no_attribute_or_unexplained_neighbour_means_verbatim() -> None:
 
 def test_adaptation_round_trips_through_json() -> None:
     rule = Rule("dash", 0, Attribute("b", "distance"), 10.0, 0.5, 90, 100)
-    a = Adaptation((rule, Rule("kick", 1, Attribute("teammate", "direction"), 1.0, 0.0, 5, 9)))
+    a = Adaptation(
+        (rule, Rule("kick", 1, Attribute("teammate", "direction"), 1.0, 0.0, 5, 9)),
+        (("dash", ("b",)), ("kick", ("b", "g r"))),
+    )
     assert Adaptation.from_json(a.to_json()) == a
     assert Adaptation.from_json(None) == Adaptation()
+    # stored before kinds had requirements: none
+    assert Adaptation.from_json({"rules": [rule.to_json()]}) == Adaptation((rule,))
     assert a.attributes == (Attribute("b", "distance"), Attribute("teammate", "direction"))
     with pytest.raises(ValueError, match="direction or a distance"):
         Attribute("b", "speed")
@@ -172,3 +180,31 @@ def test_attribute_values_in_one_pass_equal_the_reference(
             v = _reference_value(a, s)
             assert a.value(s) == v
             assert (math.isnan(got[i, j]) and v is None) or got[i, j] == v
+
+
+def test_a_kind_every_case_of_which_saw_an_object_is_not_reused_without_it() -> None:
+    near = "(see 0 ((b) 0.6 5) ((g r) 30 {g}))"
+    scenes = [_scene(near.format(g=g)) for g in (-10, 0, 10, 20, 30)]
+    scenes += [_scene("(see 0 ((b) 0.6 5) ((g l) 30 0))") for _ in range(2)]
+    actions = [Command("kick", (100.0, float(g))) for g in (-10, 0, 10, 20, 30)]
+    actions += [Command("turn", (40.0,))] * 2
+    cases = CaseAttributes.learn(scenes, actions)
+    assert cases.adaptation.required("kick") == ("b", "g r")
+    assert cases.adaptation.required("turn") == ()  # two cases: too few to tell
+    # the own goal in view and the one it attacks not: its nearest cases kick, but it turns
+    query = _scene("(see 0 ((b) 0.6 5) ((g l) 31 2))")
+    nearest = [Neighbour(i, 0.1 * i) for i in range(7)]
+    adapt = cases.adapter(query)
+    assert adapt is not None and not adapt.applicable("kick") and adapt.applicable("turn")
+    assert select_action(nearest, actions, adapt=adapt).kind == "turn"
+    assert select_action(nearest, actions).kind == "kick"  # verbatim: the paper's vote
+    # where no neighbour's kind applies, the vote is left as it was
+    kicks_only = nearest[:5]
+    assert select_action(kicks_only, actions, adapt=adapt).kind == "kick"
+
+
+def test_one_case_without_the_object_means_no_requirement() -> None:
+    scenes = [_scene(f"(see 0 ((b) {d} 0))") for d in (1, 2, 3, 4, 5)] + [_scene("(see 0)")]
+    actions = [Command("dash", (10.0 * d,)) for d in (1, 2, 3, 4, 5)] + [Command("dash", (50.0,))]
+    assert learn_adaptation(scenes, actions).required("dash") == ()
+    assert learn_adaptation(scenes[:5], actions[:5]).required("dash") == ("b",)
