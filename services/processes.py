@@ -80,18 +80,20 @@ def start_bound(
     stdout: int | IO[Any] | None,
     stderr: int | IO[Any] | None,
     env: Mapping[str, str] | None = None,
+    cwd: Path | None = None,
 ) -> subprocess.Popen[bytes]:
     """Start `args` (no shell) in its own process group, killed (SIGKILL) by the kernel when
     this process dies, however it dies (Linux's PR_SET_PDEATHSIG). A program that forks keeps
     its children in the group, which `stop_group` stops; only the one started is bound to us.
     The kernel binds it to the calling thread: call this from one that lives as long as the
-    child (the event loop's). `env`: its environment (default: ours)."""
+    child (the event loop's). `env`: its environment (default: ours); `cwd`: its folder."""
     return subprocess.Popen(
         args,
         stdin=subprocess.DEVNULL,
         stdout=stdout,
         stderr=stderr,
         env=env,
+        cwd=cwd,
         start_new_session=True,
         preexec_fn=_bound_to(os.getpid()),
     )

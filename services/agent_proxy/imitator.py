@@ -249,6 +249,7 @@ class Imitator(asyncio.DatagramProtocol):
             msg = parse_message(text)
             if isinstance(msg, ServerParam):
                 self.clock.step_s = msg.number("simulator_step", 100.0) / 1000.0
+                self.stats.step_ms = 1e3 * self.clock.step_s
         elif kind in ("error", "warning"):
             reason = text[len(kind) + 2 :].rstrip(")").strip() or kind
             self.stats.server_errors[reason] += 1
@@ -274,6 +275,7 @@ class Imitator(asyncio.DatagramProtocol):
         if self._over.is_set():
             return  # the match is over: nothing to answer
         self.stats.sees += 1
+        self.stats.see_arrived(now, self.clock.into_cycle(now))
         see = self.puppet.fidelity.sees if self.puppet is not None else self.stats.sees
         cycle = self.clock.cycles
         left = self.clock.time_left(now) - self.margin_s

@@ -1,11 +1,14 @@
 """`understudy bench play`: imitators against Krislets on the pitch in real time, every part its
-own process, and the original Krislet team in the same setting for comparison.
+own process, and the original Krislet team in the same setting for comparison; with
+`rcssserver`, the same matches on a real rcssserver (`understudy.benchmarks.servers`).
 
 Case bases: one per uniform number, `Carleton_{unum}`, from that player's logs in the shared
 Krislet games (all three), repeated up to `--cases` when given. The retrieval service is a real
 `understudy serve retrieval` process on SQLite (a worker per core, indexes preloaded); the
-pitch (`understudy pitch`), the Krislets (`understudy agent krislet`) and the imitators
-(`understudy proxy play`) are processes too.
+server, the Krislets (`understudy agent krislet`) and the imitators (`understudy proxy play`)
+are processes too. Every player writes its `.lsf` log, from which its kicks toward its own goal
+are counted (`understudy.evaluate.own_goal`); the imitators' see phases group their fallbacks
+(`fallbacks_by_see_phase`).
 """
 
 from __future__ import annotations
@@ -14,29 +17,30 @@ import asyncio
 import json
 import os
 import subprocess
-import sys
 import tempfile
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
+from functools import partial
 from pathlib import Path
-from typing import Any
+from typing import Any, Final
 
 import httpx
 
 from services.agent_proxy.app import JOINED
 from services.agent_proxy.puppet import builtin
+from understudy.benchmarks.servers import PitchServer, RcssServer, ServerFactory
+from understudy.benchmarks.servers import understudy_args as _cli
 from understudy.benchmarks.wakeup import WakeupProbe
+from understudy.evaluate.own_goal import own_goal_kicks
 from understudy.play.compare import team_figures
 from understudy.retrieve.weights import Weights
 
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data" / "krislet-classic"
 ADMIN = "bench-play-admin"
-
-
-def _cli(*args: str) -> list[str]:
-    return [sys.executable, "-m", "understudy.cli.main", *args]
+PHASE_BIN_MS: Final = 10
+"""See phases are grouped to this (rcssserver's timer step: its sees go out on its ticks)."""
 
 
 def shared_logs(unum: int) -> list[Path]:
@@ -75,47 +79,9 @@ def _fill(
     return asyncio.run(fill())
 
 
-def _pitch(
-    port: int, summary: Path, cycles: int, players: int, *, fast: bool = False, noise: bool = False
+def _krislets(
+    port: int, team: str, n: int, log_dir: Path, seed: int = 0
 ) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(
-        _cli(
-            "pitch",
-            "--port",
-            str(port),
-            "--players",
-            str(players),
-            "--cycles",
-            str(cycles),
-            "--summary",
-            str(summary),
-            *(["--fast"] if fast else []),
-            *(["--noise"] if noise else []),
-        ),
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-
-
-def _wait_udp(port: int) -> None:
-    """Until the pitch answers on its port (a malformed init gets an error back)."""
-    import socket
-
-    deadline = time.monotonic() + 30
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        s.settimeout(0.2)
-        while time.monotonic() < deadline:
-            s.sendto(b"(hello)", ("127.0.0.1", port))
-            try:
-                s.recvfrom(4096)
-                return
-            except (TimeoutError, ConnectionRefusedError):
-                continue
-    raise RuntimeError("the pitch did not come up")
-
-
-def _krislets(port: int, team: str, n: int, seed: int = 0) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
         _cli(
             "agent",
@@ -128,6 +94,8 @@ def _krislets(port: int, team: str, n: int, seed: int = 0) -> subprocess.Popen[b
             str(n),
             "--seed",
             str(seed),
+            "--log-dir",
+            str(log_dir),
         ),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
@@ -143,6 +111,40 @@ def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
     return {k: v for k, v in sorted(c.items()) if k in ("dash", "turn", "kick", "move")}
 
 
+def team_own_goal_kicks(logs: Iterable[Path]) -> dict[str, dict[str, int]]:
+    """Per team (a log is named `<team>_<unum>.lsf`), its kicks and those toward its own goal."""
+    out: dict[str, dict[str, int]] = {}
+    for log in sorted(logs):
+        team = log.name.split(".")[0].rsplit("_", 1)[0]
+        k = own_goal_kicks(log)
+        t = out.setdefault(team, {"kicks": 0, "toward_own_goal": 0})
+        t["kicks"] += k.kicks
+        t["toward_own_goal"] += k.toward_own_goal
+    return out
+
+
+def fallbacks_by_see_phase(players: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
+    """The imitators' fallbacks grouped by their see phase (`proxy play --stats` players, each
+    with `see_phase_ms`), rounded to `PHASE_BIN_MS`: per phase the players, their sees, their
+    fallbacks and the fallbacks' share of the sees.
+
+    >>> fallbacks_by_see_phase([{"see_phase_ms": 21.3, "sees": 100, "fallbacks": 5},
+    ...                         {"see_phase_ms": 19.0, "sees": 100, "fallbacks": 1}])
+    {'20': {'players': 2, 'sees': 200, 'fallbacks': 6, 'share': 0.03}}
+    """
+    groups: dict[int, dict[str, Any]] = {}
+    for p in players:
+        phase = p.get("see_phase_ms")
+        key = -1 if phase is None else PHASE_BIN_MS * round(phase / PHASE_BIN_MS)
+        g = groups.setdefault(key, {"players": 0, "sees": 0, "fallbacks": 0})
+        g["players"] += 1
+        g["sees"] += p["sees"]
+        g["fallbacks"] += p["fallbacks"]
+    for g in groups.values():
+        g["share"] = round(g["fallbacks"] / g["sees"], 4) if g["sees"] else None
+    return {("unknown" if k < 0 else str(k)): g for k, g in sorted(groups.items())}
+
+
 def run_bench(
     *,
     players: int = 5,
@@ -155,19 +157,26 @@ def run_bench(
     puppet: bool = True,
     reuse: str = "adapted",
     late: str = "send",
+    rcssserver: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
     weights, each with the built-in Krislet as its puppet) against Krislets and, with
     `baseline`, as many of the original Krislet team against the same Krislets; in real time
-    (the first match's latency figures are `imitation`), or with `fast` in synch mode. The
+    (the first match's latency figures are `imitation`), or with `fast` in synch mode; on the
+    pitch, or with `rcssserver` (a binary) on a real server started for each match. The
     pitch's movement noise and the agents' seeds differ from match to match, the same for both
     teams; `teams` has the match-level comparison (`team_figures`)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
+    server: ServerFactory = PitchServer if rcssserver is None else partial(RcssServer, rcssserver)
+    if rcssserver is not None and cycles != 20 * RcssServer.half_seconds(cycles):
+        cycles = 20 * RcssServer.half_seconds(cycles)
+        log(f"rcssserver counts a half in whole seconds: {cycles} cycles")
     result: dict[str, Any] = {
+        "server": "pitch" if rcssserver is None else f"rcssserver {rcssserver}",
         "players": players,
         "cycles": cycles,
         "matches": matches,
@@ -207,7 +216,7 @@ def run_bench(
                 noise = matches > 1
                 figures, summary, stats = _imitation_match(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
-                    log, reuse=reuse, late=late,
+                    log, reuse=reuse, late=late, server=server,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures
@@ -215,13 +224,16 @@ def run_bench(
                 if "live_fidelity" in stats:
                     fidelity.append(stats["live_fidelity"])
                 if baseline:
-                    summary = _original_match(tmp / f"m{m}", players, cycles, fast, noise, m, log)
+                    summary = _original_match(
+                        tmp / f"m{m}", players, cycles, fast, noise, m, log, server=server
+                    )
                     if m == 0:
                         result["original"] = {
                             "score": summary["score"],
                             "teams": summary["teams"],
                             "original_mix": _mix(summary["players"], "Carleton"),
                             "opponent_mix": _mix(summary["players"], "Krislets"),
+                            "own_goal_kicks": summary["own_goal_kicks"],
                         }
                     original.append(summary)
     result["teams"] = {"imitators": team_figures(imitation, "Understudy", fidelity)}
@@ -247,68 +259,77 @@ def _imitation_match(
     aggregate: str | None = None,
     reuse: str = "adapted",
     late: str = "send",
+    server: ServerFactory = PitchServer,
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
-    """One match of the imitators against Krislets: (figures, pitch summary, proxy stats);
-    `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`."""
-    from services.processes import free_port
-
+    """One match of the imitators against Krislets: (figures, server summary, proxy stats);
+    `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`,
+    `server` plays it (the pitch by default)."""
     tmp.mkdir(parents=True, exist_ok=True)
-    port = free_port()
-    pitch = _pitch(port, tmp / "imitation.json", cycles, 2 * players, fast=fast, noise=noise)
-    _wait_udp(port)
-    # its progress goes to a file: a pipe read only at the end would block the player once a
-    # long match's reports and warnings filled it
-    play_err = (tmp / "play.err").open("w")
-    play = subprocess.Popen(
-        _cli(
-            "proxy",
-            "play",
-            "--server",
-            f"127.0.0.1:{port}",
-            "--team",
-            "Understudy",
-            "--players",
-            str(players),
-            "--retrieval",
-            url,
-            "--case-base",
-            "Carleton_{unum}",
-            "--weights",
-            str(weights),
-            "--reuse",
-            reuse,
-            "--late",
-            late,
-            "--moves-from",
-            str(moves),
-            "--stats",
-            str(tmp / "play.json"),
-            "--report-every",
-            "60",
-            *(["--puppet", builtin(), "--puppet-logs", str(tmp / "puppets")] if puppet else []),
-            *(["--aggregate", aggregate] if aggregate is not None else []),
-        ),
-        cwd=ROOT,
-        env={**os.environ, "UNDERSTUDY_TOKEN": token},
-        stdout=subprocess.DEVNULL,
-        stderr=play_err,
-    )
-    _wait_joined(tmp / "play.err", play)
-    opponents = _krislets(port, "Krislets", players, seed=1000 + seed)
-    log(f"imitation match {seed + 1} running ({cycles} cycles{', fast' if fast else ''})")
-    if fast:
-        probe = None
-        pitch.wait()
-    else:
-        with WakeupProbe(cycles * 0.1) as probe:
-            pitch.wait()
-    play.wait(60)
-    play_err.close()
-    opponents.wait(60)
-    if play.returncode != 0:
-        err = (tmp / "play.err").read_text()
-        raise RuntimeError(f"proxy play failed: {err[-2000:]}")
-    summary = json.loads((tmp / "imitation.json").read_text())
+    logs = tmp / "imitation-logs"
+    with server(tmp, "imitation", cycles, 2 * players, fast, noise) as venue, _Children() as kids:
+        # its progress goes to a file: a pipe read only at the end would block the player once
+        # a long match's reports and warnings filled it
+        play_err = (tmp / "play.err").open("w")
+        play = kids.add(
+            subprocess.Popen(
+                _cli(
+                    "proxy",
+                    "play",
+                    "--server",
+                    f"127.0.0.1:{venue.port}",
+                    "--team",
+                    "Understudy",
+                    "--players",
+                    str(players),
+                    "--retrieval",
+                    url,
+                    "--case-base",
+                    "Carleton_{unum}",
+                    "--weights",
+                    str(weights),
+                    "--reuse",
+                    reuse,
+                    "--late",
+                    late,
+                    "--moves-from",
+                    str(moves),
+                    "--stats",
+                    str(tmp / "play.json"),
+                    "--report-every",
+                    "60",
+                    "--log-dir",
+                    str(logs),
+                    *(
+                        ["--puppet", builtin(), "--puppet-logs", str(tmp / "puppets")]
+                        if puppet
+                        else []
+                    ),
+                    *(["--aggregate", aggregate] if aggregate is not None else []),
+                ),
+                cwd=ROOT,
+                env={**os.environ, "UNDERSTUDY_TOKEN": token},
+                stdout=subprocess.DEVNULL,
+                stderr=play_err,
+            )
+        )
+        _wait_joined(tmp / "play.err", play)
+        opponents = kids.add(_krislets(venue.port, "Krislets", players, logs, seed=1000 + seed))
+        venue.kick_off(2 * players)
+        log(f"imitation match {seed + 1} running ({cycles} cycles{', fast' if fast else ''})")
+        if fast:
+            probe = None
+            venue.wait()
+        else:
+            with WakeupProbe(cycles * 0.1) as probe:
+                venue.wait()
+        play.wait(60)
+        play_err.close()
+        opponents.wait(60)
+        if play.returncode != 0:
+            err = (tmp / "play.err").read_text()
+            raise RuntimeError(f"proxy play failed: {err[-2000:]}")
+        summary = venue.summary()
+    summary["own_goal_kicks"] = team_own_goal_kicks(logs.glob("*.lsf"))
     stats = json.loads((tmp / "play.json").read_text())
     sees = sum(p["sees"] for p in stats["players"])
     misses = sum(p["deadline_misses"] for p in stats["players"])
@@ -320,17 +341,40 @@ def _imitation_match(
         "misses_per_1000_sees": 1000 * misses / sees if sees else None,
         "late_sent": sum(p["late_sent"] for p in stats["players"]),
         "fallbacks": sum(p["fallbacks"] for p in stats["players"]),
+        "fallbacks_by_see_phase": fallbacks_by_see_phase(stats["players"]),
         "p50_ms_max": max(p["p50_ms"] or 0 for p in stats["players"]),
         "p99_ms_max": max(p["p99_ms"] or 0 for p in stats["players"]),
         "machine_wakeup": probe.result.to_json() if probe is not None and probe.result else None,
         "imitator_mix": _mix(summary["players"], "Understudy"),
         "opponent_mix": _mix(summary["players"], "Krislets"),
+        "own_goal_kicks": summary["own_goal_kicks"],
         "live_fidelity": stats.get("live_fidelity"),
         "players": stats["players"],
     }
     shown = ("score", "sees", "late_sent", "fallbacks", "live_fidelity")
     log(json.dumps({k: figures[k] for k in shown}))
     return figures, summary, stats
+
+
+class _Children:
+    """The match's client processes: whatever still runs when the block ends (a failure, a
+    Ctrl-C) is stopped."""
+
+    def __init__(self) -> None:
+        self.procs: list[subprocess.Popen[bytes]] = []
+
+    def add(self, proc: subprocess.Popen[bytes]) -> subprocess.Popen[bytes]:
+        self.procs.append(proc)
+        return proc
+
+    def __enter__(self) -> _Children:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        from services.processes import stop
+
+        for p in self.procs:
+            stop(p)
 
 
 def _wait_joined(err: Path, play: subprocess.Popen[bytes]) -> None:
@@ -351,19 +395,21 @@ def _original_match(
     noise: bool,
     seed: int,
     log: Callable[[str], None],
+    *,
+    server: ServerFactory = PitchServer,
 ) -> dict[str, Any]:
-    """One match of the original Krislet team against the same Krislets: its pitch summary."""
-    from services.processes import free_port
-
-    port = free_port()
-    pitch = _pitch(port, tmp / "original.json", cycles, 2 * players, fast=fast, noise=noise)
-    _wait_udp(port)
-    originals = _krislets(port, "Carleton", players, seed=seed)
-    time.sleep(0.5)  # they join first, so they play on the left
-    opponents = _krislets(port, "Krislets", players, seed=1000 + seed)
-    log(f"original Krislet match {seed + 1} running")
-    pitch.wait()
-    originals.wait(60)
-    opponents.wait(60)
-    summary: dict[str, Any] = json.loads((tmp / "original.json").read_text())
+    """One match of the original Krislet team against the same Krislets: its server summary,
+    with the teams' kicks toward their own goals."""
+    logs = tmp / "original-logs"
+    with server(tmp, "original", cycles, 2 * players, fast, noise) as venue, _Children() as kids:
+        originals = kids.add(_krislets(venue.port, "Carleton", players, logs, seed=seed))
+        venue.joined(players)  # they join first, so they play on the left
+        opponents = kids.add(_krislets(venue.port, "Krislets", players, logs, seed=1000 + seed))
+        venue.kick_off(2 * players)
+        log(f"original Krislet match {seed + 1} running")
+        venue.wait()
+        originals.wait(60)
+        opponents.wait(60)
+        summary = venue.summary()
+    summary["own_goal_kicks"] = team_own_goal_kicks(logs.glob("*.lsf"))
     return summary

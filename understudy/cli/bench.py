@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -313,15 +314,24 @@ def play(
     late: LatePolicy = typer.Option(
         LatePolicy.SEND, help="the imitators' late answers: send, or the safe command"
     ),
+    rcssserver: Path | None = typer.Option(
+        None,
+        "--rcssserver",
+        help="play on a real rcssserver, this binary, started for each match (default: the pitch)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
-    """Matches on the pitch: imitators (one case base per uniform number, from the shared
-    Krislet games) against Krislets, and the original Krislet team against the same Krislets;
-    deadline misses, latency, live fidelity, and per team goals for and against (95 %
-    interval), action mix, share of play within 1 m of the ball, distance to it, kicks."""
+    """Matches on the pitch, or with --rcssserver on a real server: imitators (one case base
+    per uniform number, from the shared Krislet games) against Krislets, and the original
+    Krislet team against the same Krislets; deadline misses, latency, live fidelity, per
+    imitator its see phase and fallbacks, and per team goals for and against (95 % interval),
+    action mix, share of play within 1 m of the ball, distance to it, kicks, kicks toward its
+    own goal."""
     from understudy.benchmarks.play import run_bench
 
+    if rcssserver is not None and not (rcssserver.is_file() and os.access(rcssserver, os.X_OK)):
+        raise typer.BadParameter(f"not an executable: {rcssserver}", param_hint="--rcssserver")
     chosen = _krislet_weights(weights)
     result = run_bench(
         players=players,
@@ -334,9 +344,58 @@ def play(
         puppet=puppet,
         reuse=str(reuse),
         late=str(late),
+        rcssserver=rcssserver,
         log=_progress(as_json),
     )
+    if not as_json:
+        _print_imitators(result)
     _emit(result, out)
+
+
+def _print_imitators(result: dict[str, Any]) -> None:
+    """The first imitation match per imitator, its fallbacks by see phase and the teams' kicks
+    toward their own goals, as tables on stderr."""
+    err = Console(stderr=True, width=160)
+    imitation = result.get("imitation")
+    if imitation is None:
+        return
+
+    def share(x: float | None) -> str:
+        return "-" if x is None else f"{x:.3f}"
+
+    players = Table(
+        "unum", "see phase ms", "sees", "fallbacks", "late sent", "kind", "kind+params",
+        title=f"imitators on {result['server']} ({result['mode']}, {result['cycles']} cycles)",
+    )  # fmt: skip
+    for p in imitation["players"]:
+        f = p.get("live_fidelity") or {}
+        phase = p.get("see_phase_ms")
+        players.add_row(
+            str(p["unum"]),
+            "-" if phase is None else f"{phase:.1f}",
+            f"{p['sees']:,}",
+            f"{p['fallbacks']:,}",
+            f"{p['late_sent']:,}",
+            share(f.get("kind")),
+            share(f.get("kind_params")),
+        )
+    err.print(players)
+    phases = Table("see phase ms", "players", "sees", "fallbacks", "share", title="by see phase")
+    for phase, g in imitation["fallbacks_by_see_phase"].items():
+        s = g["share"]
+        phases.add_row(
+            phase,
+            str(g["players"]),
+            f"{g['sees']:,}",
+            f"{g['fallbacks']:,}",
+            "-" if s is None else f"{s:.2%}",
+        )
+    err.print(phases)
+    kicks = Table("team", "kicks", "toward own goal", title="kicks toward the own goal")
+    for name, t in result["teams"].items():
+        k = t.get("own_goal_kicks") or {}
+        kicks.add_row(name, str(k.get("kicks", 0)), str(k.get("toward_own_goal", 0)))
+    err.print(kicks)
 
 
 @app.command("dagger")

@@ -83,8 +83,10 @@ def team_figures(
     """One team's match-level figures over matches (each a pitch summary): goals for and
     against (mean, 95 % interval), action mix (shares of its body commands), share of its
     player-cycles of play_on within 1 m of the ball, mean distance to the ball, kicks per player
-    (that reached the ball, and kick commands), and live fidelity from its puppets."""
+    (that reached the ball, and kick commands), its kicks toward its own goal (from each
+    summary's `own_goal_kicks`, where there is one) and live fidelity from its puppets."""
     goals_for, goals_against = [], []
+    own_goal: Counter[str] = Counter()
     mix: Counter[str] = Counter()
     play = near = kicks = kick_commands = 0
     distance = 0.0
@@ -93,6 +95,7 @@ def team_figures(
         side = s["teams"].index(team)
         goals_for.append(float(s["score"][side]))
         goals_against.append(float(s["score"][1 - side]))
+        own_goal.update(s.get("own_goal_kicks", {}).get(team, {}))
         for p in s["players"]:
             if p["team"] != team:
                 continue
@@ -113,5 +116,6 @@ def team_figures(
         "ball_distance_mean": round(distance / play, 3) if play else None,
         "kicks_per_player": round(kicks / players, 3) if players else None,
         "kick_commands_per_player": round(kick_commands / players, 3) if players else None,
+        "own_goal_kicks": dict(own_goal) or None,
         "live_fidelity": fidelity_sum(fidelity or []),
     }

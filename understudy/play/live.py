@@ -9,9 +9,11 @@
 - `LatePolicy`: what a player does with an answer that would land after the cycle ends.
 - `kickoff_move`: the `move` an original made before kick-off, read from its log.
 - `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, late answers
-  sent, fallbacks and the action mix, and with a puppet its live fidelity
-  (`understudy.play.fidelity`); `to_json()` is the stable shape of `understudy proxy play
-  --stats`.
+  sent, fallbacks, the action mix and its see phase (`see_phase`), and with a puppet its live
+  fidelity (`understudy.play.fidelity`); `to_json()` is the stable shape of `understudy proxy
+  play --stats`.
+- `see_phase`: where in the server's cycle a player's sees arrive (rcssserver fixes it per
+  player when it connects).
 - `ShadowScore`: the imitator's prediction for each see against the command the real player
   sent next (the pairing of `understudy.cases.pairing`: a command answers the most recent
   see), scored with `understudy.evaluate.metrics.score`.
@@ -19,8 +21,9 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter
-from collections.abc import Collection, Iterable
+from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
 from pathlib import Path
@@ -47,6 +50,7 @@ __all__ = [
     "kickoff_move",
     "percentiles_ms",
     "safe_command",
+    "see_phase",
 ]
 
 SAFE_TURN: Final = 30.0
@@ -64,12 +68,13 @@ class CycleClock:
     In real time a cycle lasts `step_s` from its `sense_body`; in synch (fast) mode the server
     waits for every client's `(done)` (or its think timeout), so a command has `synch_budget_s`
     from the cycle's start. `cycles` counts the sense_bodies received: a command answering a see
-    that arrived in cycle `c` is late when `cycles > c` at the moment it is sent.
+    that arrived in cycle `c` is late when `cycles > c` at the moment it is sent. `started` is
+    when the latest one arrived (rcssserver sends it at the cycle's start).
 
     >>> c = CycleClock(step_s=0.1)
     >>> c.sense_body(10.0)
-    >>> round(c.time_left(10.03), 3), c.cycles
-    (0.07, 1)
+    >>> round(c.time_left(10.03), 3), c.cycles, round(c.into_cycle(10.03), 3)
+    (0.07, 1, 0.03)
     """
 
     step_s: float = 0.1
@@ -77,11 +82,17 @@ class CycleClock:
     synch: bool = False
     cycles: int = 0
     deadline: float | None = None
+    started: float | None = None
 
     def sense_body(self, now: float) -> None:
         """A new cycle started at `now` (local monotonic seconds)."""
         self.cycles += 1
+        self.started = now
         self.deadline = now + (self.synch_budget_s if self.synch else self.step_s)
+
+    def into_cycle(self, now: float) -> float | None:
+        """Seconds since the latest sense_body (None before the first)."""
+        return None if self.started is None else now - self.started
 
     def think(self, now: float) -> None:
         """The server asked for this cycle's commands (synch mode)."""
@@ -210,6 +221,33 @@ def percentiles_ms(latencies_s: Iterable[float]) -> tuple[float | None, float | 
     return round(float(p50), 3), round(float(p99), 3)
 
 
+def see_phase(
+    offsets_ms: Sequence[float], gaps_ms: Sequence[float], step_ms: float
+) -> float | None:
+    """The phase of a player's sees in the server's cycle, in ms: the median of their offsets
+    into the cycle, taken modulo the period with which the pattern of sees repeats inside a
+    cycle (the greatest common divisor of the see interval, the median of `gaps_ms`, and the
+    step: 50 ms for sees every 150 ms in 100 ms cycles, whose offsets alternate x and x + 50).
+    The median is circular (around the offsets' circular mean), so a phase near 0 whose sees
+    scatter either side of the period's end stays near 0. None without offsets.
+
+    >>> see_phase([21.0, 71.5, 20.0, 70.0, 22.0], [150.0, 150.2, 149.9], 100.0)
+    21.0
+    >>> see_phase([49.0, 1.0, 50.5, 0.5, 2.0], [150.0], 100.0)
+    0.5
+    """
+    if not offsets_ms:
+        return None
+    gap = round(float(np.median(gaps_ms))) if gaps_ms else round(step_ms)
+    period = math.gcd(gap, round(step_ms)) or round(step_ms)
+    a = np.asarray(offsets_ms, dtype=np.float64) % period
+    angle = 2 * math.pi * a / period
+    centre = math.atan2(float(np.sin(angle).mean()), float(np.cos(angle).mean()))
+    centre = centre * period / (2 * math.pi)
+    unwrapped = centre + (a - centre + period / 2) % period - period / 2
+    return round(float(np.median(unwrapped)) % period, 1)
+
+
 @dataclass
 class PlayerStats:
     """One imitating player's figures.
@@ -217,7 +255,9 @@ class PlayerStats:
     `queries` counts retrieval requests; every see is `answered` by one command, either the
     service's answer or the safe command (a fallback, counted by reason). A deadline miss is a
     command sent after the next cycle had started; `late_sent` counts those that were the
-    service's answer all the same (not fallbacks).
+    service's answer all the same (not fallbacks). `see_offsets_ms` holds each see's offset
+    into its cycle (from the latest sense_body), `see_gaps_ms` the time between consecutive
+    sees: their `see_phase` is in the JSON.
     """
 
     team: str
@@ -233,6 +273,18 @@ class PlayerStats:
     malformed: int = 0
     latencies_s: list[float] = field(default_factory=list)
     live_fidelity: LiveFidelity | None = None
+    see_offsets_ms: list[float] = field(default_factory=list)
+    see_gaps_ms: list[float] = field(default_factory=list)
+    step_ms: float = 100.0
+    _last_see: float | None = field(default=None, init=False, repr=False)
+
+    def see_arrived(self, now: float, into_cycle: float | None) -> None:
+        """A see arrived at `now` (seconds), `into_cycle` seconds after its cycle began."""
+        if into_cycle is not None:
+            self.see_offsets_ms.append(1e3 * into_cycle)
+        if self._last_see is not None:
+            self.see_gaps_ms.append(1e3 * (now - self._last_see))
+        self._last_see = now
 
     def answer(
         self, latency_s: float, command: Command, *, late: bool, fallback: str | None = None
@@ -262,6 +314,7 @@ class PlayerStats:
             "late_sent": self.late_sent,
             "fallbacks": sum(self.fallbacks.values()),
             "fallback_reasons": dict(self.fallbacks),
+            "see_phase_ms": see_phase(self.see_offsets_ms, self.see_gaps_ms, self.step_ms),
             "actions": dict(self.actions),
             "server_errors": dict(self.server_errors),
             "malformed": self.malformed,

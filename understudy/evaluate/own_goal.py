@@ -1,0 +1,83 @@
+"""Kicks toward the player's own goal: a plain sign of an imitation that mixed up the sides.
+
+A kick goes toward the player's own goal when its direction lies within `OWN_GOAL_TOLERANCE`
+degrees of that goal as seen in the see the kick answers (the most recent see before it, the
+pairing of `understudy.cases.pairing`). See messages name goals absolutely, so a left-side
+player's own goal is `g l` and a right-side player's `g r`. The see gives directions relative
+to the head and a kick's direction is relative to the body; the two agree for players that never
+turn their neck (Krislet, the imitators). A kick whose see shows no own goal is not counted as
+one: where the goal is cannot be told.
+
+- `toward_own_goal`: the test for one kick;
+- `own_goal_kicks`: the kicks of one player's `.lsf` log and how many of them went toward its own
+  goal, its side read from the log's `init` reply.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Final
+
+from understudy.cases.lsf import LogEntry, LogReader
+from understudy.cases.pairing import CASE_SKIM, LogSummary, cases_from_entries
+from understudy.protocol import Command, Init, Reconnect
+from understudy.soccer.angles import norm_deg
+from understudy.soccer.scene import ObjectType, Scene
+
+__all__ = ["OWN_GOAL_TOLERANCE", "OwnGoalKicks", "own_goal_kicks", "toward_own_goal"]
+
+OWN_GOAL_TOLERANCE: Final = 15.0
+"""Degrees between a kick's direction and the own goal's within which it counts as toward it."""
+
+
+def toward_own_goal(
+    scene: Scene, side: str, kick: Command, tolerance: float = OWN_GOAL_TOLERANCE
+) -> bool:
+    """Whether `kick` (a kick command answering `scene`) goes within `tolerance` degrees of the
+    own goal of a player on `side` ("l" or "r") as the scene shows it; False when it shows none.
+
+    >>> from understudy.protocol import parse_see
+    >>> scene = parse_see("(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))")
+    >>> toward_own_goal(scene, "l", Command("kick", (100.0, -30.0)))
+    True
+    >>> toward_own_goal(scene, "r", Command("kick", (100.0, -30.0)))
+    False
+    """
+    if kick.kind != "kick":
+        return False
+    direction = float(kick.args[1]) if len(kick.args) > 1 else 0.0
+    own = f"g {side}"
+    for o in scene.objects:
+        if o.type is ObjectType.GOAL and o.name == own and not o.close:
+            return abs(norm_deg(direction - o.direction)) <= tolerance
+    return False
+
+
+@dataclass(frozen=True, slots=True)
+class OwnGoalKicks:
+    """One player's kicks and those of them toward its own goal."""
+
+    side: str | None
+    kicks: int
+    toward_own_goal: int
+
+
+def own_goal_kicks(log: str | Path, tolerance: float = OWN_GOAL_TOLERANCE) -> OwnGoalKicks:
+    """The kicks of one player's log, each paired with the see before it, and how many of them
+    went toward its own goal (`toward_own_goal`); the side is the log's `init` reply's."""
+    side: str | None = None
+
+    def entries() -> Iterator[LogEntry]:
+        nonlocal side
+        for e in LogReader(log, skim=CASE_SKIM):
+            if isinstance(e.item, Init | Reconnect):
+                side = e.item.side
+            yield e
+
+    kicks = toward = 0
+    for case in cases_from_entries(entries(), LogSummary(str(log)), kinds=("kick",)):
+        kicks += 1
+        toward += side is not None and toward_own_goal(case.scene, side, case.action, tolerance)
+    return OwnGoalKicks(side, kicks, toward)
