@@ -1,12 +1,20 @@
-"""`bench play` at match level: two short fast matches of each team end to end (figures are the
-benchmark's business, never a test's)."""
+"""`bench play` at match level: two short fast matches of each team end to end, on the pitch
+and on a real rcssserver where one is built (figures are the benchmark's business, never a
+test's); the grouping of fallbacks by see phase and the count of kicks toward the own goal."""
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Any
+
 import pytest
 
+from tests.benchmarks.test_servers import rcssserver, running_binary
 from understudy.benchmarks import play as bench
+from understudy.cases.lsf import LsfWriter
 from understudy.evaluate.situations import SITUATIONS
+
+SEE = "(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))"
 
 
 @pytest.mark.slow
@@ -27,3 +35,57 @@ def test_two_fast_matches_of_each_team() -> None:
     assert f["paired"] > 0 and 0 <= f["kind_params"] <= f["kind"] <= 1
     assert set(f["by_situation"]) == set(SITUATIONS)
     assert teams["original"]["live_fidelity"] is None
+    for name in ("imitators", "original"):
+        kicks = teams[name]["own_goal_kicks"]
+        assert kicks is not None and 0 <= kicks["toward_own_goal"] <= kicks["kicks"]
+    assert r["imitation"]["players"][0]["see_phase_ms"] is not None
+
+
+@pytest.mark.slow
+def test_a_short_match_on_a_real_rcssserver() -> None:
+    binary = rcssserver()
+    if not bench.SHARED.exists():
+        pytest.skip(f"needs the shared Krislet logs in {bench.SHARED}")
+    r = bench.run_bench(players=2, cycles=200, fast=True, rcssserver=binary, log=lambda _: None)
+    assert r["server"] == f"rcssserver {binary}"
+    imitation = r["imitation"]
+    assert imitation["teams"] == ["Understudy", "Krislets"]  # the imitators joined first
+    players = imitation["players"]
+    assert sorted(p["unum"] for p in players) == [1, 2]
+    assert all(p["sees"] > 0 and p["see_phase_ms"] is not None for p in players)
+    by_phase = imitation["fallbacks_by_see_phase"]
+    assert sum(g["sees"] for g in by_phase.values()) == imitation["sees"]
+    assert sum(g["fallbacks"] for g in by_phase.values()) == imitation["fallbacks"]
+    assert sum(imitation["imitator_mix"].values()) > 0  # the server's command log has them
+    f = r["teams"]["imitators"]["live_fidelity"]
+    assert f["paired"] > 0
+    for name in ("imitators", "original"):
+        kicks = r["teams"][name]["own_goal_kicks"]
+        assert 0 <= kicks["toward_own_goal"] <= kicks["kicks"]
+    assert r["original"]["teams"] == ["Carleton", "Krislets"]
+    assert running_binary(binary) == []  # every server it started is gone
+
+
+def test_fallbacks_group_by_see_phase_and_kicks_by_team(tmp_path: Path) -> None:
+    players: list[dict[str, Any]] = [
+        {"see_phase_ms": 41.0, "sees": 100, "fallbacks": 40},
+        {"see_phase_ms": 0.4, "sees": 100, "fallbacks": 1},
+        {"see_phase_ms": 39.2, "sees": 50, "fallbacks": 10},
+        {"see_phase_ms": None, "sees": 0, "fallbacks": 0},
+    ]
+    groups = bench.fallbacks_by_see_phase(players)
+    assert list(groups) == ["unknown", "0", "40"]
+    assert groups["40"] == {"players": 2, "sees": 150, "fallbacks": 50, "share": 0.3333}
+    assert groups["unknown"]["share"] is None
+    for name, reply, kick in (
+        ("Understudy_1.lsf", "(init l 1 play_on)", "(kick 100 -40)"),
+        ("Understudy_2.lsf", "(init l 2 play_on)", "(kick 100 10)"),
+        ("Krislets_1.lsf", "(init r 1 play_on)", "(kick 100 -40)"),
+    ):
+        with LsfWriter(tmp_path / name) as w:
+            for line in ("(init X (version 9))", reply, SEE, kick):
+                w.write(line)
+    assert bench.team_own_goal_kicks(tmp_path.glob("*.lsf")) == {
+        "Krislets": {"kicks": 1, "toward_own_goal": 0},
+        "Understudy": {"kicks": 2, "toward_own_goal": 1},
+    }

@@ -15,8 +15,11 @@ Every benchmark `understudy bench ...` runs lives here, one module each:
 - `udp_flood`: the record proxy flooded from many source ports and by a hoarder: whether a
   real player still joins, the reflection to a forged source, and what the flood costs in
   memory and on disk;
-- `play`: imitation matches on the pitch (real time, or fast), and the original team in the same
-  setting: latency, live fidelity from puppets, and match-level figures per team;
+- `play`: imitation matches on the pitch or a real rcssserver (real time, or fast), and the
+  original team in the same setting: latency, live fidelity from puppets, see phases and
+  fallbacks by phase, and match-level figures per team (kicks toward the own goal too);
+- `servers`: the servers those matches are played on: the practice pitch or a real rcssserver
+  started for the match, behind one interface;
 - `dagger`: rounds of play with puppets, import of the labelled sees, and play again (DAgger),
   each round's live fidelity.
 

@@ -302,6 +302,11 @@ class RcssServer:
             self._out.close()
             self._out = None
 
+    @property
+    def pid(self) -> int | None:
+        """The server process's id once started."""
+        return None if self._proc is None else self._proc.pid
+
     def output(self) -> str:
         """What the server printed so far (its last 2,000 characters)."""
         path = self.folder / f"{self.name}-rcssserver.out"

@@ -8,7 +8,9 @@
 - `pairing`: cases from a log, each command paired with the most recent see before it;
 - `rcg`, `rcl`: rcssserver's game log and command log, streamed;
 - `from_game`: each player's `.lsf` rebuilt from a match's `.rcg` and `.rcl`;
-- `compare_sees`: how faithfully a rebuilt log reproduces a recorded one.
+- `compare_sees`: how faithfully a rebuilt log reproduces a recorded one;
+- `game_summary`: a real match's summary from its `.rcg` and `.rcl`, in the pitch summary's
+  shape.
 
 Layer 3 of the core: imports `soccer`, `protocol` and `pitch` (whose senses `from_game`
 replays).

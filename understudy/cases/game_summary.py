@@ -59,7 +59,7 @@ def game_summary(rcg: str | Path, rcl: str | Path) -> dict[str, Any]:
             time = record.time
             ball = record.snapshot.ball
             for (side, unum), info in record.info.items():
-                if "kick" in info.counts:
+                if info.state and "kick" in info.counts:  # a state of 0: not on the field
                     player(side, unum).ball_kicks = info.counts["kick"]
             if mode != "play_on" or record.stall:
                 continue

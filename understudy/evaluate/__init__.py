@@ -4,7 +4,8 @@
 - `situations`: the situation a see is in, by what it shows of the ball (what live fidelity is
   broken down by);
 - `offline`: the paper's evaluation on logs: a base drawn from training logs, test cases from
-  others, k-NN and action selection on each, scored; and cross-validation over logs.
+  others, k-NN and action selection on each, scored; and cross-validation over logs;
+- `own_goal`: kicks toward the player's own goal, for one kick and over a log.
 
 Layer 6 of the core: imports `soccer`, `protocol`, `cases`, `retrieve` and `reuse`.
 """

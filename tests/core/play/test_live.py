@@ -21,6 +21,7 @@ from understudy.play.live import (
     kickoff_move,
     percentiles_ms,
     safe_command,
+    see_phase,
 )
 from understudy.protocol import Command, See, parse_see
 
@@ -121,3 +122,32 @@ def test_stats_shape() -> None:
     assert j["actions"] == {"dash": 1, "turn": 1, "kick": 1}
     assert j["p50_ms"] == pytest.approx(3.0)
     assert percentiles_ms([]) == (None, None)
+
+
+def test_see_phase_is_the_offset_of_the_sees_in_the_cycle_modulo_their_pattern() -> None:
+    # rcssserver's sees every 150 ms in 100 ms cycles arrive at x and x + 50 ms in turn
+    offsets = [30.4, 80.2, 29.8, 80.9, 30.1, 79.6]
+    assert see_phase(offsets, [150.0] * 5, 100.0) == pytest.approx(30.2, abs=0.5)
+    # a phase of 0 scatters either side of the period's end: it stays near 0, not 25
+    near_zero = [0.4, 49.8, 50.3, 99.7, 0.2, 50.1, 49.9]
+    phase = see_phase(near_zero, [150.0] * 6, 100.0)
+    assert phase is not None and min(phase, 50 - phase) < 0.5
+    # sees every cycle: the offset itself
+    assert see_phase([40.0, 41.0, 39.0], [100.0, 100.0], 100.0) == 40.0
+    assert see_phase([], [], 100.0) is None
+
+
+def test_stats_measure_each_sees_offset_into_its_cycle() -> None:
+    clock = CycleClock()
+    s = PlayerStats("T", 1)
+    s.see_arrived(0.0, clock.into_cycle(0.0))  # before the first sense_body: no offset
+    t = 10.0
+    for _ in range(20):  # a see 20 ms into one cycle, the next 70 ms into the next one
+        clock.sense_body(t)
+        s.see_arrived(t + 0.020, clock.into_cycle(t + 0.020))
+        clock.sense_body(t + 0.1)
+        s.see_arrived(t + 0.170, clock.into_cycle(t + 0.170))
+        clock.sense_body(t + 0.2)
+        t += 0.3
+    assert len(s.see_offsets_ms) == 40
+    assert s.to_json()["see_phase_ms"] == pytest.approx(20.0, abs=0.1)
