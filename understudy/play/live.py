@@ -26,6 +26,7 @@ from collections import Counter
 from collections.abc import Collection, Iterable, Sequence
 from dataclasses import dataclass, field
 from enum import StrEnum
+from fractions import Fraction
 from pathlib import Path
 from typing import Final
 
@@ -56,6 +57,7 @@ __all__ = [
 SAFE_TURN: Final = 30.0
 """Degrees the safe command turns by when no ball is in sight."""
 
+_MAX_SEE_PATTERN: Final = 4  # narrow view: a see every 3/4 of a cycle, the finest pattern
 _BALL_TOLERANCE: Final = 10.0  # degrees off the ball before the safe command turns to it
 
 MOVE_MODES: Final = ("before_kick_off", "goal_")
@@ -226,20 +228,22 @@ def see_phase(
 ) -> float | None:
     """The phase of a player's sees in the server's cycle, in ms: the median of their offsets
     into the cycle, taken modulo the period with which the pattern of sees repeats inside a
-    cycle (the greatest common divisor of the see interval, the median of `gaps_ms`, and the
-    step: 50 ms for sees every 150 ms in 100 ms cycles, whose offsets alternate x and x + 50).
-    The median is circular (around the offsets' circular mean), so a phase near 0 whose sees
+    cycle. That period is the step over the denominator of the see interval (the median of
+    `gaps_ms`) as a fraction of the step with a denominator of at most 4: sees every 150 ms in
+    100 ms cycles (3/2) arrive at x and x + 50 ms in turn, a period of 50 ms. The interval is
+    measured, not assumed: rcssserver's sees drift a few ms off 150 on its 10 ms timer. The
+    median is circular (around the offsets' circular mean), so a phase near 0 whose sees
     scatter either side of the period's end stays near 0. None without offsets.
 
-    >>> see_phase([21.0, 71.5, 20.0, 70.0, 22.0], [150.0, 150.2, 149.9], 100.0)
+    >>> see_phase([21.0, 71.5, 20.0, 70.0, 22.0], [153.0, 150.2, 156.9], 100.0)
     21.0
     >>> see_phase([49.0, 1.0, 50.5, 0.5, 2.0], [150.0], 100.0)
     0.5
     """
     if not offsets_ms:
         return None
-    gap = round(float(np.median(gaps_ms))) if gaps_ms else round(step_ms)
-    period = math.gcd(gap, round(step_ms)) or round(step_ms)
+    ratio = Fraction(float(np.median(gaps_ms)) / step_ms) if gaps_ms else Fraction(1)
+    period = step_ms / max(1, ratio.limit_denominator(_MAX_SEE_PATTERN).denominator)
     a = np.asarray(offsets_ms, dtype=np.float64) % period
     angle = 2 * math.pi * a / period
     centre = math.atan2(float(np.sin(angle).mean()), float(np.cos(angle).mean()))

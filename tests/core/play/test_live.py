@@ -128,6 +128,10 @@ def test_see_phase_is_the_offset_of_the_sees_in_the_cycle_modulo_their_pattern()
     # rcssserver's sees every 150 ms in 100 ms cycles arrive at x and x + 50 ms in turn
     offsets = [30.4, 80.2, 29.8, 80.9, 30.1, 79.6]
     assert see_phase(offsets, [150.0] * 5, 100.0) == pytest.approx(30.2, abs=0.5)
+    # on its 10 ms timer the real server's sees come a few ms more than 150 apart
+    assert see_phase(offsets, [153.0, 156.0, 152.0], 100.0) == pytest.approx(30.2, abs=0.5)
+    # sees every 75 ms (narrow view) repeat their pattern every 25 ms of the cycle
+    assert see_phase([10.0, 85.0, 60.0, 35.0], [75.0] * 3, 100.0) == pytest.approx(10.0)
     # a phase of 0 scatters either side of the period's end: it stays near 0, not 25
     near_zero = [0.4, 49.8, 50.3, 99.7, 0.2, 50.1, 49.9]
     phase = see_phase(near_zero, [150.0] * 6, 100.0)
