@@ -16,6 +16,7 @@ from __future__ import annotations
 import asyncio
 import json
 import os
+import shutil
 import subprocess
 import tempfile
 import time
@@ -158,13 +159,16 @@ def run_bench(
     reuse: str = "adapted",
     late: str = "send",
     rcssserver: Path | None = None,
+    keep: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
     weights, each with the built-in Krislet as its puppet) against Krislets and, with
     `baseline`, as many of the original Krislet team against the same Krislets; in real time
     (the first match's latency figures are `imitation`), or with `fast` in synch mode; on the
-    pitch, or with `rcssserver` (a binary) on a real server started for each match. The
+    pitch, or with `rcssserver` (a binary) on a real server started for each match; with
+    `keep`, each match's folder (every player's log, the proxy's stats, the server's logs) is
+    copied there at the end. The
     pitch's movement noise and the agents' seeds differ from match to match, the same for both
     teams; `teams` has the match-level comparison (`team_figures`)."""
     from services.processes import running_server
@@ -236,6 +240,8 @@ def run_bench(
                             "own_goal_kicks": summary["own_goal_kicks"],
                         }
                     original.append(summary)
+                if keep is not None:
+                    shutil.copytree(tmp / f"m{m}", keep / f"m{m}", dirs_exist_ok=True)
     result["teams"] = {"imitators": team_figures(imitation, "Understudy", fidelity)}
     if original:
         result["teams"]["original"] = team_figures(original, "Carleton")

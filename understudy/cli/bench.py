@@ -319,6 +319,9 @@ def play(
         "--rcssserver",
         help="play on a real rcssserver, this binary, started for each match (default: the pitch)",
     ),
+    keep: Path | None = typer.Option(
+        None, help="copy each match's folder here: player logs, proxy stats, server logs"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
@@ -345,6 +348,7 @@ def play(
         reuse=str(reuse),
         late=str(late),
         rcssserver=rcssserver,
+        keep=keep,
         log=_progress(as_json),
     )
     if not as_json:
