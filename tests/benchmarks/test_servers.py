@@ -48,7 +48,7 @@ def test_a_failing_match_leaves_no_server_behind(tmp_path: Path) -> None:
         os.kill(server.pid or 0, 0)
     # its configuration and logs are in its own folders
     assert (tmp_path / "m-conf" / "server.conf").is_file()
-    assert (tmp_path / "m-logs").is_dir()
+    assert (tmp_path / "m-server-logs").is_dir()
 
 
 def test_a_half_is_whole_seconds() -> None:

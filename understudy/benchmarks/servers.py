@@ -205,7 +205,7 @@ class RcssServer:
 
     @property
     def logs(self) -> Path:
-        return self.folder / f"{self.name}-logs"
+        return self.folder / f"{self.name}-server-logs"
 
     def arguments(self) -> list[str]:
         """The command line: the binary and its `server::` options."""
