@@ -69,13 +69,15 @@ def test_a_short_match_on_a_real_rcssserver() -> None:
 def test_fallbacks_group_by_see_phase_and_kicks_by_team(tmp_path: Path) -> None:
     players: list[dict[str, Any]] = [
         {"see_phase_ms": 41.0, "sees": 100, "fallbacks": 40},
-        {"see_phase_ms": 0.4, "sees": 100, "fallbacks": 1},
+        {"see_phase_ms": 0.4, "see_period_ms": 50.0, "sees": 100, "fallbacks": 1},
+        {"see_phase_ms": 48.1, "see_period_ms": 50.0, "sees": 10, "fallbacks": 0},  # is 0
         {"see_phase_ms": 39.2, "sees": 50, "fallbacks": 10},
         {"see_phase_ms": None, "sees": 0, "fallbacks": 0},
     ]
     groups = bench.fallbacks_by_see_phase(players)
     assert list(groups) == ["unknown", "0", "40"]
     assert groups["40"] == {"players": 2, "sees": 150, "fallbacks": 50, "share": 0.3333}
+    assert groups["0"] == {"players": 2, "sees": 110, "fallbacks": 1, "share": 0.0091}
     assert groups["unknown"]["share"] is None
     for name, reply, kick in (
         ("Understudy_1.lsf", "(init l 1 play_on)", "(kick 100 -40)"),

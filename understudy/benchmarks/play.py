@@ -126,8 +126,9 @@ def team_own_goal_kicks(logs: Iterable[Path]) -> dict[str, dict[str, int]]:
 
 def fallbacks_by_see_phase(players: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     """The imitators' fallbacks grouped by their see phase (`proxy play --stats` players, each
-    with `see_phase_ms`), rounded to `PHASE_BIN_MS`: per phase the players, their sees, their
-    fallbacks and the fallbacks' share of the sees.
+    with `see_phase_ms` and `see_period_ms`), rounded to `PHASE_BIN_MS` (modulo the period: 48
+    ms of 50 is 0): per phase the players, their sees, their fallbacks and the fallbacks' share
+    of the sees.
 
     >>> fallbacks_by_see_phase([{"see_phase_ms": 21.3, "sees": 100, "fallbacks": 5},
     ...                         {"see_phase_ms": 19.0, "sees": 100, "fallbacks": 1}])
@@ -136,7 +137,8 @@ def fallbacks_by_see_phase(players: list[dict[str, Any]]) -> dict[str, dict[str,
     groups: dict[int, dict[str, Any]] = {}
     for p in players:
         phase = p.get("see_phase_ms")
-        key = -1 if phase is None else PHASE_BIN_MS * round(phase / PHASE_BIN_MS)
+        period = round(p.get("see_period_ms") or 1e9)
+        key = -1 if phase is None else PHASE_BIN_MS * round(phase / PHASE_BIN_MS) % period
         g = groups.setdefault(key, {"players": 0, "sees": 0, "fallbacks": 0})
         g["players"] += 1
         g["sees"] += p["sees"]

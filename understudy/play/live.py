@@ -51,6 +51,7 @@ __all__ = [
     "kickoff_move",
     "percentiles_ms",
     "safe_command",
+    "see_period",
     "see_phase",
 ]
 
@@ -223,14 +224,25 @@ def percentiles_ms(latencies_s: Iterable[float]) -> tuple[float | None, float | 
     return round(float(p50), 3), round(float(p99), 3)
 
 
+def see_period(gaps_ms: Sequence[float], step_ms: float) -> float:
+    """The period, in ms, with which the pattern of a player's sees repeats inside the cycle:
+    the step over the denominator (at most 4) of the see interval (the median of `gaps_ms`) as
+    a fraction of the step; the step itself without gaps.
+
+    >>> see_period([152.0, 153.0, 150.0], 100.0), see_period([75.0], 100.0), see_period([], 100.0)
+    (50.0, 25.0, 100.0)
+    """
+    ratio = Fraction(float(np.median(gaps_ms)) / step_ms) if gaps_ms else Fraction(1)
+    return step_ms / max(1, ratio.limit_denominator(_MAX_SEE_PATTERN).denominator)
+
+
 def see_phase(
     offsets_ms: Sequence[float], gaps_ms: Sequence[float], step_ms: float
 ) -> float | None:
     """The phase of a player's sees in the server's cycle, in ms: the median of their offsets
     into the cycle, taken modulo the period with which the pattern of sees repeats inside a
-    cycle. That period is the step over the denominator of the see interval (the median of
-    `gaps_ms`) as a fraction of the step with a denominator of at most 4: sees every 150 ms in
-    100 ms cycles (3/2) arrive at x and x + 50 ms in turn, a period of 50 ms. The interval is
+    cycle (`see_period`): sees every 150 ms in 100 ms cycles (3/2 of a cycle) arrive at x and
+    x + 50 ms in turn, a period of 50 ms. The interval is
     measured, not assumed: rcssserver's sees drift a few ms off 150 on its 10 ms timer. The
     median is circular (around the offsets' circular mean), so a phase near 0 whose sees
     scatter either side of the period's end stays near 0. None without offsets.
@@ -242,8 +254,7 @@ def see_phase(
     """
     if not offsets_ms:
         return None
-    ratio = Fraction(float(np.median(gaps_ms)) / step_ms) if gaps_ms else Fraction(1)
-    period = step_ms / max(1, ratio.limit_denominator(_MAX_SEE_PATTERN).denominator)
+    period = see_period(gaps_ms, step_ms)
     a = np.asarray(offsets_ms, dtype=np.float64) % period
     angle = 2 * math.pi * a / period
     centre = math.atan2(float(np.sin(angle).mean()), float(np.cos(angle).mean()))
@@ -319,6 +330,7 @@ class PlayerStats:
             "fallbacks": sum(self.fallbacks.values()),
             "fallback_reasons": dict(self.fallbacks),
             "see_phase_ms": see_phase(self.see_offsets_ms, self.see_gaps_ms, self.step_ms),
+            "see_period_ms": see_period(self.see_gaps_ms, self.step_ms),
             "actions": dict(self.actions),
             "server_errors": dict(self.server_errors),
             "malformed": self.malformed,
