@@ -88,6 +88,6 @@ def test_fallbacks_group_by_see_phase_and_kicks_by_team(tmp_path: Path) -> None:
             for line in ("(init X (version 9))", reply, SEE, kick):
                 w.write(line)
     assert bench.team_own_goal_kicks(tmp_path.glob("*.lsf")) == {
-        "Krislets": {"kicks": 1, "toward_own_goal": 0},
-        "Understudy": {"kicks": 2, "toward_own_goal": 1},
+        "Krislets": {"kicks": 1, "toward_own_goal": 0, "toward_own_goal_in_play": 0},
+        "Understudy": {"kicks": 2, "toward_own_goal": 1, "toward_own_goal_in_play": 1},
     }

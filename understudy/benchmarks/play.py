@@ -40,6 +40,7 @@ from understudy.retrieve.weights import Weights
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data" / "krislet-classic"
 ADMIN = "bench-play-admin"
+_KICK_COUNTS: Final = ("kicks", "toward_own_goal", "toward_own_goal_in_play")
 PHASE_BIN_MS: Final = 10
 """See phases are grouped to this (rcssserver's timer step: its sees go out on its ticks)."""
 
@@ -113,14 +114,16 @@ def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
 
 
 def team_own_goal_kicks(logs: Iterable[Path]) -> dict[str, dict[str, int]]:
-    """Per team (a log is named `<team>_<unum>.lsf`), its kicks and those toward its own goal."""
+    """Per team (a log is named `<team>_<unum>.lsf`), its kicks, those toward its own goal, and
+    of those the ones in play_on."""
     out: dict[str, dict[str, int]] = {}
     for log in sorted(logs):
         team = log.name.split(".")[0].rsplit("_", 1)[0]
         k = own_goal_kicks(log)
-        t = out.setdefault(team, {"kicks": 0, "toward_own_goal": 0})
+        t = out.setdefault(team, dict.fromkeys(_KICK_COUNTS, 0))
         t["kicks"] += k.kicks
         t["toward_own_goal"] += k.toward_own_goal
+        t["toward_own_goal_in_play"] += k.toward_own_goal_in_play
     return out
 
 

@@ -395,10 +395,17 @@ def _print_imitators(result: dict[str, Any]) -> None:
             "-" if s is None else f"{s:.2%}",
         )
     err.print(phases)
-    kicks = Table("team", "kicks", "toward own goal", title="kicks toward the own goal")
+    kicks = Table(
+        "team", "kicks", "toward own goal", "of those in play_on", title="kicks toward own goal"
+    )
     for name, t in result["teams"].items():
         k = t.get("own_goal_kicks") or {}
-        kicks.add_row(name, str(k.get("kicks", 0)), str(k.get("toward_own_goal", 0)))
+        kicks.add_row(
+            name,
+            str(k.get("kicks", 0)),
+            str(k.get("toward_own_goal", 0)),
+            str(k.get("toward_own_goal_in_play", 0)),
+        )
     err.print(kicks)
 
 

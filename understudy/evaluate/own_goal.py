@@ -10,7 +10,9 @@ one: where the goal is cannot be told.
 
 - `toward_own_goal`: the test for one kick;
 - `own_goal_kicks`: the kicks of one player's `.lsf` log and how many of them went toward its own
-  goal, its side read from the log's `init` reply.
+  goal, its side read from the log's `init` reply; and how many of those it sent in `play_on`
+  (the referee's play mode as the log heard it), apart from those of a pause, such as the one
+  after a goal, in which the server refuses every kick.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from typing import Final
 
 from understudy.cases.lsf import LogEntry, LogReader
 from understudy.cases.pairing import CASE_SKIM, LogSummary, cases_from_entries
-from understudy.protocol import Command, Init, Reconnect
+from understudy.protocol import Command, Hear, Init, Reconnect
 from understudy.soccer.angles import norm_deg
 from understudy.soccer.scene import ObjectType, Scene
 
@@ -57,27 +59,34 @@ def toward_own_goal(
 
 @dataclass(frozen=True, slots=True)
 class OwnGoalKicks:
-    """One player's kicks and those of them toward its own goal."""
+    """One player's kicks, those of them toward its own goal, and of those the ones in play."""
 
     side: str | None
     kicks: int
     toward_own_goal: int
+    toward_own_goal_in_play: int = 0
 
 
 def own_goal_kicks(log: str | Path, tolerance: float = OWN_GOAL_TOLERANCE) -> OwnGoalKicks:
     """The kicks of one player's log, each paired with the see before it, and how many of them
-    went toward its own goal (`toward_own_goal`); the side is the log's `init` reply's."""
+    went toward its own goal (`toward_own_goal`), in all and in `play_on`; the side is the
+    log's `init` reply's, the play mode the latest the referee announced."""
     side: str | None = None
+    mode = "before_kick_off"
 
     def entries() -> Iterator[LogEntry]:
-        nonlocal side
-        for e in LogReader(log, skim=CASE_SKIM):
+        nonlocal side, mode
+        for e in LogReader(log, skim=CASE_SKIM - {"hear"}):
             if isinstance(e.item, Init | Reconnect):
-                side = e.item.side
+                side, mode = e.item.side, e.item.play_mode
+            elif isinstance(e.item, Hear) and e.item.sender == "referee":
+                mode = e.item.message
             yield e
 
-    kicks = toward = 0
+    kicks = toward = in_play = 0
     for case in cases_from_entries(entries(), LogSummary(str(log)), kinds=("kick",)):
         kicks += 1
-        toward += side is not None and toward_own_goal(case.scene, side, case.action, tolerance)
-    return OwnGoalKicks(side, kicks, toward)
+        if side is not None and toward_own_goal(case.scene, side, case.action, tolerance):
+            toward += 1
+            in_play += mode == "play_on"
+    return OwnGoalKicks(side, kicks, toward, in_play)

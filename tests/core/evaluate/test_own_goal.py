@@ -60,11 +60,21 @@ def test_a_logs_kicks_pair_with_the_see_before_them_and_the_side_of_its_init(
                 "(see 1 ((b) 0.5 0))",
                 "(kick 100 -40)",  # no goal in sight
                 "(dash 50)",
+                "(hear 2 referee play_on)",
+                BOTH_GOALS,
+                "(kick 100 -40)",  # at g l, in play
+                "(kick 100 10)",  # at g r, in play
+                "(hear 3 referee goal_r_1)",
+                BOTH_GOALS,
+                "(kick 100 -40)",  # at g l, in the pause after a goal
+                "(kick 100 10)",  # at g r, in the pause
             ):
                 w.write(line)
         return path
 
     left = own_goal_kicks(log("T_1.lsf", "(init l 1 before_kick_off)"))
-    assert (left.side, left.kicks, left.toward_own_goal) == ("l", 3, 1)
+    assert (left.side, left.kicks, left.toward_own_goal) == ("l", 7, 3)
+    assert left.toward_own_goal_in_play == 1
     right = own_goal_kicks(log("T_2.lsf", "(init r 2 before_kick_off)"))
-    assert (right.side, right.kicks, right.toward_own_goal) == ("r", 3, 1)
+    assert (right.side, right.kicks, right.toward_own_goal) == ("r", 7, 3)
+    assert right.toward_own_goal_in_play == 1
