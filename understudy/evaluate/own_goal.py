@@ -2,8 +2,9 @@
 
 A kick goes toward the player's own goal when its direction lies within `OWN_GOAL_TOLERANCE`
 degrees of that goal as seen in the see the kick answers (the most recent see before it, the
-pairing of `understudy.cases.pairing`). See messages name goals absolutely, so a left-side
-player's own goal is `g l` and a right-side player's `g r`. The see gives directions relative
+pairing of `understudy.cases.pairing`). Scenes are named relative to the viewer's side
+(`understudy.soccer.sides`: the log reader and `parse_see(..., side=...)` do it), so the own
+goal is `g l` whichever side the player is on. The see gives directions relative
 to the head and a kick's direction is relative to the body; the two agree for players that never
 turn their neck (Krislet, the imitators). A kick whose see shows no own goal is not counted as
 one: where the goal is cannot be told.
@@ -27,6 +28,7 @@ from understudy.cases.pairing import CASE_SKIM, LogSummary, cases_from_entries
 from understudy.protocol import Command, Hear, Init, Reconnect
 from understudy.soccer.angles import norm_deg
 from understudy.soccer.scene import ObjectType, Scene
+from understudy.soccer.sides import own_goal
 
 __all__ = ["OWN_GOAL_TOLERANCE", "OwnGoalKicks", "own_goal_kicks", "toward_own_goal"]
 
@@ -34,23 +36,22 @@ OWN_GOAL_TOLERANCE: Final = 15.0
 """Degrees between a kick's direction and the own goal's within which it counts as toward it."""
 
 
-def toward_own_goal(
-    scene: Scene, side: str, kick: Command, tolerance: float = OWN_GOAL_TOLERANCE
-) -> bool:
-    """Whether `kick` (a kick command answering `scene`) goes within `tolerance` degrees of the
-    own goal of a player on `side` ("l" or "r") as the scene shows it; False when it shows none.
+def toward_own_goal(scene: Scene, kick: Command, tolerance: float = OWN_GOAL_TOLERANCE) -> bool:
+    """Whether `kick` (a kick command answering `scene`, a scene named relative to the
+    player's side) goes within `tolerance` degrees of the player's own goal as the scene shows
+    it; False when it shows none.
 
     >>> from understudy.protocol import parse_see
-    >>> scene = parse_see("(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))")
-    >>> toward_own_goal(scene, "l", Command("kick", (100.0, -30.0)))
+    >>> see = "(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))"
+    >>> toward_own_goal(parse_see(see, side="l"), Command("kick", (100.0, -30.0)))
     True
-    >>> toward_own_goal(scene, "r", Command("kick", (100.0, -30.0)))
+    >>> toward_own_goal(parse_see(see, side="r"), Command("kick", (100.0, -30.0)))
     False
     """
     if kick.kind != "kick":
         return False
     direction = float(kick.args[1]) if len(kick.args) > 1 else 0.0
-    own = f"g {side}"
+    own = own_goal("l")  # the left side's names are every viewer's
     for o in scene.objects:
         if o.type is ObjectType.GOAL and o.name == own and not o.close:
             return abs(norm_deg(direction - o.direction)) <= tolerance
@@ -86,7 +87,7 @@ def own_goal_kicks(log: str | Path, tolerance: float = OWN_GOAL_TOLERANCE) -> Ow
     kicks = toward = in_play = 0
     for case in cases_from_entries(entries(), LogSummary(str(log)), kinds=("kick",)):
         kicks += 1
-        if side is not None and toward_own_goal(case.scene, side, case.action, tolerance):
+        if side is not None and toward_own_goal(case.scene, case.action, tolerance):
             toward += 1
             in_play += mode == "play_on"
     return OwnGoalKicks(side, kicks, toward, in_play)

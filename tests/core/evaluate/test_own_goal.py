@@ -27,21 +27,21 @@ BOTH_GOALS = "(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))"
 def test_a_kick_within_the_tolerance_of_the_own_goal(
     side: str, direction: float, toward: bool
 ) -> None:
-    scene = parse_see(BOTH_GOALS)
-    assert toward_own_goal(scene, side, Command("kick", (100.0, direction))) is toward
+    scene = parse_see(BOTH_GOALS, side=side)
+    assert toward_own_goal(scene, Command("kick", (100.0, direction))) is toward
 
 
 def test_angles_wrap_and_what_cannot_be_told_is_not_counted() -> None:
-    behind = parse_see("(see 0 ((g l) 40 175) ((b) 0.5 0))")
-    assert toward_own_goal(behind, "l", Command("kick", (50.0, -178.0)))  # 7 degrees apart
-    assert not toward_own_goal(parse_see("(see 0 ((b) 0.5 0))"), "l", Command("kick", (50.0, 0)))
-    close = parse_see("(see 0 ((G) 1.0 0) ((b) 0.5 0))")  # a goal behind, unnamed
-    assert not toward_own_goal(close, "l", Command("kick", (50.0, 0.0)))
-    scene = parse_see(BOTH_GOALS)
-    assert not toward_own_goal(scene, "l", Command("dash", (100.0, -40.0)))
+    behind = parse_see("(see 0 ((g l) 40 175) ((b) 0.5 0))", side="l")
+    assert toward_own_goal(behind, Command("kick", (50.0, -178.0)))  # 7 degrees apart
+    assert not toward_own_goal(parse_see("(see 0 ((b) 0.5 0))"), Command("kick", (50.0, 0)))
+    close = parse_see("(see 0 ((G) 1.0 0) ((b) 0.5 0))", side="l")  # a goal behind, unnamed
+    assert not toward_own_goal(close, Command("kick", (50.0, 0.0)))
+    scene = parse_see(BOTH_GOALS, side="l")
+    assert not toward_own_goal(scene, Command("dash", (100.0, -40.0)))
     # a kick without a direction goes straight ahead
-    ahead = parse_see("(see 0 ((g r) 30 2) ((b) 0.5 0))")
-    assert toward_own_goal(ahead, "r", Command("kick", (100.0,)))
+    ahead = parse_see("(see 0 ((g r) 30 2) ((b) 0.5 0))", side="r")
+    assert toward_own_goal(ahead, Command("kick", (100.0,)))
 
 
 def test_a_logs_kicks_pair_with_the_see_before_them_and_the_side_of_its_init(
@@ -75,6 +75,7 @@ def test_a_logs_kicks_pair_with_the_see_before_them_and_the_side_of_its_init(
     left = own_goal_kicks(log("T_1.lsf", "(init l 1 before_kick_off)"))
     assert (left.side, left.kicks, left.toward_own_goal) == ("l", 7, 3)
     assert left.toward_own_goal_in_play == 1
+    # for the right side the server's `g r` is its own goal: the kicks at 10 go toward it
     right = own_goal_kicks(log("T_2.lsf", "(init r 2 before_kick_off)"))
     assert (right.side, right.kicks, right.toward_own_goal) == ("r", 7, 3)
     assert right.toward_own_goal_in_play == 1
