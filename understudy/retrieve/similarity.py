@@ -44,6 +44,28 @@ The bounded form beats the summed one everywhere. A falloff of 0 (every unmatche
 the same) suits equal weights on a small base, 1 m suits expert weights; 10 m, on the scale at
 which the server starts hiding players' numbers (unum_far_length 20 m), is the one that does
 well under every weighting and base size, so it is the default rather than either extreme.
+
+A pair's cost does not depend on its objects' range, though an unmatched object's does: a ball
+or goal seen 50 m away but missing from a case costs 0.17, the same object matched 5 m off
+0.83, so near the ball a case that sees no goal beats every kick case (issue 15). Pair costs
+that shrink with range were measured and rejected (side-relative names, games 1-2 -> g3: the
+whole base, 3,000 random test cases, and every kick (55) and within-reach see (280) of game 3;
+accuracy / kick recall / within-reach accuracy, 1-NN):
+
+| pair cost, r̄ = (r_a + r_b) / 2               | expert weights      | equal weights       |
+| -------------------------------------------- | ------------------- | ------------------- |
+| d / (1 + d) (this module)                    | 0.961 / 0.05 / 0.63 | 0.803 / 0.02 / 0.66 |
+| relative: d' = d / (1 + r̄ / falloff)         | 0.966 / 0.09 / 0.63 | 0.740 / 0.05 / 0.66 |
+| capped: min(d/(1+d), (u(r_a) + u(r_b)) / 2)  | 0.983 / 0.45 / 0.69 | 0.763 / 0.35 / 0.58 |
+| scaled: d/(1+d) · u(max(r_a, r_b))           | 0.978 / 0.62 / 0.81 | 0.720 / 0.02 / 0.10 |
+| d'/(1+d') · u(min(r_a, r_b))                 | 0.951 / 0.47 / 0.76 | 0.735 / 0.60 / 0.83 |
+
+(equal weights: 600 random test cases.) Under expert weights the capped and scaled costs help
+accuracy and kicks; under equal weights every one loses 4-8 points of accuracy: the 20-odd far
+flags and players, cheap to pair once their cost shrinks, outvote the ball. Of game 3's sees
+with the ball within 1 m and the goal attacked in view, 43 are answered by a turn and 55 by a
+kick (20 of the turns come right after a kick): kicking on every one of them would have a kick
+precision of 0.56 there.
 """
 
 from __future__ import annotations
