@@ -66,6 +66,20 @@ flags and players, cheap to pair once their cost shrinks, outvote the ball. Of g
 with the ball within 1 m and the goal attacked in view, 43 are answered by a turn and 55 by a
 kick (20 of the turns come right after a kick): kicking on every one of them would have a kick
 precision of 0.56 there.
+
+What did help under both weight sets (measured with a throwaway engine whose terms equal
+`type_distances`, not yet in the fast index): presence first, then the capped cost. Cases whose
+pattern of presence of the ball and the two goals differs from the query's rank after every
+case that agrees (the server reports these whenever they are in the view cone, so presence is
+exact where positions are noisy), and pairs cost `min(d/(1+d), (u(r_a) + u(r_b)) / 2)`:
+
+| similarity             | expert k=1     | expert k=5     | equal k=1      | equal k=5      |
+| ---------------------- | -------------- | -------------- | -------------- | -------------- |
+| today's                | .961/.05/.63   | .957/.02/.67   | .803/.02/.66   | .772/.02/.63   |
+| presence, today's cost | .922/.76/.84   | .928/.71/.85   | .792/.42/.77   | .795/.15/.71   |
+| presence, capped cost  | .986/.82/.86   | .968/.76/.86   | .802/.40/.74   | .797/.27/.66   |
+
+Building it needs exact lower bounds for the capped cost and a presence key in the kernel.
 """
 
 from __future__ import annotations
