@@ -12,12 +12,14 @@ def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
     out = tmp_path / "paper"
     args = ["--matches", "2", "--cycles", "200", "--runs", "2", "--generations", "2"]
     args += ["--population", "4", "--base", "60", "--validation", "100", "--test-size", "100"]
-    r = understudy("paper", "--out", str(out), "--agents", "linerun,two-role", *args, "--json")
+    r = understudy("paper", "--out", str(out), "--agents", "chaseball,two-role", *args, "--json")
     assert r.returncode == 0, r.stderr
     body = json.loads(r.stdout)
     assert body == json.loads((out / "paper.json").read_text())
-    assert list(body["agents"]) == ["linerun", "two-role"]
-    for agent, team in (("linerun", "LineRun"), ("two-role", "TwoRole")):
+    assert list(body["agents"]) == ["chaseball", "two-role"]
+    # (ChaseBall used to say nothing until it saw: the record proxy then held the server's
+    # messages back from it for good, and it recorded no case)
+    for agent, team in (("chaseball", "ChaseBall"), ("two-role", "TwoRole")):
         a = body["agents"][agent]
         # every match's logs of the agent's team, recorded through the proxy
         assert sorted(p.name for p in (out / "logs" / agent / "match2").glob(f"{team}_*.lsf")) == [
@@ -32,7 +34,7 @@ def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
     md = (out / "paper.md").read_text()
     for heading in ("## Table 1", "## Table 2", "## Table 3"):
         assert heading in md
-    assert "| LineRun |" in md and "93.51%" in md  # ours beside the paper's
+    assert "| ChaseBall |" in md and "83.22%" in md  # ours beside the paper's
     assert "| NewKrislet (attacker/defender) | learned |" in md
 
 

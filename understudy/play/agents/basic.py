@@ -76,11 +76,19 @@ class SquareRun:
 @dataclass
 class ChaseBall:
     """Follow the ball: turn 60° while it is not seen, turn toward it when more than 10° off,
-    else dash 100 toward it, once per see. It never kicks; it just stays on the ball."""
+    else dash 100 toward it, once per see. It never kicks; it just stays on the ball.
+
+    Before kick-off it first moves to a spot in its own half, as every player does: a player
+    that says nothing until it sees gets nothing through the record proxy, which sends a client
+    no more than it heard from it until the client speaks from its own port."""
 
     name: str = "chaseball"
+    placed: bool = False
 
     def think(self, p: Perception, now_ms: float) -> list[Command]:
+        if p.play_mode == "before_kick_off" and not self.placed:
+            self.placed = True
+            return [Command("move", (-5.0 - 5.0 * p.unum, 0.0))]
         if not p.new_see:
             return []
         ball = visible(p.scene, "b")
