@@ -254,7 +254,9 @@ class _GameStream:
 
         try:
             yield from game_steps(
-                _merge(shows(), iter(log) if log is not None else iter(())), self.sides
+                _merge(shows(), iter(log) if log is not None else iter(())),
+                self.sides,
+                self.params,
             )
         finally:
             self.errors = game.errors + (log.errors if log is not None else [])
@@ -276,28 +278,59 @@ def _lookahead(
         current = following
 
 
-def _unturned(base: Snapshot, time: int, turns: dict[tuple[str, int], float]) -> Snapshot:
-    players = tuple(
-        replace(p, body=norm_deg(p.body - turns.get((p.side, p.unum), 0.0)), vx=0.0, vy=0.0)
-        for p in base.players
-    )
-    return Snapshot(time, base.ball, players)
+def _unturned(
+    base: Snapshot,
+    time: int,
+    turns: dict[tuple[str, int], float],
+    info: dict[tuple[str, int], PlayerInfo],
+    params: GameParams,
+) -> Snapshot:
+    """The state before the step that led to `base`, a step that began at rest (the first
+    after a kick-off: the server holds everything still before it): each object one velocity
+    back (`base`'s velocity is the step's move times the decay), the step's turns undone."""
+
+    def decay(key: tuple[str, int]) -> float:
+        i = info.get(key)
+        t = params.types[i.type_id] if i is not None and i.type_id < len(params.types) else {}
+        v = t.get("player_decay", params.number("player_decay", 0.4))
+        return v if isinstance(v, float) and v > 0 else 0.4
+
+    players = []
+    for p in base.players:
+        d = decay((p.side, p.unum))
+        players.append(
+            replace(
+                p,
+                x=p.x - p.vx / d,
+                y=p.y - p.vy / d,
+                body=norm_deg(p.body - turns.get((p.side, p.unum), 0.0)),
+                vx=0.0,
+                vy=0.0,
+            )
+        )
+    b = base.ball
+    bd = params.number("ball_decay", 0.94) or 0.94
+    ball = BallState(b.x - b.vx / bd, b.y - b.vy / bd)
+    return Snapshot(time, ball, tuple(players))
 
 
 def game_steps(
-    items: Iterable[ShowRecord | ClientCommand | RefereeDecision], sides: dict[str, str]
+    items: Iterable[ShowRecord | ClientCommand | RefereeDecision],
+    sides: dict[str, str],
+    params: GameParams | None = None,
 ) -> Iterator[Step]:
     """The simulator steps of a match, from its frames and commands merged in time order.
 
     A time's steps are its stoppages 0..S, S the highest stoppage of a frame or a command at that
     time (a referee decision stamped after the last step, as the kick-off ending a goal pause
     is, marks no step of its own). A stalled time without frames (the half-time pause, where the
-    server has already put the players back in their places) takes the next frame, without the
-    turns sent after each step; before the first frame the players stand where their `move`
-    put them, turned by their turns.
+    server holds everything still) takes the next frame one step back (`params` gives the
+    decays), without the turns sent after each step; before the first frame the players stand
+    where their `move` put them, turned by their turns.
     """
     index = 0
     replay = _Replay()
+    game = params if params is not None else GameParams()
     info: dict[tuple[str, int], PlayerInfo] = {}
     for time, block, nxt in _lookahead(_blocks(items)):
         frames = [b for b in block if isinstance(b, ShowRecord)]
@@ -321,7 +354,8 @@ def game_steps(
                         if isinstance(arg, float):
                             key = (side, c.unum or 0)
                             later[key] = later.get(key, 0.0) + max(-180.0, min(180.0, arg))
-                snap, info = _unturned(nxt.snapshot, time, later), nxt.info
+                info = nxt.info
+                snap = _unturned(nxt.snapshot, time, later, info, game)
             else:
                 snap = replay.snapshot(time) if replay.players else None
             here = tuple(c for c in cmds if c.stoppage == s)

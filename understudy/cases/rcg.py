@@ -14,6 +14,7 @@ and skipped. `read_snapshots` is the vision's view: every distinct time's first 
 
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -290,8 +291,9 @@ class GameLog:
         x, y, vx, vy, body_dir, neck = (float(n) for n in nums[2:8])
         pointing = None
         if len(nums) >= 10:
-            # the arm is logged relative to the face: distance, direction
-            pointing = body_dir + neck + float(nums[9])
+            # rcssserver logs where the arm points: that point on the field (serializePlayerArm)
+            tx, ty = float(nums[8]), float(nums[9])
+            pointing = math.degrees(math.atan2(ty - y, tx - x))
         action = "t" if flags & STATE_TACKLE else "k" if flags & STATE_KICK else None
         return PlayerState(
             side,

@@ -27,21 +27,27 @@ def pitch(
     players: int = typer.Option(0, help="kick off as soon as this many players joined"),
     noise: bool = typer.Option(False, "--noise", help="the server's random choices and noise"),
     summary: Path | None = typer.Option(None, help="write the JSON summary here at the end"),
+    game_log: Path | None = typer.Option(
+        None, "--game-log", help="write the server's .rcg and .rcl into this folder"
+    ),
 ) -> None:
     """Serve an rcssserver-compatible match until it ends or is stopped (Ctrl-C)."""
 
     async def serve() -> dict[str, object]:
         world = World(ServerParams(half_time=cycles / 20.0), expected_players=players or None)
-        server = PitchServer(world, host=host, port=port, fast=fast, noise=noise)
+        server = PitchServer(world, host=host, port=port, fast=fast, noise=noise, game_log=game_log)
         bound = await server.start()
         typer.echo(f"pitch listening on {host}:{bound}", err=True)
         loop = asyncio.get_running_loop()
         for sig in (signal.SIGINT, signal.SIGTERM):
             loop.add_signal_handler(sig, server.stop)
         try:
-            return await server.run()
+            result = await server.run()
         finally:
             server.close()
+        if server.game_logs is not None:
+            result["game_logs"] = server.game_logs
+        return result
 
     result = asyncio.run(serve())
     text = json.dumps(result, indent=2)
@@ -102,6 +108,9 @@ def match(
     client_logs: bool = typer.Option(
         False, "--client-logs", help="log on the client side instead of through the record proxy"
     ),
+    game_log: Path | None = typer.Option(
+        None, "--game-log", help="the pitch writes the server's .rcg and .rcl into this folder"
+    ),
 ) -> None:
     """Start a pitch and both teams, play, write one .lsf per player and the summary.
 
@@ -130,6 +139,7 @@ def match(
             seed=seed,
             noise=noise,
             relay=relay,
+            game_log=game_log,
         )
     )
     if as_json:
@@ -142,3 +152,5 @@ def match(
             f"  {p['team']} {p['unum']} ({p['side']}): {p['commands']} "
             f"errors {p['errors']}  {p['log'] or ''}"
         )
+    if summary.get("game_logs"):
+        typer.echo(f"  game logs: {summary['game_logs']['rcg']} {summary['game_logs']['rcl']}")

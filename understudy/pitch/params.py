@@ -25,6 +25,7 @@ from typing import Final
 from understudy.soccer.field import FIELD_LENGTH, FIELD_WIDTH
 
 __all__ = [
+    "LOGGER_VERSION",
     "MAX_VERSION",
     "MIN_VERSION",
     "ParamValue",
@@ -41,6 +42,9 @@ __all__ = [
 
 MIN_VERSION: Final = 7
 MAX_VERSION: Final = 19
+LOGGER_VERSION: Final = 999
+"""The version rcssserver writes its game log's parameters at: all of them, a few (999) no
+client is sent."""
 
 ParamValue = int | float | str
 
@@ -78,6 +82,7 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("clang_rule_win", 1, 8),
     ("clang_win_size", 300, 7),
     ("coach", 0, 7),
+    ("coach_msg_file", "", LOGGER_VERSION),
     ("coach_port", 6001, 8),
     ("coach_w_referee", 0, 7),
     ("connect_wait", 40, 9),
@@ -151,6 +156,7 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("max_dash_angle", 180, 13),
     ("max_dash_power", 100, 13),
     ("max_goal_kicks", 3, 8),
+    ("max_monitors", -1, LOGGER_VERSION),
     ("max_tackle_power", 100, 12),
     ("maxmoment", 180, 7),
     ("maxneckang", 90, 7),

@@ -31,8 +31,10 @@ import json
 import random
 from collections import Counter
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, cast
 
+from understudy.pitch.game_log import GameLogWriter
 from understudy.pitch.params import (
     MAX_VERSION,
     MIN_VERSION,
@@ -133,7 +135,12 @@ class _Endpoint(asyncio.DatagramProtocol):
 
 
 class PitchServer:
-    """The pitch: bind with `start()`, play with `run()`, read `summary()`."""
+    """The pitch: bind with `start()`, play with `run()`, read `summary()`.
+
+    With `game_log` (a folder) it writes the server's game logs there, as rcssserver does
+    (`understudy.pitch.game_log`): `incomplete.rcg`/`.rcl` while it plays, renamed by `close()`;
+    `game_logs` holds their paths.
+    """
 
     def __init__(
         self,
@@ -145,6 +152,7 @@ class PitchServer:
         think_timeout: float = 0.1,
         noise: bool = False,
         seed: int | None = None,
+        game_log: str | Path | None = None,
     ) -> None:
         self.world = world if world is not None else World()
         self.host = host
@@ -175,6 +183,12 @@ class PitchServer:
         self._connecting: set[tuple[str, int]] = set()
         self._tasks: set[asyncio.Future[None]] = set()
         self._timers: list[asyncio.TimerHandle] = []
+        w = self.world
+        self.game_log = (
+            GameLogWriter(game_log, w.params, w.player_params, w.types)
+            if game_log is not None
+            else None
+        )
 
     async def start(self) -> int:
         """Bind the server's port (0 picks a free one) and return it."""
@@ -222,6 +236,15 @@ class PitchServer:
             c.transport.close()
         if self._main is not None:
             self._main.close()
+        if self.game_log is not None:
+            self.game_log.close(self.world)
+
+    @property
+    def game_logs(self) -> dict[str, str] | None:
+        """The game log's and the command log's paths (final once closed)."""
+        if self.game_log is None:
+            return None
+        return {"rcg": str(self.game_log.rcg_path), "rcl": str(self.game_log.rcl_path)}
 
     # -- the cycle --------------------------------------------------------------------------
 
@@ -251,6 +274,8 @@ class PitchServer:
         self._late_offers = []
         w.step()
         self._cycle_no += 1
+        if self.game_log is not None:
+            self.game_log.cycle(w)
         self._cycle_t = loop.time()
         timer = self.see_timer
         start_ms = timer.cycle_start(self._cycle_no)
@@ -355,13 +380,18 @@ class PitchServer:
             return
         self._connecting.add(addr)
         joined = self._joined_ms()
-        task = asyncio.ensure_future(self._connect(cmd, addr, ep.transport, joined))
+        task = asyncio.ensure_future(self._connect(cmd, text, addr, ep.transport, joined))
         self._tasks.add(task)
         task.add_done_callback(self._tasks.discard)
         task.add_done_callback(lambda _t: self._connecting.discard(addr))
 
     async def _connect(
-        self, cmd: Command, addr: tuple[str, int], main: asyncio.DatagramTransport, joined: int
+        self,
+        cmd: Command,
+        text: str,
+        addr: tuple[str, int],
+        main: asyncio.DatagramTransport,
+        joined: int,
     ) -> None:
         w = self.world
         team = str(cmd.args[0])
@@ -380,6 +410,9 @@ class PitchServer:
         except CommandRefused as e:
             main.sendto(f"(error {e.reason})".encode() + b"\x00", addr)
             return
+        if self.game_log is not None:
+            # as rcssserver, once the player is taken, stamped with the step it came after
+            self.game_log.received(body.team, body.unum, text)
         loop = asyncio.get_running_loop()
         transport, proto = await loop.create_datagram_endpoint(
             lambda: _Endpoint(self), local_addr=(self.host, 0)
@@ -413,6 +446,8 @@ class PitchServer:
 
     def _on_client(self, c: _Client, data: bytes) -> None:
         text = clean(data)
+        if self.game_log is not None and c.connected:
+            self.game_log.received(c.body.team, c.body.unum, text)
         for part in split_commands(text):
             self._command(c, part)
         self._wake.set()
@@ -444,6 +479,8 @@ class PitchServer:
             c.connected = False
             self.clients.pop((c.body.side, c.body.unum), None)
             w.remove_player(c.body.side, c.body.unum)
+            if self.game_log is not None:
+                self.game_log.left(c.body)
         elif cmd.kind == "synch_see":
             c.synch_see = True
             c.send("(ok synch_see)")

@@ -25,7 +25,8 @@ players inside the 9.15 m circle of a set play are pushed out of it once a cycle
 wind and no `player_rand`/`ball_rand`/`kick_rand` noise unless an rng is given (then movement
 noise adds ± rand × speed to each velocity axis every cycle, as the server does).
 
-Referee: before_kick_off (time stands still, `move` allowed), kick_off_l/r, play_on at the
+Referee: before_kick_off (time stands still, `move` allowed, nothing moves: a dash costs its
+stamina only, as in rcssserver), kick_off_l/r, play_on at the
 first kick, goal_l_N/goal_r_N followed by a 50-cycle pause with time stopped and the conceding
 side's kick-off, kick_in / goal_kick / corner_kick when the ball leaves the field, drop_ball
 when a set play is not taken within drop_ball_time cycles, half_time, time_over.
@@ -250,8 +251,11 @@ class World:
             for cmd in b.pending:
                 self._execute(b, cmd)
             b.pending = []
-        self._move_objects()
-        self._collide()
+        if self.play_mode == "before_kick_off":
+            self._hold_still()
+        else:
+            self._move_objects()
+            self._collide()
         in_play = self.play_mode == "play_on"
         for b in self.players.values():
             if in_play:
@@ -410,6 +414,14 @@ class World:
         by += vy
         decay = sp.num("ball_decay")
         self.ball = [bx, by, vx * decay, vy * decay]
+
+    def _hold_still(self) -> None:
+        # rcssserver before a kick-off (turnMovableObjects): turns and moves take effect and a
+        # dash costs its stamina, but nothing moves: velocities and accelerations are zeroed
+        for b in self.players.values():
+            b.vx = b.vy = b.ax = b.ay = 0.0
+        self.ball[2] = self.ball[3] = 0.0
+        self._ball_accel = [0.0, 0.0]
 
     def _collide(self) -> None:
         bs = self.params.num("ball_size")

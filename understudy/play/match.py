@@ -65,16 +65,18 @@ async def play_match(
     seed: int = 0,
     noise: bool = False,
     relay: Callable[[int], Relay] | None = None,
+    game_log: Path | None = None,
 ) -> dict[str, Any]:
     """Play `cycles` cycles of simulated time (two halves) and return the summary.
 
     With `out`, one `.lsf` per player (`Team_unum.lsf`) and `summary.json` are written there:
     recorded by `relay(server_port)` when given (the record proxy, writing into `out`), else
-    on the client side by each runner.
+    on the client side by each runner. With `game_log` the pitch writes the server's `.rcg`
+    and `.rcl` into that folder (their paths under `game_logs`).
     """
     params = ServerParams(half_time=cycles / 20.0)
     world = World(params, expected_players=left.count + right.count)
-    server = PitchServer(world, port=0, fast=fast, noise=noise, seed=seed)
+    server = PitchServer(world, port=0, fast=fast, noise=noise, seed=seed, game_log=game_log)
     port = await server.start()
     recorder = relay(port) if relay is not None else None
     player_port = await recorder.start() if recorder is not None else port
@@ -109,6 +111,8 @@ async def play_match(
         logs = {k: v for k, v in recorder.logs().items()}
     for p in summary["players"]:
         p["log"] = logs.get((p["side"], p["unum"]))
+    if server.game_logs is not None:
+        summary["game_logs"] = server.game_logs
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "summary.json").write_text(json.dumps(summary, indent=2))
