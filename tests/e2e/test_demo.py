@@ -5,6 +5,7 @@ figures; the report loads in a real browser without console errors."""
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -13,6 +14,7 @@ import pytest
 
 from tests.browser import chromium
 from tests.conftest import ROOT
+from understudy.cases.rcg import GameLog, ShowRecord
 
 pytestmark = pytest.mark.slow  # a whole demo: two matches, two services, ~60 s
 
@@ -80,6 +82,15 @@ def test_the_output_folder_holds_everything(demo_out: Path) -> None:
     report = (demo_out / "report.html").read_text()
     assert report.count("<svg") >= 10 and 'id="case"' in report
     assert "Live fidelity" in report and "Match level" in report
+    # every pitch wrote the server's game logs, finished and named as rcssserver names them
+    games = sorted((demo_out / "games").iterdir())
+    assert {g.name for g in games} >= {"pitch-record", "pitch-play"} and len(games) == 2 + 4
+    for g in games:
+        rcg, rcl = sorted(g.glob("*.rcg")), sorted(g.glob("*.rcl"))
+        assert len(rcg) == len(rcl) == 1 and rcg[0].stem == rcl[0].stem
+        assert re.fullmatch(r"\d{14}-\w+_\d+-vs-\w+_\d+", rcg[0].stem)
+        log = GameLog(rcg[0])
+        assert any(isinstance(r, ShowRecord) for r in log) and not log.errors
 
 
 async def test_the_report_loads_in_a_browser(demo_out: Path) -> None:

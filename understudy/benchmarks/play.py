@@ -76,7 +76,14 @@ def _fill(
 
 
 def _pitch(
-    port: int, summary: Path, cycles: int, players: int, *, fast: bool = False, noise: bool = False
+    port: int,
+    summary: Path,
+    cycles: int,
+    players: int,
+    *,
+    fast: bool = False,
+    noise: bool = False,
+    game_log: Path | None = None,
 ) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
         _cli(
@@ -91,6 +98,7 @@ def _pitch(
             str(summary),
             *(["--fast"] if fast else []),
             *(["--noise"] if noise else []),
+            *(["--game-log", str(game_log)] if game_log is not None else []),
         ),
         cwd=ROOT,
         stdout=subprocess.DEVNULL,
@@ -155,6 +163,7 @@ def run_bench(
     puppet: bool = True,
     reuse: str = "adapted",
     late: str = "send",
+    game_logs: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -162,7 +171,8 @@ def run_bench(
     `baseline`, as many of the original Krislet team against the same Krislets; in real time
     (the first match's latency figures are `imitation`), or with `fast` in synch mode. The
     pitch's movement noise and the agents' seeds differ from match to match, the same for both
-    teams; `teams` has the match-level comparison (`team_figures`)."""
+    teams; `teams` has the match-level comparison (`team_figures`). With `game_logs` each
+    match's pitch writes its `.rcg` and `.rcl` under it (`m1/imitation/`, `m1/original/`, ...)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -205,9 +215,11 @@ def run_bench(
                 log(f"index Carleton_{unum} ready in {time.perf_counter() - t:.1f} s")
             for m in range(matches):
                 noise = matches > 1
+                games = game_logs / f"m{m + 1}" if game_logs is not None else None
                 figures, summary, stats = _imitation_match(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
                     log, reuse=reuse, late=late,
+                    game_log=games / "imitation" if games is not None else None,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures
@@ -215,7 +227,10 @@ def run_bench(
                 if "live_fidelity" in stats:
                     fidelity.append(stats["live_fidelity"])
                 if baseline:
-                    summary = _original_match(tmp / f"m{m}", players, cycles, fast, noise, m, log)
+                    summary = _original_match(
+                        tmp / f"m{m}", players, cycles, fast, noise, m, log,
+                        game_log=games / "original" if games is not None else None,
+                    )  # fmt: skip
                     if m == 0:
                         result["original"] = {
                             "score": summary["score"],
@@ -247,14 +262,18 @@ def _imitation_match(
     aggregate: str | None = None,
     reuse: str = "adapted",
     late: str = "send",
+    game_log: Path | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """One match of the imitators against Krislets: (figures, pitch summary, proxy stats);
-    `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`."""
+    `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`,
+    `game_log` is where the pitch writes its game logs."""
     from services.processes import free_port
 
     tmp.mkdir(parents=True, exist_ok=True)
     port = free_port()
-    pitch = _pitch(port, tmp / "imitation.json", cycles, 2 * players, fast=fast, noise=noise)
+    pitch = _pitch(
+        port, tmp / "imitation.json", cycles, 2 * players, fast=fast, noise=noise, game_log=game_log
+    )
     _wait_udp(port)
     # its progress goes to a file: a pipe read only at the end would block the player once a
     # long match's reports and warnings filled it
@@ -351,12 +370,16 @@ def _original_match(
     noise: bool,
     seed: int,
     log: Callable[[str], None],
+    *,
+    game_log: Path | None = None,
 ) -> dict[str, Any]:
     """One match of the original Krislet team against the same Krislets: its pitch summary."""
     from services.processes import free_port
 
     port = free_port()
-    pitch = _pitch(port, tmp / "original.json", cycles, 2 * players, fast=fast, noise=noise)
+    pitch = _pitch(
+        port, tmp / "original.json", cycles, 2 * players, fast=fast, noise=noise, game_log=game_log
+    )
     _wait_udp(port)
     originals = _krislets(port, "Carleton", players, seed=seed)
     time.sleep(0.5)  # they join first, so they play on the left

@@ -24,6 +24,7 @@ first one, from the players' `move` commands) with the `turn`s of the `.rcl` app
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field, fields, replace
@@ -51,7 +52,7 @@ from understudy.pitch.vision import (
     VisionParams,
     see_message,
 )
-from understudy.pitch.world import Body
+from understudy.pitch.world import Body, CommandRefused, World
 from understudy.protocol import ProtocolError
 from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
 from understudy.protocol.messages import PlayerType as PlayerTypeMessage
@@ -91,12 +92,16 @@ class GameParams:
             visible_distance=self.number("visible_distance", 3.0),
         )
 
-    def init_messages(self, version: int) -> list[str]:
-        """server_param, player_param and player_type messages as sent to a `version` client."""
-        sp = ServerParams(**_known(self.server, ServerParams()))
-        pp = PlayerParams(**_known(self.player, PlayerParams()))
-        out = [server_param_message(sp, version), player_param_message(pp, version)]
+    def server_params(self) -> ServerParams:
+        return ServerParams(**_known(self.server, ServerParams()))
+
+    def player_params(self) -> PlayerParams:
+        return PlayerParams(**_known(self.player, PlayerParams()))
+
+    def player_types(self) -> list[PlayerType]:
+        """The logged player types (a record lacking a field this version needs is left out)."""
         names = {f.name for f in fields(PlayerType)}
+        out = []
         for t in self.types:
             try:
                 pt = PlayerType(
@@ -107,9 +112,17 @@ class GameParams:
                     }
                 )
             except TypeError:
-                continue  # a record lacking a field this version needs
-            out.append(player_type_message(pt, version))
+                continue
+            out.append(pt)
         return out
+
+    def init_messages(self, version: int) -> list[str]:
+        """server_param, player_param and player_type messages as sent to a `version` client."""
+        out = [
+            server_param_message(self.server_params(), version),
+            player_param_message(self.player_params(), version),
+        ]
+        return out + [player_type_message(pt, version) for pt in self.player_types()]
 
 
 def _known(
@@ -314,6 +327,109 @@ def _unturned(
     return Snapshot(time, ball, tuple(players))
 
 
+_COLLIDED: Final = 0x400 | 0x800  # the server's BALL_COLLIDE and PLAYER_COLLIDE state bits
+
+
+def _stepped(
+    frame: ShowRecord,
+    commands: Iterable[ClientCommand],
+    sides: dict[str, str],
+    params: GameParams,
+) -> Snapshot:
+    """The state one step after `frame`, its players' commands applied, by the pitch's physics
+    (noise-free, play on): what a time without frames began with (the step into half time)."""
+    sp = params.server_params()
+    world = World(sp, params.player_params())
+    types = {t.id: t for t in params.player_types()} or {t.id: t for t in world.types}
+    default = types.get(0, PlayerType.default(sp))
+    world.time = frame.time
+    world.play_mode = "play_on"
+    snap = frame.snapshot
+    world.ball = [snap.ball.x, snap.ball.y, snap.ball.vx, snap.ball.vy]
+    for name, side in sides.items():
+        world.teams[side] = name
+    for p in snap.players:
+        i = frame.info.get((p.side, p.unum))
+        b = Body(
+            p.side,
+            p.unum,
+            p.team,
+            9.0,
+            p.goalie,
+            types.get(i.type_id, default) if i is not None else default,
+            p.x,
+            p.y,
+            p.vx,
+            p.vy,
+            body=p.body,
+            neck=p.neck,
+        )
+        if i is not None:
+            for name in ("stamina", "effort", "recovery", "capacity"):
+                v = getattr(i, name)
+                if v is not None:
+                    setattr(b, name, v)
+        world.players[(p.side, p.unum)] = b
+    for c in commands:
+        sender = world.players.get((sides.get(c.team, ""), c.unum or 0))
+        if sender is not None and c.command.kind in _STEP_COMMANDS:
+            try:
+                world.command(sender, c.command)
+            except CommandRefused:
+                continue
+    world.step()
+    players = tuple(replace(b.state(), team=b.team) for b in world.players.values())
+    bx, by, bvx, bvy = world.ball
+    return Snapshot(frame.time + 1, BallState(bx, by, bvx, bvy), players)
+
+
+_STEP_COMMANDS: Final = frozenset({"dash", "turn", "kick", "turn_neck", "tackle", "catch"})
+
+
+def _inertia(
+    stepped: Snapshot, nxt: ShowRecord, params: GameParams
+) -> dict[tuple[str, int], float]:
+    """Each player's `inertia_moment * speed` in the stepped state: how much a turn shrinks."""
+    types = {t.id: t for t in params.player_types()}
+    default = params.number("inertia_moment", 5.0)
+    out = {}
+    for p in stepped.players:
+        i = nxt.info.get((p.side, p.unum))
+        t = types.get(i.type_id) if i is not None else None
+        moment = t.inertia_moment if t is not None else default
+        out[(p.side, p.unum)] = moment * math.hypot(p.vx, p.vy)
+    return out
+
+
+def _mended(
+    back: Snapshot,
+    stepped: Snapshot | None,
+    nxt: ShowRecord,
+    stall: int,
+    params: GameParams,
+) -> Snapshot:
+    """`back` (the next frame one step back) where it is exact, the stepped state where the next
+    frame shows a collision or a push out of the kick-off circle (both lose where the player
+    was); the stepped velocities in the step into the pause (stall 0), at rest after it."""
+    if stepped is None:
+        return back
+    ahead = {(p.side, p.unum): p for p in stepped.players}
+    ball = nxt.snapshot.ball
+    margin = params.number("offside_kick_margin", 9.15)
+    players = []
+    for p in back.players:
+        s = ahead.get((p.side, p.unum))
+        i = nxt.info.get((p.side, p.unum))
+        q = next(o for o in nxt.snapshot.players if (o.side, o.unum) == (p.side, p.unum))
+        pushed = abs(math.hypot(q.x - ball.x, q.y - ball.y) - margin) < 1e-3
+        if s is not None and ((i is not None and i.state & _COLLIDED) or pushed):
+            p = replace(p, x=s.x, y=s.y)
+        if s is not None and stall == 0:
+            p = replace(p, vx=s.vx, vy=s.vy)
+        players.append(p)
+    return Snapshot(back.time, back.ball, tuple(players))
+
+
 def game_steps(
     items: Iterable[ShowRecord | ClientCommand | RefereeDecision],
     sides: dict[str, str],
@@ -332,6 +448,8 @@ def game_steps(
     replay = _Replay()
     game = params if params is not None else GameParams()
     info: dict[tuple[str, int], PlayerInfo] = {}
+    last_frame: ShowRecord | None = None
+    after_last: tuple[ClientCommand, ...] = ()  # the commands sent after the last frame's step
     for time, block, nxt in _lookahead(_blocks(items)):
         frames = [b for b in block if isinstance(b, ShowRecord)]
         cmds = [b for b in block if isinstance(b, ClientCommand) and b.unum is not None]
@@ -339,6 +457,12 @@ def game_steps(
         last = max([f.stall for f in frames] + [c.stoppage for c in cmds] + [0])
         by_stall = {f.stall: f for f in frames}
         backwards = not frames and replay.last is not None and nxt is not None
+        stepped = (
+            _stepped(last_frame, after_last, sides, game)
+            if backwards and last_frame is not None
+            else None
+        )
+        inertia = _inertia(stepped, nxt, game) if stepped is not None and nxt is not None else {}
         for s in range(last + 1):
             f = by_stall.get(s)
             snap: Snapshot | None
@@ -353,9 +477,15 @@ def game_steps(
                         arg = c.command.args[0] if c.command.args else 0.0
                         if isinstance(arg, float):
                             key = (side, c.unum or 0)
-                            later[key] = later.get(key, 0.0) + max(-180.0, min(180.0, arg))
+                            turned = max(-180.0, min(180.0, arg))
+                            if c.stoppage == 0:
+                                # sent after the step into the pause, it turned the player
+                                # while it still moved: by less, as the inertia says
+                                turned /= 1.0 + inertia.get(key, 0.0)
+                            later[key] = later.get(key, 0.0) + turned
                 info = nxt.info
-                snap = _unturned(nxt.snapshot, time, later, info, game)
+                back = _unturned(nxt.snapshot, time, later, info, game)
+                snap = _mended(back, stepped, nxt, s, game)
             else:
                 snap = replay.snapshot(time) if replay.players else None
             here = tuple(c for c in cmds if c.stoppage == s)
@@ -363,6 +493,8 @@ def game_steps(
                 r.message for r in refs if r.stoppage == s or (s == last and r.stoppage > last)
             )
             g = s if time == 0 else index
+            if f is not None:
+                last_frame, after_last = f, here
             yield Step(time, s, g, snap, info, f is not None, said, here)
             for c in here:
                 side = sides.get(c.team)

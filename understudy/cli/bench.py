@@ -315,6 +315,11 @@ def play(
     ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
+    game_log: Path | None = typer.Option(
+        None,
+        "--game-log",
+        help="each match's .rcg and .rcl under this folder (default with --out: OUT-games/)",
+    ),
 ) -> None:
     """Matches on the pitch: imitators (one case base per uniform number, from the shared
     Krislet games) against Krislets, and the original Krislet team against the same Krislets;
@@ -323,6 +328,8 @@ def play(
     from understudy.benchmarks.play import run_bench
 
     chosen = _krislet_weights(weights)
+    if game_log is None and out is not None:
+        game_log = out.with_name(f"{out.stem}-games")
     result = run_bench(
         players=players,
         cycles=cycles,
@@ -334,6 +341,7 @@ def play(
         puppet=puppet,
         reuse=str(reuse),
         late=str(late),
+        game_logs=game_log,
         log=_progress(as_json),
     )
     _emit(result, out)

@@ -102,7 +102,7 @@ class DemoRun:
                 "play.json",
             ):
                 (self.out / name).unlink(missing_ok=True)
-            for folder in ("logs", "plots", "processes"):
+            for folder in ("logs", "plots", "processes", "games"):
                 for f in sorted((self.out / folder).rglob("*"), reverse=True):
                     f.unlink() if f.is_file() else f.rmdir()
         self.out.mkdir(parents=True, exist_ok=True)
@@ -127,6 +127,9 @@ class DemoRun:
                 str(2 * self.s.players),
                 "--summary",
                 str(summary),
+                # the server's game logs of every match, to watch it (rcssmonitor) or rebuild
+                "--game-log",
+                str(self.out / "games" / name),
             ],
         )
         self.procs.wait_line(pitch, "pitch listening on")
