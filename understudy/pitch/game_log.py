@@ -40,6 +40,7 @@ import re
 import time as clock
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Final, TextIO
 
@@ -79,6 +80,7 @@ _INCOMPLETE: Final = "incomplete"
 _DATE: Final = "%Y%m%d%H%M%S-"
 _RESULT_DATE: Final = "%Y%m%d%H%M"
 _GOAL: Final = re.compile(r"(goal_[lr])_\d+")
+_WHOLE: Final = re.compile(r"(?<=\d)\.0(?=[ )])")  # the `.0` repr gives a whole number
 
 # rcssserver's player state bits (types.h)
 STAND: Final = 0x1
@@ -157,42 +159,64 @@ def player_flags(b: Body) -> int:
     return flags
 
 
-def _player(
-    side: str, unum: int, b: Body | None, on_field: bool, sp: ServerParams, exact: bool
-) -> str:
+def _player(side: str, unum: int, b: Body, visible_angle: float, exact: bool) -> str:
     """One slot of a show line: `((l 3) type flags x y vx vy body neck [ax ay] (v ..) ...)`."""
-    if b is None or not on_field:
-        # as rcssserver's disabled player: off the pitch below the near touch line, by number
-        sign = -1.0 if side == "l" else 1.0
-        x, y, vx, vy, body, neck = sign * 3.0 * unum, -PITCH_HALF_WIDTH - 3.0, 0.0, 0.0, 0.0, 0.0
-        flags = 0
-    else:
-        x, y, vx, vy, body, neck = b.x, b.y, b.vx, b.vy, b.body, b.neck
-        flags = player_flags(b)
-    type_id = b.type.id if b is not None else 0
-    m, a = _numbers(exact)
-    parts = [
-        # C++'s showbase hex: no 0x before a zero
-        f" (({side} {unum}) {type_id} {flags:#x}" if flags else f" (({side} {unum}) {type_id} 0",
-        f" {m(x)} {m(y)} {m(vx)} {m(vy)} {a(body)} {a(neck)}",
-    ]
-    if b is not None and on_field and b.pointing is not None:
+    arm: tuple[float, ...] = ()
+    if b.pointing is not None:
         th = math.radians(b.pointing)
-        parts.append(f" {m(x + ARM_REACH * math.cos(th))} {m(y + ARM_REACH * math.sin(th))}")
-    if b is not None:
-        view = b.view
-        angle = view_angle(view.width, int(b.version), sp.num("visible_angle"))
-        quality = "h" if view.quality == "high" else "l"
-        stamina = (b.stamina, b.effort, b.recovery, b.capacity)
-        counts = " ".join(str(b.counts[c]) for c in _COUNTS)
+        arm = (b.x + ARM_REACH * math.cos(th), b.y + ARM_REACH * math.sin(th))
+    if exact:
+        # repr: the shortest exact text (show_line strips the `.0` of whole numbers)
+        state = f"{b.x!r} {b.y!r} {b.vx!r} {b.vy!r} {b.body!r} {b.neck!r}"
+        state += "".join(f" {v!r}" for v in arm)
     else:
-        angle, quality = sp.num("visible_angle"), "h"
-        stamina = (sp.num("stamina_max"), sp.num("effort_init"), 1.0, sp.num("stamina_capacity"))
-        counts = " ".join("0" for _ in _COUNTS)
-    parts.append(f" (v {quality} {_q(angle, _DPREC)}) (fp 0 0)")
-    parts.append(" (s " + " ".join(f"{v:g}" for v in stamina) + ")")
-    parts.append(f" (c {counts}))")
-    return "".join(parts)
+        m, a = _numbers(False)
+        state = " ".join([*map(m, (b.x, b.y, b.vx, b.vy)), a(b.body), a(b.neck), *map(m, arm)])
+    return (
+        f" (({side} {unum}) {b.type.id} {player_flags(b):#x} {state}{_view(b, visible_angle)}"
+        f" (s {b.stamina:g} {b.effort:g} {b.recovery:g} {b.capacity:g})"
+        f" (c {_counts(b)}))"
+    )
+
+
+def _view(b: Body, visible_angle: float) -> str:
+    return _view_text(b.view.width, b.view.quality, int(b.version), visible_angle)
+
+
+@lru_cache(maxsize=64)
+def _view_text(width: str, quality: str, version: int, visible_angle: float) -> str:
+    angle = view_angle(width, version, visible_angle)
+    return f" (v {'h' if quality == 'high' else 'l'} {_q(angle, _DPREC)}) (fp 0 0)"
+
+
+def _counts(b: Body) -> str:
+    c = b.counts
+    return " ".join([str(c.get(k, 0)) for k in _COUNTS])  # .get: no Counter.__missing__ call
+
+
+def _off_field(side: str, unum: int, b: Body | None, sp: ServerParams, exact: bool) -> str:
+    """A slot nobody plays, or a player that left: disabled, as rcssserver logs it, off the
+    pitch below the near touch line by number (a player that left keeps its type and counts)."""
+    m, _ = _numbers(exact)
+    x, y = (-3.0 if side == "l" else 3.0) * unum, -PITCH_HALF_WIDTH - 3.0
+    head = f" (({side} {unum}) {b.type.id if b is not None else 0} 0 {m(x)} {m(y)} 0 0 0 0"
+    if b is not None:
+        stamina = f"{b.stamina:g} {b.effort:g} {b.recovery:g} {b.capacity:g}"
+        return f"{head}{_view(b, sp.num('visible_angle'))} (s {stamina}) (c {_counts(b)}))"
+    return _empty_slot(
+        head,
+        sp.num("visible_angle"),
+        (sp.num("stamina_max"), sp.num("effort_init"), 1.0, sp.num("stamina_capacity")),
+    )
+
+
+@lru_cache(maxsize=256)
+def _empty_slot(head: str, visible_angle: float, stamina: tuple[float, ...]) -> str:
+    counts = " ".join("0" for _ in _COUNTS)
+    return (
+        f"{head} (v h {_q(visible_angle, _DPREC)}) (fp 0 0)"
+        f" (s {' '.join(f'{v:g}' for v in stamina)}) (c {counts}))"
+    )
 
 
 def show_line(
@@ -208,19 +232,22 @@ def show_line(
     the pitch holds; without it they are quantised as the server's (0.0001 m, 0.001°).
     """
     sp = world.params
+    visible = sp.num("visible_angle")
     bx, by, bvx, bvy = world.ball
     m, _ = _numbers(exact)
-    out = [f"(show {world.time} ((b) {m(bx)} {m(by)} {m(bvx)} {m(bvy)})"]
+    ball = f"{bx!r} {by!r} {bvx!r} {bvy!r}" if exact else " ".join(map(m, world.ball))
+    out = [f"(show {world.time} ((b) {ball})"]
     gone = departed or {}
     for side in ("l", "r"):
         for unum in range(1, MAX_UNUM + 1):
             b = world.players.get((side, unum))
             if b is not None:
-                out.append(_player(side, unum, b, True, sp, exact))
+                out.append(_player(side, unum, b, visible, exact))
             else:
-                out.append(_player(side, unum, gone.get((side, unum)), False, sp, exact))
+                out.append(_off_field(side, unum, gone.get((side, unum)), sp, exact))
     out.append(")")
-    return "".join(out)
+    line = "".join(out)
+    return _WHOLE.sub("", line) if exact else line
 
 
 def _names_score(world: World) -> tuple[str, str, int, int]:
