@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -12,10 +13,15 @@ import pytest
 
 from tests.conftest import shared_path
 from understudy.cases.compare_sees import compare_sees
-from understudy.cases.from_game import SeeClock, fit_arrivals, from_game
+from understudy.cases.from_game import GameParams, SeeClock, fit_arrivals, from_game, game_steps
 from understudy.cases.pairing import read_cases
 from understudy.cases.rcg import GameLog, ParamsRecord, RcgFormatError, ShowRecord, read_snapshots
 from understudy.cases.rcl import ClientCommand, CommandLog, RefereeDecision
+from understudy.pitch.game_log import GameLogWriter
+from understudy.pitch.params import ServerParams
+from understudy.pitch.world import Body, World
+from understudy.protocol import parse_command
+from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
 
 MATCH = "rcss19-krislet-match2"
 UNTIL = 420  # cycles of the match the rebuild tests use (kick-off, a goal pause, play)
@@ -206,3 +212,84 @@ def test_import_from_game(short_match: tuple[Path, Path], database_url: str) -> 
     assert "imported TeamA_2.lsf" in r.output and "committed" in r.output
     shown = json.loads(CliRunner().invoke(app, ["casebase", "show", "game", *db]).output)
     assert shown["cases"] > 200
+
+
+def _pitch_log(
+    folder: Path,
+) -> tuple[Path, Path, dict[tuple[int, int], dict[tuple[str, int], tuple[float, ...]]]]:
+    """A short pitch match through half time, its game logs, and the true state after every
+    step by its label: at the second half's kick-off two players collide and one is pushed out
+    of the circle, and one turns while it still moves from the first half."""
+    w = World(ServerParams(half_time=3))
+    log = GameLogWriter(folder, w.params, w.player_params, w.types)
+    truth: dict[tuple[int, int], dict[tuple[str, int], tuple[float, ...]]] = {}
+    bodies: dict[str, Body] = {}
+
+    def send(key: str, text: str) -> None:
+        b = bodies[key]
+        log.received(b.team, b.unum, text)
+        w.command(b, parse_command(text))
+
+    for key, team in (("a1", "A"), ("a2", "A"), ("a3", "A"), ("b1", "B"), ("b2", "B")):
+        bodies[key] = w.add_player(team, 9)
+        log.received(team, bodies[key].unum, f"(init {team} (version 9))")
+    send("a1", "(move -30 -20)")
+    send("a2", "(move -0.75 20)")
+    send("a3", "(move -9.5 0)")
+    send("b2", "(move -0.75 -20)")  # the right side's own coordinates: (0.75, 20)
+    half = w.half_cycles
+    while not w.finished and w.time < half + 5:
+        mode = w.play_mode
+        if w.time < half and mode != "before_kick_off":
+            send("a1", "(dash 40)")
+        if w.time == 1:
+            send("b2", "(turn 180)")
+        if w.time == half:  # the pause, and after the kick-off that ends it
+            for key in ("a2", "a3", "b2"):
+                send(key, "(dash 100)")
+            if log.label.stoppage == 0:
+                send("a1", "(turn 60)")  # sent after the step into half time, still moving
+        w.step()
+        log.cycle(w)
+        truth[(log.label.time, log.label.stoppage)] = {
+            (b.side, b.unum): (b.x, b.y, b.body, b.vx, b.vy) for b in w.players.values()
+        }
+    rcg, rcl = log.close(w)
+    return rcg, rcl, truth
+
+
+def test_a_pause_without_frames_is_rebuilt_from_the_frames_either_side(tmp_path: Path) -> None:
+    rcg, rcl, truth = _pitch_log(tmp_path)
+    records = list(GameLog(rcg))
+    server: dict[str, ParamValue] = {}
+    player: dict[str, ParamValue] = {}
+    types: list[dict[str, ParamValue]] = []
+    for r in records:
+        if isinstance(r, ParamsRecord):
+            if isinstance(r.params, ServerParam):
+                server = dict(r.params.values)
+            elif isinstance(r.params, PlayerParam):
+                player = dict(r.params.values)
+            else:
+                types.append(dict(r.params.values))
+    shows = [r for r in records if isinstance(r, ShowRecord)]
+    items = sorted(
+        [*shows, *CommandLog(rcl)], key=lambda r: (r.time, not isinstance(r, ShowRecord))
+    )
+    half = int(server["half_time"] * 10)
+    after = next(s for s in shows if s.time == half + 1)
+    assert after.info[("l", 2)].state & 0x800 and after.info[("r", 2)].state & 0x800  # collided
+    ball = after.snapshot.ball
+    a3 = after.snapshot.player("l", 3)
+    assert math.hypot(a3.x - ball.x, a3.y - ball.y) == pytest.approx(9.15)  # pushed out
+    steps = [
+        s
+        for s in game_steps(items, {"A": "l", "B": "r"}, GameParams(server, player, tuple(types)))
+        if s.time == half
+    ]
+    assert len(steps) > 20 and not any(s.frame for s in steps)
+    for s in steps:
+        assert s.snapshot is not None
+        true = truth[(s.time, s.stoppage)]
+        for p in s.snapshot.players:
+            assert (p.x, p.y, p.body, p.vx, p.vy) == pytest.approx(true[(p.side, p.unum)], abs=1e-9)
