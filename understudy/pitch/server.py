@@ -410,9 +410,6 @@ class PitchServer:
         except CommandRefused as e:
             main.sendto(f"(error {e.reason})".encode() + b"\x00", addr)
             return
-        if self.game_log is not None:
-            # as rcssserver, once the player is taken, stamped with the step it came after
-            self.game_log.received(body.team, body.unum, text)
         loop = asyncio.get_running_loop()
         transport, proto = await loop.create_datagram_endpoint(
             lambda: _Endpoint(self), local_addr=(self.host, 0)
@@ -430,6 +427,10 @@ class PitchServer:
         self.clients[(body.side, body.unum)] = client
         self.records[(body.side, body.unum)] = client
         self.by_addr[addr] = client
+        if self.game_log is not None:
+            # stamped with the step after which the player counts as connected: the one its see
+            # offers count from (`joined`), as the logs' readers take it
+            self.game_log.received(body.team, body.unum, text)
         if cmd.kind == "init":
             client.send(f"(init {body.side} {body.unum} {w.play_mode})")
         else:
