@@ -165,6 +165,7 @@ def run_bench(
     late: str = "send",
     rcssserver: Path | None = None,
     keep: Path | None = None,
+    game_logs: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -175,7 +176,8 @@ def run_bench(
     `keep`, each match's folder (every player's log, the proxy's stats, the server's logs) is
     copied there at the end. The
     pitch's movement noise and the agents' seeds differ from match to match, the same for both
-    teams; `teams` has the match-level comparison (`team_figures`)."""
+    teams; `teams` has the match-level comparison (`team_figures`). With `game_logs` each
+    match's pitch writes its `.rcg` and `.rcl` under it (`m1/imitation/`, `m1/original/`, ...)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -223,9 +225,11 @@ def run_bench(
                 log(f"index Carleton_{unum} ready in {time.perf_counter() - t:.1f} s")
             for m in range(matches):
                 noise = matches > 1
+                games = game_logs / f"m{m + 1}" if game_logs is not None else None
                 figures, summary, stats = _imitation_match(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
                     log, reuse=reuse, late=late, server=server,
+                    game_log=games / "imitation" if games is not None else None,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures
@@ -234,8 +238,9 @@ def run_bench(
                     fidelity.append(stats["live_fidelity"])
                 if baseline:
                     summary = _original_match(
-                        tmp / f"m{m}", players, cycles, fast, noise, m, log, server=server
-                    )
+                        tmp / f"m{m}", players, cycles, fast, noise, m, log, server=server,
+                        game_log=games / "original" if games is not None else None,
+                    )  # fmt: skip
                     if m == 0:
                         result["original"] = {
                             "score": summary["score"],
@@ -271,13 +276,15 @@ def _imitation_match(
     reuse: str = "adapted",
     late: str = "send",
     server: ServerFactory = PitchServer,
+    game_log: Path | None = None,
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """One match of the imitators against Krislets: (figures, server summary, proxy stats);
     `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`,
-    `server` plays it (the pitch by default)."""
+    `server` plays it (the pitch by default), writing its game logs into `game_log`."""
     tmp.mkdir(parents=True, exist_ok=True)
     logs = tmp / "imitation-logs"
-    with server(tmp, "imitation", cycles, 2 * players, fast, noise) as venue, _Children() as kids:
+    venue_of = server(tmp, "imitation", cycles, 2 * players, fast, noise, game_log)
+    with venue_of as venue, _Children() as kids:
         # its progress goes to a file: a pipe read only at the end would block the player once
         # a long match's reports and warnings filled it
         play_err = (tmp / "play.err").open("w")
@@ -408,11 +415,13 @@ def _original_match(
     log: Callable[[str], None],
     *,
     server: ServerFactory = PitchServer,
+    game_log: Path | None = None,
 ) -> dict[str, Any]:
     """One match of the original Krislet team against the same Krislets: its server summary,
-    with the teams' kicks toward their own goals."""
+    with the teams' kicks toward their own goals; its game logs go into `game_log`."""
     logs = tmp / "original-logs"
-    with server(tmp, "original", cycles, 2 * players, fast, noise) as venue, _Children() as kids:
+    venue_of = server(tmp, "original", cycles, 2 * players, fast, noise, game_log)
+    with venue_of as venue, _Children() as kids:
         originals = kids.add(_krislets(venue.port, "Carleton", players, logs, seed=seed))
         venue.joined(players)  # they join first, so they play on the left
         opponents = kids.add(_krislets(venue.port, "Krislets", players, logs, seed=1000 + seed))

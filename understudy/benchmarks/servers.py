@@ -24,6 +24,7 @@ import contextlib
 import json
 import os
 import re
+import shutil
 import socket
 import subprocess
 import sys
@@ -109,8 +110,9 @@ class MatchServer(Protocol):
         """The match in the pitch summary's shape (`understudy pitch --summary`)."""
 
 
-ServerFactory = Callable[[Path, str, int, int, bool, bool], MatchServer]
-"""(folder, name, cycles, players, fast, noise) -> a match's server, not yet started."""
+ServerFactory = Callable[[Path, str, int, int, bool, bool, Path | None], MatchServer]
+"""(folder, name, cycles, players, fast, noise, game_log) -> a match's server, not yet started;
+with `game_log` (a folder) it writes the match's `.rcg` and `.rcl` there."""
 
 
 @dataclass
@@ -123,6 +125,7 @@ class PitchServer:
     players: int
     fast: bool = False
     noise: bool = False
+    game_log: Path | None = None
     port: int = 0
     _proc: subprocess.Popen[bytes] | None = field(default=None, init=False, repr=False)
 
@@ -137,6 +140,7 @@ class PitchServer:
                 *("--cycles", str(self.cycles), "--summary", str(self._summary_path)),
                 *(["--fast"] if self.fast else []),
                 *(["--noise"] if self.noise else []),
+                *(["--game-log", str(self.game_log)] if self.game_log is not None else []),
             ],
             cwd=ROOT,
             stdout=subprocess.DEVNULL,
@@ -182,6 +186,7 @@ class RcssServer:
     players: int
     fast: bool = False
     noise: bool = True
+    game_log: Path | None = None
     port: int = 0
     coach_port: int = 0
     olcoach_port: int = 0
@@ -301,6 +306,10 @@ class RcssServer:
         if self._out is not None:
             self._out.close()
             self._out = None
+        if self.game_log is not None:  # the server's own records of the match, as it wrote them
+            self.game_log.mkdir(parents=True, exist_ok=True)
+            for f in self.logs.glob("*.rc[gl]*"):
+                shutil.copy2(f, self.game_log / f.name)
 
     @property
     def pid(self) -> int | None:

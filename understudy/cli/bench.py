@@ -324,6 +324,11 @@ def play(
     ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
+    game_log: Path | None = typer.Option(
+        None,
+        "--game-log",
+        help="each match's .rcg and .rcl under this folder (default with --out: OUT-games/)",
+    ),
 ) -> None:
     """Matches on the pitch, or with --rcssserver on a real server: imitators (one case base
     per uniform number, from the shared Krislet games) against Krislets, and the original
@@ -336,6 +341,8 @@ def play(
     if rcssserver is not None and not (rcssserver.is_file() and os.access(rcssserver, os.X_OK)):
         raise typer.BadParameter(f"not an executable: {rcssserver}", param_hint="--rcssserver")
     chosen = _krislet_weights(weights)
+    if game_log is None and out is not None:
+        game_log = out.with_name(f"{out.stem}-games")
     result = run_bench(
         players=players,
         cycles=cycles,
@@ -349,6 +356,7 @@ def play(
         late=str(late),
         rcssserver=rcssserver,
         keep=keep,
+        game_logs=game_log,
         log=_progress(as_json),
     )
     if not as_json:
