@@ -18,8 +18,9 @@ log) fixes it. From protocol 18 a synchronous see follows every `n`-th step (n =
 
 Cycles are counted as the server counts them: stalled cycles (before kick-off, goal and half-time
 pauses: `T,S` in the `.rcl`) are steps too. The `.rcg` holds a frame per stalled cycle only during
-goal pauses; for the other stalled cycles the state is carried from the last frame (or, before the
-first one, from the players' `move` commands) with the `turn`s of the `.rcl` applied, noise-free.
+goal pauses; before the first one the state comes from the players' `move` commands with the
+`turn`s of the `.rcl` applied, noise-free, and in the half-time pause from the frames either side
+of it (`game_steps`).
 """
 
 from __future__ import annotations
@@ -441,8 +442,10 @@ def game_steps(
     time (a referee decision stamped after the last step, as the kick-off ending a goal pause
     is, marks no step of its own). A stalled time without frames (the half-time pause, where the
     server holds everything still) takes the next frame one step back (`params` gives the
-    decays), without the turns sent after each step; before the first frame the players stand
-    where their `move` put them, turned by their turns.
+    decays), without the turns sent after each step, but for a player the next frame shows
+    collided or pushed out of the kick-off circle: that one stands where the last frame, stepped
+    once by the pitch's physics, puts it. Before the first frame the players stand where their
+    `move` put them, turned by their turns.
     """
     index = 0
     replay = _Replay()

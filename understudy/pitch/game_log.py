@@ -160,7 +160,8 @@ def player_flags(b: Body) -> int:
 
 
 def _player(side: str, unum: int, b: Body, visible_angle: float, exact: bool) -> str:
-    """One slot of a show line: `((l 3) type flags x y vx vy body neck [ax ay] (v ..) ...)`."""
+    """One slot of a show line: `((l 3) type flags x y vx vy body neck [tx ty] (v ..) ...)`,
+    `tx ty` the arm's target when it points."""
     arm: tuple[float, ...] = ()
     if b.pointing is not None:
         th = math.radians(b.pointing)
@@ -313,10 +314,6 @@ class GameLogWriter:
         ]
         self._rcg.write("\n".join(head) + "\n")
         self._rcg.flush()
-
-    @property
-    def closed(self) -> bool:
-        return self._rcg is None
 
     def received(self, team: str, unum: int, text: str) -> None:
         """A datagram from player `unum` of `team`, as the server received it."""
