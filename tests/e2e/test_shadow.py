@@ -26,6 +26,7 @@ from understudy.play.agents.runner import AgentRunner
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.retrieve.weights import Weights
+from understudy.reuse.adaptation import CaseAttributes
 
 K = 5
 
@@ -77,13 +78,14 @@ async def test_shadow_matches_offline(
     players = result["players"]
     assert len(players) == 4
     # offline: the same case base (the same logs, in the same order, every action kind) and the
-    # service's settings, over the cases of the logs the proxy recorded
+    # service's settings (adapted reuse, whose kinds' requirements can change a vote), over the
+    # cases of the logs the proxy recorded
     base, _ = load_cases(small_logs, actions=None)
+    scenes, actions = [c.scene for c in base], [c.action for c in base]
     index = CaseIndex.build(
-        [c.scene for c in base],
-        [c.action for c in base],
-        Similarity(form=Form.BOUNDED, matching=Matching.GREEDY),
+        scenes, actions, Similarity(form=Form.BOUNDED, matching=Matching.GREEDY)
     )
+    adapted = CaseAttributes.learn(scenes, actions)
     for p in players:
         assert p["unpredicted"] == 0 and p["fallbacks"] == 0
         assert p["queries"] == p["sees"] > 50
@@ -92,7 +94,7 @@ async def test_shadow_matches_offline(
         )
         offline = score(
             [c.action.kind for c in cases],
-            [c.kind for c in predict(index, cases, Weights.equal(), K)],
+            [c.kind for c in predict(index, cases, Weights.equal(), K, adaptation=adapted)],
         )
         assert p["scored"] == offline.count > 20
         assert p["accuracy"] == offline.accuracy
