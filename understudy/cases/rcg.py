@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Final
 
 from understudy.cases.limits import GAME_LIMITS, LogLimits, note_malformed, read_lines
+from understudy.pitch.game_log import COUNT_NAMES, GOALIE, KICK, TACKLE
 from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
 from understudy.protocol import ProtocolError, parse_message
 from understudy.protocol.messages import PlayerParam, PlayerType, ServerParam
@@ -48,25 +49,6 @@ _TEAM: Final = re.compile(r"\(team (\d+) (\S+) (\S+) (\d+) (\d+)")
 _PLAYMODE: Final = re.compile(r"\(playmode (\d+) (\S+)\)")
 _MSG: Final = re.compile(r'\(msg (\d+) (\d+) "(.*)"\)\s*$')
 
-# the server's player state bits that the vision and the record use
-STATE_STAND: Final = 0x1
-STATE_KICK: Final = 0x2
-STATE_GOALIE: Final = 0x8
-STATE_TACKLE: Final = 0x1000
-_COUNT_NAMES: Final = (
-    "kick",
-    "dash",
-    "turn",
-    "catch",
-    "move",
-    "turn_neck",
-    "change_view",
-    "say",
-    "tackle",
-    "pointto",
-    "attentionto",
-    "change_focus",
-)
 _WIDTHS: Final = {"narrow": 0.5, "normal": 1.0, "wide": 2.0}
 
 
@@ -269,7 +251,7 @@ class GameLog:
         v = groups.get("v", ["h", str(self.visible_angle)])
         view_angle = float(v[1])
         s = [float(x) for x in groups.get("s", [])]
-        counts = {n: int(c) for n, c in zip(_COUNT_NAMES, groups.get("c", []), strict=False)}
+        counts = {n: int(c) for n, c in zip(COUNT_NAMES, groups.get("c", []), strict=False)}
         stamina: list[float | None] = [*s, None, None, None, None]
         extra = PlayerInfo(
             type_id,
@@ -294,7 +276,7 @@ class GameLog:
             # rcssserver logs where the arm points: that point on the field (serializePlayerArm)
             tx, ty = float(nums[8]), float(nums[9])
             pointing = math.degrees(math.atan2(ty - y, tx - x))
-        action = "t" if flags & STATE_TACKLE else "k" if flags & STATE_KICK else None
+        action = "t" if flags & TACKLE else "k" if flags & KICK else None
         return PlayerState(
             side,
             unum,
@@ -305,7 +287,7 @@ class GameLog:
             vy,
             body_dir,
             neck,
-            goalie=bool(flags & STATE_GOALIE),
+            goalie=bool(flags & GOALIE),
             pointing=pointing,
             action=action,
         ), extra

@@ -59,7 +59,12 @@ from understudy.soccer.field import PITCH_HALF_WIDTH
 
 __all__ = [
     "ARM_REACH",
+    "COUNT_NAMES",
+    "GOALIE",
+    "KICK",
     "MAX_UNUM",
+    "STAND",
+    "TACKLE",
     "GameLogWriter",
     "Label",
     "log_name",
@@ -82,14 +87,15 @@ _RESULT_DATE: Final = "%Y%m%d%H%M"
 _GOAL: Final = re.compile(r"(goal_[lr])_\d+")
 _WHOLE: Final = re.compile(r"(?<=\d)\.0(?=[ )])")  # the `.0` repr gives a whole number
 
-# rcssserver's player state bits (types.h)
+# rcssserver's player state bits (types.h), and the order of a show entry's command counts: the
+# game log reader (`understudy.cases.rcg`) reads them with these
 STAND: Final = 0x1
 KICK: Final = 0x2
 GOALIE: Final = 0x8
 BALL_COLLIDE: Final = 0x400
 PLAYER_COLLIDE: Final = 0x800
 TACKLE: Final = 0x1000
-_COUNTS: Final = (
+COUNT_NAMES: Final = (
     "kick",
     "dash",
     "turn",
@@ -192,7 +198,7 @@ def _view_text(width: str, quality: str, version: int, visible_angle: float) -> 
 
 def _counts(b: Body) -> str:
     c = b.counts
-    return " ".join([str(c.get(k, 0)) for k in _COUNTS])  # .get: no Counter.__missing__ call
+    return " ".join([str(c.get(k, 0)) for k in COUNT_NAMES])  # .get: no Counter.__missing__ call
 
 
 def _off_field(side: str, unum: int, b: Body | None, sp: ServerParams, exact: bool) -> str:
@@ -213,7 +219,7 @@ def _off_field(side: str, unum: int, b: Body | None, sp: ServerParams, exact: bo
 
 @lru_cache(maxsize=256)
 def _empty_slot(head: str, visible_angle: float, stamina: tuple[float, ...]) -> str:
-    counts = " ".join("0" for _ in _COUNTS)
+    counts = " ".join("0" for _ in COUNT_NAMES)
     return (
         f"{head} (v h {_q(visible_angle, _DPREC)}) (fp 0 0)"
         f" (s {' '.join(f'{v:g}' for v in stamina)}) (c {counts}))"
