@@ -1,6 +1,6 @@
 """The servers a match benchmark plays on: a real rcssserver's process and folders are its own
-and go when the match does, even when it fails. Needs a built rcssserver
-(`UNDERSTUDY_RCSSSERVER`, or the build folder of `../shared/servers/README.md`)."""
+and go when the match does, even when it fails. Needs a built rcssserver, named by
+`UNDERSTUDY_RCSSSERVER` (opt-in: a real match takes half a minute of the suite)."""
 
 from __future__ import annotations
 
@@ -15,11 +15,11 @@ from understudy.benchmarks.servers import RCSSSERVER_ENV, RcssServer, find_rcsss
 
 def rcssserver() -> Path:
     """The binary, or a skip saying how to get one."""
-    binary = find_rcssserver()
+    binary = find_rcssserver() if RCSSSERVER_ENV in os.environ else None
     if binary is None:
         pytest.skip(
-            f"needs a built rcssserver: set {RCSSSERVER_ENV} or build /tmp/rcss-build/rcssserver"
-            " as ../shared/servers/README.md says"
+            f"needs a built rcssserver: set {RCSSSERVER_ENV} to one built as "
+            "../shared/servers/README.md says (e.g. /tmp/rcss-build/rcssserver)"
         )
     return binary
 

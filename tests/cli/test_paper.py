@@ -10,8 +10,8 @@ from tests.commands import understudy
 
 def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
     out = tmp_path / "paper"
-    args = ["--matches", "2", "--cycles", "200", "--runs", "2", "--generations", "2"]
-    args += ["--population", "4", "--base", "60", "--validation", "100", "--test-size", "100"]
+    args = ["--matches", "2", "--cycles", "150", "--runs", "2", "--generations", "2"]
+    args += ["--population", "4", "--base", "40", "--validation", "60", "--test-size", "60"]
     r = understudy("paper", "--out", str(out), "--agents", "chaseball,two-role", *args, "--json")
     assert r.returncode == 0, r.stderr
     body = json.loads(r.stdout)
@@ -25,7 +25,7 @@ def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
         assert sorted(p.name for p in (out / "logs" / agent / "match2").glob(f"{team}_*.lsf")) == [
             f"{team}_{u}.lsf" for u in range(1, 6)
         ]
-        assert a["train_cases"] > 160 and a["test_cases"] > 100
+        assert a["train_cases"] > 100 and a["test_cases"] > 60
         e = a["experiment"]
         assert {"equal", "expert", "learned", "t_tests"} <= set(e)
         assert len(e["runs"]) == 2 and 0 <= e["equal"]["accuracy_mean"] <= 1

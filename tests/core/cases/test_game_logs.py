@@ -173,6 +173,7 @@ def test_from_game_cli_json(short_match: tuple[Path, Path], tmp_path: Path) -> N
             str(tmp_path),
             "--team",
             "TeamB",
+            "--no-infer-phase",
             "--json",
         ],
         capture_output=True,
@@ -183,12 +184,17 @@ def test_from_game_cli_json(short_match: tuple[Path, Path], tmp_path: Path) -> N
     assert [(r["team"], r["unum"]) for r in rows] == [("TeamB", u) for u in range(1, 6)]
     assert all(Path(r["path"]).exists() and r["sees"] > 250 and r["commands"] > 100 for r in rows)
     assert set(rows[0]) == {"team", "unum", "path", "sees", "commands", "phase", "phase_evidence"}
-    # each phase read off the records, with the trials that chose it
-    for r in rows:
-        trials = r["phase_evidence"]["trials"]
-        assert r["phase_evidence"]["how"] == "inferred" and len(trials) >= 2
-        best = max(trials, key=lambda t: t["explained"])
-        assert r["phase"] in best["slots"]
+    assert {r["phase_evidence"]["how"] for r in rows} == {"likely"}
+    # by default each phase is read off the records, with the trials that chose it
+    run = subprocess.run(
+        [sys.executable, "-m", "understudy.cli.main", "logs", "from-game", str(rcg), str(rcl),
+         "--out", str(tmp_path / "one"), "--player", "TeamB_1", "--json"],
+        capture_output=True, text=True, check=True,
+    )  # fmt: skip
+    [row] = json.loads(run.stdout)
+    trials = row["phase_evidence"]["trials"]
+    assert row["phase_evidence"]["how"] == "inferred" and len(trials) >= 2
+    assert row["phase"] in max(trials, key=lambda t: t["explained"])["slots"]
 
 
 def test_import_from_game(short_match: tuple[Path, Path], database_url: str) -> None:
