@@ -1,6 +1,8 @@
 """Cases in: what a player saw and did, read from its logs and from a match's game record.
 
 - `case`: a case (a scene and the command that answered it) and a player's identity;
+- `context`: what the player knew beside the see (body sense, play mode, last action, memory
+  of the ball and goals out of view), kept up from the message stream by one tracker;
 - `limits`: the caps on what reading one log may cost (bytes, line length, lines), enforced
   while it streams: every log from elsewhere is read through them;
 - `lsf`: `.lsf` logs, one raw protocol message a line, read and written;

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from understudy.cases.context import CaseContext
 from understudy.protocol.commands import Command
 from understudy.soccer.scene import Scene
 
@@ -26,7 +27,9 @@ class PlayerId:
 class Case:
     """A scene and the command the observed player answered it with.
 
-    `see_text` keeps the raw message for provenance; `source`/`line` say where it was read.
+    `see_text` keeps the raw message for provenance; `source`/`line` say where it was read;
+    `context` is what the player knew beside the see (None: not known, as for cases stored
+    before contexts were).
     """
 
     scene: Scene
@@ -34,3 +37,4 @@ class Case:
     see_text: str = ""
     source: str = ""
     line: int = 0
+    context: CaseContext | None = None

@@ -22,11 +22,13 @@ from enum import StrEnum
 from pathlib import Path
 
 from understudy.cases.case import Case, PlayerId
+from understudy.cases.context import ContextTracker
 from understudy.cases.lsf import LogEntry, LogReader
 from understudy.protocol import ACTION_KINDS, Command, See, Skimmed
 
 __all__ = [
     "CASE_SKIM",
+    "CONTEXT_SKIM",
     "LogSummary",
     "Pairing",
     "cases_from_entries",
@@ -39,6 +41,10 @@ CASE_SKIM = frozenset(
 )
 """The kinds a case reader only shape-checks: cases need sees and commands, and these make up
 most of a log's lines (`logs summary` still parses every line)."""
+
+CONTEXT_SKIM = CASE_SKIM - {"sense_body", "hear"}
+"""What a reader of cases with their contexts only shape-checks: the context needs the body
+senses and the referee's messages."""
 
 
 class Pairing(StrEnum):
@@ -85,8 +91,12 @@ def cases_from_entries(
     *,
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
+    context: ContextTracker | None = None,
 ) -> Iterator[Case]:
-    """Pair commands with sees, counting into `summary` as it goes."""
+    """Pair commands with sees, counting into `summary` as it goes; with a `context` tracker
+    (which must see every entry: read with CONTEXT_SKIM) each case carries its context."""
+    if context is not None:
+        entries = context.follow(entries)
     last: LogEntry | None = None
     answered = True  # whether the latest see has had a command
     wanted = set(ACTION_KINDS if kinds is None else kinds)
@@ -108,7 +118,10 @@ def cases_from_entries(
                 continue
             assert isinstance(last.item, See)
             summary.cases += 1
-            yield Case(last.item.scene, item, last.text, summary.path, last.line)
+            yield Case(
+                last.item.scene, item, last.text, summary.path, last.line,
+                None if context is None else context.now(),
+            )  # fmt: skip
         else:
             kind = item.kind if isinstance(item, Skimmed) else type(item).__name__
             if isinstance(item, See):
@@ -142,11 +155,14 @@ def read_cases(
     *,
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
+    context: bool = True,
 ) -> tuple[list[Case], LogSummary]:
-    """Every case of one log, and its summary (the CASE_SKIM kinds are only shape-checked)."""
-    reader = LogReader(path, skim=CASE_SKIM)
+    """Every case of one log, with its context unless `context` is false, and its summary (the
+    CASE_SKIM or CONTEXT_SKIM kinds are only shape-checked)."""
+    reader = LogReader(path, skim=CONTEXT_SKIM if context else CASE_SKIM)
     summary = LogSummary(str(path))
-    cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds))
+    tracker = ContextTracker() if context else None
+    cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds, context=tracker))
     _finish(summary, reader)
     return cases, summary
 

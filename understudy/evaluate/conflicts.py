@@ -31,17 +31,26 @@ from __future__ import annotations
 
 import math
 from collections import Counter, defaultdict
-from collections.abc import Hashable, Iterable, Iterator, Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final
 
-from understudy.cases.lsf import LogEntry, LogReader
-from understudy.cases.pairing import LogSummary, cases_from_entries
-from understudy.protocol import ACTION_KINDS, Command, Hear, Init, See, SenseBody
+from understudy.cases.context import CaseContext, ContextTracker
+from understudy.cases.lsf import LogReader
+from understudy.cases.pairing import CONTEXT_SKIM, LogSummary, cases_from_entries
+from understudy.protocol import Command
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
 
-__all__ = ["CONTEXTS", "ConflictReport", "Observed", "find_conflicts", "inputs", "observe"]
+__all__ = [
+    "CONTEXTS",
+    "ConflictReport",
+    "Observed",
+    "context_values",
+    "find_conflicts",
+    "inputs",
+    "observe",
+]
 
 CONTEXTS: Final = ("body", "play_mode", "change", "last_action", "memory")
 """What a see does not show and a player may still act on:
@@ -53,7 +62,6 @@ CONTEXTS: Final = ("body", "play_mode", "change", "last_action", "memory")
 - `memory`: for the ball and each goal out of view, where it was last seen and how many sees
   ago."""
 
-_REMEMBERED: Final = ("b", "g l", "g r")
 _FIRST_PLAYER: Final = int(ObjectType.TEAMMATE)
 _UNNAMED: Final = frozenset({"F", "G"})
 _EXAMPLES_KEPT: Final = 20
@@ -100,12 +108,11 @@ def inputs(scene: Scene, types: frozenset[ObjectType], grid: float = 0.0) -> tup
 
 def observe(path: str | Path) -> tuple[list[Observed], LogSummary]:
     """Every case of a log (each command with the latest see before it), with its context."""
-    reader = LogReader(path)
+    reader = LogReader(path, skim=CONTEXT_SKIM)
     summary = LogSummary(str(path))
-    tracker = _Context()
     observed = [
-        Observed(c.scene, c.action, tracker.now(), c.see_text, c.line)
-        for c in cases_from_entries(tracker.follow(reader), summary)
+        Observed(c.scene, c.action, context_values(c.scene, c.context), c.see_text, c.line)
+        for c in cases_from_entries(reader, summary, context=ContextTracker())
     ]
     summary.player = reader.player
     summary.malformed = len(reader.errors)
@@ -113,53 +120,22 @@ def observe(path: str | Path) -> tuple[list[Observed], LogSummary]:
     return observed, summary
 
 
-class _Context:
-    """What the player knew beside the latest see, kept up as the log's entries go by."""
-
-    def __init__(self) -> None:
-        self.body: Hashable = None
-        self.play_mode: Hashable = None
-        self.change: Hashable = None
-        self.last_action: Hashable = None
-        self.memory: Hashable = None
-        self._sees = 0
-        self._last_seen: dict[str, tuple[float | None, float, int]] = {}
-
-    def now(self) -> dict[str, Hashable]:
-        return {c: getattr(self, c) for c in CONTEXTS}
-
-    def follow(self, entries: Iterable[LogEntry]) -> Iterator[LogEntry]:
-        for e in entries:
-            item = e.item
-            if isinstance(item, See):
-                self._see(item.scene)
-            elif isinstance(item, SenseBody):
-                v = item.values
-                self.body = (item.view_mode, v.get("stamina"), v.get("speed"), v.get("head_angle"))
-            elif isinstance(item, Init):
-                self.play_mode = item.play_mode
-            elif isinstance(item, Hear) and item.sender == "referee":
-                self.play_mode = item.message
-            yield e
-            # after the case of this command is made: the next one's last action is this one
-            if isinstance(item, Command) and item.kind in ACTION_KINDS:
-                self.last_action = item.text()
-
-    def _see(self, scene: Scene) -> None:
-        self._sees += 1
-        self.change = tuple(
+def context_values(scene: Scene, context: CaseContext | None) -> dict[str, Hashable]:
+    """A case's context (`understudy.cases.context`, the same the similarity weighs) as one
+    comparable value per `CONTEXTS` entry; the change values come from the see itself."""
+    c = context or CaseContext()
+    b = c.body
+    return {
+        "body": None if b is None else (b.view_mode, b.stamina, b.speed, b.head_angle),
+        "play_mode": c.play_mode,
+        "change": tuple(
             (o.name, o.team, o.unum, o.dist_change, o.dir_change, o.body_dir, o.head_dir)
             for o in scene.objects
             if o.dist_change is not None or o.body_dir is not None
-        )
-        shown = {o.name: o for o in scene.objects if o.name in _REMEMBERED and not o.close}
-        self.memory = tuple(
-            (name, d, a, self._sees - when)
-            for name, (d, a, when) in sorted(self._last_seen.items())
-            if name not in shown
-        )
-        for name, o in shown.items():
-            self._last_seen[name] = (o.distance, o.direction, self._sees)
+        ),
+        "last_action": None if c.last_action is None else c.last_action.text(),
+        "memory": tuple((m.name, m.distance, m.direction, m.age) for m in c.memory),
+    }
 
 
 @dataclass(frozen=True, slots=True)
