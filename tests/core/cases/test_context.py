@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -22,7 +24,7 @@ def test_cases_carry_the_context_they_were_sent_in(log: Path) -> None:
     cases, _ = read_cases(log)
     assert cases and all(c.context is not None for c in cases)
     # the last action of a case is the action of the one before it (every action makes a case)
-    for before, after in zip(cases, cases[1:], strict=False):
+    for before, after in itertools.pairwise(cases):
         assert after.context is not None
         assert after.context.last_action == before.action
     assert any(c.context is not None and c.context.body is not None for c in cases)
@@ -67,14 +69,15 @@ def test_json_round_trip_and_bounds(log: Path) -> None:
         assert c.context is not None
         assert CaseContext.from_json(c.context.to_json()) == c.context
     assert CaseContext.from_json({}) == CaseContext()
-    for bad, where in [
+    bad_ones: list[tuple[dict[str, Any], str]] = [
         ({"body": {"stamina": "lots"}}, "body.stamina"),
         ({"last_action": "(sense_body)"}, "last_action"),
         ({"last_action": "(dash"}, "last_action"),
         ({"memory": [{"name": "f c", "distance": 1, "direction": 0, "age": 1}]}, "memory[0]"),
         ({"memory": [{"name": "b", "distance": 1, "direction": 0, "age": -1}]}, "memory[0].age"),
         ({"play_mode": "x" * 100}, "play_mode"),
-    ]:
+    ]
+    for bad, where in bad_ones:
         with pytest.raises(ValueError, match=where.replace("[", r"\[").replace("]", r"\]")):
             CaseContext.from_json(bad)
 
