@@ -30,6 +30,7 @@ True
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Final
@@ -42,7 +43,9 @@ from understudy.protocol import (
     Reconnect,
     See,
     SenseBody,
+    Skimmed,
     parse_command,
+    parse_message,
 )
 from understudy.soccer.scene import SeenObject
 
@@ -56,6 +59,12 @@ REMEMBERED: Final = ("b", "g l", "g r")
 
 _TEXT_MAX: Final = 64  # a play mode or view mode is a word or two: anything longer is refused
 _AGE_MAX: Final = 1 << 20
+# the body sense's fields a context keeps, read off a skimmed message's text (the full parse of
+# every sense_body would double what reading a log's cases costs); the full parse reads the
+# same atoms, as floats
+_BODY_FIELD: Final = re.compile(
+    r"\((stamina|speed|head_angle|view_mode) ([^()\s]+)(?: ([^()\s]+))?"
+)
 
 
 def _number(v: object, where: str) -> float | None:
@@ -173,6 +182,10 @@ class CaseContext:
         return cls(b, _text(data.get("play_mode"), "play_mode"), last, tuple(seen))
 
 
+def _finite(v: object) -> float | None:
+    return v if isinstance(v, float) and math.isfinite(v) else None
+
+
 class ContextTracker:
     """The context kept up as a player's messages go by (see the module)."""
 
@@ -211,7 +224,7 @@ class ContextTracker:
 
         def first(name: str) -> float | None:
             got = v.get(name)
-            return got[0] if got and isinstance(got[0], float) else None
+            return _finite(got[0]) if got else None
 
         mode = v.get("view_mode")
         self.body = Body(
@@ -220,6 +233,35 @@ class ContextTracker:
             first("head_angle"),
             " ".join(str(x) for x in mode)[:_TEXT_MAX] if mode else None,
         )
+
+    def skimmed(self, item: Skimmed) -> None:
+        """A message the reader only shape-checked: a body sense or a hear, read as cheaply as
+        what the context needs of it allows."""
+        if item.kind == "sense_body":
+            fields: dict[str, tuple[str, str | None]] = {}
+            for m in _BODY_FIELD.finditer(item.text):
+                fields.setdefault(m[1], (m[2], m[3]))
+
+            def first(name: str) -> float | None:
+                got = fields.get(name)
+                if got is None:
+                    return None
+                try:
+                    return _finite(float(got[0]))
+                except ValueError:
+                    return None
+
+            mode = fields.get("view_mode")
+            self.body = Body(
+                first("stamina"),
+                first("speed"),
+                first("head_angle"),
+                " ".join(x for x in mode if x is not None)[:_TEXT_MAX] if mode else None,
+            )
+        elif item.kind == "hear" and "referee" in item.text:
+            heard = parse_message(item.text)
+            if isinstance(heard, Hear):
+                self.hear(heard)
 
     def hear(self, item: Hear) -> None:
         """A hear came: the referee's changes the play mode."""
@@ -245,6 +287,8 @@ class ContextTracker:
             self.hear(item)
         elif isinstance(item, Init | Reconnect):
             self.init(item)
+        elif isinstance(item, Skimmed):
+            self.skimmed(item)
 
     def follow(self, entries: Iterable[LogEntry]) -> Iterator[LogEntry]:
         """The entries, unchanged, keeping the context up: when an entry is yielded, `now()`

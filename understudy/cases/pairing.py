@@ -42,9 +42,9 @@ CASE_SKIM = frozenset(
 """The kinds a case reader only shape-checks: cases need sees and commands, and these make up
 most of a log's lines (`logs summary` still parses every line)."""
 
-CONTEXT_SKIM = CASE_SKIM - {"sense_body", "hear"}
-"""What a reader of cases with their contexts only shape-checks: the context needs the body
-senses and the referee's messages."""
+CONTEXT_SKIM = CASE_SKIM
+"""What a reader of cases with their contexts only shape-checks: the same (the context tracker
+reads what it needs of a skimmed body sense or hear off its text)."""
 
 
 class Pairing(StrEnum):
@@ -159,7 +159,7 @@ def read_cases(
 ) -> tuple[list[Case], LogSummary]:
     """Every case of one log, with its context unless `context` is false, and its summary (the
     CASE_SKIM or CONTEXT_SKIM kinds are only shape-checked)."""
-    reader = LogReader(path, skim=CONTEXT_SKIM if context else CASE_SKIM)
+    reader = LogReader(path, skim=CASE_SKIM)
     summary = LogSummary(str(path))
     tracker = ContextTracker() if context else None
     cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds, context=tracker))

@@ -52,8 +52,10 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from understudy.cases.context import CaseContext
 from understudy.protocol import Command
 from understudy.retrieve import index_kernel as kern
+from understudy.retrieve.features import FeatureTable
 from understudy.retrieve.knn import Neighbour
 from understudy.retrieve.similarity import Form, Matching, Similarity
 from understudy.retrieve.weights import Weights
@@ -99,6 +101,7 @@ _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top
 _NO_TABLES = np.zeros((0, 3, kern.N_BINS))  # no player bound (optimal matching, or no k-NN)
 _NO_SEEDS = np.zeros(0, dtype=np.int64)
 _NO_BALL = np.zeros(0)  # no ball bound (the query sees a ball by another name, or no k-NN)
+_NO_FEATURES = np.zeros(0)  # no context feature weighs: every case's sum starts at 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -126,7 +129,7 @@ class CaseIndex:
 
     def __init__(
         self, arrays: Mapping[str, npt.NDArray[np.generic]], actions: Sequence[Command],
-        similarity: Similarity,
+        similarity: Similarity, features: FeatureTable | None = None,
     ) -> None:  # fmt: skip
         self.counts = np.ascontiguousarray(arrays["counts"], dtype=np.uint8)
         n = self.counts.shape[0]
@@ -151,6 +154,11 @@ class CaseIndex:
             raise ValueError("a flag slot is out of range")
         self.actions = list(actions)
         self.similarity = similarity
+        if features is not None and len(features) != n:
+            raise ValueError(f"the features hold {len(features)} cases, the index {n}")
+        # the cases' context features; None (built without contexts): they cannot be weighed,
+        # and the index costs what it did before there were features
+        self.features = features
         kinds = sorted({a.kind for a in self.actions})
         self.kind_names = kinds
         lookup = {k: i for i, k in enumerate(kinds)}
@@ -180,11 +188,15 @@ class CaseIndex:
         scenes: Sequence[Scene],
         actions: Sequence[Command],
         similarity: Similarity = Similarity(),
+        contexts: Sequence[CaseContext | None] | None = None,
     ) -> CaseIndex:
-        """Build the index of a case base (scenes and their actions, in storage order)."""
+        """Build the index of a case base (scenes and their actions, in storage order), with
+        the context features' table when `contexts` are given (None for a case whose context is
+        not known): without it, the index cannot weigh the features."""
         if len(scenes) != len(actions):
             raise ValueError("one action per scene")
-        return cls(encode_scenes(scenes), actions, similarity)
+        table = None if contexts is None else FeatureTable(scenes, contexts)
+        return cls(encode_scenes(scenes), actions, similarity, table)
 
     @classmethod
     def from_arrays(
@@ -192,12 +204,14 @@ class CaseIndex:
         arrays: Mapping[str, npt.NDArray[np.generic]],
         actions: Sequence[Command],
         similarity: Similarity = Similarity(),
+        features: FeatureTable | None = None,
     ) -> CaseIndex:
-        """An index from the arrays `to_arrays` gave (no per-scene work: fast loading)."""
+        """An index from the arrays `to_arrays` gave (no per-scene work: fast loading), with
+        the context features of the index they came from, if any."""
         missing = {*ARRAY_NAMES, "grid"} - set(arrays)
         if missing:
             raise ValueError(f"index arrays missing: {sorted(missing)}")
-        return cls(arrays, actions, similarity)
+        return cls(arrays, actions, similarity, features)
 
     def to_arrays(self) -> Arrays:
         """The compact layout as named arrays (independent of the similarity settings)."""
@@ -305,7 +319,8 @@ class CaseIndex:
             self.kinds, self._starts, self._cball, self._cpl, self._gball, self._gpl,
             self._gdense,
         ]  # fmt: skip
-        return sum(a.nbytes for a in arrays)
+        features = 0 if self.features is None else self.features.nbytes
+        return sum(a.nbytes for a in arrays) + features
 
     def type_distances(self, query: Scene, types: Sequence[ObjectType] = OBJECT_TYPES) -> F64:
         """The per-type distance terms of the query against every case: (7, N); rows of types
@@ -345,27 +360,41 @@ class CaseIndex:
             )  # fmt: skip
         return out
 
-    def distances(self, query: Scene, weights: Weights) -> F64:
+    def feature_distances(self, query: Scene, context: CaseContext | None = None) -> F64:
+        """The context feature terms of the query (and its context) against every case:
+        (5, N), `weights.FEATURES` order."""
+        return self._feature_table().terms(query, context)
+
+    def distances(self, query: Scene, weights: Weights, context: CaseContext | None = None) -> F64:
         """Weighted distances of the query to every case (types of weight 0 are skipped), summed
-        in `EVAL_ORDER` exactly as `knn` sums them."""
+        exactly as `knn` sums them: the weighted context features first, then the types in
+        `EVAL_ORDER`."""
         w = weights.as_array()
         out = np.zeros(len(self))
         if len(self):
-            self._scan(query, self._order(w), w, 0, dist=out)
+            fd = self._offsets(query, weights, context)
+            self._scan(query, self._order(w), w, 0, dist=out, fd=fd)
         return out
 
-    def knn(self, query: Scene, weights: Weights, k: int) -> list[Neighbour]:
+    def knn(
+        self, query: Scene, weights: Weights, k: int, context: CaseContext | None = None
+    ) -> list[Neighbour]:
         """The k nearest cases, nearest first; ties go to the case stored first."""
-        return self.knn_profile(query, weights, k)[0]
+        return self.knn_profile(query, weights, k, context)[0]
 
     def knn_batch(
-        self, queries: Sequence[Scene], weights: Weights, k: int
+        self,
+        queries: Sequence[Scene],
+        weights: Weights,
+        k: int,
+        contexts: Sequence[CaseContext | None] | None = None,
     ) -> list[list[Neighbour]]:
-        """`knn` for each query in turn."""
-        return [self.knn(q, weights, k) for q in queries]
+        """`knn` for each query (and its context) in turn."""
+        ctx = contexts if contexts is not None else [None] * len(queries)
+        return [self.knn(q, weights, k, c) for q, c in zip(queries, ctx, strict=True)]
 
     def knn_profile(
-        self, query: Scene, weights: Weights, k: int
+        self, query: Scene, weights: Weights, k: int, context: CaseContext | None = None
     ) -> tuple[list[Neighbour], tuple[tuple[ObjectType, int], ...]]:
         """`knn`, and for each weighted type, in the order the kernel adds them, how many cases
         were still in the running when it came (the pruning at work)."""
@@ -378,19 +407,35 @@ class CaseIndex:
         types = tuple(ObjectType(int(t)) for t in order)
         if k == 0:
             return [], tuple((t, 0) for t in types)
+        fd = self._offsets(query, weights, context)
         if k > _SCAN_K_MAX:
             d = np.zeros(n)
-            self._scan(query, order, w, 0, dist=d)
+            self._scan(query, order, w, 0, dist=d, fd=fd)
             idx = np.lexsort((np.arange(n), d))[:k]
             return [Neighbour(int(i), float(d[i])) for i in idx], tuple((t, n) for t in types)
         best_d = np.empty(k)
         best_i = np.empty(k, dtype=np.int64)
         stats = np.zeros(len(order), dtype=np.int64)
-        found = self._scan(query, order, w, k, best=(best_d, best_i), stats=stats)
+        found = self._scan(query, order, w, k, best=(best_d, best_i), stats=stats, fd=fd)
         out = [Neighbour(int(best_i[j]), float(best_d[j])) for j in range(found)]
         return out, tuple((t, int(s)) for t, s in zip(types, stats, strict=True))
 
     # -- the kernel's arguments -----------------------------------------------------------------
+
+    def _feature_table(self) -> FeatureTable:
+        if self.features is None:
+            raise ValueError(
+                "this index was built without the cases' contexts: it cannot weigh the context "
+                "features (build it with contexts)"
+            )
+        return self.features
+
+    def _offsets(self, query: Scene, weights: Weights, context: CaseContext | None) -> F64:
+        """Each case's weighted context feature terms, where the kernel starts its sum (none
+        when no feature weighs: the sums are then today's, bit for bit)."""
+        if not weights.has_features or not len(self):
+            return _NO_FEATURES
+        return self._feature_table().distances(query, context, weights.feature_array())
 
     @staticmethod
     def _order(w: F64) -> npt.NDArray[np.int64]:
@@ -407,6 +452,7 @@ class CaseIndex:
         stats: npt.NDArray[np.int64] | None = None,
         dist: F64 | None = None,
         terms: F64 | None = None,
+        fd: F64 = _NO_FEATURES,
     ) -> int:
         q = self._encode_query(query)
         sim = self.similarity
@@ -426,9 +472,19 @@ class CaseIndex:
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
             mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
-            self._gdense, self._ufun,
+            self._gdense, self._ufun, fd, self._group_minima(fd) if mode == 0 else _NO_FEATURES,
         )  # fmt: skip
         return found
+
+    def _group_minima(self, fd: F64) -> F64:
+        """The least of each group's (index_kernel.GROUP) feature sums: their group bound."""
+        if not len(fd):
+            return _NO_FEATURES
+        groups = -(-len(fd) // kern.GROUP)
+        padded = np.full(groups * kern.GROUP, np.inf)
+        padded[: len(fd)] = fd
+        minima: F64 = padded.reshape(groups, kern.GROUP).min(axis=1)
+        return minima
 
     def _every_bound_input(self, query: Scene) -> tuple[_Query, F64, F64]:
         """The encoded query and `_bound_inputs` with every type weighted (what the exposed

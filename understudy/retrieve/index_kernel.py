@@ -974,19 +974,22 @@ def _batch_terms(
     grid: bool,
     tables: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray],
     buffers: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray],
+    fd: np.ndarray,
 ) -> int:
     """cb[_D, a] = the distance of the batch's case cid[a], its terms added type by type in
     `order`, each only for the cases still in the running: a case leaves once its partial sum
     plus the bounds still to come ranks at or after (thr, thr_i). live[:n] = those left;
-    returns n. (The decode tables and the matching's buffers come as tuples: a call of more
+    returns n. A case's sum starts at fd[case] (its context features' weighted terms) when fd is
+    given. (The decode tables and the matching's buffers come as tuples: a call of more
     than 30 arguments compiles to a *args call, which Numba cannot inline.)"""
     rt, ct, st, ut = tables
     scratch, free, cmat, work, iwork = buffers
     d = cb[_D]
     term = cb[_TERM]
     nsteps = order.shape[0]
+    offset = fd.shape[0] > 0
     for a in range(nb):
-        d[a] = 0.0
+        d[a] = fd[cid[a]] if offset else 0.0
         live[a] = a
     nlive = nb
     for step in range(nsteps):
@@ -1100,11 +1103,15 @@ def _query_group_bounds(
     ball_q: np.ndarray,
     ptab: np.ndarray,
     form: int,
+    gfd: np.ndarray,
 ) -> np.ndarray:
     """The groups' bounds from the ball's and the players' summaries, for all groups at once
-    (summed in the order of the cases' bounds); the goals' and lines', which cost more, come
-    later and only for the groups these leave (see GROUP_SUM_SLACK). Empty unless `grouped`."""
+    (summed in the order of the cases' bounds, from `gfd`, the least of each group's context
+    feature sums, when given); the goals' and lines', which cost more, come later and only for
+    the groups these leave (see GROUP_SUM_SLACK). Empty unless `grouped`."""
     gbound = np.zeros(gball.shape[1] if grouped else 0)
+    if grouped and gfd.shape[0] > 0:
+        gbound[:] = gfd
     if grouped:
         if with_ball:
             _group_ball_pass(gball, ball_q, form, w[0], gbound)
@@ -1174,6 +1181,8 @@ def scan(
     gpl: np.ndarray,
     gdense: np.ndarray,
     ufun: np.ndarray,
+    fd: np.ndarray,
+    gfd: np.ndarray,
 ) -> int:
     """One pass over the case base (starts[c, i]: where case i's flags, c = 0, and players of
     type c - 1 begin), in three modes:
@@ -1188,6 +1197,10 @@ def scan(
       distance; a case is dropped once a lower bound of its distance, with its index, ranks at
       or after the k-th best (distance, index) so far;
     - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
+
+    in modes 0 and 1 each case's sum starts from fd[i] when fd is given (the weighted context
+    feature terms, each >= 0: every bound below stays a bound once it starts there too, and
+    gfd, a group's least fd, starts the group's);
     - mode 2: terms[t, i] = D_t for every t in `order` and every case.
     """
     n = counts.shape[0]
@@ -1200,9 +1213,11 @@ def scan(
     d = cb[_D]
     wball = w[0]
     grouped = mode == 0 and (with_ball or with_players or with_dense)
+    offset = fd.shape[0] > 0
     gbound = _query_group_bounds(
-        grouped, with_ball, with_players, first_player, order, w, gball, gpl, ball_q, ptab, form
-    )
+        grouped, with_ball, with_players, first_player, order, w, gball, gpl, ball_q, ptab, form,
+        gfd,
+    )  # fmt: skip
     spare = np.empty(4)
     filled = 0
     thr = np.inf
@@ -1255,8 +1270,12 @@ def scan(
                     else:
                         for j in range(j0, j0 + size):
                             ball[j] = 0.0
-                    for j in range(j0, j0 + size):
-                        bound[j] = ball[j]
+                    if offset:
+                        for j in range(j0, j0 + size):
+                            bound[j] = fd[lo + j] + ball[j]
+                    else:
+                        for j in range(j0, j0 + size):
+                            bound[j] = ball[j]
                     if bounded:
                         for step in range(first_player, nsteps):
                             p = order[step] - 4
@@ -1291,7 +1310,7 @@ def scan(
         nlive = _batch_terms(
             nb, thr, thr_i, order, w, stats, keep_terms, terms, live, cid, cb, ob, starts,
             counts, dense, fslot, fcode, pcode, qd, qf, q_extra, qpl, qm, qtail, form, optimal,
-            grid, (rt, ct, st, ut), (scratch, free, cmat, work, iwork),
+            grid, (rt, ct, st, ut), (scratch, free, cmat, work, iwork), fd,
         )  # fmt: skip
         if mode == 1:
             for a in range(nb):

@@ -8,6 +8,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from understudy.cases.context import CaseContext
+from understudy.retrieve.features import context_distance
 from understudy.retrieve.similarity import Similarity, scene_distance
 from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
@@ -24,11 +26,25 @@ class Neighbour:
 
 
 def knn_reference(
-    query: Scene, scenes: Sequence[Scene], weights: Weights, k: int, sim: Similarity = Similarity()
+    query: Scene,
+    scenes: Sequence[Scene],
+    weights: Weights,
+    k: int,
+    sim: Similarity = Similarity(),
+    query_context: CaseContext | None = None,
+    contexts: Sequence[CaseContext | None] | None = None,
 ) -> list[Neighbour]:
-    """The k cases nearest the query, nearest first; ties go to the case stored first."""
+    """The k cases nearest the query, nearest first; ties go to the case stored first. The
+    context features (the query's and the cases' contexts) count where `weights` weighs them."""
     if k < 1:
         raise ValueError("k must be at least 1")
     scored = [(scene_distance(query, s, weights.values, sim), i) for i, s in enumerate(scenes)]
+    if weights.has_features:
+        wf = weights.feature_array()
+        ctx = contexts if contexts is not None else [None] * len(scenes)
+        scored = [
+            (d + context_distance(query, query_context, scenes[i], ctx[i], wf), i)
+            for d, i in scored
+        ]
     scored.sort()
     return [Neighbour(i, d) for d, i in scored[:k]]

@@ -42,7 +42,10 @@ def test_the_body_and_memory_follow_the_messages_one_by_one(log: Path) -> None:
     last_seen: dict[str, tuple[float, float, int]] = {}
     sees = 0
     checked = 0
-    for e in tracker.follow(LogReader(log, skim=CONTEXT_SKIM)):
+    # the tracker reads the skimmed body senses off their text; the naive reading parses them
+    skimmed = tracker.follow(LogReader(log, skim=CONTEXT_SKIM))
+    for e, s in zip(LogReader(log), skimmed, strict=True):
+        assert e.line == s.line
         item = e.item
         if isinstance(item, SenseBody):
             body = item
@@ -58,8 +61,10 @@ def test_the_body_and_memory_follow_the_messages_one_by_one(log: Path) -> None:
             if body is not None:
                 assert now.body is not None
                 assert now.body.stamina == body.number("stamina")
+                assert now.body.speed == body.number("speed")
+                assert now.body.head_angle == body.number("head_angle")
                 assert now.body.view_mode == " ".join(body.view_mode)
-            checked += 1
+                checked += 1
     assert checked > 100
 
 
@@ -95,6 +100,7 @@ def test_a_live_stream_gives_the_context_a_log_gives(log: Path) -> None:
                 live.append(tracker.now())
             tracker.sent(e.item)
         else:
+            # fully parsed, as the live proxies parse them
             seen_see = seen_see or isinstance(e.item, See)
             tracker.message(parse_line(e.text) if not isinstance(e.item, See) else e.item)
     assert live == [c.context for c in cases]

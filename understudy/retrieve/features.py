@@ -1,0 +1,276 @@
+"""The context features: what a case knew beside its see, as distance terms in [0, 1].
+
+`D = Σ_t w_t D_t + Σ_f w_f D_f`: each feature (`weights.FEATURES`) adds a term that, like the
+bounded form's, lies in [0, 1] and is 0 between equal contexts, so a weight of 0 leaves every
+distance as it was. A context the case does not have (`None`: stored before contexts were) is
+the empty context: no body, no play mode, no last action, nothing remembered.
+
+- `body`: the mean, over the body sense's stamina, speed, head angle and view mode that either
+  side knows, of `d / (1 + d)` with d the gap in units of `BODY_SCALES` (view mode: 0 if the
+  same, else 1); 1 for a value only one side knows.
+- `play_mode`, `last_action` (its kind): 0 if the same (or both unknown), else 1.
+- `change`: the ball's motion relative to the viewer from the see's change values, radial
+  `dist_change` and tangential `radians(dir_change) · distance` (m/cycle): `d / (1 + d)` of the
+  gap between the two; 1 when only one side has them, 0 when neither does.
+- `memory`: the mean, over the ball and goals that either side remembers (out of view), of 1
+  when only one does, else the mean of `d / (1 + d)` (d the gap between the remembered
+  egocentric positions, metres) and `a / (1 + a)` (a the gap in age, sees).
+
+`feature_distances` is the reference, one pair at a time in plain Python; `FeatureTable` holds
+a case base's features as arrays and gives every case's terms at once, with the same arithmetic
+in the same order (every operation correctly rounded: the same floats, bit for bit).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Final
+
+import numpy as np
+import numpy.typing as npt
+
+from understudy.cases.context import REMEMBERED, CaseContext
+from understudy.soccer.scene import Scene
+
+__all__ = [
+    "BODY_SCALES",
+    "FeatureTable",
+    "context_distance",
+    "feature_distances",
+    "feature_values",
+]
+
+F64 = npt.NDArray[np.float64]
+
+BODY_SCALES: Final = (1000.0, 0.1, 10.0)
+"""The gap at which a body term reaches 0.5: stamina 1000 (ten cycles of full dashes, at 100 a
+cycle), speed 0.1 m/cycle (a tenth of the top speed), head angle 10 degrees."""
+
+_NONE: Final = -1.0  # the code of an unknown play mode, view mode or action
+_NEW: Final = -2.0  # the code of a query's value that no case holds
+_EMPTY = CaseContext()
+
+
+@dataclass(frozen=True, slots=True)
+class _Values:
+    stamina: float
+    speed: float
+    head: float
+    view: str | None
+    play_mode: str | None
+    action: str | None
+    change: tuple[float, float] | None
+    memory: tuple[tuple[float, float, float] | None, ...]
+
+
+def feature_values(scene: Scene, context: CaseContext | None) -> _Values:
+    """What the features compare of one case or query (NaN: not known)."""
+    c = context or _EMPTY
+    b = c.body
+    nan = math.nan
+
+    def num(v: float | None) -> float:
+        return nan if v is None else v
+
+    change = None
+    for o in scene.objects:
+        if o.name == "b" and not o.close:
+            if o.distance is not None and o.dist_change is not None and o.dir_change is not None:
+                change = (o.dist_change, math.radians(o.dir_change) * o.distance)
+            break
+    memory: list[tuple[float, float, float] | None] = []
+    for name in REMEMBERED:
+        m = c.remembered(name)
+        if m is None:
+            memory.append(None)
+        else:
+            a = math.radians(m.direction)
+            memory.append((m.distance * math.cos(a), m.distance * math.sin(a), float(m.age)))
+    return _Values(
+        num(b.stamina) if b else nan,
+        num(b.speed) if b else nan,
+        num(b.head_angle) if b else nan,
+        b.view_mode if b else None,
+        c.play_mode,
+        None if c.last_action is None else c.last_action.kind,
+        change,
+        tuple(memory),
+    )
+
+
+def _bounded(d: float) -> float:
+    return d / (1.0 + d)
+
+
+def _gap(a: float, b: float, scale: float) -> tuple[float, float]:
+    """(cost, counted) of one numeric body value."""
+    if math.isnan(a) and math.isnan(b):
+        return 0.0, 0.0
+    if math.isnan(a) or math.isnan(b):
+        return 1.0, 1.0
+    return _bounded(abs(a - b) / scale), 1.0
+
+
+def feature_distances(
+    query: Scene,
+    query_context: CaseContext | None,
+    case: Scene,
+    case_context: CaseContext | None,
+) -> F64:
+    """The reference: the five feature terms between a query and a case (FEATURES order)."""
+    q, c = feature_values(query, query_context), feature_values(case, case_context)
+    out = np.zeros(5)
+    cost, count = 0.0, 0.0
+    for x, y, s in zip(
+        (q.stamina, q.speed, q.head), (c.stamina, c.speed, c.head), BODY_SCALES, strict=True
+    ):
+        g, n = _gap(x, y, s)
+        cost += g
+        count += n
+    if q.view is not None or c.view is not None:
+        cost += 0.0 if q.view == c.view else 1.0
+        count += 1.0
+    out[0] = cost / count if count else 0.0
+    out[1] = 0.0 if q.play_mode == c.play_mode else 1.0
+    if q.change is not None and c.change is not None:
+        dx, dy = q.change[0] - c.change[0], q.change[1] - c.change[1]
+        out[2] = _bounded(math.sqrt(dx * dx + dy * dy))
+    elif q.change is not None or c.change is not None:
+        out[2] = 1.0
+    out[3] = 0.0 if q.action == c.action else 1.0
+    cost, count = 0.0, 0.0
+    for mq, mc in zip(q.memory, c.memory, strict=True):
+        if mq is None and mc is None:
+            continue
+        count += 1.0
+        if mq is None or mc is None:
+            cost += 1.0
+            continue
+        dx, dy = mq[0] - mc[0], mq[1] - mc[1]
+        cost += (_bounded(math.sqrt(dx * dx + dy * dy)) + _bounded(abs(mq[2] - mc[2]))) / 2.0
+    out[4] = cost / count if count else 0.0
+    return out
+
+
+class FeatureTable:
+    """A case base's features as arrays: every case's terms against a query at once."""
+
+    def __init__(self, scenes: Sequence[Scene], contexts: Sequence[CaseContext | None]) -> None:
+        if len(scenes) != len(contexts):
+            raise ValueError(f"one context per scene: {len(contexts)} for {len(scenes)}")
+        values = [feature_values(s, c) for s, c in zip(scenes, contexts, strict=True)]
+        n = len(values)
+        self.body = np.array([(v.stamina, v.speed, v.head) for v in values]).reshape(n, 3).T
+        self._vocab: list[dict[str, float]] = [{}, {}, {}]
+        self.codes = np.array(
+            [[self._code(i, s, True) for i, s in enumerate((v.view, v.play_mode, v.action))]
+             for v in values]
+        ).reshape(n, 3).T  # fmt: skip
+        self.change = (
+            np.array([v.change if v.change is not None else (math.nan, math.nan) for v in values])
+            .reshape(n, 2)
+            .T
+        )
+        nan3 = (math.nan, math.nan, math.nan)
+        self.memory = (
+            np.array([[m if m is not None else nan3 for m in v.memory] for v in values])
+            .reshape(n, len(REMEMBERED), 3)
+            .transpose(1, 2, 0)
+        )
+
+    def __len__(self) -> int:
+        return self.body.shape[1]
+
+    @property
+    def nbytes(self) -> int:
+        """Memory the arrays hold."""
+        return self.body.nbytes + self.codes.nbytes + self.change.nbytes + self.memory.nbytes
+
+    def _code(self, field: int, value: str | None, add: bool) -> float:
+        if value is None:
+            return _NONE
+        vocab = self._vocab[field]
+        code = vocab.get(value)
+        if code is None:
+            if not add:
+                return _NEW
+            code = vocab[value] = float(len(vocab))
+        return code
+
+    def terms(self, query: Scene, context: CaseContext | None) -> F64:
+        """The five feature terms of the query against every case: (5, N)."""
+        q = feature_values(query, context)
+        n = len(self)
+        out = np.zeros((5, n))
+        cost = np.zeros(n)
+        count = np.zeros(n)
+        for row, x, s in zip(self.body, (q.stamina, q.speed, q.head), BODY_SCALES, strict=True):
+            g, k = self._gaps(row, x, s)
+            cost += g
+            count += k
+        view = self._code(0, q.view, False)
+        either = (self.codes[0] != _NONE) | (view != _NONE)
+        cost += np.where(either & (self.codes[0] != view), 1.0, 0.0)
+        count += either
+        out[0] = np.divide(cost, count, out=np.zeros(n), where=count > 0)
+        out[1] = self.codes[1] != self._code(1, q.play_mode, False)
+        out[3] = self.codes[2] != self._code(2, q.action, False)
+        has = ~np.isnan(self.change[0])
+        if q.change is None:
+            out[2] = has
+        else:
+            dx = q.change[0] - self.change[0]
+            dy = q.change[1] - self.change[1]
+            d = np.sqrt(dx * dx + dy * dy)
+            out[2] = np.where(has, d / (1.0 + d), 1.0)
+        cost = np.zeros(n)
+        count = np.zeros(n)
+        for mq, mc in zip(q.memory, self.memory, strict=True):
+            has = ~np.isnan(mc[0])
+            if mq is None:
+                cost += has
+                count += has
+                continue
+            dx, dy = mq[0] - mc[0], mq[1] - mc[1]
+            d = np.sqrt(dx * dx + dy * dy)
+            a = np.abs(mq[2] - mc[2])
+            cost += np.where(has, (d / (1.0 + d) + a / (1.0 + a)) / 2.0, 1.0)
+            count += 1.0
+        out[4] = np.divide(cost, count, out=np.zeros(n), where=count > 0)
+        return out
+
+    @staticmethod
+    def _gaps(row: F64, x: float, scale: float) -> tuple[F64, F64]:
+        known = ~np.isnan(row)
+        if math.isnan(x):
+            return known.astype(np.float64), known.astype(np.float64)
+        g = np.abs(x - row) / scale
+        return np.where(known, g / (1.0 + g), 1.0), np.ones(len(row))
+
+    def distances(self, query: Scene, context: CaseContext | None, weights: F64) -> F64:
+        """Σ_f w_f D_f of the query against every case, the features added in order (those of
+        weight 0 skipped: adding 0 changes nothing)."""
+        terms = self.terms(query, context)
+        out = np.zeros(len(self))
+        for f in range(len(weights)):
+            if weights[f] > 0:
+                out += weights[f] * terms[f]
+        return out
+
+
+def context_distance(
+    query: Scene,
+    query_context: CaseContext | None,
+    case: Scene,
+    case_context: CaseContext | None,
+    weights: F64,
+) -> float:
+    """The reference Σ_f w_f D_f, the features of weight 0 left out."""
+    terms = feature_distances(query, query_context, case, case_context)
+    out = 0.0
+    for f in range(len(weights)):
+        if weights[f] > 0:
+            out += float(weights[f]) * float(terms[f])
+    return out
