@@ -1,6 +1,7 @@
 """A genetic algorithm that learns the seven per-type weights, as in the paper.
 
-An individual is a weight set (seven non-negative numbers summing to 1). Its fitness is the
+An individual is a weight set (seven non-negative numbers summing to 1; twelve with
+`features`, the context features' after the types'). Its fitness is the
 global F (mean per-action F-measure) of k-NN classification of validation cases against the
 base cases: a `Fitness` callable maps a population (P, 7) to (P,) fitnesses, and the batched one
 (`understudy.learn.tensor.BatchedKnn.fitness`) scores a whole generation in one matrix product.
@@ -33,7 +34,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 import numpy.typing as npt
 
-from understudy.retrieve.weights import Weights
+from understudy.retrieve.weights import FEATURES, Weights
 from understudy.soccer.scene import OBJECT_TYPES
 
 __all__ = [
@@ -67,6 +68,7 @@ class GASettings:
     patience: int | None = None  # early stopping: generations without improvement; None: never
     k: int = 1  # neighbours in the fitness's k-NN
     seed: int = 0
+    features: bool = False  # learn the context features' weights too (a genome of 12, not 7)
 
     def __post_init__(self) -> None:
         problems = []
@@ -91,8 +93,16 @@ class GASettings:
         if problems:
             raise ValueError("; ".join(problems))
 
+    @property
+    def genes(self) -> int:
+        """The genome's length: the seven types, and the features when they are learned."""
+        return N_TYPES + (len(FEATURES) if self.features else 0)
+
     def to_json(self) -> dict[str, object]:
-        return asdict(self)
+        out = asdict(self)
+        if not self.features:  # the shape of every job stored before there were features
+            del out["features"]
+        return out
 
     @classmethod
     def from_mapping(cls, m: Mapping[str, object]) -> GASettings:
@@ -104,6 +114,10 @@ class GASettings:
         ints = {"population", "generations", "tournament", "elitism", "patience", "k", "seed"}
         for key, v in m.items():
             if key == "patience" and v is None:
+                continue
+            if key == "features":
+                if not isinstance(v, bool):
+                    raise ValueError(f"GA setting features must be true or false, got {v!r}")
                 continue
             ok = isinstance(v, int) if key in ints else isinstance(v, int | float)
             if not ok or isinstance(v, bool):
@@ -192,9 +206,8 @@ def evolve(
     s = settings
     rng = np.random.default_rng(s.seed)
     start = time.perf_counter()
-    pop = np.vstack(
-        [np.full((1, N_TYPES), 1.0 / N_TYPES), rng.dirichlet(np.ones(N_TYPES), s.population - 1)]
-    )
+    n = s.genes
+    pop = np.vstack([np.full((1, n), 1.0 / n), rng.dirichlet(np.ones(n), s.population - 1)])
     fit = np.full(s.population, np.nan)
     best_hist: list[float] = []
     mean_hist: list[float] = []
@@ -254,10 +267,11 @@ def _next_generation(
     winners = np.take_along_axis(contestants, fit[contestants].argmax(axis=2)[..., None], 2)[..., 0]
     a, b = pop[winners[0]], pop[winners[1]]
     cross = rng.random(children) < s.crossover_rate
-    mask = rng.random((children, N_TYPES)) < 0.5
+    genes = pop.shape[1]
+    mask = rng.random((children, genes)) < 0.5
     kids = np.where(cross[:, None] & mask, b, a)
-    mutate = rng.random((children, N_TYPES)) < s.mutation_rate
-    noise = rng.normal(0.0, s.mutation_scale, size=(children, N_TYPES))
+    mutate = rng.random((children, genes)) < s.mutation_rate
+    noise = rng.normal(0.0, s.mutation_scale, size=(children, genes))
     kids = np.clip(kids + np.where(mutate, noise, 0.0), 0.0, None)
     # a child identical to its first parent keeps it exactly, and its fitness: no rescoring
     unchanged = ~(cross & (mask & (a != b)).any(axis=1)) & ~mutate.any(axis=1)

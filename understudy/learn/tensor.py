@@ -21,9 +21,10 @@ import numpy as np
 import numpy.typing as npt
 from threadpoolctl import ThreadpoolController
 
+from understudy.cases.context import CaseContext
 from understudy.evaluate.metrics import Metrics, global_f_batch, score
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.weights import Weights
+from understudy.retrieve.weights import FEATURES, Weights
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES, Scene
 
@@ -46,24 +47,36 @@ class DistanceTensor:
     sorted), so a query kind missing from the base still counts, as a kind never predicted.
     """
 
-    terms: F64  # (7, Q, B)
+    terms: F64  # (7, Q, B), or (12, Q, B) with the context features' terms after the types'
+
     actual: I64  # (Q,) the queries' kind codes
     base_kinds: I64  # (B,) the base cases' kind codes
     kind_names: tuple[str, ...]
 
     @classmethod
     def build(
-        cls, index: CaseIndex, queries: Sequence[Scene], actual: Sequence[str]
+        cls,
+        index: CaseIndex,
+        queries: Sequence[Scene],
+        actual: Sequence[str],
+        contexts: Sequence[CaseContext | None] | None = None,
     ) -> DistanceTensor:
-        """The tensor of these query scenes (with their actual kinds) against an index."""
+        """The tensor of these query scenes (with their actual kinds) against an index; with
+        the queries' `contexts`, the context features' terms too (the index must hold its
+        cases')."""
         if len(queries) != len(actual):
             raise ValueError("one actual kind per query")
+        if contexts is not None and len(contexts) != len(queries):
+            raise ValueError("one context per query")
         names = tuple(sorted(set(index.kind_names) | set(actual)))
         code = {k: i for i, k in enumerate(names)}
         remap = np.array([code[k] for k in index.kind_names], dtype=np.int64)
-        terms = np.empty((N_TYPES, len(queries), len(index)))
+        rows = N_TYPES + (0 if contexts is None else len(FEATURES))
+        terms = np.empty((rows, len(queries), len(index)))
         for i, q in enumerate(queries):
-            terms[:, i, :] = index.type_distances(q)
+            terms[:N_TYPES, i, :] = index.type_distances(q)
+            if contexts is not None:
+                terms[N_TYPES:, i, :] = index.feature_distances(q, contexts[i])
         return cls(
             terms,
             np.array([code[k] for k in actual], dtype=np.int64),
@@ -74,6 +87,20 @@ class DistanceTensor:
     @property
     def queries(self) -> int:
         return int(self.terms.shape[1])
+
+    @property
+    def genes(self) -> int:
+        """How many weights a weight set for this tensor has (7, or 12 with features)."""
+        return int(self.terms.shape[0])
+
+    def row(self, weights: Weights) -> F64:
+        """A weight set as this tensor's weight vector (features of weight 0 where it has
+        none)."""
+        if self.genes == N_TYPES:
+            if weights.has_features:
+                raise ValueError("this tensor holds no context features to weigh")
+            return weights.as_array()
+        return np.concatenate([weights.as_array(), weights.feature_array()])
 
     @property
     def base(self) -> int:
@@ -131,10 +158,10 @@ class BatchedKnn:
         return self.kept / max(1, self.tensor.queries)
 
     def predict(self, weights: npt.ArrayLike) -> I64:
-        """Kind codes (P, Q) for weight sets (P, 7)."""
+        """Kind codes (P, Q) for weight sets (P, 7), or (P, 12) for a tensor with features."""
         w = np.atleast_2d(np.asarray(weights, dtype=self.dtype))
-        if w.shape[1] != N_TYPES:
-            raise ValueError(f"weights must be (P, {N_TYPES})")
+        if w.shape[1] != self.tensor.genes:
+            raise ValueError(f"weights must be (P, {self.tensor.genes})")
         p = w.shape[0]
         out = np.empty((p, self.tensor.queries), dtype=np.int64)
         kinds = self.tensor.base_kinds
@@ -162,7 +189,7 @@ class BatchedKnn:
 
     def metrics(self, weights: npt.ArrayLike) -> Metrics:
         """Accuracy and per-action scores of one weight set."""
-        pred = self.predict(np.asarray(weights, dtype=np.float64).reshape(1, N_TYPES))[0]
+        pred = self.predict(np.asarray(weights, dtype=np.float64).reshape(1, -1))[0]
         names = self.tensor.kind_names
         return score(self.tensor.actual_names(), [names[i] for i in pred])
 
@@ -230,12 +257,18 @@ class DirectKnn:
     query of the index per query scene (`CaseIndex.knn` + `select_action`)."""
 
     def __init__(
-        self, index: CaseIndex, queries: Sequence[Scene], actual: Sequence[str], k: int = 1
+        self,
+        index: CaseIndex,
+        queries: Sequence[Scene],
+        actual: Sequence[str],
+        k: int = 1,
+        contexts: Sequence[CaseContext | None] | None = None,
     ) -> None:
         if k < 1:
             raise ValueError("k must be at least 1")
         self.index = index
         self.queries = list(queries)
+        self.contexts = list(contexts) if contexts is not None else [None] * len(self.queries)
         self.k = k
         self.kind_names = tuple(sorted(set(index.kind_names) | set(actual)))
         code = {n: i for i, n in enumerate(self.kind_names)}
@@ -243,14 +276,15 @@ class DirectKnn:
         self._code = code
 
     def predict(self, weights: npt.ArrayLike) -> I64:
-        """Kind codes (P, Q) for weight sets (P, 7)."""
+        """Kind codes (P, Q) for weight sets (P, 7), or (P, 12) with the features."""
         w = np.atleast_2d(np.asarray(weights, dtype=np.float64))
         out = np.empty((len(w), len(self.queries)), dtype=np.int64)
         actions = self.index.actions
         for p, row in enumerate(w):
             ws = Weights.of(row.tolist())
             for i, q in enumerate(self.queries):
-                kind = select_action(self.index.knn(q, ws, self.k), actions).kind
+                found = self.index.knn(q, ws, self.k, self.contexts[i])
+                kind = select_action(found, actions).kind
                 out[p, i] = self._code[kind]
         return out
 

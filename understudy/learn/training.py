@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from understudy.cases.context import CaseContext
 from understudy.evaluate.metrics import Metrics
 from understudy.learn.ga import GAResult, GASettings, ProgressCallback, Stop, evolve
 from understudy.learn.tensor import BatchedKnn, DistanceTensor
@@ -31,16 +32,28 @@ class Cases:
 
     scenes: Sequence[Scene]
     actions: Sequence[Command]
+    contexts: Sequence[CaseContext | None] | None = None  # None: not known (no features)
 
     def __post_init__(self) -> None:
         if len(self.scenes) != len(self.actions):
             raise ValueError("one action per scene")
+        if self.contexts is not None and len(self.contexts) != len(self.scenes):
+            raise ValueError("one context per scene")
 
     def __len__(self) -> int:
         return len(self.scenes)
 
     def pick(self, positions: Sequence[int]) -> Cases:
-        return Cases([self.scenes[i] for i in positions], [self.actions[i] for i in positions])
+        ctx = self.contexts
+        return Cases(
+            [self.scenes[i] for i in positions],
+            [self.actions[i] for i in positions],
+            None if ctx is None else [ctx[i] for i in positions],
+        )
+
+    def known_contexts(self) -> Sequence[CaseContext | None]:
+        """The contexts, every one unknown (None) where the cases came without them."""
+        return self.contexts if self.contexts is not None else [None] * len(self.scenes)
 
     def kinds(self) -> list[str]:
         return [a.kind for a in self.actions]
@@ -153,14 +166,21 @@ def train(
         rng,
     )
     base = cases.pick(split.base)
-    index = CaseIndex.build(base.scenes, base.actions, plan.similarity)
+    features = plan.ga.features
+    index = CaseIndex.build(
+        base.scenes, base.actions, plan.similarity, base.known_contexts() if features else None
+    )
     val = cases.pick(split.validation)
     tst = (cases if test_cases is None else test_cases).pick(split.test)
-    vt = DistanceTensor.build(index, val.scenes, val.kinds())
+    vt = DistanceTensor.build(
+        index, val.scenes, val.kinds(), val.known_contexts() if features else None
+    )
     ga = evolve(BatchedKnn(vt, plan.ga.k).fitness, plan.ga, progress, stop)
     if stop is not None and ga.stop_reason == "cancelled":
         return Trained(ga, split, {})  # nobody waits for the test's tensor of a stopped run
-    tt = DistanceTensor.build(index, tst.scenes, tst.kinds())
+    tt = DistanceTensor.build(
+        index, tst.scenes, tst.kinds(), tst.known_contexts() if features else None
+    )
     scorer = BatchedKnn(tt, plan.ga.k)
     weights = {**(compare or {}), "learned": ga.weights}
-    return Trained(ga, split, {n: scorer.metrics(w.as_array()) for n, w in weights.items()})
+    return Trained(ga, split, {n: scorer.metrics(tt.row(w)) for n, w in weights.items()})

@@ -141,3 +141,25 @@ def test_batched_and_direct_fitness_run_the_same_ga(krislet_logs_anywhere: list[
     assert batched.best_per_generation == direct.best_per_generation
     # and it learns: better than equal weights on the validation cases it was fitted to
     assert batched.fitness >= BatchedKnn(tensor).fitness(np.full((1, 7), 1 / 7))[0]
+
+
+def test_features_lengthen_the_genome_and_only_then() -> None:
+    seen: list[int] = []
+
+    def fit(w: np.ndarray) -> np.ndarray:
+        seen.append(w.shape[1])
+        return -np.abs(w - np.eye(w.shape[1])[-1]).sum(axis=1)
+
+    plain = GASettings(population=8, generations=20, seed=3)
+    assert plain.genes == 7 and "features" not in plain.to_json()
+    r = evolve(fit, plain)
+    assert set(seen) == {7} and not r.weights.has_features
+    seen.clear()
+    with_features = GASettings(population=8, generations=20, seed=3, features=True)
+    assert with_features.genes == 12
+    assert GASettings.from_mapping(with_features.to_json()) == with_features
+    r = evolve(fit, with_features)
+    assert set(seen) == {12}
+    assert r.weights.has_features and r.weights.feature_mapping()["memory"] > 0.5
+    with pytest.raises(ValueError, match="features must be true or false"):
+        GASettings.from_mapping({"features": 1})

@@ -152,3 +152,56 @@ def test_bad_arguments_are_refused(split: Split) -> None:
         BatchedKnn(split.tensor, 1).predict(np.ones((2, 6)))
     with pytest.raises(ValueError, match="one actual kind"):
         DistanceTensor.build(split.index, [split.queries[0].scene], [])
+
+
+FEATURE_POPULATION = st.lists(
+    st.lists(WEIGHT, min_size=12, max_size=12).filter(lambda w: sum(w) > 0), min_size=1, max_size=4
+)
+
+
+@pytest.fixture(scope="module")
+def feature_split(split: Split) -> Split:
+    """The same split, its index and tensor with the cases' and queries' contexts."""
+    index = CaseIndex.build(
+        [c.scene for c in split.base],
+        [c.action for c in split.base],
+        contexts=[c.context for c in split.base],
+    )
+    tensor = DistanceTensor.build(
+        index,
+        [q.scene for q in split.queries],
+        [q.action.kind for q in split.queries],
+        [q.context for q in split.queries],
+    )
+    return Split(split.base, split.queries, index, tensor)
+
+
+@settings(
+    max_examples=8, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(population=FEATURE_POPULATION, k=st.sampled_from([1, 3]))
+def test_batched_equals_direct_knn_with_features(
+    feature_split: Split, population: list[list[float]], k: int
+) -> None:
+    s = feature_split
+    assert s.tensor.genes == 12
+    w = np.array([s.tensor.row(Weights.of(p)) for p in population])
+    direct = DirectKnn(
+        s.index,
+        [q.scene for q in s.queries],
+        s.tensor.actual_names(),
+        k,
+        [q.context for q in s.queries],
+    )
+    np.testing.assert_array_equal(BatchedKnn(s.tensor, k).predict(w), direct.predict(w))
+
+
+def test_a_tensor_with_features_answers_old_weights_as_before(
+    split: Split, feature_split: Split
+) -> None:
+    w = Weights.of([1, 2, 0, 0, 1, 0, 0])
+    old = BatchedKnn(split.tensor).predict(split.tensor.row(w)[None])
+    new = BatchedKnn(feature_split.tensor).predict(feature_split.tensor.row(w)[None])
+    np.testing.assert_array_equal(old, new)
+    with pytest.raises(ValueError, match="no context features"):
+        split.tensor.row(Weights.from_mapping({"ball": 1, "body": 1}))
