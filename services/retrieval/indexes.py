@@ -17,7 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from services.retrieval.metrics import Metrics
-from understudy.evaluate.conflicts import ConflictReport, Observed, find_conflicts
+from understudy.evaluate.conflicts import ConflictReport, Observed, context_values, find_conflicts
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.reuse.adaptation import Adaptation, CaseAttributes
@@ -47,7 +47,9 @@ class LoadedIndex:
         v = self.variants.get(sim)
         if v is None:
             i = self.index
-            v = self.variants[sim] = CaseIndex.from_arrays(i.to_arrays(), i.actions, sim)
+            v = self.variants[sim] = CaseIndex.from_arrays(
+                i.to_arrays(), i.actions, sim, i.features
+            )
         return v
 
 
@@ -126,13 +128,16 @@ class IndexCache:
 
         def build() -> LoadedIndex:
             loaded = decode_rows(version, rows)
-            index = CaseIndex.build(loaded.scenes, loaded.actions, self.similarity)
+            index = CaseIndex.build(loaded.scenes, loaded.actions, self.similarity, loaded.contexts)
             adapted = (
                 CaseAttributes.learn(loaded.scenes, loaded.actions)
                 if known is None
                 else CaseAttributes.of(known, loaded.scenes, loaded.actions)
             )
-            observed = [Observed(s, a) for s, a in zip(loaded.scenes, loaded.actions, strict=True)]
+            observed = [
+                Observed(s, a, context_values(s, c))
+                for s, a, c in zip(loaded.scenes, loaded.actions, loaded.contexts, strict=True)
+            ]
             conflicts = find_conflicts(observed)
             return LoadedIndex(case_base_id, version, loaded.ids, index, adapted, conflicts)
 

@@ -19,8 +19,9 @@ from pydantic import (
 )
 
 from services.conformance import Integer, RequestBody
+from understudy.cases.context import REMEMBERED, CaseContext
 from understudy.retrieve.similarity import Matching
-from understudy.retrieve.weights import TYPE_LABELS
+from understudy.retrieve.weights import FEATURES, TYPE_LABELS, WEIGHT_LABELS
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
 from understudy.soccer.field import FLAGS, GOALS, LINES
@@ -110,7 +111,8 @@ WEIGHTS_EXAMPLE: list[Any] = [0.4, 0.18, 0.0, 0.05, 0.37, 0.0, 0.0]
 
 
 # What `understudy.retrieve.weights.Weights` takes, told to the schema (Weights checks it, its
-# errors naming the rule): seven numbers, or numbers by type label; none below 0, one above.
+# errors naming the rule): seven numbers (twelve with the context features), or numbers by type
+# or feature label; none below 0, one above.
 _WEIGHT: dict[str, Any] = {"type": "number", "minimum": 0}
 WeightList = Annotated[
     list[float],
@@ -119,8 +121,10 @@ WeightList = Annotated[
             "type": "array",
             "items": _WEIGHT,
             "minItems": len(TYPE_LABELS),
-            "maxItems": len(TYPE_LABELS),
+            "maxItems": len(WEIGHT_LABELS),
             "contains": {"type": "number", "exclusiveMinimum": 0},
+            "description": f"seven numbers ({', '.join(TYPE_LABELS)}), or twelve: those and "
+            f"the context features' ({', '.join(FEATURES)})",
         }
     ),
 ]
@@ -129,10 +133,10 @@ WeightMap = Annotated[
     WithJsonSchema(
         {
             "type": "object",
-            "propertyNames": {"enum": list(TYPE_LABELS)},
+            "propertyNames": {"enum": list(WEIGHT_LABELS)},
             "additionalProperties": _WEIGHT,
             "anyOf": [
-                {"required": [t], "properties": {t: {"exclusiveMinimum": 0}}} for t in TYPE_LABELS
+                {"required": [t], "properties": {t: {"exclusiveMinimum": 0}}} for t in WEIGHT_LABELS
             ],
         }
     ),
@@ -221,11 +225,70 @@ _SIDE_DOC = (
 )
 
 
+class BodyIn(RequestBody):
+    """The latest body sense; each value left out is unknown."""
+
+    stamina: float | None = Field(None, ge=0, le=1e6, allow_inf_nan=False)
+    speed: float | None = Field(None, ge=0, le=100, allow_inf_nan=False)
+    head_angle: float | None = Field(None, ge=-360, le=360, allow_inf_nan=False)
+    view_mode: str | None = Field(
+        None, max_length=32, pattern=r"^[a-z]+( [a-z]+)?$", examples=["high normal"]
+    )
+
+
+class RememberedIn(RequestBody):
+    name: Literal["b", "g l", "g r"] = Field(
+        description="the ball or a goal (named as the viewer's side names them)"
+    )
+    distance: float = Field(ge=0, le=1000, allow_inf_nan=False)
+    direction: float = Field(ge=-360, le=360, allow_inf_nan=False)
+    age: Integer = Field(ge=0, le=1 << 20, description="sees since it was last seen")
+
+
+class ContextIn(RequestBody):
+    """What the player knew beside the see (`understudy.cases.context`): what the context
+    features (`body`, `play_mode`, `last_action`, `memory` weights) compare; left out, the
+    empty context."""
+
+    model_config = ConfigDict(
+        json_schema_extra={
+            "examples": [
+                {
+                    "body": {"stamina": 7600, "speed": 0.4, "head_angle": 0,
+                             "view_mode": "high normal"},
+                    "play_mode": "play_on",
+                    "last_action": "(dash 100)",
+                    "memory": [{"name": "b", "distance": 12.2, "direction": 40, "age": 3}],
+                }
+            ]
+        },
+    )  # fmt: skip
+
+    body: BodyIn | None = None
+    play_mode: str | None = Field(None, max_length=64, pattern=r"^[A-Za-z0-9_]+$")
+    last_action: str | None = Field(
+        None, max_length=64, description="the last action command sent", examples=["(dash 100)"]
+    )
+    memory: list[RememberedIn] = Field(
+        default_factory=list,
+        max_length=len(REMEMBERED),
+        description="the ball and goals out of view: where each was last seen, how long ago",
+    )
+
+    def context(self) -> CaseContext:
+        """The context (ValueError where `last_action` is no action command)."""
+        return CaseContext.from_json(self.model_dump())
+
+
+_CONTEXT_DOC = "what the player knew beside the see, for the context features"
+
+
 class SceneQuery(RequestBody):
     """A scene as JSON objects (each player's type says whose side it is on)."""
 
     scene: SceneIn
     side: Literal["l", "r"] | None = Field(None, description=_SIDE_DOC)
+    context: ContextIn | None = Field(None, description=_CONTEXT_DOC)
 
     @model_validator(mode="before")
     @classmethod
@@ -247,6 +310,7 @@ class SeeQuery(RequestBody):
         examples=["Carleton"],
     )
     side: Literal["l", "r"] | None = Field(None, description=_SIDE_DOC, examples=["l"])
+    context: ContextIn | None = Field(None, description=_CONTEXT_DOC)
 
 
 def _query_kind(v: Any) -> str | None:
@@ -274,7 +338,9 @@ class _Settings(RequestBody):
     weights: Name | WeightList | WeightMap | None = Field(
         None,
         description="a stored weight set's name, seven numbers (ball, goal, flag, line,"
-        " teammate, opponent, unknown), or numbers by type; equal weights when left out",
+        " teammate, opponent, unknown; twelve with the context features body, play_mode,"
+        " change, last_action, memory), or numbers by type or feature; equal weights when left"
+        " out",
         examples=["paper", WEIGHTS_EXAMPLE],
     )
     selection: Selection = Field(default=Selection.NEAREST, strict=False)
@@ -288,8 +354,11 @@ class _Settings(RequestBody):
     @field_validator("weights")
     @classmethod
     def _weights_shape(cls, v: Any) -> Any:
-        if isinstance(v, list) and len(v) != len(TYPE_LABELS):
-            raise ValueError(f"seven weights ({', '.join(TYPE_LABELS)}), not {len(v)}")
+        if isinstance(v, list) and len(v) not in (len(TYPE_LABELS), len(WEIGHT_LABELS)):
+            raise ValueError(
+                f"seven weights ({', '.join(TYPE_LABELS)}), or twelve with the context "
+                f"features ({', '.join(FEATURES)}), not {len(v)}"
+            )
         if isinstance(v, list | dict):
             values = v if isinstance(v, list) else list(v.values())
             for x in values:
@@ -541,7 +610,8 @@ class WeightSetIn(RequestBody):
     )
 
     weights: WeightList | WeightMap = Field(
-        description="seven numbers in type order, or numbers by type (missing types weigh 0)"
+        description="seven numbers in type order (twelve with the context features), or numbers"
+        " by type or feature (missing ones weigh 0)"
     )
     origin: Literal["equal", "expert", "trainer"] = "expert"
     job_id: Annotated[str, StringConstraints(max_length=64, pattern=_TEXT_PATTERN)] | None = None

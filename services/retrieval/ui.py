@@ -261,7 +261,7 @@ async def case_view(
         w = (
             Weights.equal()
             if weights == "equal"
-            else Weights((await lookups.weight_set(team.id, weights)).values)
+            else Weights.of((await lookups.weight_set(team.id, weights)).values)
         )
     except NotFound as e:
         return _missing(request, team, str(e))
@@ -403,12 +403,17 @@ def _metrics(ws: WeightSetInfo) -> dict[str, Any]:
     return ws.metrics if isinstance(ws.metrics, dict) else {}
 
 
+def _all_weights(ws: WeightSetInfo) -> dict[str, float]:
+    w = Weights.of(ws.values)
+    return {**w.to_mapping(), **w.feature_mapping()}
+
+
 def weight_set_card(ws: WeightSetInfo) -> dict[str, Any]:
     """A weight set on the overview: its bars, and its test figures where it has them."""
     return {
         "info": ws,
         "test": _shaped(_AS_EVALUATION, _metrics(ws).get("test")),
-        "bars": drawing.weights_svg(Weights(ws.values).to_mapping(), width=300),
+        "bars": drawing.weights_svg(_all_weights(ws), width=300),
     }
 
 
@@ -416,7 +421,7 @@ def weight_set_page(ws: WeightSetInfo) -> dict[str, Any]:
     """What a weight set's page shows, of whatever its metrics hold."""
     metrics = _metrics(ws)
     test = _evaluation(f"{ws.name} on its job's test cases", metrics.get("test"))
-    values = Weights(ws.values).to_mapping()
+    values = _all_weights(ws)
     return {
         "ws": ws,
         "values": values,

@@ -170,13 +170,14 @@ class Worker:
                 "worker": self.name,
             },
         }
-        await self.jobs.succeed(job, self.name, trained.weights.values, ws_metrics, result)
+        w = trained.weights
+        await self.jobs.succeed(job, self.name, (*w.values, *w.features), ws_metrics, result)
 
     async def _cases(self, case_base_id: int) -> Cases:
         # parsing the stored sees takes seconds: off the loop, so the heartbeat goes on
         version, rows = await self.store.case_rows(case_base_id)
         loaded = await asyncio.to_thread(decode_rows, version, rows)
-        return Cases(loaded.scenes, loaded.actions)
+        return Cases(loaded.scenes, loaded.actions, loaded.contexts)
 
     async def _heartbeat(self, job: JobInfo, run: _Run) -> None:
         while True:

@@ -87,7 +87,7 @@ async def _store_as_0005(url: str, logs: list[Path]) -> int:
                             "see": s,
                             "line": n,
                         }
-                        for k, a, t, _side, s, n in rows
+                        for k, a, t, _side, s, n, _context in rows
                     ],
                 )
         return int(base)

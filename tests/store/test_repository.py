@@ -76,6 +76,8 @@ async def test_import_round_trips_the_cases(store: Store, small_logs: list[Path]
     assert loaded.version == 1
     assert loaded.scenes == [c.scene for c in expected]
     assert loaded.actions == [c.action for c in expected]
+    assert loaded.contexts == [c.context for c in expected]
+    assert all(c is not None for c in loaded.contexts)
     assert list(loaded.ids) == sorted(loaded.ids)
 
 
@@ -148,5 +150,12 @@ async def test_weight_sets(store: Store) -> None:
         await store.weight_set(b.id, "paper")
     with pytest.raises(ValueError, match="has 7 values"):
         await store.put_weight_set(a.id, "short", [1, 2])
+    # the context features' weights after the seven; all 0, the weight set of the seven alone
+    twelve = [0.4, 0.1, 0, 0, 0.2, 0, 0, 0, 0.1, 0, 0, 0.2]
+    assert (await store.put_weight_set(a.id, "ctx", twelve)).values == tuple(twelve)
+    assert (await store.weight_set(a.id, "ctx")).values == tuple(twelve)
+    await store.put_weight_set(a.id, "ctx", [1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0])
+    assert (await store.weight_set(a.id, "ctx")).values == (1, 0, 0, 0, 0, 0, 0)
+    await store.delete_weight_set(a.id, "ctx")
     await store.delete_weight_set(a.id, "paper")
     assert await store.weight_sets(a.id) == []

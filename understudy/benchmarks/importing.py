@@ -57,8 +57,9 @@ async def _timed_insert(store: Store, rows: Sequence[CaseTuple], *, reference: b
                             "side": side,
                             "see": s,
                             "line": n,
+                            "context": ctx,
                         }
-                        for k, a, t, side, s, n in rows[i : i + _BATCH]
+                        for k, a, t, side, s, n, ctx in rows[i : i + _BATCH]
                     ],
                 )
         else:

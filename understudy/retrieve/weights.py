@@ -17,6 +17,8 @@ True
 True
 >>> Weights.from_mapping({"ball": 1, "memory": 1}).feature_mapping()["memory"]
 0.5
+>>> w.feature_mapping()
+{}
 """
 
 from __future__ import annotations
@@ -128,7 +130,7 @@ class Weights:
 
     def feature_mapping(self) -> dict[str, float]:
         """The features' weights by name; empty when none counts (so old shapes stay)."""
-        return dict(zip(FEATURES, self.features, strict=True))
+        return dict(zip(FEATURES, self.features, strict=True)) if self.features else {}
 
     def __str__(self) -> str:
         return ",".join(f"{v:.4g}" for v in (*self.values, *self.features))

@@ -21,7 +21,7 @@ from sqlalchemy import insert, select, update
 from sqlalchemy.ext.asyncio import AsyncEngine
 
 from understudy.store.models import CaseBase, TrainingJob, WeightSetRow
-from understudy.store.records import WEIGHT_COLUMNS, Conflict, NotFound
+from understudy.store.records import Conflict, NotFound, weight_fields
 
 __all__ = ["FINISHED", "MAX_ATTEMPTS", "JobInfo", "JobProgress", "Jobs"]
 
@@ -221,7 +221,7 @@ class Jobs:
         """Write the weight set and finish the job, in one transaction; False (and nothing
         written) when the worker no longer owns the job."""
         now = _now()
-        cols = {c: float(v) for c, v in zip(WEIGHT_COLUMNS, weights, strict=True)}
+        cols = weight_fields(weights)
         fields = dict(origin="trainer", job_id=job.id, metrics=metrics, updated_at=now, **cols)
         async with self.engine.begin() as conn:
             r = await conn.execute(

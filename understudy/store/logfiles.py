@@ -6,22 +6,24 @@ Runs in a worker (thread or process): it only parses, it never touches the datab
 from __future__ import annotations
 
 import hashlib
+import json
 import zlib
 from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from understudy.cases.context import ContextTracker
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits, LogTooLarge
 from understudy.cases.lsf import LogReader
-from understudy.cases.pairing import CASE_SKIM, LogSummary, Pairing, cases_from_entries
+from understudy.cases.pairing import CONTEXT_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import format_command
 from understudy.store.models import TEAM_NAME_MAX
 
 __all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]
 
-CaseTuple = tuple[str, str, str | None, str | None, str, int]
-"""(kind, command text, viewer team, viewer side, see text, line): one case as the store keeps
-it."""
+CaseTuple = tuple[str, str, str | None, str | None, str, int, str | None]
+"""(kind, command text, viewer team, viewer side, see text, line, context JSON text or None): one
+case as the store keeps it."""
 
 MAX_ERRORS_KEPT = 20
 
@@ -62,15 +64,19 @@ def parse_log(
     digest, size = sha256_of(path)
     out = ParsedLog(str(path), digest, size)
     source = str(path) if name is None else name
-    reader = LogReader(path, skim=CASE_SKIM, limits=limits, source=source)
+    reader = LogReader(path, skim=CONTEXT_SKIM, limits=limits, source=source)
     summary = LogSummary(source)
     rows = out.rows
     try:
-        for case in cases_from_entries(reader, summary, pairing=pairing, kinds=kinds):
+        tracker = ContextTracker()
+        for case in cases_from_entries(
+            reader, summary, pairing=pairing, kinds=kinds, context=tracker
+        ):
             player = reader.player
             team, side = (player.team, player.side) if player is not None else (None, None)
             action = format_command(case.action)
-            rows.append((case.action.kind, action, team, side, case.see_text, case.line))
+            ctx = None if case.context is None else json.dumps(case.context.to_json())
+            rows.append((case.action.kind, action, team, side, case.see_text, case.line, ctx))
     except (EOFError, OSError, zlib.error) as e:
         out.failure = f"truncated or corrupt file: {e}"
     except LogTooLarge as e:
@@ -82,7 +88,7 @@ def parse_log(
     summary.malformed_lines = reader.malformed_lines
     out.summary = summary
     out.errors = [str(e) for e in reader.errors[:MAX_ERRORS_KEPT]]
-    longest = max((len(team) for _, _, team, _, _, _ in rows if team), default=0)
+    longest = max((len(r[2]) for r in rows if r[2]), default=0)
     if not out.failure and longest > TEAM_NAME_MAX:
         out.failure = (
             f"the player's team name is {longest} characters long: at most {TEAM_NAME_MAX} are kept"

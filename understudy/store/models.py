@@ -161,6 +161,9 @@ class CaseRow(Base):
     side: Mapped[str | None] = mapped_column(String(1), nullable=True)
     see: Mapped[str] = mapped_column(Text)
     line: Mapped[int] = mapped_column(Integer)
+    # the case's context as JSON text (CaseContext.to_json); None for rows stored before it was
+    # kept: the empty context
+    context: Mapped[str | None] = mapped_column(Text, nullable=True)
 
 
 class WeightSetRow(Base):
@@ -179,6 +182,8 @@ class WeightSetRow(Base):
     teammate: Mapped[float] = mapped_column(Float)
     opponent: Mapped[float] = mapped_column(Float)
     unknown: Mapped[float] = mapped_column(Float)
+    # the context features' weights (weights.FEATURES order); None: all 0, as before them
+    features: Mapped[list[float] | None] = mapped_column(JSON, nullable=True)
     origin: Mapped[str] = mapped_column(String(16))  # equal | expert | trainer
     job_id: Mapped[str | None] = mapped_column(String(64), nullable=True)
     metrics: Mapped[dict[str, Any] | None] = mapped_column(JSON, nullable=True)

@@ -7,6 +7,7 @@ from datetime import datetime
 from typing import Any
 
 __all__ = [
+    "FEATURE_COUNT",
     "WEIGHT_COLUMNS",
     "CaseBaseDetail",
     "CaseBaseInfo",
@@ -21,10 +22,38 @@ __all__ = [
     "TeamInfo",
     "TokenInfo",
     "WeightSetInfo",
+    "weight_fields",
+    "weight_values",
 ]
 
 WEIGHT_COLUMNS = ("ball", "goal", "flag", "line", "teammate", "opponent", "unknown")
 """The weight columns, in ObjectType order."""
+FEATURE_COUNT = 5
+"""How many context feature weights follow the seven in a weight set's values, when it has them
+(`understudy.retrieve.weights.FEATURES`; kept in the `features` column)."""
+
+
+def weight_fields(values: tuple[float, ...] | list[float]) -> dict[str, Any]:
+    """A weight set's values (seven, or twelve with the features) as its row's fields."""
+    n = len(WEIGHT_COLUMNS)
+    if len(values) not in (n, n + FEATURE_COUNT):
+        raise ValueError(
+            f"a weight set has {n} values, or {n + FEATURE_COUNT} with the context features, "
+            f"not {len(values)}"
+        )
+    fields: dict[str, Any] = {c: float(v) for c, v in zip(WEIGHT_COLUMNS, values[:n], strict=True)}
+    extra = [float(v) for v in values[n:]]
+    fields["features"] = extra if any(extra) else None
+    return fields
+
+
+def weight_values(row: Any) -> tuple[float, ...]:
+    """A weight set row's values: seven, and the features' when any weighs."""
+    values = tuple(float(getattr(row, c)) for c in WEIGHT_COLUMNS)
+    extra = row.features
+    if isinstance(extra, list) and len(extra) == FEATURE_COUNT and any(extra):
+        values += tuple(float(v) for v in extra)
+    return values
 
 
 class StoreError(Exception):
@@ -116,7 +145,7 @@ class StoredCase:
 @dataclass(frozen=True, slots=True)
 class WeightSetInfo:
     name: str
-    values: tuple[float, ...]  # seven, in ObjectType order
+    values: tuple[float, ...]  # seven, in ObjectType order; the features' five after, if any
     origin: str
     job_id: str | None
     metrics: dict[str, Any] | None

@@ -48,6 +48,8 @@ from understudy.store.records import (
     TeamInfo,
     TokenInfo,
     WeightSetInfo,
+    weight_fields,
+    weight_values,
 )
 
 __all__ = ["LogFile", "Store", "hash_token"]
@@ -545,6 +547,7 @@ class Store:
                     "side",
                     "see",
                     "line",
+                    "context",
                 ],
                 records=[(case_base_id, import_id, *r) for r in rows],
                 schema_name=await pg.fetchval("SELECT current_schema()"),
@@ -563,8 +566,9 @@ class Store:
                         "side": side,
                         "see": s,
                         "line": n,
+                        "context": ctx,
                     }
-                    for k, a, t, side, s, n in rows[start : start + _BATCH]
+                    for k, a, t, side, s, n, ctx in rows[start : start + _BATCH]
                 ],
             )
 
@@ -580,13 +584,12 @@ class Store:
         job_id: str | None = None,
         metrics: dict[str, Any] | None = None,
     ) -> WeightSetInfo:
-        """Create or replace a team's weight set (seven values, ObjectType order)."""
-        if len(values) != len(WEIGHT_COLUMNS):
-            raise ValueError(f"a weight set has {len(WEIGHT_COLUMNS)} values, not {len(values)}")
+        """Create or replace a team's weight set (seven values, ObjectType order, and the
+        context features' five after them, if any weighs)."""
+        cols = weight_fields(tuple(values))
         if origin not in WEIGHT_ORIGINS:
             raise ValueError(f"origin must be one of {', '.join(WEIGHT_ORIGINS)}, not {origin!r}")
         now = _now()
-        cols = {c: float(v) for c, v in zip(WEIGHT_COLUMNS, values, strict=True)}
         fields = dict(origin=origin, job_id=job_id, metrics=metrics, updated_at=now, **cols)
         async with self.engine.begin() as conn:
             r = await conn.execute(
@@ -600,7 +603,8 @@ class Store:
                         team_id=team_id, name=name, created_at=now, **fields
                     )
                 )
-        return WeightSetInfo(name, tuple(cols.values()), origin, job_id, metrics, now)
+        stored = tuple(cols[c] for c in WEIGHT_COLUMNS) + tuple(cols["features"] or ())
+        return WeightSetInfo(name, stored, origin, job_id, metrics, now)
 
     async def weight_set(self, team_id: int, name: str) -> WeightSetInfo:
         async with self.engine.connect() as conn:
@@ -638,9 +642,9 @@ class Store:
 
     async def case_rows(
         self, case_base_id: int
-    ) -> tuple[int, list[tuple[int, str, str | None, str | None, str, str]]]:
+    ) -> tuple[int, list[tuple[int, str, str | None, str | None, str, str, str | None]]]:
         """A consistent snapshot of a case base: its version and its (id, see, team, side, kind,
-        action) rows in storage order."""
+        action, context) rows in storage order."""
         async with self.engine.connect() as conn:
             if conn.dialect.name == "postgresql":
                 await conn.execution_options(isolation_level="REPEATABLE READ")
@@ -658,11 +662,12 @@ class Store:
                         _CASES.c.side,
                         _CASES.c.kind,
                         _CASES.c.action,
+                        _CASES.c.context,
                     )
                     .where(_CASES.c.case_base_id == case_base_id)
                     .order_by(_CASES.c.id)
                 )
-                return version, [(r[0], r[1], r[2], r[3], r[4], r[5]) for r in rows]
+                return version, [(r[0], r[1], r[2], r[3], r[4], r[5], r[6]) for r in rows]
 
     async def stored_cases(self, case_base_id: int, ids: Sequence[int]) -> dict[int, StoredCase]:
         """Some cases of a case base by database id, with the file and line each came from."""
@@ -688,7 +693,7 @@ class Store:
 def _weight_set(row: Any) -> WeightSetInfo:
     return WeightSetInfo(
         row.name,
-        tuple(float(getattr(row, c)) for c in WEIGHT_COLUMNS),
+        weight_values(row),
         row.origin,
         row.job_id,
         row.metrics,

@@ -36,6 +36,7 @@ from services.retrieval.schemas import (
     _Settings,
 )
 from services.retrieval.settings import Settings
+from understudy.cases.context import CaseContext
 from understudy.protocol import Command, ProtocolError, parse_see
 from understudy.retrieve import cost
 from understudy.retrieve.index import CaseIndex
@@ -109,7 +110,7 @@ async def _weights(s: _Settings, lookups: Lookups, team: TeamInfo) -> Weights:
     if isinstance(s.weights, str):
         if s.weights == "equal":
             return Weights.equal()
-        return Weights((await lookups.weight_set(team.id, s.weights)).values)
+        return Weights.of((await lookups.weight_set(team.id, s.weights)).values)
     return parse_weights(s.weights)
 
 
@@ -135,11 +136,25 @@ async def _prepare(s: _Settings, ctx: _Serving) -> tuple[LoadedIndex, CaseIndex,
     return loaded, index, weights
 
 
+def _context(q: SceneQuery | SeeQuery, where: str = "context") -> CaseContext | None:
+    if q.context is None:
+        return None
+    try:
+        return q.context.context()
+    except ValueError as e:
+        raise HTTPException(422, f"{where}: {e}") from None
+
+
 def _answer(
-    loaded: LoadedIndex, index: CaseIndex, scene: Scene, weights: Weights, s: _Settings
+    loaded: LoadedIndex,
+    index: CaseIndex,
+    scene: Scene,
+    weights: Weights,
+    s: _Settings,
+    context: CaseContext | None = None,
 ) -> dict[str, Any]:
     """One query's answer, shaped as `_Answer`."""
-    neighbours = index.knn(scene, weights, s.k)
+    neighbours = index.knn(scene, weights, s.k, context)
     adapt = loaded.adapted.adapter(scene) if s.reuse is Reuse.ADAPTED else None
     action = select_action(neighbours, index.actions, s.selection, adapt)
     actions, ids = index.actions, loaded.ids
@@ -251,6 +266,7 @@ async def retrieve(body: RetrieveRequest, ctx: ServingDep) -> Response:
     """The action the case base's player would take in this scene, and the cases that say so."""
     start = time.perf_counter()
     scene = _scene(body)
+    context = _context(body)
     loaded, index, weights = await _prepare(body, ctx)
     cases = len(index)
     work = cost.work(cases=cases, queries=1, matching=body.matching, k=body.k)
@@ -259,10 +275,12 @@ async def retrieve(body: RetrieveRequest, ctx: ServingDep) -> Response:
         await _held(ctx.settings)
         _over_budget("the query", work, cases, body, budget, _cheaper(cases, body, budget))
     if work <= ctx.settings.inline_work:
-        answer = _answer(loaded, index, scene, weights, body)
+        answer = _answer(loaded, index, scene, weights, body, context)
     else:
         with await _admit(ctx.pool, ctx.team, ctx.settings) as admission:
-            answer = await admission.run(work, lambda: _answer(loaded, index, scene, weights, body))
+            answer = await admission.run(
+                work, lambda: _answer(loaded, index, scene, weights, body, context)
+            )
     ctx.metrics.retrievals.inc()
     answer["case_base_version"] = loaded.version
     answer["elapsed_ms"] = (time.perf_counter() - start) * 1e3
@@ -289,9 +307,14 @@ async def retrieve_batch(body: BatchRequest, ctx: ServingDep, request: Request) 
         # each answer serialised on its own: the GIL is held in short pieces (one call over
         # the whole batch held it for ~40 ms, the loop with it)
         return [
-            to_json(_answer(loaded, index, _scene(q, f"queries[{i}].see"), weights, body))
+            to_json(
+                _answer(
+                    loaded, index, _scene(q, f"queries[{i}].see"), weights, body,
+                    _context(q, f"queries[{i}].context"),
+                )
+            )
             for i, q in enumerate(body.queries)
-        ]
+        ]  # fmt: skip
 
     async with _place(request, ctx) as admission:
         results = await admission.run(work, answer_all)

@@ -15,12 +15,17 @@ router = APIRouter(prefix="/weight-sets", tags=["weight sets"], responses={401: 
 def _out(w: WeightSetInfo) -> WeightSetOut:
     return WeightSetOut(
         name=w.name,
-        weights=Weights(w.values).to_mapping(),
+        weights=_mapping(Weights.of(w.values)),
         origin=w.origin,
         job_id=w.job_id,
         metrics=w.metrics,
         updated_at=w.updated_at,
     )
+
+
+def _mapping(w: Weights) -> dict[str, float]:
+    # the features only when one weighs: a weight set without them keeps its old shape
+    return {**w.to_mapping(), **w.feature_mapping()}
 
 
 def parse_weights(raw: list[float] | dict[str, float]) -> Weights:
@@ -37,7 +42,12 @@ async def put_weight_set(
 ) -> WeightSetOut:
     w = parse_weights(body.weights)
     stored = await store.put_weight_set(
-        team.id, name, w.values, origin=body.origin, job_id=body.job_id, metrics=body.metrics
+        team.id,
+        name,
+        (*w.values, *w.features),
+        origin=body.origin,
+        job_id=body.job_id,
+        metrics=body.metrics,
     )
     lookups.forget_weight_set(team.id, name)
     return _out(stored)

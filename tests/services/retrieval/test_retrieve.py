@@ -241,3 +241,50 @@ def _second(tmp_path: Path) -> Path:
         + "".join(f"(see {t} ((b) 5 {d}))\n(turn {d})\n" for t, d in enumerate(range(-30, 31, 3)))
     )
     return log
+
+
+async def test_context_features_match_the_core(
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path]
+) -> None:
+    """A query's context, weighed by the context features, against the stored cases' contexts:
+    the answer of the core's index built with the logs' contexts."""
+    base = [c for p in small_logs[:2] for c in read_cases(p)[0]]
+    index = CaseIndex.build(
+        [c.scene for c in base], [c.action for c in base], contexts=[c.context for c in base]
+    )
+    queries, summary = read_cases(small_logs[2])
+    assert summary.player is not None
+    team = summary.player.team
+    mapping = {"ball": 0.5, "goal": 0.2, "last_action": 0.2, "memory": 0.1, "body": 0.1}
+    weights = Weights.from_mapping(mapping)
+    put = await client.put("/weight-sets/ctx", headers=loaded, json={"weights": mapping})
+    assert put.status_code == 200, put.text
+    assert put.json()["weights"]["last_action"] == weights.feature_mapping()["last_action"]
+    for q in queries[5::60]:
+        assert q.context is not None
+        for w in (mapping, "ctx"):
+            r = await client.post(
+                "/retrieve",
+                headers=loaded,
+                json={
+                    "case_base": "k", "see": q.see_text, "team": team, "k": 5, "weights": w,
+                    "context": q.context.to_json(),
+                },
+            )  # fmt: skip
+            assert r.status_code == 200, r.text
+            expected = index.knn(parse_see(q.see_text, team), weights, 5, q.context)
+            got = r.json()["neighbours"]
+            assert [n["distance"] for n in got] == [n.distance for n in expected]
+    # without features, a context changes nothing
+    q = queries[7]
+    assert q.context is not None
+    plain = {"case_base": "k", "see": q.see_text, "team": team, "weights": [1, 1, 0, 0, 1, 0, 0]}
+    a = await client.post("/retrieve", headers=loaded, json=plain)
+    b = await client.post(
+        "/retrieve", headers=loaded, json={**plain, "context": q.context.to_json()}
+    )
+    assert a.json()["neighbours"] == b.json()["neighbours"]
+    bad = await client.post(
+        "/retrieve", headers=loaded, json={**plain, "context": {"last_action": "(sense_body)"}}
+    )
+    assert bad.status_code == 422 and "last_action" in bad.text
