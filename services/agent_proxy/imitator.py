@@ -34,6 +34,7 @@ from typing import Any, TypeVar, cast
 
 from services.agent_proxy.puppet import Puppet
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
+from understudy.cases.context import ContextTracker
 from understudy.cases.lsf import LsfWriter
 from understudy.play.live import CycleClock, LatePolicy, PlayerStats, PlayState, safe_command
 from understudy.protocol import (
@@ -111,6 +112,8 @@ class Imitator(asyncio.DatagramProtocol):
             self.stats.live_fidelity = puppet.fidelity
         self.clock = CycleClock(synch_budget_s=synch_budget_s)
         self.state = PlayState()
+        # what this player knew beside each see, kept as the import keeps it for a case
+        self.context = ContextTracker()
         self.plan: PlayerPlan | None = None
         self.side: str | None = None
         self.refused: str | None = None
@@ -196,6 +199,7 @@ class Imitator(asyncio.DatagramProtocol):
             return
         text = format_command(cmd)
         self._transport.sendto(text.encode() + b"\x00", to or self._peer or self.server)
+        self.context.sent(cmd)
         if self._writer is not None and cmd.kind != "done":
             self._writer.write(text)
 
@@ -219,6 +223,7 @@ class Imitator(asyncio.DatagramProtocol):
         kind = message_kind(text)
         if self._writer is not None and kind != "think":
             self._writer.write(text)
+        self.context.server_text(text, self.team, self.side)
         if kind == "see":
             self._see(text, now)
         elif kind == "sense_body":
@@ -298,7 +303,14 @@ class Imitator(asyncio.DatagramProtocol):
         # handled: sees that arrive together then find it busy instead of queueing beside it
         self.stats.queries += 1
         self._request = self._spawn(
-            self.retrieval.action(self.plan.case_base, text, self.team, self.side, _REQUEST_LIMIT_S)
+            self.retrieval.action(
+                self.plan.case_base,
+                text,
+                self.team,
+                self.side,
+                _REQUEST_LIMIT_S,
+                self.context.now(),
+            )
         )
         self._pending = self._spawn(self._query(self._request, text, see, cycle, now, left))
 

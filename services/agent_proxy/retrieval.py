@@ -9,6 +9,7 @@ from typing import Any
 import httpx
 
 from services.keepalive import KeepAliveTransport
+from understudy.cases.context import CaseContext
 from understudy.protocol import Command, ProtocolError, parse_command
 
 __all__ = ["Retrieval", "RetrievalFailed", "parse_weights_option"]
@@ -82,15 +83,23 @@ class Retrieval:
         await self.http.aclose()
 
     async def action(
-        self, case_base: str, see: str, team: str, side: str | None, timeout: float
+        self,
+        case_base: str,
+        see: str,
+        team: str,
+        side: str | None,
+        timeout: float,
+        context: CaseContext | None = None,
     ) -> Command:
-        """The imitator's command for this see of a player of `team` on `side`, within `timeout`
-        seconds."""
+        """The imitator's command for this see of a player of `team` on `side` (with what it
+        knew beside the see, for the context features), within `timeout` seconds."""
         body: dict[str, Any] = {
             "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
         }  # fmt: skip
         if side is not None:
             body["side"] = side
+        if context is not None:
+            body["context"] = context.to_json()
         if self.weights is not None:
             body["weights"] = self.weights
         try:

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 
 from services.agent_proxy.relay import Session
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
+from understudy.cases.context import CaseContext, ContextTracker
 from understudy.pitch.server import split_commands
 from understudy.play.live import CycleClock, PlayerStats, ShadowScore
 from understudy.protocol import ProtocolError, message_kind, parse_command
@@ -28,6 +29,8 @@ class ShadowPlayer:
     stats: PlayerStats
     score: ShadowScore
     clock: CycleClock = field(default_factory=CycleClock)
+    # what the player knew beside each see, kept as the import keeps it for a case
+    context: ContextTracker = field(default_factory=ContextTracker)
 
     def to_json(self) -> dict[str, object]:
         out = self.stats.to_json()
@@ -75,15 +78,18 @@ class Shadow:
             return
         for part in split_commands(text):
             try:
-                p.score.command(parse_command(part))
+                cmd = parse_command(part)
             except ProtocolError:
                 continue  # the server will say so; offline it is a malformed line
+            p.score.command(cmd)
+            p.context.sent(cmd)
 
     def server_message(self, session: Session, text: str, now: float) -> None:
         p = self._player(session)
         if p is None:
             return
         kind = message_kind(text)
+        p.context.server_text(text, session.team, session.side)
         if kind == "sense_body":
             p.clock.sense_body(now)
         elif kind == "think":
@@ -94,8 +100,11 @@ class Shadow:
             assert session.team is not None and session.unum is not None
             cb = self.case_base(session.team, session.unum)
             task = asyncio.ensure_future(
-                self._query(p, cb, session.team, session.side, text, see, p.clock.cycles, now)
-            )
+                self._query(
+                    p, cb, session.team, session.side, text, see, p.clock.cycles, now,
+                    p.context.now(),
+                )
+            )  # fmt: skip
             self._tasks.add(task)
             task.add_done_callback(self._tasks.discard)
 
@@ -112,10 +121,11 @@ class Shadow:
         see: int,
         cycle: int,
         t0: float,
+        context: CaseContext,
     ) -> None:
         p.stats.queries += 1
         try:
-            cmd = await self.retrieval.action(case_base, text, team, side, self.timeout_s)
+            cmd = await self.retrieval.action(case_base, text, team, side, self.timeout_s, context)
         except RetrievalFailed as e:
             p.stats.fallbacks[e.reason] += 1
             return

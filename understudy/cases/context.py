@@ -10,6 +10,9 @@ rest of the message stream told the player before it acted:
   seen) and how many sees ago.
 
 The see's own change values (distance and direction change, facing) are in its `Scene` already.
+A case's context is the one as of its see (`pairing.cases_from_entries`): a body sense that
+comes between the see and the command is not in it, as a live query, made when the see
+arrives, cannot know it either.
 
 `ContextTracker` keeps the context up as a stream goes by, one message at a time: the log
 readers (`follow`) and the live imitator and shadow (`see`, `sense_body`, `hear`, `sent`) use
@@ -40,12 +43,15 @@ from understudy.protocol import (
     Command,
     Hear,
     Init,
+    ProtocolError,
     Reconnect,
     See,
     SenseBody,
     Skimmed,
+    message_kind,
     parse_command,
     parse_message,
+    parse_see,
 )
 from understudy.soccer.scene import SeenObject
 
@@ -289,6 +295,20 @@ class ContextTracker:
             self.init(item)
         elif isinstance(item, Skimmed):
             self.skimmed(item)
+
+    def server_text(self, text: str, team: str | None, side: str | None) -> None:
+        """A server message as it came (live: the imitator and the shadow), read as a log's
+        reader reads it (sees named relative to `side`); malformed ones are passed over."""
+        kind = message_kind(text)
+        try:
+            if kind == "see":
+                self.see(parse_see(text, team, side).objects)
+            elif kind in ("sense_body", "hear"):
+                self.skimmed(Skimmed(kind, text))
+            elif kind in ("init", "reconnect"):
+                self.message(parse_message(text))
+        except ProtocolError:
+            pass  # what the log reader would count as a malformed line
 
     def follow(self, entries: Iterable[LogEntry]) -> Iterator[LogEntry]:
         """The entries, unchanged, keeping the context up: when an entry is yielded, `now()`

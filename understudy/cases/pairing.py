@@ -22,7 +22,7 @@ from enum import StrEnum
 from pathlib import Path
 
 from understudy.cases.case import Case, PlayerId
-from understudy.cases.context import ContextTracker
+from understudy.cases.context import CaseContext, ContextTracker
 from understudy.cases.lsf import LogEntry, LogReader
 from understudy.protocol import ACTION_KINDS, Command, See, Skimmed
 
@@ -94,10 +94,12 @@ def cases_from_entries(
     context: ContextTracker | None = None,
 ) -> Iterator[Case]:
     """Pair commands with sees, counting into `summary` as it goes; with a `context` tracker
-    (which must see every entry: read with CONTEXT_SKIM) each case carries its context."""
+    (which must see every entry: read with CONTEXT_SKIM) each case carries the context as of
+    its see, which is what a live query, made when the see arrives, knows too."""
     if context is not None:
         entries = context.follow(entries)
     last: LogEntry | None = None
+    at_see: CaseContext | None = None
     answered = True  # whether the latest see has had a command
     wanted = set(ACTION_KINDS if kinds is None else kinds)
     for e in entries:
@@ -118,10 +120,7 @@ def cases_from_entries(
                 continue
             assert isinstance(last.item, See)
             summary.cases += 1
-            yield Case(
-                last.item.scene, item, last.text, summary.path, last.line,
-                None if context is None else context.now(),
-            )  # fmt: skip
+            yield Case(last.item.scene, item, last.text, summary.path, last.line, at_see)
         else:
             kind = item.kind if isinstance(item, Skimmed) else type(item).__name__
             if isinstance(item, See):
@@ -130,6 +129,8 @@ def cases_from_entries(
                 if not answered:
                     summary.sees_without_command += 1
                 last, answered = e, False
+                if context is not None:
+                    at_see = context.now()
             summary.messages[_KIND_NAMES.get(kind, kind)] += 1
     if last is not None and not answered:
         summary.sees_without_command += 1

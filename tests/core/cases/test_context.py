@@ -23,10 +23,14 @@ def log() -> Path:
 def test_cases_carry_the_context_they_were_sent_in(log: Path) -> None:
     cases, _ = read_cases(log)
     assert cases and all(c.context is not None for c in cases)
-    # the last action of a case is the action of the one before it (every action makes a case)
+    # the last action of a case is the action before its see: that of the case before, unless
+    # both answer one see (every action makes a case)
     for before, after in itertools.pairwise(cases):
-        assert after.context is not None
-        assert after.context.last_action == before.action
+        assert after.context is not None and before.context is not None
+        if after.line != before.line:
+            assert after.context.last_action == before.action
+        else:
+            assert after.context == before.context
     assert any(c.context is not None and c.context.body is not None for c in cases)
     assert any(c.context is not None and c.context.play_mode for c in cases)
     plain, _ = read_cases(log, context=False)
@@ -93,16 +97,17 @@ def test_a_live_stream_gives_the_context_a_log_gives(log: Path) -> None:
     cases, _ = read_cases(log)
     tracker = ContextTracker()
     live: list[CaseContext] = []
-    seen_see = False
+    at_see: CaseContext | None = None
     for e in LogReader(log, skim=CONTEXT_SKIM):
         if isinstance(e.item, Command):
-            if e.item.kind in ACTION_KINDS and seen_see:
-                live.append(tracker.now())
+            if e.item.kind in ACTION_KINDS and at_see is not None:
+                live.append(at_see)
             tracker.sent(e.item)
         else:
             # fully parsed, as the live proxies parse them
-            seen_see = seen_see or isinstance(e.item, See)
             tracker.message(parse_line(e.text) if not isinstance(e.item, See) else e.item)
+            if isinstance(e.item, See):
+                at_see = tracker.now()
     assert live == [c.context for c in cases]
 
 

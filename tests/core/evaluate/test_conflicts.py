@@ -61,7 +61,9 @@ def test_the_body_sense_and_memory_are_contexts(tmp_path: Path) -> None:
     ]
     observed, _ = observe(_log(tmp_path / "ctx.lsf", lines))
     assert set(observed[0].context) == set(CONTEXTS)
-    assert observed[0].context["body"] is not None and observed[0].context["last_action"] is None
+    # a case's context is the one as of its see: the body sense after it comes with the next
+    assert observed[0].context["body"] is None and observed[0].context["last_action"] is None
+    assert observed[1].context["body"] == ("high normal", 4000.0, 0.0, 0.0)
     assert observed[1].context["last_action"] == "(turn 30.0)"
     # the ball and the goal of the first see are remembered, one see ago
     assert observed[1].context["memory"] == (("b", 10.0, 0.0, 1), ("g r", 40.0, 5.0, 1))

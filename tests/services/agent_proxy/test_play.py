@@ -220,6 +220,28 @@ async def joined_player(
         server.close()
 
 
+async def test_the_imitator_keeps_its_context(service: RetrievalProcess) -> None:
+    """What the imitator sends with each query: its body sense, the play mode, the command it
+    sent last and where it last saw the ball (the shadow's test checks the same tracker
+    against the import)."""
+    async with joined_player(service) as (im, server, _):
+        port = ("127.0.0.1", server.port)
+        body = "(sense_body 0 (view_mode high normal) (stamina 7000 1 0) (speed 0.3 4) "
+        im.datagram_received(f"{body}(head_angle 10))".encode() + b"\x00", port)
+        im.datagram_received(WARM_SEE.encode() + b"\x00", port)
+        await until(lambda: im.stats.answered == 1)
+        sent = im.context.last_action
+        im.datagram_received(b"(see 1 ((f c) 5 -3))\x00", port)
+        context = im.context.now()
+    assert sent is not None and sent.kind in ("dash", "turn", "kick")
+    assert context.play_mode == "play_on"
+    assert context.body is not None and (context.body.stamina, context.body.speed) == (7000, 0.3)
+    assert [(m.name, m.distance, m.age) for m in context.memory] == [
+        ("b", 10.0, 1),
+        ("g r", 40.0, 1),
+    ]
+
+
 async def test_sees_that_arrive_together_make_one_query(service: RetrievalProcess) -> None:
     """Two sees in one turn of the loop: the first is queried, the second finds the query out
     and gets the safe command (one query at a time at the service, as the stats say)."""
