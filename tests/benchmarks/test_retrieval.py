@@ -44,11 +44,13 @@ def test_run_retrieval_reports_every_size_and_weight_setting(pitch_logs: list[Pa
     base, _ = read_cases(pitch_logs[0])
     held_out, _ = read_cases(pitch_logs[1])
     results = run_retrieval(
-        base, [c.scene for c in held_out], [200, 2000], queries=5, reference_sample=5
-    )
+        base, [c.scene for c in held_out], [200, 2000], queries=5, reference_sample=5,
+        query_contexts=[c.context for c in held_out],
+    )  # fmt: skip
     assert [(r.size, r.weights) for r in results] == [
         (s, w) for s in (200, 2000) for w in WEIGHT_SETTINGS
     ]
+    assert "all+features" in WEIGHT_SETTINGS and WEIGHT_SETTINGS["all+features"].has_features
     for r in results:
         row = r.to_json()
         for key in ("size", "weights", "p50_ms", "p99_ms", "us_per_case", "reference_us_per_case"):

@@ -22,11 +22,13 @@ import numpy as np
 import numpy.typing as npt
 
 from understudy.cases.case import Case
+from understudy.cases.context import CaseContext
 from understudy.cases.pairing import read_cases
+from understudy.retrieve.features import context_distance
 from understudy.retrieve.index import PLAYER_CODE_NAMES, CaseIndex
 from understudy.retrieve.index_numpy import NumpyIndex
 from understudy.retrieve.similarity import Matching, Similarity, scene_distance
-from understudy.retrieve.weights import Weights
+from understudy.retrieve.weights import WEIGHT_LABELS, Weights
 from understudy.reuse.adaptation import CaseAttributes
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import ObjectType, Scene
@@ -44,6 +46,8 @@ WEIGHT_SETTINGS: dict[str, Weights] = {
     "no-flags": Weights.from_mapping(
         {t.label: 0.0 if t is ObjectType.FLAG else 1.0 for t in ObjectType}
     ),
+    # every type and every context feature weighed alike: the features on, against "all"
+    "all+features": Weights.of([1.0] * len(WEIGHT_LABELS)),
 }
 
 Arrays = dict[str, npt.NDArray[np.generic]]
@@ -148,20 +152,30 @@ def _timed(f: Callable[[], object]) -> float:
 
 
 def _reference_us_per_case(
-    queries: Sequence[Scene], scenes: Sequence[Scene], weights: Weights, sim: Similarity
+    queries: Sequence[tuple[Scene, CaseContext | None]],
+    cases: Sequence[Case],
+    weights: Weights,
+    sim: Similarity,
 ) -> float:
+    wf = weights.feature_array()
     start = time.perf_counter()
-    for q in queries:
-        for s in scenes:
-            scene_distance(q, s, weights.values, sim)
-    return (time.perf_counter() - start) / (len(queries) * len(scenes)) * 1e6
+    for q, qc in queries:
+        for c in cases:
+            scene_distance(q, c.scene, weights.values, sim)
+            if weights.has_features:
+                context_distance(q, qc, c.scene, c.context, wf)
+    return (time.perf_counter() - start) / (len(queries) * len(cases)) * 1e6
 
 
 def _reuse_us(
-    index: CaseIndex, adapted: CaseAttributes, qs: Sequence[Scene], w: Weights
+    index: CaseIndex,
+    adapted: CaseAttributes,
+    qs: Sequence[Scene],
+    w: Weights,
+    qcs: Sequence[CaseContext | None],
 ) -> tuple[float, float]:
     """p50 µs per query of verbatim selection and of adapted reuse over the same neighbours."""
-    found = [index.knn(q, w, 5) for q in qs]
+    found = [index.knn(q, w, 5, c) for q, c in zip(qs, qcs, strict=True)]
     verbatim, adapting = [], []
     for _ in range(3):
         for q, nb in zip(qs, found, strict=True):
@@ -193,18 +207,27 @@ def run_retrieval(
     seed: int = 0,
     similarity: Similarity | None = None,
     progress: Callable[[str], None] = lambda _m: None,
+    query_contexts: Sequence[CaseContext | None] | None = None,
 ) -> list[RetrievalResult]:
-    """Time k=1 greedy retrieval for each size and weight setting."""
+    """Time k=1 greedy retrieval for each size and weight setting (the queries' contexts, for
+    the context features, None where not given)."""
     sim = similarity or Similarity(matching=Matching.GREEDY)
     if sim.matching is not Matching.GREEDY:
         raise ValueError("the retrieval benchmark times greedy matching")
     rng = np.random.default_rng(seed)
-    real = CaseIndex.build([c.scene for c in base_cases], [c.action for c in base_cases], sim)
+    real = CaseIndex.build(
+        [c.scene for c in base_cases],
+        [c.action for c in base_cases],
+        sim,
+        [c.context for c in base_cases],
+    )
+    assert real.features is not None
     learned = CaseAttributes.learn([c.scene for c in base_cases], [c.action for c in base_cases])
     pick = rng.choice(len(query_scenes), min(queries, len(query_scenes)), replace=False)
     qs = [query_scenes[i] for i in pick]
-    sample = [base_cases[i].scene for i in rng.choice(len(base_cases), reference_sample)]
-    ref_queries = qs[:3]
+    qcs = [None if query_contexts is None else query_contexts[i] for i in pick]
+    sample = [base_cases[i] for i in rng.choice(len(base_cases), reference_sample)]
+    ref_queries = list(zip(qs, qcs, strict=True))[:3]
     results = []
     for size in sizes:
         progress(f"building {size:,} cases")
@@ -212,6 +235,7 @@ def run_retrieval(
             jittered(real.to_arrays(), size, rng),
             (real.actions * math.ceil(size / len(real)))[:size],
             sim,
+            real.features.tiled(size),
         )
         reps = math.ceil(size / len(real))
         adapted = replace(
@@ -221,20 +245,20 @@ def run_retrieval(
             explained=np.tile(learned.explained, (reps, 1))[:size],
         )
         for name, w in WEIGHT_SETTINGS.items():
-            index.knn(qs[0], w, 1)  # compile / warm
+            index.knn(qs[0], w, 1, qcs[0])  # compile / warm
             wall, cpu, live = [], [], []
-            for q in qs:
+            for q, qc in zip(qs, qcs, strict=True):
                 t0, c0 = time.perf_counter(), time.thread_time()
-                live.append(index.knn_profile(q, w, 1)[1])
+                live.append(index.knn_profile(q, w, 1, qc)[1])
                 wall.append(time.perf_counter() - t0)
                 cpu.append(time.thread_time() - c0)
             cheap = {ObjectType.BALL, ObjectType.GOAL, ObjectType.LINE}
             after = [next((n for t, n in s if t not in cheap), 0) for s in live]
-            full = min(_timed(partial(index.distances, qs[0], w)) for _ in range(3))
+            full = min(_timed(partial(index.distances, qs[0], w, qcs[0])) for _ in range(3))
             every = min(_timed(partial(index.type_distances, qs[0])) for _ in range(3))
             ref = _reference_us_per_case(ref_queries, sample, w, sim)
             p50 = float(np.percentile(wall, 50))
-            verbatim_us, adapted_us = _reuse_us(index, adapted, qs, w)
+            verbatim_us, adapted_us = _reuse_us(index, adapted, qs, w, qcs)
             results.append(
                 RetrievalResult(
                     size=size,

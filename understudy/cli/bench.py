@@ -66,13 +66,17 @@ def retrieval(
             f"pinned to core {core}; reading {len(base_logs)} + {len(query_logs)} logs", total=None
         )
         base = load_cases(base_logs)
-        held_out = [c.scene for c in load_cases(query_logs)]
+        held = load_cases(query_logs)
+        held_out = [c.scene for c in held]
 
         def say(m: str) -> None:
             err.print(m)
             bar.update(stage, description=m)
 
-        results = run_retrieval(base, held_out, wanted, queries=queries, seed=seed, progress=say)
+        results = run_retrieval(
+            base, held_out, wanted, queries=queries, seed=seed, progress=say,
+            query_contexts=[c.context for c in held],
+        )  # fmt: skip
         bar.update(stage, description="the plain NumPy index, for comparison")
         plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
     err.print(

@@ -79,7 +79,7 @@ class Evaluation:
         out["adaptation"] = self.adaptation.to_json()
         out["base_size"] = self.base_size
         out["test_size"] = self.test_size
-        out["weights"] = self.weights.to_mapping()
+        out["weights"] = {**self.weights.to_mapping(), **self.weights.feature_mapping()}
         return out
 
 
@@ -120,7 +120,7 @@ def predict(
     the index's cases is given, verbatim otherwise)."""
     out = []
     for i, q in enumerate(queries):
-        nb = index.knn(q.scene, weights, k)
+        nb = index.knn(q.scene, weights, k, q.context)
         adapt = adaptation.adapter(q.scene) if adaptation is not None else None
         out.append(select_action(nb, index.actions, selection, adapt))
         if progress is not None:
@@ -166,7 +166,9 @@ def evaluate(
     if not queries:
         raise ValueError("no test cases (check the logs and the action kinds)")
     scenes, actions = [c.scene for c in base], [c.action for c in base]
-    index = CaseIndex.build(scenes, actions, settings.similarity)
+    # the features' table only where they weigh: the base costs what it did without them
+    contexts = [c.context for c in base] if weights.has_features else None
+    index = CaseIndex.build(scenes, actions, settings.similarity, contexts)
     adapted = None
     if settings.reuse is Reuse.ADAPTED:
         adapted = CaseAttributes.learn(scenes, actions)

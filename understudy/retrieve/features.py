@@ -183,6 +183,20 @@ class FeatureTable:
     def __len__(self) -> int:
         return self.body.shape[1]
 
+    def tiled(self, size: int) -> FeatureTable:
+        """The table of `size` cases: these cases, then copies of them in turn (the benchmark's
+        case bases of repeated cases)."""
+        if not len(self):
+            raise ValueError("no cases to repeat")
+        reps = -(-size // len(self))
+        out = object.__new__(FeatureTable)
+        out._vocab = self._vocab
+        out.body = np.tile(self.body, reps)[:, :size]
+        out.codes = np.tile(self.codes, reps)[:, :size]
+        out.change = np.tile(self.change, reps)[:, :size]
+        out.memory = np.tile(self.memory, reps)[:, :, :size]
+        return out
+
     @property
     def nbytes(self) -> int:
         """Memory the arrays hold."""

@@ -183,3 +183,13 @@ def test_an_index_without_contexts_cannot_weigh_features(pitch_cases: list[Case]
     assert terms.tolist() == ref.tolist()
     with pytest.raises(ValueError, match="one context per scene"):
         FeatureTable(scenes, [None])
+
+
+def test_a_tiled_table_repeats_the_cases(pitch_cases: list[Case]) -> None:
+    cases = pitch_cases[:40]
+    table = FeatureTable([c.scene for c in cases], [c.context for c in cases])
+    big = table.tiled(100)
+    assert len(big) == 100
+    q = pitch_cases[50]
+    small, tiled = table.terms(q.scene, q.context), big.terms(q.scene, q.context)
+    assert tiled.tolist() == np.tile(small, 3)[:, :100].tolist()
