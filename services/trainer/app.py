@@ -73,6 +73,11 @@ class GAIn(RequestBody):
     elitism: Integer = Field(default=_GA["elitism"], ge=0, lt=MAX_POPULATION)
     patience: Integer | None = Field(default=_GA["patience"], ge=1, le=MAX_GENERATIONS)
     k: Integer = Field(default=_GA["k"], ge=1, le=MAX_K)
+    features: bool = Field(
+        default=False,
+        description="learn the context features' weights too (body, play_mode, change,"
+        " last_action, memory: a genome of 12), from the stored cases' contexts",
+    )
 
     @model_validator(mode="after")
     def _consistent(self) -> GAIn:

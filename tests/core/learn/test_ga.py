@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from understudy.cases.pairing import read_cases
 from understudy.learn.ga import CHUNK, GASettings, Progress, evolve
 from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
+from understudy.learn.training import Cases, Plan, train
 from understudy.retrieve.index import CaseIndex
 
 TARGET = np.array([0.4, 0.2, 0.0, 0.05, 0.35, 0.0, 0.0])
@@ -163,3 +165,18 @@ def test_features_lengthen_the_genome_and_only_then() -> None:
     assert r.weights.has_features and r.weights.feature_mapping()["memory"] > 0.5
     with pytest.raises(ValueError, match="features must be true or false"):
         GASettings.from_mapping({"features": 1})
+
+
+def test_training_with_features_uses_the_cases_contexts(pitch_logs: list[Path]) -> None:
+    cases, _ = read_cases(pitch_logs[0])
+    data = Cases([c.scene for c in cases], [c.action for c in cases], [c.context for c in cases])
+    assert data.pick([3, 1]).contexts == [cases[3].context, cases[1].context]
+    ga = GASettings(population=6, generations=3, seed=2, features=True)
+    trained = train(data, None, Plan(base=120, validation=150, test=150, ga=ga))
+    assert len(trained.ga.best_per_generation) == 3
+    assert set(trained.test_metrics) == {"learned"}
+    # the same run without features learns seven weights from the same split
+    plain = train(
+        data, None, Plan(base=120, validation=150, test=150, ga=replace(ga, features=False))
+    )
+    assert not plain.weights.has_features and plain.split == trained.split
