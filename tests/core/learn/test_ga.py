@@ -150,7 +150,8 @@ def test_features_lengthen_the_genome_and_only_then() -> None:
 
     def fit(w: np.ndarray) -> np.ndarray:
         seen.append(w.shape[1])
-        return -np.abs(w - np.eye(w.shape[1])[-1]).sum(axis=1)
+        out: np.ndarray = -np.abs(w - np.eye(w.shape[1])[-1]).sum(axis=1)
+        return out
 
     plain = GASettings(population=8, generations=20, seed=3)
     assert plain.genes == 7 and "features" not in plain.to_json()
