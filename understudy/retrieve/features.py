@@ -213,11 +213,28 @@ class FeatureTable:
             code = vocab[value] = float(len(vocab))
         return code
 
-    def terms(self, query: Scene, context: CaseContext | None) -> F64:
-        """The five feature terms of the query against every case: (5, N)."""
+    def terms(
+        self, query: Scene, context: CaseContext | None, wanted: Sequence[bool] = (True,) * 5
+    ) -> F64:
+        """The five feature terms of the query against every case: (5, N); rows not `wanted`
+        are 0."""
         q = feature_values(query, context)
         n = len(self)
         out = np.zeros((5, n))
+        if wanted[0]:
+            out[0] = self._body(q)
+        if wanted[1]:
+            out[1] = self.codes[1] != self._code(1, q.play_mode, False)
+        if wanted[3]:
+            out[3] = self.codes[2] != self._code(2, q.action, False)
+        if wanted[2]:
+            out[2] = self._change(q)
+        if wanted[4]:
+            out[4] = self._memory(q)
+        return out
+
+    def _body(self, q: _Values) -> F64:
+        n = len(self)
         cost = np.zeros(n)
         count = np.zeros(n)
         for row, x, s in zip(self.body, (q.stamina, q.speed, q.head), BODY_SCALES, strict=True):
@@ -228,17 +245,22 @@ class FeatureTable:
         either = (self.codes[0] != _NONE) | (view != _NONE)
         cost += np.where(either & (self.codes[0] != view), 1.0, 0.0)
         count += either
-        out[0] = np.divide(cost, count, out=np.zeros(n), where=count > 0)
-        out[1] = self.codes[1] != self._code(1, q.play_mode, False)
-        out[3] = self.codes[2] != self._code(2, q.action, False)
+        body: F64 = np.divide(cost, count, out=np.zeros(n), where=count > 0)
+        return body
+
+    def _change(self, q: _Values) -> F64:
         has = ~np.isnan(self.change[0])
         if q.change is None:
-            out[2] = has
-        else:
-            dx = q.change[0] - self.change[0]
-            dy = q.change[1] - self.change[1]
-            d = np.sqrt(dx * dx + dy * dy)
-            out[2] = np.where(has, d / (1.0 + d), 1.0)
+            seen: F64 = has.astype(np.float64)
+            return seen
+        dx = q.change[0] - self.change[0]
+        dy = q.change[1] - self.change[1]
+        d = np.sqrt(dx * dx + dy * dy)
+        change: F64 = np.where(has, d / (1.0 + d), 1.0)
+        return change
+
+    def _memory(self, q: _Values) -> F64:
+        n = len(self)
         cost = np.zeros(n)
         count = np.zeros(n)
         for mq, mc in zip(q.memory, self.memory, strict=True):
@@ -252,8 +274,8 @@ class FeatureTable:
             a = np.abs(mq[2] - mc[2])
             cost += np.where(has, (d / (1.0 + d) + a / (1.0 + a)) / 2.0, 1.0)
             count += 1.0
-        out[4] = np.divide(cost, count, out=np.zeros(n), where=count > 0)
-        return out
+        memory: F64 = np.divide(cost, count, out=np.zeros(n), where=count > 0)
+        return memory
 
     @staticmethod
     def _gaps(row: F64, x: float, scale: float) -> tuple[F64, F64]:
@@ -266,7 +288,7 @@ class FeatureTable:
     def distances(self, query: Scene, context: CaseContext | None, weights: F64) -> F64:
         """Σ_f w_f D_f of the query against every case, the features added in order (those of
         weight 0 skipped: adding 0 changes nothing)."""
-        terms = self.terms(query, context)
+        terms = self.terms(query, context, [bool(w > 0) for w in weights])
         out = np.zeros(len(self))
         for f in range(len(weights)):
             if weights[f] > 0:
