@@ -154,34 +154,81 @@ def feature_distances(
     return out
 
 
+def _compact(a: F64) -> npt.NDArray[np.floating]:
+    """The array as float32 where that keeps every value (NaN included), else as it is: the
+    terms read it back as the very float64 values."""
+    f = a.astype(np.float32)
+    return f if np.array_equal(f.astype(np.float64), a, equal_nan=True) else a
+
+
+_NOT_REMEMBERED: Final = 0xFFFF  # a memory grid slot's distance code for "not remembered"
+# cos and sin of every whole degree, by the reference's own functions (as the index's tables)
+_COS = np.array([math.cos(math.radians(float(a - 180))) for a in range(361)])
+_SIN = np.array([math.sin(math.radians(float(a - 180))) for a in range(361)])
+
+
 class FeatureTable:
-    """A case base's features as arrays: every case's terms against a query at once."""
+    """A case base's features as arrays: every case's terms against a query at once.
+
+    About 70 bytes a case: numbers as float32 where that keeps them, the three words as codes,
+    and the remembered positions, when on the server's grid (0.1 m, whole degrees, as it sends
+    them), as decimetres and degrees decoded with the reference's own cos and sin."""
 
     def __init__(self, scenes: Sequence[Scene], contexts: Sequence[CaseContext | None]) -> None:
         if len(scenes) != len(contexts):
             raise ValueError(f"one context per scene: {len(contexts)} for {len(scenes)}")
         values = [feature_values(s, c) for s, c in zip(scenes, contexts, strict=True)]
         n = len(values)
-        self.body = np.array([(v.stamina, v.speed, v.head) for v in values]).reshape(n, 3).T
+        self._n = n
+        body = np.array([(v.stamina, v.speed, v.head) for v in values]).reshape(n, 3).T
+        self.body = tuple(_compact(np.ascontiguousarray(row)) for row in body)
         self._vocab: list[dict[str, float]] = [{}, {}, {}]
         self.codes = np.array(
             [[self._code(i, s, True) for i, s in enumerate((v.view, v.play_mode, v.action))]
-             for v in values]
+             for v in values], dtype=np.int32,
         ).reshape(n, 3).T  # fmt: skip
-        self.change = (
+        change = (
             np.array([v.change if v.change is not None else (math.nan, math.nan) for v in values])
             .reshape(n, 2)
             .T
         )
-        nan3 = (math.nan, math.nan, math.nan)
-        self.memory = (
-            np.array([[m if m is not None else nan3 for m in v.memory] for v in values])
-            .reshape(n, len(REMEMBERED), 3)
-            .transpose(1, 2, 0)
+        self.change = tuple(_compact(np.ascontiguousarray(row)) for row in change)
+        self._memory_arrays(contexts, n)
+
+    def _memory_arrays(self, contexts: Sequence[CaseContext | None], n: int) -> None:
+        k = len(REMEMBERED)
+        r = np.full((k, n), math.nan)
+        a = np.zeros((k, n))
+        age = np.full((k, n), math.nan)
+        for i, c in enumerate(contexts):
+            for m in () if c is None else c.memory:
+                j = REMEMBERED.index(m.name)
+                r[j, i], a[j, i], age[j, i] = m.distance, m.direction, m.age
+        seen = ~np.isnan(r)
+        r10 = np.rint(np.where(seen, r, 0.0) * 10.0)
+        self.grid = bool(
+            np.all(r10[seen] / 10.0 == r[seen])
+            and np.all(r10 < _NOT_REMEMBERED)
+            and np.all(np.rint(a) == a)
+            and np.all(np.abs(a) <= 180)
         )
+        self.mem_age = _compact(age)
+        if self.grid:
+            self.mem_r10 = np.where(seen, r10, _NOT_REMEMBERED).astype(np.uint16)
+            self.mem_dir = a.astype(np.int16)
+            self.mem_xy = np.zeros((0, 2, n))
+        else:
+            xy = np.zeros((k, 2, n))  # off the grid: the float64 positions, as the reference
+            for j in range(k):
+                for col in np.flatnonzero(seen[j]).tolist():
+                    d, t = float(r[j, col]), math.radians(float(a[j, col]))
+                    xy[j, 0, col], xy[j, 1, col] = d * math.cos(t), d * math.sin(t)
+            self.mem_xy = xy
+            self.mem_r10 = np.zeros((0, n), dtype=np.uint16)
+            self.mem_dir = np.zeros((0, n), dtype=np.int16)
 
     def __len__(self) -> int:
-        return self.body.shape[1]
+        return self._n
 
     def tiled(self, size: int) -> FeatureTable:
         """The table of `size` cases: these cases, then copies of them in turn (the benchmark's
@@ -190,17 +237,24 @@ class FeatureTable:
             raise ValueError("no cases to repeat")
         reps = -(-size // len(self))
         out = object.__new__(FeatureTable)
+        out._n = size
         out._vocab = self._vocab
-        out.body = np.tile(self.body, reps)[:, :size]
+        out.body = tuple(np.tile(row, reps)[:size] for row in self.body)
         out.codes = np.tile(self.codes, reps)[:, :size]
-        out.change = np.tile(self.change, reps)[:, :size]
-        out.memory = np.tile(self.memory, reps)[:, :, :size]
+        out.change = tuple(np.tile(row, reps)[:size] for row in self.change)
+        out.grid = self.grid
+        out.mem_age = np.tile(self.mem_age, reps)[:, :size]
+        out.mem_r10 = np.tile(self.mem_r10, reps)[:, :size]
+        out.mem_dir = np.tile(self.mem_dir, reps)[:, :size]
+        out.mem_xy = np.tile(self.mem_xy, reps)[:, :, :size]
         return out
 
     @property
     def nbytes(self) -> int:
         """Memory the arrays hold."""
-        return self.body.nbytes + self.codes.nbytes + self.change.nbytes + self.memory.nbytes
+        arrays = [*self.body, self.codes, *self.change, self.mem_age, self.mem_r10,
+                  self.mem_dir, self.mem_xy]  # fmt: skip
+        return sum(x.nbytes for x in arrays)
 
     def _code(self, field: int, value: str | None, add: bool) -> float:
         if value is None:
@@ -238,7 +292,7 @@ class FeatureTable:
         cost = np.zeros(n)
         count = np.zeros(n)
         for row, x, s in zip(self.body, (q.stamina, q.speed, q.head), BODY_SCALES, strict=True):
-            g, k = self._gaps(row, x, s)
+            g, k = self._gaps(row.astype(np.float64), x, s)
             cost += g
             count += k
         view = self._code(0, q.view, False)
@@ -253,25 +307,37 @@ class FeatureTable:
         if q.change is None:
             seen: F64 = has.astype(np.float64)
             return seen
-        dx = q.change[0] - self.change[0]
-        dy = q.change[1] - self.change[1]
+        dx = q.change[0] - self.change[0].astype(np.float64)
+        dy = q.change[1] - self.change[1].astype(np.float64)
         d = np.sqrt(dx * dx + dy * dy)
         change: F64 = np.where(has, d / (1.0 + d), 1.0)
         return change
+
+    def _remembered(self, j: int) -> tuple[npt.NDArray[np.bool_], F64, F64]:
+        """Which cases remember object j, and where (egocentric x, y; 0 where they do not)."""
+        if not self.grid:
+            xy = self.mem_xy[j]
+            return ~np.isnan(self.mem_age[j]), xy[0], xy[1]
+        r10 = self.mem_r10[j]
+        has = r10 != _NOT_REMEMBERED
+        r = np.where(has, r10, 0).astype(np.float64) / 10.0
+        slot = self.mem_dir[j].astype(np.int64) + 180
+        return has, r * _COS[slot], r * _SIN[slot]
 
     def _memory(self, q: _Values) -> F64:
         n = len(self)
         cost = np.zeros(n)
         count = np.zeros(n)
-        for mq, mc in zip(q.memory, self.memory, strict=True):
-            has = ~np.isnan(mc[0])
+        for j, mq in enumerate(q.memory):
             if mq is None:
+                has = ~np.isnan(self.mem_age[j])
                 cost += has
                 count += has
                 continue
-            dx, dy = mq[0] - mc[0], mq[1] - mc[1]
+            has, x, y = self._remembered(j)
+            dx, dy = mq[0] - x, mq[1] - y
             d = np.sqrt(dx * dx + dy * dy)
-            a = np.abs(mq[2] - mc[2])
+            a = np.abs(mq[2] - self.mem_age[j].astype(np.float64))
             cost += np.where(has, (d / (1.0 + d) + a / (1.0 + a)) / 2.0, 1.0)
             count += 1.0
         memory: F64 = np.divide(cost, count, out=np.zeros(n), where=count > 0)

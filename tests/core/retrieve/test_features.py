@@ -45,8 +45,8 @@ contexts_st = st.one_of(
             st.builds(
                 Remembered,
                 st.sampled_from(REMEMBERED),
-                st.integers(0, 600).map(lambda r: r / 10.0),
-                st.integers(-90, 90).map(float),
+                st.one_of(st.integers(0, 600).map(lambda r: r / 10.0), st.floats(0.0, 60.0)),
+                st.one_of(st.integers(-90, 90).map(float), st.floats(-180.0, 180.0)),
                 st.integers(1, 40),
             ),
             max_size=3,
@@ -183,6 +183,12 @@ def test_an_index_without_contexts_cannot_weigh_features(pitch_cases: list[Case]
     assert terms.tolist() == ref.tolist()
     with pytest.raises(ValueError, match="one context per scene"):
         FeatureTable(scenes, [None])
+
+
+def test_the_table_is_compact_on_real_cases(pitch_cases: list[Case]) -> None:
+    table = FeatureTable([c.scene for c in pitch_cases], [c.context for c in pitch_cases])
+    assert table.grid  # remembered positions as the server sent them
+    assert table.nbytes <= 80 * len(table)
 
 
 def test_a_tiled_table_repeats_the_cases(pitch_cases: list[Case]) -> None:
