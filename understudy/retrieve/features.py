@@ -26,8 +26,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Final
+from typing import Any, Final
 
+import numba
 import numpy as np
 import numpy.typing as npt
 
@@ -353,13 +354,109 @@ class FeatureTable:
 
     def distances(self, query: Scene, context: CaseContext | None, weights: F64) -> F64:
         """Σ_f w_f D_f of the query against every case, the features added in order (those of
-        weight 0 skipped: adding 0 changes nothing)."""
+        weight 0 skipped: adding 0 changes nothing): `weighted_terms`, in one compiled pass
+        (`terms`' arithmetic case by case, without its temporaries)."""
+        q = feature_values(query, context)
+        nan = math.nan
+        qnum = np.array(
+            [q.stamina, q.speed, q.head, *(q.change if q.change is not None else (nan, nan))]
+        )
+        qcode = np.array(
+            [self._code(0, q.view, False), self._code(1, q.play_mode, False),
+             self._code(2, q.action, False)]
+        )  # fmt: skip
+        qmem = np.array([m if m is not None else (nan, nan, nan) for m in q.memory])
+        out = np.zeros(len(self))
+        _weighted_features(
+            np.asarray(weights, dtype=np.float64), np.array(BODY_SCALES), qnum, qcode, qmem,
+            q.change is not None, *self.body, self.codes, *self.change, self.mem_age,
+            self.grid, self.mem_r10, self.mem_dir, self.mem_xy, _COS, _SIN, out,
+        )  # fmt: skip
+        return out
+
+    def weighted_terms(self, query: Scene, context: CaseContext | None, weights: F64) -> F64:
+        """`distances` the plain NumPy way, from `terms` (its oracle)."""
         terms = self.terms(query, context, [bool(w > 0) for w in weights])
         out = np.zeros(len(self))
         for f in range(len(weights)):
             if weights[f] > 0:
                 out += weights[f] * terms[f]
         return out
+
+
+def _weighted_features_py(
+    w: F64, scales: F64, qnum: F64, qcode: F64, qmem: F64, qchange: bool,
+    stamina: npt.NDArray[np.floating], speed: npt.NDArray[np.floating],
+    head: npt.NDArray[np.floating], codes: npt.NDArray[np.int32],
+    ch0: npt.NDArray[np.floating], ch1: npt.NDArray[np.floating],
+    age: npt.NDArray[np.floating], grid: bool, r10: npt.NDArray[np.uint16],
+    mdir: npt.NDArray[np.int16], mxy: F64, cos: F64, sin: F64, out: F64,
+) -> None:  # fmt: skip
+    """out[i] = Σ_f w_f D_f(case i), FeatureTable.terms' arithmetic in its order, case by case."""
+    n = out.shape[0]
+    for i in range(n):
+        acc = 0.0
+        if w[0] > 0:
+            cost = 0.0
+            count = 0.0
+            for r in range(3):
+                v = float(stamina[i]) if r == 0 else float(speed[i]) if r == 1 else float(head[i])
+                x = qnum[r]
+                known = not math.isnan(v)
+                if math.isnan(x):
+                    cost += 1.0 if known else 0.0
+                    count += 1.0 if known else 0.0
+                else:
+                    g = abs(x - v) / scales[r]
+                    cost += g / (1.0 + g) if known else 1.0
+                    count += 1.0
+            either = codes[0, i] != _NONE or qcode[0] != _NONE
+            cost += 1.0 if either and codes[0, i] != qcode[0] else 0.0
+            count += 1.0 if either else 0.0
+            acc += w[0] * (cost / count if count > 0 else 0.0)
+        if w[1] > 0:
+            acc += w[1] * (1.0 if codes[1, i] != qcode[1] else 0.0)
+        if w[2] > 0:
+            c0 = float(ch0[i])
+            has = not math.isnan(c0)
+            if not qchange:
+                term = 1.0 if has else 0.0
+            else:
+                dx = qnum[3] - c0
+                dy = qnum[4] - float(ch1[i])
+                d = math.sqrt(dx * dx + dy * dy)
+                term = d / (1.0 + d) if has else 1.0
+            acc += w[2] * term
+        if w[3] > 0:
+            acc += w[3] * (1.0 if codes[2, i] != qcode[2] else 0.0)
+        if w[4] > 0:
+            cost = 0.0
+            count = 0.0
+            for j in range(3):
+                a_i = float(age[j, i])
+                if math.isnan(qmem[j, 0]):
+                    has = not math.isnan(a_i)
+                    cost += 1.0 if has else 0.0
+                    count += 1.0 if has else 0.0
+                    continue
+                if grid:
+                    has = r10[j, i] != _NOT_REMEMBERED
+                    rd = (float(r10[j, i]) if has else 0.0) / 10.0
+                    slot = int(mdir[j, i]) + 180
+                    x = rd * cos[slot]
+                    y = rd * sin[slot]
+                else:
+                    has = not math.isnan(a_i)
+                    x = mxy[j, 0, i]
+                    y = mxy[j, 1, i]
+                dx = qmem[j, 0] - x
+                dy = qmem[j, 1] - y
+                d = math.sqrt(dx * dx + dy * dy)
+                a = abs(qmem[j, 2] - a_i)
+                cost += (d / (1.0 + d) + a / (1.0 + a)) / 2.0 if has else 1.0
+                count += 1.0
+            acc += w[4] * (cost / count if count > 0 else 0.0)
+        out[i] = acc
 
 
 def context_distance(
@@ -376,3 +473,8 @@ def context_distance(
         if weights[f] > 0:
             out += float(weights[f]) * float(terms[f])
     return out
+
+
+_weighted_features: Any = numba.njit(cache=True, nogil=True, error_model="numpy")(
+    _weighted_features_py
+)

@@ -199,3 +199,21 @@ def test_a_tiled_table_repeats_the_cases(pitch_cases: list[Case]) -> None:
     q = pitch_cases[50]
     small, tiled = table.terms(q.scene, q.context), big.terms(q.scene, q.context)
     assert tiled.tolist() == np.tile(small, 3)[:, :100].tolist()
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    base=st.lists(st.tuples(moving_scenes_st(), contexts_st), min_size=1, max_size=10),
+    query=st.tuples(moving_scenes_st(), contexts_st),
+    weights=st.lists(st.one_of(st.just(0.0), st.floats(0.01, 1.0)), min_size=5, max_size=5),
+)
+def test_the_compiled_sums_equal_the_terms_bit_for_bit(
+    base: list[tuple[Scene, CaseContext | None]],
+    query: tuple[Scene, CaseContext | None],
+    weights: list[float],
+) -> None:
+    table = FeatureTable([s for s, _ in base], [c for _, c in base])
+    w = np.array(weights)
+    assert table.distances(*query, w).tolist() == table.weighted_terms(*query, w).tolist()
+    ref = [context_distance(*query, s, c, w) for s, c in base]
+    assert table.distances(*query, w).tolist() == ref
