@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import json
 import random
 import secrets
 from pathlib import Path
@@ -32,6 +33,7 @@ from pydantic import BaseModel, Field, TypeAdapter, ValidationError
 
 from services.retrieval.deps import Indexes, LookupsDep, StoreDep
 from services.retrieval.schemas import Name
+from understudy.cases.context import CaseContext
 from understudy.protocol import ProtocolError, parse_command, parse_see
 from understudy.report import drawing
 from understudy.retrieve.weights import Weights
@@ -281,12 +283,14 @@ async def case_view(
     try:
         scene = parse_see(me.see, me.team, me.side)
         action = parse_command(me.action)
-    except ProtocolError as e:
+        # the case's own context, which the context features (where they weigh) compare
+        context = None if me.context is None else CaseContext.from_json(json.loads(me.context))
+    except (ProtocolError, ValueError) as e:
         return _missing(request, team, f"case {position} cannot be read back: {e}")
     index = loaded.index
 
     def neighbours() -> tuple[list[Any], Any]:
-        found = [nb for nb in index.knn(scene, w, k + 1) if nb.index != position][:k]
+        found = [nb for nb in index.knn(scene, w, k + 1, context) if nb.index != position][:k]
         return found, index.type_distances(scene)
 
     found, terms = await asyncio.to_thread(neighbours)

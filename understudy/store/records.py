@@ -140,6 +140,7 @@ class StoredCase:
     action: str
     file_name: str
     line: int
+    context: str | None = None  # the case's context as JSON text, None where not kept
 
 
 @dataclass(frozen=True, slots=True)

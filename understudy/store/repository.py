@@ -683,6 +683,7 @@ class Store:
                     _CASES.c.action,
                     ImportRecord.file_name,
                     _CASES.c.line,
+                    _CASES.c.context,
                 )
                 .join(ImportRecord, ImportRecord.id == _CASES.c.import_id)
                 .where(_CASES.c.case_base_id == case_base_id, _CASES.c.id.in_(list(ids)))
