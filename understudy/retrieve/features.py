@@ -384,6 +384,20 @@ class FeatureTable:
         return out
 
 
+def _body_gap_py(v: float, x: float, scale: float) -> tuple[float, float]:
+    """One body value's (cost, count), as FeatureTable._gaps has them."""
+    known = not math.isnan(v)
+    if math.isnan(x):
+        return (1.0, 1.0) if known else (0.0, 0.0)
+    g = abs(x - v) / scale
+    return (g / (1.0 + g) if known else 1.0), 1.0
+
+
+_body_gap: Any = numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(
+    _body_gap_py
+)
+
+
 def _weighted_features_py(
     w: F64, scales: F64, qnum: F64, qcode: F64, qmem: F64, qchange: bool,
     stamina: npt.NDArray[np.floating], speed: npt.NDArray[np.floating],
@@ -399,17 +413,15 @@ def _weighted_features_py(
         if w[0] > 0:
             cost = 0.0
             count = 0.0
-            for r in range(3):
-                v = float(stamina[i]) if r == 0 else float(speed[i]) if r == 1 else float(head[i])
-                x = qnum[r]
-                known = not math.isnan(v)
-                if math.isnan(x):
-                    cost += 1.0 if known else 0.0
-                    count += 1.0 if known else 0.0
-                else:
-                    g = abs(x - v) / scales[r]
-                    cost += g / (1.0 + g) if known else 1.0
-                    count += 1.0
+            g, k = _body_gap(float(stamina[i]), qnum[0], scales[0])
+            cost += g
+            count += k
+            g, k = _body_gap(float(speed[i]), qnum[1], scales[1])
+            cost += g
+            count += k
+            g, k = _body_gap(float(head[i]), qnum[2], scales[2])
+            cost += g
+            count += k
             either = codes[0, i] != _NONE or qcode[0] != _NONE
             cost += 1.0 if either and codes[0, i] != qcode[0] else 0.0
             count += 1.0 if either else 0.0
