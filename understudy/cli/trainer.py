@@ -73,6 +73,9 @@ def train_command(
     patience: int | None = typer.Option(None, min=1, help="early stopping"),
     form: Form = typer.Option(Form.BOUNDED),
     matching: Matching = typer.Option(Matching.GREEDY),
+    features: bool = typer.Option(
+        False, "--features", help="learn the context features' weights too (a genome of 12)"
+    ),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Learn weights locally from logs, with a progress bar; print them and their test scores."""
@@ -80,15 +83,19 @@ def train_command(
         plan = Plan(
             base, validation, test_size,
             GASettings(population=population, generations=generations, k=k, seed=seed,
-                       patience=patience),
+                       patience=patience, features=features),
             Similarity(form=form, matching=matching),
         )  # fmt: skip
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None
     tr = load_cases(train_logs)
     te = None if not test_logs else load_cases(test_logs)
-    cases = Cases([c.scene for c in tr], [c.action for c in tr])
-    tcases = None if te is None else Cases([c.scene for c in te], [c.action for c in te])
+    cases = Cases([c.scene for c in tr], [c.action for c in tr], [c.context for c in tr])
+    tcases = (
+        None
+        if te is None
+        else Cases([c.scene for c in te], [c.action for c in te], [c.context for c in te])
+    )
     err = Console(stderr=True)
     with Progress(
         TextColumn("generation {task.completed}/{task.total}"), BarColumn(),
@@ -106,7 +113,7 @@ def train_command(
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(2) from None
     out = {
-        "weights": t.weights.to_mapping(),
+        "weights": {**t.weights.to_mapping(), **t.weights.feature_mapping()},
         "validation_fitness": t.ga.fitness,
         "generations": t.ga.generations,
         "stop_reason": t.ga.stop_reason,
