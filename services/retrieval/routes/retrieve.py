@@ -269,7 +269,9 @@ async def retrieve(body: RetrieveRequest, ctx: ServingDep) -> Response:
     context = _context(body)
     loaded, index, weights = await _prepare(body, ctx)
     cases = len(index)
-    work = cost.work(cases=cases, queries=1, matching=body.matching, k=body.k)
+    work = cost.work(
+        cases=cases, queries=1, matching=body.matching, k=body.k, features=weights.has_features
+    )
     budget = ctx.settings.retrieve_budget
     if work > budget:
         await _held(ctx.settings)
@@ -292,10 +294,13 @@ async def retrieve_batch(body: BatchRequest, ctx: ServingDep, request: Request) 
     start = time.perf_counter()
     loaded, index, weights = await _prepare(body, ctx)
     cases, n = len(index), len(body.queries)
-    work = cost.work(cases=cases, queries=n, matching=body.matching, k=body.k)
+    features = weights.has_features
+    work = cost.work(cases=cases, queries=n, matching=body.matching, k=body.k, features=features)
     budget = ctx.settings.retrieve_budget
     if work > budget:
-        most = cost.most_queries(cases=cases, matching=body.matching, k=body.k, budget=budget)
+        most = cost.most_queries(
+            cases=cases, matching=body.matching, k=body.k, budget=budget, features=features
+        )
         fix = (
             f"split it into batches of at most {most:,} queries ({-(-n // most):,} of them)"
             if most
