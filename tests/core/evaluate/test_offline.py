@@ -119,3 +119,17 @@ def test_expert_weights_have_reasons_for_every_number() -> None:
         assert sum(e.weights.values) == pytest.approx(1.0)
     with pytest.raises(ValueError):
         expert_weights("nobody")
+
+
+def test_the_context_features_reach_the_evaluation(krislet_cases: tuple[list, list]) -> None:
+    train, test = krislet_cases
+    settings = EvaluationSettings(base_size=300, test_size=200)
+    plain = evaluate(train, test, Weights.of([1, 1, 0, 0, 1, 0, 0]), settings)
+    zero = evaluate(train, test, Weights.of([1, 1, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0]), settings)
+    assert zero.metrics == plain.metrics
+    # the last action alone: each case answered as the base's cases with the same last action
+    only = evaluate(train, test, Weights.from_mapping({"last_action": 1.0}), settings)
+    assert only.metrics != plain.metrics
+    shown = only.to_json()["weights"]
+    assert isinstance(shown, dict) and shown["last_action"] == 1.0
+    assert sum(shown.values()) == 1.0 and "last_action" not in plain.to_json()["weights"]
