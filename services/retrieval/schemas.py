@@ -118,11 +118,16 @@ WeightList = Annotated[
     list[float],
     WithJsonSchema(
         {
-            "type": "array",
-            "items": _WEIGHT,
-            "minItems": len(TYPE_LABELS),
-            "maxItems": len(WEIGHT_LABELS),
-            "contains": {"type": "number", "exclusiveMinimum": 0},
+            "anyOf": [
+                {
+                    "type": "array",
+                    "items": _WEIGHT,
+                    "minItems": n,
+                    "maxItems": n,
+                    "contains": {"type": "number", "exclusiveMinimum": 0},
+                }
+                for n in (len(TYPE_LABELS), len(WEIGHT_LABELS))
+            ],
             "description": f"seven numbers ({', '.join(TYPE_LABELS)}), or twelve: those and "
             f"the context features' ({', '.join(FEATURES)})",
         }
