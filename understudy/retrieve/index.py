@@ -55,7 +55,7 @@ import numpy.typing as npt
 from understudy.protocol import Command
 from understudy.retrieve import index_kernel as kern
 from understudy.retrieve.knn import Neighbour
-from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
@@ -95,6 +95,14 @@ term itself, so computing the term early would drop almost nothing; until then t
 in for it. The player types come last (the kernel relies on it)."""
 
 _FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED: kern.MATCHED}
+
+
+def _form_code(sim: Similarity) -> int:
+    """The kernel's code of the similarity's form and pair cost."""
+    return _FORM_CODE[sim.form] | (kern.CAPPED if sim.pair is PairCost.CAPPED else 0)
+
+
+PRESENCE_SLOTS = (0, 1, 2)  # the dense slots of `similarity.PRESENCE_NAMES`, bit by bit
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
 _NO_TABLES = np.zeros((0, 3, kern.N_BINS))  # no player bound (optimal matching, or no k-NN)
 _NO_SEEDS = np.zeros(0, dtype=np.int64)
@@ -168,6 +176,13 @@ class CaseIndex:
         self._cball, self._cpl = self._bound_layout()
         self._gball, self._gpl = kern.group_summaries(self._cball, self._cpl, n)
         self._gdense = kern.dense_summaries(self.dense, n, self.grid, *self._tables)
+        self.presence = np.zeros(n, dtype=np.uint8)
+        for bit, slot in enumerate(PRESENCE_SLOTS):
+            self.presence |= (self.dense[:, slot] != ABSENT).astype(np.uint8) << bit
+        # each group's presence codes as bits, so a scan for one code skips groups without it
+        padded = np.zeros(-(-n // kern.GROUP) * kern.GROUP, dtype=np.uint8)
+        padded[:n] = 1 << self.presence
+        self._gpres = np.bitwise_or.reduce(padded.reshape(-1, kern.GROUP), axis=1)
         # the unmatched cost at the viewer and the falloff, which the bounds' arithmetic takes
         self._ubase = similarity.unmatched_cost(0.0)
         self._ufun = np.array([self._ubase, similarity.falloff])
@@ -303,7 +318,7 @@ class CaseIndex:
         arrays: list[npt.NDArray[np.generic]] = [
             self.counts, self.dense, self.flag_slot, self.flag_code, self.pcode, self.positions,
             self.kinds, self._starts, self._cball, self._cpl, self._gball, self._gpl,
-            self._gdense,
+            self._gdense, self.presence, self._gpres,
         ]  # fmt: skip
         return sum(a.nbytes for a in arrays)
 
@@ -314,7 +329,7 @@ class CaseIndex:
         wanted = {int(t) for t in types}
         order = np.array([int(t) for t in EVAL_ORDER if t in wanted], dtype=np.int64)
         if len(self) and len(order):
-            self._scan(query, order, np.ones(len(OBJECT_TYPES)), 0, terms=out)
+            self._scan(self._encode_query(query), order, np.ones(len(OBJECT_TYPES)), 0, terms=out)
         return out
 
     def lower_bounds(self, query: Scene) -> F64:
@@ -326,7 +341,7 @@ class CaseIndex:
             _, ptab, ball_q = self._every_bound_input(query)
             kern.lower_bounds(
                 self._cball, self._cpl, ptab, ball_q,
-                _FORM_CODE[self.similarity.form], out,
+                _form_code(self.similarity), out,
             )  # fmt: skip
         return out
 
@@ -341,7 +356,7 @@ class CaseIndex:
             q, ptab, ball_q = self._every_bound_input(query)
             kern.group_bounds(
                 self._gball, self._gpl, self._gdense, len(self), ptab, ball_q, q.qd, q.q_extra,
-                self._ufun, _FORM_CODE[self.similarity.form], out,
+                self._ufun, _form_code(self.similarity), out,
             )  # fmt: skip
         return out
 
@@ -351,7 +366,7 @@ class CaseIndex:
         w = weights.as_array()
         out = np.zeros(len(self))
         if len(self):
-            self._scan(query, self._order(w), w, 0, dist=out)
+            self._scan(self._encode_query(query), self._order(w), w, 0, dist=out)
         return out
 
     def knn(self, query: Scene, weights: Weights, k: int) -> list[Neighbour]:
@@ -378,17 +393,46 @@ class CaseIndex:
         types = tuple(ObjectType(int(t)) for t in order)
         if k == 0:
             return [], tuple((t, 0) for t in types)
+        q = self._encode_query(query)
         if k > _SCAN_K_MAX:
             d = np.zeros(n)
-            self._scan(query, order, w, 0, dist=d)
-            idx = np.lexsort((np.arange(n), d))[:k]
+            self._scan(q, order, w, 0, dist=d)
+            idx = np.lexsort((np.arange(n), d, self.mismatch(query)))[:k]
             return [Neighbour(int(i), float(d[i])) for i in idx], tuple((t, n) for t in types)
+        stats = np.zeros(len(order), dtype=np.int64)
+        if not self.similarity.presence:
+            out = self._scan_best(q, order, w, k, stats, kern.ANY_PRESENCE)
+        else:
+            # those that agree on presence first, then, if they are fewer than k, the others
+            out = self._scan_best(q, order, w, k, stats, kern.SAME_PRESENCE)
+            if len(out) < k:
+                out += self._scan_best(q, order, w, k - len(out), stats, kern.OTHER_PRESENCE)
+        return out, tuple((t, int(s)) for t, s in zip(types, stats, strict=True))
+
+    def presence_of(self, query: Scene) -> int:
+        """The query's `similarity.presence` code, as the index reads it."""
+        return _presence_code(self._encode_query(query))
+
+    def mismatch(self, query: Scene) -> npt.NDArray[np.bool_]:
+        """(N,): the cases that rank after the others under `Similarity.presence` (none when
+        the similarity does not rank by presence)."""
+        if not self.similarity.presence:
+            return np.zeros(len(self), dtype=np.bool_)
+        return np.asarray(self.presence != self.presence_of(query))
+
+    def _scan_best(
+        self,
+        q: _Query,
+        order: npt.NDArray[np.int64],
+        w: F64,
+        k: int,
+        stats: npt.NDArray[np.int64],
+        sense: int,
+    ) -> list[Neighbour]:
         best_d = np.empty(k)
         best_i = np.empty(k, dtype=np.int64)
-        stats = np.zeros(len(order), dtype=np.int64)
-        found = self._scan(query, order, w, k, best=(best_d, best_i), stats=stats)
-        out = [Neighbour(int(best_i[j]), float(best_d[j])) for j in range(found)]
-        return out, tuple((t, int(s)) for t, s in zip(types, stats, strict=True))
+        found = self._scan(q, order, w, k, best=(best_d, best_i), stats=stats, sense=sense)
+        return [Neighbour(int(best_i[j]), float(best_d[j])) for j in range(found)]
 
     # -- the kernel's arguments -----------------------------------------------------------------
 
@@ -398,7 +442,7 @@ class CaseIndex:
 
     def _scan(
         self,
-        query: Scene,
+        q: _Query,
         order: npt.NDArray[np.int64],
         w: F64,
         k: int,
@@ -407,8 +451,8 @@ class CaseIndex:
         stats: npt.NDArray[np.int64] | None = None,
         dist: F64 | None = None,
         terms: F64 | None = None,
+        sense: int = kern.ANY_PRESENCE,
     ) -> int:
-        q = self._encode_query(query)
         sim = self.similarity
         optimal = sim.matching is Matching.OPTIMAL
         mode = 0 if best is not None else 1 if dist is not None else 2
@@ -420,13 +464,13 @@ class CaseIndex:
         found: int = kern.scan(
             k, order, w, self._starts, self.counts, self.dense, self.flag_slot, self.flag_code,
             self.pcode, q.qd, q.qf, q.q_extra, q.qpl, q.qm, q.qtail,
-            _FORM_CODE[sim.form], optimal, self.grid,
+            _form_code(sim), optimal, self.grid,
             *self._tables, self._max_players, best_d, best_i,
             stats if stats is not None else np.zeros(len(order), dtype=np.int64),
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
             mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
-            self._gdense, self._ufun,
+            self._gdense, self._ufun, self.presence, self._gpres, _presence_code(q), sense,
         )  # fmt: skip
         return found
 
@@ -444,7 +488,7 @@ class CaseIndex:
         ubase = self._ubase
         if sim.matching is Matching.GREEDY and int(order.max(initial=0)) >= ObjectType.TEAMMATE:
             ptab = kern.player_tables(
-                q.qpl, q.qm, q.qtail, _FORM_CODE[sim.form], ubase, sim.falloff, self._max_players
+                q.qpl, q.qm, q.qtail, _form_code(sim), ubase, sim.falloff, self._max_players
             )
         ball_q = _NO_BALL
         if q.q_extra[ObjectType.BALL, 1] == 0:  # no ball but "b", if any
@@ -522,6 +566,14 @@ class CaseIndex:
                 tail[j] = tail[j + 1] + rows[j][4]
             qtail[p, : len(tail)] = tail
         return _Query(qd, qf, np.array(extra), qpl, qm, qtail)
+
+
+def _presence_code(q: _Query) -> int:
+    code = 0
+    for bit, slot in enumerate(PRESENCE_SLOTS):
+        if q.qd[slot, 3] > 0.0:
+            code |= 1 << bit
+    return code
 
 
 def encode_scenes(scenes: Sequence[Scene]) -> Arrays:

@@ -37,8 +37,12 @@ from understudy.retrieve.similarity import TIE
 
 __all__ = [
     "ABSENT",
+    "ANY_PRESENCE",
     "BLOCK",
+    "CAPPED",
     "GROUP",
+    "OTHER_PRESENCE",
+    "SAME_PRESENCE",
     "group_bounds",
     "group_summaries",
     "lower_bounds",
@@ -60,6 +64,8 @@ def _inline(f: _F) -> _F:
 
 
 SUMMED, BOUNDED, MATCHED = 0, 1, 2  # the kernel's codes for similarity.Form
+FORM_BITS = 3  # a form code is one of those, or'd with CAPPED
+CAPPED = 4  # similarity.PairCost.CAPPED: a pair costs at most the mean of its unmatched costs
 ABSENT = np.uint32(0xFFFFFFFF)  # an empty slot of the dense (ball, goal, line) block
 # the dense block's slots by type: ball 0, goals 1-2, lines 3-6 (index = ObjectType)
 DENSE_LO = np.array([0, 1, -1, 3], dtype=np.int64)
@@ -89,25 +95,28 @@ def _decode(
 
 
 @_inline
-def _pair_cost(d: float, form: int) -> float:
-    if form == SUMMED:
-        return d
-    return d / (1.0 + d)
+def _pair_cost(d: float, form: int, ua: float, ub: float) -> float:
+    """A pair's cost at distance d, its objects' unmatched costs ua and ub (with lower bounds
+    of them, a lower bound of the cost: it rises with d, ua and ub)."""
+    c = d if (form & FORM_BITS) == SUMMED else d / (1.0 + d)
+    if form & CAPPED:
+        return min(c, (ua + ub) / 2.0)
+    return c
 
 
 @_inline
 def _unmatched_weight(form: int) -> float:
     # MATCHED leaves unmatched objects out of the mean (they still steer optimal matching);
     # a factor of 1.0 keeps the other forms' sums bit for bit
-    return 0.0 if form == MATCHED else 1.0
+    return 0.0 if (form & FORM_BITS) == MATCHED else 1.0
 
 
 @_inline
 def _finish(cost: float, count: float, pairs: float, form: int) -> float:
     """A type's term from its summed cost, its object count (pairs + unmatched) and its pairs."""
-    if form == SUMMED:
+    if (form & FORM_BITS) == SUMMED:
         return cost
-    if form == BOUNDED:
+    if (form & FORM_BITS) == BOUNDED:
         if count > 0:
             return cost / count
         return 0.0
@@ -164,7 +173,7 @@ def _greedy_term(
                 bj = j
                 break
         free[bj] = False
-        pairs += _pair_cost(math.sqrt(scratch[bj, 3]), form)
+        pairs += _pair_cost(math.sqrt(scratch[bj, 3]), form, qp[p, a, 2], scratch[bj, 2])
     case_left = 0.0
     for j in range(n):
         if free[j]:
@@ -273,7 +282,8 @@ def _optimal_term(
         for j in range(n):
             dx = scratch[j, 0] - qp[p, a, 0]
             dy = scratch[j, 1] - qp[p, a, 1]
-            c = _pair_cost(math.sqrt(dx * dx + dy * dy), form) - qp[p, a, 2] - scratch[j, 2]
+            c = _pair_cost(math.sqrt(dx * dx + dy * dy), form, qp[p, a, 2], scratch[j, 2])
+            c = c - qp[p, a, 2] - scratch[j, 2]
             c = min(c, 0.0)
             if flip:
                 cmat[j + 1, a + 1] = c
@@ -291,7 +301,7 @@ def _optimal_term(
         j = row - 1 if flip else col - 1
         dx = scratch[j, 0] - qp[p, a, 0]
         dy = scratch[j, 1] - qp[p, a, 1]
-        pairs += _pair_cost(math.sqrt(dx * dx + dy * dy), form)
+        pairs += _pair_cost(math.sqrt(dx * dx + dy * dy), form, qp[p, a, 2], scratch[j, 2])
         q_matched += qp[p, a, 2]
         free[j] = False
         npairs += 1
@@ -309,6 +319,29 @@ def _ahead(b: float, i: int, thr: float, thr_i: int) -> int:
     """1 if (b, i) ranks before the k-th best (thr, thr_i), else 0 (as a number: the loops
     that keep cases add it, with no branch to mispredict)."""
     return int((b < thr) | ((b == thr) & (i < thr_i)))
+
+
+ANY_PRESENCE, SAME_PRESENCE, OTHER_PRESENCE = 0, 1, 2  # which cases a k-NN scan admits
+
+
+@_inline
+def _admits(code: int, want: int, sense: int) -> int:
+    """1 if a case of presence code `code` takes part in a scan for `want` under `sense`."""
+    if sense == SAME_PRESENCE:
+        return int(code == want)
+    if sense == OTHER_PRESENCE:
+        return int(code != want)
+    return 1
+
+
+@_inline
+def _group_admits(bits: int, want: int, sense: int) -> bool:
+    """Whether a group whose cases' presence codes are the bits `bits` holds a case `_admits`."""
+    if sense == SAME_PRESENCE:
+        return (bits >> want) & 1 != 0
+    if sense == OTHER_PRESENCE:
+        return bits & ~(1 << want) != 0
+    return True
 
 
 BLOCK = 64  # cases per block: the block's buffers stay in L1/L2
@@ -365,26 +398,29 @@ def player_tables(
         m = qm[p]
         for a in range(m):
             r = math.sqrt(qpl[p, a, 0] ** 2 + qpl[p, a, 1] ** 2)
+            qu = qpl[p, a, 2]
             for b in range(N_BINS):
-                low[a + 1, b] = low[a, b] + _pair_cost(max(0.0, edge[b] - r), form)
+                # a case player beyond lo may be at any range (unmatched cost >= 0); one within
+                # hi costs at least uhi[hi] unmatched: the capped cost's lower bounds
+                low[a + 1, b] = low[a, b] + _pair_cost(max(0.0, edge[b] - r), form, qu, 0.0)
                 high[a + 1, b] = high[a, b] + (
-                    _pair_cost(max(0.0, r - edge[b]), form) if b < LAST_BIN else 0.0
+                    _pair_cost(max(0.0, r - edge[b]), form, qu, uhi[b]) if b < LAST_BIN else 0.0
                 )
         for n in range(nmax + 1):
             k = min(m, n)
             count = max(m, n)
             if count == 0:
                 continue
-            if form == SUMMED:
+            if (form & FORM_BITS) == SUMMED:
                 scale = 1.0
-            elif form == BOUNDED:
+            elif (form & FORM_BITS) == BOUNDED:
                 scale = 1.0 / count
             else:
                 scale = 1.0 / k if k > 0 else 0.0
             for b in range(N_BINS):
                 lo_v = low[k, b] * scale
                 hi_v = (high[k, b] + um * (qtail[p, k] + (n - k) * uhi[b])) * scale
-                if form == MATCHED and k == 0:
+                if (form & FORM_BITS) == MATCHED and k == 0:
                     hi_v = 1.0  # no pair at all, but an object on one side
                 out[0, p, n * N_BINS + b] = max(0.0, lo_v - BOUND_SLACK * (1.0 + lo_v))
                 out[1, p, n * N_BINS + b] = max(0.0, hi_v - BOUND_SLACK * (1.0 + hi_v))
@@ -423,9 +459,9 @@ def _ball_bounds(
     xs = cball[g, 0]
     ys = cball[g, 1]
     if has > 0.0:
-        absent = qu if form != MATCHED else 1.0  # the case does not see it
+        absent = qu if (form & FORM_BITS) != MATCHED else 1.0  # the case does not see it
         absent = wt * max(0.0, absent - BOUND_SLACK * (1.0 + absent))
-        summed = form == SUMMED
+        capped = (form & CAPPED) != 0
         for j in range(m):
             x = np.float64(xs[j])
             y = np.float64(ys[j])
@@ -433,12 +469,18 @@ def _ball_bounds(
             dy = y - qy
             dist = math.sqrt(dx * dx + dy * dy)
             # float32 storage moves a point by < 1e-7 of its range, itself < dist + the query's
-            g = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
-            v = g if summed else g / (1.0 + g)
+            gap = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
+            ub = 0.0
+            if capped:  # the case ball's unmatched cost at a range no nearer: no more than it
+                r = math.sqrt(x * x + y * y) * (1.0 + BALL_SLACK)
+                ub = ubase / (1.0 + r / falloff) if falloff > 0.0 else ubase
+            v = _pair_cost(gap, form, qu, ub)
             v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
             out[off + j] = absent if x != x else v
-    elif form == MATCHED or falloff == 0.0:
-        present = 1.0 if form == MATCHED else ubase  # the case sees it, the query does not
+    elif (form & FORM_BITS) == MATCHED or falloff == 0.0:
+        present = (
+            1.0 if (form & FORM_BITS) == MATCHED else ubase
+        )  # the case sees it, the query does not
         present = wt * max(0.0, present - BOUND_SLACK * (1.0 + present))
         for j in range(m):
             x = np.float64(xs[j])
@@ -641,7 +683,9 @@ def _group_dense_bound(
                         qy - np.float64(gdense[g, row + _DY1]),
                     ),
                 )
-                c = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
+                r = np.float64(gdense[g, row + _DR])
+                uc = ubase / (1.0 + r / falloff) if falloff > 0.0 else ubase
+                c = _pair_cost(math.sqrt(dx * dx + dy * dy), form, qd[s, 2], uc)
                 pmin = min(pmin, c)
                 sure_pair = sure_pair or bool(seen >= size)
             if seen < size:
@@ -658,9 +702,9 @@ def _group_dense_bound(
                 spare[nspare] = u
                 nspare += 1
     v: float = 0.0
-    if form == SUMMED:
+    if (form & FORM_BITS) == SUMMED:
         v = cost
-    elif form == MATCHED:
+    elif (form & FORM_BITS) == MATCHED:
         v = pmin if sure_pair else 0.0
     elif cnt == 0.0:
         v = 0.0
@@ -704,20 +748,25 @@ def _group_ball_pass(
     nabs = gball[_GA]
     ng = out.shape[0]
     if has > 0.0:
-        absent = qu if form != MATCHED else 1.0  # a case that does not see it
+        absent = qu if (form & FORM_BITS) != MATCHED else 1.0  # a case that does not see it
         absent = wt * max(0.0, absent - BOUND_SLACK * (1.0 + absent))
-        summed = form == SUMMED
+        capped = (form & CAPPED) != 0
+        r1 = gball[_GR]
         for g in range(ng):
             dx = max(0.0, max(np.float64(x0[g]) - qx, qx - np.float64(x1[g])))
             dy = max(0.0, max(np.float64(y0[g]) - qy, qy - np.float64(y1[g])))
             dist = math.sqrt(dx * dx + dy * dy)
             gap = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
-            v = gap if summed else gap / (1.0 + gap)
+            ub = 0.0
+            if capped:  # at the group's largest ball range: the least unmatched cost
+                r = np.float64(r1[g]) * (1.0 + BALL_SLACK)
+                ub = ubase / (1.0 + r / falloff) if falloff > 0.0 else ubase
+            v = _pair_cost(gap, form, qu, ub)
             v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
             v = absent if nball[g] == 0.0 else v
             out[g] = min(v, absent) if nabs[g] > 0.0 else v
-    elif form == MATCHED or falloff == 0.0:
-        present = 1.0 if form == MATCHED else ubase  # every case of the group sees it
+    elif (form & FORM_BITS) == MATCHED or falloff == 0.0:
+        present = 1.0 if (form & FORM_BITS) == MATCHED else ubase  # every case of the group sees it
         present = wt * max(0.0, present - BOUND_SLACK * (1.0 + present))
         for g in range(ng):
             out[g] = 0.0 if nabs[g] > 0.0 else present
@@ -860,7 +909,7 @@ def _dense_block(
             for a in range(nlive):
                 dx = x[a] - qx
                 dy = y[a] - qy
-                pc = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
+                pc = _pair_cost(math.sqrt(dx * dx + dy * dy), form, qd[s, 2], u[a])
                 cost[a] += pc if here[a] > 0.0 else qu
                 cnt[a] += 1.0
                 npair[a] += here[a]
@@ -919,7 +968,7 @@ def _flag_block(
     for o in range(n):
         dx = ox[o] - qx[o]
         dy = oy[o] - qy[o]
-        pc = _pair_cost(math.sqrt(dx * dx + dy * dy), form)
+        pc = _pair_cost(math.sqrt(dx * dx + dy * dy), form, qu[o], ou[o])
         matched = qp[o] > 0.0
         oc[o] = pc if matched else um * ou[o]  # a pair, or a flag only the case sees
         om[o] = qu[o] if matched else 0.0  # the query's cost that the pair takes back
@@ -1174,6 +1223,10 @@ def scan(
     gpl: np.ndarray,
     gdense: np.ndarray,
     ufun: np.ndarray,
+    pres: np.ndarray,
+    gpres: np.ndarray,
+    want: int,
+    sense: int,
 ) -> int:
     """One pass over the case base (starts[c, i]: where case i's flags, c = 0, and players of
     type c - 1 begin), in three modes:
@@ -1189,6 +1242,10 @@ def scan(
       or after the k-th best (distance, index) so far;
     - mode 1: dist[i] = Σ w_t D_t over `order`, added in that order, for every case;
     - mode 2: terms[t, i] = D_t for every t in `order` and every case.
+
+    `sense` (mode 0) restricts the k-NN to the cases whose presence code `pres` is `want`
+    (SAME_PRESENCE) or is not (OTHER_PRESENCE); `gpres` holds each group's codes as bits, so
+    that a group with none of the cases asked for is skipped whole. ANY_PRESENCE: every case.
     """
     n = counts.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -1235,7 +1292,7 @@ def scan(
                 # cases it leaves
                 g0 = lo // GROUP
                 for g in range((m + GROUP - 1) // GROUP):
-                    if gbound[g0 + g] > thr:
+                    if gbound[g0 + g] > thr or not _group_admits(gpres[g0 + g], want, sense):
                         continue
                     j0 = g * GROUP
                     size = min(GROUP, m - j0)
@@ -1272,11 +1329,13 @@ def scan(
                                 bound[j0 + j] += v
                     for j in range(j0, j0 + size):
                         alive[nalive] = j  # kept or not: no branch to mispredict
-                        nalive += _ahead(bound[j], lo + j, thr, thr_i)
+                        nalive += _ahead(bound[j], lo + j, thr, thr_i) * _admits(
+                            pres[lo + j], want, sense
+                        )
             else:
                 for j in range(m):
-                    alive[j] = j
-                nalive = m
+                    alive[nalive] = j
+                    nalive += _admits(pres[lo + j], want, sense)
             # the batch keeps each case's bounds (0 where it has none: that only prunes less)
             for a in range(nalive):
                 j = alive[a]

@@ -22,7 +22,15 @@ from scipy.optimize import linear_sum_assignment
 
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
-from understudy.retrieve.similarity import PLAYER_TYPES, TIE, Form, Matching, Similarity
+from understudy.retrieve.similarity import (
+    PLAYER_TYPES,
+    PRESENCE_NAMES,
+    TIE,
+    Form,
+    Matching,
+    PairCost,
+    Similarity,
+)
 from understudy.retrieve.weights import Weights
 from understudy.soccer.field import NAMED_OBJECTS
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
@@ -176,6 +184,24 @@ class NumpyIndex:
         base = np.ones_like(r) if sim.falloff == 0 else 1.0 / (1.0 + r / sim.falloff)
         return base * sim.penalty if sim.form is Form.SUMMED else base
 
+    @staticmethod
+    def _presence(present: npt.NDArray[np.bool_]) -> npt.NDArray[np.int64]:
+        """(N,) the `similarity.presence` codes of rows of named_present."""
+        code = np.zeros(len(present), dtype=np.int64)
+        for bit, (_t, name) in enumerate(PRESENCE_NAMES):
+            code |= present[:, SLOT[name]].astype(np.int64) << bit
+        return code
+
+    def _pair(self, d: F64, ua: F64, ub: F64) -> tuple[F64, F64]:
+        """The cost (summed form) and the similarity (the others) of pairs d apart whose
+        objects cost ua and ub unmatched."""
+        sim = self.similarity
+        summed = sim.form is Form.SUMMED
+        if sim.pair is PairCost.PLAIN:
+            return d, 1.0 / (1.0 + d)
+        cap = (ua + ub) / 2.0
+        return np.minimum(d, cap) if summed else d, 1.0 - np.minimum(d / (1.0 + d), cap)
+
     def _named_term(self, t: ObjectType, q: SceneArrays) -> F64:
         lo, hi = NAMED_RANGES[t]
         qp = q.named_present[lo:hi]
@@ -189,8 +215,9 @@ class NumpyIndex:
         qr = np.hypot(q.named_xy[lo:hi, 0], q.named_xy[lo:hi, 1])
         qcost = self._unmatched(qr)
         ccost = self._unmatched(self.named_r[:, lo:hi])
-        pair_sum = np.where(pair, d, 0.0).sum(axis=1)
-        pair_sim = np.where(pair, 1.0 / (1.0 + d), 0.0).sum(axis=1)
+        pc, ps = self._pair(d, qcost[None, :], ccost)
+        pair_sum = np.where(pair, pc, 0.0).sum(axis=1)
+        pair_sim = np.where(pair, ps, 0.0).sum(axis=1)
         qonly = qp[None, :] & ~cp
         um_cost = np.where(qonly, qcost, 0.0).sum(axis=1) + np.where(conly, ccost, 0.0).sum(axis=1)
         um_sim = np.where(qonly, 1.0 - qcost, 0.0).sum(axis=1) + np.where(
@@ -228,8 +255,9 @@ class NumpyIndex:
             dj = d[rows, j]
             ok = np.isfinite(dj)
             used[rows[ok], j[ok]] = True
-            pair_sum += np.where(ok, dj, 0.0)
-            pair_sim += np.where(ok, 1.0 / (1.0 + np.where(ok, dj, 0.0)), 0.0)
+            pc, ps = self._pair(np.where(ok, dj, 0.0), qcost[i], cost_c[rows, j])
+            pair_sum += np.where(ok, pc, 0.0)
+            pair_sim += np.where(ok, ps, 0.0)
             um_cost += np.where(ok, 0.0, qcost[i])
             um_sim += np.where(ok, 0.0, 1.0 - qcost[i])
         left = valid & ~used
@@ -254,6 +282,8 @@ class NumpyIndex:
             if mq and nc:
                 d = np.hypot(qpl[:, None, 0] - cp[None, :, 0], qpl[:, None, 1] - cp[None, :, 1])
                 pc = d if sim.form is Form.SUMMED else d / (1.0 + d)
+                if sim.pair is PairCost.CAPPED:
+                    pc = np.minimum(pc, (qcost[:, None] + ccost[None, :]) / 2.0)
                 big = 1e12
                 cost = np.zeros((mq + nc, nc + mq))
                 cost[:mq, :nc] = pc
@@ -264,8 +294,11 @@ class NumpyIndex:
                 r, k = linear_sum_assignment(cost)
                 pairs = [(int(i), int(j)) for i, j in zip(r, k, strict=True) if i < mq and j < nc]
                 pd = np.array([d[i, j] for i, j in pairs])
+                pq = np.array([qcost[i] for i, _ in pairs])
+                pcase = np.array([ccost[j] for _, j in pairs])
             else:
-                pd = np.zeros(0)
+                pd = pq = pcase = np.zeros(0)
+            pair_cost, pair_sim = self._pair(pd, pq, pcase)
             ua = np.ones(mq, dtype=bool)
             ub = np.ones(nc, dtype=bool)
             for i, j in pairs:
@@ -274,8 +307,8 @@ class NumpyIndex:
             um_c = qcost[ua].sum() + ccost[ub].sum()
             um_s = (1.0 - qcost[ua]).sum() + (1.0 - ccost[ub]).sum()
             out[c] = self._finish(
-                np.array([pd.sum()]),
-                np.array([(1.0 / (1.0 + pd)).sum()]),
+                np.array([pair_cost.sum()]),
+                np.array([pair_sim.sum()]),
                 np.array([um_c]),
                 np.array([um_s]),
                 np.array([float(len(pairs) + ua.sum() + ub.sum())]),
@@ -298,6 +331,13 @@ class NumpyIndex:
         k = min(k, len(d))
         if k == 0:
             return []
+        if self.similarity.presence:
+            # those that disagree on presence rank after those that agree: a full sort
+            late = self._presence(self.named_present) != self._presence(
+                encode_scene(query).named_present[None, :]
+            )
+            order = np.lexsort((np.arange(len(d)), d, late))[:k]
+            return [Neighbour(int(o), float(d[o])) for o in order]
         idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))
         # argpartition may cut a tie at the k-th distance arbitrarily: take every case at it
         kth = d[idx].max()

@@ -96,12 +96,15 @@ from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 __all__ = [
     "PLAYER_TYPES",
+    "PRESENCE_NAMES",
     "TIE",
     "Form",
     "Matching",
+    "PairCost",
     "Similarity",
     "greedy_pairs",
     "optimal_pairs",
+    "presence",
     "scene_distance",
     "type_distances",
 ]
@@ -121,14 +124,26 @@ class Form(StrEnum):
     MATCHED = "matched"
 
 
+class PairCost(StrEnum):
+    PLAIN = "plain"  # the form's cost of the distance alone
+    CAPPED = "capped"  # never more than the mean of leaving the two unmatched
+
+
+PRESENCE_NAMES = ((ObjectType.BALL, "b"), (ObjectType.GOAL, "g l"), (ObjectType.GOAL, "g r"))
+"""The objects whose presence `presence` codes, bit i for the i-th."""
+
+
 @dataclass(frozen=True, slots=True)
 class Similarity:
-    """How two scenes are compared: the form, the player matching, the unmatched penalty."""
+    """How two scenes are compared: the form, the player matching, the unmatched penalty, the
+    pair cost, and whether cases that agree on `presence` rank first."""
 
     form: Form = Form.BOUNDED
     matching: Matching = Matching.GREEDY
     penalty: float = 10.0  # SUMMED only: the penalty of an unmatched object at the viewer
     falloff: float = 10.0  # the distance (m) at which the unmatched penalty has halved
+    pair: PairCost = PairCost.CAPPED
+    presence: bool = True
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.penalty) and self.penalty >= 0):
@@ -142,11 +157,13 @@ class Similarity:
             return self.penalty / (1.0 + r / self.falloff) if self.falloff > 0 else self.penalty
         return 1.0 / (1.0 + r / self.falloff) if self.falloff > 0 else 1.0
 
-    def pair_cost(self, d: float) -> float:
-        """What matching two objects d metres apart costs, in the form's units."""
-        if self.form is Form.SUMMED:
-            return d
-        return d / (1.0 + d)
+    def pair_cost(self, d: float, r_a: float, r_b: float) -> float:
+        """What matching two objects d metres apart, at r_a and r_b from their viewers, costs,
+        in the form's units."""
+        c = d if self.form is Form.SUMMED else d / (1.0 + d)
+        if self.pair is PairCost.CAPPED:
+            return min(c, (self.unmatched_cost(r_a) + self.unmatched_cost(r_b)) / 2.0)
+        return c
 
 
 Point = tuple[float, float]
@@ -211,7 +228,8 @@ def optimal_pairs(
     pa, pb = [_xy(o) for o in a], [_xy(o) for o in b]
     for i in range(m):
         for j in range(n):
-            cost[i, j] = sim.pair_cost(math.hypot(pa[i][0] - pb[j][0], pa[i][1] - pb[j][1]))
+            d = math.hypot(pa[i][0] - pb[j][0], pa[i][1] - pb[j][1])
+            cost[i, j] = sim.pair_cost(d, a[i].distance or 0.0, b[j].distance or 0.0)
     cost[:m, n:] = big
     cost[m:, :n] = big
     for i in range(m):
@@ -222,17 +240,30 @@ def optimal_pairs(
     return sorted((int(i), int(j)) for i, j in zip(rows, cols, strict=True) if i < m and j < n)
 
 
-def _term(sim: Similarity, pair_d: list[float], unmatched_r: list[float]) -> float:
+Pair = tuple[float, float, float]  # a matched pair: its distance and its objects' ranges
+
+
+def _pair_similarity(sim: Similarity, pair: Pair) -> float:
+    d, r_a, r_b = pair
+    if sim.pair is PairCost.CAPPED:
+        return 1.0 - sim.pair_cost(d, r_a, r_b)
+    return 1.0 / (1.0 + d)
+
+
+def _term(sim: Similarity, pairs: list[Pair], unmatched_r: list[float]) -> float:
     if sim.form is Form.SUMMED:
-        return sum(pair_d) + sum(sim.unmatched_cost(r) for r in unmatched_r)
+        return sum(sim.pair_cost(*p) for p in pairs) + sum(
+            sim.unmatched_cost(r) for r in unmatched_r
+        )
     if sim.form is Form.MATCHED:
-        if not pair_d:
+        if not pairs:
             return 1.0 if unmatched_r else 0.0
-        return 1.0 - sum(1.0 / (1.0 + d) for d in pair_d) / len(pair_d)
-    count = len(pair_d) + len(unmatched_r)
+        return 1.0 - sum(_pair_similarity(sim, p) for p in pairs) / len(pairs)
+    count = len(pairs) + len(unmatched_r)
     if count == 0:
         return 0.0
-    s = sum(1.0 / (1.0 + d) for d in pair_d) + sum(1.0 - sim.unmatched_cost(r) for r in unmatched_r)
+    s = sum(_pair_similarity(sim, p) for p in pairs)
+    s += sum(1.0 - sim.unmatched_cost(r) for r in unmatched_r)
     return 1.0 - s / count
 
 
@@ -251,7 +282,7 @@ def type_distances(
     out = np.zeros(len(OBJECT_TYPES))
     for t in NAMED_TYPES:
         qa, ca = _named(query, t), _named(case, t)
-        pair_d: list[float] = []
+        pairs: list[Pair] = []
         unmatched: list[float] = []
         for name, o in qa.items():
             c = ca.get(name)
@@ -259,22 +290,22 @@ def type_distances(
                 unmatched.append(o.distance or 0.0)
             else:
                 (x1, y1), (x2, y2) = _xy(o), _xy(c)
-                pair_d.append(math.hypot(x1 - x2, y1 - y2))
+                pairs.append((math.hypot(x1 - x2, y1 - y2), o.distance or 0.0, c.distance or 0.0))
         unmatched.extend(c.distance or 0.0 for name, c in ca.items() if name not in qa)
-        out[t] = _term(sim, pair_d, unmatched)
+        out[t] = _term(sim, pairs, unmatched)
     for t in PLAYER_TYPES:
         a = [o for o in query.objects if o.type == t and _usable(o)]
         b = [o for o in case.objects if o.type == t and _usable(o)]
-        pairs = greedy_pairs(a, b) if sim.matching is Matching.GREEDY else optimal_pairs(a, b, sim)
-        pair_d = []
-        for i, j in pairs:
+        ij = greedy_pairs(a, b) if sim.matching is Matching.GREEDY else optimal_pairs(a, b, sim)
+        pairs = []
+        for i, j in ij:
             (x1, y1), (x2, y2) = _xy(a[i]), _xy(b[j])
-            pair_d.append(math.hypot(x1 - x2, y1 - y2))
-        used_a = {i for i, _ in pairs}
-        used_b = {j for _, j in pairs}
+            pairs.append((math.hypot(x1 - x2, y1 - y2), a[i].distance or 0.0, b[j].distance or 0.0))
+        used_a = {i for i, _ in ij}
+        used_b = {j for _, j in ij}
         unmatched = [o.distance or 0.0 for i, o in enumerate(a) if i not in used_a]
         unmatched += [o.distance or 0.0 for j, o in enumerate(b) if j not in used_b]
-        out[t] = _term(sim, pair_d, unmatched)
+        out[t] = _term(sim, pairs, unmatched)
     return out
 
 
@@ -283,3 +314,12 @@ def scene_distance(
 ) -> float:
     """The weighted distance between two scenes: Σ_t w_t D_t."""
     return float(np.dot(np.asarray(weights, dtype=np.float64), type_distances(query, case, sim)))
+
+
+def presence(scene: Scene) -> int:
+    """Which of the ball and the two goals (`PRESENCE_NAMES`) the scene sees, one bit each."""
+    code = 0
+    for bit, (t, name) in enumerate(PRESENCE_NAMES):
+        if name in _named(scene, t):
+            code |= 1 << bit
+    return code

@@ -17,13 +17,25 @@ from understudy.retrieve.index import ARRAY_NAMES, EVAL_ORDER, CaseIndex
 from understudy.retrieve.index_kernel import BLOCK, GROUP
 from understudy.retrieve.index_numpy import NumpyIndex
 from understudy.retrieve.knn import Neighbour, knn_reference
-from understudy.retrieve.similarity import Form, Matching, Similarity, type_distances
+from understudy.retrieve.similarity import (
+    Form,
+    Matching,
+    PairCost,
+    Similarity,
+    presence,
+    type_distances,
+)
 from understudy.retrieve.weights import Weights
 from understudy.soccer.field import FLAGS
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
-SIMS = [Similarity(form=f, matching=m) for f, m in itertools.product(Form, Matching)]
-SIM_IDS = [f"{s.form}-{s.matching}" for s in SIMS]
+# every form and matching with the default pair cost and presence ranking, and the plain cost
+# without presence (the paper's way) for the default form
+PLAIN = {"pair": PairCost.PLAIN, "presence": False}
+SIMS = [Similarity(form=f, matching=m) for f, m in itertools.product(Form, Matching)] + [
+    Similarity(matching=m, **PLAIN) for m in Matching
+]
+SIM_IDS = [f"{s.form}-{s.matching}-{s.pair}{'-presence' if s.presence else ''}" for s in SIMS]
 BASE_SIZE = 240
 DUPLICATES = 12  # base scenes stored twice, at the end: their ties must go to the first copy
 TOL = 1e-9
@@ -76,11 +88,22 @@ weights_st = st.lists(st.one_of(st.just(0.0), st.floats(0.01, 1.0)), min_size=7,
 )
 
 
-def _assert_same_ranking(got: list[Neighbour], ref_d: np.ndarray, k: int) -> None:
-    """got is a correct k-NN for the reference distances: the same distances in the same order,
-    each case at its reference distance, and only cases within float tolerance may swap."""
-    order = np.lexsort((np.arange(len(ref_d)), ref_d))[:k]
+def _late(query: Scene, scenes: list[Scene], sim: Similarity) -> np.ndarray:
+    """The cases that rank after the others: those that differ from the query in presence."""
+    code = presence(query)
+    return np.array([sim.presence and presence(s) != code for s in scenes], dtype=bool)
+
+
+def _assert_same_ranking(
+    got: list[Neighbour], ref_d: np.ndarray, k: int, late: np.ndarray | None = None
+) -> None:
+    """got is a correct k-NN for the reference distances (those `late` after the others): the
+    same distances in the same order, each case at its reference distance, and only cases within
+    float tolerance (and on the same side of presence) may swap."""
+    late = np.zeros(len(ref_d), dtype=bool) if late is None else late
+    order = np.lexsort((np.arange(len(ref_d)), ref_d, late))[:k]
     assert len(got) == len(order)
+    assert [bool(late[n.index]) for n in got] == late[order].tolist()
     for p, n in enumerate(got):
         want = ref_d[order[p]]
         assert n.distance == pytest.approx(want, rel=TOL, abs=TOL)
@@ -109,11 +132,13 @@ def test_index_equals_reference_on_real_scenes(
     np.testing.assert_allclose(index.type_distances(queries[qi]), ref, rtol=TOL, atol=TOL)
     ref_d = w.as_array() @ ref
     got = index.knn(queries[qi], w, k)
-    _assert_same_ranking(got, ref_d, k)
+    late = _late(queries[qi], scenes, sim)
+    assert np.array_equal(index.mismatch(queries[qi]), late)
+    _assert_same_ranking(got, ref_d, k, late)
     # pruning is exact: the k-NN is a stable sort of the index's own distances, bit for bit
     d = index.distances(queries[qi], w)
     np.testing.assert_allclose(d, ref_d, rtol=TOL, atol=TOL)
-    order = np.lexsort((np.arange(len(d)), d))[:k]
+    order = np.lexsort((np.arange(len(d)), d, late))[:k]
     assert [n.index for n in got] == order.tolist()
     assert [n.distance for n in got] == d[order].tolist()
 
@@ -142,7 +167,8 @@ def test_zero_weight_types_are_skipped_without_changing_the_answer(
     real: tuple[list[Scene], list[Command], list[Scene]], indexes: dict[Similarity, CaseIndex]
 ) -> None:
     _, _, queries = real
-    index = indexes[Similarity()]
+    # without presence ranking: every case is in the running (presence admits fewer first)
+    index = indexes[Similarity(**PLAIN)]
     w = Weights.of([1, 1, 0, 1, 1, 1, 1])
     full = index.type_distances(queries[0])
     d = index.distances(queries[0], w)
@@ -166,12 +192,15 @@ def test_the_numpy_index_agrees(
     real: tuple[list[Scene], list[Command], list[Scene]], indexes: dict[Similarity, CaseIndex]
 ) -> None:
     scenes, actions, queries = real
-    for sim in (Similarity(), Similarity(form=Form.SUMMED)):
+    for sim in (Similarity(), Similarity(form=Form.SUMMED), Similarity(**PLAIN)):
         plain = NumpyIndex.build(scenes, actions, sim)
+        index = indexes.get(sim) or CaseIndex.build(scenes, actions, sim)
         for q in queries[:3]:
             np.testing.assert_allclose(
-                indexes[sim].type_distances(q), plain.type_distances(q), rtol=TOL, atol=TOL
+                index.type_distances(q), plain.type_distances(q), rtol=TOL, atol=TOL
             )
+            w = Weights.equal()
+            _assert_same_ranking(plain.knn(q, w, 5), index.distances(q, w), 5, index.mismatch(q))
 
 
 def test_arrays_round_trip(
@@ -243,6 +272,8 @@ def test_index_equals_reference_on_made_up_scenes(grid: bool, data: st.DataObjec
             matching=st.sampled_from(Matching),
             penalty=st.sampled_from([0.0, 1.0, 10.0]),
             falloff=st.sampled_from([0.0, 0.5, 1.0, 7.0]),
+            pair=st.sampled_from(PairCost),
+            presence=st.booleans(),
         ),
         label="similarity",
     )
@@ -254,7 +285,7 @@ def test_index_equals_reference_on_made_up_scenes(grid: bool, data: st.DataObjec
         assume(_optimum_is_unambiguous(query, base, sim))
     np.testing.assert_allclose(index.type_distances(query), ref, rtol=1e-7, atol=1e-7)
     w = Weights.of(data.draw(weights_st, label="weights"))
-    _assert_same_ranking(index.knn(query, w, 3), w.as_array() @ ref, 3)
+    _assert_same_ranking(index.knn(query, w, 3), w.as_array() @ ref, 3, _late(query, base, sim))
     assert index.grid == grid or not grid
 
 
@@ -265,7 +296,8 @@ def _optimum_is_unambiguous(query: Scene, base: list[Scene], sim: Similarity) ->
             for a in query.of_type(t):
                 for b in case.of_type(t):
                     d = math.hypot(a.x - b.x, a.y - b.y)
-                    gap = sim.pair_cost(d) - sim.unmatched_cost(a.distance or 0.0)
+                    gap = sim.pair_cost(d, a.distance or 0.0, b.distance or 0.0)
+                    gap -= sim.unmatched_cost(a.distance or 0.0)
                     gap -= sim.unmatched_cost(b.distance or 0.0)
                     if abs(gap) < 1e-9:
                         return False
@@ -332,6 +364,8 @@ SIMILARITIES_ST = st.builds(
     matching=st.just(Matching.GREEDY),
     penalty=st.sampled_from([0.0, 1.0, 10.0]),
     falloff=st.sampled_from([0.0, 0.5, 1.0, 7.0]),
+    pair=st.sampled_from(PairCost),
+    presence=st.booleans(),
 )
 
 
@@ -412,7 +446,7 @@ def test_knn_across_blocks_equals_a_full_scan(grid: bool, data: st.DataObject) -
     w = Weights.of(data.draw(weights_st, label="weights"))
     k = data.draw(st.sampled_from([1, 2, 5, 20]), label="k")
     d = index.distances(query, w)
-    order = np.lexsort((np.arange(len(d)), d))[:k]
+    order = np.lexsort((np.arange(len(d)), d, _late(query, base, sim)))[:k]
     got = index.knn(query, w, k)
     assert [n.index for n in got] == order.tolist()
     assert [n.distance for n in got] == d[order].tolist()

@@ -11,16 +11,19 @@ from understudy.protocol import parse_see
 from understudy.retrieve.similarity import (
     Form,
     Matching,
+    PairCost,
     Similarity,
     greedy_pairs,
     optimal_pairs,
+    presence,
     scene_distance,
     type_distances,
 )
 from understudy.soccer.scene import ObjectType
 
-SUMMED = Similarity(form=Form.SUMMED, penalty=10.0, falloff=1.0)
-BOUNDED = Similarity(form=Form.BOUNDED, falloff=1.0)
+# the forms with the plain pair cost, as the paper and the module's first table have them
+SUMMED = Similarity(form=Form.SUMMED, penalty=10.0, falloff=1.0, pair=PairCost.PLAIN)
+BOUNDED = Similarity(form=Form.BOUNDED, falloff=1.0, pair=PairCost.PLAIN)
 
 
 def test_identical_scenes_are_at_distance_zero() -> None:
@@ -105,7 +108,7 @@ def test_optimal_never_costs_more_than_greedy() -> None:
 def test_optimal_leaves_far_pairs_unmatched_when_cheaper() -> None:
     a = list(parse_see("(see 0 ((p) 40 -40))").objects)
     b = list(parse_see("(see 0 ((p) 40 40))").objects)
-    sim = Similarity(form=Form.SUMMED, penalty=10.0, falloff=1.0)
+    sim = SUMMED
     assert optimal_pairs(a, b, sim) == []  # two tiny penalties beat a 51 m pair
     assert greedy_pairs(a, b) == [(0, 0)]
 
@@ -137,3 +140,31 @@ def test_settings_refuse_nonsense() -> None:
         Similarity(penalty=-1)
     with pytest.raises(ValueError):
         Similarity(falloff=math.nan)
+
+
+def test_a_capped_pair_never_costs_more_than_leaving_its_objects_unmatched() -> None:
+    # a ball 40 m off in a case where the query sees it at 50 m: the plain cost is nearly 1,
+    # the capped one the mean of the two unmatched costs, as if it were missing from both
+    q = parse_see("(see 0 ((b) 50 0))")
+    c = parse_see("(see 0 ((b) 10 0))")
+    plain = Similarity(pair=PairCost.PLAIN)
+    capped = Similarity(pair=PairCost.CAPPED)
+    u = capped.unmatched_cost
+    assert type_distances(q, c, plain)[ObjectType.BALL] == pytest.approx(40 / 41)
+    assert type_distances(q, c, capped)[ObjectType.BALL] == pytest.approx((u(50) + u(10)) / 2)
+    # a near pair costs what it did
+    near = parse_see("(see 0 ((b) 10.5 0))")
+    assert type_distances(near, c, capped)[ObjectType.BALL] == pytest.approx(0.5 / 1.5)
+    summed = Similarity(form=Form.SUMMED, pair=PairCost.CAPPED)
+    assert summed.pair_cost(40.0, 50.0, 10.0) == pytest.approx(
+        (summed.unmatched_cost(50) + summed.unmatched_cost(10)) / 2
+    )
+
+
+def test_presence_codes_the_ball_and_the_goals() -> None:
+    assert presence(parse_see("(see 0 ((f c) 5 0) ((l b) 9 9))")) == 0
+    assert presence(parse_see("(see 0 ((b) 5 0))")) == 1
+    assert presence(parse_see("(see 0 ((g l) 5 0) ((b) 2 0))")) == 3
+    assert presence(parse_see("(see 0 ((g r) 5 0))")) == 4
+    # a ball seen without a distance is not seen, as everywhere in the similarity
+    assert presence(parse_see("(see 0 ((b) 0) ((g r) 5 0))")) == 4
