@@ -89,7 +89,8 @@ def run_ga_bench(
     n = min(direct_cases, len(val))
     short = GASettings(population=population, generations=direct_generations, seed=seed)
     direct = evolve(DirectKnn(index, val_scenes[:n], val_kinds[:n]).fitness, short)
-    sub = DistanceTensor(vt.terms[:, :n], vt.actual[:n], vt.base_kinds, vt.kind_names)
+    late = vt.late[:n] if vt.late is not None else None
+    sub = DistanceTensor(vt.terms[:, :n], vt.actual[:n], vt.base_kinds, vt.kind_names, late)
     again = evolve(BatchedKnn(sub).fitness, short)
     direct_per_gen = direct.elapsed_s / direct.generations * (len(val) / n)
     batched_per_gen = ga_s / result.generations

@@ -50,6 +50,7 @@ class DistanceTensor:
     actual: I64  # (Q,) the queries' kind codes
     base_kinds: I64  # (B,) the base cases' kind codes
     kind_names: tuple[str, ...]
+    late: npt.NDArray[np.bool_] | None = None  # (Q, B): ranks after the rest (presence)
 
     @classmethod
     def build(
@@ -62,13 +63,16 @@ class DistanceTensor:
         code = {k: i for i, k in enumerate(names)}
         remap = np.array([code[k] for k in index.kind_names], dtype=np.int64)
         terms = np.empty((N_TYPES, len(queries), len(index)))
+        late = np.zeros((len(queries), len(index)), dtype=np.bool_)
         for i, q in enumerate(queries):
             terms[:, i, :] = index.type_distances(q)
+            late[i] = index.mismatch(q)
         return cls(
             terms,
             np.array([code[k] for k in actual], dtype=np.int64),
             remap[index.kinds.astype(np.int64)] if len(index) else np.zeros(0, np.int64),
             names,
+            late if late.any() else None,
         )
 
     @property
@@ -89,6 +93,7 @@ class _Block:
     terms: npt.NDArray[np.floating]  # (7, c * f) kept base cases, padded to f per row
     cases: I64  # (c, f) base position of each slot (padding repeats a kept one)
     width: int  # f
+    late: npt.NDArray[np.bool_] | None  # (c, f) the slots that rank after the rest, if any
 
 
 class BatchedKnn:
@@ -122,9 +127,13 @@ class BatchedKnn:
         self.k = min(k, tensor.base)
         self.n_kinds = len(tensor.kind_names)
         self.dtype = dtype
-        keep = _undominated(tensor.terms, self.k, probes)
+        late = tensor.late
+        keep = _undominated(tensor.terms, self.k, probes, late)
+        if late is not None:
+            # with k cases that agree on presence, none that disagrees can be among the k
+            keep &= ~(late & ((~late).sum(axis=1, keepdims=True) >= self.k))
         self.kept = int(keep.sum())
-        self._blocks = _pack(tensor.terms, keep, block, dtype)
+        self._blocks = _pack(tensor.terms, keep, block, dtype, late)
 
     def distances_kept(self) -> float:
         """The mean number of base cases per query left after the dominance pruning."""
@@ -147,7 +156,12 @@ class BatchedKnn:
         for b in self._blocks:
             c = len(b.rows)
             d = (w @ b.terms).reshape(p, c, b.width)
-            if self.k == 1:
+            if b.late is not None:
+                late = np.broadcast_to(b.late, d.shape)
+                order = np.lexsort((d, late), axis=2)[:, :, : self.k]  # stable: storage order
+                nb = kinds[b.cases[np.arange(c)[None, :, None], order]]
+                out[:, b.rows] = _vote(nb, self.n_kinds)
+            elif self.k == 1:
                 # argmin takes the first of equal minima: the case stored first
                 nearest = b.cases[np.arange(c)[None, :], d.argmin(axis=2)]
                 out[:, b.rows] = kinds[nearest]
@@ -175,13 +189,16 @@ def _vote(nb: I64, n_kinds: int) -> I64:
     return np.take_along_axis(nb, first[..., None], -1)[..., 0]
 
 
-def _undominated(terms: F64, k: int, probes: int, block: int = 64) -> npt.NDArray[np.bool_]:
+def _undominated(
+    terms: F64, k: int, probes: int, late: npt.NDArray[np.bool_] | None, block: int = 64
+) -> npt.NDArray[np.bool_]:
     """(Q, B): the base cases that fewer than k others dominate, for each query.
 
-    Case a dominates case b when a is no farther in any term and either comes first in storage
-    or is strictly nearer in every term: then a ranks before b under every non-negative weight
-    set. Only the `probes` cases of smallest term sum are tried as dominators (a cheap subset, so
-    some dominated cases stay: the answer is unchanged, only the saving is smaller).
+    Case a dominates case b when a is no farther in any term, ranks no later by presence
+    (`late`), and either comes first in storage or is strictly nearer in every term: then a
+    ranks before b under every non-negative weight set. Only the `probes` cases of smallest
+    term sum are tried as dominators (a cheap subset, so some dominated cases stay: the answer
+    is unchanged, only the saving is smaller).
     """
     _, q, n = terms.shape
     s = min(probes, n)
@@ -199,13 +216,21 @@ def _undominated(terms: F64, k: int, probes: int, block: int = 64) -> npt.NDArra
             hi = x[t][:, None, :]
             le &= lo <= hi
             lt &= lo < hi
+        if late is not None:
+            lb = late[a : a + c]  # (c, n)
+            lp = np.take_along_axis(lb, pr, 1)  # (c, s)
+            le &= lp[:, :, None] <= lb[:, None, :]
         dom = le & ((pr[:, :, None] < pos[None, None, :]) | lt)  # never itself: not < itself
         keep[a : a + c] = dom.sum(axis=1) < k
     return keep
 
 
 def _pack(
-    terms: F64, keep: npt.NDArray[np.bool_], block: int, dtype: type[np.floating]
+    terms: F64,
+    keep: npt.NDArray[np.bool_],
+    block: int,
+    dtype: type[np.floating],
+    late: npt.NDArray[np.bool_] | None,
 ) -> list[_Block]:
     # Rows sorted by how many cases they keep, so each block pads little.
     sizes = keep.sum(axis=1)
@@ -216,12 +241,26 @@ def _pack(
         f = int(sizes[rows].max())
         x = np.full((terms.shape[0], len(rows), f), _PAD, dtype=dtype)
         cases = np.zeros((len(rows), f), dtype=np.int64)
+        lb = np.zeros((len(rows), f), dtype=np.bool_)
+        mixed = False  # a row keeps cases on both sides of presence: it needs the two keys
         for j, r in enumerate(rows):
             cols = np.flatnonzero(keep[r])  # ascending: storage order survives
             x[:, j, : len(cols)] = terms[:, r, cols]
             cases[j, : len(cols)] = cols
             cases[j, len(cols) :] = cols[0]
-        blocks.append(_Block(rows.astype(np.int64), x.reshape(terms.shape[0], -1), cases, f))
+            if late is not None:
+                lb[j, : len(cols)] = late[r, cols]
+                lb[j, len(cols) :] = True  # padding: after every real case
+                mixed = mixed or 0 < int(late[r, cols].sum()) < len(cols)
+        blocks.append(
+            _Block(
+                rows.astype(np.int64),
+                x.reshape(terms.shape[0], -1),
+                cases,
+                f,
+                lb if mixed else None,
+            )
+        )
     return blocks
 
 

@@ -77,6 +77,7 @@ def test_kinds_are_coded_over_base_and_queries(split: Split) -> None:
 )
 @given(population=POPULATION, k=st.sampled_from([1, 2, 3, 5]))
 def test_batched_equals_direct_knn(split: Split, population: list[list[float]], k: int) -> None:
+    assert split.tensor.late is not None  # presence ranks some cases last (the default)
     w = np.array([Weights.of(p).values for p in population])
     batched = BatchedKnn(split.tensor, k)
     direct = DirectKnn(
@@ -108,9 +109,15 @@ def test_batched_equals_the_pure_reference(split: Split) -> None:
     levels=st.integers(1, 4),
     k=st.integers(1, 6),
     population=WHOLE_POPULATION,
+    late_share=st.sampled_from([0.0, 0.3, 0.9]),
 )
 def test_pruning_keeps_every_answer_under_heavy_ties(
-    seed: int, shape: tuple[int, int], levels: int, k: int, population: list[list[float]]
+    seed: int,
+    shape: tuple[int, int],
+    levels: int,
+    k: int,
+    population: list[list[float]],
+    late_share: float,
 ) -> None:
     """Terms drawn from a few values make many exact ties; the pruned, blocked answer must be
     the plain scan's (stable order by distance, then majority vote, closest kind on a tie).
@@ -120,7 +127,11 @@ def test_pruning_keeps_every_answer_under_heavy_ties(
     rng = np.random.default_rng(seed)
     q, b = shape
     terms = rng.integers(0, levels + 1, size=(7, q, b)).astype(np.float64)
-    tensor = DistanceTensor(terms, rng.integers(0, 3, q), rng.integers(0, 3, b), ("a", "b", "c"))
+    # cases that differ from the query in presence rank after the others, whatever the distance
+    late = rng.random((q, b)) < late_share if late_share else None
+    tensor = DistanceTensor(
+        terms, rng.integers(0, 3, q), rng.integers(0, 3, b), ("a", "b", "c"), late
+    )
     w = np.array(population)
     got = BatchedKnn(
         tensor, k, probes=int(rng.integers(1, 40)), block=int(rng.integers(1, 5))
@@ -128,7 +139,8 @@ def test_pruning_keeps_every_answer_under_heavy_ties(
     for pi, row in enumerate(w):
         for qi in range(q):
             d = row @ terms[:, qi, :]
-            nearest = np.lexsort((np.arange(b), d))[: min(k, b)]
+            after = np.zeros(b, dtype=bool) if late is None else late[qi]
+            nearest = np.lexsort((np.arange(b), d, after))[: min(k, b)]
             kinds = tensor.base_kinds[nearest].tolist()
             top = max(kinds.count(x) for x in kinds)
             assert got[pi, qi] == next(x for x in kinds if kinds.count(x) == top)
