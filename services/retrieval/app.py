@@ -51,7 +51,11 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         app.state.indexes = IndexCache(
             store,
             int(settings.index_memory_mb * (1 << 20)),
-            Similarity(form=settings.similarity_form),
+            Similarity(
+                form=settings.similarity_form,
+                pair=settings.similarity_pair,
+                presence=settings.similarity_presence,
+            ),
             metrics,
         )
         app.state.pool = FairPool(settings.work_threads, settings.team_concurrency)

@@ -19,7 +19,7 @@ from pydantic import (
 )
 
 from services.conformance import Integer, RequestBody
-from understudy.retrieve.similarity import Matching
+from understudy.retrieve.similarity import Matching, PairCost
 from understudy.retrieve.weights import TYPE_LABELS
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
@@ -271,6 +271,17 @@ class _Settings(RequestBody):
     case_base: Name = Field(examples=["krislet"])
     k: Integer = Field(5, ge=1, le=64)
     matching: Matching = Field(default=Matching.GREEDY, strict=False)
+    pair: PairCost | None = Field(
+        default=None,
+        strict=False,
+        description="a matched pair's cost, `capped` or `plain`; the service's setting when left"
+        " out",
+    )
+    presence: bool | None = Field(
+        default=None,
+        description="whether cases that differ from the query in seeing the ball or a goal rank"
+        " after the others; the service's setting when left out",
+    )
     weights: Name | WeightList | WeightMap | None = Field(
         None,
         description="a stored weight set's name, seven numbers (ball, goal, flag, line,"

@@ -6,7 +6,7 @@ from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
-from understudy.retrieve.similarity import Form
+from understudy.retrieve.similarity import Form, PairCost, Similarity
 from understudy.store.engine import DEFAULT_URL
 
 __all__ = ["Settings"]
@@ -48,6 +48,13 @@ class Settings(BaseSettings):
     )
     max_log_lines: int = Field(default=DEFAULT_LIMITS.max_lines, gt=0, description="most lines")
     similarity_form: Form = Form.BOUNDED
+    similarity_pair: PairCost = Field(
+        default=Similarity().pair, description="a matched pair's cost: capped or plain"
+    )
+    similarity_presence: bool = Field(
+        default=Similarity().presence,
+        description="cases that differ from the query in seeing the ball or a goal rank last",
+    )
     preload: bool = Field(
         default=False,
         description="build every case base's index at start-up, before "

@@ -28,7 +28,7 @@ from services.conformance import Integer, RequestBody, conform
 from services.trainer.settings import ENV_PREFIX, Settings
 from services.trainer.supervisor import Supervisor
 from understudy.learn.ga import GASettings
-from understudy.retrieve.similarity import Form, Matching
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
 from understudy.store.jobs import JobInfo, Jobs
 from understudy.store.records import Conflict, NotFound, TeamInfo
 from understudy.store.repository import Store
@@ -89,6 +89,8 @@ class SimilarityIn(RequestBody):
     matching: Matching = Field(default=Matching.GREEDY, strict=False)
     penalty: float = Field(default=10.0, ge=0, le=MAX_SIMILARITY)
     falloff: float = Field(default=1.0, ge=0, le=MAX_SIMILARITY)
+    pair: PairCost = Field(default=Similarity().pair, strict=False)
+    presence: bool = Field(default=Similarity().presence)
 
 
 class JobRequest(RequestBody):

@@ -21,7 +21,7 @@ from understudy.evaluate.offline import (
     evaluate,
     load_cases,
 )
-from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
 
@@ -56,6 +56,10 @@ def evaluate_command(
     form: Form = typer.Option(Similarity().form, help="the similarity form"),
     penalty: float = typer.Option(Similarity().penalty, help="unmatched penalty (summed form)"),
     falloff: float = typer.Option(Similarity().falloff, help="distance at which it halves (m)"),
+    pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
+    presence: bool = typer.Option(
+        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
+    ),
     selection: Selection = typer.Option(Selection.NEAREST, help="action parameters from"),
     reuse: Reuse = typer.Option(
         Reuse.ADAPTED, help="parameters carried over relative to the scene, or verbatim (paper)"
@@ -73,7 +77,14 @@ def evaluate_command(
             base_size=_size(base_size),
             test_size=_size(test_size),
             k=k,
-            similarity=Similarity(form=form, matching=matching, penalty=penalty, falloff=falloff),
+            similarity=Similarity(
+                form=form,
+                matching=matching,
+                penalty=penalty,
+                falloff=falloff,
+                pair=pair,
+                presence=presence,
+            ),
             selection=selection,
             reuse=reuse,
             actions=_actions(actions),

@@ -23,7 +23,7 @@ from understudy.learn.experiment import (
 from understudy.learn.expert import expert_weights
 from understudy.learn.ga import GASettings
 from understudy.learn.ga import Progress as GAProgress
-from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
 
 __all__ = ["experiment", "load_cases", "plot_fitness"]
 
@@ -75,6 +75,10 @@ def experiment(
     seed: int = typer.Option(0, help="seed of the first run; run r uses seed + r"),
     form: Form = typer.Option(Form.BOUNDED, help="similarity form"),
     matching: Matching = typer.Option(Matching.GREEDY, help="player matching"),
+    pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
+    presence: bool = typer.Option(
+        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
+    ),
     expert: str = typer.Option("krislet", help="whose expert weights"),
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
     out: Path | None = typer.Option(None, file_okay=False, help="write report.md, JSON, PNG"),
@@ -88,7 +92,7 @@ def experiment(
             runs=runs,
             seed=seed,
             ga=GASettings(population=population, generations=generations, k=k),
-            similarity=Similarity(form=form, matching=matching),
+            similarity=Similarity(form=form, matching=matching, pair=pair, presence=presence),
         )
         expert_w = expert_weights(expert)
     except ValueError as e:

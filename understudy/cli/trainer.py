@@ -18,7 +18,7 @@ from understudy.cli.experiment import load_cases
 from understudy.learn.ga import GASettings
 from understudy.learn.ga import Progress as GAProgress
 from understudy.learn.training import Cases, Plan, train
-from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
 from understudy.retrieve.weights import Weights
 
 __all__ = ["jobs_app", "serve_trainer", "train_command"]
@@ -73,6 +73,10 @@ def train_command(
     patience: int | None = typer.Option(None, min=1, help="early stopping"),
     form: Form = typer.Option(Form.BOUNDED),
     matching: Matching = typer.Option(Matching.GREEDY),
+    pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
+    presence: bool = typer.Option(
+        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
+    ),
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Learn weights locally from logs, with a progress bar; print them and their test scores."""
@@ -81,7 +85,7 @@ def train_command(
             base, validation, test_size,
             GASettings(population=population, generations=generations, k=k, seed=seed,
                        patience=patience),
-            Similarity(form=form, matching=matching),
+            Similarity(form=form, matching=matching, pair=pair, presence=presence),
         )  # fmt: skip
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None

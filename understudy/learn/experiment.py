@@ -133,6 +133,8 @@ class ExperimentResult:
                 "matching": str(s.similarity.matching),
                 "penalty": s.similarity.penalty,
                 "falloff": s.similarity.falloff,
+                "pair": str(s.similarity.pair),
+                "presence": s.similarity.presence,
             },
         }
         out["runs"] = [
@@ -222,7 +224,9 @@ def markdown_report(result: ExperimentResult) -> str:
         f"{s.base} base and {s.validation} validation cases from the training logs, "
         f"{s.test} test cases from the test logs; GA population {s.ga.population}, "
         f"{s.ga.generations} generations, k={s.ga.k}; similarity {s.similarity.form}, "
-        f"{s.similarity.matching} matching. Mean ± std over runs, on the test cases.",
+        f"{s.similarity.matching} matching, {s.similarity.pair} pair cost, presence "
+        f"{'first' if s.similarity.presence else 'ignored'}. Mean ± std over runs, on the test "
+        "cases.",
         "",
         "| weights | accuracy | global F | "
         + " | ".join(f"recall {k}" for k in kinds)

@@ -118,6 +118,8 @@ class Plan:
                 "matching": str(s.matching),
                 "penalty": s.penalty,
                 "falloff": s.falloff,
+                "pair": str(s.pair),
+                "presence": s.presence,
             },
         }
 

@@ -146,6 +146,14 @@ class Similarity:
     presence: bool = True
 
     def __post_init__(self) -> None:
+        # settings read back from JSON come as plain strings, which `is` would never match
+        for name, kind in (("form", Form), ("matching", Matching), ("pair", PairCost)):
+            try:
+                object.__setattr__(self, name, kind(getattr(self, name)))
+            except ValueError:
+                raise ValueError(f"{name} must be one of {[str(v) for v in kind]}") from None
+        if not isinstance(self.presence, bool):
+            raise ValueError("presence must be true or false")
         if not (math.isfinite(self.penalty) and self.penalty >= 0):
             raise ValueError("penalty must be finite and non-negative")
         if not (math.isfinite(self.falloff) and self.falloff >= 0):

@@ -12,7 +12,7 @@ import asyncio
 import time
 from collections.abc import AsyncIterator, Callable, Coroutine
 from contextlib import asynccontextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Annotated, Any, NoReturn
 
 from fastapi import APIRouter, Depends, HTTPException, Request, Response
@@ -39,7 +39,7 @@ from services.retrieval.settings import Settings
 from understudy.protocol import Command, ProtocolError, parse_see
 from understudy.retrieve import cost
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.similarity import Matching, Similarity
+from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import select_action
@@ -131,7 +131,10 @@ async def _prepare(s: _Settings, ctx: _Serving) -> tuple[LoadedIndex, CaseIndex,
     if len(loaded.index) == 0:
         raise HTTPException(409, f"case base {s.case_base!r} holds no cases yet")
     sim = loaded.index.similarity
-    index = loaded.with_similarity(Similarity(sim.form, s.matching, sim.penalty, sim.falloff))
+    presence = sim.presence if s.presence is None else s.presence
+    index = loaded.with_similarity(
+        replace(sim, matching=s.matching, pair=s.pair or sim.pair, presence=presence)
+    )
     return loaded, index, weights
 
 

@@ -140,6 +140,11 @@ def test_settings_refuse_nonsense() -> None:
         Similarity(penalty=-1)
     with pytest.raises(ValueError):
         Similarity(falloff=math.nan)
+    with pytest.raises(ValueError, match="pair must be one of"):
+        Similarity(pair="huge")  # type: ignore[arg-type]
+    # settings read back from JSON are plain strings: they become the enums
+    sim = Similarity(form="summed", pair="plain")  # type: ignore[arg-type]
+    assert sim.form is Form.SUMMED and sim.pair is PairCost.PLAIN
 
 
 def test_a_capped_pair_never_costs_more_than_leaving_its_objects_unmatched() -> None:

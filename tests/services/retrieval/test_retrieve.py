@@ -11,7 +11,7 @@ from tests.sides import from_both_sides, situation
 from understudy.cases.pairing import read_cases
 from understudy.protocol import parse_see
 from understudy.retrieve.index import CaseIndex
-from understudy.retrieve.similarity import Matching, Similarity
+from understudy.retrieve.similarity import Matching, PairCost, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import CaseAttributes
 from understudy.reuse.selection import Selection, select_action
@@ -29,10 +29,16 @@ async def test_retrieve_matches_the_core(
 ) -> None:
     base = [c for p in small_logs[:2] for c in read_cases(p)[0]]
     weights = Weights.of([0.4, 0.18, 0, 0.05, 0.37, 0, 0])
-    for matching in Matching:
-        index = CaseIndex.build(
-            [c.scene for c in base], [c.action for c in base], Similarity(matching=matching)
-        )
+    # the service's similarity (the default), each matching; and the plain pair cost without
+    # presence ranking, asked for in the request
+    plain = {"pair": PairCost.PLAIN, "presence": False}
+    for matching, extra in [
+        (Matching.GREEDY, {}),
+        (Matching.OPTIMAL, {}),
+        (Matching.GREEDY, plain),
+    ]:
+        sim = Similarity(matching=matching, **extra)  # type: ignore[arg-type]
+        index = CaseIndex.build([c.scene for c in base], [c.action for c in base], sim)
         for see, team in _query_cases(small_logs)[:5]:
             r = await client.post(
                 "/retrieve",
@@ -45,6 +51,7 @@ async def test_retrieve_matches_the_core(
                     "matching": matching,
                     "weights": list(weights.values),
                     "selection": "mean",
+                    **extra,
                 },
             )
             assert r.status_code == 200, r.text

@@ -10,8 +10,9 @@ import httpx
 import pytest
 from sqlalchemy import update
 
-from services.trainer.worker import Worker
+from services.trainer.worker import Worker, plan_of
 from tests.services.trainer.conftest import QUICK_GA, Team, job_body
+from understudy.retrieve.similarity import Form, PairCost, Similarity
 from understudy.store.jobs import Jobs
 from understudy.store.models import TrainingJob
 from understudy.store.repository import Store
@@ -131,6 +132,7 @@ async def test_cancel_finished_is_a_conflict(
         ({"split": {"base": 0}}, 422, ""),
         ({"weight_set": "no spaces"}, 422, ""),
         ({"similarity": {"matching": "psychic"}}, 422, ""),
+        ({"similarity": {"pair": "huge"}}, 422, ""),
     ],
 )  # fmt: skip
 async def test_bad_requests_are_refused(
@@ -199,3 +201,18 @@ async def test_quick_ga_defaults_are_recorded(client: httpx.AsyncClient, team: T
     job = await _submit(client, team)
     ga = job["request"]["ga"]  # type: ignore[index]
     assert ga["population"] == QUICK_GA["population"] and ga["tournament"] == 3
+
+
+async def test_the_similarity_asked_for_is_the_one_trained_with(
+    client: httpx.AsyncClient, team: Team
+) -> None:
+    sim = {"form": "summed", "pair": "plain", "presence": False}
+    job = await _submit(client, team, similarity=sim)
+    plan = plan_of(job["request"])  # type: ignore[arg-type]
+    assert plan.similarity == Similarity(
+        form=Form.SUMMED, falloff=1.0, pair=PairCost.PLAIN, presence=False
+    )
+    assert plan.similarity.form is Form.SUMMED  # an enum again, not the stored string
+    default = plan_of((await _submit(client, team))["request"])  # type: ignore[arg-type]
+    assert default.similarity.pair is Similarity().pair
+    assert default.similarity.presence is Similarity().presence
