@@ -14,6 +14,7 @@ from rich.table import Table
 
 from understudy.cli.progress import progress
 from understudy.play.live import LatePolicy
+from understudy.retrieve.similarity import Matching, PairCost, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
 
@@ -41,6 +42,10 @@ def retrieval(
     queries: int = typer.Option(200, min=1, help="single queries per size and weight setting"),
     data: Path = typer.Option(_DATA, help="the Krislet logs (game1..3 folders)"),
     seed: int = typer.Option(0, help="seed for the jitter and the query sample"),
+    pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
+    presence: bool = typer.Option(
+        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
 ) -> None:
     """k=1 greedy retrieval on case bases built from the real logs (game1-2; repeated with small
@@ -72,7 +77,10 @@ def retrieval(
             err.print(m)
             bar.update(stage, description=m)
 
-        results = run_retrieval(base, held_out, wanted, queries=queries, seed=seed, progress=say)
+        sim = Similarity(matching=Matching.GREEDY, pair=pair, presence=presence)
+        results = run_retrieval(
+            base, held_out, wanted, queries=queries, seed=seed, similarity=sim, progress=say
+        )
         bar.update(stage, description="the plain NumPy index, for comparison")
         plain = numpy_index_us_per_case(base, held_out, WEIGHT_SETTINGS["all"])
     err.print(

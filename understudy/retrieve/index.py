@@ -39,6 +39,19 @@ cases left after that (2-5 %) are batched and get their terms in `EVAL_ORDER`, e
 soon as its partial sum plus the bounds still to come cannot beat the k-th best.
 `lower_bounds` and `group_lower_bounds` expose the bounds (tested to never exceed the terms,
 and the cases' bounds).
+
+The capped pair cost (`similarity.PairCost.CAPPED`) lowers every pair to at most the mean of its
+two objects' unmatched costs, so each bound takes the same minimum with a lower bound of that
+mean: the query object's cost, exact, and the case object's at a range no nearer than it can be
+(the ball's float32 range rounded up, the group's largest range of a goal or line slot, the
+far bin of the player bound; 0 where the bound knows no range, the near bin's half).
+
+Presence (`Similarity.presence`). Each case's `presence` code (3 bits: ball, `g l`, `g r`, from
+the dense slots) is kept beside the layout, and each group's codes as 8 bits. The k-NN then
+scans twice, with the same bounds: first only the cases of the query's code (groups without it
+skipped whole), then, if they are fewer than k, the others for the rest; so it ranks by
+(presence differs, distance, index), as `knn.knn_reference` does. `distances` and
+`type_distances` do not depend on it; `mismatch` says which cases rank late.
 `NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.retrieve.index_numpy` is the
 earlier all-NumPy index, kept as a second oracle.
 """

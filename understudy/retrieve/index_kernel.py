@@ -22,6 +22,10 @@ it is at most each of its cases' bounds (the goals' and lines' part is added out
 dropped as soon as its partial sum plus the bounds still to come, with its index, ranks at or
 after the current k-th best (distance, index) pair (a group, once its bound exceeds the k-th
 best distance); the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
+Under the capped pair cost (a form code or'd with `CAPPED`) each pair bound is also capped, by
+a lower bound of the mean unmatched cost (`_pair_cost` rises with each of its arguments), so it
+stays a lower bound. A presence-restricted scan (`SAME_PRESENCE`, `OTHER_PRESENCE`) admits only
+its cases into the running; the bounds are those of the unrestricted scan.
 """
 
 from __future__ import annotations

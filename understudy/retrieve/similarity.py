@@ -24,8 +24,12 @@ Two forms (a setting, chosen by measurement; see `understudy evaluate`):
   on one side only do not dilute it; a type with no pair at all is at distance 1 when either
   scene holds one of it (0 when neither does).
 
+Two more settings, described below with their measurements: the pair cost (`PairCost`: plain,
+as above, or capped) and whether cases that differ from the query in presence rank last.
+
 The default, BOUNDED with a 10 m falloff, was chosen by measurement on the shared Krislet logs
-(1-NN, greedy; accuracy with equal / expert weights; `understudy evaluate --form F --falloff X`):
+(1-NN, greedy, the plain pair cost and no presence ranking; accuracy with equal / expert
+weights; `understudy evaluate --form F --falloff X`):
 
 | form, falloff      | g1-2 -> g3, all | g1: 9 -> 10th, all | g1-2 -> g3, 350 |
 | ------------------ | --------------- | ------------------ | --------------- |
@@ -67,19 +71,42 @@ with the ball within 1 m and the goal attacked in view, 43 are answered by a tur
 kick (20 of the turns come right after a kick): kicking on every one of them would have a kick
 precision of 0.56 there.
 
-What did help under both weight sets (measured with a throwaway engine whose terms equal
-`type_distances`, not yet in the fast index): presence first, then the capped cost. Cases whose
-pattern of presence of the ball and the two goals differs from the query's rank after every
-case that agrees (the server reports these whenever they are in the view cone, so presence is
-exact where positions are noisy), and pairs cost `min(d/(1+d), (u(r_a) + u(r_b)) / 2)`:
+What did help under both weight sets, first measured with a throwaway engine and now the
+default: presence first, then the capped cost. `Similarity.presence`: cases whose `presence`
+(which of the ball, `g l` and `g r` they see; the server reports these whenever they are in the
+view cone, so presence is exact where positions are noisy) differs from the query's rank after
+every case that agrees, whatever their distances (`knn_reference`; the distance itself is
+unchanged). `Similarity.pair = PairCost.CAPPED`: a pair costs `min(d/(1+d), (u(r_a) + u(r_b)) / 2)`,
+never more than leaving its two objects unmatched (the summed form: `min(d, (p(r_a) + p(r_b)) /
+2)`). `presence=False, pair=PairCost.PLAIN` is the similarity before (`understudy evaluate
+--pair plain --no-presence`). Measured with the index (`understudy evaluate`, seed 0, games 1-2
+-> game 3; the whole base of 45,181 cases against all 15,004 game-3 cases, its 55 kicks
+among them; each cell: accuracy, global F, kick recall, parameter agreement; "plain" is the
+similarity before, "presence" and "capped" each alone, "both" the default):
 
-| similarity             | expert k=1     | expert k=5     | equal k=1      | equal k=5      |
-| ---------------------- | -------------- | -------------- | -------------- | -------------- |
-| today's                | .961/.05/.63   | .957/.02/.67   | .803/.02/.66   | .772/.02/.63   |
-| presence, today's cost | .922/.76/.84   | .928/.71/.85   | .792/.42/.77   | .795/.15/.71   |
-| presence, capped cost  | .986/.82/.86   | .968/.76/.86   | .802/.40/.74   | .797/.27/.66   |
+| similarity | expert k=1         | expert k=5         | equal k=1          | equal k=5          |
+| ---------- | ------------------ | ------------------ | ------------------ | ------------------ |
+| plain      | .960 .656 .05 .924 | .958 .646 .02 .923 | .803 .526 .02 .716 | .791 .517 .02 .721 |
+| presence   | .923 .810 .76 .895 | .921 .814 .71 .895 | .785 .628 .42 .747 | .792 .563 .15 .760 |
+| capped     | .984 .773 .45 .954 | .984 .766 .24 .957 | .788 .628 .35 .762 | .777 .590 .27 .755 |
+| both (now) | .984 .881 .82 .955 | .973 .861 .76 .946 | .812 .684 .40 .785 | .799 .627 .27 .774 |
 
-Building it needs exact lower bounds for the capped cost and a presence key in the kernel.
+and by the paper's protocol (a base of 350 cases, 3,000 test cases, 12 kicks among them):
+
+| similarity | expert k=1         | expert k=5         | equal k=1          | equal k=5          |
+| ---------- | ------------------ | ------------------ | ------------------ | ------------------ |
+| plain      | .790 .500 .00 .720 | .713 .450 .00 .634 | .589 .365 .00 .497 | .532 .333 .00 .460 |
+| presence   | .791 .628 .42 .760 | .752 .424 .00 .727 | .723 .415 .00 .687 | .720 .379 .00 .696 |
+| capped     | .811 .575 .17 .786 | .774 .431 .00 .756 | .669 .366 .00 .651 | .708 .323 .00 .696 |
+| both (now) | .804 .575 .17 .758 | .741 .395 .00 .729 | .690 .398 .00 .653 | .724 .361 .00 .698 |
+
+On the whole base the two together beat the plain similarity on every figure; of the four
+they are best or tied everywhere but expert k=5's accuracy and parameter agreement (capped
+alone: .984 / .957) and equal k=1's kick recall (presence alone: .42). By the paper's protocol
+they raise accuracy and parameter agreement at every setting and global F at all but expert
+k=5 (.395 against .450); with 12 kicks in the test set its kick figures say little. On the 280
+game-3 sees with the ball within reach (whole base, expert, k=1) accuracy went from .629 to
+.857, kick precision from .06 to .60 and parameter agreement from .20 to .49.
 """
 
 from __future__ import annotations
