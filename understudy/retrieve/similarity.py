@@ -107,6 +107,18 @@ they raise accuracy and parameter agreement at every setting and global F at all
 k=5 (.395 against .450); with 12 kicks in the test set its kick figures say little. On the 280
 game-3 sees with the ball within reach (whole base, expert, k=1) accuracy went from .629 to
 .857, kick precision from .06 to .60 and parameter agreement from .20 to .49.
+
+Live it is mixed (`understudy bench play --players 5 --cycles 600 --matches 3 --fast
+--no-baseline`, one case base per uniform number, expert weights, the built-in Krislet as each
+imitator's puppet; before: the service run with `UNDERSTUDY_SIMILARITY_PAIR=plain
+UNDERSTUDY_SIMILARITY_PRESENCE=false`; kind fidelity on the imitators' own sees): within reach
+.64 over 412 sees before, .79 over 67 now (the imitators kick, 1.8 kicks a player against 0, and
+scored 4 goals in 3 matches against 0), far and centred .77 -> .96, but far and off centre
+.82 -> .41, so .86 -> .75 over all. Off centre Krislet turns to the ball; the imitator now
+dashes. A likely cause: a far ball's pair cost reaches its cap (u(30 m) = .25) once the two
+positions are a third of a metre apart, a degree at 20 m, so cases whose ball is a few degrees
+off are no farther than those straight ahead; offline, on the dense whole base, off-centre
+accuracy barely moved (.965 -> .958). Not yet solved (issue 15).
 """
 
 from __future__ import annotations
