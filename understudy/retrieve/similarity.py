@@ -115,10 +115,14 @@ UNDERSTUDY_SIMILARITY_PRESENCE=false`; kind fidelity on the imitators' own sees)
 .64 over 412 sees before, .79 over 67 now (the imitators kick, 1.8 kicks a player against 0, and
 scored 4 goals in 3 matches against 0), far and centred .77 -> .96, but far and off centre
 .82 -> .41, so .86 -> .75 over all. Off centre Krislet turns to the ball; the imitator now
-dashes. A likely cause: a far ball's pair cost reaches its cap (u(30 m) = .25) once the two
-positions are a third of a metre apart, a degree at 20 m, so cases whose ball is a few degrees
-off are no farther than those straight ahead; offline, on the dense whole base, off-centre
-accuracy barely moved (.965 -> .958). Not yet solved (issue 15).
+dashes. Offline it is the goals' part of presence, not the cap, that costs: with one player's
+games 1-2 as the base and its game 3 as the test (Carleton 1 and 3, University 2 and 4;
+expert, k=1), far-and-off-centre accuracy is .905 plain, .752 with presence alone, .946 with
+the cap alone and .886 with both; with the ball's presence alone (goals left out of the code)
+it is .898 (plain cost) and .946 (capped), but within reach falls back from .85 to .61 / .66.
+Near the ball which goal a case sees is what tells a kick from a turn; far from it Krislet
+looks at the ball alone, and ranking by the goals first keeps out the cases whose ball is where
+the query's is. Not yet solved (issue 15).
 """
 
 from __future__ import annotations
