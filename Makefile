@@ -15,7 +15,7 @@ test: install
 	$(PY) -m ruff format --check .
 	$(PY) -m ruff check .
 	$(PY) -m mypy
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n auto --dist loadscope
 
 # The whole system end to end in a few minutes: everything lands in demo-out/ (report.html).
 demo: install

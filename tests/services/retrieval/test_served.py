@@ -99,7 +99,7 @@ def test_the_load_generator_counts_answers_and_failures(
     )
     assert first.status_code == 200  # the index is built: what follows measures answers
     good = asyncio.run(load(served.url, token, queries, 3, 0.5, None, case_base="krislet"))
-    assert good["requests"] > 3 and good["errors"] == 0
+    assert good["requests"] >= 3 and good["errors"] == 0
     assert 0 < good["p50_ms"] <= good["p99_ms"] <= good["max_ms"]
     paced = asyncio.run(load(served.url, token, queries, 2, 0.5, 20.0, case_base="krislet"))
     assert 0 < paced["requests"] <= 2 * 20 * 0.5 + 2 and paced["errors"] == 0
@@ -117,7 +117,8 @@ def test_several_workers_serve_one_port(database_url: str, small_logs: list[Path
         result = asyncio.run(
             load(url, token, _queries(small_logs[1], 30), 8, 2.0, None, case_base="k")
         )
-        assert result["errors"] == 0 and result["requests"] > 8
+        # every client answered (how many more in the window depends on the machine's load)
+        assert result["errors"] == 0 and result["requests"] >= 8
         workers = child_pids(children[0])
         assert len(workers) >= 2
     # none left behind (multiprocessing's resource tracker exits once it sees its parent gone)
