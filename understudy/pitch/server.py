@@ -197,7 +197,7 @@ class PitchServer:
             lambda: _Endpoint(self), local_addr=(self.host, self.port)
         )
         self._main = transport
-        self.port = transport.get_extra_info("sockname")[1]
+        self.port = int(transport.get_extra_info("sockname")[1])
         return self.port
 
     def stop(self) -> None:

@@ -433,8 +433,8 @@ def _ball_bounds(
             dy = y - qy
             dist = math.sqrt(dx * dx + dy * dy)
             # float32 storage moves a point by < 1e-7 of its range, itself < dist + the query's
-            g = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
-            v = g if summed else g / (1.0 + g)
+            gap = max(0.0, dist - BALL_SLACK * (1.0 + dist + qr))
+            v = gap if summed else gap / (1.0 + gap)
             v = wt * max(0.0, v - BOUND_SLACK * (1.0 + v))
             out[off + j] = absent if x != x else v
     elif form == MATCHED or falloff == 0.0:
