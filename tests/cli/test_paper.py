@@ -31,18 +31,26 @@ def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
         assert len(e["runs"]) == 2 and 0 <= e["equal"]["accuracy_mean"] <= 1
         assert set(a["whole_base"]) == {"equal", "expert"}
         assert a["whole_base"]["equal"]["test_size"] == a["test_cases"]
+        # the imitators played with the agent as puppet: its answers to their own sees scored
+        live = a["live"]["live_fidelity"]
+        assert live["paired"] > 0 and 0 <= live["kind_params"] <= live["kind"] <= 1
+        assert set(live["by_situation"]) == {
+            "ball_unseen", "far_off_centre", "far_centred", "within_reach"
+        }  # fmt: skip
+        assert a["live"]["teams"] == ["Understudy", "Krislets"]
     md = (out / "paper.md").read_text()
     for heading in ("## Table 1", "## Table 2", "## Table 3"):
         assert heading in md
     assert "| ChaseBall |" in md and "83.22%" in md  # ours beside the paper's
     assert "| NewKrislet (attacker/defender) | learned |" in md
+    assert "## Live fidelity" in md and "| ChaseBall | " in md.split("## Live fidelity")[1]
 
 
 def test_paper_refuses_an_unknown_agent_and_too_few_cases(tmp_path: Path) -> None:
-    r = understudy("paper", "--out", str(tmp_path), "--agents", "cmunited")
+    r = understudy("paper", "--out", str(tmp_path), "--agents", "cmunited", "--no-live")
     assert r.returncode == 2 and "cmunited" in r.stderr
     r = understudy(
         "paper", "--out", str(tmp_path), "--agents", "linerun", "--matches", "2",
-        "--cycles", "100", "--runs", "1", "--generations", "1",
+        "--cycles", "100", "--runs", "1", "--generations", "1", "--no-live",
     )  # fmt: skip
     assert r.returncode == 1 and "record more" in r.stderr

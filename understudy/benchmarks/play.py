@@ -56,7 +56,10 @@ def _fill(
     cases: int | None,
     log: Callable[[str], None],
     sources: Callable[[int], list[Path]] = shared_logs,
+    name: str = "Carleton_{unum}",
 ) -> str:
+    """A migrated store at `db` with a team and, per uniform number, case base `name` of that
+    player's logs (`sources`), repeated up to `cases` when given; the team's token."""
     from understudy.store.engine import migrate
     from understudy.store.logfiles import parse_log
     from understudy.store.repository import Store
@@ -71,9 +74,10 @@ def _fill(
                 rows = [r for path in sources(unum) for r in parse_log(path).rows]
                 if cases is not None:
                     rows = [rows[i % len(rows)] for i in range(cases)]
-                cb = await store.create_case_base(team.id, f"Carleton_{unum}")
-                await store.add_cases(cb.id, f"Carleton_{unum} ({len(sources(unum))} logs)", rows)
-                log(f"case base Carleton_{unum}: {len(rows)} cases")
+                base = name.format(unum=unum)
+                cb = await store.create_case_base(team.id, base)
+                await store.add_cases(cb.id, f"{base} ({len(sources(unum))} logs)", rows)
+                log(f"case base {base}: {len(rows)} cases")
             return await store.issue_token("bench", "bench play")
         finally:
             await store.close()
@@ -277,8 +281,11 @@ def _imitation_match(
     late: str = "send",
     server: ServerFactory = PitchServer,
     game_log: Path | None = None,
+    case_base: str = "Carleton_{unum}",
+    original: str = "krislet",
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
-    """One match of the imitators against Krislets: (figures, server summary, proxy stats);
+    """One match of the imitators (each answering from `case_base`, with the built-in agent
+    `original` as its puppet) against Krislets: (figures, server summary, proxy stats);
     `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`,
     `server` plays it (the pitch by default), writing its game logs into `game_log`."""
     tmp.mkdir(parents=True, exist_ok=True)
@@ -302,7 +309,7 @@ def _imitation_match(
                     "--retrieval",
                     url,
                     "--case-base",
-                    "Carleton_{unum}",
+                    case_base,
                     "--weights",
                     str(weights),
                     "--reuse",
@@ -318,7 +325,7 @@ def _imitation_match(
                     "--log-dir",
                     str(logs),
                     *(
-                        ["--puppet", builtin(), "--puppet-logs", str(tmp / "puppets")]
+                        ["--puppet", builtin(original), "--puppet-logs", str(tmp / "puppets")]
                         if puppet
                         else []
                     ),

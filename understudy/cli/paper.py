@@ -4,8 +4,11 @@ For each built-in agent: a team of it plays fast matches on the pitch against Kr
 recorded through the record proxy; the last match's logs are the test set, the others the
 training set. Then the paper's protocol (`understudy experiment`: a 350-case base, 3,000 test
 cases, k = 1, equal / expert / learned weights over seeded GA runs with paired t-tests) and the
-whole base (every training case, every test case, equal and expert weights). The tables go to
-`OUT/paper.md` and `OUT/paper.json`, our figures beside the paper's.
+whole base (every training case, every test case, equal and expert weights). Then, with
+`--live` (the default), live fidelity: imitators answering from the whole training base (expert
+weights) play a fast match against Krislets, each with the agent itself as its puppet, which
+says what the original does on every see the imitator gets. The tables go to `OUT/paper.md`
+and `OUT/paper.json`, our figures beside the paper's.
 """
 
 from __future__ import annotations
@@ -68,6 +71,40 @@ def _whole_base(train: list[Any], test: list[Any], agent: str) -> dict[str, Any]
     return out
 
 
+def _live(agent: str, recorded: list[list[Path]], out: Path, players: int, cycles: int) -> Any:
+    """The imitators' live fidelity against the agent as puppet, and the match's score."""
+    from services.processes import running_server
+    from understudy.benchmarks.play import ADMIN, _fill, _imitation_match
+
+    team = _TEAM_NAME[agent]
+    by_unum = {
+        u: [p for logs in recorded[:-1] for p in logs if p.name == f"{team}_{u}.lsf"]
+        for u in range(1, players + 1)
+    }
+    folder = out / "live" / agent
+    folder.mkdir(parents=True, exist_ok=True)
+    db = f"sqlite+aiosqlite:///{folder / 'cases.db'}"
+    (folder / "cases.db").unlink(missing_ok=True)
+    token = _fill(db, players, None, _quiet, sources=by_unum.__getitem__, name=team + "_{unum}")
+    with running_server(db, ADMIN, workers=1, preload=True, timeout=600) as url:
+        figures, _, _ = _imitation_match(
+            folder, url, token, expert_weights(agent), players, cycles, True, False, True, 0,
+            _quiet, moves=recorded[0][0].parent / (team + "_{unum}.lsf"),
+            case_base=team + "_{unum}", original=_AGENT_OF.get(agent, agent),
+        )  # fmt: skip
+    return {
+        "live_fidelity": figures["live_fidelity"],
+        "score": figures["score"],
+        "teams": figures["teams"],
+        "imitator_mix": figures["imitator_mix"],
+        "cycles": cycles,
+    }
+
+
+def _quiet(_: str) -> None:
+    """Progress the benchmark helpers print, which this command keeps to its own lines."""
+
+
 def paper(
     out: Path = typer.Option(..., "--out", help="folder for the logs, paper.md and paper.json"),
     agents: str = typer.Option(",".join(AGENTS), help="the agents, comma-separated"),
@@ -80,6 +117,9 @@ def paper(
     base: int = typer.Option(350, min=1, help="case-base size per run (the paper: 350)"),
     validation: int = typer.Option(3000, min=1, help="GA validation cases per run"),
     test_size: int = typer.Option(3000, min=1, help="test cases per run (the paper: 3,000)"),
+    live: bool = typer.Option(
+        True, help="play the imitators with the agent as puppet and report live fidelity"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print paper.json's object"),
 ) -> None:
     """Record each built-in agent on the pitch, run the paper's protocol and the whole base,
@@ -125,14 +165,23 @@ def paper(
             "test_cases": len(test),
             "experiment": experiment,
             "whole_base": _whole_base(train, test, agent),
-            "seconds": time.monotonic() - start,
         }
+        if live:
+            typer.echo(f"{agent}: imitators against Krislets, the agent as puppet", err=True)
+            results[agent]["live"] = _live(agent, recorded, out, players, cycles)
+        results[agent]["seconds"] = time.monotonic() - start
     description = (
         f"{matches} fast matches of {cycles} cycles per agent on the pitch, {players} a side "
         f"against Krislets, recorded through the record proxy; train on the first "
         f"{matches - 1}, test on the last; a {settings.base}-case base, {settings.test} test "
         f"cases, k = 1, {runs} GA runs (population {population}, {generations} generations); "
         "whole base: every training case, every test case."
+        + (
+            " Live: one fast match of imitators (the whole training base, expert weights, "
+            "k = 5) against Krislets, each with the agent as its puppet."
+            if live
+            else ""
+        )
     )
     about = {"description": description, "agents": chosen}
     body = {"settings": about, "agents": results}

@@ -14,7 +14,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any, Final
 
-__all__ = ["PAPER", "markdown", "table1", "table2", "table3"]
+__all__ = ["PAPER", "live_section", "markdown", "table1", "table2", "table3"]
 
 PAPER: Final[dict[str, dict[str, Any]]] = {
     # Table 1 (equal weights): accuracy, recall dash/turn
@@ -200,7 +200,32 @@ def markdown(results: Mapping[str, Mapping[str, Any]], settings: Mapping[str, An
             ]
             out.append(f"- {agent}: " + "; ".join(parts))
         out.append("")
+    out += live_section(results)
     return "\n".join(out)
+
+
+def live_section(results: Mapping[str, Mapping[str, Any]]) -> list[str]:
+    """Markdown lines of each agent's live fidelity (none when no agent was played live)."""
+    played = [(a, r["live"]) for a, r in results.items() if r.get("live")]
+    if not played:
+        return []
+    out = [
+        "## Live fidelity (the imitator's command against the original's, on the imitator's "
+        "own sees)",
+        "",
+        "| agent | sees paired | kind | kind and parameters | within reach (kind, n) | score |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for agent, live in played:
+        f = live["live_fidelity"] or {}
+        reach = f.get("by_situation", {}).get("within_reach", {})
+        out.append(
+            f"| {PAPER.get(agent, {}).get('name', agent)} | {f.get('paired', 0):,} | "
+            f"{_pct(f.get('kind'))} | {_pct(f.get('kind_params'))} | "
+            f"{_pct(reach.get('kind'))}, {reach.get('count', 0)} | "
+            f"{live['teams'][0]} {live['score'][0]}–{live['score'][1]} {live['teams'][1]} |"
+        )
+    return [*out, ""]
 
 
 def _p(v: float | None) -> str:
