@@ -141,9 +141,10 @@ class GameLog:
     teams: dict[str, str] = field(default_factory=lambda: {"l": "", "r": ""})
     visible_angle: float = 90.0
     limits: LogLimits = GAME_LIMITS
+    source: str | None = None  # names the file in errors (default: its path)
 
     def __iter__(self) -> Iterator[Record]:
-        source = str(self.path)
+        source = str(self.path) if self.source is None else self.source
         last_time = -1
         stall = 0
         lines = read_lines(self.path, self.limits, source=source)

@@ -56,9 +56,10 @@ class CommandLog:
     path: str | Path
     errors: list[ProtocolError] = field(default_factory=list)
     limits: LogLimits = GAME_LIMITS
+    source: str | None = None  # names the file in errors (default: its path)
 
     def __iter__(self) -> Iterator[ClientCommand | RefereeDecision]:
-        source = str(self.path)
+        source = str(self.path) if self.source is None else self.source
         for number, line in read_lines(self.path, self.limits, source=source):
             if not line.strip():
                 continue

@@ -1,0 +1,56 @@
+"""A synthetic match's game logs for the replay's tests: every cycle's ball and players on a
+seeded random walk, written as rcssserver 19's text `.rcg` (ULG6) and `.rcl`, fast enough for
+a 6,000-cycle match of 22 players in about a second."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+LEFT, RIGHT = "Alpha", "Beta"
+KINDS = ("dash 60", "turn 30", "kick 50 10")
+
+
+def _num(v: float) -> str:
+    return f"{v:.4f}".rstrip("0").rstrip(".")
+
+
+def write_match(
+    folder: Path, cycles: int = 200, players: int = 11, seed: int = 0, name: str = "match"
+) -> tuple[Path, Path]:
+    """`name.rcg` and `name.rcl` in `folder` for `cycles` cycles of `players` a side."""
+    rng = random.Random(seed)
+    keys = [(s, n) for s in "lr" for n in range(1, players + 1)]
+    where = {k: [rng.uniform(-50, 50), rng.uniform(-32, 32), rng.uniform(-180, 180)] for k in keys}
+    ball = [0.0, 0.0]
+    rcg = ["ULG6", "(playmode 1 kick_off_l)", f"(team 1 {LEFT} {RIGHT} 0 0)"]
+    rcl = []
+    score = 0
+    for t in range(1, cycles + 1):
+        if t == 2:
+            rcg.append("(playmode 2 play_on)")
+        if t % 97 == 0:
+            score += 1
+            rcg.append(f"(team {t} {LEFT} {RIGHT} {score} 0)")
+        ball[0] = max(-52.0, min(52.0, ball[0] + rng.uniform(-1, 1)))
+        ball[1] = max(-34.0, min(34.0, ball[1] + rng.uniform(-1, 1)))
+        parts = [f"(show {t} ((b) {_num(ball[0])} {_num(ball[1])} 0 0)"]
+        for side, unum in keys:
+            p = where[(side, unum)]
+            p[0] = max(-52.0, min(52.0, p[0] + rng.uniform(-0.6, 0.6)))
+            p[1] = max(-34.0, min(34.0, p[1] + rng.uniform(-0.6, 0.6)))
+            p[2] = (p[2] + rng.uniform(-20, 20) + 180) % 360 - 180
+            flags = "0x9" if unum == 1 else "0x1"
+            neck = (t // 50) % 3 * 30 - 30
+            width = 90 if (t // 40) % 2 else 180
+            parts.append(
+                f"(({side} {unum}) 0 {flags} {_num(p[0])} {_num(p[1])} 0 0 {_num(p[2])} {neck}"
+                f" (v h {width}) (s 8000 1 1 130600) (c 0 0 0 0 0 0 0 0 0 0 0 0))"
+            )
+            team = LEFT if side == "l" else RIGHT
+            rcl.append(f"{t},0\tRecv {team}_{unum}: ({KINDS[rng.randrange(3)]})")
+        rcg.append(" ".join(parts) + ")")
+    rcg_path, rcl_path = folder / f"{name}.rcg", folder / f"{name}.rcl"
+    rcg_path.write_text("\n".join(rcg) + "\n")
+    rcl_path.write_text("\n".join(rcl) + "\n")
+    return rcg_path, rcl_path
