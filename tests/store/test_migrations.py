@@ -27,9 +27,8 @@ async def _tables(url: str) -> set[str]:
 def test_upgrade_check_downgrade(empty_database_url: str) -> None:
     url = empty_database_url
     migrate(url)
-    assert {"teams", "api_tokens", "case_bases", "cases", "weight_sets", "imports"} <= asyncio.run(
-        _tables(url)
-    )
+    tables = {"teams", "api_tokens", "case_bases", "cases", "weight_sets", "imports", "matches"}
+    assert tables <= asyncio.run(_tables(url))
     command.check(alembic_config(url))  # raises when the models and the migrations differ
     command.downgrade(alembic_config(url), "base")
     assert asyncio.run(_tables(url)) <= {"alembic_version"}

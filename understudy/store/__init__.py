@@ -1,4 +1,5 @@
-"""Storage: case bases, weight sets, teams, imports and training jobs in SQLite or Postgres.
+"""Storage: case bases, weight sets, teams, imports, training jobs (`jobs`) and uploaded
+matches' replays (`matches`) in SQLite or Postgres.
 
 The one place SQLAlchemy lives; what it hands out are small frozen values, never ORM objects.
 It sits above the core's layers, beside them: it imports `soccer`, `protocol` and `cases` (the

@@ -1,4 +1,5 @@
-"""The database schema: teams and their tokens, case bases, cases, weight sets and imports.
+"""The database schema: teams and their tokens, case bases, cases, weight sets, imports, and
+the matches a team uploaded for replay.
 
 A case row keeps what the log said (the raw see text, the viewer's team, the command text): the
 scene is re-parsed when an index is built, which measured faster end to end than storing and
@@ -19,6 +20,7 @@ from sqlalchemy import (
     ForeignKey,
     Index,
     Integer,
+    LargeBinary,
     MetaData,
     String,
     Text,
@@ -35,6 +37,7 @@ __all__ = [
     "CaseBase",
     "CaseRow",
     "ImportRecord",
+    "MatchRow",
     "Team",
     "TrainingJob",
     "UtcDateTime",
@@ -220,3 +223,30 @@ class TrainingJob(Base):
     started_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     heartbeat_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
     finished_at: Mapped[datetime | None] = mapped_column(UtcDateTime(), nullable=True)
+
+
+class MatchRow(Base):
+    """A match a team uploaded (its game log, perhaps its command log and puppets' answers),
+    kept as its replay: `understudy.report.replay`'s compact JSON, gzipped. The logs themselves
+    are not kept: the replay is what is shown."""
+
+    __tablename__ = "matches"
+    __table_args__ = (Index("ix_matches_team_id_created_at", "team_id", "created_at"),)
+
+    id: Mapped[str] = mapped_column(String(32), primary_key=True)
+    team_id: Mapped[int] = mapped_column(ForeignKey("teams.id", ondelete="CASCADE"))
+    file_name: Mapped[str] = mapped_column(String(512))
+    label: Mapped[str] = mapped_column(String(128), default="")
+    left: Mapped[str] = mapped_column(String(TEAM_NAME_MAX))
+    right: Mapped[str] = mapped_column(String(TEAM_NAME_MAX))
+    score_left: Mapped[int] = mapped_column(Integer)
+    score_right: Mapped[int] = mapped_column(Integer)
+    cycles: Mapped[int] = mapped_column(Integer)
+    players: Mapped[int] = mapped_column(Integer)
+    commands: Mapped[bool] = mapped_column(Boolean)  # whether a command log came with it
+    originals: Mapped[bool] = mapped_column(Boolean)  # whether puppets' answers did
+    sha256: Mapped[str] = mapped_column(String(64))  # of the uploaded game log
+    size: Mapped[int] = mapped_column(BigInteger)  # bytes uploaded, all files
+    replay_bytes: Mapped[int] = mapped_column(Integer)  # the replay's JSON, uncompressed
+    replay: Mapped[bytes] = mapped_column(LargeBinary)  # gzipped
+    created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=_now)
