@@ -19,7 +19,7 @@ from services.retrieval.fairness import FairPool
 from services.retrieval.indexes import IndexCache
 from services.retrieval.lookups import Lookups
 from services.retrieval.metrics import Metrics
-from services.retrieval.routes import admin, case_bases, health, retrieve, weight_sets
+from services.retrieval.routes import admin, case_bases, health, matches, retrieve, weight_sets
 from services.retrieval.schemas import Problem
 from services.retrieval.settings import Settings
 from understudy.retrieve.similarity import Similarity
@@ -35,7 +35,7 @@ k-NN action queries over case bases of observed RoboCup players, for many teams 
 
 Every route but health and metrics needs a token: `Authorization: Bearer <token>`. The admin
 token (`UNDERSTUDY_ADMIN_TOKEN`) creates teams and issues their tokens; a team's token reaches
-that team's case bases and weight sets only.
+that team's case bases, weight sets and matches only.
 """
 
 
@@ -72,8 +72,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     app.state.settings = settings
     app.state.metrics = metrics
     # the hot route first: the router tries each route in turn, ~10 µs apiece
-    for r in (retrieve.router, health.router, admin.router, case_bases.router, weight_sets.router):
-        app.include_router(r)
+    routers = (retrieve, health, admin, case_bases, weight_sets, matches)
+    for r in routers:
+        app.include_router(r.router)
     app.include_router(ui.router)
     app.mount("/ui/static", StaticFiles(directory=ui.STATIC), name="ui-static")
 
@@ -145,7 +146,7 @@ class Guard:
         path: str = scope["path"]
         limit = (
             self.settings.max_upload_bytes
-            if path.endswith("/logs")
+            if path.endswith("/logs") or path == "/matches"
             else self.settings.max_body_bytes
         )
         status = 500

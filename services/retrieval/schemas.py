@@ -567,3 +567,29 @@ class WeightSetOut(BaseModel):
     job_id: str | None
     metrics: dict[str, Any] | None
     updated_at: datetime
+
+
+MATCH_ID_PATTERN = r"^[0-9a-f]{32}$"
+MatchId = Annotated[
+    str,
+    StringConstraints(min_length=32, max_length=32, pattern=MATCH_ID_PATTERN),
+    Field(description="a match's id, as `POST /matches` answered it", examples=["0" * 32]),
+]
+
+
+class MatchOut(BaseModel):
+    """An uploaded match: its teams and score as its game log ends, and what came with it."""
+
+    id: str = Field(examples=["3f2a9c0d5e6b4a1f8c7d6e5f4a3b2c1d"])
+    file_name: str = Field(examples=["20261218192018-Krislet_4-vs-Sparring_5.rcg"])
+    label: str = Field(examples=["imitators against Sparring"])
+    left: str
+    right: str
+    score: list[int] = Field(description="left, right", min_length=2, max_length=2)
+    cycles: int
+    players: int
+    commands: bool = Field(description="whether a command log (.rcl) came with it")
+    originals: bool = Field(description="whether puppets' aggregate logs came with it")
+    size: int = Field(description="bytes uploaded, all files")
+    replay_bytes: int = Field(description="the replay's JSON, uncompressed")
+    created_at: datetime

@@ -6,6 +6,7 @@ from pydantic import Field, SecretStr
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
+from understudy.report.replay import MAX_FRAMES
 from understudy.retrieve.similarity import Form
 from understudy.store.engine import DEFAULT_URL
 
@@ -94,6 +95,35 @@ class Settings(BaseSettings):
         description="how long token, case-base and weight-set lookups"
         " are reused (refreshed beside the requests after half of it)",
     )
+
+    max_match_bytes: int = Field(
+        default=256 * MiB,
+        gt=0,
+        description="largest uploaded game or command log once decompressed (a 6,000-cycle"
+        " match of 22 players is ~40 MB of .rcg); checked while it streams",
+    )
+    max_match_lines: int = Field(
+        default=1_000_000,
+        gt=0,
+        description="most lines in an uploaded game or command log (a 6,000-cycle match's"
+        " .rcl holds ~300,000)",
+    )
+    max_match_cycles: int = Field(
+        default=MAX_FRAMES, gt=0, le=100_000, description="most cycles in an uploaded match"
+    )
+    max_matches: int = Field(
+        default=1000, gt=0, description="most matches one team may hold (409 past it)"
+    )
+
+    @property
+    def match_limits(self) -> LogLimits:
+        """The caps an uploaded match's game and command logs are read under."""
+        return LogLimits(
+            max_bytes=self.max_match_bytes,
+            max_line=self.max_line_bytes,
+            max_lines=self.max_match_lines,
+            max_malformed=1,
+        )
 
     @property
     def log_limits(self) -> LogLimits:

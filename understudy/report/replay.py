@@ -104,14 +104,15 @@ class Replay:
 def build_replay(
     rcg: str | Path,
     rcl: str | Path | None = None,
-    originals: Iterable[str | Path] = (),
+    originals: Iterable[tuple[str | Path, str]] = (),
     *,
     limits: LogLimits = GAME_LIMITS,
     max_frames: int = MAX_FRAMES,
     source: str | None = None,
     rcl_source: str | None = None,
 ) -> Replay:
-    """The replay of a game log (and its command log, and puppets' aggregate logs); raises
+    """The replay of a game log (and its command log, and puppets' aggregate logs, each with
+    the name to give in errors); raises
     ReplayError at the first malformed line or past a cap (`LogTooLarge` past the log caps).
     `source`/`rcl_source` name the files in errors (an upload's own names)."""
     name = source or str(rcg)
@@ -249,15 +250,18 @@ def _body(texts: Sequence[str]) -> Command | None:
 
 
 def _originals(
-    paths: Iterable[str | Path], frame_of: dict[int, int], commands: _Commands
+    paths: Iterable[tuple[str | Path, str]], frame_of: dict[int, int], commands: _Commands
 ) -> dict[tuple[str, int], list[tuple[int, str, bool]]]:
     """Each puppet's answer per see of its imitator, by the imitator's (side, number)."""
     out: dict[tuple[str, int], list[tuple[int, str, bool]]] = {}
-    for path in paths:
+    for path, name in paths:
         cases, summary = read_cases(path)
         player = summary.player
+        if summary.malformed_lines:
+            line = summary.malformed_lines[0]
+            raise ReplayError(f"{name}: line {line}: malformed (not a protocol message)")
         if player is None or player.side is None or player.unum is None:
-            raise ReplayError(f"{path}: no init reply: not a puppet's aggregate log")
+            raise ReplayError(f"{name}: no init reply: not a puppet's aggregate log")
         key = (player.side, player.unum)
         said = commands.get(key, {})
         by_frame: dict[int, tuple[int, str, bool]] = {}

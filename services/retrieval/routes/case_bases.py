@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import tempfile
 from pathlib import Path as FsPath
-from pathlib import PurePath
 from typing import Annotated
 
-from fastapi import APIRouter, File, HTTPException, Query, Response, UploadFile
+from fastapi import APIRouter, File, Query, Response, UploadFile
 from fastapi.responses import JSONResponse
 
 from services.retrieval.deps import Indexes, LookupsDep, SettingsDep, StoreDep, TeamDep
@@ -23,14 +22,13 @@ from services.retrieval.schemas import (
     RuleOut,
     UploadOut,
 )
+from services.retrieval.uploads import save_upload, upload_name
 from understudy.store.records import CaseBaseInfo, ImportFailed
 from understudy.store.repository import LogFile
 
 router = APIRouter(prefix="/case-bases", tags=["case bases"], responses={401: {"model": Problem}})
 
 _SUFFIXES = (".lsf", ".lsf.gz")
-_CHUNK = 1 << 20
-_NAME_MAX = 255  # a file system's limit for one name (the column holds 512)
 
 
 def _out(c: CaseBaseInfo) -> CaseBaseOut:
@@ -124,10 +122,10 @@ async def upload_logs(
     with tempfile.TemporaryDirectory(prefix="understudy-upload-") as tmp:
         logs = []
         for i, upload in enumerate(files):
-            file_name = _file_name(upload, i)
+            file_name = upload_name(upload, i, _SUFFIXES, "a .lsf or .lsf.gz log")
             # named by its place, not by the client: the name is recorded and shown instead
             path = FsPath(tmp) / f"{i}.log"
-            await _save(upload, path, file_name, settings.max_file_bytes)
+            await save_upload(upload, path, file_name, settings.max_file_bytes)
             logs.append(LogFile(path, file_name))
         try:
             reports = await store.import_logs(
@@ -142,29 +140,3 @@ async def upload_logs(
     lookups.forget(team.id, name)
     indexes.refresh(after.id, after.version)
     return UploadOut(case_base=_out(after), files=[FileReportOut(**r.to_json()) for r in reports])
-
-
-def _file_name(upload: UploadFile, i: int) -> str:
-    """The uploaded file's own name (folders dropped), as it will be recorded and shown."""
-    name = PurePath(upload.filename or f"upload-{i + 1}.lsf").name
-    if len(name) > _NAME_MAX or not name.isprintable():
-        raise HTTPException(
-            422,
-            f"file {i + 1}: a file name must be printable and at most {_NAME_MAX} characters,"
-            f" not {name[:40]!r}{'...' if len(name) > 40 else ''}",
-        )
-    if not name.endswith(_SUFFIXES):
-        raise HTTPException(422, f"{name}: expected a .lsf or .lsf.gz log")
-    return name
-
-
-async def _save(upload: UploadFile, path: FsPath, file_name: str, limit: int) -> None:
-    size = 0
-    with open(path, "wb") as f:
-        while chunk := await upload.read(_CHUNK):
-            size += len(chunk)
-            if size > limit:
-                raise HTTPException(
-                    413, f"{file_name}: larger than the {limit}-byte limit for one log"
-                )
-            f.write(chunk)

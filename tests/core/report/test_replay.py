@@ -90,7 +90,7 @@ def test_puppet_answers_beside_the_imitators_commands(tmp_path: Path) -> None:
         for t in (5, 6, 9):
             w.write(f"(see {t} ((b) 10 0))")
             w.write(said[t] if t != 9 else "(turn 170)")
-    replay = build_replay(rcg, rcl, [aggregate])
+    replay = build_replay(rcg, rcl, [(aggregate, aggregate.name)])
     track = next(p for p in replay.players if (p.side, p.unum) == ("l", 2))
     frame_of = {t: i for i, t in enumerate(replay.times)}
     assert [(f, a) for f, _, a in track.originals] == [
