@@ -1,14 +1,15 @@
 """`/ui`: the retrieval service's pages for people: case bases with their action mix, a case
 drawn on the pitch with its nearest neighbours and the per-type parts of each distance, weight
-sets as bars with their test metrics, and trainer jobs with their fitness curves (live while
-they run).
+sets as bars with their test metrics, trainer jobs with their fitness curves (live while
+they run), and uploaded matches replayed (`static/replay.js`, one or two side by side).
 
-Server-rendered: Jinja2 templates and the SVG of `understudy.report.drawing`, plus a static
-script that refreshes a running job's curve and a static style sheet (no inline script or
-style: the pages keep to a strict Content-Security-Policy). A browser sends no bearer header, so
-the team token travels in a cookie: `/ui/login` sets it from its form (which carries a CSRF
-token, so that another site cannot sign a browser in as its own team), and `?token=` on any page
-(the link the demo prints) sets it and redirects to the same page without it.
+Server-rendered: Jinja2 templates and the SVG of `understudy.report.drawing`, plus static
+scripts that refresh a running job's curve and play a match, and a static style sheet (no
+inline script or style: the pages keep to a strict Content-Security-Policy). A browser sends
+no bearer header, so the team token travels in a cookie: `/ui/login` sets it from its form
+(which carries a CSRF token, so that another site cannot sign a browser in as its own team),
+and `?token=` on any page (the link the demo prints) sets it and redirects to the same page
+without it.
 
 What the store holds in a weight set's metrics is drawn only where it has the shape the trainer
 writes (`_Evaluation`, `_Provenance`): a PUT may store any numbers under any name.
@@ -24,14 +25,15 @@ from pathlib import Path
 from typing import Annotated, Any, TypeVar
 from urllib.parse import quote, urlencode
 
-from fastapi import APIRouter, Depends, Form, Request
+from fastapi import APIRouter, Depends, Form, Query, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
 from fastapi.templating import Jinja2Templates
 from markupsafe import Markup
 from pydantic import BaseModel, Field, TypeAdapter, ValidationError
 
 from services.retrieval.deps import Indexes, LookupsDep, StoreDep
-from services.retrieval.schemas import Name
+from services.retrieval.routes import matches as match_routes
+from services.retrieval.schemas import MatchId, Name
 from understudy.protocol import ProtocolError, parse_command, parse_see
 from understudy.report import drawing
 from understudy.retrieve.weights import Weights
@@ -39,6 +41,7 @@ from understudy.reuse.agreement import agree
 from understudy.reuse.selection import select_action
 from understudy.soccer.scene import OBJECT_TYPES
 from understudy.store.jobs import FINISHED, JobInfo, Jobs
+from understudy.store.matches import Matches
 from understudy.store.records import NotFound, TeamInfo, WeightSetInfo
 from understudy.store.repository import Store
 
@@ -477,3 +480,47 @@ async def job_live(request: Request, job_id: Name, store: StoreDep, team: UiTeam
     response = _page(request, "job_live.html", job=job)
     response.headers["X-Job-Finished"] = "1" if job["finished"] else "0"
     return response
+
+
+@router.get("/matches", response_class=HTMLResponse)
+async def matches_view(request: Request, store: StoreDep, team: UiTeam) -> Response:
+    """The team's uploaded matches, each a link to its replay, and a side-by-side form."""
+    found = [match_routes.out(m) for m in await Matches(store.engine).matches(team.id)]
+    return _page(request, "matches.html", team=team, matches=found)
+
+
+@router.get("/matches/compare")
+async def matches_compare(a: MatchId, b: MatchId) -> Response:
+    """The side-by-side form's answer: two matches' player."""
+    return RedirectResponse(f"/ui/matches/{a}?{urlencode({'with': b})}", status_code=303)
+
+
+@router.get("/matches/{match_id}", response_class=HTMLResponse)
+async def match_view(
+    request: Request,
+    match_id: MatchId,
+    store: StoreDep,
+    team: UiTeam,
+    with_: Annotated[MatchId | None, Query(alias="with")] = None,
+) -> Response:
+    """A match's player (`replay.js`); with `?with=ID`, a second match beside it."""
+    matches = Matches(store.engine)
+    try:
+        shown = [match_routes.out(await matches.match(team.id, match_id))]
+        if with_ is not None:
+            shown.append(match_routes.out(await matches.match(team.id, with_)))
+    except NotFound as e:
+        return _missing(request, team, str(e))
+    return _page(request, "match.html", team=team, shown=shown)
+
+
+@router.get("/matches/{match_id}/replay.json")
+async def match_replay(
+    request: Request, match_id: MatchId, store: StoreDep, team: UiTeam
+) -> Response:
+    """The replay the page's script draws (the cookie signs it in: a browser sends no bearer)."""
+    try:
+        blob = await Matches(store.engine).replay(team.id, match_id)
+    except NotFound as e:
+        return Response(str(e), status_code=404, media_type="text/plain")
+    return match_routes.replay_response(blob, request)

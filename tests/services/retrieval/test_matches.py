@@ -118,3 +118,29 @@ async def test_a_team_holds_max_matches(
         assert (await _upload(client, alpha, ("rcg", rcg, "m.rcg"))).status_code == 201
     r = await _upload(client, alpha, ("rcg", rcg, "m.rcg"))
     assert r.status_code == 409 and "3 matches" in r.json()["detail"]
+
+
+async def test_pages_list_and_play_the_teams_matches_only(
+    client: httpx.AsyncClient, make_team: MakeTeam, tmp_path: Path
+) -> None:
+    alpha, beta = await make_team("alpha"), await make_team("beta")
+    rcg, rcl = write_match(tmp_path, cycles=30, players=2)
+    ids = []
+    for label in ("originals", "imitators"):
+        r = await _upload(client, alpha, ("rcg", rcg, "m.rcg"), ("rcl", rcl, "m.rcl"), label=label)
+        ids.append(r.json()["id"])
+    other = (await _upload(client, beta, ("rcg", rcg, "theirs.rcg"))).json()["id"]
+    token = alpha["Authorization"].removeprefix("Bearer ")
+    r = await client.get("/ui/matches", params={"token": token}, follow_redirects=True)
+    assert r.status_code == 200
+    assert all(f"/ui/matches/{i}" in r.text for i in ids) and other not in r.text
+    r = await client.get("/ui/matches/compare", params={"a": ids[0], "b": ids[1]})
+    assert r.status_code == 303 and r.headers["location"] == f"/ui/matches/{ids[0]}?with={ids[1]}"
+    r = await client.get(f"/ui/matches/{ids[0]}", params={"with": ids[1]})
+    assert r.status_code == 200 and 'src="/ui/static/replay.js"' in r.text
+    assert all(f'data-src="/ui/matches/{i}/replay.json"' in r.text for i in ids)
+    r = await client.get(f"/ui/matches/{ids[0]}/replay.json")
+    assert r.status_code == 200 and len(decode(r.json()).times) == 30
+    for path in (f"/ui/matches/{other}", f"/ui/matches/{ids[0]}?with={other}"):
+        assert (await client.get(path)).status_code == 404
+    assert (await client.get(f"/ui/matches/{other}/replay.json")).status_code == 404
