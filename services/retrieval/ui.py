@@ -26,7 +26,7 @@ from typing import Annotated, Any, TypeVar
 from urllib.parse import quote, urlencode
 
 from fastapi import APIRouter, Depends, Form, Query, Request
-from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from fastapi.responses import FileResponse, HTMLResponse, RedirectResponse, Response
 from fastapi.templating import Jinja2Templates
 from markupsafe import Markup
 from pydantic import BaseModel, Field, TypeAdapter, ValidationError
@@ -35,7 +35,7 @@ from services.retrieval.deps import Indexes, LookupsDep, StoreDep
 from services.retrieval.routes import matches as match_routes
 from services.retrieval.schemas import MatchId, Name
 from understudy.protocol import ProtocolError, parse_command, parse_see
-from understudy.report import drawing
+from understudy.report import drawing, replay
 from understudy.retrieve.weights import Weights
 from understudy.reuse.agreement import agree
 from understudy.reuse.selection import select_action
@@ -480,6 +480,17 @@ async def job_live(request: Request, job_id: Name, store: StoreDep, team: UiTeam
     response = _page(request, "job_live.html", job=job)
     response.headers["X-Job-Finished"] = "1" if job["finished"] else "0"
     return response
+
+
+@router.get("/static/replay.js", include_in_schema=False)
+async def replay_script() -> Response:
+    """The match player, which lives in the core (`understudy.report`: the report inlines it)."""
+    return FileResponse(replay.SCRIPT, media_type="text/javascript")
+
+
+@router.get("/static/replay.css", include_in_schema=False)
+async def replay_style() -> Response:
+    return FileResponse(replay.STYLE, media_type="text/css")
 
 
 @router.get("/matches", response_class=HTMLResponse)

@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from html import escape
 from pathlib import Path
 from typing import Any, Final
 
@@ -39,16 +40,23 @@ __all__ = [
     "MAX_COMMAND_CHARS",
     "MAX_FRAMES",
     "MAX_PLAYERS",
+    "SCRIPT",
+    "STYLE",
     "PlayerTrack",
     "Replay",
     "ReplayError",
     "build_replay",
     "decode",
+    "embed",
+    "player_assets",
     "to_dict",
     "to_json",
 ]
 
 FORMAT: Final = 1
+SCRIPT: Final = Path(__file__).with_name("replay.js")
+"""The browser's player, one file: the service serves it, the report carries it inline."""
+STYLE: Final = Path(__file__).with_name("replay.css")
 MAX_FRAMES: Final = 20_000
 """The most cycles a replay holds: a match with extra time and penalties is ~8,000."""
 MAX_PLAYERS: Final = 24
@@ -444,3 +452,31 @@ def decode(data: dict[str, Any]) -> Replay:
         tuple((f, m) for f, m in data["modes"]),
         tuple((f, a, b) for f, a, b in data["scores"]),
     )
+
+
+def _inline(text: str) -> str:
+    """Text safe inside a <script> or <style> element: nothing in it can close the element."""
+    return text.replace("</", "<\\/")
+
+
+def player_assets() -> str:
+    """The player's style and script, inline, for a page that opens from disk (once a page)."""
+    return (
+        f"<style>{_inline(STYLE.read_text(encoding='utf-8'))}</style>"
+        f"<script>{_inline(SCRIPT.read_text(encoding='utf-8'))}</script>"
+    )
+
+
+def embed(replays: Sequence[tuple[str, Replay]], key: str) -> str:
+    """One player for `replays` (label, replay) side by side, their JSON inline: the HTML of a
+    page that carries `player_assets()`. `key` makes its elements' ids unique on the page."""
+    parts = []
+    for i, (label, replay) in enumerate(replays):
+        # JSON's "<" only sits in strings, where \u003c reads back the same
+        data = to_json(replay).replace("<", "\\u003c")
+        parts.append(
+            f'<script type="application/json" id="replay-{escape(key)}-{i}">{data}</script>'
+            f'<div data-inline="replay-{escape(key)}-{i}" data-label="{escape(label)}">'
+            "loading the replay…</div>"
+        )
+    return f'<div class="replay-group" id="replay-{escape(key)}">{"".join(parts)}</div>'
