@@ -7,6 +7,8 @@ from __future__ import annotations
 import random
 from pathlib import Path
 
+from understudy.report.replay import PlayerTrack, Replay
+
 LEFT, RIGHT = "Alpha", "Beta"
 KINDS = ("dash 60", "turn 30", "kick 50 10")
 
@@ -54,3 +56,40 @@ def write_match(
     rcg_path.write_text("\n".join(rcg) + "\n")
     rcl_path.write_text("\n".join(rcl) + "\n")
     return rcg_path, rcl_path
+
+
+def synthetic_replay(cycles: int, players: int = 11, seed: int = 0) -> Replay:
+    """A replay built directly (no logs): `players` a side on a random walk, each sending a
+    command every cycle, the left side with an original's command every other cycle, for
+    measuring the player on a whole match without parsing one."""
+    rng = random.Random(seed)
+    frames = range(cycles)
+    tracks = []
+    for side in "lr":
+        for unum in range(1, players + 1):
+            x, y, body = rng.uniform(-50, 50), rng.uniform(-32, 32), 0.0
+            xs, ys, bodies = [], [], []
+            for _ in frames:
+                x = max(-52.0, min(52.0, x + rng.uniform(-0.6, 0.6)))
+                y = max(-34.0, min(34.0, y + rng.uniform(-0.6, 0.6)))
+                body = (body + rng.uniform(-20, 20) + 180) % 360 - 180
+                xs.append(round(x, 2))
+                ys.append(round(y, 2))
+                bodies.append(float(round(body)))
+            commands = tuple((f, f"({KINDS[rng.randrange(3)]})") for f in frames)
+            originals = (
+                tuple((f, f"({KINDS[rng.randrange(3)]})", rng.random() < 0.8) for f in frames[::2])
+                if side == "l"
+                else ()
+            )
+            tracks.append(
+                PlayerTrack(
+                    side, unum, unum == 1, tuple(xs), tuple(ys), tuple(bodies),
+                    (0.0,) * cycles, (90.0,) * cycles, commands, originals,
+                )
+            )  # fmt: skip
+    ball = tuple((round(rng.uniform(-52, 52), 2), round(rng.uniform(-34, 34), 2)) for _ in frames)
+    return Replay(
+        LEFT, RIGHT, tuple(range(1, cycles + 1)), ball, tuple(tracks), ((0, "play_on"),),
+        ((0, 0, 0),),
+    )  # fmt: skip

@@ -83,7 +83,7 @@
     return s;
   }
 
-  function Panel(root, replay, label) {
+  function Panel(root, replay, label, width) {
     this.replay = replay;
     this.drawn = [];
     root.textContent = "";
@@ -94,8 +94,8 @@
     head.appendChild(this.status);
     root.appendChild(head);
     this.canvas = el("canvas", "replay-field");
-    this.canvas.width = 740;
-    this.canvas.height = Math.round(740 * (2 * FIELD_Y + 2 * MARGIN) / (2 * FIELD_X + 2 * MARGIN));
+    this.canvas.width = width;
+    this.canvas.height = Math.round(width * (2 * FIELD_Y + 2 * MARGIN) / (2 * FIELD_X + 2 * MARGIN));
     root.appendChild(this.canvas);
     this.table = el("table", "replay-commands");
     root.appendChild(this.table);
@@ -144,7 +144,7 @@
       g.fillRect(s < 0 ? px(x0) - 2 * scale : px(x0), py(-7.01), 2 * scale, 14.02 * scale);
     });
     var drawn = [];
-    var radius = Math.max(5, 1.1 * scale);
+    var radius = Math.max(7, 1.2 * scale);
     r.players.forEach(function (p) {
       if (p.off[f]) { return; }
       var x = p.x[f] / 100, y = p.y[f] / 100, body = p.body[f] * Math.PI / 180;
@@ -207,7 +207,8 @@
       data.forEach(function (d, i) {
         var box = el("div", "replay");
         row.appendChild(box);
-        self.panels.push(new Panel(box, decode(d), sources[i].label));
+        // two fit beside each other on a laptop's screen
+        self.panels.push(new Panel(box, decode(d), sources[i].label, data.length > 1 ? 560 : 900));
       });
       self.frames = Math.max.apply(null, self.panels.map(function (p) { return p.replay.n; }));
       self.scrubber.max = String(self.frames - 1);
