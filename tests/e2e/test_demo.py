@@ -82,6 +82,10 @@ def test_the_output_folder_holds_everything(demo_out: Path) -> None:
     report = (demo_out / "report.html").read_text()
     assert report.count("<svg") >= 10 and 'id="case"' in report
     assert "Live fidelity" in report and "Match level" in report
+    # the report replays the first fast match of each team, the imitators' puppets' answers in
+    assert 'class="replay-group"' in report and report.count('type="application/json"') == 2
+    for n in range(2):
+        assert len(list((demo_out / "logs" / "aggregate" / f"imitators-{n}").glob("*.lsf"))) == 3
     # every pitch wrote the server's game logs, finished and named as rcssserver names them
     games = sorted((demo_out / "games").iterdir())
     assert {g.name for g in games} >= {"pitch-record", "pitch-play"} and len(games) == 2 + 4
@@ -105,3 +109,14 @@ async def test_the_report_loads_in_a_browser(demo_out: Path) -> None:
         )
         assert drawn == expected > 0
         (demo_out / "report.png").write_bytes(page.screenshot)
+        group = "window.understudyReplay.groups[0]"
+        assert await browser.evaluate(session, f"{group}.panels.length") == 2
+        # the imitators' panel shows the originals' commands: some cycle has one marked
+        marks = await browser.evaluate(
+            session,
+            f"(() => {{ const g = {group}; const seen = [];"
+            " for (let f = 0; f < g.frames; f++) { g.seek(f);"
+            " document.querySelectorAll('.replay')[1].querySelectorAll('td.mark')"
+            ".forEach(e => seen.push(e.textContent)); } return seen; })()",
+        )
+        assert "=" in marks or "\u2260" in marks

@@ -142,9 +142,11 @@ def read_cases(
     *,
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
+    source: str | None = None,
 ) -> tuple[list[Case], LogSummary]:
-    """Every case of one log, and its summary (the CASE_SKIM kinds are only shape-checked)."""
-    reader = LogReader(path, skim=CASE_SKIM)
+    """Every case of one log, and its summary (the CASE_SKIM kinds are only shape-checked);
+    `source` names the file in errors (default: its path)."""
+    reader = LogReader(path, skim=CASE_SKIM, source=source)
     summary = LogSummary(str(path))
     cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds))
     _finish(summary, reader)

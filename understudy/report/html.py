@@ -1,8 +1,9 @@
-"""The demo's `report.html`: one self-contained page (inline SVG, no scripts) of what the demo
-did and measured, drawn with `understudy.report.drawing`, the same pictures as the service's `/ui`.
+"""The demo's `report.html`: one self-contained page (inline SVG, and the match player's script
+with its matches inline) of what the demo did and measured, drawn with
+`understudy.report.drawing`, the same pictures as the service's `/ui`, and the same replay.
 
-`render_report(figures, case)` takes the demo's figures (the `figures.json` object) and,
-optionally, a case to draw with its nearest neighbours.
+`render_report(figures, case, replays)` takes the demo's figures (the `figures.json` object)
+and, optionally, a case to draw with its nearest neighbours and matches to replay side by side.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 
 from understudy.protocol import Command
 from understudy.report import drawing
+from understudy.report.replay import Replay, embed, player_assets
 from understudy.soccer.scene import OBJECT_TYPES, Scene
 
 __all__ = ["CaseFigure", "Neighbourhood", "render_report"]
@@ -328,19 +330,35 @@ def _match_level(f: Mapping[str, Any]) -> str:
     )
 
 
-def render_report(figures: Mapping[str, Any], case: Neighbourhood | None = None) -> str:
-    """The whole report page."""
+def _replays(replays: Sequence[tuple[str, Replay]]) -> str:
+    if not replays:
+        return ""
+    return (
+        '<h2>Replays</h2><p class="muted">The first fast match of each team against the same'
+        " opponent, side by side at the same cycle: each player's command that cycle and, for the"
+        " imitators, their puppet's (the original Krislet's) answer to the same see, marked"
+        f" \u2260 where they do not agree.</p>{embed(replays, 'matches')}"
+    )
+
+
+def render_report(
+    figures: Mapping[str, Any],
+    case: Neighbourhood | None = None,
+    replays: Sequence[tuple[str, Replay]] = (),
+) -> str:
+    """The whole report page (`replays`: label and replay, shown side by side)."""
     wall = figures.get("wall_s")
     files = "".join(f"<li><code>{escape(p)}</code></li>" for p in figures.get("files") or [])
     return (
         '<!doctype html><html lang="en"><head><meta charset="utf-8"><title>Understudy demo '
-        f'report</title><link rel="icon" href="data:,"><style>{CSS}</style></head><body>'
+        f'report</title><link rel="icon" href="data:,"><style>{CSS}</style>'
+        f"{player_assets() if replays else ''}</head><body>"
         "<header><h1>Understudy · demo report</h1><p>Watch a player, learn how much each kind of"
         " object matters to it, and play in its place (case-based imitation, Floyd, Esfandiari "
         f"&amp; Lam 2008). Ran in {_num(wall, '{:.0f}')} s on "
         f"{escape(str((figures.get('settings') or {}).get('where', 'the practice pitch')))}."
         f"</p></header><main><h2>Settings</h2>{_settings(figures)}{_record(figures)}"
         f"{_training(figures)}{_evaluation(figures)}{_case(case)}{_imitation(figures)}"
-        f"{_match_level(figures)}"
+        f"{_match_level(figures)}{_replays(replays)}"
         f"<h2>Files</h2><ul>{files}</ul></main></body></html>"
     )

@@ -21,6 +21,7 @@ it back; the browser's player, `services/retrieval/static/replay.js`, does the s
 from __future__ import annotations
 
 import json
+import zlib
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from html import escape
@@ -63,6 +64,10 @@ MAX_PLAYERS: Final = 24
 """Eleven a side and a spare each: any more is not a match rcssserver plays."""
 MAX_COMMAND_CHARS: Final = 200
 """What one player's commands of one cycle are cut to (a flooding client sends hundreds)."""
+
+
+# what gzip raises on a truncated or corrupt file (the readers take gzip by its magic bytes)
+_CORRUPT: Final = (EOFError, OSError, zlib.error)
 
 
 class ReplayError(ValueError):
@@ -177,6 +182,8 @@ def build_replay(
                         track.append(None)
     except RcgFormatError as e:
         raise ReplayError(str(e)) from None
+    except _CORRUPT as e:
+        raise ReplayError(f"{name}: truncated or corrupt file: {e}") from None
     if log.errors:
         raise ReplayError(f"malformed game log: {log.errors[0]}")
     if not times:
@@ -229,18 +236,21 @@ def _commands(
     side_of = {team: side for side, team in teams.items() if team}
     log = CommandLog(rcl, limits=limits, source=name)
     out: _Commands = {}
-    for item in log:
-        if log.errors:
-            break
-        if not isinstance(item, ClientCommand) or item.unum is None:
-            continue
-        side = side_of.get(item.team)
-        frame = frame_of.get(item.time)
-        if side is None or frame is None or item.command.kind in ("init", "done"):
-            continue
-        said = out.setdefault((side, item.unum), {}).setdefault(frame, [])
-        if sum(len(s) + 1 for s in said) <= MAX_COMMAND_CHARS:
-            said.append(item.text)
+    try:
+        for item in log:
+            if log.errors:
+                break
+            if not isinstance(item, ClientCommand) or item.unum is None:
+                continue
+            side = side_of.get(item.team)
+            frame = frame_of.get(item.time)
+            if side is None or frame is None or item.command.kind in ("init", "done"):
+                continue
+            said = out.setdefault((side, item.unum), {}).setdefault(frame, [])
+            if sum(len(s) + 1 for s in said) <= MAX_COMMAND_CHARS:
+                said.append(item.text)
+    except _CORRUPT as e:
+        raise ReplayError(f"{name}: truncated or corrupt file: {e}") from None
     if log.errors:
         raise ReplayError(f"malformed command log: {log.errors[0]}")
     return out
@@ -263,7 +273,10 @@ def _originals(
     """Each puppet's answer per see of its imitator, by the imitator's (side, number)."""
     out: dict[tuple[str, int], list[tuple[int, str, bool]]] = {}
     for path, name in paths:
-        cases, summary = read_cases(path)
+        try:
+            cases, summary = read_cases(path, source=name)
+        except _CORRUPT as e:
+            raise ReplayError(f"{name}: truncated or corrupt file: {e}") from None
         player = summary.player
         if summary.malformed_lines:
             line = summary.malformed_lines[0]

@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
+from tests.replays import synthetic_replay
 from understudy.play.compare import team_figures
 from understudy.report.demo import imitation_summary
 from understudy.report.html import render_report
+from understudy.report.replay import SCRIPT
 
 
 def pitch_summary(score: list[int], teams: list[str]) -> dict[str, object]:
@@ -64,3 +68,12 @@ def test_live_fidelity_and_the_match_level_comparison_are_in_the_report() -> Non
     assert "Match level: both teams against Sparring" in html
     assert "2.50 [-3.85, 8.85]" in html  # the original's goals for, with its interval
     assert "1.00 [1.00, 1.00]" in html  # the imitators' goals for: no spread
+
+
+def test_the_report_carries_its_replays_inline() -> None:
+    sneaky = replace(synthetic_replay(20, 2), left="</script><script>alert(1)</script>")
+    html = render_report({}, replays=[("originals", sneaky), ("imitators", synthetic_replay(20))])
+    assert SCRIPT.read_text().splitlines()[-3] in html  # the player's script, inline
+    assert html.count('type="application/json"') == 2 and 'class="replay-group"' in html
+    assert "alert(1)" in html and "</script><script>alert" not in html
+    assert "<script" not in render_report({})  # no replays, no script

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import gzip
 import json
+import tempfile
 from pathlib import Path
 
 import httpx
@@ -102,6 +103,11 @@ async def test_bad_uploads_are_refused_and_nothing_is_stored(
     bad_rcl.write_text(rcl.read_text() + "nonsense\n")
     r = await _upload(client, alpha, ("rcg", rcg, "m.rcg"), ("rcl", bad_rcl, "bad.rcl"))
     assert r.status_code == 422 and "bad.rcl, line 41" in r.json()["detail"], r.text
+    cut = tmp_path / "cut.rcg.gz"
+    cut.write_bytes(gzip.compress(rcg.read_bytes())[:300])
+    r = await _upload(client, alpha, ("rcg", cut, "cut.rcg.gz"))
+    assert r.status_code == 422 and "cut.rcg.gz: truncated or corrupt" in r.json()["detail"]
+    assert tempfile.gettempdir() not in r.text
     big = tmp_path / "big.rcg"
     big.write_bytes(b"ULG6\n" + b"x" * (3 * 1024 * 1024))
     r = await _upload(client, alpha, ("rcg", big, "big.rcg"))

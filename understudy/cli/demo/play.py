@@ -17,7 +17,7 @@ from understudy.play.compare import team_figures
 from understudy.report.demo import CASE_BASE, IMITATORS, ORIGINALS, SPARRING, imitation_summary
 from understudy.retrieve.weights import Weights
 
-__all__ = ["play"]
+__all__ = ["aggregate_folder", "games_folder", "match_name", "play"]
 
 
 def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
@@ -138,9 +138,16 @@ def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
 
 
 def _imitators(
-    run: DemoRun, target: str, stats: Path, puppets: str, url: str, common: list[str]
+    run: DemoRun,
+    target: str,
+    stats: Path,
+    puppets: str,
+    url: str,
+    common: list[str],
+    aggregate: Path | None = None,
 ) -> list[str]:
-    """`proxy play` for the imitators, each with the built-in Krislet as its puppet."""
+    """`proxy play` for the imitators, each with the built-in Krislet as its puppet (its answers
+    written into `aggregate`, a folder, for the report's replay)."""
     return [
         "proxy",
         "play",
@@ -160,6 +167,7 @@ def _imitators(
         str(run.out / "processes" / puppets),
         "--retrieval",
         url,
+        *(["--aggregate", str(aggregate)] if aggregate is not None else []),
         *common,
     ]
 
@@ -170,7 +178,7 @@ def _fast_match(
     """Match `n` of `team` (the imitators, or the originals) against the sparring Krislets in
     fast mode, with the pitch's noise: its summary, and the imitators' live fidelity."""
     s, logs = run.s, run.out / "logs"
-    name = f"{'imitators' if team == IMITATORS else 'originals'}-{n}"
+    name = match_name(team, n)
     summary_path = run.out / "matches" / f"{name}.json"
     summary_path.parent.mkdir(parents=True, exist_ok=True)
     target, pitch = run.target(f"pitch-{name}", summary_path, s.match_cycles, True, noise=True)
@@ -179,7 +187,9 @@ def _fast_match(
     if team == IMITATORS:
         side = run.procs.start(
             f"imitators-{name}",
-            _imitators(run, target, stats_path, f"puppets-{name}", url, common),
+            _imitators(
+                run, target, stats_path, f"puppets-{name}", url, common, aggregate_folder(run, n)
+            ),
             env=env,
         )
         run.procs.wait_line(side, JOINED, timeout=120)
@@ -199,6 +209,21 @@ def _fast_match(
     wait_exit(opponents, 60)
     fidelity = read_json(stats_path).get("live_fidelity") if team == IMITATORS else None
     return read_json(summary_path), fidelity
+
+
+def match_name(team: str, n: int) -> str:
+    """Fast match `n` of `team` (the imitators or the originals), as its files are named."""
+    return f"{'imitators' if team == IMITATORS else 'originals'}-{n}"
+
+
+def aggregate_folder(run: DemoRun, n: int) -> Path:
+    """Where the imitators' puppets write their answers in fast match `n` (one log a player)."""
+    return run.out / "logs" / "aggregate" / match_name(IMITATORS, n)
+
+
+def games_folder(run: DemoRun, team: str, n: int) -> Path:
+    """The game logs of fast match `n` of `team` (`DemoRun.target` writes them there)."""
+    return run.out / "games" / f"pitch-{match_name(team, n)}"
 
 
 def _krislets(target: str, team: str, n: int, seed: int) -> list[str]:

@@ -8,11 +8,13 @@ import time
 from pathlib import Path
 
 from understudy.cases.case import Case
+from understudy.cli.demo.play import aggregate_folder, games_folder
 from understudy.cli.demo.run import DemoRun
 from understudy.evaluate.offline import sample
 from understudy.report import drawing
-from understudy.report.demo import DemoSettings
+from understudy.report.demo import IMITATORS, ORIGINALS, SPARRING, DemoSettings
 from understudy.report.html import CaseFigure, Neighbourhood, render_report
+from understudy.report.replay import Replay, build_replay
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action
@@ -59,13 +61,38 @@ def report(run: DemoRun, train: list[Case], test: list[Case], learned: Weights) 
         *(f"plots/{n}" for n in pictures),
     ]
     f["files"] = files
-    (run.out / "report.html").write_text(render_report(f, case), encoding="utf-8")
+    replays = _replays(run)
+    (run.out / "report.html").write_text(render_report(f, case, replays), encoding="utf-8")
     (run.out / "figures.json").write_text(
         json.dumps(f, indent=2, default=str) + "\n", encoding="utf-8"
     )
     run.say(
         f"{run.out / 'report.html'} (open it in a browser), figures.json, {len(pictures)} plots"
     )
+
+
+def _replays(run: DemoRun) -> list[tuple[str, Replay]]:
+    """The first fast match of each team against the sparring team, as replays (the imitators'
+    with their puppets' answers); none where the match-level comparison did not run."""
+    out = []
+    for team in (ORIGINALS, IMITATORS):
+        games = games_folder(run, team, 0)
+        rcgs = sorted(games.glob("*.rcg"))
+        if not rcgs:
+            return []
+        rcl = rcgs[0].with_suffix(".rcl")
+        originals = (
+            [(p, p.name) for p in sorted(aggregate_folder(run, 0).glob("*.lsf"))]
+            if team == IMITATORS
+            else []
+        )
+        try:
+            replay = build_replay(rcgs[0], rcl if rcl.exists() else None, originals)
+        except ValueError as e:  # ReplayError or LogTooLarge: the report goes on without
+            run.say(f"no replay of {rcgs[0]}: {e}")
+            return []
+        out.append((f"{team} against {SPARRING}", replay))
+    return out
 
 
 def _neighbourhood(
