@@ -7,6 +7,7 @@ from __future__ import annotations
 import random
 from pathlib import Path
 
+from understudy.cases.lsf import LsfWriter
 from understudy.report.replay import PlayerTrack, Replay
 
 LEFT, RIGHT = "Alpha", "Beta"
@@ -93,3 +94,25 @@ def synthetic_replay(cycles: int, players: int = 11, seed: int = 0) -> Replay:
         LEFT, RIGHT, tuple(range(1, cycles + 1)), ball, tuple(tracks), ((0, "play_on"),),
         ((0, 0, 0),),
     )  # fmt: skip
+
+
+def write_aggregate(
+    folder: Path, rcl: Path, unum: int, answers: dict[int, str | None]
+) -> tuple[Path, str]:
+    """A puppet's aggregate log for left player `unum` (as `proxy play --aggregate` writes
+    one): a see at each cycle of `answers`, answered with the given command, or with the very
+    command the player sent that cycle (the command log's) where it is None. The log and its
+    name, as `build_replay` takes them."""
+    said = {
+        int(line.split(",")[0]): line.split(": ")[1]
+        for line in rcl.read_text().splitlines()
+        if f"Recv {LEFT}_{unum}:" in line
+    }
+    path = folder / f"puppet_{unum}.lsf"
+    with LsfWriter(path) as w:
+        w.write(f"(init {LEFT} (version 15))")
+        w.write(f"(init l {unum} before_kick_off)")
+        for t, answer in answers.items():
+            w.write(f"(see {t} ((b) 10 0))")
+            w.write(said[t] if answer is None else answer)
+    return path, path.name

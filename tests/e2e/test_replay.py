@@ -18,8 +18,7 @@ import pytest
 
 from services.processes import running_server
 from tests.browser import Browser, chromium, chromium_or_skip, save_screenshot
-from tests.replays import LEFT, synthetic_replay, write_match
-from understudy.cases.lsf import LsfWriter
+from tests.replays import synthetic_replay, write_aggregate, write_match
 from understudy.cases.rcg import GameLog, ShowRecord
 from understudy.report.replay import build_replay, embed, player_assets, to_json
 from understudy.store.engine import migrate
@@ -41,23 +40,13 @@ class Site:
 
 async def _fill(db: str, folder: Path) -> tuple[str, list[str], Path]:
     rcg, rcl = write_match(folder, cycles=150, players=3)
-    said = {
-        int(line.split(",")[0]): line.split(": ")[1]
-        for line in rcl.read_text().splitlines()
-        if f"Recv {LEFT}_2:" in line
-    }
-    aggregate = folder / "puppet.lsf"
-    with LsfWriter(aggregate) as w:
-        w.write(f"(init {LEFT} (version 15))")
-        w.write("(init l 2 before_kick_off)")
-        for t in (10, 11):  # the original agrees at cycle 10, not at 11
-            w.write(f"(see {t} ((b) 10 0))")
-            w.write(said[t] if t == 10 else "(catch 45)")
+    # the original agrees at cycle 10, not at 11
+    aggregate = write_aggregate(folder, rcl, 2, {10: None, 11: "(catch 45)"})
     store = Store.from_url(db)
     try:
         team = await store.create_team("viewer")
         ids = []
-        for label, originals in (("originals", []), ("imitators", [(aggregate, "puppet.lsf")])):
+        for label, originals in (("originals", []), ("imitators", [aggregate])):
             replay = build_replay(rcg, rcl, originals)
             text = to_json(replay).encode()
             upload = MatchUpload(

@@ -12,9 +12,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from tests.conftest import shared_path
-from tests.replays import LEFT, RIGHT, write_match
+from tests.replays import LEFT, RIGHT, write_aggregate, write_match
 from understudy.cases.limits import LogLimits, LogTooLarge
-from understudy.cases.lsf import LsfWriter
 from understudy.cases.rcg import GameLog, ShowRecord
 from understudy.report.replay import (
     PlayerTrack,
@@ -78,19 +77,8 @@ def test_positions_and_commands_equal_the_logs(tmp_path: Path) -> None:
 
 def test_puppet_answers_beside_the_imitators_commands(tmp_path: Path) -> None:
     rcg, rcl = write_match(tmp_path, cycles=30, players=2)
-    said = {
-        int(line.split(",")[0]): line.split(": ")[1]
-        for line in rcl.read_text().splitlines()
-        if f"Recv {LEFT}_2:" in line
-    }
-    aggregate = tmp_path / "puppet_2.lsf"
-    with LsfWriter(aggregate) as w:
-        w.write(f"(init {LEFT} (version 15))")
-        w.write("(init l 2 before_kick_off)")
-        for t in (5, 6, 9):
-            w.write(f"(see {t} ((b) 10 0))")
-            w.write(said[t] if t != 9 else "(turn 170)")
-    replay = build_replay(rcg, rcl, [(aggregate, aggregate.name)])
+    aggregate = write_aggregate(tmp_path, rcl, 2, {5: None, 6: None, 9: "(turn 170)"})
+    replay = build_replay(rcg, rcl, [aggregate])
     track = next(p for p in replay.players if (p.side, p.unum) == ("l", 2))
     frame_of = {t: i for i, t in enumerate(replay.times)}
     assert [(f, a) for f, _, a in track.originals] == [
