@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -77,6 +78,14 @@ def test_the_output_folder_holds_everything(demo_out: Path) -> None:
         assert abs(sum(t["mix"].values()) - 1) < 1e-3
     assert ml["imitators"]["live_fidelity"]["paired"] > 0
     assert ml["original"]["live_fidelity"] is None
+    # the first fast match of each team was uploaded: /ui/matches of the demo's database has it
+    uploaded = ml["uploaded"]
+    assert [u["team"] for u in uploaded] == ["Krislet", "Understudy"]
+    assert all("/ui/matches/" in u["page"] for u in uploaded), uploaded
+    with sqlite3.connect(demo_out / "understudy.db") as db:
+        rows = dict(db.execute("SELECT id, originals FROM matches").fetchall())
+    # the imitators' match carries its puppets' answers, the originals' has none
+    assert rows == {uploaded[0]["id"]: 0, uploaded[1]["id"]: 1}
     for name in ("fitness.svg", "case.svg", "confusion-learned.svg", "weights-learned.svg"):
         assert (demo_out / "plots" / name).read_text().startswith("<svg")
     report = (demo_out / "report.html").read_text()

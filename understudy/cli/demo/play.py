@@ -1,12 +1,16 @@
 """Step 6, play: the imitators against the originals in real time, shadowed, each imitator with
 the built-in Krislet as its puppet (live fidelity); then both teams at match level, several
-fast matches each against the sparring team."""
+fast matches each against the sparring team, the first of each uploaded to the retrieval
+service (`POST /matches`) so that `/ui/matches` replays them."""
 
 from __future__ import annotations
 
 import socket
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
+
+import httpx
 
 from services.agent_proxy.app import JOINED
 from services.agent_proxy.puppet import builtin
@@ -244,6 +248,7 @@ def match_level(run: DemoRun, url: str, common: list[str], env: dict[str, str]) 
                 fidelity.append(f)
         figures[key] = {"team": team, **team_figures(summaries, team, fidelity)}
     run.figures["match_level"] = figures
+    figures["uploaded"] = [_upload(run, url, team) for team in (ORIGINALS, IMITATORS)]
     for key in ("imitators", "original"):
         t = figures[key]
         gf, ga = t["goals_for"], t["goals_against"]
@@ -254,6 +259,33 @@ def match_level(run: DemoRun, url: str, common: list[str], env: dict[str, str]) 
             + f"; within 1 m of the ball {fmt(t['near_ball_share'], '{:.1%}')}, "
             f"kicks per player {fmt(t['kicks_per_player'], '{:.2f}')}"
         )
+
+
+def _upload(run: DemoRun, url: str, team: str) -> dict[str, Any]:
+    """Fast match 0 of `team`, uploaded to the service (with the imitators' puppets' answers):
+    its id and page, or why it could not be."""
+    rcgs = sorted(games_folder(run, team, 0).glob("*.rcg"))
+    if not rcgs:
+        return {"team": team, "error": "the pitch wrote no game log"}
+    rcl = rcgs[0].with_suffix(".rcl")
+    originals = sorted(aggregate_folder(run, 0).glob("*.lsf")) if team == IMITATORS else []
+    with ExitStack() as files:
+        parts = [("rcg", (rcgs[0].name, files.enter_context(rcgs[0].open("rb"))))]
+        if rcl.exists():
+            parts.append(("rcl", (rcl.name, files.enter_context(rcl.open("rb")))))
+        parts += [("originals", (p.name, files.enter_context(p.open("rb")))) for p in originals]
+        r = httpx.post(
+            url + "/matches",
+            headers={"Authorization": f"Bearer {run.token}"},
+            files=parts,
+            data={"label": f"demo: {team} against {SPARRING}, fast match 1"},
+            timeout=120,
+        )
+    if r.status_code != 201:
+        run.say(f"the service kept no replay of {rcgs[0].name}: {r.status_code} {r.text[:200]}")
+        return {"team": team, "error": f"{r.status_code}: {r.text[:200]}"}
+    match_id = r.json()["id"]
+    return {"team": team, "id": match_id, "page": f"{url}/ui/matches/{match_id}"}
 
 
 def _interval(g: dict[str, Any]) -> str:
