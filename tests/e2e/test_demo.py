@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import re
+import sqlite3
 import subprocess
 import sys
 from pathlib import Path
@@ -77,11 +78,23 @@ def test_the_output_folder_holds_everything(demo_out: Path) -> None:
         assert abs(sum(t["mix"].values()) - 1) < 1e-3
     assert ml["imitators"]["live_fidelity"]["paired"] > 0
     assert ml["original"]["live_fidelity"] is None
+    # the first fast match of each team was uploaded: /ui/matches of the demo's database has it
+    uploaded = ml["uploaded"]
+    assert [u["team"] for u in uploaded] == ["Krislet", "Understudy"]
+    assert all("/ui/matches/" in u["page"] for u in uploaded), uploaded
+    with sqlite3.connect(demo_out / "understudy.db") as db:
+        rows = dict(db.execute("SELECT id, originals FROM matches").fetchall())
+    # the imitators' match carries its puppets' answers, the originals' has none
+    assert rows == {uploaded[0]["id"]: 0, uploaded[1]["id"]: 1}
     for name in ("fitness.svg", "case.svg", "confusion-learned.svg", "weights-learned.svg"):
         assert (demo_out / "plots" / name).read_text().startswith("<svg")
     report = (demo_out / "report.html").read_text()
     assert report.count("<svg") >= 10 and 'id="case"' in report
     assert "Live fidelity" in report and "Match level" in report
+    # the report replays the first fast match of each team, the imitators' puppets' answers in
+    assert 'class="replay-group"' in report and report.count('type="application/json"') == 2
+    for n in range(2):
+        assert len(list((demo_out / "logs" / "aggregate" / f"imitators-{n}").glob("*.lsf"))) == 3
     # every pitch wrote the server's game logs, finished and named as rcssserver names them
     games = sorted((demo_out / "games").iterdir())
     assert {g.name for g in games} >= {"pitch-record", "pitch-play"} and len(games) == 2 + 4
@@ -105,3 +118,14 @@ async def test_the_report_loads_in_a_browser(demo_out: Path) -> None:
         )
         assert drawn == expected > 0
         (demo_out / "report.png").write_bytes(page.screenshot)
+        group = "window.understudyReplay.groups[0]"
+        assert await browser.evaluate(session, f"{group}.panels.length") == 2
+        # the imitators' panel shows the originals' commands: some cycle has one marked
+        marks = await browser.evaluate(
+            session,
+            f"(() => {{ const g = {group}; const seen = [];"
+            " for (let f = 0; f < g.frames; f++) { g.seek(f);"
+            " document.querySelectorAll('.replay')[1].querySelectorAll('td.mark')"
+            ".forEach(e => seen.push(e.textContent)); } return seen; })()",
+        )
+        assert "=" in marks or "\u2260" in marks

@@ -1,12 +1,16 @@
 """Step 6, play: the imitators against the originals in real time, shadowed, each imitator with
 the built-in Krislet as its puppet (live fidelity); then both teams at match level, several
-fast matches each against the sparring team."""
+fast matches each against the sparring team, the first of each uploaded to the retrieval
+service (`POST /matches`) so that `/ui/matches` replays them."""
 
 from __future__ import annotations
 
 import socket
+from contextlib import ExitStack
 from pathlib import Path
 from typing import Any
+
+import httpx
 
 from services.agent_proxy.app import JOINED
 from services.agent_proxy.puppet import builtin
@@ -17,7 +21,7 @@ from understudy.play.compare import team_figures
 from understudy.report.demo import CASE_BASE, IMITATORS, ORIGINALS, SPARRING, imitation_summary
 from understudy.retrieve.weights import Weights
 
-__all__ = ["play"]
+__all__ = ["aggregate_folder", "games_folder", "match_name", "play"]
 
 
 def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
@@ -138,9 +142,16 @@ def play(run: DemoRun, url: str, shadow_url: str, learned: Weights) -> None:
 
 
 def _imitators(
-    run: DemoRun, target: str, stats: Path, puppets: str, url: str, common: list[str]
+    run: DemoRun,
+    target: str,
+    stats: Path,
+    puppets: str,
+    url: str,
+    common: list[str],
+    aggregate: Path | None = None,
 ) -> list[str]:
-    """`proxy play` for the imitators, each with the built-in Krislet as its puppet."""
+    """`proxy play` for the imitators, each with the built-in Krislet as its puppet (its answers
+    written into `aggregate`, a folder, for the report's replay)."""
     return [
         "proxy",
         "play",
@@ -160,6 +171,7 @@ def _imitators(
         str(run.out / "processes" / puppets),
         "--retrieval",
         url,
+        *(["--aggregate", str(aggregate)] if aggregate is not None else []),
         *common,
     ]
 
@@ -170,7 +182,7 @@ def _fast_match(
     """Match `n` of `team` (the imitators, or the originals) against the sparring Krislets in
     fast mode, with the pitch's noise: its summary, and the imitators' live fidelity."""
     s, logs = run.s, run.out / "logs"
-    name = f"{'imitators' if team == IMITATORS else 'originals'}-{n}"
+    name = match_name(team, n)
     summary_path = run.out / "matches" / f"{name}.json"
     summary_path.parent.mkdir(parents=True, exist_ok=True)
     target, pitch = run.target(f"pitch-{name}", summary_path, s.match_cycles, True, noise=True)
@@ -179,7 +191,9 @@ def _fast_match(
     if team == IMITATORS:
         side = run.procs.start(
             f"imitators-{name}",
-            _imitators(run, target, stats_path, f"puppets-{name}", url, common),
+            _imitators(
+                run, target, stats_path, f"puppets-{name}", url, common, aggregate_folder(run, n)
+            ),
             env=env,
         )
         run.procs.wait_line(side, JOINED, timeout=120)
@@ -201,6 +215,21 @@ def _fast_match(
     return read_json(summary_path), fidelity
 
 
+def match_name(team: str, n: int) -> str:
+    """Fast match `n` of `team` (the imitators or the originals), as its files are named."""
+    return f"{'imitators' if team == IMITATORS else 'originals'}-{n}"
+
+
+def aggregate_folder(run: DemoRun, n: int) -> Path:
+    """Where the imitators' puppets write their answers in fast match `n` (one log a player)."""
+    return run.out / "logs" / "aggregate" / match_name(IMITATORS, n)
+
+
+def games_folder(run: DemoRun, team: str, n: int) -> Path:
+    """The game logs of fast match `n` of `team` (`DemoRun.target` writes them there)."""
+    return run.out / "games" / f"pitch-{match_name(team, n)}"
+
+
 def _krislets(target: str, team: str, n: int, seed: int) -> list[str]:
     where = ["--server", target, "--team", team]
     return ["agent", "krislet", *where, "--num", str(n), "--seed", str(seed)]
@@ -219,6 +248,7 @@ def match_level(run: DemoRun, url: str, common: list[str], env: dict[str, str]) 
                 fidelity.append(f)
         figures[key] = {"team": team, **team_figures(summaries, team, fidelity)}
     run.figures["match_level"] = figures
+    figures["uploaded"] = [_upload(run, url, team) for team in (ORIGINALS, IMITATORS)]
     for key in ("imitators", "original"):
         t = figures[key]
         gf, ga = t["goals_for"], t["goals_against"]
@@ -229,6 +259,33 @@ def match_level(run: DemoRun, url: str, common: list[str], env: dict[str, str]) 
             + f"; within 1 m of the ball {fmt(t['near_ball_share'], '{:.1%}')}, "
             f"kicks per player {fmt(t['kicks_per_player'], '{:.2f}')}"
         )
+
+
+def _upload(run: DemoRun, url: str, team: str) -> dict[str, Any]:
+    """Fast match 0 of `team`, uploaded to the service (with the imitators' puppets' answers):
+    its id and page, or why it could not be."""
+    rcgs = sorted(games_folder(run, team, 0).glob("*.rcg"))
+    if not rcgs:
+        return {"team": team, "error": "the pitch wrote no game log"}
+    rcl = rcgs[0].with_suffix(".rcl")
+    originals = sorted(aggregate_folder(run, 0).glob("*.lsf")) if team == IMITATORS else []
+    with ExitStack() as files:
+        parts = [("rcg", (rcgs[0].name, files.enter_context(rcgs[0].open("rb"))))]
+        if rcl.exists():
+            parts.append(("rcl", (rcl.name, files.enter_context(rcl.open("rb")))))
+        parts += [("originals", (p.name, files.enter_context(p.open("rb")))) for p in originals]
+        r = httpx.post(
+            url + "/matches",
+            headers={"Authorization": f"Bearer {run.token}"},
+            files=parts,
+            data={"label": f"demo: {team} against {SPARRING}, fast match 1"},
+            timeout=120,
+        )
+    if r.status_code != 201:
+        run.say(f"the service kept no replay of {rcgs[0].name}: {r.status_code} {r.text[:200]}")
+        return {"team": team, "error": f"{r.status_code}: {r.text[:200]}"}
+    match_id = r.json()["id"]
+    return {"team": team, "id": match_id, "page": f"{url}/ui/matches/{match_id}"}
 
 
 def _interval(g: dict[str, Any]) -> str:
