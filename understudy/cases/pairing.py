@@ -156,11 +156,13 @@ def read_cases(
     *,
     pairing: Pairing = Pairing.EACH_COMMAND,
     kinds: Collection[str] | None = None,
+    source: str | None = None,
     context: bool = True,
 ) -> tuple[list[Case], LogSummary]:
     """Every case of one log, with its context unless `context` is false, and its summary (the
-    CASE_SKIM or CONTEXT_SKIM kinds are only shape-checked)."""
-    reader = LogReader(path, skim=CASE_SKIM)
+    CASE_SKIM kinds are only shape-checked); `source` names the file in errors (default: its
+    path)."""
+    reader = LogReader(path, skim=CASE_SKIM, source=source)
     summary = LogSummary(str(path))
     tracker = ContextTracker() if context else None
     cases = list(cases_from_entries(reader, summary, pairing=pairing, kinds=kinds, context=tracker))

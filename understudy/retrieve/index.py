@@ -39,6 +39,19 @@ cases left after that (2-5 %) are batched and get their terms in `EVAL_ORDER`, e
 soon as its partial sum plus the bounds still to come cannot beat the k-th best.
 `lower_bounds` and `group_lower_bounds` expose the bounds (tested to never exceed the terms,
 and the cases' bounds).
+
+The capped pair cost (`similarity.PairCost.CAPPED`) lowers every pair to at most the mean of its
+two objects' unmatched costs, so each bound takes the same minimum with a lower bound of that
+mean: the query object's cost, exact, and the case object's at a range no nearer than it can be
+(the ball's float32 range rounded up, the group's largest range of a goal or line slot, the
+far bin of the player bound; 0 where the bound knows no range, the near bin's half).
+
+Presence (`Similarity.presence`). Each case's `presence` code (3 bits: ball, `g l`, `g r`, from
+the dense slots) is kept beside the layout, and each group's codes as 8 bits. The k-NN then
+scans twice, with the same bounds: first only the cases of the query's code (groups without it
+skipped whole), then, if they are fewer than k, the others for the rest; so it ranks by
+(presence differs, distance, index), as `knn.knn_reference` does. `distances` and
+`type_distances` do not depend on it; `mismatch` says which cases rank late.
 `NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.retrieve.index_numpy` is the
 earlier all-NumPy index, kept as a second oracle.
 """
@@ -57,7 +70,7 @@ from understudy.protocol import Command
 from understudy.retrieve import index_kernel as kern
 from understudy.retrieve.features import FeatureTable
 from understudy.retrieve.knn import Neighbour
-from understudy.retrieve.similarity import Form, Matching, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
@@ -97,6 +110,14 @@ term itself, so computing the term early would drop almost nothing; until then t
 in for it. The player types come last (the kernel relies on it)."""
 
 _FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED: kern.MATCHED}
+
+
+def _form_code(sim: Similarity) -> int:
+    """The kernel's code of the similarity's form and pair cost."""
+    return _FORM_CODE[sim.form] | (kern.CAPPED if sim.pair is PairCost.CAPPED else 0)
+
+
+PRESENCE_SLOTS = (0, 1, 2)  # the dense slots of `similarity.PRESENCE_NAMES`, bit by bit
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
 _NO_TABLES = np.zeros((0, 3, kern.N_BINS))  # no player bound (optimal matching, or no k-NN)
 _NO_SEEDS = np.zeros(0, dtype=np.int64)
@@ -176,6 +197,13 @@ class CaseIndex:
         self._cball, self._cpl = self._bound_layout()
         self._gball, self._gpl = kern.group_summaries(self._cball, self._cpl, n)
         self._gdense = kern.dense_summaries(self.dense, n, self.grid, *self._tables)
+        self.presence = np.zeros(n, dtype=np.uint8)
+        for bit, slot in enumerate(PRESENCE_SLOTS):
+            self.presence |= (self.dense[:, slot] != ABSENT).astype(np.uint8) << bit
+        # each group's presence codes as bits, so a scan for one code skips groups without it
+        padded = np.zeros(-(-n // kern.GROUP) * kern.GROUP, dtype=np.uint8)
+        padded[:n] = 1 << self.presence
+        self._gpres = np.bitwise_or.reduce(padded.reshape(-1, kern.GROUP), axis=1)
         # the unmatched cost at the viewer and the falloff, which the bounds' arithmetic takes
         self._ubase = similarity.unmatched_cost(0.0)
         self._ufun = np.array([self._ubase, similarity.falloff])
@@ -317,7 +345,7 @@ class CaseIndex:
         arrays: list[npt.NDArray[np.generic]] = [
             self.counts, self.dense, self.flag_slot, self.flag_code, self.pcode, self.positions,
             self.kinds, self._starts, self._cball, self._cpl, self._gball, self._gpl,
-            self._gdense,
+            self._gdense, self.presence, self._gpres,
         ]  # fmt: skip
         features = 0 if self.features is None else self.features.nbytes
         return sum(a.nbytes for a in arrays) + features
@@ -329,7 +357,7 @@ class CaseIndex:
         wanted = {int(t) for t in types}
         order = np.array([int(t) for t in EVAL_ORDER if t in wanted], dtype=np.int64)
         if len(self) and len(order):
-            self._scan(query, order, np.ones(len(OBJECT_TYPES)), 0, terms=out)
+            self._scan(self._encode_query(query), order, np.ones(len(OBJECT_TYPES)), 0, terms=out)
         return out
 
     def lower_bounds(self, query: Scene) -> F64:
@@ -341,7 +369,7 @@ class CaseIndex:
             _, ptab, ball_q = self._every_bound_input(query)
             kern.lower_bounds(
                 self._cball, self._cpl, ptab, ball_q,
-                _FORM_CODE[self.similarity.form], out,
+                _form_code(self.similarity), out,
             )  # fmt: skip
         return out
 
@@ -356,7 +384,7 @@ class CaseIndex:
             q, ptab, ball_q = self._every_bound_input(query)
             kern.group_bounds(
                 self._gball, self._gpl, self._gdense, len(self), ptab, ball_q, q.qd, q.q_extra,
-                self._ufun, _FORM_CODE[self.similarity.form], out,
+                self._ufun, _form_code(self.similarity), out,
             )  # fmt: skip
         return out
 
@@ -373,7 +401,7 @@ class CaseIndex:
         out = np.zeros(len(self))
         if len(self):
             fd = self._offsets(query, weights, context)
-            self._scan(query, self._order(w), w, 0, dist=out, fd=fd)
+            self._scan(self._encode_query(query), self._order(w), w, 0, dist=out, fd=fd)
         return out
 
     def knn(
@@ -407,18 +435,48 @@ class CaseIndex:
         types = tuple(ObjectType(int(t)) for t in order)
         if k == 0:
             return [], tuple((t, 0) for t in types)
+        q = self._encode_query(query)
         fd = self._offsets(query, weights, context)
         if k > _SCAN_K_MAX:
             d = np.zeros(n)
-            self._scan(query, order, w, 0, dist=d, fd=fd)
-            idx = np.lexsort((np.arange(n), d))[:k]
+            self._scan(q, order, w, 0, dist=d, fd=fd)
+            idx = np.lexsort((np.arange(n), d, self.mismatch(query)))[:k]
             return [Neighbour(int(i), float(d[i])) for i in idx], tuple((t, n) for t in types)
+        stats = np.zeros(len(order), dtype=np.int64)
+        if not self.similarity.presence:
+            out = self._scan_best(q, order, w, k, stats, kern.ANY_PRESENCE, fd)
+        else:
+            # those that agree on presence first, then, if they are fewer than k, the others
+            out = self._scan_best(q, order, w, k, stats, kern.SAME_PRESENCE, fd)
+            if len(out) < k:
+                out += self._scan_best(q, order, w, k - len(out), stats, kern.OTHER_PRESENCE, fd)
+        return out, tuple((t, int(s)) for t, s in zip(types, stats, strict=True))
+
+    def presence_of(self, query: Scene) -> int:
+        """The query's `similarity.presence` code, as the index reads it."""
+        return _presence_code(self._encode_query(query))
+
+    def mismatch(self, query: Scene) -> npt.NDArray[np.bool_]:
+        """(N,): the cases that rank after the others under `Similarity.presence` (none when
+        the similarity does not rank by presence)."""
+        if not self.similarity.presence:
+            return np.zeros(len(self), dtype=np.bool_)
+        return np.asarray(self.presence != self.presence_of(query))
+
+    def _scan_best(
+        self,
+        q: _Query,
+        order: npt.NDArray[np.int64],
+        w: F64,
+        k: int,
+        stats: npt.NDArray[np.int64],
+        sense: int,
+        fd: F64 = _NO_FEATURES,
+    ) -> list[Neighbour]:
         best_d = np.empty(k)
         best_i = np.empty(k, dtype=np.int64)
-        stats = np.zeros(len(order), dtype=np.int64)
-        found = self._scan(query, order, w, k, best=(best_d, best_i), stats=stats, fd=fd)
-        out = [Neighbour(int(best_i[j]), float(best_d[j])) for j in range(found)]
-        return out, tuple((t, int(s)) for t, s in zip(types, stats, strict=True))
+        found = self._scan(q, order, w, k, best=(best_d, best_i), stats=stats, sense=sense, fd=fd)
+        return [Neighbour(int(best_i[j]), float(best_d[j])) for j in range(found)]
 
     # -- the kernel's arguments -----------------------------------------------------------------
 
@@ -443,7 +501,7 @@ class CaseIndex:
 
     def _scan(
         self,
-        query: Scene,
+        q: _Query,
         order: npt.NDArray[np.int64],
         w: F64,
         k: int,
@@ -452,9 +510,9 @@ class CaseIndex:
         stats: npt.NDArray[np.int64] | None = None,
         dist: F64 | None = None,
         terms: F64 | None = None,
+        sense: int = kern.ANY_PRESENCE,
         fd: F64 = _NO_FEATURES,
     ) -> int:
-        q = self._encode_query(query)
         sim = self.similarity
         optimal = sim.matching is Matching.OPTIMAL
         mode = 0 if best is not None else 1 if dist is not None else 2
@@ -466,13 +524,14 @@ class CaseIndex:
         found: int = kern.scan(
             k, order, w, self._starts, self.counts, self.dense, self.flag_slot, self.flag_code,
             self.pcode, q.qd, q.qf, q.q_extra, q.qpl, q.qm, q.qtail,
-            _FORM_CODE[sim.form], optimal, self.grid,
+            _form_code(sim), optimal, self.grid,
             *self._tables, self._max_players, best_d, best_i,
             stats if stats is not None else np.zeros(len(order), dtype=np.int64),
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
             mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
-            self._gdense, self._ufun, fd, self._group_minima(fd) if mode == 0 else _NO_FEATURES,
+            self._gdense, self._ufun, self.presence, self._gpres, _presence_code(q), sense,
+            fd, self._group_minima(fd) if mode == 0 else _NO_FEATURES,
         )  # fmt: skip
         return found
 
@@ -500,7 +559,7 @@ class CaseIndex:
         ubase = self._ubase
         if sim.matching is Matching.GREEDY and int(order.max(initial=0)) >= ObjectType.TEAMMATE:
             ptab = kern.player_tables(
-                q.qpl, q.qm, q.qtail, _FORM_CODE[sim.form], ubase, sim.falloff, self._max_players
+                q.qpl, q.qm, q.qtail, _form_code(sim), ubase, sim.falloff, self._max_players
             )
         ball_q = _NO_BALL
         if q.q_extra[ObjectType.BALL, 1] == 0:  # no ball but "b", if any
@@ -578,6 +637,14 @@ class CaseIndex:
                 tail[j] = tail[j + 1] + rows[j][4]
             qtail[p, : len(tail)] = tail
         return _Query(qd, qf, np.array(extra), qpl, qm, qtail)
+
+
+def _presence_code(q: _Query) -> int:
+    code = 0
+    for bit, slot in enumerate(PRESENCE_SLOTS):
+        if q.qd[slot, 3] > 0.0:
+            code |= 1 << bit
+    return code
 
 
 def encode_scenes(scenes: Sequence[Scene]) -> Arrays:

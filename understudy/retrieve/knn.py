@@ -1,6 +1,8 @@
 """k nearest neighbours, the reference way (one case at a time).
 
-Ties in distance go to the case stored first. The vectorised index gives the same ranking.
+Under `Similarity.presence` the cases whose `presence` (ball, goals) differs from the query's rank
+after every case that agrees, whatever their distances; within each, nearest first. Ties in
+distance go to the case stored first. The vectorised index gives the same ranking.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from dataclasses import dataclass
 
 from understudy.cases.context import CaseContext
 from understudy.retrieve.features import context_distance
-from understudy.retrieve.similarity import Similarity, scene_distance
+from understudy.retrieve.similarity import Similarity, presence, scene_distance
 from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
 
@@ -34,17 +36,22 @@ def knn_reference(
     query_context: CaseContext | None = None,
     contexts: Sequence[CaseContext | None] | None = None,
 ) -> list[Neighbour]:
-    """The k cases nearest the query, nearest first; ties go to the case stored first. The
-    context features (the query's and the cases' contexts) count where `weights` weighs them."""
+    """The k cases nearest the query, nearest first (those that agree on presence first, under
+    `sim.presence`); ties go to the case stored first. The context features (the query's and
+    the cases' contexts) count where `weights` weighs them."""
     if k < 1:
         raise ValueError("k must be at least 1")
-    scored = [(scene_distance(query, s, weights.values, sim), i) for i, s in enumerate(scenes)]
+    code = presence(query)
+    scored = [
+        (sim.presence and presence(s) != code, scene_distance(query, s, weights.values, sim), i)
+        for i, s in enumerate(scenes)
+    ]
     if weights.has_features:
         wf = weights.feature_array()
         ctx = contexts if contexts is not None else [None] * len(scenes)
         scored = [
-            (d + context_distance(query, query_context, scenes[i], ctx[i], wf), i)
-            for d, i in scored
+            (late, d + context_distance(query, query_context, scenes[i], ctx[i], wf), i)
+            for late, d, i in scored
         ]
     scored.sort()
-    return [Neighbour(i, d) for d, i in scored[:k]]
+    return [Neighbour(i, d) for _, d, i in scored[:k]]

@@ -24,8 +24,12 @@ Two forms (a setting, chosen by measurement; see `understudy evaluate`):
   on one side only do not dilute it; a type with no pair at all is at distance 1 when either
   scene holds one of it (0 when neither does).
 
+Two more settings, described below with their measurements: the pair cost (`PairCost`: plain,
+as above, or capped) and whether cases that differ from the query in presence rank last.
+
 The default, BOUNDED with a 10 m falloff, was chosen by measurement on the shared Krislet logs
-(1-NN, greedy; accuracy with equal / expert weights; `understudy evaluate --form F --falloff X`):
+(1-NN, greedy, the plain pair cost and no presence ranking; accuracy with equal / expert
+weights; `understudy evaluate --form F --falloff X`):
 
 | form, falloff      | g1-2 -> g3, all | g1: 9 -> 10th, all | g1-2 -> g3, 350 |
 | ------------------ | --------------- | ------------------ | --------------- |
@@ -67,19 +71,58 @@ with the ball within 1 m and the goal attacked in view, 43 are answered by a tur
 kick (20 of the turns come right after a kick): kicking on every one of them would have a kick
 precision of 0.56 there.
 
-What did help under both weight sets (measured with a throwaway engine whose terms equal
-`type_distances`, not yet in the fast index): presence first, then the capped cost. Cases whose
-pattern of presence of the ball and the two goals differs from the query's rank after every
-case that agrees (the server reports these whenever they are in the view cone, so presence is
-exact where positions are noisy), and pairs cost `min(d/(1+d), (u(r_a) + u(r_b)) / 2)`:
+What did help under both weight sets, first measured with a throwaway engine and now the
+default: presence first, then the capped cost. `Similarity.presence`: cases whose `presence`
+(which of the ball, `g l` and `g r` they see; the server reports these whenever they are in the
+view cone, so presence is exact where positions are noisy) differs from the query's rank after
+every case that agrees, whatever their distances (`knn_reference`; the distance itself is
+unchanged). `Similarity.pair = PairCost.CAPPED`: a pair costs `min(d/(1+d), (u(r_a) + u(r_b)) / 2)`,
+never more than leaving its two objects unmatched (the summed form: `min(d, (p(r_a) + p(r_b)) /
+2)`). `presence=False, pair=PairCost.PLAIN` is the similarity before (`understudy evaluate
+--pair plain --no-presence`). Measured with the index (`understudy evaluate`, seed 0, games 1-2
+-> game 3; the whole base of 45,181 cases against all 15,004 game-3 cases, its 55 kicks
+among them; each cell: accuracy, global F, kick recall, parameter agreement; "plain" is the
+similarity before, "presence" and "capped" each alone, "both" the default):
 
-| similarity             | expert k=1     | expert k=5     | equal k=1      | equal k=5      |
-| ---------------------- | -------------- | -------------- | -------------- | -------------- |
-| today's                | .961/.05/.63   | .957/.02/.67   | .803/.02/.66   | .772/.02/.63   |
-| presence, today's cost | .922/.76/.84   | .928/.71/.85   | .792/.42/.77   | .795/.15/.71   |
-| presence, capped cost  | .986/.82/.86   | .968/.76/.86   | .802/.40/.74   | .797/.27/.66   |
+| similarity | expert k=1         | expert k=5         | equal k=1          | equal k=5          |
+| ---------- | ------------------ | ------------------ | ------------------ | ------------------ |
+| plain      | .960 .656 .05 .924 | .958 .646 .02 .923 | .803 .526 .02 .716 | .791 .517 .02 .721 |
+| presence   | .923 .810 .76 .895 | .921 .814 .71 .895 | .785 .628 .42 .747 | .792 .563 .15 .760 |
+| capped     | .984 .773 .45 .954 | .984 .766 .24 .957 | .788 .628 .35 .762 | .777 .590 .27 .755 |
+| both (now) | .984 .881 .82 .955 | .973 .861 .76 .946 | .812 .684 .40 .785 | .799 .627 .27 .774 |
 
-Building it needs exact lower bounds for the capped cost and a presence key in the kernel.
+and by the paper's protocol (a base of 350 cases, 3,000 test cases, 12 kicks among them):
+
+| similarity | expert k=1         | expert k=5         | equal k=1          | equal k=5          |
+| ---------- | ------------------ | ------------------ | ------------------ | ------------------ |
+| plain      | .790 .500 .00 .720 | .713 .450 .00 .634 | .589 .365 .00 .497 | .532 .333 .00 .460 |
+| presence   | .791 .628 .42 .760 | .752 .424 .00 .727 | .723 .415 .00 .687 | .720 .379 .00 .696 |
+| capped     | .811 .575 .17 .786 | .774 .431 .00 .756 | .669 .366 .00 .651 | .708 .323 .00 .696 |
+| both (now) | .804 .575 .17 .758 | .741 .395 .00 .729 | .690 .398 .00 .653 | .724 .361 .00 .698 |
+
+On the whole base the two together beat the plain similarity on every figure; of the four
+they are best or tied everywhere but expert k=5's accuracy and parameter agreement (capped
+alone: .984 / .957) and equal k=1's kick recall (presence alone: .42). By the paper's protocol
+they raise accuracy and parameter agreement at every setting and global F at all but expert
+k=5 (.395 against .450); with 12 kicks in the test set its kick figures say little. On the 280
+game-3 sees with the ball within reach (whole base, expert, k=1) accuracy went from .629 to
+.857, kick precision from .06 to .60 and parameter agreement from .20 to .49.
+
+Live it is mixed (`understudy bench play --players 5 --cycles 600 --matches 3 --fast
+--no-baseline`, one case base per uniform number, expert weights, the built-in Krislet as each
+imitator's puppet; before: the service run with `UNDERSTUDY_SIMILARITY_PAIR=plain
+UNDERSTUDY_SIMILARITY_PRESENCE=false`; kind fidelity on the imitators' own sees): within reach
+.64 over 412 sees before, .79 over 67 now (the imitators kick, 1.8 kicks a player against 0, and
+scored 4 goals in 3 matches against 0), far and centred .77 -> .96, but far and off centre
+.82 -> .41, so .86 -> .75 over all. Off centre Krislet turns to the ball; the imitator now
+dashes. Offline it is the goals' part of presence, not the cap, that costs: with one player's
+games 1-2 as the base and its game 3 as the test (Carleton 1 and 3, University 2 and 4;
+expert, k=1), far-and-off-centre accuracy is .905 plain, .752 with presence alone, .946 with
+the cap alone and .886 with both; with the ball's presence alone (goals left out of the code)
+it is .898 (plain cost) and .946 (capped), but within reach falls back from .85 to .61 / .66.
+Near the ball which goal a case sees is what tells a kick from a turn; far from it Krislet
+looks at the ball alone, and ranking by the goals first keeps out the cases whose ball is where
+the query's is. Not yet solved (issue 15).
 """
 
 from __future__ import annotations
@@ -96,12 +139,15 @@ from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 __all__ = [
     "PLAYER_TYPES",
+    "PRESENCE_NAMES",
     "TIE",
     "Form",
     "Matching",
+    "PairCost",
     "Similarity",
     "greedy_pairs",
     "optimal_pairs",
+    "presence",
     "scene_distance",
     "type_distances",
 ]
@@ -121,16 +167,36 @@ class Form(StrEnum):
     MATCHED = "matched"
 
 
+class PairCost(StrEnum):
+    PLAIN = "plain"  # the form's cost of the distance alone
+    CAPPED = "capped"  # never more than the mean of leaving the two unmatched
+
+
+PRESENCE_NAMES = ((ObjectType.BALL, "b"), (ObjectType.GOAL, "g l"), (ObjectType.GOAL, "g r"))
+"""The objects whose presence `presence` codes, bit i for the i-th."""
+
+
 @dataclass(frozen=True, slots=True)
 class Similarity:
-    """How two scenes are compared: the form, the player matching, the unmatched penalty."""
+    """How two scenes are compared: the form, the player matching, the unmatched penalty, the
+    pair cost, and whether cases that agree on `presence` rank first."""
 
     form: Form = Form.BOUNDED
     matching: Matching = Matching.GREEDY
     penalty: float = 10.0  # SUMMED only: the penalty of an unmatched object at the viewer
     falloff: float = 10.0  # the distance (m) at which the unmatched penalty has halved
+    pair: PairCost = PairCost.CAPPED
+    presence: bool = True
 
     def __post_init__(self) -> None:
+        # settings read back from JSON come as plain strings, which `is` would never match
+        for name, kind in (("form", Form), ("matching", Matching), ("pair", PairCost)):
+            try:
+                object.__setattr__(self, name, kind(getattr(self, name)))
+            except ValueError:
+                raise ValueError(f"{name} must be one of {[str(v) for v in kind]}") from None
+        if not isinstance(self.presence, bool):
+            raise ValueError("presence must be true or false")
         if not (math.isfinite(self.penalty) and self.penalty >= 0):
             raise ValueError("penalty must be finite and non-negative")
         if not (math.isfinite(self.falloff) and self.falloff >= 0):
@@ -142,11 +208,13 @@ class Similarity:
             return self.penalty / (1.0 + r / self.falloff) if self.falloff > 0 else self.penalty
         return 1.0 / (1.0 + r / self.falloff) if self.falloff > 0 else 1.0
 
-    def pair_cost(self, d: float) -> float:
-        """What matching two objects d metres apart costs, in the form's units."""
-        if self.form is Form.SUMMED:
-            return d
-        return d / (1.0 + d)
+    def pair_cost(self, d: float, r_a: float, r_b: float) -> float:
+        """What matching two objects d metres apart, at r_a and r_b from their viewers, costs,
+        in the form's units."""
+        c = d if self.form is Form.SUMMED else d / (1.0 + d)
+        if self.pair is PairCost.CAPPED:
+            return min(c, (self.unmatched_cost(r_a) + self.unmatched_cost(r_b)) / 2.0)
+        return c
 
 
 Point = tuple[float, float]
@@ -211,7 +279,8 @@ def optimal_pairs(
     pa, pb = [_xy(o) for o in a], [_xy(o) for o in b]
     for i in range(m):
         for j in range(n):
-            cost[i, j] = sim.pair_cost(math.hypot(pa[i][0] - pb[j][0], pa[i][1] - pb[j][1]))
+            d = math.hypot(pa[i][0] - pb[j][0], pa[i][1] - pb[j][1])
+            cost[i, j] = sim.pair_cost(d, a[i].distance or 0.0, b[j].distance or 0.0)
     cost[:m, n:] = big
     cost[m:, :n] = big
     for i in range(m):
@@ -222,17 +291,30 @@ def optimal_pairs(
     return sorted((int(i), int(j)) for i, j in zip(rows, cols, strict=True) if i < m and j < n)
 
 
-def _term(sim: Similarity, pair_d: list[float], unmatched_r: list[float]) -> float:
+Pair = tuple[float, float, float]  # a matched pair: its distance and its objects' ranges
+
+
+def _pair_similarity(sim: Similarity, pair: Pair) -> float:
+    d, r_a, r_b = pair
+    if sim.pair is PairCost.CAPPED:
+        return 1.0 - sim.pair_cost(d, r_a, r_b)
+    return 1.0 / (1.0 + d)
+
+
+def _term(sim: Similarity, pairs: list[Pair], unmatched_r: list[float]) -> float:
     if sim.form is Form.SUMMED:
-        return sum(pair_d) + sum(sim.unmatched_cost(r) for r in unmatched_r)
+        return sum(sim.pair_cost(*p) for p in pairs) + sum(
+            sim.unmatched_cost(r) for r in unmatched_r
+        )
     if sim.form is Form.MATCHED:
-        if not pair_d:
+        if not pairs:
             return 1.0 if unmatched_r else 0.0
-        return 1.0 - sum(1.0 / (1.0 + d) for d in pair_d) / len(pair_d)
-    count = len(pair_d) + len(unmatched_r)
+        return 1.0 - sum(_pair_similarity(sim, p) for p in pairs) / len(pairs)
+    count = len(pairs) + len(unmatched_r)
     if count == 0:
         return 0.0
-    s = sum(1.0 / (1.0 + d) for d in pair_d) + sum(1.0 - sim.unmatched_cost(r) for r in unmatched_r)
+    s = sum(_pair_similarity(sim, p) for p in pairs)
+    s += sum(1.0 - sim.unmatched_cost(r) for r in unmatched_r)
     return 1.0 - s / count
 
 
@@ -251,7 +333,7 @@ def type_distances(
     out = np.zeros(len(OBJECT_TYPES))
     for t in NAMED_TYPES:
         qa, ca = _named(query, t), _named(case, t)
-        pair_d: list[float] = []
+        pairs: list[Pair] = []
         unmatched: list[float] = []
         for name, o in qa.items():
             c = ca.get(name)
@@ -259,22 +341,22 @@ def type_distances(
                 unmatched.append(o.distance or 0.0)
             else:
                 (x1, y1), (x2, y2) = _xy(o), _xy(c)
-                pair_d.append(math.hypot(x1 - x2, y1 - y2))
+                pairs.append((math.hypot(x1 - x2, y1 - y2), o.distance or 0.0, c.distance or 0.0))
         unmatched.extend(c.distance or 0.0 for name, c in ca.items() if name not in qa)
-        out[t] = _term(sim, pair_d, unmatched)
+        out[t] = _term(sim, pairs, unmatched)
     for t in PLAYER_TYPES:
         a = [o for o in query.objects if o.type == t and _usable(o)]
         b = [o for o in case.objects if o.type == t and _usable(o)]
-        pairs = greedy_pairs(a, b) if sim.matching is Matching.GREEDY else optimal_pairs(a, b, sim)
-        pair_d = []
-        for i, j in pairs:
+        ij = greedy_pairs(a, b) if sim.matching is Matching.GREEDY else optimal_pairs(a, b, sim)
+        pairs = []
+        for i, j in ij:
             (x1, y1), (x2, y2) = _xy(a[i]), _xy(b[j])
-            pair_d.append(math.hypot(x1 - x2, y1 - y2))
-        used_a = {i for i, _ in pairs}
-        used_b = {j for _, j in pairs}
+            pairs.append((math.hypot(x1 - x2, y1 - y2), a[i].distance or 0.0, b[j].distance or 0.0))
+        used_a = {i for i, _ in ij}
+        used_b = {j for _, j in ij}
         unmatched = [o.distance or 0.0 for i, o in enumerate(a) if i not in used_a]
         unmatched += [o.distance or 0.0 for j, o in enumerate(b) if j not in used_b]
-        out[t] = _term(sim, pair_d, unmatched)
+        out[t] = _term(sim, pairs, unmatched)
     return out
 
 
@@ -283,3 +365,12 @@ def scene_distance(
 ) -> float:
     """The weighted distance between two scenes: Σ_t w_t D_t."""
     return float(np.dot(np.asarray(weights, dtype=np.float64), type_distances(query, case, sim)))
+
+
+def presence(scene: Scene) -> int:
+    """Which of the ball and the two goals (`PRESENCE_NAMES`) the scene sees, one bit each."""
+    code = 0
+    for bit, (t, name) in enumerate(PRESENCE_NAMES):
+        if name in _named(scene, t):
+            code |= 1 << bit
+    return code
