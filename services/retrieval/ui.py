@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import asyncio
 import hmac
+import json
 import random
 import secrets
 from pathlib import Path
@@ -34,6 +35,7 @@ from pydantic import BaseModel, Field, TypeAdapter, ValidationError
 from services.retrieval.deps import Indexes, LookupsDep, StoreDep
 from services.retrieval.routes import matches as match_routes
 from services.retrieval.schemas import MatchId, Name
+from understudy.cases.context import CaseContext
 from understudy.protocol import ProtocolError, parse_command, parse_see
 from understudy.report import drawing, replay
 from understudy.retrieve.weights import Weights
@@ -264,7 +266,7 @@ async def case_view(
         w = (
             Weights.equal()
             if weights == "equal"
-            else Weights((await lookups.weight_set(team.id, weights)).values)
+            else Weights.of((await lookups.weight_set(team.id, weights)).values)
         )
     except NotFound as e:
         return _missing(request, team, str(e))
@@ -284,12 +286,14 @@ async def case_view(
     try:
         scene = parse_see(me.see, me.team, me.side)
         action = parse_command(me.action)
-    except ProtocolError as e:
+        # the case's own context, which the context features (where they weigh) compare
+        context = None if me.context is None else CaseContext.from_json(json.loads(me.context))
+    except (ProtocolError, ValueError) as e:
         return _missing(request, team, f"case {position} cannot be read back: {e}")
     index = loaded.index
 
     def neighbours() -> tuple[list[Any], Any]:
-        found = [nb for nb in index.knn(scene, w, k + 1) if nb.index != position][:k]
+        found = [nb for nb in index.knn(scene, w, k + 1, context) if nb.index != position][:k]
         return found, index.type_distances(scene)
 
     found, terms = await asyncio.to_thread(neighbours)
@@ -406,12 +410,17 @@ def _metrics(ws: WeightSetInfo) -> dict[str, Any]:
     return ws.metrics if isinstance(ws.metrics, dict) else {}
 
 
+def _all_weights(ws: WeightSetInfo) -> dict[str, float]:
+    w = Weights.of(ws.values)
+    return {**w.to_mapping(), **w.feature_mapping()}
+
+
 def weight_set_card(ws: WeightSetInfo) -> dict[str, Any]:
     """A weight set on the overview: its bars, and its test figures where it has them."""
     return {
         "info": ws,
         "test": _shaped(_AS_EVALUATION, _metrics(ws).get("test")),
-        "bars": drawing.weights_svg(Weights(ws.values).to_mapping(), width=300),
+        "bars": drawing.weights_svg(_all_weights(ws), width=300),
     }
 
 
@@ -419,7 +428,7 @@ def weight_set_page(ws: WeightSetInfo) -> dict[str, Any]:
     """What a weight set's page shows, of whatever its metrics hold."""
     metrics = _metrics(ws)
     test = _evaluation(f"{ws.name} on its job's test cases", metrics.get("test"))
-    values = Weights(ws.values).to_mapping()
+    values = _all_weights(ws)
     return {
         "ws": ws,
         "values": values,

@@ -10,6 +10,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+from understudy.cases.context import CaseContext
+from understudy.retrieve.features import context_distance
 from understudy.retrieve.similarity import Similarity, presence, scene_distance
 from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
@@ -26,10 +28,17 @@ class Neighbour:
 
 
 def knn_reference(
-    query: Scene, scenes: Sequence[Scene], weights: Weights, k: int, sim: Similarity = Similarity()
+    query: Scene,
+    scenes: Sequence[Scene],
+    weights: Weights,
+    k: int,
+    sim: Similarity = Similarity(),
+    query_context: CaseContext | None = None,
+    contexts: Sequence[CaseContext | None] | None = None,
 ) -> list[Neighbour]:
     """The k cases nearest the query, nearest first (those that agree on presence first, under
-    `sim.presence`); ties go to the case stored first."""
+    `sim.presence`); ties go to the case stored first. The context features (the query's and
+    the cases' contexts) count where `weights` weighs them."""
     if k < 1:
         raise ValueError("k must be at least 1")
     code = presence(query)
@@ -37,5 +46,12 @@ def knn_reference(
         (sim.presence and presence(s) != code, scene_distance(query, s, weights.values, sim), i)
         for i, s in enumerate(scenes)
     ]
+    if weights.has_features:
+        wf = weights.feature_array()
+        ctx = contexts if contexts is not None else [None] * len(scenes)
+        scored = [
+            (late, d + context_distance(query, query_context, scenes[i], ctx[i], wf), i)
+            for late, d, i in scored
+        ]
     scored.sort()
     return [Neighbour(i, d) for _, d, i in scored[:k]]

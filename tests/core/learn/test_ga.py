@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +11,7 @@ import pytest
 from understudy.cases.pairing import read_cases
 from understudy.learn.ga import CHUNK, GASettings, Progress, evolve
 from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
+from understudy.learn.training import Cases, Plan, train
 from understudy.retrieve.index import CaseIndex
 
 TARGET = np.array([0.4, 0.2, 0.0, 0.05, 0.35, 0.0, 0.0])
@@ -141,3 +143,41 @@ def test_batched_and_direct_fitness_run_the_same_ga(krislet_logs_anywhere: list[
     assert batched.best_per_generation == direct.best_per_generation
     # and it learns: better than equal weights on the validation cases it was fitted to
     assert batched.fitness >= BatchedKnn(tensor).fitness(np.full((1, 7), 1 / 7))[0]
+
+
+def test_features_lengthen_the_genome_and_only_then() -> None:
+    seen: list[int] = []
+
+    def fit(w: np.ndarray) -> np.ndarray:
+        seen.append(w.shape[1])
+        out: np.ndarray = -np.abs(w - np.eye(w.shape[1])[-1]).sum(axis=1)
+        return out
+
+    plain = GASettings(population=8, generations=20, seed=3)
+    assert plain.genes == 7 and "features" not in plain.to_json()
+    r = evolve(fit, plain)
+    assert set(seen) == {7} and not r.weights.has_features
+    seen.clear()
+    with_features = GASettings(population=8, generations=20, seed=3, features=True)
+    assert with_features.genes == 12
+    assert GASettings.from_mapping(with_features.to_json()) == with_features
+    r = evolve(fit, with_features)
+    assert set(seen) == {12}
+    assert r.weights.has_features and r.weights.feature_mapping()["memory"] > 0.5
+    with pytest.raises(ValueError, match="features must be true or false"):
+        GASettings.from_mapping({"features": 1})
+
+
+def test_training_with_features_uses_the_cases_contexts(pitch_logs: list[Path]) -> None:
+    cases, _ = read_cases(pitch_logs[0])
+    data = Cases([c.scene for c in cases], [c.action for c in cases], [c.context for c in cases])
+    assert data.pick([3, 1]).contexts == [cases[3].context, cases[1].context]
+    ga = GASettings(population=6, generations=3, seed=2, features=True)
+    trained = train(data, None, Plan(base=120, validation=150, test=150, ga=ga))
+    assert len(trained.ga.best_per_generation) == 3
+    assert set(trained.test_metrics) == {"learned"}
+    # the same run without features learns seven weights from the same split
+    plain = train(
+        data, None, Plan(base=120, validation=150, test=150, ga=replace(ga, features=False))
+    )
+    assert not plain.weights.has_features and plain.split == trained.split
