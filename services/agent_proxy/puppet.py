@@ -43,7 +43,6 @@ from typing import IO, Final
 from services.processes import start_bound, stop_group
 from understudy.cases.lsf import LsfWriter
 from understudy.evaluate.situations import situation
-from understudy.pitch.server import split_commands
 from understudy.play.fidelity import BODY_KINDS, LiveFidelity
 from understudy.protocol import (
     Command,
@@ -54,6 +53,7 @@ from understudy.protocol import (
     parse_command,
     parse_message,
     parse_see,
+    split_commands,
 )
 
 __all__ = ["MAX_HELD", "Puppet", "builtin", "check_template"]

@@ -16,9 +16,8 @@ from dataclasses import dataclass, field
 
 from services.agent_proxy.relay import Session
 from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
-from understudy.pitch.server import split_commands
 from understudy.play.live import CycleClock, PlayerStats, ShadowScore
-from understudy.protocol import ProtocolError, message_kind, parse_command
+from understudy.protocol import ProtocolError, message_kind, parse_command, split_commands
 
 __all__ = ["Shadow", "ShadowPlayer"]
 

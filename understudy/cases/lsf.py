@@ -1,8 +1,9 @@
 """`.lsf` logs: one raw protocol message per line, both directions, in arrival order.
 
-This is the format the classic LogServer proxy wrote. Files may be gzip-compressed (detected by
-content, not by name). Reading is streamed; a malformed line is reported with its number and
-skipped, never fatal.
+This is the format the classic LogServer proxy wrote. A line holding a client's several commands
+of one datagram (`(turn 60)(turn_neck 0)(done)`) reads as those commands, one entry each.
+Files may be gzip-compressed (detected by content, not by name). Reading is streamed; a malformed
+line is reported with its number and skipped, never fatal.
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from understudy.protocol import (
     message_kind,
     parse_line,
     skim,
+    split_commands,
 )
 
 __all__ = ["LogEntry", "LogReader", "LsfWriter", "read_log"]
@@ -73,27 +75,53 @@ class LogReader:
         side: str | None = None
         source = str(self.path) if self.source is None else self.source
         for number, raw in read_lines(self.path, self.limits, source=source):
-            text = clean(raw)
-            if not text:
-                continue
-            try:
-                if self.skim and message_kind(text) in self.skim and not is_command(text):
-                    item = skim(text) or parse_line(text, team, side)
-                else:
-                    item = parse_line(text, team, side)
-            except ProtocolError as e:
-                note_malformed(self.errors, e.located(source=source, line=number), self.limits)
-                continue
-            if isinstance(item, Command) and item.kind in ("init", "reconnect"):
-                team, side = str(item.args[0]), None
-                self.player = PlayerId(team)
-            elif isinstance(item, Init) and self.player is not None:
-                side = item.side
-                self.player = PlayerId(self.player.team, item.unum, item.side)
-            elif isinstance(item, Reconnect) and self.player is not None:
-                side = item.side
-                self.player = PlayerId(self.player.team, self.player.unum, item.side)
-            yield LogEntry(number, text, item)
+            for text in _messages(clean(raw)):
+                entry = self._entry(number, text, team, side, source)
+                if entry is None:
+                    continue
+                item = entry.item
+                if isinstance(item, Command) and item.kind in ("init", "reconnect"):
+                    team, side = str(item.args[0]), None
+                    self.player = PlayerId(team)
+                elif isinstance(item, Init) and self.player is not None:
+                    side = item.side
+                    self.player = PlayerId(self.player.team, item.unum, item.side)
+                elif isinstance(item, Reconnect) and self.player is not None:
+                    side = item.side
+                    self.player = PlayerId(self.player.team, self.player.unum, item.side)
+                yield entry
+
+    def _entry(
+        self, number: int, text: str, team: str | None, side: str | None, source: str
+    ) -> LogEntry | None:
+        """One message as an entry, or None (noted in `errors`) when it is malformed."""
+        try:
+            if self.skim and message_kind(text) in self.skim and not is_command(text):
+                item = skim(text) or parse_line(text, team, side)
+            else:
+                item = parse_line(text, team, side)
+        except ProtocolError as e:
+            note_malformed(self.errors, e.located(source=source, line=number), self.limits)
+            return None
+        return LogEntry(number, text, item)
+
+
+def _messages(text: str) -> list[str]:
+    """The messages of one logged line: a client that sends a cycle's commands in one datagram
+    (`(turn 60)(turn_neck 0)(done)`, as agent2d-style teams do) gets one line for all of them.
+
+    Only a line of commands is split, and only when every part is one: the server sends one
+    message a datagram, and a line with anything else between its parts stays whole, to be
+    reported malformed.
+    """
+    if not text:
+        return []
+    if not is_command(text):
+        return [text]
+    parts = split_commands(text)
+    if len(parts) > 1 and all(is_command(p) for p in parts):
+        return parts
+    return [text]
 
 
 def read_log(path: str | Path) -> tuple[list[LogEntry], LogReader]:

@@ -134,6 +134,7 @@ _KIND_NAMES = {
     "Ok": "ok",
     "ErrorMessage": "error",
     "WarningMessage": "warning",
+    "Think": "think",
 }
 
 

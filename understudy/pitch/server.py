@@ -50,45 +50,17 @@ from understudy.pitch.sensors import (
 )
 from understudy.pitch.vision import VisionParams, see_message
 from understudy.pitch.world import Body, CommandRefused, World
-from understudy.protocol import COMMAND_KINDS, Command, ProtocolError, clean, parse_command
+from understudy.protocol import (
+    COMMAND_KINDS,
+    Command,
+    ProtocolError,
+    clean,
+    parse_command,
+    split_commands,
+)
 from understudy.protocol.messages import message_kind
 
-__all__ = ["PitchServer", "split_commands"]
-
-
-def split_commands(text: str) -> list[str]:
-    """The top-level s-expressions of a datagram: a client may send several at once.
-
-    >>> split_commands('(dash 100)(turn_neck 10) junk')
-    ['(dash 100)', '(turn_neck 10)', 'junk']
-    """
-    out: list[str] = []
-    depth = 0
-    start = 0
-    in_str = False
-    for i, ch in enumerate(text):
-        if in_str:
-            if ch == '"':
-                in_str = False
-            continue
-        if ch == '"':
-            in_str = True
-        elif ch == "(":
-            if depth == 0:
-                rest = text[start:i].strip()
-                if rest:
-                    out.append(rest)
-                start = i
-            depth += 1
-        elif ch == ")" and depth > 0:
-            depth -= 1
-            if depth == 0:
-                out.append(text[start : i + 1])
-                start = i + 1
-    rest = text[start:].strip()
-    if rest:
-        out.append(rest)
-    return out
+__all__ = ["PitchServer"]
 
 
 @dataclass

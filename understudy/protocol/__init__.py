@@ -36,6 +36,7 @@ from understudy.protocol.messages import (
     SenseBody,
     ServerParam,
     Skimmed,
+    Think,
     Unknown,
     WarningMessage,
     message_kind,
@@ -43,7 +44,7 @@ from understudy.protocol.messages import (
     skim,
 )
 from understudy.protocol.see import parse_see
-from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr
+from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr, split_commands
 
 __all__ = [
     "ACTION_KINDS",
@@ -63,6 +64,7 @@ __all__ = [
     "SenseBody",
     "ServerParam",
     "Skimmed",
+    "Think",
     "Unknown",
     "WarningMessage",
     "clean",
@@ -76,4 +78,5 @@ __all__ = [
     "parse_see",
     "parse_sexpr",
     "skim",
+    "split_commands",
 ]

@@ -33,6 +33,7 @@ __all__ = [
     "SenseBody",
     "ServerParam",
     "Skimmed",
+    "Think",
     "Unknown",
     "WarningMessage",
     "message_kind",
@@ -139,6 +140,11 @@ class WarningMessage:
 
 
 @dataclass(frozen=True, slots=True)
+class Think:
+    """Synch mode's `(think)`: the cycle's messages are out, the server waits for `(done)`."""
+
+
+@dataclass(frozen=True, slots=True)
 class Unknown:
     kind: str
     text: str
@@ -180,6 +186,7 @@ Message = (
     | Ok
     | ErrorMessage
     | WarningMessage
+    | Think
     | Unknown
     | Skimmed
 )
@@ -316,4 +323,8 @@ def parse_message(text: str, team: str | None = None, side: str | None = None) -
         return ErrorMessage(" ".join(format_sexpr(a) for a in args))
     if kind == "warning":
         return WarningMessage(" ".join(format_sexpr(a) for a in args))
+    if kind == "think":
+        if args:
+            raise ProtocolError("think takes no arguments", text, 0)
+        return Think()
     return Unknown(kind, text)

@@ -12,7 +12,7 @@ import re
 
 from understudy.protocol.errors import ProtocolError
 
-__all__ = ["SExpr", "clean", "format_sexpr", "parse_sexpr"]
+__all__ = ["SExpr", "clean", "format_sexpr", "parse_sexpr", "split_commands"]
 
 SExpr = str | list["SExpr"]
 
@@ -107,3 +107,44 @@ def format_sexpr(expr: SExpr) -> str:
     if isinstance(expr, str):
         return expr
     return "(" + " ".join(format_sexpr(e) for e in expr) + ")"
+
+
+def split_commands(text: str) -> list[str]:
+    """The top-level s-expressions of a datagram (a client may send several at once), and any
+    text between them as parts of its own.
+
+    >>> split_commands('(dash 100)(turn_neck 10) junk')
+    ['(dash 100)', '(turn_neck 10)', 'junk']
+    """
+    out: list[str] = []
+    depth = 0
+    start = 0
+    in_str = False
+    escaped = False  # inside a string, after a backslash: as `parse_sexpr` reads escapes
+    for i, ch in enumerate(text):
+        if in_str:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_str = False
+            continue
+        if ch == '"':
+            in_str = True
+        elif ch == "(":
+            if depth == 0:
+                rest = text[start:i].strip()
+                if rest:
+                    out.append(rest)
+                start = i
+            depth += 1
+        elif ch == ")" and depth > 0:
+            depth -= 1
+            if depth == 0:
+                out.append(text[start : i + 1])
+                start = i + 1
+    rest = text[start:].strip()
+    if rest:
+        out.append(rest)
+    return out

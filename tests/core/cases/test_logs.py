@@ -138,3 +138,37 @@ def test_skimmed_kinds_are_shape_checked_only(tmp_path: Path) -> None:
     assert skimming.malformed_lines == [3]
     cases, s = read_cases(log)
     assert len(cases) == 1 and s.messages["sense_body"] == 2 and s.malformed == 1
+
+
+def test_a_line_of_several_commands_reads_as_those_commands(tmp_path: Path) -> None:
+    # an agent2d-style player sends a cycle's commands in one datagram, logged as one line
+    log = tmp_path / "pyrus.lsf"
+    log.write_text(
+        "(init Pyrus (version 18))\n(init l 2 before_kick_off)\n(think)\n"
+        "(see 0 ((b) 1 0))\n"
+        "(turn 60.00)(change_view wide)(turn_neck 0.0)(attentionto our 5)(done)\n"
+        '(see 1 ((b) 2 0))\n(dash 80)(say "x) (y")(done)\n'
+        "(dash 80)junk(done)\n"
+    )
+    reader = LogReader(log)
+    entries = list(reader)
+    assert [(e.line, e.text) for e in entries[4:9]] == [
+        (5, "(turn 60.00)"),
+        (5, "(change_view wide)"),
+        (5, "(turn_neck 0.0)"),
+        (5, "(attentionto our 5)"),
+        (5, "(done)"),
+    ]
+    assert reader.malformed_lines == [8]  # something not a command between them: one error
+    cases, s = read_cases(log, kinds=["turn", "dash", "turn_neck", "change_view", "say"])
+    assert [(c.scene.time, c.action.kind) for c in cases] == [
+        (0, "turn"),
+        (0, "change_view"),
+        (0, "turn_neck"),
+        (1, "dash"),
+        (1, "say"),
+    ]
+    assert s.commands["done"] == 2 and s.commands["attentionto"] == 1
+    summary = summarise(log)
+    assert summary.messages["think"] == 1 and "Unknown" not in summary.messages
+    assert summary.malformed == 1

@@ -21,6 +21,7 @@ from understudy.protocol import (
     See,
     SenseBody,
     ServerParam,
+    Think,
     Unknown,
     clean,
     format_command,
@@ -28,6 +29,7 @@ from understudy.protocol import (
     parse_line,
     parse_message,
     parse_see,
+    split_commands,
 )
 from understudy.protocol.see import _parse_located
 from understudy.protocol.see_reference import parse_see_reference
@@ -178,6 +180,9 @@ def test_server_messages_typed() -> None:
     assert sp.values == {"goal_width": 14.02, "game_log_dir": "./"}
     assert isinstance(parse_message("(see 0)"), See)
     assert parse_message("(fancy_new 1 2)") == Unknown("fancy_new", "(fancy_new 1 2)")
+    assert parse_message("(think)") == Think()
+    with pytest.raises(ProtocolError):
+        parse_message("(think 3)")
 
 
 def test_commands_typed_and_formatted() -> None:
@@ -393,3 +398,35 @@ def test_fast_see_path_equals_the_general_path_near_the_server_layout(
     assert _outcome(lambda: parse_see(text, team, side)) == _outcome(
         lambda: _parse_located(text, team, side == "r")
     )
+
+
+_commands = st.sampled_from(
+    [
+        "(turn 60.00)",
+        "(change_view wide)",
+        "(turn_neck 0.0)",
+        "(attentionto our 5)",
+        "(done)",
+        '(say "a(b)c")',
+        '(say "q\\"(x")',
+        "(dash 100 30)",
+        "(init T (version 18) (goalie))",
+    ]
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_commands, min_size=1, max_size=8), st.lists(st.sampled_from(["", " ", "  "])))
+def test_a_datagram_of_commands_splits_into_those_commands(
+    parts: list[str], gaps: list[str]
+) -> None:
+    text = "".join(p + (gaps[i] if i < len(gaps) else "") for i, p in enumerate(parts))
+    assert split_commands(text) == parts
+    assert [parse_command(p) for p in split_commands(text)] == [parse_command(p) for p in parts]
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(_atoms, max_size=30).map("".join))
+def test_splitting_loses_no_text(text: str) -> None:
+    # the parts are the datagram's text in order, less only the white space between them
+    assert "".join(split_commands(text)).replace(" ", "") == text.strip().replace(" ", "")
