@@ -508,11 +508,14 @@ class World:
             return
         if self._pause > 0:
             self._pause -= 1
-            if self._pause == 0 and self._after_pause is not None:
-                mode, self._after_pause = self._after_pause, None
-                self._reset_ball()
-                self._set_mode(mode)
             return
+        if self._after_pause is not None:
+            # rcssserver: AFTER_GOAL_CYCLES stalled steps after the goal's, then the kick-off,
+            # stamped with the stalled time, and the clock moves on in the same step: the
+            # players' next sense_body is a cycle later, not one more at the stalled time
+            mode, self._after_pause = self._after_pause, None
+            self._reset_ball()
+            self._set_mode(mode)
         if self.play_mode == "before_kick_off":
             self._maybe_kick_off()
             return

@@ -88,8 +88,12 @@ def test_ball_decays_and_a_goal_restarts_with_the_other_kick_off() -> None:
     time = w.time
     for _ in range(AFTER_GOAL_CYCLES):
         w.step()
-        assert w.time == time  # the clock stops during the pause
-    assert w.play_mode == "kick_off_r"
+        assert w.time == time and w.play_mode == "goal_l_1"  # the clock stops in the pause
+    # as rcssserver 19 (its logs: the goal's sense_body and 50 more at that time, then the
+    # kick-off stamped with it, then the next cycle's): the step ending the pause moves on
+    w.step()
+    assert w.play_mode == "kick_off_r" and w.referee == [(time, "kick_off_r")]
+    assert w.time == time + 1
     assert w.ball[:2] == [0.0, 0.0]
 
 
