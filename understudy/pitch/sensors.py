@@ -55,9 +55,10 @@ def sense_body_message(b: Body, time: int, version: float) -> str:
             target = f"(target 0 {_trunc_deg(norm_deg(b.pointing - b.body - b.neck))})"
         else:
             target = "(target 0 0)"
+        focus = "none" if b.focus is None else f"{b.focus[0]} {b.focus[1]}"
         parts += [
             f"(arm (movable 0) (expires 0) {target} (count {c['pointto']}))",
-            f"(focus (target none) (count {c['attentionto']}))",
+            f"(focus (target {focus}) (count {c['attentionto']}))",
             f"(tackle (expires {b.tackle_cycles}) (count {c['tackle']}))",
         ]
     if version >= 12:

@@ -91,6 +91,7 @@ class Body:
     counts: Counter[str] = field(default_factory=Counter)
     pending: list[Command] = field(default_factory=list)
     pointing: float | None = None
+    focus: tuple[str, int] | None = None  # the player its attentionto listens to: side, unum
     kicked: bool = False
     tackle_cycles: int = 0
     collided: set[str] = field(default_factory=set)
@@ -221,6 +222,9 @@ class World:
             if kind == "change_view":
                 self._change_view(body, cmd)
                 return
+            if kind == "attentionto":
+                self._attention_to(body, cmd)
+                return
             body.pending.append(cmd)
         elif kind in ("init", "reconnect"):
             raise CommandRefused("already_connected" if kind == "init" else "reconnect")
@@ -236,6 +240,30 @@ class World:
             raise CommandRefused("illegal_command_form")
         body.view = ViewMode(width, quality)
         body.counts["change_view"] += 1
+
+    def _attention_to(self, body: Body, cmd: Command) -> None:
+        # rcssserver (Player::attentionto): at once; `off` always counts, a target only when
+        # it names a player in the match other than the speaker (a side with no team, a number
+        # beyond its team's size or nobody there is ignored, uncounted)
+        words = [str(a) for a in cmd.args]
+        if words == ["off"]:
+            body.focus = None
+            body.counts["attentionto"] += 1
+            return
+        if len(words) != 2 or not isinstance(cmd.args[1], float):
+            return
+        team, unum = words[0], int(cmd.args[1])
+        other = "r" if body.side == "l" else "l"
+        sides = {"our": body.side, "opp": other, "l": "l", "left": "l", "r": "r", "right": "r"}
+        side = sides.get(team) or next((s for s, t in self.teams.items() if t == team), None)
+        if side is None or self.teams[side] is None:
+            return
+        size = sum(1 for s, _ in self.players if s == side)
+        if not 1 <= unum <= size or (side, unum) == (body.side, body.unum):
+            return
+        if (side, unum) in self.players:
+            body.focus = (side, unum)
+            body.counts["attentionto"] += 1
 
     # -- the cycle --------------------------------------------------------------------------
 

@@ -255,3 +255,30 @@ def test_referee_stamps_a_step_change_with_the_new_cycle_and_a_command_one_with_
     w.ball = [50.0, 0.0, 3.0, 0.0]
     w.step()
     assert w.referee == [(w.time, "goal_l_1")] and w.time == sent_in + 2
+
+
+def test_attentionto_focuses_on_a_player_in_the_match_and_counts_only_then() -> None:
+    # rcssserver's Player::attentionto: Pyrus2D attends to numbers 6-11 with five a side; the
+    # server ignores those (uncounted), reports the target it took, and counts every `off`
+    w = started(3, 2)
+    p = w.players[("l", 2)]
+    sends = [
+        ("our", 3.0),  # taken
+        ("our", 7.0),  # beyond the team's size: ignored
+        ("our", 2.0),  # itself: ignored
+        ("opp", 2.0),  # taken
+        ("opp", 3.0),  # the other team has two: ignored
+        ("l", 1.0),  # taken
+        ("Nobody", 1.0),  # no such team: ignored
+        ("B", 1.0),  # a team by name: taken
+    ]
+    taken = []
+    for team, unum in sends:
+        w.command(p, Command("attentionto", (team, unum)))
+        taken.append(p.focus)
+    assert taken == [("l", 3), ("l", 3), ("l", 3), ("r", 2), ("r", 2), ("l", 1), ("l", 1), ("r", 1)]
+    assert p.counts["attentionto"] == 4
+    assert "(focus (target r 1) (count 4))" in sense_body_message(p, w.time, 18)
+    w.command(p, Command("attentionto", ("off",)))
+    assert p.focus is None and p.counts["attentionto"] == 5
+    assert "(focus (target none) (count 5))" in sense_body_message(p, w.time, 18)
