@@ -86,6 +86,25 @@ async def test_handshake_and_param_messages(version: int) -> None:
         server.close()
 
 
+@pytest.mark.parametrize("fast", [False, True])
+async def test_server_param_says_whether_the_pitch_is_in_synch_mode(fast: bool) -> None:
+    # a client learns synch mode from server_param: Pyrus2D, told 0 while it got (think)s,
+    # decided on its own clock and missed most cycles
+    server, task = await _serve(fast)
+    c = Client(server.port)
+    try:
+        c.send("(init Alpha (version 18))")
+        assert await c.recv() == "(init l 1 before_kick_off)"
+        param = await c.until("(server_param ")
+        assert f"(synch_mode {int(fast)})" in param
+        c.send("(bye)")
+    finally:
+        c.close()
+        server.stop()
+        await task
+        server.close()
+
+
 async def test_a_late_joiner_gets_no_backlog_of_sees() -> None:
     # the pitch has been running for a second when the player joins: its sees start on the
     # schedule from then on (at most one a cycle in normal view), not with one for every

@@ -23,6 +23,12 @@ def pitch(
     port: int = typer.Option(6000, help="the player port (0: a free one, printed)"),
     host: str = typer.Option("127.0.0.1", help="address to bind"),
     fast: bool = typer.Option(False, "--fast", help="synch mode: a cycle as soon as all are done"),
+    think_timeout: float = typer.Option(
+        0.1,
+        min=0.001,
+        max=60.0,
+        help="with --fast, the seconds a cycle waits for every (done) (rcssserver's: 1.25)",
+    ),
     cycles: int = typer.Option(6000, help="match length in cycles (two halves)"),
     players: int = typer.Option(0, help="kick off as soon as this many players joined"),
     noise: bool = typer.Option(False, "--noise", help="the server's random choices and noise"),
@@ -35,7 +41,15 @@ def pitch(
 
     async def serve() -> dict[str, object]:
         world = World(ServerParams(half_time=cycles / 20.0), expected_players=players or None)
-        server = PitchServer(world, host=host, port=port, fast=fast, noise=noise, game_log=game_log)
+        server = PitchServer(
+            world,
+            host=host,
+            port=port,
+            fast=fast,
+            think_timeout=think_timeout,
+            noise=noise,
+            game_log=game_log,
+        )
         bound = await server.start()
         typer.echo(f"pitch listening on {host}:{bound}", err=True)
         loop = asyncio.get_running_loop()

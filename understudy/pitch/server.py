@@ -127,6 +127,10 @@ class PitchServer:
         game_log: str | Path | None = None,
     ) -> None:
         self.world = world if world is not None else World()
+        if fast and not self.world.params.num("synch_mode"):
+            # a client reads synch mode from server_param: told 0 while it gets (think)s, an
+            # agent2d-style player decides on its own clock and its commands miss the cycles
+            self.world.params = self.world.params.replace(synch_mode=1)
         self.host = host
         self.port = port
         self.fast = fast
