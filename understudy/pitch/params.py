@@ -89,7 +89,7 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("control_radius", 2, 7),
     ("dash_angle_step", 1, 13),
     ("dash_power_rate", 0.006, 7),
-    ("dist_noise_rate", 0.0125, 18),
+    ("dist_noise_rate", 0.0125, 19),
     ("drop_ball_time", 100, 7),
     ("effort_dec", 0.005, 7),
     ("effort_dec_thr", 0.3, 7),
@@ -101,7 +101,7 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("extra_stamina", 50, 12),
     ("fixed_teamname_l", "", 16),
     ("fixed_teamname_r", "", 16),
-    ("focus_dist_noise_rate", 0.0125, 18),
+    ("focus_dist_noise_rate", 0.0125, 19),
     ("forbid_kick_off_offside", 1, 7),
     ("foul_cycles", 5, 14),
     ("foul_detect_probability", 0.5, 14),
@@ -146,8 +146,8 @@ _SERVER_TABLE: Final[tuple[tuple[str, ParamValue, int], ...]] = (
     ("kick_rand_factor_l", 1, 7),
     ("kick_rand_factor_r", 1, 7),
     ("kickable_margin", 0.7, 7),
-    ("land_dist_noise_rate", 0.00125, 18),
-    ("land_focus_dist_noise_rate", 0.00125, 18),
+    ("land_dist_noise_rate", 0.00125, 19),
+    ("land_focus_dist_noise_rate", 0.00125, 19),
     ("landmark_file", "~/.rcssserver-landmark.xml", 8),
     ("log_date_format", "%Y%m%d%H%M%S-", 8),
     ("log_times", 0, 8),
@@ -521,8 +521,11 @@ _TYPE_V18: Final = _words(
     "unum_far_length unum_too_far_length team_far_length team_too_far_length "
     "player_max_observation_length ball_vel_far_length ball_vel_too_far_length "
     "ball_max_observation_length flag_chg_far_length flag_chg_too_far_length "
-    "flag_max_observation_length dist_noise_rate focus_dist_noise_rate "
-    "land_dist_noise_rate land_focus_dist_noise_rate"
+    "flag_max_observation_length"
+)
+# rcssserver 19 (heteroplayer.cpp, serverparam.cpp) sends its noise rates from protocol 19 on
+_TYPE_V19: Final = _words(
+    "dist_noise_rate focus_dist_noise_rate land_dist_noise_rate land_focus_dist_noise_rate"
 )
 
 
@@ -532,6 +535,8 @@ def _type_fields(version: int) -> list[str]:
         names += _TYPE_V14
     if version >= 18:
         names += _TYPE_V18
+    if version >= 19:
+        names += _TYPE_V19
     return names
 
 

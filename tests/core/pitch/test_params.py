@@ -41,6 +41,27 @@ def test_server_and_player_param_equal_the_real_server(version: int) -> None:
     assert player_param_message(PlayerParams(), version) == first(msgs, "player_param")
 
 
+_V19_ONLY = ("dist_noise_rate", "focus_dist_noise_rate", "land_dist_noise_rate")
+_V19_ONLY += ("land_focus_dist_noise_rate",)
+
+
+def test_version_18_gets_the_version_19_params_less_the_noise_rates() -> None:
+    # rcssserver 19 sends the four noise rates from protocol 19 on: 196 server_param and 26
+    # player_type fields to a v18 player (Pyrus2D), 200 and 30 to a v19 one (the sample)
+    msgs = sample_messages(19)
+
+    def without_rates(message: str) -> str:
+        return re.sub(r"\((" + "|".join(_V19_ONLY) + r") [^()]*\)", "", message)
+
+    real = without_rates(first(msgs, "server_param"))
+    assert server_param_message(SAMPLE_SERVER, 18) == real
+    assert len(re.findall(r"\((\w+) ", real)) == 1 + 196
+    types = hetero_player_types(SAMPLE_SERVER, PlayerParams())
+    real_type = without_rates(first(msgs, "player_type"))
+    assert player_type_message(types[0], 18) == real_type
+    assert len(type_field_names(18)) == 26 and len(type_field_names(19)) == 30
+
+
 @pytest.mark.parametrize("version", sorted(SAMPLES))
 def test_player_types_are_the_real_servers(version: int) -> None:
     """The default type equals the real server's; every type has the real one's fields."""
@@ -78,7 +99,7 @@ def test_every_version_parses_back(version: int) -> None:
     if version >= 8:
         assert msg.values["ball_decay"] == 0.94
         assert ("max_dash_power" in msg.values) == (version >= 13)
-        assert ("dist_noise_rate" in msg.values) == (version >= 18)
+        assert ("dist_noise_rate" in msg.values) == (version >= 19)
     t = parse_message(player_type_message(hetero_player_types(sp, PlayerParams())[3], version))
     assert isinstance(t, PlayerType)
 
