@@ -565,6 +565,9 @@ class World:
             self._set_mode("before_kick_off")
             self._waiting = 0
         elif self.time >= 2 * self.half_cycles:
+            # rcssserver announces the end as time_up, then the mode time_over (both in its
+            # .rcl and to the players; its .rcg has only the mode)
+            self.referee.append((self.time, "time_up"))
             self._set_mode("time_over")
             self.finished = True
 

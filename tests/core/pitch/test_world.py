@@ -282,3 +282,14 @@ def test_attentionto_focuses_on_a_player_in_the_match_and_counts_only_then() -> 
     w.command(p, Command("attentionto", ("off",)))
     assert p.focus is None and p.counts["attentionto"] == 5
     assert "(focus (target none) (count 5))" in sense_body_message(p, w.time, 18)
+
+
+def test_the_end_is_announced_as_time_up_then_time_over() -> None:
+    # rcssserver 19's logs: (hear 3000 referee time_up) (hear 3000 referee time_over)
+    w = World(ServerParams(half_time=1, kick_off_wait=1))
+    w.add_player("A", 9)
+    w.add_player("B", 9)
+    w.kick_off()
+    while not w.finished:
+        w.step()
+    assert w.referee == [(20, "time_up"), (20, "time_over")] and w.play_mode == "time_over"
