@@ -3,7 +3,7 @@
 Parsed into typed values and formatted back to the text the server sends or accepts.
 Malformed input raises `ProtocolError` (`errors`); an unknown message kind is kept as raw text.
 
-- `sexpr`: S-expressions, the syntax of every message;
+- `sexpr`: S-expressions, the syntax of every message, and a datagram split into several;
 - `commands`: client commands, parsed and formatted back;
 - `messages`: server messages as typed values, every kind told apart;
 - `see`: the `see` message, the hot path, parsed straight into a `Scene`;
