@@ -3,7 +3,7 @@
 Parsed into typed values and formatted back to the text the server sends or accepts.
 Malformed input raises `ProtocolError` (`errors`); an unknown message kind is kept as raw text.
 
-- `sexpr`: S-expressions, the syntax of every message;
+- `sexpr`: S-expressions, the syntax of every message, and a datagram split into several;
 - `commands`: client commands, parsed and formatted back;
 - `messages`: server messages as typed values, every kind told apart;
 - `see`: the `see` message, the hot path, parsed straight into a `Scene`;
@@ -36,6 +36,7 @@ from understudy.protocol.messages import (
     SenseBody,
     ServerParam,
     Skimmed,
+    Think,
     Unknown,
     WarningMessage,
     message_kind,
@@ -43,7 +44,7 @@ from understudy.protocol.messages import (
     skim,
 )
 from understudy.protocol.see import parse_see
-from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr
+from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr, split_commands
 
 __all__ = [
     "ACTION_KINDS",
@@ -63,6 +64,7 @@ __all__ = [
     "SenseBody",
     "ServerParam",
     "Skimmed",
+    "Think",
     "Unknown",
     "WarningMessage",
     "clean",
@@ -76,4 +78,5 @@ __all__ = [
     "parse_see",
     "parse_sexpr",
     "skim",
+    "split_commands",
 ]
