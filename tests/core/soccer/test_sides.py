@@ -57,6 +57,12 @@ _xy = st.tuples(st.floats(-50, 50), st.floats(-32, 32)).map(
 )
 
 
+def _behind(me: tuple[float, float], body: float, p: tuple[float, float]) -> float:
+    """How many degrees `p` is from straight behind a viewer at `me` facing `body`."""
+    rel = math.degrees(math.atan2(p[1] - me[1], p[0] - me[0])) - body
+    return abs(abs((rel + 180.0) % 360.0 - 180.0) - 180.0)
+
+
 @settings(max_examples=200, deadline=None)
 @given(
     _xy,
@@ -70,6 +76,9 @@ def test_one_situation_seen_from_either_side_is_one_scene(
     # an object where the viewer stands has no direction: the server's atan2(0, 0) is not
     # symmetric, nor is it a situation a player meets
     assume(all(math.dist(me, p) > 0.5 for p in [ball, *others, *FLAGS.values()]))
+    # nor straight behind: the server's normalize_angle keeps both -180 and 180 there, and which
+    # one it gives depends on the side's arithmetic
+    assume(all(_behind(me, body, p) > 0.5 for p in [ball, *others, *FLAGS.values()]))
     left, right = from_both_sides(situation((*me, float(body)), ball, others))
     as_left, as_right = parse_see(left, "A", "l"), parse_see(right, "A", "r")
     assert _objects(as_left) == _objects(as_right)
