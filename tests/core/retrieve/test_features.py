@@ -111,9 +111,10 @@ def test_knn_with_features_across_blocks_equals_the_reference(data: st.DataObjec
     k = data.draw(st.sampled_from([1, 2, 5, 20]), label="k")
     index = CaseIndex.build(base, [Command("dash", (50.0,))] * len(base), sim, contexts)
     d = index.distances(query, w, qctx)
-    order = np.lexsort((np.arange(len(d)), d))[:k]
+    order = np.lexsort((np.arange(len(d)), d, index.mismatch(query)))[:k]
     got = index.knn(query, w, k, qctx)
-    # pruning stays exact with the features: a stable sort of the index's own distances
+    # pruning stays exact with the features: a stable sort of the index's own distances (those
+    # that agree on presence first)
     assert [n.index for n in got] == order.tolist()
     assert [n.distance for n in got] == d[order].tolist()
     ref = [
