@@ -5,6 +5,8 @@
 - A request body is read as its schema says (`RequestBody`, `Integer`): FastAPI validates the
   parsed JSON in pydantic's lax mode, where `0` passed for a boolean, `false` for a number and
   `"5"` for an integer, all of which the schema refuses.
+- A presence rule (`PresenceRule`) is also read from the booleans it once was: stored trainer
+  jobs and older clients still send `true` or `false`.
 - Every operation with a body documents the 400 FastAPI answers when the body cannot be read
   at all (bytes that are no JSON text, a broken multipart form); a body that is read but is
   not valid JSON, or not what the schema asks, is the 422 FastAPI documents itself.
@@ -19,11 +21,13 @@ from typing import Annotated, Any
 
 from fastapi import FastAPI, Request, Response
 from fastapi.responses import JSONResponse
-from pydantic import BaseModel, BeforeValidator, ConfigDict
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Strict
 from starlette.exceptions import HTTPException
 from starlette.routing import compile_path
 
-__all__ = ["UNREADABLE_BODY", "Integer", "RequestBody", "conform"]
+from understudy.retrieve.similarity import Presence
+
+__all__ = ["UNREADABLE_BODY", "Integer", "PresenceRule", "RequestBody", "conform"]
 
 UNREADABLE_BODY = "the body could not be read: bytes that are no JSON text, or a broken form"
 _METHODS = frozenset({"get", "put", "post", "delete", "options", "head", "patch", "trace"})
@@ -43,6 +47,21 @@ def _integral(v: Any) -> Any:
 # JSON Schema's integer includes 59.0, which pydantic's strict int refuses
 Integer = Annotated[int, BeforeValidator(_integral)]
 """An integer field of a `RequestBody`: ints and integral floats; no booleans or strings."""
+
+
+def _presence_rule(v: Any) -> Any:
+    if isinstance(v, bool):
+        return Presence.ALL if v else Presence.NONE
+    return v
+
+
+# presence was a boolean before it became a rule: true is `all`, false `none`
+PresenceRule = Annotated[
+    Presence,
+    Strict(False),  # an enum, which JSON carries as a string
+    BeforeValidator(_presence_rule, json_schema_input_type=Presence | bool),
+]
+"""A `similarity.Presence` field of a `RequestBody`: its values, or the booleans it once was."""
 
 
 def conform(app: FastAPI, problem: type[BaseModel]) -> None:

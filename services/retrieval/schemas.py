@@ -18,7 +18,7 @@ from pydantic import (
     model_validator,
 )
 
-from services.conformance import Integer, RequestBody
+from services.conformance import Integer, PresenceRule, RequestBody
 from understudy.cases.context import REMEMBERED, CaseContext
 from understudy.retrieve.similarity import Matching, PairCost
 from understudy.retrieve.weights import FEATURES, TYPE_LABELS, WEIGHT_LABELS
@@ -346,10 +346,12 @@ class _Settings(RequestBody):
         description="a matched pair's cost, `capped` or `plain`; the service's setting when left"
         " out",
     )
-    presence: bool | None = Field(
+    presence: PresenceRule | None = Field(
         default=None,
         description="whether cases that differ from the query in seeing the ball or a goal rank"
-        " after the others; the service's setting when left out",
+        " after the others: `all`, `at_ball` (the goals count only with the ball within kicking"
+        " reach) or `none` (true and false: `all` and `none`); the service's setting when left"
+        " out",
     )
     weights: Name | WeightList | WeightMap | None = Field(
         None,

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from pydantic import Field, SecretStr
+from pydantic import Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
+from services.conformance import PresenceRule
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
 from understudy.report.replay import MAX_FRAMES
 from understudy.retrieve.similarity import Form, PairCost, Similarity
@@ -52,9 +53,11 @@ class Settings(BaseSettings):
     similarity_pair: PairCost = Field(
         default=Similarity().pair, description="a matched pair's cost: capped or plain"
     )
-    similarity_presence: bool = Field(
+    similarity_presence: PresenceRule = Field(
         default=Similarity().presence,
-        description="cases that differ from the query in seeing the ball or a goal rank last",
+        description="cases that differ from the query in seeing the ball or a goal rank last:"
+        " all, at_ball (the goals count only with the ball within kicking reach) or none;"
+        " true and false, as before, are all and none",
     )
     preload: bool = Field(
         default=False,
@@ -121,6 +124,14 @@ class Settings(BaseSettings):
     max_matches: int = Field(
         default=1000, gt=0, description="most matches one team may hold (409 past it)"
     )
+
+    @field_validator("similarity_presence", mode="before")
+    @classmethod
+    def _presence_flag(cls, v: object) -> object:
+        # presence was a flag: UNDERSTUDY_SIMILARITY_PRESENCE=false must still turn it off
+        if isinstance(v, str) and v.strip().lower() in ("true", "false"):
+            return v.strip().lower() == "true"
+        return v
 
     @property
     def match_limits(self) -> LogLimits:

@@ -24,7 +24,7 @@ from fastapi.responses import JSONResponse
 from fastapi.security import HTTPAuthorizationCredentials, HTTPBearer
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from services.conformance import Integer, RequestBody, conform
+from services.conformance import Integer, PresenceRule, RequestBody, conform
 from services.trainer.settings import ENV_PREFIX, Settings
 from services.trainer.supervisor import Supervisor
 from understudy.learn.ga import GASettings
@@ -95,7 +95,7 @@ class SimilarityIn(RequestBody):
     penalty: float = Field(default=10.0, ge=0, le=MAX_SIMILARITY)
     falloff: float = Field(default=1.0, ge=0, le=MAX_SIMILARITY)
     pair: PairCost = Field(default=Similarity().pair, strict=False)
-    presence: bool = Field(default=Similarity().presence)
+    presence: PresenceRule = Field(default=Similarity().presence)
 
 
 class JobRequest(RequestBody):

@@ -12,9 +12,10 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from understudy.cli.argv import PRESENCE_HELP
 from understudy.cli.progress import progress
 from understudy.play.live import LatePolicy
-from understudy.retrieve.similarity import Matching, PairCost, Similarity
+from understudy.retrieve.similarity import Matching, PairCost, Presence, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
 
@@ -43,9 +44,7 @@ def retrieval(
     data: Path = typer.Option(_DATA, help="the Krislet logs (game1..3 folders)"),
     seed: int = typer.Option(0, help="seed for the jitter and the query sample"),
     pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
-    presence: bool = typer.Option(
-        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
-    ),
+    presence: Presence = typer.Option(Similarity().presence, help=PRESENCE_HELP),
     as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
 ) -> None:
     """k=1 greedy retrieval on case bases built from the real logs (game1-2; repeated with small

@@ -11,6 +11,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from understudy.cases.pairing import Pairing
+from understudy.cli.argv import PRESENCE_HELP
 from understudy.cli.weights import resolve_weights
 from understudy.evaluate.offline import (
     PAPER_ACTIONS,
@@ -21,7 +22,7 @@ from understudy.evaluate.offline import (
     evaluate,
     load_cases,
 )
-from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, Similarity
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
 
@@ -57,9 +58,7 @@ def evaluate_command(
     penalty: float = typer.Option(Similarity().penalty, help="unmatched penalty (summed form)"),
     falloff: float = typer.Option(Similarity().falloff, help="distance at which it halves (m)"),
     pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
-    presence: bool = typer.Option(
-        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
-    ),
+    presence: Presence = typer.Option(Similarity().presence, help=PRESENCE_HELP),
     selection: Selection = typer.Option(Selection.NEAREST, help="action parameters from"),
     reuse: Reuse = typer.Option(
         Reuse.ADAPTED, help="parameters carried over relative to the scene, or verbatim (paper)"

@@ -13,6 +13,7 @@ from rich.markdown import Markdown
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from understudy.cases.case import Case
+from understudy.cli.argv import PRESENCE_HELP
 from understudy.evaluate.offline import load_cases as load_logged_cases
 from understudy.learn.experiment import (
     ExperimentResult,
@@ -23,7 +24,7 @@ from understudy.learn.experiment import (
 from understudy.learn.expert import expert_weights
 from understudy.learn.ga import GASettings
 from understudy.learn.ga import Progress as GAProgress
-from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, Similarity
 
 __all__ = ["experiment", "load_cases", "plot_fitness"]
 
@@ -76,9 +77,7 @@ def experiment(
     form: Form = typer.Option(Form.BOUNDED, help="similarity form"),
     matching: Matching = typer.Option(Matching.GREEDY, help="player matching"),
     pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
-    presence: bool = typer.Option(
-        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
-    ),
+    presence: Presence = typer.Option(Similarity().presence, help=PRESENCE_HELP),
     expert: str = typer.Option("krislet", help="whose expert weights"),
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
     out: Path | None = typer.Option(None, file_okay=False, help="write report.md, JSON, PNG"),

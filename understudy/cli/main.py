@@ -14,7 +14,7 @@ from typing import Any
 
 import typer
 
-from understudy.cli.argv import expand_multi_value
+from understudy.cli.argv import expand_aliases, expand_multi_value
 
 
 def _group(module: str, attr: str = "app") -> Callable[[typer.Typer, str], None]:
@@ -89,7 +89,7 @@ def __getattr__(name: str) -> Any:
 
 
 def main() -> None:
-    args = expand_multi_value(sys.argv[1:])
+    args = expand_multi_value(expand_aliases(sys.argv[1:]))
     first = args[0] if args and not args[0].startswith("-") else None
     build(first)(args=args, prog_name="understudy")
 

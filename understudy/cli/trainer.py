@@ -14,11 +14,12 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from understudy.cli.argv import PRESENCE_HELP
 from understudy.cli.experiment import load_cases
 from understudy.learn.ga import GASettings
 from understudy.learn.ga import Progress as GAProgress
 from understudy.learn.training import Cases, Plan, train
-from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, Similarity
 from understudy.retrieve.weights import Weights
 
 __all__ = ["jobs_app", "serve_trainer", "train_command"]
@@ -74,9 +75,7 @@ def train_command(
     form: Form = typer.Option(Form.BOUNDED),
     matching: Matching = typer.Option(Matching.GREEDY),
     pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
-    presence: bool = typer.Option(
-        Similarity().presence, help="cases that differ in seeing the ball or a goal rank last"
-    ),
+    presence: Presence = typer.Option(Similarity().presence, help=PRESENCE_HELP),
     features: bool = typer.Option(
         False, "--features", help="learn the context features' weights too (a genome of 12)"
     ),

@@ -134,7 +134,7 @@ class ExperimentResult:
                 "penalty": s.similarity.penalty,
                 "falloff": s.similarity.falloff,
                 "pair": str(s.similarity.pair),
-                "presence": s.similarity.presence,
+                "presence": str(s.similarity.presence),
             },
         }
         out["runs"] = [
@@ -225,7 +225,7 @@ def markdown_report(result: ExperimentResult) -> str:
         f"{s.test} test cases from the test logs; GA population {s.ga.population}, "
         f"{s.ga.generations} generations, k={s.ga.k}; similarity {s.similarity.form}, "
         f"{s.similarity.matching} matching, {s.similarity.pair} pair cost, presence "
-        f"{'first' if s.similarity.presence else 'ignored'}. Mean ± std over runs, on the test "
+        f"{s.similarity.presence}. Mean ± std over runs, on the test "
         "cases.",
         "",
         "| weights | accuracy | global F | "

@@ -132,7 +132,7 @@ class Plan:
                 "penalty": s.penalty,
                 "falloff": s.falloff,
                 "pair": str(s.pair),
-                "presence": s.presence,
+                "presence": str(s.presence),
             },
         }
 

@@ -47,10 +47,12 @@ mean: the query object's cost, exact, and the case object's at a range no nearer
 far bin of the player bound; 0 where the bound knows no range, the near bin's half).
 
 Presence (`Similarity.presence`). Each case's `presence` code (3 bits: ball, `g l`, `g r`, from
-the dense slots) is kept beside the layout, and each group's codes as 8 bits. The k-NN then
-scans twice, with the same bounds: first only the cases of the query's code (groups without it
-skipped whole), then, if they are fewer than k, the others for the rest; so it ranks by
-(presence differs, distance, index), as `knn.knn_reference` does. `distances` and
+the dense slots) is kept beside the layout, and each group's codes as 8 bits. The query's
+`similarity.accepted` codes (those that agree with its own under the rule; its ball's range is
+the parsed distance, as in the reference) are 8 bits too. The k-NN then scans twice, with the
+same bounds: first only the cases of an accepted code (groups with none skipped whole), then,
+if they are fewer than k, the others for the rest; so it ranks by (presence disagrees,
+distance, index), as `knn.knn_reference` does. `distances` and
 `type_distances` do not depend on it; `mismatch` says which cases rank late.
 `NUMBA_DISABLE_JIT=1` runs the same kernel as plain Python; `understudy.retrieve.index_numpy` is the
 earlier all-NumPy index, kept as a second oracle.
@@ -70,7 +72,7 @@ from understudy.protocol import Command
 from understudy.retrieve import index_kernel as kern
 from understudy.retrieve.features import FeatureTable
 from understudy.retrieve.knn import Neighbour
-from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity
+from understudy.retrieve.similarity import Form, Matching, PairCost, Similarity, accepted
 from understudy.retrieve.weights import Weights
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
@@ -118,11 +120,13 @@ def _form_code(sim: Similarity) -> int:
 
 
 PRESENCE_SLOTS = (0, 1, 2)  # the dense slots of `similarity.PRESENCE_NAMES`, bit by bit
+_BALL_SLOT = PRESENCE_SLOTS[0]
 _SCAN_K_MAX = 64  # above this, a full scan and a sort beat keeping a sorted top-k
 _NO_TABLES = np.zeros((0, 3, kern.N_BINS))  # no player bound (optimal matching, or no k-NN)
 _NO_SEEDS = np.zeros(0, dtype=np.int64)
 _NO_BALL = np.zeros(0)  # no ball bound (the query sees a ball by another name, or no k-NN)
 _NO_FEATURES = np.zeros(0)  # no context feature weighs: every case's sum starts at 0
+_EVERY_CODE = 0xFF  # every presence code agrees: no presence ranking
 
 
 @dataclass(frozen=True, slots=True)
@@ -133,6 +137,7 @@ class _Query:
     qpl: F64  # (3, M, 3) players per type, sorted: x, y, unmatched cost
     qm: npt.NDArray[np.int64]  # (3,) how many players of each type
     qtail: F64  # (3, M + 1): qtail[p, n] = the cost of the players from the n-th on
+    ball: float | None  # the ball's distance as parsed (None: no "b"), for presence's reach
 
 
 def _on_grid(r: F64, a: F64) -> bool:
@@ -443,7 +448,7 @@ class CaseIndex:
             idx = np.lexsort((np.arange(n), d, self.mismatch(query)))[:k]
             return [Neighbour(int(i), float(d[i])) for i in idx], tuple((t, n) for t in types)
         stats = np.zeros(len(order), dtype=np.int64)
-        if not self.similarity.presence:
+        if self._accepted(q) == _EVERY_CODE:
             out = self._scan_best(q, order, w, k, stats, kern.ANY_PRESENCE, fd)
         else:
             # those that agree on presence first, then, if they are fewer than k, the others
@@ -459,9 +464,12 @@ class CaseIndex:
     def mismatch(self, query: Scene) -> npt.NDArray[np.bool_]:
         """(N,): the cases that rank after the others under `Similarity.presence` (none when
         the similarity does not rank by presence)."""
-        if not self.similarity.presence:
-            return np.zeros(len(self), dtype=np.bool_)
-        return np.asarray(self.presence != self.presence_of(query))
+        accept = self._accepted(self._encode_query(query))
+        return np.asarray((accept >> self.presence) & 1 == 0)
+
+    def _accepted(self, q: _Query) -> int:
+        """The presence codes that rank first for the query (`similarity.accepted`)."""
+        return accepted(_presence_code(q), q.ball, self.similarity.presence)
 
     def _scan_best(
         self,
@@ -530,7 +538,7 @@ class CaseIndex:
             dist if dist is not None else none,
             terms if terms is not None else np.zeros((0, 0)),
             mode, self._cpl, ptab, _NO_SEEDS, self._cball, ball_q, self._gball, self._gpl,
-            self._gdense, self._ufun, self.presence, self._gpres, _presence_code(q), sense,
+            self._gdense, self._ufun, self.presence, self._gpres, self._accepted(q), sense,
             fd, self._group_minima(fd) if mode == 0 else _NO_FEATURES,
         )  # fmt: skip
         return found
@@ -580,6 +588,7 @@ class CaseIndex:
         players: tuple[list[tuple[float, int, float, float, float]], ...] = ([], [], [])
         seen: list[set[str]] = [set() for _ in range(4)]  # names taken, by type
         flag, teammate = _FLAG, _TEAMMATE
+        ball: float | None = None
         for i, o in enumerate(query.objects):
             r = o.distance
             t = o.type
@@ -609,6 +618,8 @@ class CaseIndex:
                 extra[t][1] += 1.0
             else:
                 into[slot] = (x, y, u, 1.0)
+                if into is dense and slot == _BALL_SLOT:
+                    ball = r
         qd = np.zeros((7, 4))
         if dense:
             qd[list(dense)] = list(dense.values())
@@ -636,7 +647,7 @@ class CaseIndex:
             for j in range(len(rows) - 1, -1, -1):
                 tail[j] = tail[j + 1] + rows[j][4]
             qtail[p, : len(tail)] = tail
-        return _Query(qd, qf, np.array(extra), qpl, qm, qtail)
+        return _Query(qd, qf, np.array(extra), qpl, qm, qtail, ball)
 
 
 def _presence_code(q: _Query) -> int:

@@ -329,22 +329,23 @@ ANY_PRESENCE, SAME_PRESENCE, OTHER_PRESENCE = 0, 1, 2  # which cases a k-NN scan
 
 
 @_inline
-def _admits(code: int, want: int, sense: int) -> int:
-    """1 if a case of presence code `code` takes part in a scan for `want` under `sense`."""
+def _admits(code: int, accept: int, sense: int) -> int:
+    """1 if a case of presence code `code` takes part in a scan under `sense`, `accept` the
+    codes that agree with the query (bit c for code c)."""
     if sense == SAME_PRESENCE:
-        return int(code == want)
+        return (accept >> code) & 1
     if sense == OTHER_PRESENCE:
-        return int(code != want)
+        return 1 - ((accept >> code) & 1)
     return 1
 
 
 @_inline
-def _group_admits(bits: int, want: int, sense: int) -> bool:
+def _group_admits(bits: int, accept: int, sense: int) -> bool:
     """Whether a group whose cases' presence codes are the bits `bits` holds a case `_admits`."""
     if sense == SAME_PRESENCE:
-        return (bits >> want) & 1 != 0
+        return bits & accept != 0
     if sense == OTHER_PRESENCE:
-        return bits & ~(1 << want) != 0
+        return bits & ~accept & 0xFF != 0
     return True
 
 
@@ -1236,7 +1237,7 @@ def scan(
     ufun: np.ndarray,
     pres: np.ndarray,
     gpres: np.ndarray,
-    want: int,
+    accept: int,
     sense: int,
     fd: np.ndarray,
     gfd: np.ndarray,
@@ -1260,9 +1261,10 @@ def scan(
     feature terms, each >= 0: every bound below stays a bound once it starts there too, and
     gfd, a group's least fd, starts the group's).
 
-    `sense` (mode 0) restricts the k-NN to the cases whose presence code `pres` is `want`
-    (SAME_PRESENCE) or is not (OTHER_PRESENCE); `gpres` holds each group's codes as bits, so
-    that a group with none of the cases asked for is skipped whole. ANY_PRESENCE: every case.
+    `sense` (mode 0) restricts the k-NN to the cases whose presence code `pres` is among the
+    codes `accept` (bit c for code c; SAME_PRESENCE) or is not (OTHER_PRESENCE); `gpres` holds
+    each group's codes as bits, so that a group with none of the cases asked for is skipped
+    whole. ANY_PRESENCE: every case.
     """
     n = counts.shape[0]
     nblocks = (n + BLOCK - 1) // BLOCK
@@ -1311,7 +1313,7 @@ def scan(
                 # cases it leaves
                 g0 = lo // GROUP
                 for g in range((m + GROUP - 1) // GROUP):
-                    if gbound[g0 + g] > thr or not _group_admits(gpres[g0 + g], want, sense):
+                    if gbound[g0 + g] > thr or not _group_admits(gpres[g0 + g], accept, sense):
                         continue
                     j0 = g * GROUP
                     size = min(GROUP, m - j0)
@@ -1353,12 +1355,12 @@ def scan(
                     for j in range(j0, j0 + size):
                         alive[nalive] = j  # kept or not: no branch to mispredict
                         nalive += _ahead(bound[j], lo + j, thr, thr_i) * _admits(
-                            pres[lo + j], want, sense
+                            pres[lo + j], accept, sense
                         )
             else:
                 for j in range(m):
                     alive[nalive] = j
-                    nalive += _admits(pres[lo + j], want, sense)
+                    nalive += _admits(pres[lo + j], accept, sense)
             # the batch keeps each case's bounds (0 where it has none: that only prunes less)
             for a in range(nalive):
                 j = alive[a]

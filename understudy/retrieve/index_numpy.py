@@ -30,6 +30,7 @@ from understudy.retrieve.similarity import (
     Matching,
     PairCost,
     Similarity,
+    presence_accepted,
 )
 from understudy.retrieve.weights import Weights
 from understudy.soccer.field import NAMED_OBJECTS
@@ -331,11 +332,10 @@ class NumpyIndex:
         k = min(k, len(d))
         if k == 0:
             return []
-        if self.similarity.presence:
+        accept = presence_accepted(query, self.similarity.presence)
+        if accept != 0xFF:
             # those that disagree on presence rank after those that agree: a full sort
-            late = self._presence(self.named_present) != self._presence(
-                encode_scene(query).named_present[None, :]
-            )
+            late = (accept >> self._presence(self.named_present)) & 1 == 0
             order = np.lexsort((np.arange(len(d)), d, late))[:k]
             return [Neighbour(int(o), float(d[o])) for o in order]
         idx = np.argpartition(d, k - 1)[:k] if k < len(d) else np.arange(len(d))

@@ -1,7 +1,9 @@
 """k nearest neighbours, the reference way (one case at a time).
 
-Under `Similarity.presence` the cases whose `presence` (ball, goals) differs from the query's rank
-after every case that agrees, whatever their distances; within each, nearest first. Ties in
+Under `Similarity.presence` the cases whose `presence` (ball, goals) disagrees with the query's
+(`similarity.accepted`: on every bit, or under `Presence.AT_BALL` on the ball's alone when the
+query's ball is not within kicking reach) rank after every case that agrees, whatever their
+distances; within each, nearest first. Ties in
 distance go to the case stored first. The vectorised index gives the same ranking.
 """
 
@@ -12,7 +14,7 @@ from dataclasses import dataclass
 
 from understudy.cases.context import CaseContext
 from understudy.retrieve.features import context_distance
-from understudy.retrieve.similarity import Similarity, presence, scene_distance
+from understudy.retrieve.similarity import Similarity, presence, presence_accepted, scene_distance
 from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import Scene
 
@@ -41,9 +43,9 @@ def knn_reference(
     the cases' contexts) count where `weights` weighs them."""
     if k < 1:
         raise ValueError("k must be at least 1")
-    code = presence(query)
+    accept = presence_accepted(query, sim.presence)
     scored = [
-        (sim.presence and presence(s) != code, scene_distance(query, s, weights.values, sim), i)
+        (not (accept >> presence(s)) & 1, scene_distance(query, s, weights.values, sim), i)
         for i, s in enumerate(scenes)
     ]
     if weights.has_features:

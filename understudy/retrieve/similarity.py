@@ -122,7 +122,18 @@ the cap alone and .886 with both; with the ball's presence alone (goals left out
 it is .898 (plain cost) and .946 (capped), but within reach falls back from .85 to .61 / .66.
 Near the ball which goal a case sees is what tells a kick from a turn; far from it Krislet
 looks at the ball alone, and ranking by the goals first keeps out the cases whose ball is where
-the query's is. Not yet solved (issue 15).
+the query's is.
+
+Hence the rule `Similarity.presence`, `Presence.AT_BALL` by default: the ball's presence always
+counts, the goals' only when the query's ball is within the server's kicking reach
+(`soccer.field.KICKABLE_DISTANCE`, 1.085 m); `Presence.ALL` is the rule above, `Presence.NONE`
+no ranking (True and False, as settings and stored jobs once said, read as ALL and NONE). On
+the whole base, expert k=1: .987 .881 .82 .958 (ALL: .984 .881 .82 .955); equal k=1: .798 .665
+.40 .773 (ALL: .812 .684 .40 .785). Live (the bench play above, the three rules in one session,
+2 cores, load about 2): kind / kind-and-parameters fidelity over all .806 / .712 (ALL .803 /
+.588, NONE .777 / .630); far and off centre .513 / .403 (ALL .465 / .279, NONE .482 / .345);
+far and centred .991 (ALL .960); within reach .71 over 98 sees (ALL .76 over 42). Far and off
+centre the imitator still dashes where Krislet turns: not yet solved (issue 15).
 """
 
 from __future__ import annotations
@@ -135,6 +146,7 @@ import numpy as np
 import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
+from understudy.soccer.field import KICKABLE_DISTANCE
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 __all__ = [
@@ -144,10 +156,13 @@ __all__ = [
     "Form",
     "Matching",
     "PairCost",
+    "Presence",
     "Similarity",
+    "accepted",
     "greedy_pairs",
     "optimal_pairs",
     "presence",
+    "presence_accepted",
     "scene_distance",
     "type_distances",
 ]
@@ -172,8 +187,16 @@ class PairCost(StrEnum):
     CAPPED = "capped"  # never more than the mean of leaving the two unmatched
 
 
+class Presence(StrEnum):
+    NONE = "none"  # no presence ranking
+    ALL = "all"  # the ball's and both goals' presence, always
+    AT_BALL = "at_ball"  # the goals' only when the query's ball is within kicking reach
+
+
 PRESENCE_NAMES = ((ObjectType.BALL, "b"), (ObjectType.GOAL, "g l"), (ObjectType.GOAL, "g r"))
 """The objects whose presence `presence` codes, bit i for the i-th."""
+
+_BALL_BIT, _ALL_BITS = 0b001, 0b111
 
 
 @dataclass(frozen=True, slots=True)
@@ -186,17 +209,19 @@ class Similarity:
     penalty: float = 10.0  # SUMMED only: the penalty of an unmatched object at the viewer
     falloff: float = 10.0  # the distance (m) at which the unmatched penalty has halved
     pair: PairCost = PairCost.CAPPED
-    presence: bool = True
+    presence: Presence = Presence.AT_BALL
 
     def __post_init__(self) -> None:
-        # settings read back from JSON come as plain strings, which `is` would never match
-        for name, kind in (("form", Form), ("matching", Matching), ("pair", PairCost)):
+        # settings read back from JSON come as plain strings, which `is` would never match;
+        # presence was a bool once, and stored jobs and settings still say true or false
+        if isinstance(self.presence, bool):
+            object.__setattr__(self, "presence", Presence.ALL if self.presence else Presence.NONE)
+        kinds = (("form", Form), ("matching", Matching), ("pair", PairCost), ("presence", Presence))
+        for name, kind in kinds:
             try:
                 object.__setattr__(self, name, kind(getattr(self, name)))
             except ValueError:
                 raise ValueError(f"{name} must be one of {[str(v) for v in kind]}") from None
-        if not isinstance(self.presence, bool):
-            raise ValueError("presence must be true or false")
         if not (math.isfinite(self.penalty) and self.penalty >= 0):
             raise ValueError("penalty must be finite and non-negative")
         if not (math.isfinite(self.falloff) and self.falloff >= 0):
@@ -374,3 +399,21 @@ def presence(scene: Scene) -> int:
         if name in _named(scene, t):
             code |= 1 << bit
     return code
+
+
+def accepted(code: int, ball: float | None, rule: Presence) -> int:
+    """The presence codes that rank first for a query of presence `code` whose ball is `ball`
+    metres away (None: unseen) under `rule`, as 8 bits: bit c set when code c agrees."""
+    if rule is Presence.NONE:
+        mask = 0
+    elif rule is Presence.ALL or (ball is not None and ball <= KICKABLE_DISTANCE):
+        mask = _ALL_BITS
+    else:
+        mask = _BALL_BIT
+    return sum(1 << c for c in range(8) if c & mask == code & mask)
+
+
+def presence_accepted(scene: Scene, rule: Presence) -> int:
+    """`accepted` for a query scene: its presence code and its ball's distance."""
+    ball = _named(scene, ObjectType.BALL).get("b")
+    return accepted(presence(scene), None if ball is None else ball.distance, rule)

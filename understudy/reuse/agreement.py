@@ -24,6 +24,7 @@ import numpy.typing as npt
 
 from understudy.protocol.commands import Command
 from understudy.soccer.angles import norm_deg
+from understudy.soccer.field import KICKABLE_DISTANCE
 
 __all__ = ["DEFAULT_BOUNDS", "Bounds", "agree", "close", "close_array", "measure"]
 
@@ -40,8 +41,7 @@ class Bounds:
     power_tolerance: float = 0.10  # a share of the original's power
     power_floor: float = 1.0  # powers this close agree however small they are
     direction_tolerance: float = 5.0  # degrees
-    # player_size + ball_size + kickable_margin: the ball can be kicked within this distance
-    reach: float = 0.3 + 0.085 + 0.7
+    reach: float = KICKABLE_DISTANCE
 
 
 DEFAULT_BOUNDS: Final = Bounds()

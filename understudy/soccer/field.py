@@ -15,6 +15,7 @@ __all__ = [
     "FLAGS",
     "GOALS",
     "GOAL_WIDTH",
+    "KICKABLE_DISTANCE",
     "LINES",
     "NAMED_OBJECTS",
     "PITCH_HALF_LENGTH",
@@ -28,6 +29,9 @@ PITCH_HALF_WIDTH: Final = FIELD_WIDTH / 2
 GOAL_WIDTH: Final = 14.02
 PENALTY_AREA_LENGTH: Final = 16.5
 PENALTY_AREA_WIDTH: Final = 40.32
+# player_size + ball_size + kickable_margin, rcssserver's defaults: the server lets a player kick
+# the ball within this distance of its centre
+KICKABLE_DISTANCE: Final = 0.3 + 0.085 + 0.7
 _OUT: Final = 5.0  # the flags beyond the touch and goal lines stand 5 m outside the field
 
 

@@ -16,7 +16,7 @@ from understudy.evaluate.metrics import score
 from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.knn import knn_reference
-from understudy.retrieve.similarity import Similarity, type_distances
+from understudy.retrieve.similarity import Presence, Similarity, type_distances
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action
 
@@ -58,6 +58,27 @@ def split(krislet_logs_anywhere: list[Path]) -> Split:
     return Split(base, queries, index, tensor)
 
 
+Built = dict[Presence, tuple[CaseIndex, DistanceTensor]]
+
+
+@pytest.fixture(scope="module")
+def by_rule(split: Split) -> Built:
+    """The split's index and tensor under each presence rule, built when first asked for."""
+    return {}
+
+
+def _under(split: Split, built: Built, rule: Presence) -> tuple[CaseIndex, DistanceTensor]:
+    if rule not in built:
+        index = CaseIndex.build(
+            [c.scene for c in split.base], [c.action for c in split.base], Similarity(presence=rule)
+        )
+        tensor = DistanceTensor.build(
+            index, [q.scene for q in split.queries], [q.action.kind for q in split.queries]
+        )
+        built[rule] = index, tensor
+    return built[rule]
+
+
 def test_tensor_terms_are_the_reference_terms(split: Split) -> None:
     for qi in (0, 17, 53):
         for bi in (0, 40, 149):
@@ -75,14 +96,16 @@ def test_kinds_are_coded_over_base_and_queries(split: Split) -> None:
 @settings(
     max_examples=10, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
-@given(population=POPULATION, k=st.sampled_from([1, 2, 3, 5]))
-def test_batched_equals_direct_knn(split: Split, population: list[list[float]], k: int) -> None:
-    assert split.tensor.late is not None  # presence ranks some cases last (the default)
+@given(population=POPULATION, k=st.sampled_from([1, 2, 3, 5]), rule=st.sampled_from(Presence))
+def test_batched_equals_direct_knn(
+    split: Split, by_rule: Built, population: list[list[float]], k: int, rule: Presence
+) -> None:
+    index, tensor = _under(split, by_rule, rule)
+    # presence ranks some cases last, unless there is none
+    assert (tensor.late is None) == (rule is Presence.NONE)
     w = np.array([Weights.of(p).values for p in population])
-    batched = BatchedKnn(split.tensor, k)
-    direct = DirectKnn(
-        split.index, [q.scene for q in split.queries], split.tensor.actual_names(), k
-    )
+    batched = BatchedKnn(tensor, k)
+    direct = DirectKnn(index, [q.scene for q in split.queries], tensor.actual_names(), k)
     np.testing.assert_array_equal(batched.predict(w), direct.predict(w))
     np.testing.assert_allclose(batched.fitness(w), direct.fitness(w), rtol=0, atol=1e-12)
 

@@ -21,21 +21,24 @@ from understudy.retrieve.similarity import (
     Form,
     Matching,
     PairCost,
+    Presence,
     Similarity,
     presence,
     type_distances,
 )
 from understudy.retrieve.weights import Weights
-from understudy.soccer.field import FLAGS
+from understudy.soccer.field import FLAGS, KICKABLE_DISTANCE
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
-# every form and matching with the default pair cost and presence ranking, and the plain cost
-# without presence (the paper's way) for the default form
-PLAIN = {"pair": PairCost.PLAIN, "presence": False}
-SIMS = [Similarity(form=f, matching=m) for f, m in itertools.product(Form, Matching)] + [
-    Similarity(matching=m, **PLAIN) for m in Matching
+# every form and matching with the default pair cost and presence rule, the plain cost without
+# presence (the paper's way) for the default form, and presence on every bit
+PLAIN = {"pair": PairCost.PLAIN, "presence": Presence.NONE}
+SIMS = [
+    *(Similarity(form=f, matching=m) for f, m in itertools.product(Form, Matching)),
+    *(Similarity(matching=m, **PLAIN) for m in Matching),
+    Similarity(presence=Presence.ALL),
 ]
-SIM_IDS = [f"{s.form}-{s.matching}-{s.pair}{'-presence' if s.presence else ''}" for s in SIMS]
+SIM_IDS = [f"{s.form}-{s.matching}-{s.pair}-{s.presence}" for s in SIMS]
 BASE_SIZE = 240
 DUPLICATES = 12  # base scenes stored twice, at the end: their ties must go to the first copy
 TOL = 1e-9
@@ -89,9 +92,18 @@ weights_st = st.lists(st.one_of(st.just(0.0), st.floats(0.01, 1.0)), min_size=7,
 
 
 def _late(query: Scene, scenes: list[Scene], sim: Similarity) -> np.ndarray:
-    """The cases that rank after the others: those that differ from the query in presence."""
-    code = presence(query)
-    return np.array([sim.presence and presence(s) != code for s in scenes], dtype=bool)
+    """The cases that rank after the others: those that differ from the query in presence, on
+    every bit, or on the ball's alone when the rule is at_ball and the query's ball is not
+    within kicking reach."""
+    balls = [
+        o.distance
+        for o in query.of_type(ObjectType.BALL)
+        if o.name == "b" and o.distance is not None
+    ]
+    near = bool(balls) and balls[0] <= KICKABLE_DISTANCE
+    mask = {Presence.NONE: 0, Presence.ALL: 0b111, Presence.AT_BALL: 0b111 if near else 0b001}
+    code = presence(query) & mask[sim.presence]
+    return np.array([presence(s) & mask[sim.presence] != code for s in scenes], dtype=bool)
 
 
 def _assert_same_ranking(
@@ -243,9 +255,15 @@ def scenes_st(draw: st.DrawFn, grid: bool) -> Scene:
     often stacked at one position (ties for the greedy matching)."""
     dist = st.integers(1, 600).map(lambda r: r / 10.0) if grid else st.floats(0.05, 60.0)
     dirs = st.integers(-90, 90).map(float) if grid else st.floats(-90.0, 90.0)
+    # the ball often near kicking reach, on both sides of it, where presence's rule changes
+    reach = (
+        st.integers(1, 15).map(lambda r: r / 10.0)
+        if grid
+        else st.one_of(st.just(KICKABLE_DISTANCE), st.floats(0.05, 1.5))
+    )
     objs: list[SeenObject] = []
     if draw(st.booleans()):
-        objs.append(_obj(ObjectType.BALL, "b", draw(dist), draw(dirs)))
+        objs.append(_obj(ObjectType.BALL, "b", draw(st.one_of(reach, dist)), draw(dirs)))
     for name in draw(st.lists(st.sampled_from(["g l", "g r", "l l", "l r", "l t", "l b"]))):
         t = ObjectType.GOAL if name.startswith("g") else ObjectType.LINE
         objs.append(_obj(t, name, draw(dist), draw(dirs)))
@@ -273,7 +291,7 @@ def test_index_equals_reference_on_made_up_scenes(grid: bool, data: st.DataObjec
             penalty=st.sampled_from([0.0, 1.0, 10.0]),
             falloff=st.sampled_from([0.0, 0.5, 1.0, 7.0]),
             pair=st.sampled_from(PairCost),
-            presence=st.booleans(),
+            presence=st.sampled_from(Presence),
         ),
         label="similarity",
     )
@@ -365,7 +383,7 @@ SIMILARITIES_ST = st.builds(
     penalty=st.sampled_from([0.0, 1.0, 10.0]),
     falloff=st.sampled_from([0.0, 0.5, 1.0, 7.0]),
     pair=st.sampled_from(PairCost),
-    presence=st.booleans(),
+    presence=st.sampled_from(Presence),
 )
 
 
