@@ -44,11 +44,14 @@ def test_adapted_reuse_agrees_on_parameters_at_least_as_often(
     krislet_cases: tuple[list, list],
 ) -> None:
     # kinds come from the vote alone, so both reuses score the same kinds; parameters that
-    # follow the ball are carried over, so adapted reuse gets more of them right
+    # follow the ball are carried over, so adapted reuse gets more of them right (on 2,000 sees:
+    # on 400 the neighbours' own parameters were as often right)
     train, test = krislet_cases
     w = expert_weights("krislet")
     runs = {
-        r: evaluate(train, test, w, EvaluationSettings(base_size=None, test_size=400, k=5, reuse=r))
+        r: evaluate(
+            train, test, w, EvaluationSettings(base_size=None, test_size=2000, k=5, reuse=r)
+        )
         for r in Reuse
     }
     adapted, verbatim = runs[Reuse.ADAPTED], runs[Reuse.VERBATIM]
