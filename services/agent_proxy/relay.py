@@ -28,10 +28,20 @@ Peers are not all players, and UDP sources can be forged, so what a peer can cos
   which only the proxy's answers name: a forged source never learns it. Until the server has
   answered, only the init goes to the server (a retry at most once a second). To an unverified
   peer the proxy sends at most one datagram per datagram it received from it, and at most
-  `reflect_ratio` times its bytes: the reply to its init, not the parameters and the sensing
-  that follow; those wait, up to `session_bytes`, and go as soon as the client speaks from its
-  port, as every player does (librcsc sends its settings, Krislet its move). (What goes beyond
-  that to an unidentified peer, the server's answer to a stray datagram, is dropped.) When all
+  `reflect_ratio` times its bytes (the reply to its init, or the server's answer to a stray
+  datagram) — and, once the server has taken it as a player, `unverified_burst_bytes` in all
+  besides: the parameters and the first sensing. Some clients speak from their port only once
+  they have sensed (Pyrus2D, like agent2d, waits for its first sense_body and see, and quits
+  after 3 s of silence), and rcssserver itself sends all that to any init's source. 32 KiB:
+  rcssserver 19 sends a v19 client 20,354 bytes from its init reply to its first `see`
+  (../shared/data/protocol-samples/v19_TeamA_4.txt: the parameters are 19.4 KB), the pitch
+  18,047 to a v18 and 20,327 to a v19 one; the rest is room for a crowded first see and a few
+  cycles more. What goes beyond waits, up to `session_bytes`, and goes as soon as the client
+  speaks from its port, as every player does. So a forged init costs at most that burst, and
+  only while the server takes it as a player (rcssserver has 22 places; one it refuses gets
+  its small error under the ratio); the burst is at most `held_bytes / max_sessions`, so what
+  every unverified session may be sent at once is bounded as what the proxy holds is. (What
+  goes beyond the ratio to an unidentified peer is dropped.) When all
   `max_sessions` places are taken, an unverified session gives its place to a new init (one
   the server refused first, one still waiting for the server's answer last); a verified one
   never does, and a new init is refused only when every session is verified.
@@ -84,12 +94,18 @@ class PeerLimits:
     unidentified_disk_bytes: int = 16 * 1024 * 1024  # unidentified/ on disk
     unidentified_files: int = 1000
     reflect_ratio: float = 4.0  # to an unverified peer: bytes sent per byte received
+    # to an unverified session the server took: the parameters and first sensing (20.4 KB)
+    unverified_burst_bytes: int = 32 * 1024
 
     def __post_init__(self) -> None:
         for f in fields(self):
             least = 1 if f.name in ("max_sessions", "max_unidentified") else 0
             if getattr(self, f.name) < least:
                 raise ValueError(f"PeerLimits.{f.name} must be at least {least}")
+        if self.unverified_burst_bytes * self.max_sessions > self.held_bytes:
+            raise ValueError(
+                "PeerLimits.unverified_burst_bytes must be at most held_bytes / max_sessions"
+            )
 
 
 @dataclass
@@ -322,9 +338,15 @@ class Session:
                 self._identified()
 
     def _may_send(self, n: int) -> bool:
-        """To a peer not yet verified: one datagram per datagram, `reflect_ratio` per byte."""
-        ratio = self.proxy.limits.reflect_ratio
-        return self.sent_n < self.got_n and self.sent_bytes + n <= ratio * self.got_bytes
+        """To a peer not yet verified: one datagram per datagram, `reflect_ratio` per byte;
+        or, once the server took it as a player, within `unverified_burst_bytes`."""
+        limits = self.proxy.limits
+        if self.unum is not None and self.sent_bytes + n <= limits.unverified_burst_bytes:
+            return True
+        return (
+            self.sent_n < self.got_n
+            and self.sent_bytes + n <= limits.reflect_ratio * self.got_bytes
+        )
 
     def _release(self) -> None:
         while self.withheld and (self.verified or self._may_send(len(self.withheld[0][0]))):

@@ -81,6 +81,12 @@ class ProxySettings(BaseSettings):
         ge=0,
         description="bytes sent to a peer that never spoke from its own port, per byte received",
     )
+    unverified_burst_bytes: int = Field(
+        default=PeerLimits.unverified_burst_bytes,
+        ge=0,
+        description="besides: sent to a player that never spoke from its own port (its"
+        " parameters and first sensing); at most held_bytes / max_sessions",
+    )
     # shadow and play
     retrieval: str = "http://127.0.0.1:8000"
     token: SecretStr | None = Field(

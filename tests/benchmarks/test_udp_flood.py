@@ -12,7 +12,7 @@ def test_the_flood_benchmark_reports_every_figure() -> None:
     assert r["params_after_speaking"] is True
     reflection = r["reflection"]
     assert reflection["answered"] and reflection["cycles"] >= 3
-    assert reflection["bytes_back"] <= r["limits"]["reflect_ratio"] * reflection["init_bytes"]
+    assert reflection["bytes_back"] <= r["limits"]["unverified_burst_bytes"]
     counts = r["counts"]
     # the ports the kernel did not drop, the hoarder, the player and the victim
     assert 3 <= counts["peers_seen"] <= 100 + 3

@@ -1,8 +1,10 @@
 """Issue 16, item 6: the record proxy against peers that never become players (real UDP on
 127.0.0.1). Unidentified peers are cheap and bounded in count, memory and disk; a real init
-gets through a flood; a peer that has not shown it receives what the proxy sends gets back only
-the reply to its init, a small multiple of what it sent (a forged source cannot turn the proxy
-into an amplifier). And docker-compose publishes on 127.0.0.1 unless asked."""
+gets through a flood; a peer that has not shown it receives what the proxy sends gets back the
+reply to its init, a small multiple of what it sent, and, once the server took it as a player,
+a bounded burst (its parameters and first sensing, which some players wait for before they
+speak): a forged source cannot turn the proxy into an amplifier beyond that. And
+docker-compose publishes on 127.0.0.1 unless asked."""
 
 from __future__ import annotations
 
@@ -28,6 +30,7 @@ from tests.waiting import until
 from understudy.pitch.server import PitchServer
 
 INIT = b"(init Victim (version 9))"  # 25 bytes, as in the issue
+INIT_V18 = b"(init Victim (version 18))"  # as Pyrus2D's
 
 
 @contextlib.contextmanager
@@ -178,23 +181,67 @@ async def test_unidentified_logs_stay_under_their_disk_cap(
     assert proxy.counts.unidentified_logs_dropped == 40 - len(files)
 
 
-async def test_one_small_init_from_an_unverified_peer_gets_back_only_its_reply(
+async def test_a_player_that_never_speaks_from_its_port_gets_its_parameters_and_sensing(
     pitch: PitchServer, tmp_path: Path
 ) -> None:
+    """Pyrus2D speaks only once it has sensed: an unverified player still gets the parameters
+    and its first sense_body and see, and then nothing beyond the burst (a forged source is
+    such a player: one init costs at most the burst)."""
     proxy, port = await started(pitch, tmp_path)
-    victim = await raw_client()  # stands for a spoofed source: it never answers
+    victim = await raw_client()  # stands for a spoofed source, or a player waiting to sense
     try:
-        victim.send(INIT, ("127.0.0.1", port))
-        await until(lambda: bool(victim.received))
-        first = pitch.world.cycles
-        # twenty cycles, each with a sense_body (and sees) for that player, after its params
+        victim.send(INIT_V18, ("127.0.0.1", port))
+        # the cycles go on, a sense_body (and sees) each, until the burst is spent
+        await until(lambda: proxy.counts.withheld_datagrams > 0, 30.0, "never held back")
+        first, n = pitch.world.cycles, len(victim.received)
         await until(lambda: pitch.world.cycles >= first + 20)
+        assert len(victim.received) == n  # the rest waits for it to speak
+        kinds = {d.split(b" ", 1)[0] for d, _ in victim.received}
+        assert {b"(init", b"(server_param", b"(player_param", b"(player_type"} <= kinds
+        assert {b"(sense_body", b"(see"} <= kinds
         got = sum(len(d) for d, _ in victim.received)
-        assert [d[:6] for d, _ in victim.received] == [b"(init "]
-        assert got <= proxy.limits.reflect_ratio * len(INIT)
+        assert got <= proxy.limits.unverified_burst_bytes
+        assert kept(proxy, ("127.0.0.1", victim.port)) <= proxy.limits.session_bytes
     finally:
         victim.close()
         proxy.close()
+
+
+async def test_a_forged_init_flood_gets_at_most_the_burst_per_session(
+    pitch: PitchServer, tmp_path: Path
+) -> None:
+    """Inits from many sources that never answer: each gets at most the burst (once the server
+    took it; the ones it refused, their small error), and what the proxy holds stays bounded
+    while unverified sessions give way to new ones."""
+    burst = 24 * 1024
+    proxy, port = await started(
+        pitch, tmp_path, max_sessions=4, held_bytes=4 * burst, unverified_burst_bytes=burst
+    )
+    victims = [await raw_client() for _ in range(14)]  # 11 the pitch takes, 3 it refuses
+    try:
+        for n, v in enumerate(victims, 1):
+            v.send(INIT, ("127.0.0.1", port))
+            await until(partial(lambda n: proxy.counts.peers_seen == n, n))
+            await until(partial(lambda v: bool(v.received), v))
+        first = pitch.world.cycles
+        await until(lambda: pitch.world.cycles >= first + 20)
+        got = [sum(len(d) for d, _ in v.received) for v in victims]
+        refused = [g for g, v in zip(got, victims, strict=True) if b"error" in v.received[0][0]]
+        assert len(refused) == 3
+        assert all(g <= burst for g in got)
+        assert all(g <= proxy.limits.reflect_ratio * len(INIT) for g in refused)
+        assert proxy.counts.unverified_evicted >= 14 - 4
+        assert proxy.counts.held_bytes_peak <= proxy.limits.held_bytes
+    finally:
+        for v in victims:
+            v.close()
+        proxy.close()
+    assert not proxy.internal_errors
+
+
+def test_the_burst_is_bounded_by_what_the_proxy_may_hold() -> None:
+    with pytest.raises(ValueError, match="held_bytes / max_sessions"):
+        relay.PeerLimits(max_sessions=10, held_bytes=1000, unverified_burst_bytes=101)
 
 
 async def test_before_the_server_answers_only_the_init_goes_through(tmp_path: Path) -> None:

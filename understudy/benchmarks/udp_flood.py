@@ -8,7 +8,8 @@ pitch (in this process, in fast mode, its cycles running on their own). Then, in
 - a real player sends its init (again each second, as a client that got no answer does) and,
   once answered, a command from its own port, after which the parameters must follow;
 - a peer that never answers (a forged source stands for it) sends one 25-byte init, and what
-  it gets back over `cycles` cycles of the pitch is counted: the reflection.
+  it gets back over `cycles` cycles of the pitch is counted: the reflection (the init reply, the
+  parameters and its first sensing, within `PeerLimits.unverified_burst_bytes`).
 
 The figures: whether the player got its init reply and how soon, the parameters after it spoke,
 the reflection, what the proxy held for peers it does not know (its own accounting, at its
