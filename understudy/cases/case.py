@@ -29,7 +29,8 @@ class Case:
 
     `see_text` keeps the raw message for provenance; `source`/`line` say where it was read;
     `context` is what the player knew beside the see (None: not known, as for cases stored
-    before contexts were).
+    before contexts were); `extras` the commands sent beside the body command `action` in the
+    same answer (neck, view, attention, say: `Pairing.ANSWER` only; empty otherwise).
     """
 
     scene: Scene
@@ -38,3 +39,4 @@ class Case:
     source: str = ""
     line: int = 0
     context: CaseContext | None = None
+    extras: tuple[Command, ...] = ()

@@ -7,6 +7,13 @@ get no command and some get several.
   before it; a see followed by two commands gives two cases.
 - `Pairing.FIRST_COMMAND`: only the first action command after each see counts; later commands
   before the next see are dropped (counted as `commands_dropped`).
+- `Pairing.ANSWER`: a case is the first datagram after each see (the commands of one logged
+  line): its body command (`BODY_KINDS`) is the action and the other action commands beside it
+  (turn_neck, change_view, attentionto, say, pointto) are the case's `extras`. A player such as
+  Pyrus2D answers each see with one datagram holding all of them. Later datagrams before the
+  next see, and a second body command in the datagram, are dropped (`commands_dropped`); a see
+  whose answer holds no body command makes no case (`sees_without_command`). `kinds` filters
+  the body command; extras are always kept.
 
 Commands before the first see have no scene and make no case (`commands_without_see`). Only
 commands that act on the world (ACTION_KINDS) pair; `init`, `bye`, `sense_body` and the like never
@@ -24,7 +31,7 @@ from pathlib import Path
 from understudy.cases.case import Case, PlayerId
 from understudy.cases.context import CaseContext, ContextTracker
 from understudy.cases.lsf import LogEntry, LogReader
-from understudy.protocol import ACTION_KINDS, Command, See, Skimmed
+from understudy.protocol import ACTION_KINDS, BODY_KINDS, Command, See, Skimmed
 
 __all__ = [
     "CASE_SKIM",
@@ -50,6 +57,7 @@ reads what it needs of a skimmed body sense or hear off its text)."""
 class Pairing(StrEnum):
     EACH_COMMAND = "each-command"
     FIRST_COMMAND = "first-command"
+    ANSWER = "answer"
 
 
 @dataclass
@@ -98,6 +106,9 @@ def cases_from_entries(
     its see, which is what a live query, made when the see arrives, knows too."""
     if context is not None:
         entries = context.follow(entries)
+    if pairing is Pairing.ANSWER:
+        yield from _answers(entries, summary, kinds, context)
+        return
     last: LogEntry | None = None
     at_see: CaseContext | None = None
     answered = True  # whether the latest see has had a command
@@ -105,12 +116,7 @@ def cases_from_entries(
     for e in entries:
         item = e.item
         if isinstance(item, Command):
-            summary.messages[item.kind] += 1
-            summary.commands[item.kind] += 1
-            if item.kind not in ACTION_KINDS:
-                continue
-            if last is None:
-                summary.commands_without_see += 1
+            if not _count_command(summary, item, last is not None):
                 continue
             if answered and pairing is Pairing.FIRST_COMMAND:
                 summary.commands_dropped += 1
@@ -122,17 +128,92 @@ def cases_from_entries(
             summary.cases += 1
             yield Case(last.item.scene, item, last.text, summary.path, last.line, at_see)
         else:
-            kind = item.kind if isinstance(item, Skimmed) else type(item).__name__
             if isinstance(item, See):
-                kind = "see"
-                summary.sees += 1
                 if not answered:
                     summary.sees_without_command += 1
                 last, answered = e, False
                 if context is not None:
                     at_see = context.now()
-            summary.messages[_KIND_NAMES.get(kind, kind)] += 1
+            _count_message(summary, item)
     if last is not None and not answered:
+        summary.sees_without_command += 1
+
+
+def _count_command(summary: LogSummary, item: Command, after_see: bool) -> bool:
+    """A command, counted; whether it may pair (an action command after some see)."""
+    summary.messages[item.kind] += 1
+    summary.commands[item.kind] += 1
+    if item.kind not in ACTION_KINDS:
+        return False
+    if not after_see:
+        summary.commands_without_see += 1
+        return False
+    return True
+
+
+def _count_message(summary: LogSummary, item: object) -> None:
+    """A message that is not a command, counted by kind (a see also as a see)."""
+    kind = item.kind if isinstance(item, Skimmed) else type(item).__name__
+    if isinstance(item, See):
+        kind = "see"
+        summary.sees += 1
+    summary.messages[_KIND_NAMES.get(kind, kind)] += 1
+
+
+def _answers(
+    entries: Iterable[LogEntry],
+    summary: LogSummary,
+    kinds: Collection[str] | None,
+    context: ContextTracker | None,
+) -> Iterator[Case]:
+    """`Pairing.ANSWER` (the module's text): one case per see, from the first datagram after it."""
+    wanted = set(ACTION_KINDS if kinds is None else kinds)
+    see: LogEntry | None = None
+    at_see: CaseContext | None = None
+    answer: list[Command] = []  # the action commands of the datagram being read
+    answer_line = 0  # its line; 0: none begun since the latest see
+    answered = True  # the latest see's datagram is over
+
+    def finish() -> Iterator[Case]:
+        nonlocal answered
+        if see is None or answered or not answer_line:
+            return
+        answered = True
+        bodies = [c for c in answer if c.kind in BODY_KINDS]
+        summary.commands_dropped += max(0, len(bodies) - 1)
+        if not bodies:
+            summary.sees_without_command += 1
+            return
+        if bodies[0].kind not in wanted:
+            return
+        assert isinstance(see.item, See)
+        extras = tuple(c for c in answer if c.kind not in BODY_KINDS)
+        summary.cases += 1
+        yield Case(see.item.scene, bodies[0], see.text, summary.path, see.line, at_see, extras)
+
+    for e in entries:
+        if e.line != answer_line:
+            yield from finish()
+        item = e.item
+        if isinstance(item, Command):
+            if not _count_command(summary, item, see is not None):
+                continue
+            if answered:
+                summary.commands_dropped += 1
+            else:
+                if not answer_line:
+                    answer_line = e.line
+                answer.append(item)
+            continue
+        if isinstance(item, See):
+            if see is not None and not answered and not answer_line:
+                summary.sees_without_command += 1
+            see, answered, answer, answer_line = e, False, [], 0
+            if context is not None:
+                at_see = context.now()
+        _count_message(summary, item)
+    yield from finish()
+    if see is not None and not answered:
         summary.sees_without_command += 1
 
 

@@ -64,7 +64,11 @@ def evaluate_command(
         Reuse.ADAPTED, help="parameters carried over relative to the scene, or verbatim (paper)"
     ),
     actions: str = typer.Option(",".join(PAPER_ACTIONS), help="kinds kept and scored, or 'all'"),
-    pairing: Pairing = typer.Option(Pairing.EACH_COMMAND, help="how commands pair with sees"),
+    pairing: Pairing = typer.Option(
+        Pairing.EACH_COMMAND,
+        help="how commands pair with sees (answer: a see's first datagram, body command and"
+        " the neck, view, attention and say beside it, each scored)",
+    ),
     seed: int = typer.Option(0, help="sampling seed"),
     cv: bool = typer.Option(False, "--cv", help="leave-one-log-out over all given logs"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
@@ -145,6 +149,16 @@ def _print(result: Evaluation | CrossValidation) -> None:
             "" if pa is None else f"{pa:.3f}",
         )  # fmt: skip
     console.print(table)
+    if result.answers is not None:
+        console.print(
+            f"answers: body kind and every extra kind right in {result.answers.exact:.4f}"
+        )
+        extras = Table("beside the body command", "precision", "recall", "F1", "support")
+        for kind, s in result.answers.extras.items():
+            extras.add_row(
+                kind, f"{s.precision:.3f}", f"{s.recall:.3f}", f"{s.f1:.3f}", str(s.support)
+            )
+        console.print(extras)
     for rule in result.adaptation.rules:
         console.print(f"adapts: {rule.describe()}")
     labels = sorted({p for row in m.confusion.values() for p in row})

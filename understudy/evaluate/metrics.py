@@ -11,13 +11,13 @@ accuracy looks high.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["ActionScore", "Metrics", "global_f_batch", "score"]
+__all__ = ["ActionScore", "Metrics", "global_f_batch", "score", "score_presence"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,3 +103,26 @@ def global_f_batch(
         rec = np.where(support > 0, correct / support, 0.0)
         f = np.where(prec + rec > 0, 2 * prec * rec / (prec + rec), 0.0)
     return np.asarray(f[:, present].mean(axis=1) if present.any() else np.zeros(p))
+
+
+def score_presence(
+    actual: Sequence[Collection[str]], predicted: Sequence[Collection[str]]
+) -> dict[str, ActionScore]:
+    """For each kind some actual answer holds, how well its presence is predicted: precision,
+    recall and F1 of "the answer holds one", support the answers that do.
+
+    >>> s = score_presence([{"say"}, set(), {"say"}], [{"say"}, {"say"}, set()])
+    >>> round(s["say"].f1, 3), s["say"].support
+    (0.5, 2)
+    """
+    if len(actual) != len(predicted):
+        raise ValueError("one prediction per test case")
+    out = {}
+    for k in sorted({k for a in actual for k in a}):
+        m = score([_held(k, a) for a in actual], [_held(k, p) for p in predicted])
+        out[k] = m.per_action["held"]
+    return out
+
+
+def _held(kind: str, answer: Collection[str]) -> str:
+    return "held" if kind in answer else "absent"

@@ -17,9 +17,10 @@ import numpy as np
 
 from understudy.cases.case import Case
 from understudy.cases.pairing import LogSummary, Pairing, read_cases
-from understudy.evaluate.metrics import Metrics, score
+from understudy.evaluate.metrics import ActionScore, Metrics, score, score_presence
 from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.knn import Neighbour
 from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
@@ -28,6 +29,7 @@ from understudy.reuse.selection import Selection, select_action
 
 __all__ = [
     "PAPER_ACTIONS",
+    "AnswerScore",
     "CrossValidation",
     "Evaluation",
     "EvaluationSettings",
@@ -36,6 +38,7 @@ __all__ = [
     "load_cases",
     "parameter_agreement",
     "predict",
+    "predict_extras",
     "sample",
 ]
 
@@ -58,6 +61,39 @@ class EvaluationSettings:
 
 
 @dataclass(frozen=True)
+class AnswerScore:
+    """`Pairing.ANSWER`: how well the commands beside the body command are reproduced."""
+
+    extras: dict[str, ActionScore]  # per extra kind: its presence in the answer predicted
+    exact: float  # the share of answers whose body kind and set of extra kinds are both right
+
+    @classmethod
+    def of(
+        cls,
+        queries: Sequence[Case],
+        predicted: Sequence[Command],
+        extras: Sequence[tuple[Command, ...]],
+    ) -> AnswerScore:
+        """The score of predicted answers (body commands and their extras) against the cases'."""
+        actual = [{c.kind for c in q.extras} for q in queries]
+        guessed = [{c.kind for c in e} for e in extras]
+        hits = sum(
+            q.action.kind == p.kind and a == g
+            for q, p, a, g in zip(queries, predicted, actual, guessed, strict=True)
+        )
+        return cls(score_presence(actual, guessed), hits / len(queries) if queries else 0.0)
+
+    def to_json(self) -> dict[str, object]:
+        return {
+            "exact": self.exact,
+            "extras": {
+                k: {"precision": v.precision, "recall": v.recall, "f1": v.f1, "support": v.support}
+                for k, v in self.extras.items()
+            },
+        }
+
+
+@dataclass(frozen=True)
 class Evaluation:
     metrics: Metrics
     base_size: int
@@ -70,9 +106,12 @@ class Evaluation:
     parameter_agreement_by_kind: dict[str, float] = field(default_factory=dict)
     reuse: Reuse = Reuse.ADAPTED
     adaptation: Adaptation = field(default_factory=Adaptation)
+    answers: AnswerScore | None = None  # under `Pairing.ANSWER`
 
     def to_json(self) -> dict[str, object]:
         out = self.metrics.to_json()
+        if self.answers is not None:
+            out["answers"] = self.answers.to_json()
         out["parameter_agreement"] = self.parameter_agreement
         out["parameter_agreement_by_kind"] = self.parameter_agreement_by_kind
         out["reuse"] = str(self.reuse)
@@ -118,13 +157,38 @@ def predict(
 ) -> list[Command]:
     """The command the imitator would send for each query case (adapted when the adaptation of
     the index's cases is given, verbatim otherwise)."""
+    return [c for c, _ in _predictions(index, queries, weights, k, selection, progress, adaptation)]
+
+
+def _predictions(
+    index: CaseIndex,
+    queries: Sequence[Case],
+    weights: Weights,
+    k: int,
+    selection: Selection,
+    progress: Callable[[int], None] | None,
+    adaptation: CaseAttributes | None,
+) -> list[tuple[Command, list[Neighbour]]]:
+    """`predict`'s commands, each with the neighbours it was chosen from."""
     out = []
     for i, q in enumerate(queries):
         nb = index.knn(q.scene, weights, k, q.context)
         adapt = adaptation.adapter(q.scene) if adaptation is not None else None
-        out.append(select_action(nb, index.actions, selection, adapt))
+        out.append((select_action(nb, index.actions, selection, adapt), nb))
         if progress is not None:
             progress(i + 1)
+    return out
+
+
+def predict_extras(
+    base: Sequence[Case], predicted: Sequence[tuple[Command, list[Neighbour]]]
+) -> list[tuple[Command, ...]]:
+    """The extras (`Case.extras`) reused with each predicted body command: those of the nearest
+    neighbour of the predicted kind, the case whose answer the imitator would send."""
+    out = []
+    for command, nb in predicted:
+        best = next((n for n in nb if base[n.index].action.kind == command.kind), nb[0])
+        out.append(base[best.index].extras)
     return out
 
 
@@ -172,15 +236,22 @@ def evaluate(
     adapted = None
     if settings.reuse is Reuse.ADAPTED:
         adapted = CaseAttributes.learn(scenes, actions)
-    predicted = predict(index, queries, weights, settings.k, settings.selection, progress, adapted)
+    chosen = _predictions(
+        index, queries, weights, settings.k, settings.selection, progress, adapted
+    )
+    predicted = [c for c, _ in chosen]
     truth = [q.action for q in queries]
     metrics = score([a.kind for a in truth], [p.kind for p in predicted])
     agreement, by_kind = parameter_agreement(truth, predicted)
+    answers = None
+    if settings.pairing is Pairing.ANSWER:
+        answers = AnswerScore.of(queries, predicted, predict_extras(base, chosen))
     return Evaluation(
         metrics, len(base), len(queries), weights,
         parameter_agreement=agreement, parameter_agreement_by_kind=by_kind,
         reuse=settings.reuse,
         adaptation=adapted.adaptation if adapted is not None else Adaptation(),
+        answers=answers,
     )  # fmt: skip
 
 

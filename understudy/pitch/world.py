@@ -42,7 +42,7 @@ from typing import Final
 
 from understudy.pitch.params import PlayerParams, PlayerType, ServerParams, hetero_player_types
 from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
-from understudy.protocol import Command
+from understudy.protocol import BODY_KINDS, Command
 from understudy.soccer.angles import norm_deg
 from understudy.soccer.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
 
@@ -53,7 +53,6 @@ NEAR_BALL: Final = 1.0
 """Metres: a player this close to the ball (centre to centre) after a cycle of play_on counts in
 its `near_ball_cycles`, the pitch summary's share of play near the ball."""
 _MAX_PLAYERS: Final = 11
-_BODY_COMMANDS: Final = frozenset({"dash", "turn", "kick", "move", "catch", "tackle"})
 _SET_PLAYS: Final = ("kick_off", "kick_in", "corner_kick", "goal_kick", "free_kick")
 
 
@@ -210,8 +209,8 @@ class World:
     def command(self, body: Body, cmd: Command) -> None:
         """Queue or apply one command; CommandRefused for what the server refuses."""
         kind = cmd.kind
-        if kind in _BODY_COMMANDS:
-            if any(c.kind in _BODY_COMMANDS for c in body.pending):
+        if kind in BODY_KINDS:
+            if any(c.kind in BODY_KINDS for c in body.pending):
                 return  # the server executes one body command per cycle, the first
             if kind == "move" and not self._move_allowed(body):
                 return

@@ -40,13 +40,10 @@ from dataclasses import dataclass
 from typing import Any, Final
 
 from understudy.evaluate.situations import SITUATIONS
-from understudy.protocol import Command
+from understudy.protocol import BODY_KINDS, Command
 from understudy.reuse.agreement import agree
 
 __all__ = ["BODY_KINDS", "MAX_OPEN", "LiveFidelity"]
-
-BODY_KINDS: Final = frozenset({"dash", "turn", "kick", "move", "catch", "tackle"})
-"""The commands the server executes at most one of per cycle: the ones paired with a see."""
 
 MAX_OPEN: Final = 16
 

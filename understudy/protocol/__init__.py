@@ -15,6 +15,7 @@ Layer 1 of the core: imports `understudy.soccer` only.
 
 from understudy.protocol.commands import (
     ACTION_KINDS,
+    BODY_KINDS,
     COMMAND_KINDS,
     Command,
     format_command,
@@ -48,6 +49,7 @@ from understudy.protocol.sexpr import clean, format_sexpr, parse_sexpr, split_co
 
 __all__ = [
     "ACTION_KINDS",
+    "BODY_KINDS",
     "COMMAND_KINDS",
     "ChangePlayerType",
     "Command",

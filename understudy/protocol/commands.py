@@ -17,7 +17,14 @@ from typing import Final
 from understudy.protocol.errors import ProtocolError
 from understudy.protocol.sexpr import SExpr, parse_sexpr
 
-__all__ = ["ACTION_KINDS", "COMMAND_KINDS", "Command", "format_command", "parse_command"]
+__all__ = [
+    "ACTION_KINDS",
+    "BODY_KINDS",
+    "COMMAND_KINDS",
+    "Command",
+    "format_command",
+    "parse_command",
+]
 
 Arg = float | str | bool  # bool only in init (goalie)
 
@@ -84,6 +91,10 @@ ACTION_KINDS: Final = (
     "attentionto",
 )
 """The commands that act in the world (what an imitator may answer with)."""
+
+BODY_KINDS: Final = frozenset({"dash", "turn", "kick", "move", "catch", "tackle"})
+"""The body commands: the server carries out one a cycle (neck, view, attention and say may go
+beside it)."""
 
 
 def _number(atom: str, text: str) -> float:

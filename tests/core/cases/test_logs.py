@@ -172,3 +172,34 @@ def test_a_line_of_several_commands_reads_as_those_commands(tmp_path: Path) -> N
     summary = summarise(log)
     assert summary.messages["think"] == 1 and "Unknown" not in summary.messages
     assert summary.malformed == 1
+
+
+def test_an_answer_is_the_first_datagram_after_a_see(tmp_path: Path) -> None:
+    # Pyrus2D answers each see with one datagram: a body command and what goes beside it
+    log = tmp_path / "pyrus.lsf"
+    log.write_text(
+        "(init Pyrus (version 18))\n(init l 2 before_kick_off)\n(turn_neck 5)\n"
+        "(see 0 ((b) 1 0))\n"
+        "(turn 60.00)(change_view wide)(turn_neck 0.0)(attentionto our 5)(done)\n"
+        "(dash 50)(done)\n"  # a second datagram for the same see: dropped
+        '(see 1 ((b) 2 0))\n(sense_body 1 (view_mode high normal))\n(dash 80)(say "x")(kick 1 0)\n'
+        "(see 2 ((b) 3 0))\n(turn_neck 10)(change_view normal)(done)\n"  # no body command
+        "(see 3 ((b) 4 0))\n(see 4 ((b) 5 0))\n(kick 50 0)(turn_neck 1)\n"
+    )
+    cases, s = read_cases(log, pairing=Pairing.ANSWER, kinds=None)
+    got = [(c.scene.time, c.action.kind, [e.kind for e in c.extras]) for c in cases]
+    assert got == [
+        (0, "turn", ["change_view", "turn_neck", "attentionto"]),
+        (1, "dash", ["say"]),
+        (4, "kick", ["turn_neck"]),
+    ]
+    assert s.cases == 3
+    assert s.commands_dropped == 2  # the second datagram's dash, the kick beside a dash
+    assert s.sees_without_command == 2  # the see answered without a body command, and see 3
+    assert s.commands_without_see == 1
+    # the kinds filter the body command; extras are kept whatever they are
+    turns, _ = read_cases(log, pairing=Pairing.ANSWER, kinds=["turn"])
+    assert [(c.action.kind, len(c.extras)) for c in turns] == [("turn", 3)]
+    # the other pairings carry no extras
+    each, _ = read_cases(log, kinds=None)
+    assert all(c.extras == () for c in each)

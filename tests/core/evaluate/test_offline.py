@@ -133,3 +133,42 @@ def test_the_context_features_reach_the_evaluation(krislet_cases: tuple[list, li
     shown = only.to_json()["weights"]
     assert isinstance(shown, dict) and shown["last_action"] == 1.0
     assert sum(shown.values()) == 1.0 and "last_action" not in plain.to_json()["weights"]
+
+
+def test_answers_are_scored_by_body_command_and_by_each_extra(tmp_path: Path) -> None:
+    from understudy.cases.pairing import Pairing
+
+    def log(name: str, balls: list[float]) -> Path:
+        # near the ball: a kick with a say beside it; far: a dash with turn_neck and view
+        lines = ["(init P (version 18))", "(init l 2 before_kick_off)"]
+        for t, d in enumerate(balls):
+            lines.append(f"(see {t} ((b) {d} 0) ((g r) 40 0))")
+            near = d < 1.0
+            lines.append(
+                '(kick 50 0)(say "b")' if near else "(dash 80)(turn_neck 10)(change_view wide)"
+            )
+        p = tmp_path / name
+        p.write_text("\n".join(lines) + "\n")
+        return p
+
+    settings = EvaluationSettings(
+        base_size=None, test_size=None, actions=None, pairing=Pairing.ANSWER
+    )
+    train, _ = load_cases(
+        [log("a.lsf", [0.5, 10.0, 20.0, 0.6])], actions=None, pairing=Pairing.ANSWER
+    )
+    test, _ = load_cases([log("b.lsf", [0.55, 12.0, 0.7])], actions=None, pairing=Pairing.ANSWER)
+    ev = evaluate(train, test, Weights.equal(), settings)
+    assert ev.metrics.accuracy == 1.0
+    assert ev.answers is not None and ev.answers.exact == 1.0
+    assert set(ev.answers.extras) == {"say", "turn_neck", "change_view"}
+    assert ev.answers.extras["say"].support == 2 and ev.answers.extras["say"].f1 == 1.0
+    assert ev.to_json()["answers"]["extras"]["turn_neck"]["support"] == 1  # type: ignore[index]
+    # the default pairing has no answers to score
+    plain = evaluate(
+        train,
+        test,
+        Weights.equal(),
+        EvaluationSettings(base_size=None, test_size=None, actions=None),
+    )
+    assert plain.answers is None and "answers" not in plain.to_json()
