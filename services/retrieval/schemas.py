@@ -343,8 +343,8 @@ class _Settings(RequestBody):
     pair: PairCost | None = Field(
         default=None,
         strict=False,
-        description="a matched pair's cost, `capped` or `plain`; the service's setting when left"
-        " out",
+        description="a matched pair's cost, `unranked` (capped, but not the ball's where presence"
+        " ranks by it), `capped` or `plain`; the service's setting when left out",
     )
     presence: PresenceRule | None = Field(
         default=None,

@@ -51,7 +51,9 @@ class Settings(BaseSettings):
     max_log_lines: int = Field(default=DEFAULT_LIMITS.max_lines, gt=0, description="most lines")
     similarity_form: Form = Form.BOUNDED
     similarity_pair: PairCost = Field(
-        default=Similarity().pair, description="a matched pair's cost: capped or plain"
+        default=Similarity().pair,
+        description="a matched pair's cost: unranked (capped, but not the ball's where presence"
+        " ranks by it), capped or plain",
     )
     similarity_presence: PresenceRule = Field(
         default=Similarity().presence,

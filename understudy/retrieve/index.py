@@ -116,7 +116,12 @@ _FORM_CODE = {Form.SUMMED: kern.SUMMED, Form.BOUNDED: kern.BOUNDED, Form.MATCHED
 
 def _form_code(sim: Similarity) -> int:
     """The kernel's code of the similarity's form and pair cost."""
-    return _FORM_CODE[sim.form] | (kern.CAPPED if sim.pair is PairCost.CAPPED else 0)
+    code = _FORM_CODE[sim.form]
+    if sim.pair is not PairCost.PLAIN:
+        code |= kern.CAPPED
+        if not sim.capped(ObjectType.BALL):
+            code |= kern.BALL_UNCAPPED
+    return code
 
 
 PRESENCE_SLOTS = (0, 1, 2)  # the dense slots of `similarity.PRESENCE_NAMES`, bit by bit

@@ -24,7 +24,8 @@ after the current k-th best (distance, index) pair (a group, once its bound exce
 best distance); the k-NN therefore equals a full scan of `weighted_distances`, bit for bit.
 Under the capped pair cost (a form code or'd with `CAPPED`) each pair bound is also capped, by
 a lower bound of the mean unmatched cost (`_pair_cost` rises with each of its arguments), so it
-stays a lower bound. A presence-restricted scan (`SAME_PRESENCE`, `OTHER_PRESENCE`) admits only
+stays a lower bound; with `BALL_UNCAPPED` too the ball's terms and bounds are the plain ones
+(`_type_form`). A presence-restricted scan (`SAME_PRESENCE`, `OTHER_PRESENCE`) admits only
 its cases into the running; the bounds are those of the unrestricted scan.
 """
 
@@ -42,6 +43,7 @@ from understudy.retrieve.similarity import TIE
 __all__ = [
     "ABSENT",
     "ANY_PRESENCE",
+    "BALL_UNCAPPED",
     "BLOCK",
     "CAPPED",
     "GROUP",
@@ -70,6 +72,7 @@ def _inline(f: _F) -> _F:
 SUMMED, BOUNDED, MATCHED = 0, 1, 2  # the kernel's codes for similarity.Form
 FORM_BITS = 3  # a form code is one of those, or'd with CAPPED
 CAPPED = 4  # similarity.PairCost.CAPPED: a pair costs at most the mean of its unmatched costs
+BALL_UNCAPPED = 8  # with CAPPED: ... except the ball's (PairCost.UNRANKED, Similarity.capped)
 ABSENT = np.uint32(0xFFFFFFFF)  # an empty slot of the dense (ball, goal, line) block
 # the dense block's slots by type: ball 0, goals 1-2, lines 3-6 (index = ObjectType)
 DENSE_LO = np.array([0, 1, -1, 3], dtype=np.int64)
@@ -106,6 +109,15 @@ def _pair_cost(d: float, form: int, ua: float, ub: float) -> float:
     if form & CAPPED:
         return min(c, (ua + ub) / 2.0)
     return c
+
+
+@_inline
+def _type_form(form: int, t: int) -> int:
+    """The form code of type t's terms (index = ObjectType): the ball's drops the cap under
+    BALL_UNCAPPED."""
+    if t == 0 and (form & BALL_UNCAPPED) != 0:
+        return form & ~(CAPPED | BALL_UNCAPPED)
+    return form
 
 
 @_inline
@@ -452,6 +464,7 @@ def _ball_bounds(
     unmatched cost at 0 and the falloff.
 
     Branch-free loops, one per case of the query and the form, so that they vectorise."""
+    form = _type_form(form, 0)
     qx, qy, qu, qr, has, ubase, falloff = (
         ball_q[0],
         ball_q[1],
@@ -736,6 +749,7 @@ def _group_ball_pass(
     """out[g] = wt * (<= the ball term of every case of group g), from its summary: the
     arithmetic of `_ball_bounds` at the box's nearest point (or the farthest range), each step
     monotone, so at most each case's bound. Branch-free loops (they vectorise), as there."""
+    form = _type_form(form, 0)
     qx, qy, qu, qr, has, ubase, falloff = (
         ball_q[0],
         ball_q[1],
@@ -881,6 +895,7 @@ def _dense_block(
     cb: np.ndarray,
 ) -> None:
     """cb[_TERM, j] = the type-t term (ball, goal or line) of case cid[j], for j in live."""
+    form = _type_form(form, t)
     # buffers are packed by live position a, so the arithmetic loops are contiguous
     x = cb[_X]
     y = cb[_Y]

@@ -28,7 +28,6 @@ from understudy.retrieve.similarity import (
     TIE,
     Form,
     Matching,
-    PairCost,
     Similarity,
     presence_accepted,
 )
@@ -193,12 +192,12 @@ class NumpyIndex:
             code |= present[:, SLOT[name]].astype(np.int64) << bit
         return code
 
-    def _pair(self, d: F64, ua: F64, ub: F64) -> tuple[F64, F64]:
-        """The cost (summed form) and the similarity (the others) of pairs d apart whose
-        objects cost ua and ub unmatched."""
+    def _pair(self, t: ObjectType, d: F64, ua: F64, ub: F64) -> tuple[F64, F64]:
+        """The cost (summed form) and the similarity (the others) of pairs of type t d apart
+        whose objects cost ua and ub unmatched."""
         sim = self.similarity
         summed = sim.form is Form.SUMMED
-        if sim.pair is PairCost.PLAIN:
+        if not sim.capped(t):
             return d, 1.0 / (1.0 + d)
         cap = (ua + ub) / 2.0
         return np.minimum(d, cap) if summed else d, 1.0 - np.minimum(d / (1.0 + d), cap)
@@ -216,7 +215,7 @@ class NumpyIndex:
         qr = np.hypot(q.named_xy[lo:hi, 0], q.named_xy[lo:hi, 1])
         qcost = self._unmatched(qr)
         ccost = self._unmatched(self.named_r[:, lo:hi])
-        pc, ps = self._pair(d, qcost[None, :], ccost)
+        pc, ps = self._pair(t, d, qcost[None, :], ccost)
         pair_sum = np.where(pair, pc, 0.0).sum(axis=1)
         pair_sim = np.where(pair, ps, 0.0).sum(axis=1)
         qonly = qp[None, :] & ~cp
@@ -256,7 +255,7 @@ class NumpyIndex:
             dj = d[rows, j]
             ok = np.isfinite(dj)
             used[rows[ok], j[ok]] = True
-            pc, ps = self._pair(np.where(ok, dj, 0.0), qcost[i], cost_c[rows, j])
+            pc, ps = self._pair(t, np.where(ok, dj, 0.0), qcost[i], cost_c[rows, j])
             pair_sum += np.where(ok, pc, 0.0)
             pair_sim += np.where(ok, ps, 0.0)
             um_cost += np.where(ok, 0.0, qcost[i])
@@ -283,7 +282,7 @@ class NumpyIndex:
             if mq and nc:
                 d = np.hypot(qpl[:, None, 0] - cp[None, :, 0], qpl[:, None, 1] - cp[None, :, 1])
                 pc = d if sim.form is Form.SUMMED else d / (1.0 + d)
-                if sim.pair is PairCost.CAPPED:
+                if sim.capped(t):
                     pc = np.minimum(pc, (qcost[:, None] + ccost[None, :]) / 2.0)
                 big = 1e12
                 cost = np.zeros((mq + nc, nc + mq))
@@ -299,7 +298,7 @@ class NumpyIndex:
                 pcase = np.array([ccost[j] for _, j in pairs])
             else:
                 pd = pq = pcase = np.zeros(0)
-            pair_cost, pair_sim = self._pair(pd, pq, pcase)
+            pair_cost, pair_sim = self._pair(t, pd, pq, pcase)
             ua = np.ones(mq, dtype=bool)
             ub = np.ones(nc, dtype=bool)
             for i, j in pairs:

@@ -139,7 +139,7 @@ centre the imitator still dashes where Krislet turns: not yet solved (issue 15).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 
 import numpy as np
@@ -185,6 +185,7 @@ class Form(StrEnum):
 class PairCost(StrEnum):
     PLAIN = "plain"  # the form's cost of the distance alone
     CAPPED = "capped"  # never more than the mean of leaving the two unmatched
+    UNRANKED = "unranked"  # capped, but not the ball where presence ranks by it (issue 15)
 
 
 class Presence(StrEnum):
@@ -208,7 +209,7 @@ class Similarity:
     matching: Matching = Matching.GREEDY
     penalty: float = 10.0  # SUMMED only: the penalty of an unmatched object at the viewer
     falloff: float = 10.0  # the distance (m) at which the unmatched penalty has halved
-    pair: PairCost = PairCost.CAPPED
+    pair: PairCost = PairCost.UNRANKED
     presence: Presence = Presence.AT_BALL
 
     def __post_init__(self) -> None:
@@ -233,11 +234,25 @@ class Similarity:
             return self.penalty / (1.0 + r / self.falloff) if self.falloff > 0 else self.penalty
         return 1.0 / (1.0 + r / self.falloff) if self.falloff > 0 else 1.0
 
+    def capped(self, t: ObjectType) -> bool:
+        """Whether the pairs of objects of type t are capped: under UNRANKED, every type's but
+        the ball's when presence ranks by the ball (then no case without it competes, and the
+        cap would only flatten the ball's term; see the module docstring)."""
+        if self.pair is PairCost.UNRANKED:
+            return t != ObjectType.BALL or self.presence is Presence.NONE
+        return self.pair is PairCost.CAPPED
+
+    def for_type(self, t: ObjectType) -> Similarity:
+        """The similarity the objects of type t are compared by (their pairs capped or not)."""
+        if self.pair is PairCost.UNRANKED:
+            return replace(self, pair=PairCost.CAPPED if self.capped(t) else PairCost.PLAIN)
+        return self
+
     def pair_cost(self, d: float, r_a: float, r_b: float) -> float:
         """What matching two objects d metres apart, at r_a and r_b from their viewers, costs,
         in the form's units."""
         c = d if self.form is Form.SUMMED else d / (1.0 + d)
-        if self.pair is PairCost.CAPPED:
+        if self.pair is not PairCost.PLAIN:  # UNRANKED's exceptions: `for_type`
             return min(c, (self.unmatched_cost(r_a) + self.unmatched_cost(r_b)) / 2.0)
         return c
 
@@ -321,7 +336,7 @@ Pair = tuple[float, float, float]  # a matched pair: its distance and its object
 
 def _pair_similarity(sim: Similarity, pair: Pair) -> float:
     d, r_a, r_b = pair
-    if sim.pair is PairCost.CAPPED:
+    if sim.pair is not PairCost.PLAIN:
         return 1.0 - sim.pair_cost(d, r_a, r_b)
     return 1.0 / (1.0 + d)
 
@@ -357,6 +372,7 @@ def type_distances(
     """The seven per-type distance terms between two scenes (ObjectType order)."""
     out = np.zeros(len(OBJECT_TYPES))
     for t in NAMED_TYPES:
+        st = sim.for_type(t)
         qa, ca = _named(query, t), _named(case, t)
         pairs: list[Pair] = []
         unmatched: list[float] = []
@@ -368,7 +384,7 @@ def type_distances(
                 (x1, y1), (x2, y2) = _xy(o), _xy(c)
                 pairs.append((math.hypot(x1 - x2, y1 - y2), o.distance or 0.0, c.distance or 0.0))
         unmatched.extend(c.distance or 0.0 for name, c in ca.items() if name not in qa)
-        out[t] = _term(sim, pairs, unmatched)
+        out[t] = _term(st, pairs, unmatched)
     for t in PLAYER_TYPES:
         a = [o for o in query.objects if o.type == t and _usable(o)]
         b = [o for o in case.objects if o.type == t and _usable(o)]

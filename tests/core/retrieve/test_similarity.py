@@ -12,6 +12,7 @@ from understudy.retrieve.similarity import (
     Form,
     Matching,
     PairCost,
+    Presence,
     Similarity,
     greedy_pairs,
     optimal_pairs,
@@ -164,6 +165,39 @@ def test_a_capped_pair_never_costs_more_than_leaving_its_objects_unmatched() -> 
     assert summed.pair_cost(40.0, 50.0, 10.0) == pytest.approx(
         (summed.unmatched_cost(50) + summed.unmatched_cost(10)) / 2
     )
+
+
+def test_unranked_leaves_the_ball_uncapped_where_presence_ranks_by_it() -> None:
+    # the default: no case without the ball competes with one that sees it, so a cap on the
+    # ball would only flatten its term (issue 15); the goals keep theirs
+    q = parse_see("(see 0 ((b) 50 0) ((g r) 50 0))")
+    c = parse_see("(see 0 ((b) 10 0) ((g r) 10 0))")
+    sim = Similarity()
+    assert sim.pair is PairCost.UNRANKED
+    assert not sim.capped(ObjectType.BALL) and sim.capped(ObjectType.GOAL)
+    u = sim.unmatched_cost
+    terms = type_distances(q, c, sim)
+    assert terms[ObjectType.BALL] == pytest.approx(40 / 41)
+    assert terms[ObjectType.GOAL] == pytest.approx((u(50) + u(10)) / 2)
+    # without presence ranking the ball is capped like the rest, as under CAPPED
+    unranked = Similarity(presence=Presence.NONE)
+    assert unranked.capped(ObjectType.BALL)
+    capped = Similarity(pair=PairCost.CAPPED)
+    assert type_distances(q, c, unranked)[ObjectType.BALL] == pytest.approx((u(50) + u(10)) / 2)
+    assert np.array_equal(type_distances(q, c, unranked), type_distances(q, c, capped))
+
+
+def test_unranked_tells_a_far_ball_slightly_off_centre_from_one_straight_ahead() -> None:
+    # the ball 30 m away, 3 degrees off: a case with it straight ahead (1.6 m off) and one with
+    # it at 3 degrees and 0.5 m nearer; both beyond the cap at that range, so under CAPPED the
+    # goal decides and the one straight ahead wins; the ball's own term picks the other
+    q = parse_see("(see 0 ((b) 30 3) ((g r) 40 10))")
+    ahead = parse_see("(see 0 ((b) 30 0) ((g r) 40 10))")
+    aside = parse_see("(see 0 ((b) 30.5 3) ((g r) 40 14))")
+    w = [0.6, 0.4, 0, 0, 0, 0, 0]
+    capped = Similarity(pair=PairCost.CAPPED)
+    assert scene_distance(q, ahead, w, capped) < scene_distance(q, aside, w, capped)
+    assert scene_distance(q, aside, w) < scene_distance(q, ahead, w)
 
 
 def test_presence_codes_the_ball_and_the_goals() -> None:
