@@ -40,11 +40,13 @@ soon as its partial sum plus the bounds still to come cannot beat the k-th best.
 `lower_bounds` and `group_lower_bounds` expose the bounds (tested to never exceed the terms,
 and the cases' bounds).
 
-The capped pair cost (`similarity.PairCost.CAPPED`) lowers every pair to at most the mean of its
-two objects' unmatched costs, so each bound takes the same minimum with a lower bound of that
-mean: the query object's cost, exact, and the case object's at a range no nearer than it can be
-(the ball's float32 range rounded up, the group's largest range of a goal or line slot, the
-far bin of the player bound; 0 where the bound knows no range, the near bin's half).
+The capped pair cost (`similarity.PairCost.CAPPED`, and `UNRANKED` for every type but the ball
+where presence ranks by it: the kernel's `BALL_UNCAPPED`, under which the ball's terms and bounds
+are the plain ones) lowers every pair to at most the mean of its two objects' unmatched costs,
+so each bound takes the same minimum with a lower bound of that mean: the query object's cost,
+exact, and the case object's at a range no nearer than it can be (the ball's float32 range
+rounded up, the group's largest range of a goal or line slot, the far bin of the player bound;
+0 where the bound knows no range, the near bin's half).
 
 Presence (`Similarity.presence`). Each case's `presence` code (3 bits: ball, `g l`, `g r`, from
 the dense slots) is kept beside the layout, and each group's codes as 8 bits. The query's

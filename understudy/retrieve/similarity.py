@@ -25,7 +25,8 @@ Two forms (a setting, chosen by measurement; see `understudy evaluate`):
   scene holds one of it (0 when neither does).
 
 Two more settings, described below with their measurements: the pair cost (`PairCost`: plain,
-as above, or capped) and whether cases that differ from the query in presence rank last.
+as above, capped, or unranked, the default: capped but the ball's) and whether cases that differ
+from the query in presence rank last.
 
 The default, BOUNDED with a 10 m falloff, was chosen by measurement on the shared Krislet logs
 (1-NN, greedy, the plain pair cost and no presence ranking; accuracy with equal / expert
@@ -72,7 +73,8 @@ kick (20 of the turns come right after a kick): kicking on every one of them wou
 precision of 0.56 there.
 
 What did help under both weight sets, first measured with a throwaway engine and now the
-default: presence first, then the capped cost. `Similarity.presence`: cases whose `presence`
+default: presence first, then the capped cost (the ball's cap since lifted, below: `UNRANKED`).
+`Similarity.presence`: cases whose `presence`
 (which of the ball, `g l` and `g r` they see; the server reports these whenever they are in the
 view cone, so presence is exact where positions are noisy) differs from the query's rank after
 every case that agrees, whatever their distances (`knn_reference`; the distance itself is
@@ -82,14 +84,14 @@ never more than leaving its two objects unmatched (the summed form: `min(d, (p(r
 --pair plain --no-presence`). Measured with the index (`understudy evaluate`, seed 0, games 1-2
 -> game 3; the whole base of 45,181 cases against all 15,004 game-3 cases, its 55 kicks
 among them; each cell: accuracy, global F, kick recall, parameter agreement; "plain" is the
-similarity before, "presence" and "capped" each alone, "both" the default):
+similarity before, "presence" and "capped" each alone, "both" the two):
 
 | similarity | expert k=1         | expert k=5         | equal k=1          | equal k=5          |
 | ---------- | ------------------ | ------------------ | ------------------ | ------------------ |
 | plain      | .960 .656 .05 .924 | .958 .646 .02 .923 | .803 .526 .02 .716 | .791 .517 .02 .721 |
 | presence   | .923 .810 .76 .895 | .921 .814 .71 .895 | .785 .628 .42 .747 | .792 .563 .15 .760 |
 | capped     | .984 .773 .45 .954 | .984 .766 .24 .957 | .788 .628 .35 .762 | .777 .590 .27 .755 |
-| both (now) | .984 .881 .82 .955 | .973 .861 .76 .946 | .812 .684 .40 .785 | .799 .627 .27 .774 |
+| both       | .984 .881 .82 .955 | .973 .861 .76 .946 | .812 .684 .40 .785 | .799 .627 .27 .774 |
 
 and by the paper's protocol (a base of 350 cases, 3,000 test cases, 12 kicks among them):
 
@@ -98,7 +100,7 @@ and by the paper's protocol (a base of 350 cases, 3,000 test cases, 12 kicks amo
 | plain      | .790 .500 .00 .720 | .713 .450 .00 .634 | .589 .365 .00 .497 | .532 .333 .00 .460 |
 | presence   | .791 .628 .42 .760 | .752 .424 .00 .727 | .723 .415 .00 .687 | .720 .379 .00 .696 |
 | capped     | .811 .575 .17 .786 | .774 .431 .00 .756 | .669 .366 .00 .651 | .708 .323 .00 .696 |
-| both (now) | .804 .575 .17 .758 | .741 .395 .00 .729 | .690 .398 .00 .653 | .724 .361 .00 .698 |
+| both       | .804 .575 .17 .758 | .741 .395 .00 .729 | .690 .398 .00 .653 | .724 .361 .00 .698 |
 
 On the whole base the two together beat the plain similarity on every figure; of the four
 they are best or tied everywhere but expert k=5's accuracy and parameter agreement (capped
@@ -133,7 +135,40 @@ the whole base, expert k=1: .987 .881 .82 .958 (ALL: .984 .881 .82 .955); equal 
 2 cores, load about 2): kind / kind-and-parameters fidelity over all .806 / .712 (ALL .803 /
 .588, NONE .777 / .630); far and off centre .513 / .403 (ALL .465 / .279, NONE .482 / .345);
 far and centred .991 (ALL .960); within reach .71 over 98 sees (ALL .76 over 42). Far and off
-centre the imitator still dashes where Krislet turns: not yet solved (issue 15).
+centre the imitator still dashes where Krislet turns.
+
+Why, measured on the imitators' own sees (one fast match of 600 cycles, 5 imitators with their
+puppets, `--aggregate`: 1,841 sees labelled with Krislet's answer, 615 of them far and off
+centre, every one a turn; the same case bases, expert weights, k = 5, replayed offline: far and
+off centre .545 / .457, as live): of the 280 sees answered by a dash, the query's ball was 26 m
+away on average (12 m where right), and the neighbours' balls 12 m and 17 degrees from it. The
+cap had flattened the ball's term: at 20 m it is reached 0.5 m off (the unmatched cost there,
+0.33), at 40 m 0.25 m off, finer than the server's own resolution (1 degree is 0.35 m at 20 m; the
+ball's distance comes in steps of about 10 %, 2 m there). On those 280 sees 96 % of the cases
+that agree on presence had the ball term at the cap, so the goal decided: the nearest turn case
+with the query's very ball direction (one existed for 93 % of the 615: the base does not lack
+them) ranked 185th (median), its goal term .145 against the neighbour's .117, and the dash
+cases, every one with the ball at 0 degrees, won.
+
+`PairCost.UNRANKED`, the default since: capped, but not the ball's pair where presence ranks by
+the ball (`Similarity.capped`; every rule but `Presence.NONE`, under which it is CAPPED). There no
+case without the ball competes with one that sees it, which is what the cap was for, so the cap
+could only flatten the ball's term. The same replay: far and off centre .795 / .706 (capped .545 /
+.457), all sees .923 / .814 (.839 / .731); with each player's games 1-2 as the base and its game 3
+as the test (k = 5): .956 / .916 against .945 / .907, far and off centre .852 against .813, within
+reach .842 against .789 (76 sees). On the whole base (expert, k=1, one session): .9875 .8815 .82
+.9575 (CAPPED .9871 .8812 .82 .9580); by the paper's protocol (350 cases, k=1) accuracy and
+global F .842 .647 expert, .730 .410 equal (CAPPED .809 .573, .693 .396). Live (the bench play
+above, both in one session): kind / kind-and-parameters .888 / .820 (CAPPED .784 / .716), far and
+off centre .687 / .603 (.496 / .417). `--pair capped` is the rule before.
+
+What is left, measured the same way: the dashes that remain (126 of the 615) answer a ball 1-3
+degrees off (75 of them 1 degree) at about 13 m, from cases at the query's very range with the
+ball at 0 degrees: in x, y a degree there (0.22 m) is much finer than a range step (1.3 m), so a
+case one range step off but at the query's direction loses. Weighing one degree as one range
+step of the server's (the lateral gap times 6, a throwaway replay, not this module) gave far and
+off centre .912 on the live sees and .968 on game 3, but within reach .724 and kicks .50 (from
+.842 / .75): the resolution of the ball is not what decides near it.
 """
 
 from __future__ import annotations
