@@ -31,12 +31,14 @@ from understudy.soccer.field import FLAGS, KICKABLE_DISTANCE
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene, SeenObject
 
 # every form and matching with the default pair cost and presence rule, the plain cost without
-# presence (the paper's way) for the default form, and presence on every bit
+# presence (the paper's way) for the default form, presence on every bit, and the capped cost
 PLAIN = {"pair": PairCost.PLAIN, "presence": Presence.NONE}
 SIMS = [
     *(Similarity(form=f, matching=m) for f, m in itertools.product(Form, Matching)),
     *(Similarity(matching=m, **PLAIN) for m in Matching),
     Similarity(presence=Presence.ALL),
+    Similarity(pair=PairCost.CAPPED),  # the rule before UNRANKED: the ball capped too
+    Similarity(presence=Presence.NONE),  # UNRANKED without presence: every type capped
 ]
 SIM_IDS = [f"{s.form}-{s.matching}-{s.pair}-{s.presence}" for s in SIMS]
 BASE_SIZE = 240
@@ -473,3 +475,16 @@ def test_knn_across_blocks_equals_a_full_scan(grid: bool, data: st.DataObject) -
     ref_d = w.as_array() @ ref
     tiled = np.concatenate([np.tile(ref_d[: len(scenes)], copies), ref_d[len(scenes) :]])
     np.testing.assert_allclose(d, tiled, rtol=1e-7, atol=1e-7)
+
+
+def test_the_index_tells_a_far_ball_slightly_off_centre_from_one_straight_ahead() -> None:
+    # issue 15: under CAPPED both cases' ball terms sit at the cap 30 m away and the goal picks
+    # the case with the ball straight ahead (a dash); UNRANKED, the default, the ball decides
+    q = parse_see("(see 0 ((b) 30 3) ((g r) 40 10))")
+    ahead = parse_see("(see 0 ((b) 30 0) ((g r) 40 10))")
+    aside = parse_see("(see 0 ((b) 30.5 3) ((g r) 40 14))")
+    actions = [Command("dash", (100.0,)), Command("turn", (3.0,))]
+    w = Weights.of([0.6, 0.4, 0, 0, 0, 0, 0])
+    capped = CaseIndex.build([ahead, aside], actions, Similarity(pair=PairCost.CAPPED))
+    assert capped.knn(q, w, 1)[0].index == 0
+    assert CaseIndex.build([ahead, aside], actions).knn(q, w, 1)[0].index == 1
