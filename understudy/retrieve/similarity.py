@@ -157,7 +157,8 @@ could only flatten the ball's term. The same replay: far and off centre .795 / .
 .457), all sees .923 / .814 (.839 / .731); with each player's games 1-2 as the base and its game 3
 as the test (k = 5): .956 / .916 against .945 / .907, far and off centre .852 against .813, within
 reach .842 against .789 (76 sees). On the whole base (expert, k=1, one session): .9875 .8815 .82
-.9575 (CAPPED .9871 .8812 .82 .9580); by the paper's protocol (350 cases, k=1) accuracy and
+.9575 (CAPPED .9871 .8812 .82 .9580), equal k=1 on 3,000 test cases .870 .669 .25 .843 (CAPPED
+.782 .523 .08 .761); by the paper's protocol (350 cases, k=1) accuracy and
 global F .842 .647 expert, .730 .410 equal (CAPPED .809 .573, .693 .396). Live (the bench play
 above, both in one session): kind / kind-and-parameters .888 / .820 (CAPPED .784 / .716), far and
 off centre .687 / .603 (.496 / .417). `--pair capped` is the rule before.
