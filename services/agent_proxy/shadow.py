@@ -75,12 +75,14 @@ class Shadow:
         p = self._player(session)
         if p is None:
             return
+        cmds = []
         for part in split_commands(text):
             try:
-                cmd = parse_command(part)
+                cmds.append(parse_command(part))
             except ProtocolError:
                 continue  # the server will say so; offline it is a malformed line
-            p.score.command(cmd)
+        p.score.datagram(cmds)
+        for cmd in cmds:
             p.context.sent(cmd)
 
     def server_message(self, session: Session, text: str, now: float) -> None:

@@ -36,7 +36,7 @@ from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing
 from understudy.evaluate.metrics import Metrics, score
 from understudy.play.fidelity import LiveFidelity
-from understudy.protocol import ACTION_KINDS, Command
+from understudy.protocol import ACTION_KINDS, BODY_KINDS, Command
 from understudy.soccer.scene import ObjectType, Scene
 
 __all__ = [
@@ -343,9 +343,10 @@ class ShadowScore:
 
     Pairing as `understudy.cases.pairing`: an action command answers the most recent see; commands
     before the first see pair with nothing; with `Pairing.FIRST_COMMAND` only the first action
-    after a see counts. Only commands of `kinds` are scored (as in `evaluate`). Predictions may
-    arrive after the command they are scored against; a pair whose prediction never came is
-    counted in `unpredicted` and left out of the score.
+    after a see counts, with `Pairing.ANSWER` the first datagram's body command (`datagram`).
+    Only commands of `kinds` are scored (as in `evaluate`). Predictions may arrive after the
+    command they are scored against; a pair whose prediction never came is counted in
+    `unpredicted` and left out of the score.
 
     >>> s = ShadowScore()
     >>> see = s.see()
@@ -380,8 +381,25 @@ class ShadowScore:
     def predicted(self, see: int, kind: str) -> None:
         self.predictions[see] = kind
 
+    def datagram(self, cmds: Sequence[Command]) -> None:
+        """The player sent these commands in one datagram: under `Pairing.ANSWER` the first
+        datagram with an action after a see answers it, by its first body command."""
+        if self.pairing is not Pairing.ANSWER:
+            for cmd in cmds:
+                self.command(cmd)
+            return
+        if self._sees == 0 or self._answered or not any(c.kind in ACTION_KINDS for c in cmds):
+            return
+        self._answered = True
+        body = next((c.kind for c in cmds if c.kind in BODY_KINDS), None)
+        if body is not None and body in self.kinds:
+            self.pairs.append((self._sees, body))
+
     def command(self, cmd: Command) -> None:
-        """The player sent a command."""
+        """The player sent a command (a datagram of its own)."""
+        if self.pairing is Pairing.ANSWER:
+            self.datagram((cmd,))
+            return
         if cmd.kind not in ACTION_KINDS or self._sees == 0:
             return
         if self._answered and self.pairing is Pairing.FIRST_COMMAND:

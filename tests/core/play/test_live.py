@@ -36,11 +36,18 @@ def test_shadow_pairs_as_the_offline_pairing(
     cases, _ = read_cases(log, pairing=pairing, kinds=("kick", "dash", "turn"))
     shadow = ShadowScore(("kick", "dash", "turn"), pairing)
     see_lines: dict[int, int] = {}
+    datagram: list[Command] = []  # a line of the log is a datagram
+    line = 0
     for e in LogReader(log):
+        if e.line != line and datagram:
+            shadow.datagram(datagram)
+            datagram = []
+        line = e.line
         if isinstance(e.item, See):
             see_lines[shadow.see()] = e.line
         elif isinstance(e.item, Command):
-            shadow.command(e.item)
+            datagram.append(e.item)
+    shadow.datagram(datagram)
     assert [(see_lines[s], k) for s, k in shadow.pairs] == [(c.line, c.action.kind) for c in cases]
 
 
