@@ -18,6 +18,7 @@ import numpy.typing as npt
 
 from services.retrieval.metrics import Metrics
 from understudy.evaluate.conflicts import ConflictReport, Observed, context_values, find_conflicts
+from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.reuse.adaptation import Adaptation, CaseAttributes
@@ -38,6 +39,9 @@ class LoadedIndex:
     adapted: CaseAttributes  # adapted reuse: the rules learned of the cases and their values
     # cases sharing their inputs (every object type) with one that did something else (/ui)
     conflicts: ConflictReport
+    # what each case's answer held beside its action (Case.extras; empty but under the answer
+    # pairing): `POST /retrieve` returns the chosen neighbour's
+    extras: list[tuple[Command, ...]]
     variants: dict[Similarity, CaseIndex] = field(default_factory=dict)
 
     def with_similarity(self, sim: Similarity) -> CaseIndex:
@@ -139,7 +143,9 @@ class IndexCache:
                 for s, a, c in zip(loaded.scenes, loaded.actions, loaded.contexts, strict=True)
             ]
             conflicts = find_conflicts(observed)
-            return LoadedIndex(case_base_id, version, loaded.ids, index, adapted, conflicts)
+            return LoadedIndex(
+                case_base_id, version, loaded.ids, index, adapted, conflicts, loaded.extras
+            )
 
         entry = await asyncio.to_thread(build)
         if known is None:  # kept with the case base for this version (the next build, /ui)

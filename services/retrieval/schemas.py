@@ -469,6 +469,13 @@ class NeighbourOut(BaseModel):
 
 class _Answer(BaseModel):
     action: ActionOut
+    extras: list[str] = Field(
+        default_factory=list,
+        examples=[["(turn_neck 30.0)", "(change_view wide)"]],
+        description="the commands to send beside `action` in the same datagram: those the"
+        " nearest neighbour of the action's kind sent beside its own (neck, view, attention,"
+        " say), as texts; empty for a case base imported under another pairing than answer",
+    )
     neighbours: list[NeighbourOut]
 
 
@@ -478,6 +485,7 @@ class RetrieveResponse(_Answer):
             "examples": [
                 {
                     "action": {"kind": "dash", "args": [60.0], "command": "(dash 60.0)"},
+                    "extras": [],
                     "neighbours": [
                         {"case_id": 17, "distance": 0.12, "kind": "dash", "args": [60.0]}
                     ],

@@ -1,5 +1,5 @@
 """The migrations build the whole schema from empty, match the models, go back down, and carry
-stored rows over (0006: each import's side)."""
+stored rows over (0006: each import's side; 0009: no extras for the cases stored before)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,9 @@ from alembic import command
 from sqlalchemy import inspect, text
 
 from understudy.store.engine import alembic_config, make_engine, migrate
+from understudy.store.loader import LoadedCases, load_cases
 from understudy.store.logfiles import parse_log
+from understudy.store.repository import Store
 
 
 async def _tables(url: str) -> set[str]:
@@ -86,7 +88,7 @@ async def _store_as_0005(url: str, logs: list[Path]) -> int:
                             "see": s,
                             "line": n,
                         }
-                        for k, a, t, _side, s, n, _context in rows
+                        for k, a, t, _side, s, n, _context, _extras in rows
                     ],
                 )
         return int(base)
@@ -130,4 +132,27 @@ def test_0006_reads_each_imports_side_off_where_its_kick_off_sees_place_it(
     sides, version = asyncio.run(_sides_and_version(url, base))
     assert sides == {"TeamA_1.lsf.gz": {"l"}, "TeamB_2.lsf.gz": {"r"}, late.name: {None}}
     assert version == 4  # indexes and adaptation rules are rebuilt for the renamed scenes
+    command.check(alembic_config(url))
+
+
+def test_0009_leaves_the_cases_stored_before_it_without_extras(
+    empty_database_url: str, small_logs: list[Path]
+) -> None:
+    url = empty_database_url
+    command.upgrade(alembic_config(url), "0008")
+    base = asyncio.run(_store_as_0005(url, small_logs[:1]))
+    migrate(url)
+
+    async def load() -> LoadedCases:
+        store = Store.from_url(url)
+        try:
+            return await load_cases(store, base)
+        finally:
+            await store.close()
+
+    loaded = asyncio.run(load())
+    assert len(loaded) == len(parse_log(small_logs[0]).rows)
+    assert set(loaded.extras) == {()}
+    command.downgrade(alembic_config(url), "0008")  # and back down: the column goes
+    command.upgrade(alembic_config(url), "0009")
     command.check(alembic_config(url))

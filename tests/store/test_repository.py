@@ -8,7 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from understudy.cases.pairing import read_cases
+from tests.answers import PYRUS_LIKE
+from understudy.cases.pairing import Pairing, read_cases
 from understudy.store.loader import load_cases
 from understudy.store.records import Conflict, ImportFailed, NotFound
 from understudy.store.repository import LogFile, Store
@@ -79,6 +80,29 @@ async def test_import_round_trips_the_cases(store: Store, small_logs: list[Path]
     assert loaded.contexts == [c.context for c in expected]
     assert all(c is not None for c in loaded.contexts)
     assert list(loaded.ids) == sorted(loaded.ids)
+
+
+async def test_answers_keep_their_extras(store: Store, tmp_path: Path) -> None:
+    log = tmp_path / "Pyrus_2.lsf"
+    log.write_text(PYRUS_LIKE)
+    team = await store.create_team("alpha")
+    cb = await store.create_case_base(team.id, "answers")
+    await store.import_logs(cb.id, [_log(log)], pairing=Pairing.ANSWER)
+    expected, _ = read_cases(log, pairing=Pairing.ANSWER)
+    loaded = await load_cases(store, cb.id)
+    assert loaded.actions == [c.action for c in expected]
+    assert loaded.extras == [c.extras for c in expected]
+    assert [[e.kind for e in x] for x in loaded.extras] == [
+        ["change_view", "turn_neck", "attentionto"],
+        ["say"],
+        [],
+    ]
+    # the default pairing: a case per command and none with extras, as before
+    plain = await store.create_case_base(team.id, "plain")
+    await store.import_logs(plain.id, [_log(log)])
+    loaded = await load_cases(store, plain.id)
+    assert loaded.actions == [c.action for c in read_cases(log)[0]]
+    assert set(loaded.extras) == {()}
 
 
 async def test_reimport_is_skipped_unless_forced(store: Store, small_logs: list[Path]) -> None:

@@ -58,8 +58,9 @@ async def _timed_insert(store: Store, rows: Sequence[CaseTuple], *, reference: b
                             "see": s,
                             "line": n,
                             "context": ctx,
+                            "extras": list(extras) if extras else None,
                         }
-                        for k, a, t, side, s, n, ctx in rows[i : i + _BATCH]
+                        for k, a, t, side, s, n, ctx, extras in rows[i : i + _BATCH]
                     ],
                 )
         else:

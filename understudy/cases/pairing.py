@@ -124,7 +124,7 @@ def cases_from_entries(
             answered = True
             if item.kind not in wanted:
                 continue
-            assert isinstance(last.item, See)
+            assert last is not None and isinstance(last.item, See)  # _count_command checked it
             summary.cases += 1
             yield Case(last.item.scene, item, last.text, summary.path, last.line, at_see)
         else:

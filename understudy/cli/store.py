@@ -22,6 +22,7 @@ import typer
 
 from understudy.cases.from_game import from_game as rebuild_from_game
 from understudy.cases.limits import DEFAULT_LIMITS, KiB, LogTooLarge, MiB
+from understudy.cases.pairing import Pairing
 from understudy.cases.rcg import RcgFormatError
 from understudy.cli.progress import progress
 from understudy.store.engine import DEFAULT_URL, migrate
@@ -104,6 +105,12 @@ def import_logs(
     max_lines: int = typer.Option(
         DEFAULT_LIMITS.max_lines, "--max-lines", min=1, help="refuse a log with more lines"
     ),
+    pairing: Pairing = typer.Option(
+        Pairing.EACH_COMMAND,
+        "--pairing",
+        help="how commands pair with sees; answer: a see's first datagram, its body command"
+        " the action and the neck, view, attention and say beside it kept as the case's extras",
+    ),
 ) -> None:
     """Import player logs into a case base: all of them in one transaction, or none."""
     start = time.perf_counter()
@@ -122,6 +129,7 @@ def import_logs(
                 max_log_mib=max_log_mib,
                 max_line_kib=max_line_kib,
                 max_lines=max_lines,
+                pairing=pairing,
             )
         return
     kinds = None if actions == "all" else [a.strip() for a in actions.split(",") if a.strip()]
@@ -155,9 +163,10 @@ def import_logs(
                     progress=show,
                     kinds=kinds,
                     limits=limits,
+                    pairing=pairing,
                 )
         return await store.import_logs(
-            cb.id, files, force=force, progress=show, kinds=kinds, limits=limits
+            cb.id, files, force=force, progress=show, kinds=kinds, limits=limits, pairing=pairing
         )
 
     with bar:

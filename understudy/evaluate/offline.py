@@ -25,7 +25,7 @@ from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
 from understudy.reuse.agreement import agree
-from understudy.reuse.selection import Selection, select_action
+from understudy.reuse.selection import Selection, answer_extras, select_action
 
 __all__ = [
     "PAPER_ACTIONS",
@@ -185,11 +185,9 @@ def predict_extras(
 ) -> list[tuple[Command, ...]]:
     """The extras (`Case.extras`) reused with each predicted body command: those of the nearest
     neighbour of the predicted kind, the case whose answer the imitator would send."""
-    out = []
-    for command, nb in predicted:
-        best = next((n for n in nb if base[n.index].action.kind == command.kind), nb[0])
-        out.append(base[best.index].extras)
-    return out
+    actions = [c.action for c in base]
+    extras = [c.extras for c in base]
+    return [answer_extras(nb, actions, extras, command) for command, nb in predicted]
 
 
 def parameter_agreement(

@@ -14,7 +14,7 @@ from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
 from understudy.reuse.adaptation import Adapter
 
-__all__ = ["Selection", "select_action"]
+__all__ = ["Selection", "answer_extras", "select_action"]
 
 
 class Selection(StrEnum):
@@ -78,3 +78,18 @@ def select_action(
         for i, s in enumerate(shape)
     )
     return Command(kind, args)
+
+
+def answer_extras(
+    neighbours: Sequence[Neighbour],
+    actions: Sequence[Command],
+    extras: Sequence[tuple[Command, ...]],
+    chosen: Command,
+) -> tuple[Command, ...]:
+    """What goes beside the chosen body command (`Case.extras`): the extras of the nearest
+    neighbour of its kind, the case whose answer is reused (the nearest of all where none is
+    of that kind); none without neighbours."""
+    if not neighbours:
+        return ()
+    best = next((n for n in neighbours if actions[n.index].kind == chosen.kind), neighbours[0])
+    return extras[best.index]

@@ -18,44 +18,52 @@ import numpy.typing as npt
 from understudy.cases.context import CaseContext
 from understudy.protocol import Command, parse_command, parse_see
 from understudy.soccer.scene import Scene
-from understudy.store.repository import Store
+from understudy.store.repository import CaseRowTuple, Store
 
 __all__ = ["LoadedCases", "decode_rows", "load_cases"]
 
-Row = tuple[int, str, str | None, str | None, str, str, str | None]
+Row = CaseRowTuple
 
 
 @dataclass(frozen=True, slots=True)
 class LoadedCases:
-    """A case base's cases in storage order: database ids, scenes, actions and contexts (None
-    for rows stored before contexts were)."""
+    """A case base's cases in storage order: database ids, scenes, actions, contexts (None
+    for rows stored before contexts were) and extras (the commands beside each action in its
+    answer, `Case.extras`; empty where none were stored)."""
 
     version: int
     ids: npt.NDArray[np.int64]
     scenes: list[Scene]
     actions: list[Command]
     contexts: list[CaseContext | None]
+    extras: list[tuple[Command, ...]]
 
     def __len__(self) -> int:
         return len(self.scenes)
 
 
 def decode_rows(version: int, rows: Sequence[Row]) -> LoadedCases:
-    """Parse stored rows (id, see, team, side, kind, action, context) back into scenes (named
-    relative to the viewer's side), commands and contexts."""
+    """Parse stored rows (id, see, team, side, kind, action, context, extras) back into scenes
+    (named relative to the viewer's side), commands, contexts and extras."""
     commands: dict[str, Command] = {}  # a case base repeats few distinct commands
     scenes: list[Scene] = []
     actions: list[Command] = []
     contexts: list[CaseContext | None] = []
-    for _id, see, team, side, _kind, action, context in rows:
+    extras: list[tuple[Command, ...]] = []
+    for _id, see, team, side, _kind, action, context, more in rows:
         scenes.append(parse_see(see, team, side))
         contexts.append(None if context is None else CaseContext.from_json(json.loads(context)))
-        cmd = commands.get(action)
-        if cmd is None:
-            cmd = commands[action] = parse_command(action)
-        actions.append(cmd)
+        actions.append(_command(commands, action))
+        extras.append(tuple(_command(commands, t) for t in more))
     ids = np.fromiter((r[0] for r in rows), dtype=np.int64, count=len(rows))
-    return LoadedCases(version, ids, scenes, actions, contexts)
+    return LoadedCases(version, ids, scenes, actions, contexts, extras)
+
+
+def _command(known: dict[str, Command], text: str) -> Command:
+    cmd = known.get(text)
+    if cmd is None:
+        cmd = known[text] = parse_command(text)
+    return cmd
 
 
 async def load_cases(store: Store, case_base_id: int) -> LoadedCases:

@@ -21,9 +21,9 @@ from understudy.store.models import TEAM_NAME_MAX
 
 __all__ = ["CaseTuple", "ParsedLog", "parse_log", "sha256_of"]
 
-CaseTuple = tuple[str, str, str | None, str | None, str, int, str | None]
-"""(kind, command text, viewer team, viewer side, see text, line, context JSON text or None): one
-case as the store keeps it."""
+CaseTuple = tuple[str, str, str | None, str | None, str, int, str | None, tuple[str, ...]]
+"""(kind, command text, viewer team, viewer side, see text, line, context JSON text or None,
+extras' command texts): one case as the store keeps it (no extras: stored as NULL)."""
 
 MAX_ERRORS_KEPT = 20
 
@@ -59,7 +59,8 @@ def parse_log(
     name: str | None = None,
 ) -> ParsedLog:
     """The case rows of one log; a truncated, corrupt, case-less or oversized file (past one of
-    `limits`, checked while it streams) sets `failure`. Messages name the file `name` (default:
+    `limits`, checked while it streams) sets `failure`. Under `Pairing.ANSWER` each row keeps
+    the case's extras. Messages name the file `name` (default:
     its path), so a server's temporary path never reaches a user."""
     digest, size = sha256_of(path)
     out = ParsedLog(str(path), digest, size)
@@ -76,7 +77,10 @@ def parse_log(
             team, side = (player.team, player.side) if player is not None else (None, None)
             action = format_command(case.action)
             ctx = None if case.context is None else json.dumps(case.context.to_json())
-            rows.append((case.action.kind, action, team, side, case.see_text, case.line, ctx))
+            extras = tuple(format_command(c) for c in case.extras)
+            rows.append(
+                (case.action.kind, action, team, side, case.see_text, case.line, ctx, extras)
+            )
     except (EOFError, OSError, zlib.error) as e:
         out.failure = f"truncated or corrupt file: {e}"
     except LogTooLarge as e:

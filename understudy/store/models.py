@@ -167,6 +167,9 @@ class CaseRow(Base):
     # the case's context as JSON text (CaseContext.to_json); None for rows stored before it was
     # kept: the empty context
     context: Mapped[str | None] = mapped_column(Text, nullable=True)
+    # the commands sent beside the body command in the same answer (Case.extras: neck, view,
+    # attention, say), as their texts; None where there are none (other pairings, older rows)
+    extras: Mapped[list[str] | None] = mapped_column(JSON, nullable=True)
 
 
 class WeightSetRow(Base):

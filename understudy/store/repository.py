@@ -9,6 +9,7 @@ from __future__ import annotations
 import asyncio
 import hashlib
 import hmac
+import json
 import secrets
 from collections.abc import Awaitable, Callable, Collection, Sequence
 from concurrent.futures import Executor
@@ -23,6 +24,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
+from understudy.cases.pairing import Pairing
 from understudy.store.engine import make_engine
 from understudy.store.logfiles import CaseTuple, ParsedLog, parse_log
 from understudy.store.models import (
@@ -52,10 +54,14 @@ from understudy.store.records import (
     weight_values,
 )
 
-__all__ = ["LogFile", "Store", "hash_token"]
+__all__ = ["CaseRowTuple", "LogFile", "Store", "hash_token"]
 
 _CASES = cast(Table, CaseRow.__table__)
 _BATCH = 5_000
+
+CaseRowTuple = tuple[int, str, str | None, str | None, str, str, str | None, tuple[str, ...]]
+"""A stored case as loaded: (id, see, team, side, kind, action, context JSON text or None,
+extras' command texts)."""
 WEIGHT_ORIGINS = ("equal", "expert", "trainer")
 
 
@@ -376,10 +382,13 @@ class Store:
         progress: Progress | None = None,
         kinds: Collection[str] | None = None,
         limits: LogLimits = DEFAULT_LIMITS,
+        pairing: Pairing = Pairing.EACH_COMMAND,
     ) -> list[FileReport]:
         """Import logs into a case base in one transaction, and bump its version once.
 
-        `kinds` keeps only the cases whose action is of those kinds (None: every kind). A file
+        `pairing` makes the cases (`understudy.cases.pairing`; under `Pairing.ANSWER` each keeps
+        its extras). `kinds` keeps only the cases whose action is of those kinds (None: every
+        kind). A file
         past one of `limits` (bytes once decompressed, line length, lines) fails like a corrupt
         one; its reading stops at the cap.
 
@@ -408,7 +417,14 @@ class Store:
                 jobs = [
                     loop.run_in_executor(
                         executor,
-                        partial(parse_log, f.path, kinds=kinds, limits=limits, name=f.name),
+                        partial(
+                            parse_log,
+                            f.path,
+                            kinds=kinds,
+                            limits=limits,
+                            name=f.name,
+                            pairing=pairing,
+                        ),
                     )
                     for f in files
                 ]
@@ -548,8 +564,13 @@ class Store:
                     "see",
                     "line",
                     "context",
+                    "extras",
                 ],
-                records=[(case_base_id, import_id, *r) for r in rows],
+                # asyncpg takes a json column's value as its text
+                records=[
+                    (case_base_id, import_id, *r[:7], json.dumps(list(r[7])) if r[7] else None)
+                    for r in rows
+                ],
                 schema_name=await pg.fetchval("SELECT current_schema()"),
             )
             return
@@ -567,8 +588,9 @@ class Store:
                         "see": s,
                         "line": n,
                         "context": ctx,
+                        "extras": list(extras) if extras else None,
                     }
-                    for k, a, t, side, s, n, ctx in rows[start : start + _BATCH]
+                    for k, a, t, side, s, n, ctx, extras in rows[start : start + _BATCH]
                 ],
             )
 
@@ -640,11 +662,9 @@ class Store:
 
     # -- loading ------------------------------------------------------------------------------
 
-    async def case_rows(
-        self, case_base_id: int
-    ) -> tuple[int, list[tuple[int, str, str | None, str | None, str, str, str | None]]]:
+    async def case_rows(self, case_base_id: int) -> tuple[int, list[CaseRowTuple]]:
         """A consistent snapshot of a case base: its version and its (id, see, team, side, kind,
-        action, context) rows in storage order."""
+        action, context, extras) rows in storage order."""
         async with self.engine.connect() as conn:
             if conn.dialect.name == "postgresql":
                 await conn.execution_options(isolation_level="REPEATABLE READ")
@@ -663,11 +683,14 @@ class Store:
                         _CASES.c.kind,
                         _CASES.c.action,
                         _CASES.c.context,
+                        _CASES.c.extras,
                     )
                     .where(_CASES.c.case_base_id == case_base_id)
                     .order_by(_CASES.c.id)
                 )
-                return version, [(r[0], r[1], r[2], r[3], r[4], r[5], r[6]) for r in rows]
+                return version, [
+                    (r[0], r[1], r[2], r[3], r[4], r[5], r[6], tuple(r[7] or ())) for r in rows
+                ]
 
     async def stored_cases(self, case_base_id: int, ids: Sequence[int]) -> dict[int, StoredCase]:
         """Some cases of a case base by database id, with the file and line each came from."""

@@ -23,6 +23,7 @@ from services.retrieval.schemas import (
     UploadOut,
 )
 from services.retrieval.uploads import save_upload, upload_name
+from understudy.cases.pairing import Pairing
 from understudy.store.records import CaseBaseInfo, ImportFailed
 from understudy.store.repository import LogFile
 
@@ -116,6 +117,15 @@ async def upload_logs(
         list[UploadFile], File(min_length=1, description=".lsf or .lsf.gz player logs")
     ],
     force: Annotated[bool, Query(description="import files already imported")] = False,
+    pairing: Annotated[
+        Pairing,
+        Query(
+            description="how commands pair with sees (`understudy.cases.pairing`): each-command"
+            " (every action command a case), first-command, or answer (a see's first datagram:"
+            " its body command the action, the neck, view, attention and say beside it the"
+            " case's extras, which `POST /retrieve` returns)"
+        ),
+    ] = Pairing.EACH_COMMAND,
 ) -> UploadOut | JSONResponse:
     """Import logs in one transaction: all of them, or (when one cannot be read) none."""
     info = await store.case_base(team.id, name)
@@ -129,7 +139,7 @@ async def upload_logs(
             logs.append(LogFile(path, file_name))
         try:
             reports = await store.import_logs(
-                info.id, logs, force=force, limits=settings.log_limits
+                info.id, logs, force=force, limits=settings.log_limits, pairing=pairing
             )
         except ImportFailed as e:
             return JSONResponse(

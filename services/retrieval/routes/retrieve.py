@@ -37,13 +37,13 @@ from services.retrieval.schemas import (
 )
 from services.retrieval.settings import Settings
 from understudy.cases.context import CaseContext
-from understudy.protocol import Command, ProtocolError, parse_see
+from understudy.protocol import Command, ProtocolError, format_command, parse_see
 from understudy.retrieve import cost
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import select_action
+from understudy.reuse.selection import answer_extras, select_action
 from understudy.soccer.scene import Scene
 from understudy.soccer.sides import relative_to_side
 from understudy.store.records import TeamInfo
@@ -161,8 +161,10 @@ def _answer(
     adapt = loaded.adapted.adapter(scene) if s.reuse is Reuse.ADAPTED else None
     action = select_action(neighbours, index.actions, s.selection, adapt)
     actions, ids = index.actions, loaded.ids
+    extras = answer_extras(neighbours, actions, loaded.extras, action)
     return {
         "action": {"kind": action.kind, "args": _args(action), "command": action.text()},
+        "extras": [format_command(c) for c in extras],
         "neighbours": [
             {
                 "case_id": int(ids[n.index]),

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import httpx
 
+from tests.answers import PYRUS_LIKE
 from tests.services.retrieval.conftest import Headers, MakeTeam, upload
 from tests.sides import from_both_sides, situation
 from understudy.cases.pairing import read_cases
@@ -295,3 +296,39 @@ async def test_context_features_match_the_core(
         "/retrieve", headers=loaded, json={**plain, "context": {"last_action": "(sense_body)"}}
     )
     assert bad.status_code == 422 and "last_action" in bad.text
+
+
+async def test_answers_return_the_extras_of_the_reused_case(
+    client: httpx.AsyncClient, loaded: Headers, small_logs: list[Path], tmp_path: Path
+) -> None:
+    log = tmp_path / "Pyrus_2.lsf"
+    log.write_text(PYRUS_LIKE)
+    r = await client.post("/case-bases", json={"name": "answers"}, headers=loaded)
+    assert r.status_code == 201, r.text
+    r = await upload(client, loaded, "answers", [log], pairing="answer")
+    assert r.status_code == 200, r.text
+    assert r.json()["files"][0]["cases"] == 3  # one a see, not one a command
+    q = {"case_base": "answers", "team": "Pyrus", "side": "l", "k": 1, "reuse": "verbatim"}
+    got = []
+    for ball in (1, 2, 3):
+        r = await client.post(
+            "/retrieve", headers=loaded, json={**q, "see": f"(see 9 ((b) {ball} 0))"}
+        )
+        assert r.status_code == 200, r.text
+        got.append((r.json()["action"]["kind"], r.json()["extras"]))
+    assert got == [
+        ("turn", ["(change_view wide)", "(turn_neck 0.0)", "(attentionto our 5.0)"]),
+        ("dash", ['(say "x y")']),
+        ("kick", []),
+    ]
+    settings = {"case_base": "answers", "k": 1, "reuse": "verbatim"}
+    batch = {**settings, "queries": [{"see": "(see 9 ((b) 2 0))", "team": "Pyrus", "side": "l"}]}
+    r = await client.post("/retrieve/batch", headers=loaded, json=batch)
+    assert r.status_code == 200, r.text
+    assert r.json()["results"][0]["extras"] == ['(say "x y")']
+    # a case base of another pairing answers as before, with no extras
+    see, team = _query_cases(small_logs)[0]
+    r = await client.post(
+        "/retrieve", headers=loaded, json={"case_base": "k", "see": see, "team": team}
+    )
+    assert r.status_code == 200 and r.json()["extras"] == []
