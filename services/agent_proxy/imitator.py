@@ -1,15 +1,17 @@
 """One imitating player on UDP: init, then for every see a retrieval query and a command in time.
 
 The see's raw text goes to the retrieval service; the answer goes to the server as soon as it
-comes. With `late=LatePolicy.SEND` (the default) the query waits up to `query_timeout_s` even
-past the cycle's end, and an answer landing in the next cycle is sent (counted `late_sent`);
-with `LatePolicy.FALLBACK`, and always in synch mode, its timeout is the time left in the cycle
-less a margin, at most `query_timeout_s`. A query that times out or fails, or answers a `move`
-(the server refuses it in play), is replaced by `understudy.play.live.safe_command` and counted
-by reason; so is a see with nothing in sight, which is not queried (the service refuses empty
-scenes). Before kick-off and after goals the
-player sends its `move` (the original's, from its log, or a formation position). In synch
-(fast) mode it answers every `(think)` with `(done)` once the pending query is settled.
+comes, in one datagram: the body command and the extras the service returned beside it (neck,
+view, attention, say: a case base imported with the answer pairing), as Pyrus2D sends them; a
+fallback goes alone. With `late=LatePolicy.SEND` (the default) the query waits up to
+`query_timeout_s` even past the cycle's end, and an answer landing in the next cycle is sent
+(counted `late_sent`); with `LatePolicy.FALLBACK`, and always in synch mode, its timeout is the
+time left in the cycle less a margin, at most `query_timeout_s`. A query that times out or
+fails, or answers a `move` (the server refuses it in play), is replaced by
+`understudy.play.live.safe_command` and counted by reason; so is a see with nothing in sight,
+which is not queried (the service refuses empty scenes). Before kick-off and after goals the
+player sends its `move` (the original's, from its log, or a formation position). In synch (fast)
+mode it answers every `(think)` with `(done)` once the pending query is settled.
 
 Nothing a server or the service sends stops the player: a malformed datagram is counted, an
 `(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
@@ -33,7 +35,7 @@ from pathlib import Path
 from typing import Any, TypeVar, cast
 
 from services.agent_proxy.puppet import Puppet
-from services.agent_proxy.retrieval import Retrieval, RetrievalFailed
+from services.agent_proxy.retrieval import Answer, Retrieval, RetrievalFailed
 from understudy.cases.context import ContextTracker
 from understudy.cases.lsf import LsfWriter
 from understudy.play.live import CycleClock, LatePolicy, PlayerStats, PlayState, safe_command
@@ -125,7 +127,7 @@ class Imitator(asyncio.DatagramProtocol):
         self._over = asyncio.Event()
         self._last_heard = time.monotonic()
         self._pending: asyncio.Task[None] | None = None
-        self._request: asyncio.Task[Command] | None = None  # the query out at the service
+        self._request: asyncio.Task[Answer] | None = None  # the query out at the service
         self._tasks: set[asyncio.Task[Any]] = set()
         self._bye_sent = False
 
@@ -194,12 +196,15 @@ class Imitator(asyncio.DatagramProtocol):
 
     # -- io -----------------------------------------------------------------------------------
 
-    def _send(self, cmd: Command, to: Addr | None = None) -> None:
+    def _send(self, cmd: Command, *more: Command, to: Addr | None = None) -> None:
+        """`cmd` and `more` in one datagram (the server reads each command of it in turn), and
+        one line of the log, as the record proxy logs a client's datagram."""
         if self._transport is None or self._transport.is_closing():
             return
-        text = format_command(cmd)
+        text = "".join(format_command(c) for c in (cmd, *more))
         self._transport.sendto(text.encode() + b"\x00", to or self._peer or self.server)
-        self.context.sent(cmd)
+        for c in (cmd, *more):  # in order, as the import's tracker reads the logged line
+            self.context.sent(c)
         if self._writer is not None and cmd.kind != "done":
             self._writer.write(text)
 
@@ -303,7 +308,7 @@ class Imitator(asyncio.DatagramProtocol):
         # handled: sees that arrive together then find it busy instead of queueing beside it
         self.stats.queries += 1
         self._request = self._spawn(
-            self.retrieval.action(
+            self.retrieval.answer(
                 self.plan.case_base,
                 text,
                 self.team,
@@ -316,7 +321,7 @@ class Imitator(asyncio.DatagramProtocol):
 
     async def _query(
         self,
-        request: asyncio.Task[Command],
+        request: asyncio.Task[Answer],
         text: str,
         see: int,
         cycle: int,
@@ -324,17 +329,20 @@ class Imitator(asyncio.DatagramProtocol):
         budget: float,
     ) -> None:
         reason: str | None = None
-        cmd: Command | None = None
+        answer: Answer | None = None
         await asyncio.wait([request], timeout=budget)
         if not request.done():
             reason = "timeout"  # answered by the fallback; the request runs on, unanswered
         elif isinstance(request.exception(), RetrievalFailed):
             reason = cast(RetrievalFailed, request.exception()).reason
         else:
-            cmd = request.result()
-            if cmd.kind == "move":
+            answer = request.result()
+            if answer.command.kind == "move":
                 reason = "move_answer"  # refused by the server outside kick-off
-        self._answer(text, see, None if reason else cmd, cycle, t0, reason)
+        if reason is not None or answer is None:
+            self._answer(text, see, None, cycle, t0, reason)
+        else:
+            self._answer(text, see, answer.command, cycle, t0, None, answer.extras)
 
     def _answer(
         self,
@@ -344,6 +352,7 @@ class Imitator(asyncio.DatagramProtocol):
         cycle: int,
         t0: float,
         reason: str | None,
+        extras: tuple[Command, ...] = (),
     ) -> None:
         if cmd is None:
             try:
@@ -351,11 +360,15 @@ class Imitator(asyncio.DatagramProtocol):
             except ProtocolError:
                 scene = None
             cmd = safe_command(scene)
-        self._send(cmd)
+        self._send(cmd, *extras)
         if self.puppet is not None:
             self.puppet.fidelity.imitator(see, cmd)
         self.stats.answer(
-            time.monotonic() - t0, cmd, late=self.clock.cycles > cycle, fallback=reason
+            time.monotonic() - t0,
+            cmd,
+            late=self.clock.cycles > cycle,
+            fallback=reason,
+            extras=extras,
         )
 
     async def _think(self) -> None:

@@ -1,4 +1,8 @@
-"""The retrieval service as the proxy uses it: one keep-alive client, one query per see."""
+"""The retrieval service as the proxy uses it: one keep-alive client, one query per see.
+
+An answer is the body command and, from a case base imported with the answer pairing, the
+extras to send beside it (`Answer`); extras of unknown or non-extra kinds, or that do not parse,
+are dropped, and at most `MAX_EXTRA_TEXTS` are read."""
 
 from __future__ import annotations
 
@@ -10,9 +14,21 @@ import httpx
 
 from services.keepalive import KeepAliveTransport
 from understudy.cases.context import CaseContext
+from understudy.play.live import EXTRA_KINDS, MAX_ANSWER_BYTES, answer_commands
 from understudy.protocol import Command, ProtocolError, parse_command
 
-__all__ = ["Retrieval", "RetrievalFailed", "parse_weights_option"]
+__all__ = ["MAX_EXTRA_TEXTS", "Answer", "Retrieval", "RetrievalFailed", "parse_weights_option"]
+
+MAX_EXTRA_TEXTS = 8
+"""The most extras read off one answer (there are five extra kinds, one of each is sent)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Answer:
+    """The service's answer to one see: the body command and what goes beside it."""
+
+    command: Command
+    extras: tuple[Command, ...] = ()
 
 
 class RetrievalFailed(Exception):
@@ -93,6 +109,18 @@ class Retrieval:
     ) -> Command:
         """The imitator's command for this see of a player of `team` on `side` (with what it
         knew beside the see, for the context features), within `timeout` seconds."""
+        return (await self.answer(case_base, see, team, side, timeout, context)).command
+
+    async def answer(
+        self,
+        case_base: str,
+        see: str,
+        team: str,
+        side: str | None,
+        timeout: float,
+        context: CaseContext | None = None,
+    ) -> Answer:
+        """As `action`, with the extras to send beside the command (bounded, module text)."""
         body: dict[str, Any] = {
             "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
         }  # fmt: skip
@@ -121,6 +149,23 @@ class Retrieval:
         if r.status_code != 200:
             raise RetrievalFailed(f"http_{r.status_code}", r.text[:200])
         try:
-            return parse_command(str(r.json()["action"]["command"]))
+            body = r.json()
+            command = parse_command(str(body["action"]["command"]))
         except (ValueError, KeyError, TypeError, ProtocolError) as e:
             raise RetrievalFailed("bad_answer", str(e)) from None
+        texts = body.get("extras") if isinstance(body, dict) else None
+        if not isinstance(texts, list) or not texts:
+            return Answer(command)
+        extras = [c for t in texts[:MAX_EXTRA_TEXTS] if (c := _extra(t)) is not None]
+        return Answer(command, answer_commands(command, extras)[1:])
+
+
+def _extra(text: object) -> Command | None:
+    """An extra's command, or None for one that is no extra the server would take."""
+    if not isinstance(text, str) or len(text) > MAX_ANSWER_BYTES:
+        return None
+    try:
+        cmd = parse_command(text)
+    except ProtocolError:
+        return None
+    return cmd if cmd.kind in EXTRA_KINDS else None

@@ -6,6 +6,8 @@
 - `PlayState`: the referee's play mode, goals, half time and time over, from `hear`.
 - `safe_command`: what a player does when its imitation answer is missing (or late, with
   `LatePolicy.FALLBACK`).
+- `answer_commands`: the commands of one answer datagram, the body command and the extras the
+  retrieval service returned beside it (bounded: one of each kind, `MAX_ANSWER_BYTES`).
 - `LatePolicy`: what a player does with an answer that would land after the cycle ends.
 - `kickoff_move`: the `move` an original made before kick-off, read from its log.
 - `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, late answers
@@ -36,17 +38,20 @@ from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing
 from understudy.evaluate.metrics import Metrics, score
 from understudy.play.fidelity import LiveFidelity
-from understudy.protocol import ACTION_KINDS, Command
+from understudy.protocol import ACTION_KINDS, BODY_KINDS, Command, format_command
 from understudy.soccer.scene import ObjectType, Scene
 
 __all__ = [
     "DEFAULT_FORMATION",
+    "EXTRA_KINDS",
+    "MAX_ANSWER_BYTES",
     "SAFE_TURN",
     "CycleClock",
     "LatePolicy",
     "PlayState",
     "PlayerStats",
     "ShadowScore",
+    "answer_commands",
     "formation_move",
     "kickoff_move",
     "percentiles_ms",
@@ -57,6 +62,35 @@ __all__ = [
 
 SAFE_TURN: Final = 30.0
 """Degrees the safe command turns by when no ball is in sight."""
+
+EXTRA_KINDS: Final = frozenset(ACTION_KINDS) - BODY_KINDS
+"""What may go beside the body command in an answer: turn_neck, change_view, attentionto, say,
+pointto (`Case.extras`)."""
+
+MAX_ANSWER_BYTES: Final = 1024
+"""The most an answer datagram holds. rcssserver reads up to 8,192 bytes a datagram; a Pyrus2D
+answer of five commands is about 100 bytes and a say is at most `say_msg_size` (10) characters
+of message, so this only stops an answer no player sends."""
+
+
+def answer_commands(command: Command, extras: Iterable[Command]) -> tuple[Command, ...]:
+    """The commands of one answer datagram: `command`, then the first extra of each kind of
+    `EXTRA_KINDS` (the server carries out one of each a cycle) that keeps the datagram's text
+    within MAX_ANSWER_BYTES; anything else is left out."""
+    out = [command]
+    kinds: set[str] = set()
+    size = len(format_command(command).encode())
+    for c in extras:
+        if c.kind not in EXTRA_KINDS or c.kind in kinds:
+            continue
+        n = len(format_command(c).encode())
+        if size + n > MAX_ANSWER_BYTES:
+            continue
+        kinds.add(c.kind)
+        size += n
+        out.append(c)
+    return tuple(out)
+
 
 _MAX_SEE_PATTERN: Final = 4  # narrow view: a see every 3/4 of a cycle, the finest pattern
 _BALL_TOLERANCE: Final = 10.0  # degrees off the ball before the safe command turns to it
@@ -284,6 +318,7 @@ class PlayerStats:
     late_sent: int = 0
     fallbacks: Counter[str] = field(default_factory=Counter)
     actions: Counter[str] = field(default_factory=Counter)
+    extras: Counter[str] = field(default_factory=Counter)  # sent beside the body command
     server_errors: Counter[str] = field(default_factory=Counter)
     malformed: int = 0
     latencies_s: list[float] = field(default_factory=list)
@@ -302,12 +337,20 @@ class PlayerStats:
         self._last_see = now
 
     def answer(
-        self, latency_s: float, command: Command, *, late: bool, fallback: str | None = None
+        self,
+        latency_s: float,
+        command: Command,
+        *,
+        late: bool,
+        fallback: str | None = None,
+        extras: Sequence[Command] = (),
     ) -> None:
-        """A see got its command after `latency_s`; `fallback` names why it was the safe one."""
+        """A see got its command (and the `extras` sent beside it) after `latency_s`;
+        `fallback` names why it was the safe one."""
         self.answered += 1
         self.latencies_s.append(latency_s)
         self.actions[command.kind] += 1
+        self.extras.update(c.kind for c in extras)
         self.deadline_misses += late
         if fallback is not None:
             self.fallbacks[fallback] += 1
@@ -332,6 +375,7 @@ class PlayerStats:
             "see_phase_ms": see_phase(self.see_offsets_ms, self.see_gaps_ms, self.step_ms),
             "see_period_ms": see_period(self.see_gaps_ms, self.step_ms),
             "actions": dict(self.actions),
+            "extras": dict(self.extras),
             "server_errors": dict(self.server_errors),
             "malformed": self.malformed,
             **{k: v.to_json() for k, v in fidelity.items()},

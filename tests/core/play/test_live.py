@@ -12,11 +12,13 @@ from hypothesis import strategies as st
 from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing, read_cases
 from understudy.play.live import (
+    MAX_ANSWER_BYTES,
     SAFE_TURN,
     CycleClock,
     PlayerStats,
     PlayState,
     ShadowScore,
+    answer_commands,
     formation_move,
     kickoff_move,
     percentiles_ms,
@@ -155,3 +157,12 @@ def test_stats_measure_each_sees_offset_into_its_cycle() -> None:
         t += 0.3
     assert len(s.see_offsets_ms) == 40
     assert s.to_json()["see_phase_ms"] == pytest.approx(20.0, abs=0.1)
+
+
+def test_an_answer_datagram_is_bounded() -> None:
+    turn = Command("turn", (30.0,))
+    long_say = Command("say", ("x" * MAX_ANSWER_BYTES,))
+    neck = Command("turn_neck", (10.0,))
+    extras = [Command("dash", (50.0,)), long_say, neck, Command("turn_neck", (5.0,))]
+    assert answer_commands(turn, extras) == (turn, neck)
+    assert answer_commands(turn, []) == (turn,)
