@@ -271,6 +271,7 @@ async def _play(
             plan=plan,
             version=settings.version,
             goalie=settings.goalie and i == 0,
+            extras=settings.extras,
             margin_s=settings.margin_ms / 1000,
             synch_budget_s=settings.synch_budget_ms / 1000,
             query_timeout_s=settings.query_timeout_ms / 1000,

@@ -2,16 +2,17 @@
 
 The see's raw text goes to the retrieval service; the answer goes to the server as soon as it
 comes, in one datagram: the body command and the extras the service returned beside it (neck,
-view, attention, say: a case base imported with the answer pairing), as Pyrus2D sends them; a
-fallback goes alone. With `late=LatePolicy.SEND` (the default) the query waits up to
-`query_timeout_s` even past the cycle's end, and an answer landing in the next cycle is sent
-(counted `late_sent`); with `LatePolicy.FALLBACK`, and always in synch mode, its timeout is the
-time left in the cycle less a margin, at most `query_timeout_s`. A query that times out or
-fails, or answers a `move` (the server refuses it in play), is replaced by
-`understudy.play.live.safe_command` and counted by reason; so is a see with nothing in sight,
-which is not queried (the service refuses empty scenes). Before kick-off and after goals the
-player sends its `move` (the original's, from its log, or a formation position). In synch (fast)
-mode it answers every `(think)` with `(done)` once the pending query is settled.
+view, attention, say: a case base imported with the answer pairing), as Pyrus2D sends them
+(`extras=False`: the body command alone); a fallback goes alone. With `late=LatePolicy.SEND`
+(the default) the query waits up to `query_timeout_s` even past the cycle's end, and an answer
+landing in the next cycle is sent (counted `late_sent`); with `LatePolicy.FALLBACK`, and always
+in synch mode, its timeout is the time left in the cycle less a margin, at most
+`query_timeout_s`. A query that times out or fails, or answers a `move` (the server refuses it
+in play), is replaced by `understudy.play.live.safe_command` and counted by reason; so is a see
+with nothing in sight, which is not queried (the service refuses empty scenes). Before kick-off
+and after goals the player sends its `move` (the original's, from its log, or a formation
+position). In synch (fast) mode it answers every `(think)` with `(done)` once the pending query
+is settled.
 
 Nothing a server or the service sends stops the player: a malformed datagram is counted, an
 `(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
@@ -87,6 +88,7 @@ class Imitator(asyncio.DatagramProtocol):
         plan: Planner,
         version: int = 9,
         goalie: bool = False,
+        extras: bool = True,
         margin_s: float = 0.01,
         query_timeout_s: float = 0.05,
         late: LatePolicy = LatePolicy.SEND,
@@ -102,6 +104,7 @@ class Imitator(asyncio.DatagramProtocol):
         self.planner = plan
         self.version = version
         self.goalie = goalie
+        self.extras = extras  # send the answer's extras beside the body command
         self.margin_s = margin_s
         self.query_timeout_s = query_timeout_s
         self.late = late
@@ -342,7 +345,8 @@ class Imitator(asyncio.DatagramProtocol):
         if reason is not None or answer is None:
             self._answer(text, see, None, cycle, t0, reason)
         else:
-            self._answer(text, see, answer.command, cycle, t0, None, answer.extras)
+            extras = answer.extras if self.extras else ()
+            self._answer(text, see, answer.command, cycle, t0, None, extras)
 
     def _answer(
         self,

@@ -103,6 +103,11 @@ class ProxySettings(BaseSettings):
     team: str = "Understudy"
     players: int = Field(default=11, ge=1, le=11)
     goalie: bool = False
+    extras: bool = Field(
+        default=True,
+        description="send the answer's extras (neck, view, attention, say) beside the body"
+        " command; false: the body command alone",
+    )
     version: int = Field(default=9, ge=1, le=19)
     moves_from: str | None = Field(
         default=None,

@@ -102,6 +102,12 @@ def play(
     team: str = typer.Option(..., "--team"),
     players: int = typer.Option(11, "--players", help="how many imitators join"),
     goalie: bool = typer.Option(False, "--goalie", help="the first one is the goalie"),
+    extras: bool = typer.Option(
+        True,
+        "--extras/--no-extras",
+        help="send the answer's extras (neck, view, attention, say: a case base imported with"
+        " --pairing answer) beside the body command in one datagram, or the body command alone",
+    ),
     retrieval: str = Retrieval,
     case_base: str = CaseBase,
     weights: str | None = Weights,
@@ -159,6 +165,7 @@ def play(
         team=team,
         players=players,
         goalie=goalie,
+        extras=extras,
         retrieval=retrieval,
         case_base=case_base,
         weights=weights,

@@ -33,7 +33,9 @@ def _service(answer: dict[str, Any]) -> Retrieval:
 
 
 @contextlib.asynccontextmanager
-async def _player(retrieval: Retrieval, log: Path) -> AsyncIterator[tuple[Imitator, RawClient]]:
+async def _player(
+    retrieval: Retrieval, log: Path, extras: bool = True
+) -> AsyncIterator[tuple[Imitator, RawClient]]:
     """An imitator joined in play to a raw client as its server; it leaves on exit."""
     server = await raw_client()
     im = Imitator(
@@ -43,6 +45,7 @@ async def _player(retrieval: Retrieval, log: Path) -> AsyncIterator[tuple[Imitat
         plan=lambda _: PlayerPlan("Pyrus_1", Command("move", (-10.0, 0.0))),
         query_timeout_s=5.0,
         log=log,
+        extras=extras,
     )
     player = asyncio.ensure_future(im.run())
     try:
@@ -123,3 +126,13 @@ async def test_a_fallback_goes_alone(tmp_path: Path) -> None:
     [data] = [d for d, _ in server.received if not d.startswith(b"(move")]
     assert len(split_commands(data.rstrip(b"\x00").decode())) == 1
     assert dict(im.stats.fallbacks) == {"move_answer": 1} and not im.stats.extras
+
+
+async def test_no_extras_sends_the_body_command_alone(tmp_path: Path) -> None:
+    answer = {"action": {"command": "(turn 30)"}, "extras": ["(turn_neck 10)"]}
+    async with _player(_service(answer), tmp_path / "Imitators_1.lsf", extras=False) as (
+        im,
+        server,
+    ):
+        assert await _answer_to_a_see(im, server) == ["(turn 30.0)"]
+    assert not im.stats.extras
