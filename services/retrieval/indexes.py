@@ -42,6 +42,9 @@ class LoadedIndex:
     # what each case's answer held beside its action (Case.extras; empty but under the answer
     # pairing): `POST /retrieve` returns the chosen neighbour's
     extras: list[tuple[Command, ...]]
+    # each case's head angle (its context's body sense; None: not known), which adapted reuse
+    # carries a turn_neck extra over by
+    head_angles: list[float | None]
     variants: dict[Similarity, CaseIndex] = field(default_factory=dict)
 
     def with_similarity(self, sim: Similarity) -> CaseIndex:
@@ -143,8 +146,11 @@ class IndexCache:
                 for s, a, c in zip(loaded.scenes, loaded.actions, loaded.contexts, strict=True)
             ]
             conflicts = find_conflicts(observed)
+            heads = [
+                None if c is None or c.body is None else c.body.head_angle for c in loaded.contexts
+            ]
             return LoadedIndex(
-                case_base_id, version, loaded.ids, index, adapted, conflicts, loaded.extras
+                case_base_id, version, loaded.ids, index, adapted, conflicts, loaded.extras, heads
             )
 
         entry = await asyncio.to_thread(build)

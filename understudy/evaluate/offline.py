@@ -25,7 +25,7 @@ from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
 from understudy.reuse.agreement import agree
-from understudy.reuse.selection import Selection, answer_extras, select_action
+from understudy.reuse.selection import Selection, answer_case, select_action
 
 __all__ = [
     "PAPER_ACTIONS",
@@ -186,8 +186,11 @@ def predict_extras(
     """The extras (`Case.extras`) reused with each predicted body command: those of the nearest
     neighbour of the predicted kind, the case whose answer the imitator would send."""
     actions = [c.action for c in base]
-    extras = [c.extras for c in base]
-    return [answer_extras(nb, actions, extras, command) for command, nb in predicted]
+    out = []
+    for command, nb in predicted:
+        i = answer_case(nb, actions, command)
+        out.append(() if i is None else base[i].extras)
+    return out
 
 
 def parameter_agreement(

@@ -9,12 +9,20 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 from enum import StrEnum
+from typing import Final
 
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
 from understudy.reuse.adaptation import Adapter
 
-__all__ = ["Selection", "answer_extras", "select_action"]
+__all__ = [
+    "MAX_NECK_ANGLE",
+    "MIN_NECK_ANGLE",
+    "Selection",
+    "adapt_extras",
+    "answer_case",
+    "select_action",
+]
 
 
 class Selection(StrEnum):
@@ -80,16 +88,36 @@ def select_action(
     return Command(kind, args)
 
 
-def answer_extras(
-    neighbours: Sequence[Neighbour],
-    actions: Sequence[Command],
-    extras: Sequence[tuple[Command, ...]],
-    chosen: Command,
-) -> tuple[Command, ...]:
-    """What goes beside the chosen body command (`Case.extras`): the extras of the nearest
-    neighbour of its kind, the case whose answer is reused (the nearest of all where none is
-    of that kind); none without neighbours."""
+def answer_case(
+    neighbours: Sequence[Neighbour], actions: Sequence[Command], chosen: Command
+) -> int | None:
+    """The case whose answer goes with the chosen body command (its extras, `Case.extras`):
+    the nearest neighbour of its kind (the nearest of all where none is of that kind); None
+    without neighbours."""
     if not neighbours:
-        return ()
+        return None
     best = next((n for n in neighbours if actions[n.index].kind == chosen.kind), neighbours[0])
-    return extras[best.index]
+    return best.index
+
+
+MIN_NECK_ANGLE: Final = -90.0
+MAX_NECK_ANGLE: Final = 90.0
+"""rcssserver's `minneckang` and `maxneckang`: the head angle's range, relative to the body."""
+
+
+def adapt_extras(
+    extras: Sequence[Command], case_head: float | None, query_head: float | None
+) -> tuple[Command, ...]:
+    """The extras with a `turn_neck` carried over as the head angle it aimed at: the case's
+    head angle plus its turn, within the neck's range, less the query's head angle. A
+    turn_neck is relative, so the case's own moment, reused as it is, walks the neck to its
+    stops. Unchanged where either head angle is not known."""
+    if case_head is None or query_head is None:
+        return tuple(extras)
+    out = []
+    for c in extras:
+        if c.kind == "turn_neck" and c.numbers:
+            aim = min(MAX_NECK_ANGLE, max(MIN_NECK_ANGLE, case_head + c.numbers[0]))
+            c = Command("turn_neck", (round(aim - query_head, 2),))
+        out.append(c)
+    return tuple(out)

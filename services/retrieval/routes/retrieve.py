@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import AsyncIterator, Callable, Coroutine
+from collections.abc import AsyncIterator, Callable, Coroutine, Sequence
 from contextlib import asynccontextmanager
 from dataclasses import dataclass, replace
 from typing import Annotated, Any, NoReturn
@@ -40,10 +40,11 @@ from understudy.cases.context import CaseContext
 from understudy.protocol import Command, ProtocolError, format_command, parse_see
 from understudy.retrieve import cost
 from understudy.retrieve.index import CaseIndex
+from understudy.retrieve.knn import Neighbour
 from understudy.retrieve.similarity import Matching
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import answer_extras, select_action
+from understudy.reuse.selection import adapt_extras, answer_case, select_action
 from understudy.soccer.scene import Scene
 from understudy.soccer.sides import relative_to_side
 from understudy.store.records import TeamInfo
@@ -148,6 +149,24 @@ def _context(q: SceneQuery | SeeQuery, where: str = "context") -> CaseContext | 
         raise HTTPException(422, f"{where}: {e}") from None
 
 
+def _extras(
+    loaded: LoadedIndex,
+    neighbours: Sequence[Neighbour],
+    action: Command,
+    s: _Settings,
+    context: CaseContext | None,
+) -> tuple[Command, ...]:
+    """The reused case's extras; under adapted reuse a turn_neck aims at the head angle the
+    case's did (`adapt_extras`)."""
+    i = answer_case(neighbours, loaded.index.actions, action)
+    if i is None or not loaded.extras[i]:
+        return ()
+    if s.reuse is not Reuse.ADAPTED:
+        return loaded.extras[i]
+    head = None if context is None or context.body is None else context.body.head_angle
+    return adapt_extras(loaded.extras[i], loaded.head_angles[i], head)
+
+
 def _answer(
     loaded: LoadedIndex,
     index: CaseIndex,
@@ -161,7 +180,7 @@ def _answer(
     adapt = loaded.adapted.adapter(scene) if s.reuse is Reuse.ADAPTED else None
     action = select_action(neighbours, index.actions, s.selection, adapt)
     actions, ids = index.actions, loaded.ids
-    extras = answer_extras(neighbours, actions, loaded.extras, action)
+    extras = _extras(loaded, neighbours, action, s, context)
     return {
         "action": {"kind": action.kind, "args": _args(action), "command": action.text()},
         "extras": [format_command(c) for c in extras],

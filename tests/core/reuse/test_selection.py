@@ -6,7 +6,7 @@ import pytest
 
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
-from understudy.reuse.selection import Selection, select_action
+from understudy.reuse.selection import Selection, adapt_extras, answer_case, select_action
 
 
 def test_vote_tie_goes_to_the_closest_kind() -> None:
@@ -30,3 +30,22 @@ def test_mean_ignores_neighbours_of_another_shape() -> None:
 def test_no_neighbours_is_an_error() -> None:
     with pytest.raises(ValueError):
         select_action([], [])
+
+
+def test_the_extras_are_the_nearest_case_of_the_chosen_kind() -> None:
+    actions = [Command("dash", (50.0,)), Command("turn", (30.0,)), Command("turn", (10.0,))]
+    nb = [Neighbour(0, 0.1), Neighbour(2, 0.2), Neighbour(1, 0.3)]
+    assert answer_case(nb, actions, Command("turn", (12.0,))) == 2
+    assert answer_case(nb, actions, Command("kick", (50.0, 0.0))) == 0  # none of its kind
+    assert answer_case([], actions, Command("turn", (12.0,))) is None
+
+
+def test_a_turn_neck_aims_where_the_case_looked() -> None:
+    neck, view = Command("turn_neck", (40.0,)), Command("change_view", ("wide",))
+    # the case's head at 30 turned 40 to look at 70; a head at -20 turns 90 to look there too
+    assert adapt_extras([neck, view], 30.0, -20.0) == (Command("turn_neck", (90.0,)), view)
+    # past the neck's stop (90) it aims at the stop
+    assert adapt_extras([neck], 80.0, 0.0) == (Command("turn_neck", (90.0,)),)
+    # a head angle not known: the case's moment as it is
+    assert adapt_extras([neck, view], None, 10.0) == (neck, view)
+    assert adapt_extras([neck], 30.0, None) == (neck,)

@@ -332,3 +332,34 @@ async def test_answers_return_the_extras_of_the_reused_case(
         "/retrieve", headers=loaded, json={"case_base": "k", "see": see, "team": team}
     )
     assert r.status_code == 200 and r.json()["extras"] == []
+
+
+async def test_adapted_reuse_aims_a_turn_neck_where_the_case_looked(
+    client: httpx.AsyncClient, loaded: Headers, tmp_path: Path
+) -> None:
+    log = tmp_path / "Pyrus_2.lsf"
+    log.write_text(
+        "(init Pyrus (version 18))\n(init l 2 before_kick_off)\n"
+        "(sense_body 0 (view_mode high normal) (stamina 8000 1 0) (speed 0 0) (head_angle 30))\n"
+        "(see 0 ((b) 1 0))\n(turn 10.0)(turn_neck 40.0)(change_view wide)\n"
+    )
+    r = await client.post("/case-bases", json={"name": "necks"}, headers=loaded)
+    assert r.status_code == 201, r.text
+    r = await upload(client, loaded, "necks", [log], pairing="answer")
+    assert r.status_code == 200, r.text
+    q = {"case_base": "necks", "see": "(see 9 ((b) 1 0))", "team": "Pyrus", "side": "l"}
+    head = {"body": {"head_angle": -20.0}}
+
+    async def extras(**more: object) -> list[str]:
+        r = await client.post("/retrieve", headers=loaded, json={**q, **more})
+        assert r.status_code == 200, r.text
+        return list(r.json()["extras"])
+
+    # the case's head at 30 turned 40, to 70; a head at -20 turns 90 to look there too
+    assert await extras(context=head) == ["(turn_neck 90.0)", "(change_view wide)"]
+    # verbatim reuse, or no head angle known: the case's moment as it is
+    assert await extras(context=head, reuse="verbatim") == [
+        "(turn_neck 40.0)",
+        "(change_view wide)",
+    ]
+    assert await extras() == ["(turn_neck 40.0)", "(change_view wide)"]
