@@ -15,11 +15,14 @@ from typing import Any, cast
 
 import httpx
 
+from services.agent_proxy.imitator import Imitator, PlayerPlan
+from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
 from services.processes import stop
 from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
+from understudy.protocol import Command
 
 Addr = tuple[str, int]
 ROOT = Path(__file__).resolve().parents[3]
@@ -65,6 +68,36 @@ async def raw_client() -> RawClient:
     loop = asyncio.get_running_loop()
     _, proto = await loop.create_datagram_endpoint(RawClient, local_addr=("127.0.0.1", 0))
     return proto
+
+
+@contextlib.asynccontextmanager
+async def joined_imitator(
+    retrieval: Retrieval, case_base: str, **settings: Any
+) -> AsyncIterator[tuple[Imitator, RawClient]]:
+    """One imitator of `case_base` (team Imitators, `settings` for the rest), joined in play
+    to a raw client as its server; it leaves on exit (its stats then final)."""
+    from tests.waiting import until
+
+    server = await raw_client()
+    im = Imitator(
+        team="Imitators",
+        server=("127.0.0.1", server.port),
+        retrieval=retrieval,
+        plan=lambda _: PlayerPlan(case_base, Command("move", (-10.0, 0.0))),
+        query_timeout_s=5.0,
+        **settings,
+    )
+    player = asyncio.ensure_future(im.run())
+    try:
+        init, addr = await server.get()
+        assert init.startswith(b"(init Imitators")
+        server.send(b"(init l 1 play_on)\x00", addr)
+        await until(lambda: im.stats.unum == 1)
+        yield im, server
+    finally:
+        im.stop()
+        await player
+        server.close()
 
 
 @contextlib.asynccontextmanager

@@ -3,7 +3,6 @@ does; a case base without extras (Krislet's) gets one command a datagram, as bef
 
 from __future__ import annotations
 
-import asyncio
 import contextlib
 import json
 from collections.abc import AsyncIterator
@@ -12,9 +11,9 @@ from typing import Any
 
 import httpx
 
-from services.agent_proxy.imitator import Imitator, PlayerPlan
+from services.agent_proxy.imitator import Imitator
 from services.agent_proxy.retrieval import Retrieval
-from tests.services.agent_proxy.support import RawClient, raw_client
+from tests.services.agent_proxy.support import RawClient, joined_imitator
 from tests.waiting import until
 from understudy.cases.pairing import Pairing, read_cases
 from understudy.protocol import Command, split_commands
@@ -36,29 +35,12 @@ def _service(answer: dict[str, Any]) -> Retrieval:
 async def _player(
     retrieval: Retrieval, log: Path, extras: bool = True
 ) -> AsyncIterator[tuple[Imitator, RawClient]]:
-    """An imitator joined in play to a raw client as its server; it leaves on exit."""
-    server = await raw_client()
-    im = Imitator(
-        team="Imitators",
-        server=("127.0.0.1", server.port),
-        retrieval=retrieval,
-        plan=lambda _: PlayerPlan("Pyrus_1", Command("move", (-10.0, 0.0))),
-        query_timeout_s=5.0,
-        log=log,
-        extras=extras,
-    )
-    player = asyncio.ensure_future(im.run())
+    """An imitator of case base Pyrus_1 joined in play to a raw client as its server."""
     try:
-        init, addr = await server.get()
-        assert init.startswith(b"(init Imitators")
-        server.send(b"(init l 1 play_on)\x00", addr)
-        await until(lambda: im.stats.unum == 1)
-        yield im, server
+        async with joined_imitator(retrieval, "Pyrus_1", log=log, extras=extras) as joined:
+            yield joined
     finally:
-        im.stop()
-        await player
         await retrieval.http.aclose()
-        server.close()
 
 
 async def _answer_to_a_see(im: Imitator, server: RawClient) -> list[str]:

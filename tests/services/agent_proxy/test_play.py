@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from services.agent_proxy.app import planner
-from services.agent_proxy.imitator import Imitator, PlayerPlan
+from services.agent_proxy.imitator import Imitator
 from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
 from tests.services.agent_proxy.support import (
@@ -22,9 +22,9 @@ from tests.services.agent_proxy.support import (
     WARM_SEE,
     RawClient,
     RetrievalProcess,
+    joined_imitator,
     match_against_krislets,
     play_settings,
-    raw_client,
     retrieval_service,
     running_pitch,
 )
@@ -195,29 +195,13 @@ async def joined_player(
 ) -> AsyncIterator[tuple[Imitator, RawClient, Retrieval]]:
     """One imitator of TeamA_1's case base, joined in play to a raw client as its server; it
     leaves on exit (its stats then final)."""
-    server = await raw_client()
     retrieval = Retrieval.connect(service.url, service.token)
     assert await retrieval.warm()
-    im = Imitator(
-        team="Imitators",
-        server=("127.0.0.1", server.port),
-        retrieval=retrieval,
-        plan=lambda _: PlayerPlan("TeamA_1", Command("move", (-10.0, 0.0))),
-        query_timeout_s=5.0,
-        late=late,
-    )
-    player = asyncio.ensure_future(im.run())
     try:
-        init, addr = await server.get()
-        assert init.startswith(b"(init Imitators")
-        server.send(b"(init l 1 play_on)\x00", addr)
-        await until(lambda: im.stats.unum == 1)
-        yield im, server, retrieval
+        async with joined_imitator(retrieval, "TeamA_1", late=late) as (im, server):
+            yield im, server, retrieval
     finally:
-        im.stop()
-        await player
         await retrieval.close()
-        server.close()
 
 
 async def test_the_imitator_keeps_its_context(service: RetrievalProcess) -> None:
