@@ -18,6 +18,7 @@ import numpy.typing as npt
 
 from services.retrieval.metrics import Metrics
 from understudy.evaluate.conflicts import ConflictReport, Observed, context_values, find_conflicts
+from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Similarity
 from understudy.reuse.adaptation import Adaptation, CaseAttributes
@@ -38,6 +39,12 @@ class LoadedIndex:
     adapted: CaseAttributes  # adapted reuse: the rules learned of the cases and their values
     # cases sharing their inputs (every object type) with one that did something else (/ui)
     conflicts: ConflictReport
+    # what each case's answer held beside its action (Case.extras; empty but under the answer
+    # pairing): `POST /retrieve` returns the chosen neighbour's
+    extras: list[tuple[Command, ...]]
+    # each case's head angle (its context's body sense; None: not known), which adapted reuse
+    # carries a turn_neck extra over by
+    head_angles: list[float | None]
     variants: dict[Similarity, CaseIndex] = field(default_factory=dict)
 
     def with_similarity(self, sim: Similarity) -> CaseIndex:
@@ -139,7 +146,12 @@ class IndexCache:
                 for s, a, c in zip(loaded.scenes, loaded.actions, loaded.contexts, strict=True)
             ]
             conflicts = find_conflicts(observed)
-            return LoadedIndex(case_base_id, version, loaded.ids, index, adapted, conflicts)
+            heads = [
+                None if c is None or c.body is None else c.body.head_angle for c in loaded.contexts
+            ]
+            return LoadedIndex(
+                case_base_id, version, loaded.ids, index, adapted, conflicts, loaded.extras, heads
+            )
 
         entry = await asyncio.to_thread(build)
         if known is None:  # kept with the case base for this version (the next build, /ui)

@@ -25,7 +25,7 @@ from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
 from understudy.reuse.agreement import agree
-from understudy.reuse.selection import Selection, select_action
+from understudy.reuse.selection import Selection, answer_case, select_action
 
 __all__ = [
     "PAPER_ACTIONS",
@@ -185,10 +185,11 @@ def predict_extras(
 ) -> list[tuple[Command, ...]]:
     """The extras (`Case.extras`) reused with each predicted body command: those of the nearest
     neighbour of the predicted kind, the case whose answer the imitator would send."""
+    actions = [c.action for c in base]
     out = []
     for command, nb in predicted:
-        best = next((n for n in nb if base[n.index].action.kind == command.kind), nb[0])
-        out.append(base[best.index].extras)
+        i = answer_case(nb, actions, command)
+        out.append(() if i is None else base[i].extras)
     return out
 
 
