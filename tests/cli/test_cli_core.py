@@ -70,3 +70,37 @@ def test_bench_parse_prints_both_rates(pitch_logs: list[Path]) -> None:
     out = json.loads(r.stdout)
     assert out["sees"] == 300
     assert out["sees_per_s"] > 0 and out["reference_sees_per_s"] > 0
+
+
+def test_logs_conflicts_judge_the_body_command_of_each_answer(tmp_path: Path) -> None:
+    # a player that answers each see with one datagram (body command and neck turn, as Pyrus2D
+    # does): paired by each command, a see gives a dash and a turn_neck, which conflict; paired
+    # by answer, a see gives its dash alone
+    log = tmp_path / "answers.lsf"
+    log.write_text(
+        "(init Pyrus (version 18))\n(init l 2 before_kick_off)\n"
+        + "".join(f"(see {t} ((b) 5 0))\n(dash 50)(turn_neck 10)\n" for t in range(4))
+    )
+    each = _run("logs", "conflicts", str(log), "--json")
+    assert each.returncode == 0, each.stderr
+    got = json.loads(each.stdout)
+    assert got["pairing"] == "each-command"
+    assert (got["cases"], got["conflicting"]) == (8, 8)
+    answer = _run("logs", "conflicts", str(log), "--pairing", "answer", "--json")
+    assert answer.returncode == 0, answer.stderr
+    got = json.loads(answer.stdout)
+    assert got["pairing"] == "answer"
+    assert (got["cases"], got["conflicting"]) == (4, 0)
+    assert set(got["by_action"]) == {"dash"}
+
+
+def test_train_pairs_by_answer_when_asked(pitch_logs: list[Path]) -> None:
+    p = _run("train", "--train", str(pitch_logs[0]), "--base", "40", "--validation", "60",
+             "--test-size", "50", "--population", "6", "--generations", "2",
+             "--pairing", "answer", "--actions", "dash,turn", "--json")  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    j = json.loads(p.stdout)
+    assert j["pairing"] == "answer" and j["actions"] == ["dash", "turn"]
+    assert j["generations"] == 2
+    # only the kinds asked for are learned and scored
+    assert set(j["test_metrics"]["learned"]["per_action"]) <= {"dash", "turn"}

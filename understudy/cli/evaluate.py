@@ -26,6 +26,8 @@ from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, S
 from understudy.reuse.adaptation import Reuse
 from understudy.reuse.selection import Selection
 
+__all__ = ["ActionsOpt", "PairingOpt", "evaluate_command", "parse_actions"]
+
 
 def _size(text: str) -> int | None:
     if text == "all":
@@ -39,10 +41,21 @@ def _size(text: str) -> int | None:
     return n
 
 
-def _actions(text: str) -> tuple[str, ...] | None:
+def parse_actions(text: str) -> tuple[str, ...] | None:
+    """The kinds an `--actions` value names (None: 'all')."""
     if text == "all":
         return None
     return tuple(a.strip() for a in text.split(",") if a.strip())
+
+
+# shared by the commands that read cases from logs (evaluate, train, logs conflicts), so that
+# one log gives the same cases under each
+ActionsOpt = typer.Option(",".join(PAPER_ACTIONS), help="kinds kept and scored, or 'all'")
+PairingOpt = typer.Option(
+    Pairing.EACH_COMMAND,
+    help="how commands pair with sees (answer: a case per see, from its first datagram: the body"
+    " command, and the neck, view, attention and say beside it)",
+)
 
 
 def evaluate_command(
@@ -63,12 +76,8 @@ def evaluate_command(
     reuse: Reuse = typer.Option(
         Reuse.ADAPTED, help="parameters carried over relative to the scene, or verbatim (paper)"
     ),
-    actions: str = typer.Option(",".join(PAPER_ACTIONS), help="kinds kept and scored, or 'all'"),
-    pairing: Pairing = typer.Option(
-        Pairing.EACH_COMMAND,
-        help="how commands pair with sees (answer: a see's first datagram, body command and"
-        " the neck, view, attention and say beside it, each scored)",
-    ),
+    actions: str = ActionsOpt,
+    pairing: Pairing = PairingOpt,
     seed: int = typer.Option(0, help="sampling seed"),
     cv: bool = typer.Option(False, "--cv", help="leave-one-log-out over all given logs"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
@@ -90,7 +99,7 @@ def evaluate_command(
             ),
             selection=selection,
             reuse=reuse,
-            actions=_actions(actions),
+            actions=parse_actions(actions),
             pairing=pairing,
             seed=seed,
         )

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 from pathlib import Path
 
 import typer
@@ -13,7 +13,9 @@ from rich.markdown import Markdown
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
 from understudy.cases.case import Case
+from understudy.cases.pairing import Pairing
 from understudy.cli.argv import PRESENCE_HELP
+from understudy.evaluate.offline import PAPER_ACTIONS
 from understudy.evaluate.offline import load_cases as load_logged_cases
 from understudy.learn.experiment import (
     ExperimentResult,
@@ -29,9 +31,15 @@ from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, S
 __all__ = ["experiment", "load_cases", "plot_fitness"]
 
 
-def load_cases(paths: Sequence[Path]) -> list[Case]:
-    """Every kick/dash/turn case of these logs, in order; malformed lines reported on stderr."""
-    cases, summaries = load_logged_cases(paths)
+def load_cases(
+    paths: Sequence[Path],
+    *,
+    actions: Collection[str] | None = PAPER_ACTIONS,
+    pairing: Pairing = Pairing.EACH_COMMAND,
+) -> list[Case]:
+    """Every case of these logs (of `actions`, paired by `pairing`), in order; malformed lines
+    reported on stderr."""
+    cases, summaries = load_logged_cases(paths, actions=actions, pairing=pairing)
     for s in summaries:
         if s.malformed:
             typer.echo(

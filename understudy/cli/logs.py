@@ -15,6 +15,7 @@ from understudy.cases.from_game import from_game as rebuild_from_game
 from understudy.cases.limits import LogTooLarge
 from understudy.cases.pairing import Pairing, summarise
 from understudy.cases.rcg import RcgFormatError
+from understudy.cli.evaluate import PairingOpt
 from understudy.cli.weights import resolve_weights
 from understudy.evaluate.conflicts import find_conflicts, observe
 from understudy.evaluate.phases import infer_arrivals
@@ -26,7 +27,7 @@ app = typer.Typer(help="Inspect .lsf logs.", no_args_is_help=True)
 @app.command("summary")
 def summary(
     logs: list[Path] = typer.Argument(..., exists=True, dir_okay=False, help=".lsf or .lsf.gz"),
-    pairing: Pairing = typer.Option(Pairing.EACH_COMMAND, help="how commands pair with sees"),
+    pairing: Pairing = PairingOpt,
     as_json: bool = typer.Option(False, "--json", help="print one JSON list"),
 ) -> None:
     """Messages by kind, sees, commands by kind, cases, sees without a command, malformed lines."""
@@ -194,6 +195,7 @@ def conflicts(
         0.0, min=0.0, help="metres: positions snapped to this grid (0: as the server sent them)"
     ),
     examples: int = typer.Option(5, min=0, max=20, help="input groups shown"),
+    pairing: Pairing = PairingOpt,
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
 ) -> None:
     """Cases whose inputs are the same but whose actions differ, by action, with examples, and
@@ -201,14 +203,14 @@ def conflicts(
     leaves unexplained."""
     try:
         w = resolve_weights(weights, agent)
-        observed = [o for p in logs for o in observe(p)[0]]
+        observed = [o for p in logs for o in observe(p, pairing)[0]]
     except (ValueError, LogTooLarge) as e:
         typer.echo(f"error: {e}", err=True)
         raise typer.Exit(1) from None
     types = frozenset(t for t, v in zip(OBJECT_TYPES, w.values, strict=True) if v > 0)
     report = find_conflicts(observed, types, grid, examples)
     if as_json:
-        typer.echo(json.dumps(report.to_json(), indent=2))
+        typer.echo(json.dumps({"pairing": str(pairing), **report.to_json()}, indent=2))
         return
     table = Table("action", "cases", "conflicting", "share")
     for kind, (n, c) in sorted(report.by_action.items()):

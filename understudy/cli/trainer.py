@@ -14,7 +14,9 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from understudy.cases.pairing import Pairing
 from understudy.cli.argv import PRESENCE_HELP
+from understudy.cli.evaluate import ActionsOpt, PairingOpt, parse_actions
 from understudy.cli.experiment import load_cases
 from understudy.learn.ga import GASettings
 from understudy.learn.ga import Progress as GAProgress
@@ -79,6 +81,8 @@ def train_command(
     features: bool = typer.Option(
         False, "--features", help="learn the context features' weights too (a genome of 12)"
     ),
+    actions: str = ActionsOpt,
+    pairing: Pairing = PairingOpt,
     as_json: bool = typer.Option(False, "--json"),
 ) -> None:
     """Learn weights locally from logs, with a progress bar; print them and their test scores."""
@@ -91,8 +95,9 @@ def train_command(
         )  # fmt: skip
     except ValueError as e:
         raise typer.BadParameter(str(e)) from None
-    tr = load_cases(train_logs)
-    te = None if not test_logs else load_cases(test_logs)
+    kinds = parse_actions(actions)
+    tr = load_cases(train_logs, actions=kinds, pairing=pairing)
+    te = None if not test_logs else load_cases(test_logs, actions=kinds, pairing=pairing)
     cases = Cases([c.scene for c in tr], [c.action for c in tr], [c.context for c in tr])
     tcases = (
         None
@@ -116,6 +121,8 @@ def train_command(
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(2) from None
     out = {
+        "pairing": str(pairing),
+        "actions": "all" if kinds is None else list(kinds),
         "weights": {**t.weights.to_mapping(), **t.weights.feature_mapping()},
         "validation_fitness": t.ga.fitness,
         "generations": t.ga.generations,

@@ -38,7 +38,7 @@ from typing import Final
 
 from understudy.cases.context import CaseContext, ContextTracker
 from understudy.cases.lsf import LogReader
-from understudy.cases.pairing import CONTEXT_SKIM, LogSummary, cases_from_entries
+from understudy.cases.pairing import CONTEXT_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import Command
 from understudy.soccer.scene import OBJECT_TYPES, ObjectType, Scene
 
@@ -106,13 +106,16 @@ def inputs(scene: Scene, types: frozenset[ObjectType], grid: float = 0.0) -> tup
     return tuple(sorted(out))
 
 
-def observe(path: str | Path) -> tuple[list[Observed], LogSummary]:
-    """Every case of a log (each command with the latest see before it), with its context."""
+def observe(
+    path: str | Path, pairing: Pairing = Pairing.EACH_COMMAND
+) -> tuple[list[Observed], LogSummary]:
+    """Every case of a log, paired by `pairing` (by default each command with the latest see
+    before it), with its context."""
     reader = LogReader(path, skim=CONTEXT_SKIM)
     summary = LogSummary(str(path))
     observed = [
         Observed(c.scene, c.action, context_values(c.scene, c.context), c.see_text, c.line)
-        for c in cases_from_entries(reader, summary, context=ContextTracker())
+        for c in cases_from_entries(reader, summary, pairing=pairing, context=ContextTracker())
     ]
     summary.player = reader.player
     summary.malformed = len(reader.errors)
