@@ -98,19 +98,6 @@ class Retrieval:
     async def close(self) -> None:
         await self.http.aclose()
 
-    async def action(
-        self,
-        case_base: str,
-        see: str,
-        team: str,
-        side: str | None,
-        timeout: float,
-        context: CaseContext | None = None,
-    ) -> Command:
-        """The imitator's command for this see of a player of `team` on `side` (with what it
-        knew beside the see, for the context features), within `timeout` seconds."""
-        return (await self.answer(case_base, see, team, side, timeout, context)).command
-
     async def answer(
         self,
         case_base: str,
@@ -120,7 +107,9 @@ class Retrieval:
         timeout: float,
         context: CaseContext | None = None,
     ) -> Answer:
-        """As `action`, with the extras to send beside the command (bounded, module text)."""
+        """The imitator's answer to this see of a player of `team` on `side` (with what it
+        knew beside the see, for the context features), within `timeout` seconds: the command
+        and the extras to send beside it (bounded, module text)."""
         body: dict[str, Any] = {
             "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
         }  # fmt: skip

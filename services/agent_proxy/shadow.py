@@ -126,12 +126,14 @@ class Shadow:
     ) -> None:
         p.stats.queries += 1
         try:
-            cmd = await self.retrieval.action(case_base, text, team, side, self.timeout_s, context)
+            answer = await self.retrieval.answer(
+                case_base, text, team, side, self.timeout_s, context
+            )
         except RetrievalFailed as e:
             p.stats.fallbacks[e.reason] += 1
             return
-        p.score.predicted(see, cmd.kind)
-        p.stats.answer(time.monotonic() - t0, cmd, late=p.clock.cycles > cycle)
+        p.score.predicted(see, answer.command.kind)
+        p.stats.answer(time.monotonic() - t0, answer.command, late=p.clock.cycles > cycle)
 
     async def drain(self) -> None:
         """Wait for the queries still in flight."""

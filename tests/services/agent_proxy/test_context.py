@@ -9,7 +9,7 @@ from typing import Any, cast
 import httpx
 
 from services.agent_proxy.relay import Session
-from services.agent_proxy.retrieval import Retrieval
+from services.agent_proxy.retrieval import Answer, Retrieval
 from services.agent_proxy.shadow import Shadow
 from tests.conftest import pitch_match
 from understudy.cases.context import CaseContext
@@ -28,10 +28,10 @@ async def test_the_query_body_holds_the_context() -> None:
     http = httpx.AsyncClient(base_url="http://x", transport=httpx.MockTransport(answer))
     r = Retrieval(http)
     context = CaseContext(play_mode="play_on", last_action=Command("turn", (30.0,)))
-    assert await r.action("k", "(see 0 ((b) 1 0))", "A", "l", 1.0, context) == Command(
+    assert (await r.answer("k", "(see 0 ((b) 1 0))", "A", "l", 1.0, context)).command == Command(
         "dash", (50.0,)
     )
-    await r.action("k", "(see 0 ((b) 1 0))", "A", "l", 1.0)
+    await r.answer("k", "(see 0 ((b) 1 0))", "A", "l", 1.0)
     await http.aclose()
     assert CaseContext.from_json(bodies[0]["context"]) == context
     assert "context" not in bodies[1]
@@ -43,12 +43,12 @@ class _Recorder:
     def __init__(self) -> None:
         self.contexts: list[CaseContext | None] = []
 
-    async def action(
+    async def answer(
         self, case_base: str, see: str, team: str, side: str | None, timeout: float,
         context: CaseContext | None = None,
-    ) -> Command:  # fmt: skip
+    ) -> Answer:  # fmt: skip
         self.contexts.append(context)
-        return Command("dash", (50.0,))
+        return Answer(Command("dash", (50.0,)))
 
 
 async def test_the_shadow_sends_each_see_the_context_a_case_gets() -> None:

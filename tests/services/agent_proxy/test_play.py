@@ -247,7 +247,9 @@ async def test_an_answer_that_lands_in_the_next_cycle(
     not a fallback), `fallback` the safe command (no_time) without asking."""
     async with joined_player(service, late) as (im, server, retrieval):
         expected = {
-            LatePolicy.SEND: await retrieval.action("TeamA_1", WARM_SEE, "Imitators", "l", 5.0),
+            LatePolicy.SEND: (
+                await retrieval.answer("TeamA_1", WARM_SEE, "Imitators", "l", 5.0)
+            ).command,
             LatePolicy.FALLBACK: safe_command(parse_see(WARM_SEE, "Imitators")),
         }[late]
         here = ("127.0.0.1", server.port)
@@ -284,7 +286,7 @@ async def test_the_players_reuse_is_the_services_reuse_setting(
     for reuse in ("adapted", "verbatim"):
         retrieval = Retrieval.connect(service.url, service.token, k=1, reuse=reuse)
         try:
-            got = [await retrieval.action(name, s, "Imitators", "l", 5.0) for s in sees]
+            got = [(await retrieval.answer(name, s, "Imitators", "l", 5.0)).command for s in sees]
         finally:
             await retrieval.close()
         for s, cmd in zip(sees, got, strict=True):
