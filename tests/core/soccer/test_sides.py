@@ -48,8 +48,18 @@ def test_the_left_side_and_an_unknown_side_keep_the_servers_names() -> None:
     assert (own_goal("l"), own_goal("r")) == ("g l", "g r")
 
 
+def _facing(angle: float | None) -> float | None:
+    # -180 and 180 are one facing: the server's normalize_angle gives either, by the side's
+    # arithmetic
+    return 180.0 if angle == -180.0 else angle
+
+
 def _objects(scene: Scene) -> Counter[object]:
-    return Counter(scene.objects)  # the server's order of landmarks is absolute: compare as sets
+    # the server's order of landmarks is absolute: compare as sets
+    return Counter(
+        o._replace(body_dir=_facing(o.body_dir), head_dir=_facing(o.head_dir))
+        for o in scene.objects
+    )
 
 
 _xy = st.tuples(st.floats(-50, 50), st.floats(-32, 32)).map(
