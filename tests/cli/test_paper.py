@@ -12,6 +12,7 @@ def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
     out = tmp_path / "paper"
     args = ["--matches", "2", "--cycles", "150", "--runs", "2", "--generations", "2"]
     args += ["--population", "4", "--base", "40", "--validation", "60", "--test-size", "60"]
+    args += ["--dagger", "1"]
     r = understudy("paper", "--out", str(out), "--agents", "chaseball,two-role", *args, "--json")
     assert r.returncode == 0, r.stderr
     body = json.loads(r.stdout)
@@ -38,12 +39,18 @@ def test_paper_records_trains_and_writes_the_tables(tmp_path: Path) -> None:
             "ball_unseen", "far_off_centre", "far_centred", "within_reach"
         }  # fmt: skip
         assert a["live"]["teams"] == ["Understudy", "Krislets"]
+        # a DAgger round after it: the live match's sees, labelled by the puppet, grew the bases
+        first, second = a["live"]["dagger"]
+        assert first["live_fidelity"] == live and (first["round"], second["round"]) == (1, 2)
+        assert all(second["cases_after"][u] > first["cases_after"][u] for u in first["cases_after"])
+        assert second["live_fidelity"]["paired"] > 0
     md = (out / "paper.md").read_text()
     for heading in ("## Table 1", "## Table 2", "## Table 3"):
         assert heading in md
     assert "| ChaseBall |" in md and "83.22%" in md  # ours beside the paper's
     assert "| NewKrislet (attacker/defender) | learned |" in md
     assert "## Live fidelity" in md and "| ChaseBall | " in md.split("## Live fidelity")[1]
+    assert "| ChaseBall | 2 | " in md.split("### DAgger")[1]
 
 
 def test_paper_refuses_an_unknown_agent_and_too_few_cases(tmp_path: Path) -> None:

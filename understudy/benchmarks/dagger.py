@@ -13,9 +13,11 @@ are taught to it round after round.
 from __future__ import annotations
 
 import json
+import shutil
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -45,12 +47,24 @@ def _serve_version(url: str, token: str, name: str, version: int, weights: Weigh
             },
             timeout=600,
         )
-        r.raise_for_status()
-        if r.json().get("case_base_version", version) >= version:
-            return
+        # 409: the version it serves still holds no case (a base the last round first taught)
+        if r.status_code != 409:
+            r.raise_for_status()
+            if r.json().get("case_base_version", version) >= version:
+                return
         if time.monotonic() > deadline:
             raise RuntimeError(f"case base {name} version {version} was not served in time")
         time.sleep(0.1)  # polling for a condition, bounded by the deadline
+
+
+@contextmanager
+def _workdir(folder: Path | None) -> Iterator[Path]:
+    if folder is not None:
+        folder.mkdir(parents=True, exist_ok=True)
+        yield folder
+        return
+    with tempfile.TemporaryDirectory(prefix="understudy-bench-dagger-") as tmp:
+        yield Path(tmp)
 
 
 def run_rounds(
@@ -61,11 +75,18 @@ def run_rounds(
     weights: Weights | None = None,
     sources: Callable[[int], list[Path]] = shared_logs,
     moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
+    case_base: str = "Carleton_{unum}",
+    original: str = "krislet",
+    noise: bool = True,
+    folder: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """`rounds` rounds of a fast match (`cycles`, `players` a side) and the import of its
-    labelled sees; per round the live fidelity, the labelled cases added and each case base's
-    size after the import. `sources(unum)` are the logs each case base starts from."""
+    labelled sees; per round the live fidelity, the score, the imitators' action mix, the
+    labelled cases added and each case base's size after the import. `sources(unum)` are the
+    logs each case base (`case_base`, by uniform number) starts from; `original` is the
+    built-in agent each imitator has as its puppet. The rounds' logs, labelled sees and store
+    stay in `folder` when given (its store is made afresh), else in a temporary folder."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -76,22 +97,25 @@ def run_rounds(
         "weights": weights.to_mapping(),
         "rounds": [],
     }
-    with tempfile.TemporaryDirectory(prefix="understudy-bench-dagger-") as tmp_dir:
-        tmp = Path(tmp_dir)
+    with _workdir(folder) as tmp:
+        (tmp / "dagger.db").unlink(missing_ok=True)
+        shutil.rmtree(tmp / "aggregate", ignore_errors=True)  # an earlier run's labelled sees
         db = f"sqlite+aiosqlite:///{tmp}/dagger.db"
-        token = _fill(db, players, None, log, sources)
+        token = _fill(db, players, None, log, sources, name=case_base)
         headers = {"Authorization": f"Bearer {token}"}
         with running_server(db, ADMIN, workers=1, preload=True, timeout=600) as url:
             sizes = {}
             for unum in range(1, players + 1):
-                r = httpx.get(url + f"/case-bases/Carleton_{unum}", headers=headers, timeout=60)
+                name = case_base.format(unum=unum)
+                r = httpx.get(url + f"/case-bases/{name}", headers=headers, timeout=60)
                 r.raise_for_status()
                 sizes[unum] = r.json()["cases"]
-                _serve_version(url, token, f"Carleton_{unum}", r.json()["version"], weights)
+                if sizes[unum]:  # an empty base answers 409 until a round teaches it
+                    _serve_version(url, token, name, r.json()["version"], weights)
             result["initial_cases"] = sizes
             for n in range(rounds):
                 pattern = str(tmp / "aggregate" / f"Understudy_{{unum}}.round{n + 1}.lsf")
-                _, summary, stats = _imitation_match(
+                figures, summary, stats = _imitation_match(
                     tmp / f"round{n + 1}",
                     url,
                     token,
@@ -99,12 +123,14 @@ def run_rounds(
                     players,
                     cycles,
                     True,
-                    True,
+                    noise,
                     True,
                     n,
                     log,
                     moves=moves,
                     aggregate=pattern,
+                    case_base=case_base,
+                    original=original,
                 )
                 fidelity = stats.get("live_fidelity")
                 added, sizes = {}, {}
@@ -112,8 +138,9 @@ def run_rounds(
                     path = Path(pattern.format(unum=unum))
                     if not path.exists():
                         continue
+                    name = case_base.format(unum=unum)
                     r = httpx.post(
-                        url + f"/case-bases/Carleton_{unum}/logs",
+                        url + f"/case-bases/{name}/logs",
                         headers=headers,
                         files=[("files", (path.name, path.read_bytes()))],
                         timeout=600,
@@ -122,11 +149,13 @@ def run_rounds(
                     body = r.json()
                     added[unum] = sum(f.get("cases", 0) or 0 for f in body["files"])
                     sizes[unum] = body["case_base"]["cases"]
-                    name = f"Carleton_{unum}"
-                    _serve_version(url, token, name, body["case_base"]["version"], weights)
+                    if sizes[unum]:
+                        _serve_version(url, token, name, body["case_base"]["version"], weights)
                 entry = {
                     "round": n + 1,
                     "score": summary["score"],
+                    "teams": figures["teams"],
+                    "imitator_mix": figures["imitator_mix"],
                     "live_fidelity": fidelity,
                     "cases_added": added,
                     "cases_after": sizes,

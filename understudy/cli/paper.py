@@ -7,8 +7,10 @@ cases, k = 1, equal / expert / learned weights over seeded GA runs with paired t
 whole base (every training case, every test case, equal and expert weights). Then, with
 `--live` (the default), live fidelity: imitators answering from the whole training base (expert
 weights) play a fast match against Krislets, each with the agent itself as its puppet, which
-says what the original does on every see the imitator gets. The tables go to `OUT/paper.md`
-and `OUT/paper.json`, our figures beside the paper's.
+says what the original does on every see the imitator gets; with `--dagger N`, N more matches,
+each from case bases grown by the last one's sees labelled with the puppet's answers (the
+states the imitator visits, which the original's own logs never show). The tables go to
+`OUT/paper.md` and `OUT/paper.json`, our figures beside the paper's.
 """
 
 from __future__ import annotations
@@ -71,34 +73,33 @@ def _whole_base(train: list[Any], test: list[Any], agent: str) -> dict[str, Any]
     return out
 
 
-def _live(agent: str, recorded: list[list[Path]], out: Path, players: int, cycles: int) -> Any:
-    """The imitators' live fidelity against the agent as puppet, and the match's score."""
-    from services.processes import running_server
-    from understudy.benchmarks.play import ADMIN, _fill, _imitation_match
+def _live(
+    agent: str, recorded: list[list[Path]], out: Path, players: int, cycles: int, dagger: int
+) -> Any:
+    """The imitators' live fidelity against the agent as puppet, and the match's score; with
+    `dagger` rounds after it, each round's, the labelled sees of one round taught to the next."""
+    from understudy.benchmarks.dagger import run_rounds
 
     team = _TEAM_NAME[agent]
     by_unum = {
         u: [p for logs in recorded[:-1] for p in logs if p.name == f"{team}_{u}.lsf"]
         for u in range(1, players + 1)
     }
-    folder = out / "live" / agent
-    folder.mkdir(parents=True, exist_ok=True)
-    db = f"sqlite+aiosqlite:///{folder / 'cases.db'}"
-    (folder / "cases.db").unlink(missing_ok=True)
-    token = _fill(db, players, None, _quiet, sources=by_unum.__getitem__, name=team + "_{unum}")
-    with running_server(db, ADMIN, workers=1, preload=True, timeout=600) as url:
-        figures, _, _ = _imitation_match(
-            folder, url, token, expert_weights(agent), players, cycles, True, False, True, 0,
-            _quiet, moves=recorded[0][0].parent / (team + "_{unum}.lsf"),
-            case_base=team + "_{unum}", original=_AGENT_OF.get(agent, agent),
-        )  # fmt: skip
-    return {
-        "live_fidelity": figures["live_fidelity"],
-        "score": figures["score"],
-        "teams": figures["teams"],
-        "imitator_mix": figures["imitator_mix"],
-        "cycles": cycles,
-    }
+    result = run_rounds(
+        rounds=1 + dagger, players=players, cycles=cycles, weights=expert_weights(agent),
+        sources=by_unum.__getitem__, moves=recorded[0][0].parent / (team + "_{unum}.lsf"),
+        case_base=team + "_{unum}", original=_AGENT_OF.get(agent, agent), noise=False,
+        folder=out / "live" / agent, log=_quiet,
+    )  # fmt: skip
+    first = result["rounds"][0]
+    live = {k: first[k] for k in ("live_fidelity", "score", "teams", "imitator_mix")}
+    live["cycles"] = cycles
+    if dagger:
+        live["dagger"] = [
+            {k: r[k] for k in ("round", "live_fidelity", "score", "imitator_mix", "cases_after")}
+            for r in result["rounds"]
+        ]
+    return live
 
 
 def _quiet(_: str) -> None:
@@ -119,6 +120,12 @@ def paper(
     test_size: int = typer.Option(3000, min=1, help="test cases per run (the paper: 3,000)"),
     live: bool = typer.Option(
         True, help="play the imitators with the agent as puppet and report live fidelity"
+    ),
+    dagger: int = typer.Option(
+        0,
+        min=0,
+        help="DAgger rounds after the live match: its sees, labelled by the puppet, join the "
+        "case bases and the imitators play again",
     ),
     as_json: bool = typer.Option(False, "--json", help="print paper.json's object"),
 ) -> None:
@@ -168,7 +175,7 @@ def paper(
         }
         if live:
             typer.echo(f"{agent}: imitators against Krislets, the agent as puppet", err=True)
-            results[agent]["live"] = _live(agent, recorded, out, players, cycles)
+            results[agent]["live"] = _live(agent, recorded, out, players, cycles, dagger)
         results[agent]["seconds"] = time.monotonic() - start
     description = (
         f"{matches} fast matches of {cycles} cycles per agent on the pitch, {players} a side "
@@ -180,6 +187,12 @@ def paper(
             " Live: one fast match of imitators (the whole training base, expert weights, "
             "k = 5) against Krislets, each with the agent as its puppet."
             if live
+            else ""
+        )
+        + (
+            f" Then {dagger} DAgger rounds: each match's sees, labelled with the puppet's "
+            "answers, join the case bases the next match plays from."
+            if live and dagger
             else ""
         )
     )

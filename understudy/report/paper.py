@@ -225,7 +225,26 @@ def live_section(results: Mapping[str, Mapping[str, Any]]) -> list[str]:
             f"{_pct(reach.get('kind'))}, {reach.get('count', 0)} | "
             f"{live['teams'][0]} {live['score'][0]}–{live['score'][1]} {live['teams'][1]} |"
         )
-    return [*out, ""]
+    out.append("")
+    taught = [(a, live["dagger"]) for a, live in played if live.get("dagger")]
+    if taught:
+        out += [
+            "### DAgger: each round plays from the case bases the last round's labelled sees grew",
+            "",
+            "| agent | round | kind | kind and parameters | score | cases after (all players) |",
+            "| --- | --- | --- | --- | --- | --- |",
+        ]
+        for agent, rounds in taught:
+            name = PAPER.get(agent, {}).get("name", agent)
+            for r in rounds:
+                f = r["live_fidelity"] or {}
+                out.append(
+                    f"| {name} | {r['round']} | {_pct(f.get('kind'))} | "
+                    f"{_pct(f.get('kind_params'))} | {r['score'][0]}–{r['score'][1]} | "
+                    f"{sum(r['cases_after'].values()):,} |"
+                )
+        out.append("")
+    return out
 
 
 def _p(v: float | None) -> str:
