@@ -53,8 +53,9 @@ def parse_actions(text: str) -> tuple[str, ...] | None:
 ActionsOpt = typer.Option(",".join(PAPER_ACTIONS), help="kinds kept and scored, or 'all'")
 PairingOpt = typer.Option(
     Pairing.EACH_COMMAND,
-    help="how commands pair with sees (answer: a case per see, from its first datagram: the body"
-    " command, and the neck, view, attention and say beside it)",
+    help="how commands pair with sees: each-command (every action command with the latest see"
+    " before it), first-command (only the first after each see), answer (a case per see from its"
+    " first datagram: the body command, with the neck, view, attention and say beside it)",
 )
 
 
