@@ -331,9 +331,11 @@ async def _play(
             "puppets": [p.to_json() for p in puppets],
         }
         f = fidelity["live_fidelity"]
+        fell = f["by_source"]["fallback"]
         say(
             f"live fidelity against the puppets: kind {f['kind']} kind+params "
-            f"{f['kind_params']} over {f['paired']} sees ({f['original_silent']} unanswered)"
+            f"{f['kind_params']} over {f['paired']} sees ({f['original_silent']} unanswered); "
+            f"{fell['count']} of them answered by the safe command (kind {fell['kind']})"
         )
     return {
         "mode": "play",

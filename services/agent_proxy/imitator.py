@@ -366,7 +366,7 @@ class Imitator(asyncio.DatagramProtocol):
             cmd = safe_command(scene)
         self._send(cmd, *extras)
         if self.puppet is not None:
-            self.puppet.fidelity.imitator(see, cmd)
+            self.puppet.fidelity.imitator(see, cmd, fallback=reason is not None)
         self.stats.answer(
             time.monotonic() - t0,
             cmd,

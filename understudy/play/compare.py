@@ -52,27 +52,33 @@ def fidelity_sum(parts: list[dict[str, Any]]) -> dict[str, Any] | None:
     if not parts:
         return None
     counts = {k: 0 for k in ("sees", "paired", "original_silent", "imitator_silent")}
-    by: dict[str, list[float]] = {}  # situation: [count, kind agreeing, kind+params agreeing]
+    # per situation and per source: [count, kind agreeing, kind+params agreeing]
+    by: dict[str, dict[str, list[float]]] = {"by_situation": {}, "by_source": {}}
     for f in parts:
         for k in counts:
             counts[k] += f[k]
-        for name, sit in f["by_situation"].items():
-            t = by.setdefault(name, [0, 0.0, 0.0])
-            t[0] += sit["count"]
-            t[1] += (sit["kind"] or 0) * sit["count"]
-            t[2] += (sit["kind_params"] or 0) * sit["count"]
+        for split, tallies in by.items():
+            for name, sit in f.get(split, {}).items():
+                t = tallies.setdefault(name, [0, 0.0, 0.0])
+                t[0] += sit["count"]
+                t[1] += (sit["kind"] or 0) * sit["count"]
+                t[2] += (sit["kind_params"] or 0) * sit["count"]
 
     def share(x: float, n: float) -> float | None:
         return round(x / n, 4) if n else None
 
-    n = sum(t[0] for t in by.values())
+    situations = by["by_situation"].values()
+    n = sum(t[0] for t in situations)
     return {
         **counts,
-        "kind": share(sum(t[1] for t in by.values()), n),
-        "kind_params": share(sum(t[2] for t in by.values()), n),
-        "by_situation": {
-            k: {"count": t[0], "kind": share(t[1], t[0]), "kind_params": share(t[2], t[0])}
-            for k, t in by.items()
+        "kind": share(sum(t[1] for t in situations), n),
+        "kind_params": share(sum(t[2] for t in situations), n),
+        **{
+            split: {
+                k: {"count": t[0], "kind": share(t[1], t[0]), "kind_params": share(t[2], t[0])}
+                for k, t in tallies.items()
+            }
+            for split, tallies in by.items()
         },
     }
 

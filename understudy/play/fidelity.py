@@ -13,8 +13,11 @@ The pairing, per see the imitator (and so the puppet) received:
   imitator never answered (the match ended first) in `imitator_silent`.
 
 Each scored pair counts for `kind` (the same command kind) and `kind_params`
-(`understudy.reuse.agreement.agree`: the same effect within the tolerances), overall and by
-the see's `situation` (ball unseen, far off-centre, far centred, within reach).
+(`understudy.reuse.agreement.agree`: the same effect within the tolerances), overall, by
+the see's `situation` (ball unseen, far off-centre, far centred, within reach) and by the
+answer's `source`: `retrieved` (the retrieval answer) or `fallback` (the safe command, sent
+when the answer was missing or late: what the machine's load costs, apart from what the
+imitation gets wrong).
 
 In synch (fast) mode an agent answers the cycle's see before its `(done)`, so the pairing is
 exact. In real time an agent that decides on `sense_body` rather than on `see` (the built-in
@@ -30,6 +33,8 @@ is scored.
 >>> f.imitator(n, Command("dash", (52.0,)))
 >>> f.to_json()["kind_params"], f.to_json()["by_situation"]["far_centred"]["count"]
 (1.0, 1)
+>>> f.to_json()["by_source"]["fallback"]["count"]
+0
 """
 
 from __future__ import annotations
@@ -43,9 +48,10 @@ from understudy.evaluate.situations import SITUATIONS
 from understudy.protocol import BODY_KINDS, Command
 from understudy.reuse.agreement import agree
 
-__all__ = ["BODY_KINDS", "MAX_OPEN", "LiveFidelity"]
+__all__ = ["BODY_KINDS", "MAX_OPEN", "SOURCES", "LiveFidelity"]
 
 MAX_OPEN: Final = 16
+SOURCES: Final = ("retrieved", "fallback")
 
 
 @dataclass
@@ -75,6 +81,7 @@ class _Open:
     situation: str
     imitator: Command | None = None
     original: Command | None = None
+    source: str = SOURCES[0]
     closed: bool = False  # the next see has come: the original's answer can no longer come
 
 
@@ -87,6 +94,7 @@ class LiveFidelity:
         self.imitator_silent = 0
         self.original_commands: Counter[str] = Counter()
         self.tallies = {s: _Tally() for s in SITUATIONS}
+        self.sources = {s: _Tally() for s in SOURCES}
         self._open: dict[int, _Open] = {}
 
     def see(self, situation: str) -> int:
@@ -110,12 +118,13 @@ class LiveFidelity:
         o.original = cmd
         self._score(self.sees)
 
-    def imitator(self, see: int, cmd: Command) -> None:
-        """The imitator answered see number `see` with `cmd`."""
+    def imitator(self, see: int, cmd: Command, fallback: bool = False) -> None:
+        """The imitator answered see number `see` with `cmd` (`fallback`: the safe command)."""
         o = self._open.get(see)
         if o is None or o.imitator is not None:
             return
         o.imitator = cmd
+        o.source = SOURCES[1] if fallback else SOURCES[0]
         self._score(see)
 
     def finish(self) -> None:
@@ -145,10 +154,11 @@ class LiveFidelity:
         if o.imitator is None or o.original is None:
             return
         del self._open[n]
-        t = self.tallies[o.situation]
-        t.count += 1
-        t.kind += o.imitator.kind == o.original.kind
-        t.kind_params += agree(o.imitator, o.original)
+        same, effect = o.imitator.kind == o.original.kind, agree(o.imitator, o.original)
+        for t in (self.tallies[o.situation], self.sources[o.source]):
+            t.count += 1
+            t.kind += same
+            t.kind_params += effect
 
     @classmethod
     def combined(cls, parts: Iterable[LiveFidelity]) -> LiveFidelity:
@@ -161,6 +171,8 @@ class LiveFidelity:
             out.original_commands.update(p.original_commands)
             for s, t in p.tallies.items():
                 out.tallies[s].add(t)
+            for s, t in p.sources.items():
+                out.sources[s].add(t)
         return out
 
     def to_json(self) -> dict[str, Any]:
@@ -176,5 +188,6 @@ class LiveFidelity:
             "kind": overall["kind"],
             "kind_params": overall["kind_params"],
             "by_situation": {s: t.to_json() for s, t in self.tallies.items()},
+            "by_source": {s: t.to_json() for s, t in self.sources.items()},
             "original_commands": dict(sorted(self.original_commands.items())),
         }

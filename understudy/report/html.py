@@ -266,11 +266,14 @@ def _imitation(f: Mapping[str, Any]) -> str:
 def _fidelity(lf: Mapping[str, Any] | None) -> str:
     if not lf:
         return ""
+    parts = [*(lf.get("by_situation") or {}).items()]
+    sources = {"retrieved": "answered by retrieval", "fallback": "the safe command (no answer)"}
+    parts += [(sources.get(k, k), v) for k, v in (lf.get("by_source") or {}).items()]
     rows = [
         [escape(k.replace("_", " ")), f"{v['count']:,}", _num(v["kind"]), _num(v["kind_params"])]
-        for k, v in (lf.get("by_situation") or {}).items()
+        for k, v in parts
     ]
-    table = _table(["situation", "sees", "kind", "kind and parameters"], rows, {1, 2, 3})
+    table = _table(["situation, or answer", "sees", "kind", "kind and parameters"], rows, {1, 2, 3})
     return (
         f"<p>Live fidelity: each imitator had the built-in Krislet as its puppet, fed the very "
         f"messages the imitator got; on {lf.get('paired', 0):,} of the imitators' own sees the "

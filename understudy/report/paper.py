@@ -213,16 +213,19 @@ def live_section(results: Mapping[str, Mapping[str, Any]]) -> list[str]:
         "## Live fidelity (the imitator's command against the original's, on the imitator's "
         "own sees)",
         "",
-        "| agent | sees paired | kind | kind and parameters | within reach (kind, n) | score |",
-        "| --- | --- | --- | --- | --- | --- |",
+        "| agent | sees paired | kind | kind and parameters | within reach (kind, n) | "
+        "answered by retrieval (kind, n) | score |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
     ]
     for agent, live in played:
         f = live["live_fidelity"] or {}
         reach = f.get("by_situation", {}).get("within_reach", {})
+        retrieved = f.get("by_source", {}).get("retrieved", {})
         out.append(
             f"| {PAPER.get(agent, {}).get('name', agent)} | {f.get('paired', 0):,} | "
             f"{_pct(f.get('kind'))} | {_pct(f.get('kind_params'))} | "
             f"{_pct(reach.get('kind'))}, {reach.get('count', 0)} | "
+            f"{_pct(retrieved.get('kind'))}, {retrieved.get('count', 0)} | "
             f"{live['teams'][0]} {live['score'][0]}–{live['score'][1]} {live['teams'][1]} |"
         )
     out.append("")

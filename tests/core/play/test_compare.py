@@ -6,6 +6,8 @@ from __future__ import annotations
 import pytest
 
 from understudy.play import compare
+from understudy.play.fidelity import LiveFidelity
+from understudy.protocol import Command
 
 
 def summary(score: list[int], teams: list[str], near: int, kicks: int) -> dict[str, object]:
@@ -49,3 +51,18 @@ def test_one_match_has_no_interval() -> None:
         "n": 1,
         "values": [3.0],
     }
+
+
+def test_matches_live_fidelity_adds_up_by_situation_and_by_source() -> None:
+    parts = []
+    for fallback in (False, True):
+        f = LiveFidelity()
+        n = f.see("far_off_centre")
+        f.original(Command("turn", (3.0,)))
+        f.imitator(n, Command("dash" if fallback else "turn", (3.0,)), fallback=fallback)
+        parts.append(f.to_json())
+    j = compare.fidelity_sum(parts)
+    assert j is not None and (j["paired"], j["kind"]) == (2, 0.5)
+    assert j["by_situation"]["far_off_centre"] == {"count": 2, "kind": 0.5, "kind_params": 0.5}
+    assert j["by_source"]["retrieved"] == {"count": 1, "kind": 1.0, "kind_params": 1.0}
+    assert j["by_source"]["fallback"] == {"count": 1, "kind": 0.0, "kind_params": 0.0}

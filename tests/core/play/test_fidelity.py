@@ -58,3 +58,20 @@ def test_teams_add_up() -> None:
         f.imitator(n, cmd)
     j = LiveFidelity.combined([a, b]).to_json()
     assert (j["sees"], j["paired"], j["kind"]) == (2, 2, 0.5)
+
+
+def test_fallbacks_are_scored_apart_from_retrieved_answers() -> None:
+    # a safe command sent for a missing or late answer is what load costs, not the imitation
+    a, b = LiveFidelity(), LiveFidelity()
+    for f in (a, b):
+        n = f.see("far_off_centre")
+        f.original(TURN)
+        f.imitator(n, TURN)
+        m = f.see("far_off_centre")
+        f.original(TURN)
+        f.imitator(m, DASH, fallback=True)
+    for j in (a.to_json(), LiveFidelity.combined([a, b]).to_json()):
+        assert j["kind"] == 0.5
+        assert j["by_source"]["retrieved"]["kind"] == 1.0
+        assert j["by_source"]["fallback"]["kind"] == 0.0
+    assert LiveFidelity.combined([a, b]).to_json()["by_source"]["fallback"]["count"] == 2

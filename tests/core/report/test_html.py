@@ -40,6 +40,10 @@ FIDELITY = {
         "far_centred": {"count": 2, "kind": 0.5, "kind_params": 0.5},
         "within_reach": {"count": 0, "kind": None, "kind_params": None},
     },
+    "by_source": {
+        "retrieved": {"count": 9, "kind": 1.0, "kind_params": 0.8889},
+        "fallback": {"count": 1, "kind": 0.0, "kind_params": 0.0},
+    },
 }
 
 
@@ -65,6 +69,7 @@ def test_live_fidelity_and_the_match_level_comparison_are_in_the_report() -> Non
     }
     html = render_report(figures)
     assert "Live fidelity" in html and "far off centre" in html and "<b>80.0%</b>" in html
+    assert "the safe command (no answer)" in html  # what load cost, apart from the imitation
     assert "Match level: both teams against Sparring" in html
     assert "2.50 [-3.85, 8.85]" in html  # the original's goals for, with its interval
     assert "1.00 [1.00, 1.00]" in html  # the imitators' goals for: no spread

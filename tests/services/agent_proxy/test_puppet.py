@@ -126,6 +126,8 @@ async def test_puppets_live_the_imitators_life(service: RetrievalProcess, tmp_pa
         assert sum(s["count"] for s in f["by_situation"].values()) == f["paired"]
         for s in f["by_situation"].values():
             assert s["count"] == 0 or 0 <= s["kind_params"] <= s["kind"] <= 1
+        # every scored see was answered by retrieval or by the safe command
+        assert sum(s["count"] for s in f["by_source"].values()) == f["paired"]
     # the aggregate logs: the imitator's sees with the puppet's answers, as cases
     from understudy.store.logfiles import parse_log
 
