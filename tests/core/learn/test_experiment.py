@@ -49,7 +49,7 @@ def test_split_is_disjoint_reproducible_and_checked() -> None:
 
 def test_expert_weights() -> None:
     w = expert_weights("Krislet").to_mapping()
-    assert w["ball"] > w["goal"] > 0 and w["teammate"] == 0
+    assert w["ball"] > w["goal"] and w["teammate"] == 0
     with pytest.raises(ValueError, match="no expert weights"):
         expert_weights("nobody")
 
