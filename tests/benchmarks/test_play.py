@@ -91,3 +91,22 @@ def test_fallbacks_group_by_see_phase_and_kicks_by_team(tmp_path: Path) -> None:
         "Krislets": {"kicks": 1, "toward_own_goal": 0, "toward_own_goal_in_play": 0},
         "Understudy": {"kicks": 2, "toward_own_goal": 1, "toward_own_goal_in_play": 1},
     }
+
+
+@pytest.mark.slow
+def test_one_team_base_of_every_players_logs() -> None:
+    if not bench.SHARED.exists():
+        pytest.skip(f"needs the shared Krislet logs in {bench.SHARED}")
+    r = bench.run_bench(
+        players=2, cycles=150, fast=True, baseline=False, bases="team", log=lambda _: None
+    )
+    assert r["bases"] == "team" and list(r["case_bases"]) == ["Carleton"]
+    f = r["teams"]["imitators"]["live_fidelity"]
+    assert f["by_source"]["retrieved"]["count"] > 0  # the imitators were answered from it
+    per_player = bench.run_bench(
+        players=2, cycles=100, fast=True, baseline=False, puppet=False, log=lambda _: None
+    )["case_bases"]
+    assert sorted(per_player) == ["Carleton_1", "Carleton_2"]
+    assert r["case_bases"]["Carleton"] == sum(per_player.values())
+    with pytest.raises(ValueError, match="bases"):
+        bench.run_bench(players=1, cycles=100, bases="league", log=lambda _: None)

@@ -40,6 +40,8 @@ from understudy.retrieve.weights import Weights
 ROOT = Path(__file__).resolve().parents[2]
 SHARED = ROOT.parent / "shared" / "data" / "krislet-classic"
 ADMIN = "bench-play-admin"
+BASES: Final = {"player": "Carleton_{unum}", "team": "Carleton"}
+"""The imitators' case bases: one per uniform number, or one of every player's logs."""
 _KICK_COUNTS: Final = ("kicks", "toward_own_goal", "toward_own_goal_in_play")
 PHASE_BIN_MS: Final = 10
 """See phases are grouped to this (rcssserver's timer step: its sees go out on its ticks)."""
@@ -59,7 +61,8 @@ def _fill(
     name: str = "Carleton_{unum}",
 ) -> str:
     """A migrated store at `db` with a team and, per uniform number, case base `name` of that
-    player's logs (`sources`), repeated up to `cases` when given; the team's token."""
+    player's logs (`sources`), repeated up to `cases` when given; the team's token. A `name`
+    without `{unum}` is one case base of every player's logs."""
     from understudy.store.engine import migrate
     from understudy.store.logfiles import parse_log
     from understudy.store.repository import Store
@@ -70,13 +73,15 @@ def _fill(
         store = Store.from_url(db)
         try:
             team = await store.create_team("bench")
+            bases: dict[str, list[Path]] = {}
             for unum in range(1, players + 1):
-                rows = [r for path in sources(unum) for r in parse_log(path).rows]
+                bases.setdefault(name.format(unum=unum), []).extend(sources(unum))
+            for base, paths in bases.items():
+                rows = [r for path in paths for r in parse_log(path).rows]
                 if cases is not None:
                     rows = [rows[i % len(rows)] for i in range(cases)]
-                base = name.format(unum=unum)
                 cb = await store.create_case_base(team.id, base)
-                await store.add_cases(cb.id, f"{base} ({len(sources(unum))} logs)", rows)
+                await store.add_cases(cb.id, f"{base} ({len(paths)} logs)", rows)
                 log(f"case base {base}: {len(rows)} cases")
             return await store.issue_token("bench", "bench play")
         finally:
@@ -170,6 +175,7 @@ def run_bench(
     rcssserver: Path | None = None,
     keep: Path | None = None,
     game_logs: Path | None = None,
+    bases: str = "player",
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -181,7 +187,9 @@ def run_bench(
     copied there at the end. The
     pitch's movement noise and the agents' seeds differ from match to match, the same for both
     teams; `teams` has the match-level comparison (`team_figures`). With `game_logs` each
-    match's pitch writes its `.rcg` and `.rcl` under it (`m1/imitation/`, `m1/original/`, ...)."""
+    match's pitch writes its `.rcg` and `.rcl` under it (`m1/imitation/`, `m1/original/`, ...).
+    `bases`: `player`, each imitator answers from its uniform number's logs (`Carleton_N`), or
+    `team`, all from one base of every player's logs (`Carleton`)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -199,26 +207,31 @@ def run_bench(
         "weights": weights.to_mapping(),
         "reuse": reuse,
         "late": late,
+        "bases": bases,
     }
+    if bases not in BASES:
+        raise ValueError(f"bases are one of {', '.join(BASES)}, not {bases!r}")
+    pattern = BASES[bases]
     imitation: list[dict[str, Any]] = []
     original: list[dict[str, Any]] = []
     fidelity: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="understudy-bench-play-") as tmp_dir:
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
-        token = _fill(db, players, cases, log)
+        token = _fill(db, players, cases, log, name=pattern)
         # one worker per core, each with every index built before it serves: the imitators'
         # sees come at the same moment of the cycle, so their queries arrive together
         with running_server(
             db, ADMIN, workers=os.cpu_count() or 1, preload=True, timeout=600
         ) as url:
-            for unum in range(1, players + 1):  # every case base answers before the match
+            # every case base answers before the match
+            for name in dict.fromkeys(pattern.format(unum=u) for u in range(1, players + 1)):
                 t = time.perf_counter()
                 r = httpx.post(
                     url + "/retrieve",
                     headers={"Authorization": f"Bearer {token}"},
                     json={
-                        "case_base": f"Carleton_{unum}",
+                        "case_base": name,
                         "team": "Understudy",
                         "weights": list(weights.values),
                         "see": "(see 0 ((b) 10 0) ((f c) 5 -3))",
@@ -226,7 +239,14 @@ def run_bench(
                     timeout=600,
                 )
                 r.raise_for_status()
-                log(f"index Carleton_{unum} ready in {time.perf_counter() - t:.1f} s")
+                log(f"index {name} ready in {time.perf_counter() - t:.1f} s")
+                r = httpx.get(
+                    url + f"/case-bases/{name}",
+                    headers={"Authorization": f"Bearer {token}"},
+                    timeout=60,
+                )
+                r.raise_for_status()
+                result.setdefault("case_bases", {})[name] = r.json()["cases"]
             for m in range(matches):
                 noise = matches > 1
                 games = game_logs / f"m{m + 1}" if game_logs is not None else None
@@ -234,6 +254,7 @@ def run_bench(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
                     log, reuse=reuse, late=late, server=server,
                     game_log=games / "imitation" if games is not None else None,
+                    case_base=pattern,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Callable
+from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
@@ -303,6 +304,13 @@ def _krislet_weights(weights: str) -> Weights:
         raise typer.BadParameter(str(e), param_hint="--weights") from None
 
 
+class Bases(StrEnum):
+    """`bench play --bases` (`understudy.benchmarks.play.BASES`)."""
+
+    PLAYER = "player"
+    TEAM = "team"
+
+
 @app.command("play")
 def play(
     players: int = typer.Option(5, help="imitators, and Krislets on the other side"),
@@ -338,9 +346,15 @@ def play(
         "--game-log",
         help="each match's .rcg and .rcl under this folder (default with --out: OUT-games/)",
     ),
+    bases: Bases = typer.Option(
+        Bases.PLAYER,
+        help="the imitators' case bases: player (each its uniform number's logs) or team (one"
+        " base of every player's logs)",
+    ),
 ) -> None:
     """Matches on the pitch, or with --rcssserver on a real server: imitators (one case base
-    per uniform number, from the shared Krislet games) against Krislets, and the original
+    per uniform number, or with --bases team one for all, from the shared Krislet games)
+    against Krislets, and the original
     Krislet team against the same Krislets; deadline misses, latency, live fidelity, per
     imitator its see phase and fallbacks, and per team goals for and against (95 % interval),
     action mix, share of play within 1 m of the ball, distance to it, kicks, kicks toward its
@@ -366,6 +380,7 @@ def play(
         rcssserver=rcssserver,
         keep=keep,
         game_logs=game_log,
+        bases=str(bases),
         log=_progress(as_json),
     )
     if not as_json:
