@@ -344,7 +344,8 @@ class _Settings(RequestBody):
         default=None,
         strict=False,
         description="a matched pair's cost, `unranked` (capped, but not the ball's where presence"
-        " ranks by it), `capped` or `plain`; the service's setting when left out",
+        " ranks by it), `sensor` (unranked, the ball's gap weighed at the server's resolution),"
+        " `capped` or `plain`; the service's setting when left out",
     )
     presence: PresenceRule | None = Field(
         default=None,

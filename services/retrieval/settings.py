@@ -53,7 +53,8 @@ class Settings(BaseSettings):
     similarity_pair: PairCost = Field(
         default=Similarity().pair,
         description="a matched pair's cost: unranked (capped, but not the ball's where presence"
-        " ranks by it), capped or plain",
+        " ranks by it), sensor (unranked, the ball's gap weighed at the server's resolution),"
+        " capped or plain",
     )
     similarity_presence: PresenceRule = Field(
         default=Similarity().presence,

@@ -123,6 +123,8 @@ def _form_code(sim: Similarity) -> int:
         code |= kern.CAPPED
         if not sim.capped(ObjectType.BALL):
             code |= kern.BALL_UNCAPPED
+    if sim.sensor(ObjectType.BALL):
+        code |= kern.BALL_SENSOR
     return code
 
 

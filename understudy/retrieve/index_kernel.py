@@ -25,8 +25,10 @@ best distance); the k-NN therefore equals a full scan of `weighted_distances`, b
 Under the capped pair cost (a form code or'd with `CAPPED`) each pair bound is also capped, by
 a lower bound of the mean unmatched cost (`_pair_cost` rises with each of its arguments), so it
 stays a lower bound; with `BALL_UNCAPPED` too the ball's terms and bounds are the plain ones
-(`_type_form`). A presence-restricted scan (`SAME_PRESENCE`, `OTHER_PRESENCE`) admits only
-its cases into the running; the bounds are those of the unrestricted scan.
+(`_type_form`). With `BALL_SENSOR` the ball's term weighs its gap at the server's resolution
+(`_sensor_gap`), never less than the x, y distance its bounds are lower bounds of, so they
+stand. A presence-restricted scan (`SAME_PRESENCE`, `OTHER_PRESENCE`) admits only its cases
+into the running; the bounds are those of the unrestricted scan.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ from understudy.retrieve.similarity import TIE
 __all__ = [
     "ABSENT",
     "ANY_PRESENCE",
+    "BALL_SENSOR",
     "BALL_UNCAPPED",
     "BLOCK",
     "CAPPED",
@@ -73,6 +76,11 @@ SUMMED, BOUNDED, MATCHED = 0, 1, 2  # the kernel's codes for similarity.Form
 FORM_BITS = 3  # a form code is one of those, or'd with CAPPED
 CAPPED = 4  # similarity.PairCost.CAPPED: a pair costs at most the mean of its unmatched costs
 BALL_UNCAPPED = 8  # with CAPPED: ... except the ball's (PairCost.UNRANKED, Similarity.capped)
+BALL_SENSOR = 16  # the ball's gap weighed at the server's resolution (PairCost.SENSOR)
+# similarity.RANGE_STEP, DIRECTION_STEP, DISTANCE_STEP: the server's steps (`_sensor_gap`)
+_RANGE_STEP = math.exp(0.1) - 1.0
+_DIRECTION_STEP = math.pi / 180.0
+_DISTANCE_STEP = 0.1
 ABSENT = np.uint32(0xFFFFFFFF)  # an empty slot of the dense (ball, goal, line) block
 # the dense block's slots by type: ball 0, goals 1-2, lines 3-6 (index = ObjectType)
 DENSE_LO = np.array([0, 1, -1, 3], dtype=np.int64)
@@ -109,6 +117,18 @@ def _pair_cost(d: float, form: int, ua: float, ub: float) -> float:
     if form & CAPPED:
         return min(c, (ua + ub) / 2.0)
     return c
+
+
+@_inline
+def _sensor_gap(d: float, ra: float, rb: float) -> float:
+    """similarity.sensor_gap: d with its part across the line of sight weighed by the ratio of
+    the server's range step to its direction step at the pair's mean range. Never less than d
+    (the ratio is at least 1), so the ball's bounds, lower bounds of d, bound it too."""
+    dr = abs(ra - rb)
+    lateral2 = max(0.0, d * d - dr * dr)
+    r = (ra + rb) / 2.0
+    scale = max(_DISTANCE_STEP, _RANGE_STEP * r) / max(_DISTANCE_STEP, _DIRECTION_STEP * r)
+    return math.sqrt(dr * dr + lateral2 * scale * scale)
 
 
 @_inline
@@ -896,6 +916,7 @@ def _dense_block(
 ) -> None:
     """cb[_TERM, j] = the type-t term (ball, goal or line) of case cid[j], for j in live."""
     form = _type_form(form, t)
+    sensor = t == 0 and (form & BALL_SENSOR) != 0
     # buffers are packed by live position a, so the arithmetic loops are contiguous
     x = cb[_X]
     y = cb[_Y]
@@ -925,7 +946,18 @@ def _dense_block(
         qx = qd[s, 0]
         qy = qd[s, 1]
         qu = um * qd[s, 2]
-        if qd[s, 3] > 0.0:
+        if qd[s, 3] > 0.0 and sensor:
+            qr = math.sqrt(qx * qx + qy * qy)
+            for a in range(nlive):
+                dx = x[a] - qx
+                dy = y[a] - qy
+                d = math.sqrt(dx * dx + dy * dy)
+                d = _sensor_gap(d, qr, math.sqrt(x[a] * x[a] + y[a] * y[a]))
+                pc = _pair_cost(d, form, qd[s, 2], u[a])
+                cost[a] += pc if here[a] > 0.0 else qu
+                cnt[a] += 1.0
+                npair[a] += here[a]
+        elif qd[s, 3] > 0.0:
             for a in range(nlive):
                 dx = x[a] - qx
                 dy = y[a] - qy

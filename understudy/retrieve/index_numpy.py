@@ -23,8 +23,11 @@ from scipy.optimize import linear_sum_assignment
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
 from understudy.retrieve.similarity import (
+    DIRECTION_STEP,
+    DISTANCE_STEP,
     PLAYER_TYPES,
     PRESENCE_NAMES,
+    RANGE_STEP,
     TIE,
     Form,
     Matching,
@@ -55,6 +58,18 @@ NAMED_RANGES = {
     t: (int(np.flatnonzero(t == SLOT_TYPE)[0]), int(np.flatnonzero(t == SLOT_TYPE)[-1]) + 1)
     for t in (ObjectType.BALL, ObjectType.GOAL, ObjectType.FLAG, ObjectType.LINE)
 }
+
+
+def _sensor_gap(d: F64, ra: F64, rb: F64) -> F64:
+    """similarity.sensor_gap, elementwise: the part of d across the line of sight weighed by
+    the ratio of the server's range step to its direction step at the pair's mean range."""
+    dr = np.abs(ra - rb)
+    lateral2 = np.maximum(0.0, d * d - dr * dr)
+    r = (ra + rb) / 2.0
+    scale = np.maximum(DISTANCE_STEP, RANGE_STEP * r) / np.maximum(
+        DISTANCE_STEP, DIRECTION_STEP * r
+    )
+    return np.asarray(np.sqrt(dr * dr + lateral2 * scale * scale), dtype=np.float64)
 
 
 @dataclass(frozen=True, slots=True)
@@ -213,6 +228,8 @@ class NumpyIndex:
         pair = cp & qp
         conly = cp & ~qp
         qr = np.hypot(q.named_xy[lo:hi, 0], q.named_xy[lo:hi, 1])
+        if self.similarity.sensor(t):
+            d = _sensor_gap(d, qr[None, :], self.named_r[:, lo:hi])
         qcost = self._unmatched(qr)
         ccost = self._unmatched(self.named_r[:, lo:hi])
         pc, ps = self._pair(t, d, qcost[None, :], ccost)

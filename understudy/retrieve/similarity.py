@@ -200,6 +200,7 @@ __all__ = [
     "presence",
     "presence_accepted",
     "scene_distance",
+    "sensor_gap",
     "type_distances",
 ]
 
@@ -222,6 +223,7 @@ class PairCost(StrEnum):
     PLAIN = "plain"  # the form's cost of the distance alone
     CAPPED = "capped"  # never more than the mean of leaving the two unmatched
     UNRANKED = "unranked"  # capped, but not the ball where presence ranks by it (issue 15)
+    SENSOR = "sensor"  # unranked, the ball's gap weighed at the server's resolution (`sensor_gap`)
 
 
 class Presence(StrEnum):
@@ -274,15 +276,20 @@ class Similarity:
         """Whether the pairs of objects of type t are capped: under UNRANKED, every type's but
         the ball's when presence ranks by the ball (then no case without it competes, and the
         cap would only flatten the ball's term; see the module docstring)."""
-        if self.pair is PairCost.UNRANKED:
+        if self.pair in (PairCost.UNRANKED, PairCost.SENSOR):
             return t != ObjectType.BALL or self.presence is Presence.NONE
         return self.pair is PairCost.CAPPED
 
     def for_type(self, t: ObjectType) -> Similarity:
         """The similarity the objects of type t are compared by (their pairs capped or not)."""
-        if self.pair is PairCost.UNRANKED:
+        if self.pair in (PairCost.UNRANKED, PairCost.SENSOR):
             return replace(self, pair=PairCost.CAPPED if self.capped(t) else PairCost.PLAIN)
         return self
+
+    def sensor(self, t: ObjectType) -> bool:
+        """Whether the pairs of objects of type t are d metres apart by `sensor_gap` rather than
+        in x, y: the ball's under SENSOR."""
+        return self.pair is PairCost.SENSOR and t == ObjectType.BALL
 
     def pair_cost(self, d: float, r_a: float, r_b: float) -> float:
         """What matching two objects d metres apart, at r_a and r_b from their viewers, costs,
@@ -291,6 +298,36 @@ class Similarity:
         if self.pair is not PairCost.PLAIN:  # UNRANKED's exceptions: `for_type`
             return min(c, (self.unmatched_cost(r_a) + self.unmatched_cost(r_b)) / 2.0)
         return c
+
+
+RANGE_STEP = math.exp(0.1) - 1.0
+"""The relative step of a movable object's range (ball, players): the server rounds its log in
+steps of `quantize_step`, 0.1, then the range to 0.1 m (rcssserver `calcQuantDist`)."""
+DIRECTION_STEP = math.radians(1.0)
+"""The step of every direction in a see: whole degrees."""
+DISTANCE_STEP = 0.1
+"""The finest step of any range in a see (metres)."""
+
+
+def sensor_gap(d: float, r_a: float, r_b: float) -> float:
+    """The gap between two objects d metres apart (x, y), at r_a and r_b from their viewers,
+    weighed at the server's resolution of a movable object: the lateral part of d (across the
+    line of sight) counts in the server's direction steps as the radial part (along it) counts
+    in its range steps, each step no finer than the 0.1 m of a range, and steps are metres of
+    the radial one. Up close both steps are 0.1 m and this is d; far off a degree weighs as much
+    as a range step (2 m at 20 m where it is 0.35 m across), and never less than d (a radial
+    step is never finer than a lateral one), so the ball's term is never flatter than in x, y.
+
+    >>> round(sensor_gap(0.5, 0.8, 0.8), 6)  # within reach: the x, y distance
+    0.5
+    >>> round(sensor_gap(0.349, 20.0, 20.0) / 0.349, 2)  # 1 degree at 20 m: one range step
+    6.03
+    """
+    dr = abs(r_a - r_b)
+    lateral2 = max(0.0, d * d - dr * dr)  # d² = dr² + the chord's part across the line of sight
+    r = (r_a + r_b) / 2.0
+    scale = max(DISTANCE_STEP, RANGE_STEP * r) / max(DISTANCE_STEP, DIRECTION_STEP * r)
+    return math.sqrt(dr * dr + lateral2 * scale * scale)
 
 
 Point = tuple[float, float]
@@ -408,7 +445,7 @@ def type_distances(
     """The seven per-type distance terms between two scenes (ObjectType order)."""
     out = np.zeros(len(OBJECT_TYPES))
     for t in NAMED_TYPES:
-        st = sim.for_type(t)
+        st, gap = sim.for_type(t), sim.sensor(t)
         qa, ca = _named(query, t), _named(case, t)
         pairs: list[Pair] = []
         unmatched: list[float] = []
@@ -418,7 +455,9 @@ def type_distances(
                 unmatched.append(o.distance or 0.0)
             else:
                 (x1, y1), (x2, y2) = _xy(o), _xy(c)
-                pairs.append((math.hypot(x1 - x2, y1 - y2), o.distance or 0.0, c.distance or 0.0))
+                r_a, r_b = o.distance or 0.0, c.distance or 0.0
+                d = math.hypot(x1 - x2, y1 - y2)
+                pairs.append((sensor_gap(d, r_a, r_b) if gap else d, r_a, r_b))
         unmatched.extend(c.distance or 0.0 for name, c in ca.items() if name not in qa)
         out[t] = _term(st, pairs, unmatched)
     for t in PLAYER_TYPES:

@@ -16,7 +16,7 @@ from understudy.evaluate.metrics import score
 from understudy.learn.tensor import BatchedKnn, DirectKnn, DistanceTensor
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.knn import knn_reference
-from understudy.retrieve.similarity import Presence, Similarity, type_distances
+from understudy.retrieve.similarity import PairCost, Presence, Similarity, type_distances
 from understudy.retrieve.weights import Weights
 from understudy.reuse.selection import select_action
 
@@ -79,11 +79,18 @@ def _under(split: Split, built: Built, rule: Presence) -> tuple[CaseIndex, Dista
     return built[rule]
 
 
-def test_tensor_terms_are_the_reference_terms(split: Split) -> None:
+@pytest.mark.parametrize("pair", [PairCost.UNRANKED, PairCost.SENSOR])
+def test_tensor_terms_are_the_reference_terms(split: Split, pair: PairCost) -> None:
+    sim = Similarity(pair=pair)
+    tensor = split.tensor
+    if sim != split.index.similarity:
+        index = CaseIndex.build([c.scene for c in split.base], [c.action for c in split.base], sim)
+        queries = [q.scene for q in split.queries]
+        tensor = DistanceTensor.build(index, queries, [q.action.kind for q in split.queries])
     for qi in (0, 17, 53):
         for bi in (0, 40, 149):
-            ref = type_distances(split.queries[qi].scene, split.base[bi].scene, Similarity())
-            np.testing.assert_allclose(split.tensor.terms[:, qi, bi], ref, rtol=1e-9, atol=1e-12)
+            ref = type_distances(split.queries[qi].scene, split.base[bi].scene, sim)
+            np.testing.assert_allclose(tensor.terms[:, qi, bi], ref, rtol=1e-9, atol=1e-12)
 
 
 def test_kinds_are_coded_over_base_and_queries(split: Split) -> None:

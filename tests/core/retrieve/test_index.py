@@ -39,6 +39,7 @@ SIMS = [
     Similarity(presence=Presence.ALL),
     Similarity(pair=PairCost.CAPPED),  # the rule before UNRANKED: the ball capped too
     Similarity(presence=Presence.NONE),  # UNRANKED without presence: every type capped
+    Similarity(pair=PairCost.SENSOR),  # the ball's gap at the server's resolution
 ]
 SIM_IDS = [f"{s.form}-{s.matching}-{s.pair}-{s.presence}" for s in SIMS]
 BASE_SIZE = 240
@@ -206,7 +207,8 @@ def test_the_numpy_index_agrees(
     real: tuple[list[Scene], list[Command], list[Scene]], indexes: dict[Similarity, CaseIndex]
 ) -> None:
     scenes, actions, queries = real
-    for sim in (Similarity(), Similarity(form=Form.SUMMED), Similarity(**PLAIN)):
+    sims = (Similarity(), Similarity(form=Form.SUMMED), Similarity(**PLAIN))
+    for sim in (*sims, Similarity(pair=PairCost.SENSOR)):
         plain = NumpyIndex.build(scenes, actions, sim)
         index = indexes.get(sim) or CaseIndex.build(scenes, actions, sim)
         for q in queries[:3]:

@@ -7,7 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from understudy.protocol import parse_see
+from understudy.protocol import Command, parse_see
+from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import (
     Form,
     Matching,
@@ -20,6 +21,7 @@ from understudy.retrieve.similarity import (
     scene_distance,
     type_distances,
 )
+from understudy.retrieve.weights import Weights
 from understudy.soccer.scene import ObjectType
 
 # the forms with the plain pair cost, as the paper and the module's first table have them
@@ -207,3 +209,33 @@ def test_presence_codes_the_ball_and_the_goals() -> None:
     assert presence(parse_see("(see 0 ((g r) 5 0))")) == 4
     # a ball seen without a distance is not seen, as everywhere in the similarity
     assert presence(parse_see("(see 0 ((b) 0) ((g r) 5 0))")) == 4
+
+
+def test_sensor_weighs_a_far_ball_s_direction_as_the_server_resolves_it() -> None:
+    # the ball 20 m away at 3 degrees (Krislet turns): a turn case with it at 3 degrees but 18 m,
+    # one range step of the server's nearer (about 2 m there), and a dash case with it straight
+    # ahead at 20 m (1 m across, three direction steps). In x, y the dash case is nearer; at the
+    # server's resolution three direction steps weigh more than one range step
+    q = parse_see("(see 0 ((b) 20 3))")
+    turn = parse_see("(see 0 ((b) 18 3))")
+    dash = parse_see("(see 0 ((b) 20 0))")
+    w = [1, 0, 0, 0, 0, 0, 0]
+    sensor = Similarity(pair=PairCost.SENSOR)
+    assert scene_distance(q, dash, w) < scene_distance(q, turn, w)
+    assert scene_distance(q, turn, w, sensor) < scene_distance(q, dash, w, sensor)
+    index = CaseIndex.build(
+        [dash, turn], [Command("dash", (100.0,)), Command("turn", (3.0,))], sensor
+    )
+    assert [n.index for n in index.knn(q, Weights.of(w), 2)] == [1, 0]
+
+
+def test_sensor_is_the_x_y_distance_within_reach_and_only_changes_the_ball() -> None:
+    # within reach both of the server's steps are its 0.1 m: the ball's gap is the x, y one;
+    # the goals, flags and players are compared as under UNRANKED wherever they are
+    q = parse_see('(see 0 ((b) 0.8 30) ((g r) 30 3) ((f c) 20 10) ((p "A" 2) 20 3))', "A")
+    c = parse_see('(see 0 ((b) 0.6 -20) ((g r) 20 0) ((f c) 25 14) ((p "A" 3) 18 0))', "A")
+    assert np.allclose(
+        type_distances(q, c, Similarity(pair=PairCost.SENSOR)), type_distances(q, c, Similarity())
+    )
+    assert Similarity(pair=PairCost.SENSOR).capped(ObjectType.GOAL)
+    assert not Similarity(pair=PairCost.SENSOR).capped(ObjectType.BALL)
