@@ -25,8 +25,9 @@ Two forms (a setting, chosen by measurement; see `understudy evaluate`):
   scene holds one of it (0 when neither does).
 
 Two more settings, described below with their measurements: the pair cost (`PairCost`: plain,
-as above, capped, or unranked, the default: capped but the ball's) and whether cases that differ
-from the query in presence rank last.
+as above, capped, unranked, the default: capped but the ball's, or sensor: unranked with the
+ball's gap at the server's resolution) and whether cases that differ from the query in presence
+rank last.
 
 The default, BOUNDED with a 10 m falloff, was chosen by measurement on the shared Krislet logs
 (1-NN, greedy, the plain pair cost and no presence ranking; accuracy with equal / expert
@@ -170,6 +171,41 @@ case one range step off but at the query's direction loses. Weighing one degree 
 step of the server's (the lateral gap times 6, a throwaway replay, not this module) gave far and
 off centre .912 on the live sees and .968 on game 3, but within reach .724 and kicks .50 (from
 .842 / .75): the resolution of the ball is not what decides near it.
+
+`PairCost.SENSOR` weighs the ball's gap at the server's own resolution, and no finer than its
+0.1 m anywhere, so that near the ball it stays the x, y distance (`sensor_gap`). rcssserver
+sends a movable object's range rounded in log steps of `quantize_step` (0.1: a step is (e^0.1 -
+1) r, 2.1 m at 20 m) and then to 0.1 m, and every direction in whole degrees (0.35 m at 20 m).
+The gap's part across the line of sight is scaled by the ratio of the two steps, each no finer
+than 0.1 m, at the pair's mean range: 1 up to 0.95 m (the x, y distance: within reach nearly
+nothing changes, 1.14 at 1.085 m), rising to 6.03 at 5.7 m and beyond, where a degree weighs one
+range step. The gap stays in metres of the radial step, so it is never less than the x, y
+distance: the ball's term is never flatter than under UNRANKED, the cap's failure above.
+Otherwise SENSOR is UNRANKED (the same caps and presence). Two other scales of the same step
+count were measured with a throwaway engine and lost (expert, k=5, the live sees below: far and
+off centre .895 with a step worth 0.1 m everywhere, .957 with a step worth the lateral step,
+.966 with the radial one, this; x, y .816): a gap that shrinks far off flattens the ball's term
+as the cap did, and equal weights lose there to the other types (.319 and .423 against .503; x,
+y .368). Goals and flags are left as they are: the server rounds a landmark's range in log steps
+of `quantize_step_l`, 0.01, ten times finer, so in x, y their radial gaps are already no coarser
+than their lateral ones (0.2 m against 0.35 m at 20 m).
+
+Measured (`understudy evaluate --pair sensor` against `--pair unranked`, one session, games
+1-2 -> game 3, the whole base; each cell: accuracy, global F, kick recall, parameter
+agreement; expert on all 15,004 test cases, equal on 3,000):
+
+| pair cost | expert k=1         | expert k=5         | equal k=1          | equal k=5          |
+| --------- | ------------------ | ------------------ | ------------------ | ------------------ |
+| unranked  | .988 .882 .82 .958 | .989 .886 .76 .963 | .870 .669 .25 .843 | .851 .708 .42 .824 |
+| sensor    | .995 .886 .82 .965 | .995 .891 .76 .970 | .942 .761 .33 .915 | .926 .796 .50 .901 |
+
+By situation (expert, k=1): far and off centre .971 -> .992 (3,875 sees), far and centred
+.997 -> .999, within reach .857 -> .857 (280; k=5 .861 -> .861), kick precision .570 ->
+.562 (one more kick answered where Krislet did not kick); equal k=1 within reach .782 -> .818 (55).
+Replayed on the imitators' own sees (one fast match, 5 imitators with their puppets,
+`run_rounds(rounds=1)`: 2,108 sees labelled with Krislet's answer, 861 far and off centre;
+each player's base from its three games, expert, k=5): far and off centre .816 -> .966, all
+.922 -> .983 (k=1: .894 -> .973); equal weights k=5 .368 -> .503.
 """
 
 from __future__ import annotations
@@ -314,9 +350,10 @@ def sensor_gap(d: float, r_a: float, r_b: float) -> float:
     weighed at the server's resolution of a movable object: the lateral part of d (across the
     line of sight) counts in the server's direction steps as the radial part (along it) counts
     in its range steps, each step no finer than the 0.1 m of a range, and steps are metres of
-    the radial one. Up close both steps are 0.1 m and this is d; far off a degree weighs as much
-    as a range step (2 m at 20 m where it is 0.35 m across), and never less than d (a radial
-    step is never finer than a lateral one), so the ball's term is never flatter than in x, y.
+    the radial one. Up close (a mean range up to 0.95 m) both steps are 0.1 m and this is d;
+    from 5.7 m on a degree weighs as much as a range step (2.1 m at 20 m where it is 0.35 m
+    across); never less than d (a radial step is never finer than a lateral one), so the ball's
+    term is never flatter than in x, y.
 
     >>> round(sensor_gap(0.5, 0.8, 0.8), 6)  # within reach: the x, y distance
     0.5
