@@ -3,8 +3,8 @@
 They live as data (`expert_weights.json`, beside this module), each number with the reasoning
 behind it.
 
->>> expert_weights("krislet").to_mapping()["ball"]
-0.6
+>>> expert_weights("two-role").to_mapping()["ball"]
+0.35
 """
 
 from __future__ import annotations
