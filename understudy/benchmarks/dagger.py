@@ -13,6 +13,7 @@ are taught to it round after round.
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 import time
@@ -31,10 +32,14 @@ __all__ = ["run_rounds"]
 WARM_SEE = "(see 0 ((b) 10 0) ((f c) 5 -3))"
 
 
-def _serve_version(url: str, token: str, name: str, version: int, weights: Weights) -> None:
+def _serve_version(
+    url: str, token: str, name: str, version: int, weights: Weights, workers: int = 1
+) -> None:
     """Until the service answers from case base `name` at `version` (its index builds
-    in the background; the old one answers meanwhile)."""
+    in the background; the old one answers meanwhile): `4 × workers` answers in a row, since
+    each worker process builds its own and a request reaches any of them."""
     deadline = time.monotonic() + 600
+    in_a_row = 0
     while True:
         r = httpx.post(
             url + "/retrieve",
@@ -51,7 +56,11 @@ def _serve_version(url: str, token: str, name: str, version: int, weights: Weigh
         if r.status_code != 409:
             r.raise_for_status()
             if r.json().get("case_base_version", version) >= version:
-                return
+                in_a_row += 1
+                if in_a_row >= 4 * workers:
+                    return
+                continue
+        in_a_row = 0
         if time.monotonic() > deadline:
             raise RuntimeError(f"case base {name} version {version} was not served in time")
         time.sleep(0.1)  # polling for a condition, bounded by the deadline
@@ -103,7 +112,9 @@ def run_rounds(
         db = f"sqlite+aiosqlite:///{tmp}/dagger.db"
         token = _fill(db, players, None, log, sources, name=case_base)
         headers = {"Authorization": f"Bearer {token}"}
-        with running_server(db, ADMIN, workers=1, preload=True, timeout=600) as url:
+        # a worker per core, as `bench play`: the imitators' queries arrive together
+        workers = os.cpu_count() or 1
+        with running_server(db, ADMIN, workers=workers, preload=True, timeout=600) as url:
             sizes = {}
             for unum in range(1, players + 1):
                 name = case_base.format(unum=unum)
@@ -111,7 +122,7 @@ def run_rounds(
                 r.raise_for_status()
                 sizes[unum] = r.json()["cases"]
                 if sizes[unum]:  # an empty base answers 409 until a round teaches it
-                    _serve_version(url, token, name, r.json()["version"], weights)
+                    _serve_version(url, token, name, r.json()["version"], weights, workers)
             result["initial_cases"] = sizes
             for n in range(rounds):
                 pattern = str(tmp / "aggregate" / f"Understudy_{{unum}}.round{n + 1}.lsf")
@@ -150,7 +161,9 @@ def run_rounds(
                     added[unum] = sum(f.get("cases", 0) or 0 for f in body["files"])
                     sizes[unum] = body["case_base"]["cases"]
                     if sizes[unum]:
-                        _serve_version(url, token, name, body["case_base"]["version"], weights)
+                        _serve_version(
+                            url, token, name, body["case_base"]["version"], weights, workers
+                        )
                 entry = {
                     "round": n + 1,
                     "score": summary["score"],
