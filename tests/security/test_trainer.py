@@ -120,7 +120,9 @@ async def test_killed_worker_is_restarted_and_its_job_requeued_and_finished(
         job_id = r.json()["id"]
         await _job_in(jobs, job_id, ("running",), 60)
         os.kill(first, signal.SIGKILL)
-        done = await _job_in(jobs, job_id, FINISHED, 60)
+        # a bound, not a timing: the lease runs out, the restarted worker runs all 1,500
+        # generations again, on a machine that may be busy with the rest of the suite
+        done = await _job_in(jobs, job_id, FINISHED, 240)
         assert done.status == "succeeded", done.error
         assert done.attempts == 2, "the job was not requeued by its lease"
         health = httpx.get(f"{url}/health").json()
