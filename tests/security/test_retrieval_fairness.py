@@ -171,8 +171,9 @@ async def test_past_its_limit_a_team_gets_429_and_the_other_team_is_served_first
 ) -> None:
     flood = ("flood", teams["flood"], "/retrieve/batch", _batch(sees, FLOOD_BATCH))
     other = ("other", teams["single"], "/retrieve/batch", _batch(sees, FLOOD_BATCH))
-    # refusals held longer than the three batches take (a few tenths of a second)
-    async with _another_app(settings, refusal_delay_s=1.5) as c:
+    # refusals held longer than the three batches take (a few tenths of a second alone, over
+    # 1.5 s with the rest of the suite beside it on 2 cores)
+    async with _another_app(settings, refusal_delay_s=6.0) as c:
         for h in teams.values():  # each index built in this app before the flood
             r = await c.post("/retrieve/batch", headers=h, json=_batch(sees, 1))
             assert r.status_code == 200, r.text[:300]
