@@ -87,8 +87,8 @@ def test_from_game_rebuilds_the_sees_the_pitch_sent(tmp_path: Path) -> None:
         # (the rebuild may hold one see more at the very end: due after the last step, the pitch
         # no longer sends it)
         assert c.real_sees > 500 and c.twins == c.real_sees >= c.synthesised_sees - 1
-        assert c.same_objects_fraction >= 0.999
-        assert c.values_equal_fraction >= 0.999
+        assert c.same_objects_fraction >= 0.999, c.first_differences[:3]
+        assert c.values_equal_fraction >= 0.999, c.by_value
         n, k = _identical(real, log.path)
         total, same = total + n, same + k
     assert same / total >= 0.999  # the very text, sign of every zero included

@@ -54,7 +54,7 @@ from understudy.pitch.vision import (
     see_message,
 )
 from understudy.pitch.world import Body, CommandRefused, World
-from understudy.protocol import ProtocolError
+from understudy.protocol import BODY_KINDS, ProtocolError
 from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
 from understudy.protocol.messages import PlayerType as PlayerTypeMessage
 from understudy.soccer.angles import norm_deg
@@ -433,6 +433,21 @@ def _mended(
     return Snapshot(back.time, back.ball, tuple(players))
 
 
+def _executed(commands: list[ClientCommand]) -> list[ClientCommand]:
+    """The commands the server carries out: of a player's body commands after one step, only
+    the first (a late answer landing beside the next one leaves the second unexecuted)."""
+    moved: set[tuple[str, int | None, int]] = set()
+    out = []
+    for c in commands:
+        if c.command.kind in BODY_KINDS:
+            key = (c.team, c.unum, c.stoppage)
+            if key in moved:
+                continue
+            moved.add(key)
+        out.append(c)
+    return out
+
+
 def game_steps(
     items: Iterable[ShowRecord | ClientCommand | RefereeDecision],
     sides: dict[str, str],
@@ -461,6 +476,8 @@ def game_steps(
         refs = [b for b in block if isinstance(b, RefereeDecision)]
         last = max([f.stall for f in frames] + [c.stoppage for c in cmds] + [0])
         by_stall = {f.stall: f for f in frames}
+        executed = _executed(cmds)
+        carried_out = {id(c) for c in executed}  # by identity: a player may repeat a command
         backwards = not frames and replay.last is not None and nxt is not None
         stepped = (
             _stepped(last_frame, after_last, sides, game)
@@ -476,7 +493,7 @@ def game_steps(
                 snap, info = f.snapshot, f.info
             elif backwards and nxt is not None:
                 later: dict[tuple[str, int], float] = {}
-                for c in cmds:
+                for c in executed:
                     side = sides.get(c.team)
                     if c.stoppage >= s and c.command.kind == "turn" and side is not None:
                         arg = c.command.args[0] if c.command.args else 0.0
@@ -503,7 +520,7 @@ def game_steps(
             yield Step(time, s, g, snap, info, f is not None, said, here)
             for c in here:
                 side = sides.get(c.team)
-                if side is None or c.unum is None:
+                if side is None or c.unum is None or id(c) not in carried_out:
                     continue
                 if c.command.kind == "init":
                     replay.connect(side, c.unum, c.team)

@@ -231,7 +231,8 @@ def _pitch_log(
 ) -> tuple[Path, Path, dict[tuple[int, int], dict[tuple[str, int], tuple[float, ...]]]]:
     """A short pitch match through half time, its game logs, and the true state after every
     step by its label: at the second half's kick-off two players collide and one is pushed out
-    of the circle, and one turns while it still moves from the first half."""
+    of the circle, one turns while it still moves from the first half, and two send a second
+    body command in one step (dropped)."""
     w = World(ServerParams(half_time=3))
     log = GameLogWriter(folder, w.params, w.player_params, w.types)
     truth: dict[tuple[int, int], dict[tuple[str, int], tuple[float, ...]]] = {}
@@ -261,6 +262,11 @@ def _pitch_log(
                 send(key, "(dash 100)")
             if log.label.stoppage == 0:
                 send("a1", "(turn 60)")  # sent after the step into half time, still moving
+            if log.label.stoppage == 5:
+                # a late answer beside the next: the server executes the first body command
+                send("b1", "(turn 30)")
+                send("b1", "(turn 30)")
+                send("a3", "(turn 45)")  # after its dash
         w.step()
         log.cycle(w)
         truth[(log.label.time, log.label.stoppage)] = {
