@@ -383,3 +383,4 @@ class Imitator(asyncio.DatagramProtocol):
             # its answer to this cycle's see comes before its done: so it is paired with it
             await self.puppet.answered(self.clock.time_left(time.monotonic()))
         self._send(Command("done"))
+        self.clock.done()

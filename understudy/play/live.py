@@ -104,14 +104,21 @@ class CycleClock:
 
     In real time a cycle lasts `step_s` from its `sense_body`; in synch (fast) mode the server
     waits for every client's `(done)` (or its think timeout), so a command has `synch_budget_s`
-    from the cycle's start. `cycles` counts the sense_bodies received: a command answering a see
-    that arrived in cycle `c` is late when `cycles > c` at the moment it is sent. `started` is
-    when the latest one arrived (rcssserver sends it at the cycle's start).
+    from the cycle's start. A see that comes after the player's `(done)` is one the server sends
+    once the dones are in, right before it steps (rcssserver's synch timer: the sees due after
+    `synch_offset`): whatever answers it lands in the next cycle, so it has a whole budget, and
+    the next `(done)` waits for it. `cycles` counts the sense_bodies received: a command
+    answering a see that arrived in cycle `c` is late when `cycles > c` at the moment it is
+    sent. `started` is when the latest one arrived (rcssserver sends it at the cycle's start).
 
     >>> c = CycleClock(step_s=0.1)
     >>> c.sense_body(10.0)
     >>> round(c.time_left(10.03), 3), c.cycles, round(c.into_cycle(10.03), 3)
     (0.07, 1, 0.03)
+    >>> c.think(10.002)
+    >>> c.done()
+    >>> round(c.time_left(10.039), 3)  # a see after the done: the next cycle's budget
+    0.04
     """
 
     step_s: float = 0.1
@@ -120,12 +127,18 @@ class CycleClock:
     cycles: int = 0
     deadline: float | None = None
     started: float | None = None
+    done_sent: bool = False
 
     def sense_body(self, now: float) -> None:
         """A new cycle started at `now` (local monotonic seconds)."""
         self.cycles += 1
         self.started = now
+        self.done_sent = False
         self.deadline = now + (self.synch_budget_s if self.synch else self.step_s)
+
+    def done(self) -> None:
+        """The player sent this cycle's `(done)` (synch mode)."""
+        self.done_sent = True
 
     def into_cycle(self, now: float) -> float | None:
         """Seconds since the latest sense_body (None before the first)."""
@@ -140,7 +153,7 @@ class CycleClock:
 
     def time_left(self, now: float) -> float:
         """Seconds until the next cycle starts (a full step before the first sense_body)."""
-        if self.deadline is None:
+        if self.deadline is None or (self.synch and self.done_sent):
             return self.synch_budget_s if self.synch else self.step_s
         return self.deadline - now
 

@@ -82,6 +82,13 @@ def test_clock_counts_cycles_and_time_left() -> None:
     assert c.time_left(10.001) == pytest.approx(0.04)
     c.sense_body(11.0)
     assert c.time_left(11.0) == pytest.approx(0.04) and c.cycles == 2
+    c.think(11.002)
+    assert c.time_left(11.03) == pytest.approx(0.01)
+    # the sees the server sends once the dones are in, before it steps, answer the next cycle
+    c.done()
+    assert c.time_left(11.039) == pytest.approx(0.04)
+    c.sense_body(11.04)
+    assert c.time_left(11.05) == pytest.approx(0.03)
 
 
 def test_play_state_from_the_referee() -> None:
