@@ -415,10 +415,10 @@ async def test_fast_krislet_match_scores_and_resembles_the_real_logs(tmp_path: P
     )
 
 
-def _positions(log: Path) -> list[tuple[float, float]]:
+def _positions(log: Path, until: int | None = None) -> list[tuple[float, float]]:
     out = []
     for e in LogReader(log):
-        if isinstance(e.item, See):
+        if isinstance(e.item, See) and (until is None or e.item.scene.time < until):
             me = locate(e.item.scene)
             if me is not None:
                 out.append((me[0], me[1]))
@@ -434,7 +434,9 @@ async def test_basic_agents_show_their_pattern(tmp_path: Path) -> None:
         out=tmp_path,
     )
     assert summary["players"][0]["errors"] == 0
-    line = _positions(tmp_path / "Line_1.lsf")[20:]
+    # (the first half: at half time the referee puts a player of the other half on a random
+    # spot of its own, as rcssserver does)
+    line = _positions(tmp_path / "Line_1.lsf", until=200)[20:]
     assert len(line) > 100
     # along y = 0 (a chaser may bump it off course for a while) ...
     assert sum(abs(y) for _, y in line) / len(line) < 4.0

@@ -53,7 +53,7 @@ from understudy.pitch.vision import (
     VisionParams,
     see_message,
 )
-from understudy.pitch.world import Body, CommandRefused, World
+from understudy.pitch.world import KICK_OFF_CLEAR_DISTANCE, Body, CommandRefused, World
 from understudy.protocol import BODY_KINDS, ProtocolError
 from understudy.protocol.messages import ParamValue, PlayerParam, ServerParam
 from understudy.protocol.messages import PlayerType as PlayerTypeMessage
@@ -419,12 +419,17 @@ def _mended(
     ahead = {(p.side, p.unum): p for p in stepped.players}
     ball = nxt.snapshot.ball
     margin = params.number("offside_kick_margin", 9.15)
+    # the referee's own clearing before a kick-off (the pitch's, as rcssserver's): to the
+    # centre circle's edge plus the player's size, or back onto the centre line
+    size = params.number("player_size", 0.3)
+    cleared = KICK_OFF_CLEAR_DISTANCE + size
     players = []
     for p in back.players:
         s = ahead.get((p.side, p.unum))
         i = nxt.info.get((p.side, p.unum))
         q = next(o for o in nxt.snapshot.players if (o.side, o.unum) == (p.side, p.unum))
-        pushed = abs(math.hypot(q.x - ball.x, q.y - ball.y) - margin) < 1e-3
+        gap = math.hypot(q.x - ball.x, q.y - ball.y)
+        pushed = min(abs(gap - margin), abs(gap - cleared), abs(abs(q.x) - size)) < 1e-3
         if s is not None and ((i is not None and i.state & _COLLIDED) or pushed):
             p = replace(p, x=s.x, y=s.y)
         if s is not None and stall == 0:

@@ -64,6 +64,9 @@ class CommandRefused(Exception):
         self.reason = reason
 
 
+KICK_OFF_CLEAR_DISTANCE: Final = 9.15  # rcssserver's: the centre circle's radius
+
+
 @dataclass
 class Body:
     """One player on the pitch: its identity, body state, stamina and command counters."""
@@ -162,6 +165,9 @@ class World:
         self._second_half = False
         self._types_assigned = False
         self._waiting = 0  # cycles spent before a kick-off with both teams present
+        # where the referee puts a player back in its own half: the noise's rng where there is
+        # one, else a fixed one, so that a match without noise stays reproducible
+        self._place_rng = self.rng if self.rng is not None else random.Random(0)
 
     # -- connection -------------------------------------------------------------------------
 
@@ -543,6 +549,10 @@ class World:
             mode, self._after_pause = self._after_pause, None
             self._reset_ball()
             self._set_mode(mode)
+            self._place_in_own_halves()
+        before = self.play_mode == "before_kick_off" or self.play_mode.startswith("kick_off_")
+        if before and self.params.num("use_offside") and self.params.num("forbid_kick_off_offside"):
+            self._place_in_own_halves()  # rcssserver's OffsideRef, every such step
         if self.play_mode == "before_kick_off":
             self._maybe_kick_off()
             return
@@ -562,6 +572,7 @@ class World:
             self._kick_off_side = "r"
             self._reset_ball()
             self._set_mode("before_kick_off")
+            self._place_in_own_halves()
             self._waiting = 0
         elif self.time >= 2 * self.half_cycles:
             # rcssserver announces the end as time_up, then the mode time_over (both in its
@@ -582,6 +593,34 @@ class World:
             return
         if self._waiting >= int(self.params.num("kick_off_wait")):
             self.kick_off()
+
+    def _place_in_own_halves(self) -> None:
+        # rcssserver (Referee::placePlayersInTheirField), at half time, at the kick-off after a
+        # goal and on every step before a kick-off: a player in the other half goes back to
+        # its own, to the centre line at a kick-off when kick-off offside is forbidden, else to
+        # a random spot of its half; one of the side not kicking off inside the centre circle
+        # goes to its edge
+        line = self.play_mode.startswith("kick_off_") and bool(
+            self.params.num("forbid_kick_off_offside")
+        )
+        kicker = self.play_mode.rsplit("_", 1)[-1] if line else self._kick_off_side
+        hl, hw = PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
+        for b in self.players.values():
+            sign = -1.0 if b.side == "l" else 1.0
+            if b.x * sign < 0:
+                size = b.type.player_size
+                if line:
+                    b.x = sign * size
+                else:
+                    b.x = sign * self._place_rng.uniform(0.0, hl)
+                    b.y = self._place_rng.uniform(-hw, hw)
+            if b.side != kicker:
+                r = KICK_OFF_CLEAR_DISTANCE + b.type.player_size
+                d = math.hypot(b.x, b.y)
+                if d < r:
+                    if d == 0.0:
+                        b.x, b.y, d = sign, 0.0, 1.0
+                    b.x, b.y = b.x / d * r, b.y / d * r
 
     def _keep_distance(self) -> None:
         side = self.play_mode.rsplit("_", 1)[-1]

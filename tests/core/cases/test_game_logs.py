@@ -299,7 +299,8 @@ def test_a_pause_without_frames_is_rebuilt_from_the_frames_either_side(tmp_path:
     assert after.info[("l", 2)].state & 0x800 and after.info[("r", 2)].state & 0x800  # collided
     ball = after.snapshot.ball
     a3 = after.snapshot.player("l", 3)
-    assert math.hypot(a3.x - ball.x, a3.y - ball.y) == pytest.approx(9.15)  # pushed out
+    # pushed out of the centre circle, to its edge plus its own size (rcssserver's referee)
+    assert math.hypot(a3.x - ball.x, a3.y - ball.y) == pytest.approx(9.15 + 0.3)
     steps = [
         s
         for s in game_steps(items, {"A": "l", "B": "r"}, GameParams(server, player, tuple(types)))

@@ -241,6 +241,63 @@ def test_half_time_is_before_kick_off_at_once_then_kick_off_wait_cycles() -> Non
     assert stopped == 5
 
 
+def _in_own_half(w: World) -> bool:
+    return all((b.x <= 0) if b.side == "l" else (b.x >= 0) for b in w.players.values())
+
+
+def _through_half_time(places: dict[tuple[str, int], tuple[float, float]]) -> World:
+    """A 10-cycle half with the players standing at `places` (left A, right B), stepped into
+    half time."""
+    w = World(ServerParams(half_time=1, kick_off_wait=5))
+    for side, _ in places:
+        w.add_player("A" if side == "l" else "B", 9)
+    w.kick_off()
+    w.play_mode = "play_on"
+    while "half_time" not in w.events:
+        for key, (x, y) in places.items():
+            b = w.players[key]
+            b.x, b.y, b.vx, b.vy = x, y, 0.0, 0.0
+        w.step()
+    return w
+
+
+def test_half_time_puts_the_players_of_the_other_half_back_in_their_own() -> None:
+    # rcssserver (placePlayersInTheirField): a random spot of the own half; one already there
+    # stays; the side not kicking off (the left, in the second half) leaves the centre circle
+    places = {
+        ("l", 1): (30.0, 10.0),  # in the other half
+        ("l", 2): (-20.0, 5.0),  # in its own
+        ("l", 3): (-2.0, 1.0),  # in the centre circle
+        ("r", 1): (2.0, 0.0),  # the kicking side may stay there
+    }
+    w = _through_half_time(places)
+    assert _in_own_half(w)
+    assert (w.players[("l", 2)].x, w.players[("l", 2)].y) == (-20.0, 5.0)
+    l3 = w.players[("l", 3)]
+    assert math.hypot(l3.x, l3.y) == pytest.approx(9.15 + l3.type.player_size)
+    assert (w.players[("r", 1)].x, w.players[("r", 1)].y) == (2.0, 0.0)
+    # without noise the random spot is the same in every match
+    again = _through_half_time(places)
+    assert (again.players[("l", 1)].x, again.players[("l", 1)].y) == (
+        w.players[("l", 1)].x,
+        w.players[("l", 1)].y,
+    )
+
+
+def test_at_a_kick_off_a_player_across_the_centre_line_goes_back_onto_it() -> None:
+    # rcssserver (OffsideRef, forbid_kick_off_offside): every step of a kick-off, a player in
+    # the other half is put on the line, its y kept
+    w = started(1, 1)
+    assert w.play_mode == "kick_off_l"
+    w.players[("l", 1)].x, w.players[("l", 1)].y = 0.5, -3.0
+    w.players[("r", 1)].x, w.players[("r", 1)].y = -0.2, 12.0
+    w.players[("l", 1)].vx = w.players[("r", 1)].vx = 0.0
+    w.step()
+    l1, r1 = w.players[("l", 1)], w.players[("r", 1)]
+    assert (l1.x, l1.y) == (-l1.type.player_size, -3.0)
+    assert (r1.x, r1.y) == (r1.type.player_size, 12.0)
+
+
 def test_referee_stamps_a_step_change_with_the_new_cycle_and_a_command_one_with_the_old() -> None:
     # rcssserver: a kick-off taken (a command) is announced when the kick comes, in the cycle
     # it was sent in; a goal (the step) in the cycle the step starts
