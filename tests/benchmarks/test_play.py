@@ -14,6 +14,7 @@ from understudy.benchmarks import play as bench
 from understudy.cases.lsf import LsfWriter
 from understudy.evaluate.situations import SITUATIONS
 
+PITCH_MATCH = Path(__file__).parents[1] / "fixtures" / "pitch-match"
 SEE = "(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))"
 
 
@@ -94,19 +95,24 @@ def test_fallbacks_group_by_see_phase_and_kicks_by_team(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_one_team_base_of_every_players_logs() -> None:
-    if not bench.SHARED.exists():
-        pytest.skip(f"needs the shared Krislet logs in {bench.SHARED}")
+def test_one_team_base_of_every_players_logs_given_in_a_folder(tmp_path: Path) -> None:
+    # the project's own pitch recording (both teams' built-in Krislets), not the shared games
     r = bench.run_bench(
-        players=2, cycles=150, fast=True, baseline=False, bases="team", log=lambda _: None
-    )
+        players=2, cycles=150, fast=True, baseline=False, bases="team", logs=PITCH_MATCH,
+        log=lambda _: None,
+    )  # fmt: skip
     assert r["bases"] == "team" and list(r["case_bases"]) == ["Carleton"]
+    assert r["logs"] == str(PITCH_MATCH)
     f = r["teams"]["imitators"]["live_fidelity"]
     assert f["by_source"]["retrieved"]["count"] > 0  # the imitators were answered from it
     per_player = bench.run_bench(
-        players=2, cycles=100, fast=True, baseline=False, puppet=False, log=lambda _: None
-    )["case_bases"]
+        players=2, cycles=100, fast=True, baseline=False, puppet=False, logs=PITCH_MATCH,
+        log=lambda _: None,
+    )["case_bases"]  # fmt: skip
     assert sorted(per_player) == ["Carleton_1", "Carleton_2"]
     assert r["case_bases"]["Carleton"] == sum(per_player.values())
     with pytest.raises(ValueError, match="bases"):
         bench.run_bench(players=1, cycles=100, bases="league", log=lambda _: None)
+    (tmp_path / "TeamA_1.lsf.gz").write_bytes((PITCH_MATCH / "TeamA_1.lsf.gz").read_bytes())
+    with pytest.raises(ValueError, match="player 2"):
+        bench.run_bench(players=2, cycles=100, logs=tmp_path, log=lambda _: None)

@@ -52,6 +52,20 @@ def shared_logs(unum: int) -> list[Path]:
     return [SHARED / f"game{g}" / f"Carleton_{unum}.lsf.gz" for g in (1, 2, 3)]
 
 
+def logs_in(folder: Path) -> Callable[[int], list[Path]]:
+    """Player `unum`'s logs under `folder` (`TEAM_UNUM.lsf` or `.lsf.gz`, in any subfolder)."""
+
+    def sources(unum: int) -> list[Path]:
+        found = sorted(
+            p for p in folder.rglob(f"*_{unum}.lsf*") if p.name.endswith((".lsf", ".lsf.gz"))
+        )
+        if not found:
+            raise ValueError(f"no log of player {unum} under {folder} (TEAM_{unum}.lsf)")
+        return found
+
+    return sources
+
+
 def _fill(
     db: str,
     players: int,
@@ -176,6 +190,7 @@ def run_bench(
     keep: Path | None = None,
     game_logs: Path | None = None,
     bases: str = "player",
+    logs: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -189,7 +204,9 @@ def run_bench(
     teams; `teams` has the match-level comparison (`team_figures`). With `game_logs` each
     match's pitch writes its `.rcg` and `.rcl` under it (`m1/imitation/`, `m1/original/`, ...).
     `bases`: `player`, each imitator answers from its uniform number's logs (`Carleton_N`), or
-    `team`, all from one base of every player's logs (`Carleton`)."""
+    `team`, all from one base of every player's logs (`Carleton`). `logs`, a folder of player
+    logs (`TEAM_UNUM.lsf`, say the built-in Krislet's recorded on the pitch), takes the shared
+    games' place: the bases, and the kick-off moves, come from them."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -208,6 +225,7 @@ def run_bench(
         "reuse": reuse,
         "late": late,
         "bases": bases,
+        "logs": "shared Krislet games" if logs is None else str(logs),
     }
     if bases not in BASES:
         raise ValueError(f"bases are one of {', '.join(BASES)}, not {bases!r}")
@@ -218,7 +236,10 @@ def run_bench(
     with tempfile.TemporaryDirectory(prefix="understudy-bench-play-") as tmp_dir:
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
-        token = _fill(db, players, cases, log, name=pattern)
+        sources = shared_logs if logs is None else logs_in(logs)
+        first = sources(1)[0]
+        moves = first.with_name(first.name.replace("_1.lsf", "_{unum}.lsf", 1))
+        token = _fill(db, players, cases, log, sources, name=pattern)
         # one worker per core, each with every index built before it serves: the imitators'
         # sees come at the same moment of the cycle, so their queries arrive together
         with running_server(
@@ -254,7 +275,7 @@ def run_bench(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
                     log, reuse=reuse, late=late, server=server,
                     game_log=games / "imitation" if games is not None else None,
-                    case_base=pattern,
+                    case_base=pattern, moves=moves,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures

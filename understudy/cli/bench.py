@@ -351,6 +351,11 @@ def play(
         help="the imitators' case bases: player (each its uniform number's logs) or team (one"
         " base of every player's logs)",
     ),
+    logs: Path | None = typer.Option(
+        None,
+        help="learn from the player logs in this folder (TEAM_UNUM.lsf, any subfolder) instead of"
+        " the shared Krislet games: say the built-in Krislet's, recorded by understudy match",
+    ),
 ) -> None:
     """Matches on the pitch, or with --rcssserver on a real server: imitators (one case base
     per uniform number, or with --bases team one for all, from the shared Krislet games)
@@ -381,6 +386,7 @@ def play(
         keep=keep,
         game_logs=game_log,
         bases=str(bases),
+        logs=logs,
         log=_progress(as_json),
     )
     if not as_json:
