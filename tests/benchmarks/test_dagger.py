@@ -26,3 +26,20 @@ def test_two_rounds_grow_the_case_bases_and_report_fidelity() -> None:
         f = rnd["live_fidelity"]
         assert not rnd["puppet_errors"]
         assert f["paired"] > 0 and 0 <= f["kind_params"] <= f["kind"] <= 1
+
+
+@pytest.mark.slow
+def test_a_team_base_takes_every_imitators_labelled_sees() -> None:
+    logs = [p for p in pitch_match() if p.name.startswith("TeamA_")]
+    moves = logs[0].parent / "TeamA_{unum}.lsf.gz"
+    r = run_rounds(
+        rounds=1, players=2, cycles=150, sources=lambda u: [logs[u - 1]], moves=moves,
+        case_base="Pitch", log=print,
+    )  # fmt: skip
+    (only,) = r["rounds"]
+    assert r["initial_cases"][1] == r["initial_cases"][2]  # one base of both players' logs
+    added = only["cases_added"]
+    assert added[1] > 0 and added[2] > 0
+    assert only["cases_after"] == {1: r["initial_cases"][1] + added[1] + added[2]} | {
+        2: r["initial_cases"][2] + added[1] + added[2]
+    }

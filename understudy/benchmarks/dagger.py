@@ -25,6 +25,7 @@ from typing import Any
 import httpx
 
 from understudy.benchmarks.play import ADMIN, SHARED, _fill, _imitation_match, shared_logs
+from understudy.benchmarks.servers import PitchServer, ServerFactory
 from understudy.retrieve.weights import Weights
 
 __all__ = ["run_rounds"]
@@ -88,14 +89,17 @@ def run_rounds(
     original: str = "krislet",
     noise: bool = True,
     folder: Path | None = None,
+    server: ServerFactory = PitchServer,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """`rounds` rounds of a fast match (`cycles`, `players` a side) and the import of its
     labelled sees; per round the live fidelity, the score, the imitators' action mix, the
     labelled cases added and each case base's size after the import. `sources(unum)` are the
     logs each case base (`case_base`, by uniform number) starts from; `original` is the
-    built-in agent each imitator has as its puppet. The rounds' logs, labelled sees and store
-    stay in `folder` when given (its store is made afresh), else in a temporary folder."""
+    built-in agent each imitator has as its puppet; a `case_base` without `{unum}` is one base
+    all imitators answer from and every imitator's labelled sees go to. `server` plays the
+    rounds (the pitch, or `RcssServer` for a real one). The rounds' logs, labelled sees and
+    store stay in `folder` when given (its store is made afresh), else in a temporary folder."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -116,12 +120,13 @@ def run_rounds(
         workers = os.cpu_count() or 1
         with running_server(db, ADMIN, workers=workers, preload=True, timeout=600) as url:
             sizes = {}
-            for unum in range(1, players + 1):
-                name = case_base.format(unum=unum)
+            for name in dict.fromkeys(case_base.format(unum=u) for u in range(1, players + 1)):
                 r = httpx.get(url + f"/case-bases/{name}", headers=headers, timeout=60)
                 r.raise_for_status()
-                sizes[unum] = r.json()["cases"]
-                if sizes[unum]:  # an empty base answers 409 until a round teaches it
+                for unum in range(1, players + 1):
+                    if case_base.format(unum=unum) == name:
+                        sizes[unum] = r.json()["cases"]
+                if r.json()["cases"]:  # an empty base answers 409 until a round teaches it
                     _serve_version(url, token, name, r.json()["version"], weights, workers)
             result["initial_cases"] = sizes
             for n in range(rounds):
@@ -142,25 +147,29 @@ def run_rounds(
                     aggregate=pattern,
                     case_base=case_base,
                     original=original,
+                    server=server,
                 )
                 fidelity = stats.get("live_fidelity")
                 added, sizes = {}, {}
+                # one upload per case base (a team base takes every imitator's labelled sees)
+                uploads: dict[str, list[tuple[int, Path]]] = {}
                 for unum in range(1, players + 1):
                     path = Path(pattern.format(unum=unum))
-                    if not path.exists():
-                        continue
-                    name = case_base.format(unum=unum)
+                    if path.exists():
+                        uploads.setdefault(case_base.format(unum=unum), []).append((unum, path))
+                for name, paths in uploads.items():
                     r = httpx.post(
                         url + f"/case-bases/{name}/logs",
                         headers=headers,
-                        files=[("files", (path.name, path.read_bytes()))],
+                        files=[("files", (p.name, p.read_bytes())) for _, p in paths],
                         timeout=600,
                     )
                     r.raise_for_status()
                     body = r.json()
-                    added[unum] = sum(f.get("cases", 0) or 0 for f in body["files"])
-                    sizes[unum] = body["case_base"]["cases"]
-                    if sizes[unum]:
+                    for (unum, _), f in zip(paths, body["files"], strict=True):
+                        added[unum] = f.get("cases", 0) or 0
+                        sizes[unum] = body["case_base"]["cases"]
+                    if body["case_base"]["cases"]:
                         _serve_version(
                             url, token, name, body["case_base"]["version"], weights, workers
                         )

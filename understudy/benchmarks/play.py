@@ -66,6 +66,13 @@ def logs_in(folder: Path) -> Callable[[int], list[Path]]:
     return sources
 
 
+def kick_off_moves(sources: Callable[[int], list[Path]]) -> Path:
+    """The originals' logs the imitators take their kick-off moves from (`{unum}` in the name):
+    the first log of player 1's, by its name."""
+    first = sources(1)[0]
+    return first.with_name(first.name.replace("_1.lsf", "_{unum}.lsf", 1))
+
+
 def _fill(
     db: str,
     players: int,
@@ -237,8 +244,7 @@ def run_bench(
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
         sources = shared_logs if logs is None else logs_in(logs)
-        first = sources(1)[0]
-        moves = first.with_name(first.name.replace("_1.lsf", "_{unum}.lsf", 1))
+        moves = kick_off_moves(sources)
         token = _fill(db, players, cases, log, sources, name=pattern)
         # one worker per core, each with every index built before it serves: the imitators'
         # sees come at the same moment of the cycle, so their queries arrive together

@@ -366,8 +366,7 @@ def play(
     own goal."""
     from understudy.benchmarks.play import run_bench
 
-    if rcssserver is not None and not (rcssserver.is_file() and os.access(rcssserver, os.X_OK)):
-        raise typer.BadParameter(f"not an executable: {rcssserver}", param_hint="--rcssserver")
+    _check_binary(rcssserver)
     chosen = _krislet_weights(weights)
     if game_log is None and out is not None:
         game_log = out.with_name(f"{out.stem}-games")
@@ -392,6 +391,11 @@ def play(
     if not as_json:
         _print_imitators(result)
     _emit(result, out)
+
+
+def _check_binary(rcssserver: Path | None) -> None:
+    if rcssserver is not None and not (rcssserver.is_file() and os.access(rcssserver, os.X_OK)):
+        raise typer.BadParameter(f"not an executable: {rcssserver}", param_hint="--rcssserver")
 
 
 def _print_imitators(result: dict[str, Any]) -> None:
@@ -455,20 +459,41 @@ def dagger(
     weights: str = typer.Option(
         "expert", help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,..."
     ),
+    rcssserver: Path | None = typer.Option(
+        None, "--rcssserver", help="play the rounds on a real rcssserver, this binary"
+    ),
+    bases: Bases = typer.Option(
+        Bases.PLAYER, help="player (a case base per uniform number) or team (one for all)"
+    ),
+    logs: Path | None = typer.Option(
+        None, help="start from the player logs in this folder (TEAM_UNUM.lsf) instead of the shared"
+    ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
-    """DAgger rounds on the pitch: imitators play a fast match with the built-in Krislet as each
-    one's puppet, their sees labelled with its answers are imported into their case bases, and
-    they play again; each round's live fidelity and case base sizes."""
-    from understudy.benchmarks.dagger import run_rounds
+    """DAgger rounds on the pitch (or a real rcssserver): imitators play a fast match with the
+    built-in Krislet as each one's puppet, their sees labelled with its answers are imported
+    into their case bases, and they play again; each round's live fidelity and case base sizes."""
+    from functools import partial
 
+    from understudy.benchmarks.dagger import run_rounds
+    from understudy.benchmarks.play import BASES, kick_off_moves, logs_in, shared_logs
+    from understudy.benchmarks.servers import PitchServer, RcssServer
+
+    _check_binary(rcssserver)
     chosen = _krislet_weights(weights)
+    sources = shared_logs if logs is None else logs_in(logs)
+    if rcssserver is not None:
+        cycles = 20 * RcssServer.half_seconds(cycles)
     result = run_rounds(
         rounds=rounds,
         players=players,
         cycles=cycles,
         weights=chosen,
+        sources=sources,
+        moves=kick_off_moves(sources),
+        case_base=BASES[str(bases)],
+        server=PitchServer if rcssserver is None else partial(RcssServer, rcssserver),
         log=_progress(as_json),
     )
     _emit(result, out)
