@@ -24,8 +24,7 @@ from typing import Any
 
 import httpx
 
-from understudy.benchmarks.play import ADMIN, SHARED, _fill, _imitation_match, shared_logs
-from understudy.benchmarks.servers import PitchServer, ServerFactory
+from understudy.benchmarks.play import ADMIN, SHARED, _fill, _imitation_match, shared_logs, venue
 from understudy.retrieve.weights import Weights
 
 __all__ = ["run_rounds"]
@@ -89,7 +88,7 @@ def run_rounds(
     original: str = "krislet",
     noise: bool = True,
     folder: Path | None = None,
-    server: ServerFactory = PitchServer,
+    rcssserver: Path | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """`rounds` rounds of a fast match (`cycles`, `players` a side) and the import of its
@@ -97,13 +96,14 @@ def run_rounds(
     labelled cases added and each case base's size after the import. `sources(unum)` are the
     logs each case base (`case_base`, by uniform number) starts from; `original` is the
     built-in agent each imitator has as its puppet; a `case_base` without `{unum}` is one base
-    all imitators answer from and every imitator's labelled sees go to. `server` plays the
-    rounds (the pitch, or `RcssServer` for a real one). The rounds' logs, labelled sees and
+    all imitators answer from and every imitator's labelled sees go to. The rounds are played on
+    the pitch, or with `rcssserver` (a binary) on a real server. The rounds' logs, labelled sees and
     store stay in `folder` when given (its store is made afresh), else in a temporary folder."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
+    server, cycles = venue(rcssserver, cycles, log)
     result: dict[str, Any] = {
         "players": players,
         "cycles": cycles,

@@ -73,6 +73,26 @@ def kick_off_moves(sources: Callable[[int], list[Path]]) -> Path:
     return first.with_name(first.name.replace("_1.lsf", "_{unum}.lsf", 1))
 
 
+def originals(logs: Path | None) -> tuple[Callable[[int], list[Path]], Path]:
+    """The originals' logs per uniform number (the shared games, or those under `logs`) and
+    the pattern of the logs their kick-off moves come from."""
+    sources = shared_logs if logs is None else logs_in(logs)
+    return sources, kick_off_moves(sources)
+
+
+def venue(
+    rcssserver: Path | None, cycles: int, log: Callable[[str], None]
+) -> tuple[ServerFactory, int]:
+    """Where the matches are played (the pitch, or a real rcssserver binary) and their length:
+    a real server counts a half in whole seconds."""
+    if rcssserver is None:
+        return PitchServer, cycles
+    whole = 20 * RcssServer.half_seconds(cycles)
+    if whole != cycles:
+        log(f"rcssserver counts a half in whole seconds: {whole} cycles")
+    return partial(RcssServer, rcssserver), whole
+
+
 def _fill(
     db: str,
     players: int,
@@ -218,10 +238,7 @@ def run_bench(
     from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
-    server: ServerFactory = PitchServer if rcssserver is None else partial(RcssServer, rcssserver)
-    if rcssserver is not None and cycles != 20 * RcssServer.half_seconds(cycles):
-        cycles = 20 * RcssServer.half_seconds(cycles)
-        log(f"rcssserver counts a half in whole seconds: {cycles} cycles")
+    server, cycles = venue(rcssserver, cycles, log)
     result: dict[str, Any] = {
         "server": "pitch" if rcssserver is None else f"rcssserver {rcssserver}",
         "players": players,
@@ -243,8 +260,7 @@ def run_bench(
     with tempfile.TemporaryDirectory(prefix="understudy-bench-play-") as tmp_dir:
         tmp = Path(tmp_dir)
         db = f"sqlite+aiosqlite:///{tmp}/bench.db"
-        sources = shared_logs if logs is None else logs_in(logs)
-        moves = kick_off_moves(sources)
+        sources, moves = originals(logs)
         token = _fill(db, players, cases, log, sources, name=pattern)
         # one worker per core, each with every index built before it serves: the imitators'
         # sees come at the same moment of the cycle, so their queries arrive together

@@ -474,26 +474,21 @@ def dagger(
     """DAgger rounds on the pitch (or a real rcssserver): imitators play a fast match with the
     built-in Krislet as each one's puppet, their sees labelled with its answers are imported
     into their case bases, and they play again; each round's live fidelity and case base sizes."""
-    from functools import partial
-
     from understudy.benchmarks.dagger import run_rounds
-    from understudy.benchmarks.play import BASES, kick_off_moves, logs_in, shared_logs
-    from understudy.benchmarks.servers import PitchServer, RcssServer
+    from understudy.benchmarks.play import BASES, originals
 
     _check_binary(rcssserver)
     chosen = _krislet_weights(weights)
-    sources = shared_logs if logs is None else logs_in(logs)
-    if rcssserver is not None:
-        cycles = 20 * RcssServer.half_seconds(cycles)
+    sources, moves = originals(logs)
     result = run_rounds(
         rounds=rounds,
         players=players,
         cycles=cycles,
         weights=chosen,
         sources=sources,
-        moves=kick_off_moves(sources),
+        moves=moves,
         case_base=BASES[str(bases)],
-        server=PitchServer if rcssserver is None else partial(RcssServer, rcssserver),
+        rcssserver=rcssserver,
         log=_progress(as_json),
     )
     _emit(result, out)
