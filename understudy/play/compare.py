@@ -88,10 +88,11 @@ def team_figures(
 ) -> dict[str, Any]:
     """One team's match-level figures over matches (each a pitch summary): goals for and
     against (mean, 95 % interval), action mix (shares of its body commands), share of its
-    player-cycles of play_on within 1 m of the ball, mean distance to the ball, kicks per player
-    (that reached the ball, and kick commands), its kicks toward its own goal (from each
-    summary's `own_goal_kicks`, where there is one) and live fidelity from its puppets."""
-    goals_for, goals_against = [], []
+    player-cycles of play_on within 1 m of the ball (pooled, and per match with its interval),
+    mean distance to the ball, kicks per player (that reached the ball, and kick commands), its
+    kicks toward its own goal (from each summary's `own_goal_kicks`, where there is one) and
+    live fidelity from its puppets."""
+    goals_for, goals_against, near_by_match = [], [], []
     own_goal: Counter[str] = Counter()
     mix: Counter[str] = Counter()
     play = near = kicks = kick_commands = 0
@@ -101,17 +102,22 @@ def team_figures(
         side = s["teams"].index(team)
         goals_for.append(float(s["score"][side]))
         goals_against.append(float(s["score"][1 - side]))
+        match_play = match_near = 0
         own_goal.update(s.get("own_goal_kicks", {}).get(team, {}))
         for p in s["players"]:
             if p["team"] != team:
                 continue
             players += 1
             mix.update({k: v for k, v in p["commands"].items() if k in BODY_KINDS})
-            play += p.get("play_cycles", 0)
-            near += p.get("near_ball_cycles", 0)
+            match_play += p.get("play_cycles", 0)
+            match_near += p.get("near_ball_cycles", 0)
             distance += (p.get("ball_distance_mean") or 0.0) * p.get("play_cycles", 0)
             kicks += p.get("ball_kicks", 0)
             kick_commands += p["commands"].get("kick", 0)
+        play += match_play
+        near += match_near
+        if match_play:
+            near_by_match.append(round(match_near / match_play, 4))
     total = sum(mix.values()) or 1
     return {
         "matches": len(summaries),
@@ -119,6 +125,9 @@ def team_figures(
         "goals_against": mean_interval(goals_against),
         "mix": {k: round(v / total, 4) for k, v in sorted(mix.items())},
         "near_ball_share": round(near / play, 4) if play else None,
+        # a long spin beside a ball nobody else reaches fills one match, so the share swings
+        # between matches of the same team; the interval says whether a gap is more than that
+        "near_ball_by_match": mean_interval(near_by_match),
         "ball_distance_mean": round(distance / play, 3) if play else None,
         "kicks_per_player": round(kicks / players, 3) if players else None,
         "kick_commands_per_player": round(kick_commands / players, 3) if players else None,

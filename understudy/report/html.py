@@ -290,6 +290,14 @@ def _goals(g: Mapping[str, Any]) -> str:
     return f"{g['mean']:.2f} [{g['low']:.2f}, {g['high']:.2f}]"
 
 
+def _near_ball(t: Mapping[str, Any]) -> str:
+    share = _num(t.get("near_ball_share"), "{:.1%}")
+    m = t.get("near_ball_by_match") or {}
+    if m.get("low") is None:
+        return share
+    return f"{share} [{max(m['low'], 0.0):.1%}, {m['high']:.1%}]"
+
+
 def _match_level(f: Mapping[str, Any]) -> str:
     ml = f.get("match_level") or {}
     teams = [ml[k] for k in ("imitators", "original") if k in ml]
@@ -305,7 +313,7 @@ def _match_level(f: Mapping[str, Any]) -> str:
                 _goals(t["goals_for"]),
                 _goals(t["goals_against"]),
                 *(_num((t.get("mix") or {}).get(k, 0.0), "{:.1%}") for k in kinds),
-                _num(t.get("near_ball_share"), "{:.1%}"),
+                _near_ball(t),
                 _num(t.get("ball_distance_mean"), "{:.1f}"),
                 _num(t.get("kicks_per_player"), "{:.2f}"),
                 _num(lf.get("kind"), "{:.1%}") if lf else "–",
@@ -317,7 +325,7 @@ def _match_level(f: Mapping[str, Any]) -> str:
         "goals for (95 % interval)",
         "goals against",
         *kinds,
-        "within 1 m of the ball",
+        "within 1 m of the ball (per match, 95 % interval)",
         "distance to the ball (m)",
         "kicks per player",
         "live fidelity: kind",

@@ -25,7 +25,7 @@ Two forms (a setting, chosen by measurement; see `understudy evaluate`):
   scene holds one of it (0 when neither does).
 
 Two more settings, described below with their measurements: the pair cost (`PairCost`: plain,
-as above, capped, unranked, the default: capped but the ball's, or sensor: unranked with the
+as above, capped, unranked: capped but the ball's, or sensor, the default: unranked with the
 ball's gap at the server's resolution) and whether cases that differ from the query in presence
 rank last.
 
@@ -151,15 +151,15 @@ with the query's very ball direction (one existed for 93 % of the 615: the base 
 them) ranked 185th (median), its goal term .145 against the neighbour's .117, and the dash
 cases, every one with the ball at 0 degrees, won.
 
-`PairCost.UNRANKED`, the default since: capped, but not the ball's pair where presence ranks by
-the ball (`Similarity.capped`; every rule but `Presence.NONE`, under which it is CAPPED). There no
-case without the ball competes with one that sees it, which is what the cap was for, so the cap
-could only flatten the ball's term. The same replay: far and off centre .795 / .706 (capped .545 /
-.457), all sees .923 / .814 (.839 / .731); with each player's games 1-2 as the base and its game 3
-as the test (k = 5): .956 / .916 against .945 / .907, far and off centre .852 against .813, within
-reach .842 against .789 (76 sees). On the whole base (expert, k=1, one session): .9875 .8815 .82
-.9575 (CAPPED .9871 .8812 .82 .9580), equal k=1 on 3,000 test cases .870 .669 .25 .843 (CAPPED
-.782 .523 .08 .761); by the paper's protocol (350 cases, k=1) accuracy and
+`PairCost.UNRANKED`, the default until SENSOR (below): capped, but not the ball's pair where
+presence ranks by the ball (`Similarity.capped`; every rule but `Presence.NONE`, under which it is
+CAPPED). There no case without the ball competes with one that sees it, which is what the cap was
+for, so the cap could only flatten the ball's term. The same replay: far and off centre .795 / .706
+(capped .545 / .457), all sees .923 / .814 (.839 / .731); with each player's games 1-2 as the base
+and its game 3 as the test (k = 5): .956 / .916 against .945 / .907, far and off centre .852
+against .813, within reach .842 against .789 (76 sees). On the whole base (expert, k=1, one
+session): .9875 .8815 .82 .9575 (CAPPED .9871 .8812 .82 .9580), equal k=1 on 3,000 test cases .870
+.669 .25 .843 (CAPPED .782 .523 .08 .761); by the paper's protocol (350 cases, k=1) accuracy and
 global F .842 .647 expert, .730 .410 equal (CAPPED .809 .573, .693 .396). Live (the bench play
 above, both in one session): kind / kind-and-parameters .888 / .820 (CAPPED .784 / .716), far and
 off centre .687 / .603 (.496 / .417). `--pair capped` is the rule before.
@@ -206,6 +206,26 @@ Replayed on the imitators' own sees (one fast match, 5 imitators with their pupp
 `run_rounds(rounds=1)`: 2,108 sees labelled with Krislet's answer, 861 far and off centre;
 each player's base from its three games, expert, k=5): far and off centre .816 -> .966, all
 .922 -> .983 (k=1: .894 -> .973); equal weights k=5 .368 -> .503.
+
+SENSOR is the default since it won live on both venues and against both case bases, measured in
+one session (`understudy bench play --players 5 --cycles 1000 --fast`, the service run with
+`UNDERSTUDY_SIMILARITY_PAIR=unranked` and `=sensor`, the built-in Krislet as puppet, expert
+weights: the ball alone; kind / kind and parameters, within reach kind / kind and parameters):
+
+| base, venue, matches     | unranked                 | sensor                   |
+| ------------------------- | ------------------------ | ------------------------ |
+| built-in's, pitch, 3      | .960 / .957, .998 / .959 | .999 / .997, .998 / .974 |
+| built-in's, rcssserver, 2 | .947 / .946, .996 / .974 | .986 / .984, 1.00 / .976 |
+| shared, pitch, 3          | .932 / .878, .509 / .138 | .961 / .913, .777 / .151 |
+
+("built-in's": one team base of the built-in Krislet's own logs, `--bases team --logs`;
+"shared": the shared games, a base per player; rcssserver 19.0.0 with `--rcssserver`.)
+(far and off centre .867 -> .996, .790 -> .939 and .829 -> .900; the first unranked run had 180
+fallbacks, a build sharing the cores, .977 kind on its retrieved answers alone.) Within reach it
+was behind once, on 53 sees, when the expert weights still gave the goal 0.4; it is ahead now.
+Offline, with the ball-only expert weights, the two tie (games 1-2 -> game 3, the whole base,
+k=1: accuracy .9970 / .9969, global F .886 / .882, one more kick answered where Krislet did not
+kick, parameter agreement .965 / .964).
 """
 
 from __future__ import annotations
@@ -259,7 +279,7 @@ class PairCost(StrEnum):
     PLAIN = "plain"  # the form's cost of the distance alone
     CAPPED = "capped"  # never more than the mean of leaving the two unmatched
     UNRANKED = "unranked"  # capped, but not the ball where presence ranks by it (issue 15)
-    SENSOR = "sensor"  # unranked, the ball's gap weighed at the server's resolution (`sensor_gap`)
+    SENSOR = "sensor"  # the default: unranked, the ball's gap at the server's resolution
 
 
 class Presence(StrEnum):
@@ -283,7 +303,7 @@ class Similarity:
     matching: Matching = Matching.GREEDY
     penalty: float = 10.0  # SUMMED only: the penalty of an unmatched object at the viewer
     falloff: float = 10.0  # the distance (m) at which the unmatched penalty has halved
-    pair: PairCost = PairCost.UNRANKED
+    pair: PairCost = PairCost.SENSOR
     presence: Presence = Presence.AT_BALL
 
     def __post_init__(self) -> None:

@@ -38,6 +38,9 @@ def test_team_figures_are_taken_from_the_teams_own_side() -> None:
     assert g["mean"] == 2.0 and g["low"] < 2.0 < g["high"] and g["n"] == 3
     assert f["mix"] == {"dash": 0.6, "kick": 0.1, "turn": 0.3}  # `done` is no action
     assert f["near_ball_share"] == pytest.approx(4 / 30, abs=1e-4)
+    by_match = f["near_ball_by_match"]
+    assert by_match["values"] == [0.1, 0.3, 0.0]
+    assert by_match["low"] < by_match["mean"] < by_match["high"]
     assert f["ball_distance_mean"] == 2.0
     assert f["kicks_per_player"] == 1.0 and f["kick_commands_per_player"] == 1.0
     assert f["live_fidelity"] is None

@@ -73,6 +73,7 @@ def test_live_fidelity_and_the_match_level_comparison_are_in_the_report() -> Non
     assert "Match level: both teams against Sparring" in html
     assert "2.50 [-3.85, 8.85]" in html  # the original's goals for, with its interval
     assert "1.00 [1.00, 1.00]" in html  # the imitators' goals for: no spread
+    assert "10.0% [10.0%, 10.0%]" in html  # within 1 m of the ball, pooled and per match
 
 
 def test_the_report_carries_its_replays_inline() -> None:

@@ -170,13 +170,14 @@ def test_a_capped_pair_never_costs_more_than_leaving_its_objects_unmatched() -> 
 
 
 def test_unranked_leaves_the_ball_uncapped_where_presence_ranks_by_it() -> None:
-    # the default: no case without the ball competes with one that sees it, so a cap on the
-    # ball would only flatten its term (issue 15); the goals keep theirs
+    # no case without the ball competes with one that sees it, so a cap on the ball would only
+    # flatten its term (issue 15); the goals keep theirs. The default, SENSOR, caps as it does
     q = parse_see("(see 0 ((b) 50 0) ((g r) 50 0))")
     c = parse_see("(see 0 ((b) 10 0) ((g r) 10 0))")
-    sim = Similarity()
-    assert sim.pair is PairCost.UNRANKED
+    sim = Similarity(pair=PairCost.UNRANKED)
+    assert Similarity().pair is PairCost.SENSOR
     assert not sim.capped(ObjectType.BALL) and sim.capped(ObjectType.GOAL)
+    assert all(Similarity().capped(t) == sim.capped(t) for t in ObjectType)
     u = sim.unmatched_cost
     terms = type_distances(q, c, sim)
     assert terms[ObjectType.BALL] == pytest.approx(40 / 41)
@@ -221,7 +222,8 @@ def test_sensor_weighs_a_far_ball_s_direction_as_the_server_resolves_it() -> Non
     dash = parse_see("(see 0 ((b) 20 0))")
     w = [1, 0, 0, 0, 0, 0, 0]
     sensor = Similarity(pair=PairCost.SENSOR)
-    assert scene_distance(q, dash, w) < scene_distance(q, turn, w)
+    xy = Similarity(pair=PairCost.UNRANKED)
+    assert scene_distance(q, dash, w, xy) < scene_distance(q, turn, w, xy)
     assert scene_distance(q, turn, w, sensor) < scene_distance(q, dash, w, sensor)
     index = CaseIndex.build(
         [dash, turn], [Command("dash", (100.0,)), Command("turn", (3.0,))], sensor
@@ -235,7 +237,8 @@ def test_sensor_is_the_x_y_distance_within_reach_and_only_changes_the_ball() -> 
     q = parse_see('(see 0 ((b) 0.8 30) ((g r) 30 3) ((f c) 20 10) ((p "A" 2) 20 3))', "A")
     c = parse_see('(see 0 ((b) 0.6 -20) ((g r) 20 0) ((f c) 25 14) ((p "A" 3) 18 0))', "A")
     assert np.allclose(
-        type_distances(q, c, Similarity(pair=PairCost.SENSOR)), type_distances(q, c, Similarity())
+        type_distances(q, c, Similarity(pair=PairCost.SENSOR)),
+        type_distances(q, c, Similarity(pair=PairCost.UNRANKED)),
     )
     assert Similarity(pair=PairCost.SENSOR).capped(ObjectType.GOAL)
     assert not Similarity(pair=PairCost.SENSOR).capped(ObjectType.BALL)
