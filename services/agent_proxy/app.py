@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import gc
 import json
 import signal
@@ -34,6 +35,7 @@ from services.agent_proxy.relay import PeerCounts, RecordProxy
 from services.agent_proxy.retrieval import Retrieval, parse_weights_option
 from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
+from understudy.cases.pace import log_pace
 from understudy.play.fidelity import LiveFidelity
 from understudy.play.live import formation_move, kickoff_move
 
@@ -91,18 +93,26 @@ def _puppet(settings: ProxySettings, unum: int) -> Puppet | None:
 
 
 def planner(settings: ProxySettings, say: Say = _say) -> Callable[[int], PlayerPlan]:
-    """Each player's case base and kick-off move, from its uniform number."""
+    """Each player's case base, kick-off move and pace, from its uniform number (each worked
+    out once: a player's is read from its original's log)."""
     name = case_base_namer(settings.case_base)
+    auto = settings.pace == "auto"  # the settings hold a --moves-from then
 
+    @functools.cache
     def plan(unum: int) -> PlayerPlan:
         move = None
+        pace = 1 if auto else int(settings.pace)
         if settings.moves_from:
             path = Path(settings.moves_from.format(unum=unum, team=settings.team))
             if path.exists():
                 move = kickoff_move(path)
+                if auto:
+                    pace = log_pace([path]).every
             if move is None:
                 say(f"no move in {path}; player {unum} takes its formation position")
-        return PlayerPlan(name(settings.team, unum), move or formation_move(unum))
+            if auto:
+                say(f"player {unum} keeps a pace of {pace} cycle(s), learned from {path}")
+        return PlayerPlan(name(settings.team, unum), move or formation_move(unum), pace)
 
     return plan
 
@@ -262,6 +272,8 @@ async def _play(
             "start anyway and fall back until it does"
         )
     plan = planner(settings, say)
+    for unum in range(1, settings.players + 1):
+        plan(unum)  # the logs are read before the match, not in the middle of a join
     server = parse_addr(settings.server)
     imitators = [
         Imitator(

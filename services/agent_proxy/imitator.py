@@ -39,7 +39,14 @@ from services.agent_proxy.puppet import Puppet
 from services.agent_proxy.retrieval import Answer, Retrieval, RetrievalFailed
 from understudy.cases.context import ContextTracker
 from understudy.cases.lsf import LsfWriter
-from understudy.play.live import CycleClock, LatePolicy, PlayerStats, PlayState, safe_command
+from understudy.play.live import (
+    CycleClock,
+    LatePolicy,
+    Pacer,
+    PlayerStats,
+    PlayState,
+    safe_command,
+)
 from understudy.protocol import (
     Command,
     Hear,
@@ -67,10 +74,12 @@ _INIT_RETRY_S = 1.0
 
 @dataclass(frozen=True, slots=True)
 class PlayerPlan:
-    """What a player needs once its uniform number is known."""
+    """What a player needs once its uniform number is known: its case base, its kick-off move
+    and its pace (`understudy.play.live.Pacer`: 1, every see)."""
 
     case_base: str
     move: Command
+    pace: int = 1
 
 
 Planner = Callable[[int], PlayerPlan]
@@ -116,6 +125,8 @@ class Imitator(asyncio.DatagramProtocol):
         if puppet is not None:
             self.stats.live_fidelity = puppet.fidelity
         self.clock = CycleClock(synch_budget_s=synch_budget_s)
+        # a see held to keep the original's pace (its plan's): its text and its number
+        self.pacer: Pacer[tuple[str, int]] = Pacer()
         self.state = PlayState()
         # what this player knew beside each see, kept as the import keeps it for a case
         self.context = ContextTracker()
@@ -236,8 +247,11 @@ class Imitator(asyncio.DatagramProtocol):
             self._see(text, now)
         elif kind == "sense_body":
             self.clock.sense_body(now)
+            if not self.clock.synch:
+                self._release(now)
         elif kind == "think":
             self.clock.think(now)
+            self._release(now)  # the cycle's sees are in: the latest is answered, as at a timer
             self._spawn(self._think())
         elif kind == "hear":
             msg = parse_message(text, self.team)
@@ -254,6 +268,8 @@ class Imitator(asyncio.DatagramProtocol):
                 self.side = msg.side
                 self.stats.unum = msg.unum
                 self.plan = self.planner(msg.unum)
+                self.pacer = Pacer(every=self.plan.pace)
+                self.stats.pace = self.plan.pace
                 self.state.play_mode = msg.play_mode
                 self.joined.set()
                 if self.state.move_allowed:
@@ -290,6 +306,25 @@ class Imitator(asyncio.DatagramProtocol):
         self.stats.sees += 1
         self.stats.see_arrived(now, self.clock.into_cycle(now))
         see = self.puppet.fidelity.sees if self.puppet is not None else self.stats.sees
+        replaced = self.pacer.held is not None
+        if self.pacer.see(self.clock.landing, (text, see)) is None:
+            self.stats.paced += replaced  # the older held see goes unanswered
+            return  # held: answered when the original's pace allows, unless a later see comes
+        self.stats.paced += replaced
+        self._ask(text, see, now)
+
+    def _release(self, now: float) -> None:
+        """Answer the see held for the pace, if its cycle has come: in synch mode at the
+        `(think)`, once the cycle's sees are in; in real time at the cycle's start, where no
+        later see of the cycle is known to come (a see-driven original's every see, a timer's
+        any moment)."""
+        due = self.pacer.due(self.clock.landing)
+        if due is not None and not self._over.is_set():
+            self._ask(due[0], due[1], now)
+
+    def _ask(self, text: str, see: int, now: float) -> None:
+        """Query the service for this see's answer (or answer it with the safe command)."""
+        self.pacer.answering(self.clock.landing)  # a later see of this cycle waits its turn
         cycle = self.clock.cycles
         left = self.clock.time_left(now) - self.margin_s
         if not self.clock.synch:

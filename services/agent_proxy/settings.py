@@ -9,7 +9,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Literal
 
-from pydantic import AliasChoices, Field, SecretStr, field_validator
+from pydantic import AliasChoices, Field, SecretStr, field_validator, model_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from services.agent_proxy.relay import PeerLimits
@@ -123,6 +123,12 @@ class ProxySettings(BaseSettings):
         description="play, real time: send an answer landing in the next cycle, or the fallback",
     )
     synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
+    pace: str = Field(
+        default="1",
+        pattern=r"^(auto|[1-9][0-9]?)$",
+        description="play: at most one body command every N cycles, on the latest see (1: every"
+        " see), or auto: each player's original's pace, learned from its --moves-from log",
+    )
     join_timeout_s: float = Field(default=30.0, gt=0)
     puppet: str | None = Field(
         default=None,
@@ -156,3 +162,9 @@ class ProxySettings(BaseSettings):
     def _addr(cls, v: str) -> str:
         parse_addr(v)
         return v
+
+    @model_validator(mode="after")
+    def _pace_source(self) -> ProxySettings:
+        if self.pace == "auto" and not self.moves_from:
+            raise ValueError("--pace auto learns each player's pace from its --moves-from log")
+        return self

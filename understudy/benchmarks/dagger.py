@@ -89,6 +89,7 @@ def run_rounds(
     noise: bool = True,
     folder: Path | None = None,
     rcssserver: Path | None = None,
+    pace: str = "auto",
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """`rounds` rounds of a fast match (`cycles`, `players` a side) and the import of its
@@ -98,7 +99,8 @@ def run_rounds(
     built-in agent each imitator has as its puppet; a `case_base` without `{unum}` is one base
     all imitators answer from and every imitator's labelled sees go to. The rounds are played on
     the pitch, or with `rcssserver` (a binary) on a real server. The rounds' logs, labelled sees and
-    store stay in `folder` when given (its store is made afresh), else in a temporary folder."""
+    store stay in `folder` when given (its store is made afresh), else in a temporary folder.
+    `pace` is the imitators' (`proxy play --pace`; auto: each its original's, from `moves`)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -108,6 +110,7 @@ def run_rounds(
         "players": players,
         "cycles": cycles,
         "weights": weights.to_mapping(),
+        "pace": pace,
         "rounds": [],
     }
     with _workdir(folder) as tmp:
@@ -148,6 +151,7 @@ def run_rounds(
                     case_base=case_base,
                     original=original,
                     server=server,
+                    pace=pace,
                 )
                 fidelity = stats.get("live_fidelity")
                 added, sizes = {}, {}

@@ -218,6 +218,7 @@ def run_bench(
     game_logs: Path | None = None,
     bases: str = "player",
     logs: Path | None = None,
+    pace: str = "auto",
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """Figures of `matches` matches of imitators (with `weights`, by default the expert Krislet
@@ -233,7 +234,9 @@ def run_bench(
     `bases`: `player`, each imitator answers from its uniform number's logs (`Carleton_N`), or
     `team`, all from one base of every player's logs (`Carleton`). `logs`, a folder of player
     logs (`TEAM_UNUM.lsf`, say the built-in Krislet's recorded on the pitch), takes the shared
-    games' place: the bases, and the kick-off moves, come from them."""
+    games' place: the bases, and the kick-off moves, come from them. `pace` is the imitators'
+    (`proxy play --pace`): by default each keeps its original's, learned from the log its
+    kick-off move comes from."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -250,6 +253,7 @@ def run_bench(
         "late": late,
         "bases": bases,
         "logs": "shared Krislet games" if logs is None else str(logs),
+        "pace": pace,
     }
     if bases not in BASES:
         raise ValueError(f"bases are one of {', '.join(BASES)}, not {bases!r}")
@@ -297,7 +301,7 @@ def run_bench(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
                     log, reuse=reuse, late=late, server=server,
                     game_log=games / "imitation" if games is not None else None,
-                    case_base=pattern, moves=moves,
+                    case_base=pattern, moves=moves, pace=pace,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures
@@ -347,10 +351,12 @@ def _imitation_match(
     game_log: Path | None = None,
     case_base: str = "Carleton_{unum}",
     original: str = "krislet",
+    pace: str = "1",
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """One match of the imitators (each answering from `case_base`, with the built-in agent
     `original` as its puppet) against Krislets: (figures, server summary, proxy stats);
-    `moves` is the originals' logs for the kick-off moves, `aggregate` goes to `proxy play`,
+    `moves` is the originals' logs for the kick-off moves (and with `pace` auto their pace),
+    `aggregate` and `pace` go to `proxy play`,
     `server` plays it (the pitch by default), writing its game logs into `game_log`."""
     tmp.mkdir(parents=True, exist_ok=True)
     logs = tmp / "imitation-logs"
@@ -382,6 +388,8 @@ def _imitation_match(
                     late,
                     "--moves-from",
                     str(moves),
+                    "--pace",
+                    pace,
                     "--stats",
                     str(tmp / "play.json"),
                     "--report-every",

@@ -356,6 +356,11 @@ def play(
         help="learn from the player logs in this folder (TEAM_UNUM.lsf, any subfolder) instead of"
         " the shared Krislet games: say the built-in Krislet's, recorded by understudy match",
     ),
+    pace: str = typer.Option(
+        "auto",
+        help="the imitators' pace (proxy play --pace): auto, each its original's, learned from"
+        " its logs; or N, at most one body command every N cycles (1: every see)",
+    ),
 ) -> None:
     """Matches on the pitch, or with --rcssserver on a real server: imitators (one case base
     per uniform number, or with --bases team one for all, from the shared Krislet games)
@@ -386,6 +391,7 @@ def play(
         game_logs=game_log,
         bases=str(bases),
         logs=logs,
+        pace=pace,
         log=_progress(as_json),
     )
     if not as_json:

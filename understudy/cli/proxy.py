@@ -137,6 +137,12 @@ def play(
         help="synch (fast) mode: the time a query has after"
         " the cycle starts; keep it under the server's think timeout",
     ),
+    pace: str = typer.Option(
+        "1",
+        "--pace",
+        help="at most one body command every N cycles, answering the latest see (1: every"
+        " see), or auto: each player's original's pace, learned from its --moves-from log",
+    ),
     puppet: str | None = typer.Option(
         None,
         "--puppet",
@@ -179,6 +185,7 @@ def play(
         query_timeout_ms=query_timeout_ms,
         late=late,
         synch_budget_ms=synch_budget_ms,
+        pace=pace,
         puppet=puppet,
         puppet_logs=puppet_logs,
         aggregate=aggregate,

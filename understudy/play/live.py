@@ -3,6 +3,8 @@
 - `CycleClock`: where the server's cycle stands, from the player's side, and the time a command
   answering the latest see still has. A `sense_body` opens every cycle, so the clock counts them:
   a command answers its see in time when no later `sense_body` arrived before it was sent.
+- `Pacer`: at most one body command every `every` cycles, answering the latest see: the
+  original's pace (`understudy.cases.pace`).
 - `PlayState`: the referee's play mode, goals, half time and time over, from `hear`.
 - `safe_command`: what a player does when its imitation answer is missing (or late, with
   `LatePolicy.FALLBACK`).
@@ -30,7 +32,7 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from fractions import Fraction
 from pathlib import Path
-from typing import Final
+from typing import Final, Generic, TypeVar
 
 import numpy as np
 
@@ -48,6 +50,7 @@ __all__ = [
     "SAFE_TURN",
     "CycleClock",
     "LatePolicy",
+    "Pacer",
     "PlayState",
     "PlayerStats",
     "ShadowScore",
@@ -59,6 +62,8 @@ __all__ = [
     "see_period",
     "see_phase",
 ]
+
+T = TypeVar("T")
 
 SAFE_TURN: Final = 30.0
 """Degrees the safe command turns by when no ball is in sight."""
@@ -140,6 +145,11 @@ class CycleClock:
         """The player sent this cycle's `(done)` (synch mode)."""
         self.done_sent = True
 
+    @property
+    def landing(self) -> int:
+        """The cycle a command sent now lands in: the next after this cycle's `(done)`."""
+        return self.cycles + (1 if self.synch and self.done_sent else 0)
+
     def into_cycle(self, now: float) -> float | None:
         """Seconds since the latest sense_body (None before the first)."""
         return None if self.started is None else now - self.started
@@ -156,6 +166,56 @@ class CycleClock:
         if self.deadline is None or (self.synch and self.done_sent):
             return self.synch_budget_s if self.synch else self.step_s
         return self.deadline - now
+
+
+@dataclass
+class Pacer(Generic[T]):
+    """The original's pace kept live: a see that comes before `every` cycles have passed since
+    the last body command is held, the latest replacing an older one, and answered once they
+    have; `every=1` answers every see (a see-driven original's pace, and the default).
+
+    Cycles are the ones the commands land in (`CycleClock.cycles`, one more for a see after the
+    `(done)` in synch mode). A held see is answered late, as the original answers its latest
+    see on its own timer; the ones it replaced go unanswered, as that original leaves them.
+
+    >>> p: Pacer[str] = Pacer(every=2)
+    >>> p.see(1, "see A"), p.answering(1)
+    ('see A', None)
+    >>> p.see(2, "see B"), p.see(2, "see C"), p.due(2), p.due(3)  # C replaces B, due at 3
+    (None, None, None, 'see C')
+    >>> p.answering(3), p.due(4), p.see(5, "see D")
+    (None, None, 'see D')
+    """
+
+    every: int = 1
+    last: int | None = None  # the cycle the last body command landed in
+    held: T | None = None
+
+    def __post_init__(self) -> None:
+        if self.every < 1:
+            raise ValueError(f"a pace is at least 1 cycle, not {self.every}")
+
+    def _ready(self, cycle: int) -> bool:
+        return self.last is None or cycle - self.last >= self.every
+
+    def see(self, cycle: int, see: T) -> T | None:
+        """A see whose answer would land in `cycle`: itself to answer now, or None (held)."""
+        if self._ready(cycle):
+            self.held = None
+            return see
+        self.held = see
+        return None
+
+    def due(self, cycle: int) -> T | None:
+        """At a new cycle: the held see to answer now, if its time has come."""
+        if self.held is None or not self._ready(cycle):
+            return None
+        see, self.held = self.held, None
+        return see
+
+    def answering(self, cycle: int) -> None:
+        """A see is being answered, by a body command landing in `cycle`."""
+        self.last = cycle
 
 
 @dataclass
@@ -315,7 +375,9 @@ class PlayerStats:
     """One imitating player's figures.
 
     `queries` counts retrieval requests; every see is `answered` by one command, either the
-    service's answer or the safe command (a fallback, counted by reason). A deadline miss is a
+    service's answer or the safe command (a fallback, counted by reason), but for the `paced`
+    ones: held to keep the original's pace (`pace`, `Pacer`) and replaced by a later see before
+    their turn came, as the original leaves them unanswered. A deadline miss is a
     command sent after the next cycle had started; `late_sent` counts those that were the
     service's answer all the same (not fallbacks). `see_offsets_ms` holds each see's offset
     into its cycle (from the latest sense_body), `see_gaps_ms` the time between consecutive
@@ -327,6 +389,8 @@ class PlayerStats:
     sees: int = 0
     queries: int = 0
     answered: int = 0
+    pace: int = 1
+    paced: int = 0
     deadline_misses: int = 0
     late_sent: int = 0
     fallbacks: Counter[str] = field(default_factory=Counter)
@@ -379,6 +443,8 @@ class PlayerStats:
             "sees": self.sees,
             "queries": self.queries,
             "answered": self.answered,
+            "pace": self.pace,
+            "paced": self.paced,
             "p50_ms": p50,
             "p99_ms": p99,
             "deadline_misses": self.deadline_misses,

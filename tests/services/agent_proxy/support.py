@@ -72,10 +72,11 @@ async def raw_client() -> RawClient:
 
 @contextlib.asynccontextmanager
 async def joined_imitator(
-    retrieval: Retrieval, case_base: str, **settings: Any
+    retrieval: Retrieval, case_base: str, pace: int = 1, **settings: Any
 ) -> AsyncIterator[tuple[Imitator, RawClient]]:
-    """One imitator of `case_base` (team Imitators, `settings` for the rest), joined in play
-    to a raw client as its server; it leaves on exit (its stats then final)."""
+    """One imitator of `case_base` (team Imitators, its plan's `pace`, `settings` for the
+    rest), joined in play to a raw client as its server; it leaves on exit (its stats then
+    final)."""
     from tests.waiting import until
 
     server = await raw_client()
@@ -83,7 +84,7 @@ async def joined_imitator(
         team="Imitators",
         server=("127.0.0.1", server.port),
         retrieval=retrieval,
-        plan=lambda _: PlayerPlan(case_base, Command("move", (-10.0, 0.0))),
+        plan=lambda _: PlayerPlan(case_base, Command("move", (-10.0, 0.0)), pace),
         query_timeout_s=5.0,
         **settings,
     )

@@ -6,7 +6,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import json
-from collections.abc import AsyncIterator, Iterator
+from collections.abc import AsyncIterator, Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -15,6 +15,7 @@ from services.agent_proxy.app import planner
 from services.agent_proxy.imitator import Imitator
 from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
+from tests.conftest import pitch_match
 from tests.services.agent_proxy.support import (
     PATTERN,
     SYNCH_BUDGET_MS,
@@ -306,3 +307,104 @@ async def test_the_players_reuse_is_the_services_reuse_setting(
             assert cmd.text() == r.json()["action"]["command"]
         answers[reuse] = got
     assert answers["adapted"] != answers["verbatim"]
+
+
+BALL_ASIDE = "(see 2 ((b) 10 30) ((f c) 5 27) ((g r) 40 40))"
+BALL_AHEAD = "(see 2 ((b) 10 0) ((f c) 5 -3) ((g r) 40 10))"
+
+
+@contextlib.asynccontextmanager
+async def paced_player(
+    service: RetrievalProcess,
+) -> AsyncIterator[tuple[Imitator, Callable[[str], None], Callable[[], list[str]], Retrieval]]:
+    """One imitator of TeamA_1's case base with a pace of 2 cycles, joined to a raw client:
+    a way to send it the server's messages, and the commands it has sent so far (no init, no
+    move)."""
+    retrieval = Retrieval.connect(service.url, service.token)
+    assert await retrieval.warm()
+    try:
+        async with joined_imitator(retrieval, "TeamA_1", pace=2) as (im, server):
+            here = ("127.0.0.1", server.port)
+
+            def send(msg: str) -> None:
+                im.datagram_received(msg.encode() + b"\x00", here)
+
+            def sent() -> list[str]:
+                texts = [d.rstrip(b"\x00").decode() for d, _ in server.received]
+                return [t for t in texts if not t.startswith(("(init", "(move"))]
+
+            yield im, send, sent, retrieval
+    finally:
+        await retrieval.close()
+
+
+async def test_a_paced_player_answers_its_latest_see_once_its_pace_allows(
+    service: RetrievalProcess,
+) -> None:
+    """Real time, a pace of 2: a see in the cycle after a command is held, a later see of
+    that cycle replaces it (`paced`: the original leaves it unanswered), and the latest is
+    answered at the next cycle's start."""
+    async with paced_player(service) as (im, send, sent, retrieval):
+        send("(sense_body 1 (view_mode high normal))")
+        send(WARM_SEE)
+        await until(lambda: im.stats.answered == 1)
+        send("(sense_body 2)")
+        send(BALL_ASIDE)
+        send(BALL_AHEAD)
+        assert (im.stats.answered, im.stats.queries, im.stats.paced) == (1, 1, 1)
+        send("(sense_body 3)")
+        await until(lambda: im.stats.answered == 2)
+        ahead = await retrieval.answer("TeamA_1", BALL_AHEAD, "Imitators", "l", 5.0)
+        aside = await retrieval.answer("TeamA_1", BALL_ASIDE, "Imitators", "l", 5.0)
+        commands = sent()
+    assert ahead.command.text() != aside.command.text()  # the test tells the two apart
+    assert len(commands) == 2 and commands[1] == ahead.command.text()
+    assert im.stats.to_json()["pace"] == 2 and im.stats.to_json()["paced"] == 1
+    assert not im.internal_errors
+
+
+async def test_in_synch_mode_a_held_see_is_answered_at_the_think_of_its_cycle(
+    service: RetrievalProcess,
+) -> None:
+    """Synch mode, a pace of 2: the see of the cycle after a command waits, and is answered at
+    the `(think)` two cycles after that command, before its `(done)`: the cycle's sees are in
+    by then, as a timer-driven original reads its latest see."""
+    async with paced_player(service) as (im, send, sent, retrieval):
+        send("(sense_body 1 (view_mode high normal))")
+        send(WARM_SEE)
+        send("(think)")
+        await until(lambda: sent().count("(done)") == 1)
+        send("(sense_body 2)")
+        send(BALL_ASIDE)
+        send("(think)")
+        await until(lambda: sent().count("(done)") == 2)
+        assert im.stats.answered == 1
+        send("(sense_body 3)")
+        send("(think)")
+        await until(lambda: sent().count("(done)") == 3)
+        aside = await retrieval.answer("TeamA_1", BALL_ASIDE, "Imitators", "l", 5.0)
+        commands = sent()
+    body = [c for c in commands if c != "(done)"]
+    assert len(body) == 2 and body[1] == aside.command.text()
+    # one body command every second cycle, each before its cycle's done
+    assert [c == "(done)" for c in commands] == [False, True, True, False, True]
+    assert im.stats.paced == 0 and not im.internal_errors
+
+
+def test_pace_auto_needs_the_originals_logs(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="--moves-from"):
+        ProxySettings(mode="play", pace="auto")
+    with pytest.raises(ValueError, match="pace"):
+        ProxySettings(mode="play", pace="0")
+
+
+def test_pace_auto_learns_each_player_s_pace_from_its_log() -> None:
+    # the project's recorded match: the built-in Krislet, on its 200 ms timer
+    moves = str(pitch_match()[0]).replace("TeamA_1", "TeamA_{unum}")
+    said: list[str] = []
+    settings = ProxySettings(mode="play", case_base=PATTERN, pace="auto", moves_from=moves)
+    plan = planner(settings, said.append)
+    assert [plan(u).pace for u in (1, 2)] == [2, 2]
+    assert plan(1) is plan(1)  # read once
+    assert "player 1 keeps a pace of 2 cycle(s)" in said[0]
+    assert planner(ProxySettings(mode="play", case_base=PATTERN, pace="3"))(1).pace == 3

@@ -151,7 +151,7 @@ def _imitators(
     aggregate: Path | None = None,
 ) -> list[str]:
     """`proxy play` for the imitators, each with the built-in Krislet as its puppet (its answers
-    written into `aggregate`, a folder, for the report's replay)."""
+    written into `aggregate`, a folder, for the report's replay), keeping its original's pace."""
     return [
         "proxy",
         "play",
@@ -163,6 +163,8 @@ def _imitators(
         str(run.s.players),
         "--moves-from",
         str(run.out / "logs" / "record" / f"{ORIGINALS}_{{unum}}.lsf"),
+        "--pace",
+        "auto",  # each keeps its original's pace, learned from the same recorded log
         "--stats",
         str(stats),
         "--puppet",

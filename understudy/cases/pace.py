@@ -1,0 +1,98 @@
+"""How often the original acts: the cycles between its body commands, read from its logs.
+
+A see-driven player answers every see (a see every 1.5 cycles at rcssserver's default view:
+gaps of 1 and 2 cycles in turn); Krislet acts on its own 200 ms timer on the latest see, so it
+keeps 2 cycles between commands and leaves about a quarter of its sees unanswered; Pyrus2D acts
+every cycle. An imitator that answers every see of a Krislet sends a third more commands than
+it, and at match level that shows: it reaches the ball first and stays there longer. So the
+pace is learned from the logs and the imitator keeps to it (`understudy.play.live.Pacer`).
+
+The clock is the sense_body count, one a cycle, which also ticks while the server's time
+stalls (before kick-off, after a goal); `move`s, which the player sends when the referee lets
+it, are not counted. `Pace.every` is the gaps' lower quartile: the gap the original keeps at
+least three times in four. That reads through a program's own timer drifting against the
+server's (a Java Krislet's 200 ms make a gap of 1 cycle in 3-16 % of its commands on the shared
+logs) while a see-driven player's alternating 1 and 2 stays at 1.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
+from understudy.cases.lsf import LogReader
+from understudy.protocol import BODY_KINDS, Command, message_kind
+
+__all__ = ["Pace", "command_gaps", "log_pace", "pace_of"]
+
+_PACED = BODY_KINDS - {"move"}
+_SKIM = frozenset({"see", "sense_body", "hear", "server_param", "player_param", "player_type"})
+
+
+@dataclass(frozen=True, slots=True)
+class Pace:
+    """The cycles between the original's body commands: `gaps[g]` of them were `g` apart, and
+    `every`, their lower quartile, is the pace an imitator keeps (1: every see)."""
+
+    gaps: tuple[tuple[int, int], ...] = ()
+    every: int = 1
+
+    @property
+    def commands(self) -> int:
+        return sum(n for _, n in self.gaps)
+
+    def to_json(self) -> dict[str, object]:
+        return {"every": self.every, "gaps": {str(g): n for g, n in self.gaps}}
+
+
+def command_gaps(items: Iterable[str | Command]) -> Counter[int]:
+    """Gaps, in sense_bodies, between consecutive body commands of one player's log, from its
+    messages in order (server texts and the player's commands).
+
+    >>> sorted(command_gaps(["(sense_body 0)", Command("turn", (40.0,)), "(sense_body 1)",
+    ...     "(sense_body 2)", Command("dash", (50.0,)), Command("move", (1.0, 2.0)),
+    ...     "(sense_body 3)", Command("turn", (5.0,))]).items())
+    [(1, 1), (2, 1)]
+    """
+    gaps: Counter[int] = Counter()
+    cycle = 0
+    last: int | None = None
+    for item in items:
+        if isinstance(item, Command):
+            if item.kind in _PACED:
+                if last is not None:
+                    gaps[cycle - last] += 1
+                last = cycle
+        elif message_kind(item) == "sense_body":
+            cycle += 1
+    return gaps
+
+
+def pace_of(gaps: Counter[int]) -> Pace:
+    """The pace of these gaps: their lower quartile, at least 1 (no gaps: every see).
+
+    >>> pace_of(Counter({2: 90, 1: 10})).every  # Krislet's timer, jittering
+    2
+    >>> pace_of(Counter({1: 50, 2: 50})).every  # a see-driven player
+    1
+    """
+    total = sum(gaps.values())
+    every, seen = 1, 0
+    for g in sorted(gaps):
+        seen += gaps[g]
+        if 4 * seen >= total:
+            every = max(g, 1)
+            break
+    return Pace(tuple(sorted(gaps.items())), every)
+
+
+def log_pace(paths: Iterable[str | Path], limits: LogLimits = DEFAULT_LIMITS) -> Pace:
+    """The pace of the original in these logs, their gaps pooled (each log's clock its own)."""
+    gaps: Counter[int] = Counter()
+    for path in paths:
+        reader = LogReader(path, skim=_SKIM, limits=limits)
+        gaps += command_gaps(e.item if isinstance(e.item, Command) else e.text for e in reader)
+    return pace_of(gaps)
