@@ -8,6 +8,7 @@
 - `lsf`: `.lsf` logs, one raw protocol message a line, read and written;
 - `logpipe`: `.lsf` logs written by a process of their own, fed through a pipe;
 - `pairing`: cases from a log, each command paired with the most recent see before it;
+- `pace`: how often the original acts, the cycles between its body commands;
 - `rcg`, `rcl`: rcssserver's game log and command log, streamed;
 - `from_game`: each player's `.lsf` rebuilt from a match's `.rcg` and `.rcl`;
 - `compare_sees`: how faithfully a rebuilt log reproduces a recorded one;

@@ -18,15 +18,15 @@ logs) while a see-driven player's alternating 1 and 2 stays at 1.
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Iterable
-from dataclasses import dataclass
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
-from understudy.cases.lsf import LogReader
+from understudy.cases.lsf import LogEntry, LogReader
 from understudy.protocol import BODY_KINDS, Command, message_kind
 
-__all__ = ["Pace", "command_gaps", "log_pace", "pace_of"]
+__all__ = ["GapCounter", "Pace", "command_gaps", "log_pace", "pace_of", "stored_gaps"]
 
 _PACED = BODY_KINDS - {"move"}
 _SKIM = frozenset({"see", "sense_body", "hear", "server_param", "player_param", "player_type"})
@@ -48,6 +48,32 @@ class Pace:
         return {"every": self.every, "gaps": {str(g): n for g, n in self.gaps}}
 
 
+@dataclass
+class GapCounter:
+    """Counts the gaps of one player's log as its messages stream past (`watch`), for a reader
+    that does something else with them (the import)."""
+
+    gaps: Counter[int] = field(default_factory=Counter)
+    cycle: int = 0
+    last: int | None = None
+
+    def add(self, item: object) -> None:
+        """One message of the log: a command the player sent, or a server message's text."""
+        if isinstance(item, Command):
+            if item.kind in _PACED:
+                if self.last is not None:
+                    self.gaps[self.cycle - self.last] += 1
+                self.last = self.cycle
+        elif isinstance(item, str) and message_kind(item) == "sense_body":
+            self.cycle += 1
+
+    def watch(self, entries: Iterable[LogEntry]) -> Iterator[LogEntry]:
+        """The entries, unchanged, each counted on its way."""
+        for e in entries:
+            self.add(e.item if isinstance(e.item, Command) else e.text)
+            yield e
+
+
 def command_gaps(items: Iterable[str | Command]) -> Counter[int]:
     """Gaps, in sense_bodies, between consecutive body commands of one player's log, from its
     messages in order (server texts and the player's commands).
@@ -57,18 +83,10 @@ def command_gaps(items: Iterable[str | Command]) -> Counter[int]:
     ...     "(sense_body 3)", Command("turn", (5.0,))]).items())
     [(1, 1), (2, 1)]
     """
-    gaps: Counter[int] = Counter()
-    cycle = 0
-    last: int | None = None
+    counter = GapCounter()
     for item in items:
-        if isinstance(item, Command):
-            if item.kind in _PACED:
-                if last is not None:
-                    gaps[cycle - last] += 1
-                last = cycle
-        elif message_kind(item) == "sense_body":
-            cycle += 1
-    return gaps
+        counter.add(item)
+    return counter.gaps
 
 
 def pace_of(gaps: Counter[int]) -> Pace:
@@ -89,10 +107,26 @@ def pace_of(gaps: Counter[int]) -> Pace:
     return Pace(tuple(sorted(gaps.items())), every)
 
 
+def stored_gaps(stored: Iterable[Mapping[str, int] | None]) -> Counter[int]:
+    """Gaps kept as JSON (`{"2": 90, "1": 10}`, one mapping per imported log; None for logs
+    imported before gaps were kept), pooled.
+
+    >>> sorted(stored_gaps([{"2": 90, "1": 10}, None, {"2": 5}]).items())
+    [(1, 10), (2, 95)]
+    """
+    gaps: Counter[int] = Counter()
+    for one in stored:
+        for g, n in (one or {}).items():
+            gaps[int(g)] += int(n)
+    return gaps
+
+
 def log_pace(paths: Iterable[str | Path], limits: LogLimits = DEFAULT_LIMITS) -> Pace:
     """The pace of the original in these logs, their gaps pooled (each log's clock its own)."""
     gaps: Counter[int] = Counter()
     for path in paths:
-        reader = LogReader(path, skim=_SKIM, limits=limits)
-        gaps += command_gaps(e.item if isinstance(e.item, Command) else e.text for e in reader)
+        counter = GapCounter()
+        for _ in counter.watch(LogReader(path, skim=_SKIM, limits=limits)):
+            pass
+        gaps += counter.gaps
     return pace_of(gaps)

@@ -185,6 +185,9 @@ class Pacer(Generic[T]):
     (None, None, None, 'see C')
     >>> p.answering(3), p.due(4), p.see(5, "see D")
     (None, None, 'see D')
+    >>> every: Pacer[str] = Pacer()
+    >>> every.see(1, "see A"), every.answering(1), every.see(1, "see B")
+    ('see A', None, 'see B')
     """
 
     every: int = 1
@@ -196,7 +199,8 @@ class Pacer(Generic[T]):
             raise ValueError(f"a pace is at least 1 cycle, not {self.every}")
 
     def _ready(self, cycle: int) -> bool:
-        return self.last is None or cycle - self.last >= self.every
+        # pace 1 answers every see, two of one cycle too (the server carries out the first)
+        return self.every == 1 or self.last is None or cycle - self.last >= self.every
 
     def see(self, cycle: int, see: T) -> T | None:
         """A see whose answer would land in `cycle`: itself to answer now, or None (held)."""
