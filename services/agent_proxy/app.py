@@ -23,7 +23,7 @@ import gc
 import json
 import signal
 import sys
-from collections.abc import Callable, Coroutine
+from collections.abc import Callable, Coroutine, Iterable, Mapping
 from functools import partial
 from pathlib import Path
 from string import Formatter
@@ -92,29 +92,50 @@ def _puppet(settings: ProxySettings, unum: int) -> Puppet | None:
     )
 
 
-def planner(settings: ProxySettings, say: Say = _say) -> Callable[[int], PlayerPlan]:
+def planner(
+    settings: ProxySettings, say: Say = _say, paces: Mapping[str, int] | None = None
+) -> Callable[[int], PlayerPlan]:
     """Each player's case base, kick-off move and pace, from its uniform number (each worked
-    out once: a player's is read from its original's log)."""
+    out once). Under `--pace auto` the pace is learned from the player's `--moves-from` log,
+    else it is its case base's in `paces` (what the service says its logs show), else 1."""
     name = case_base_namer(settings.case_base)
-    auto = settings.pace == "auto"  # the settings hold a --moves-from then
+    auto = settings.pace == "auto"
 
     @functools.cache
     def plan(unum: int) -> PlayerPlan:
         move = None
+        case_base = name(settings.team, unum)
         pace = 1 if auto else int(settings.pace)
+        source = "no log: every see"
+        if auto and paces is not None and case_base in paces:
+            pace, source = paces[case_base], f"case base {case_base}'s logs"
         if settings.moves_from:
             path = Path(settings.moves_from.format(unum=unum, team=settings.team))
             if path.exists():
                 move = kickoff_move(path)
                 if auto:
-                    pace = log_pace([path]).every
+                    pace, source = log_pace([path]).every, str(path)
             if move is None:
                 say(f"no move in {path}; player {unum} takes its formation position")
-            if auto:
-                say(f"player {unum} keeps a pace of {pace} cycle(s), learned from {path}")
-        return PlayerPlan(name(settings.team, unum), move or formation_move(unum), pace)
+        if auto:
+            say(f"player {unum} keeps a pace of {pace} cycle(s), learned from {source}")
+        return PlayerPlan(case_base, move or formation_move(unum), pace)
 
     return plan
+
+
+async def case_base_paces(
+    settings: ProxySettings, retrieval: Retrieval, unums: Iterable[int]
+) -> dict[str, int]:
+    """What the service says of the players' case bases' paces (`--pace auto` without a log);
+    the ones it does not say are left out."""
+    name = case_base_namer(settings.case_base)
+    paces = {}
+    for case_base in dict.fromkeys(name(settings.team, u) for u in unums):
+        every = await retrieval.pace(case_base)
+        if every is not None:
+            paces[case_base] = every
+    return paces
 
 
 def run_process(main: Coroutine[Any, Any, T]) -> T:
@@ -271,8 +292,10 @@ async def _play(
             f"the retrieval service at {settings.retrieval} does not answer; the players "
             "start anyway and fall back until it does"
         )
-    plan = planner(settings, say)
-    for unum in range(1, settings.players + 1):
+    unums = range(1, settings.players + 1)
+    paces = await case_base_paces(settings, retrieval, unums) if settings.pace == "auto" else {}
+    plan = planner(settings, say, paces)
+    for unum in unums:
         plan(unum)  # the logs are read before the match, not in the middle of a join
     server = parse_addr(settings.server)
     imitators = [

@@ -98,6 +98,16 @@ class Retrieval:
     async def close(self) -> None:
         await self.http.aclose()
 
+    async def pace(self, case_base: str) -> int | None:
+        """The pace the case base's logs show (`GET /case-bases/{name}`: `pace.every`), or
+        None when the service does not say (down, no such case base, an older service)."""
+        try:
+            r = await self.http.get(f"/case-bases/{case_base}", timeout=5.0)
+            every = r.json()["pace"]["every"] if r.status_code == 200 else None
+        except (httpx.HTTPError, ValueError, KeyError, TypeError):
+            return None
+        return every if isinstance(every, int) and 1 <= every <= MAX_PACE else None
+
     async def answer(
         self,
         case_base: str,
@@ -147,6 +157,9 @@ class Retrieval:
             return Answer(command)
         extras = [c for t in texts[:MAX_EXTRA_TEXTS] if (c := _extra(t)) is not None]
         return Answer(command, answer_commands(command, extras)[1:])
+
+
+MAX_PACE = 99  # the most cycles `--pace` takes, so a service's answer is held to it too
 
 
 def _extra(text: object) -> Command | None:

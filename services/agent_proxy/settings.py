@@ -9,7 +9,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Literal
 
-from pydantic import AliasChoices, Field, SecretStr, field_validator, model_validator
+from pydantic import AliasChoices, Field, SecretStr, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
 
 from services.agent_proxy.relay import PeerLimits
@@ -127,7 +127,8 @@ class ProxySettings(BaseSettings):
         default="1",
         pattern=r"^(auto|[1-9][0-9]?)$",
         description="play: at most one body command every N cycles, on the latest see (1: every"
-        " see), or auto: each player's original's pace, learned from its --moves-from log",
+        " see), or auto: each player's original's pace, learned from its --moves-from log, else"
+        " from its case base's logs (the service's `pace`)",
     )
     join_timeout_s: float = Field(default=30.0, gt=0)
     puppet: str | None = Field(
@@ -162,9 +163,3 @@ class ProxySettings(BaseSettings):
     def _addr(cls, v: str) -> str:
         parse_addr(v)
         return v
-
-    @model_validator(mode="after")
-    def _pace_source(self) -> ProxySettings:
-        if self.pace == "auto" and not self.moves_from:
-            raise ValueError("--pace auto learns each player's pace from its --moves-from log")
-        return self

@@ -591,6 +591,20 @@ class AdaptationOut(BaseModel):
     rules: list[RuleOut]
 
 
+class PaceOut(BaseModel):
+    every: int = Field(
+        description="the original's pace: an imitator sends at most one body command every"
+        " this many cycles, answering its latest see (`proxy play --pace auto`); 1: every see",
+        examples=[2],
+    )
+    gaps: dict[str, int] = Field(
+        description="how many of the original's consecutive body commands were how many cycles"
+        " apart, over the imported logs (pace: their lower quartile); logs imported before"
+        " gaps were kept add none",
+        examples=[{"1": 120, "2": 2400, "3": 60}],
+    )
+
+
 class CaseBaseDetailOut(CaseBaseOut):
     kinds: dict[str, int] = Field(description="cases per action kind", examples=[{"dash": 9}])
     imports: list[ImportOut]
@@ -599,6 +613,7 @@ class CaseBaseDetailOut(CaseBaseOut):
         description="what adapted reuse learned of the cases (at the first retrieval after an"
         " import); null until then",
     )
+    pace: PaceOut = Field(description="how often the original acted, from its logs")
 
 
 class FileReportOut(BaseModel):

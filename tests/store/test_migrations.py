@@ -11,10 +11,11 @@ from pathlib import Path
 from alembic import command
 from sqlalchemy import inspect, text
 
+from understudy.cases.pace import Pace, log_pace
 from understudy.store.engine import alembic_config, make_engine, migrate
 from understudy.store.loader import LoadedCases, load_cases
 from understudy.store.logfiles import parse_log
-from understudy.store.repository import Store
+from understudy.store.repository import LogFile, Store
 
 
 async def _tables(url: str) -> set[str]:
@@ -154,5 +155,32 @@ def test_0009_leaves_the_cases_stored_before_it_without_extras(
     assert len(loaded) == len(parse_log(small_logs[0]).rows)
     assert set(loaded.extras) == {()}
     command.downgrade(alembic_config(url), "0008")  # and back down: the column goes
+    command.upgrade(alembic_config(url), "head")
+    command.check(alembic_config(url))
+
+
+def test_0010_leaves_the_logs_imported_before_it_out_of_the_pace(
+    empty_database_url: str, small_logs: list[Path]
+) -> None:
+    # a log imported before gaps were kept says nothing of the pace; one imported after does
+    url = empty_database_url
     command.upgrade(alembic_config(url), "0009")
+    asyncio.run(_store_as_0005(url, small_logs[:1]))
+    migrate(url)
+
+    async def pace_now(log: Path | None) -> Pace:
+        store = Store.from_url(url)
+        try:
+            team = await store.team("t")
+            if log is not None:
+                base = await store.case_base(team.id, "k")
+                await store.import_logs(base.id, [LogFile(log, log.name)])
+            return (await store.case_base_detail(team.id, "k")).pace
+        finally:
+            await store.close()
+
+    assert asyncio.run(pace_now(None)) == Pace()
+    assert asyncio.run(pace_now(small_logs[1])) == log_pace(small_logs[1:2])
+    command.downgrade(alembic_config(url), "0009")  # and back down: the column goes
+    command.upgrade(alembic_config(url), "head")
     command.check(alembic_config(url))

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from tests.answers import PYRUS_LIKE
+from understudy.cases.pace import log_pace
 from understudy.cases.pairing import Pairing, read_cases
 from understudy.store.loader import load_cases
 from understudy.store.records import Conflict, ImportFailed, NotFound
@@ -80,6 +81,21 @@ async def test_import_round_trips_the_cases(store: Store, small_logs: list[Path]
     assert loaded.contexts == [c.context for c in expected]
     assert all(c is not None for c in loaded.contexts)
     assert list(loaded.ids) == sorted(loaded.ids)
+
+
+async def test_a_case_base_keeps_its_original_s_pace(store: Store, small_logs: list[Path]) -> None:
+    # the built-in Krislet's logs: a command every second cycle, on its 200 ms timer
+    team = await store.create_team("alpha")
+    cb = await store.create_case_base(team.id, "k")
+    assert (await store.case_base_detail(team.id, "k")).pace.every == 1  # nothing known yet
+    await store.import_logs(cb.id, [_log(small_logs[0])])
+    await store.import_logs(cb.id, [_log(small_logs[1])])
+    pace = (await store.case_base_detail(team.id, "k")).pace
+    assert pace == log_pace(small_logs[:2])  # the two imports' gaps pooled
+    assert pace.every == 2 and pace.commands > 100
+    # a skipped duplicate adds nothing; a refused import keeps nothing either
+    await store.import_logs(cb.id, [_log(small_logs[0])])
+    assert (await store.case_base_detail(team.id, "k")).pace == pace
 
 
 async def test_answers_keep_their_extras(store: Store, tmp_path: Path) -> None:

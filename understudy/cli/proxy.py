@@ -141,7 +141,8 @@ def play(
         "1",
         "--pace",
         help="at most one body command every N cycles, answering the latest see (1: every"
-        " see), or auto: each player's original's pace, learned from its --moves-from log",
+        " see), or auto: each player's original's pace, learned from its --moves-from log, else"
+        " from its case base's logs",
     ),
     puppet: str | None = typer.Option(
         None,

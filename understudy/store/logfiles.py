@@ -8,6 +8,7 @@ from __future__ import annotations
 import hashlib
 import json
 import zlib
+from collections import Counter
 from collections.abc import Collection
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -15,6 +16,7 @@ from pathlib import Path
 from understudy.cases.context import ContextTracker
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits, LogTooLarge
 from understudy.cases.lsf import LogReader
+from understudy.cases.pace import GapCounter
 from understudy.cases.pairing import CONTEXT_SKIM, LogSummary, Pairing, cases_from_entries
 from understudy.protocol import format_command
 from understudy.store.models import TEAM_NAME_MAX
@@ -37,6 +39,7 @@ class ParsedLog:
     summary: LogSummary | None = None
     errors: list[str] = field(default_factory=list)  # the first malformed lines, described
     failure: str = ""  # why the file cannot be imported at all, or ""
+    gaps: Counter[int] = field(default_factory=Counter)  # cycles between body commands
 
 
 def sha256_of(path: str | Path) -> tuple[str, int]:
@@ -68,10 +71,11 @@ def parse_log(
     reader = LogReader(path, skim=CONTEXT_SKIM, limits=limits, source=source)
     summary = LogSummary(source)
     rows = out.rows
+    counter = GapCounter(out.gaps)  # the player's pace, counted as the log streams past
     try:
         tracker = ContextTracker()
         for case in cases_from_entries(
-            reader, summary, pairing=pairing, kinds=kinds, context=tracker
+            counter.watch(reader), summary, pairing=pairing, kinds=kinds, context=tracker
         ):
             player = reader.player
             team, side = (player.team, player.side) if player is not None else (None, None)

@@ -144,6 +144,8 @@ class ImportRecord(Base):
     commands: Mapped[int] = mapped_column(Integer)
     malformed: Mapped[int] = mapped_column(Integer)
     errors: Mapped[list[str]] = mapped_column(JSON, default=list)
+    # the cycles between the player's body commands (`understudy.cases.pace`): {"2": 90, ...}
+    command_gaps: Mapped[dict[str, int] | None] = mapped_column(JSON, nullable=True)
     created_at: Mapped[datetime] = mapped_column(UtcDateTime(), default=_now)
 
 

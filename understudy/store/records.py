@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 from datetime import datetime
 from typing import Any
 
+from understudy.cases.pace import Pace
+
 __all__ = [
     "FEATURE_COUNT",
     "WEIGHT_COLUMNS",
@@ -127,6 +129,7 @@ class CaseBaseDetail:
     imports: tuple[ImportInfo, ...]
     adaptation: dict[str, Any] | None = None  # learned at `adaptation_version`
     adaptation_version: int | None = None
+    pace: Pace = field(default_factory=Pace)  # the original's, from its imports' gaps
 
 
 @dataclass(frozen=True, slots=True)

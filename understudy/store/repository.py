@@ -24,6 +24,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
+from understudy.cases.pace import pace_of, stored_gaps
 from understudy.cases.pairing import Pairing
 from understudy.store.engine import make_engine
 from understudy.store.logfiles import CaseTuple, ParsedLog, parse_log
@@ -314,6 +315,7 @@ class Store:
                     )
                 )
             ).one()
+            records = list(imports)
             return CaseBaseDetail(
                 info,
                 {k: n for k, n in kinds},
@@ -331,10 +333,11 @@ class Store:
                         tuple(r.errors or ()),
                         r.created_at,
                     )
-                    for r in imports
+                    for r in records
                 ),
                 learned[0],
                 learned[1],
+                pace_of(stored_gaps(r.command_gaps for r in records)),
             )
 
     async def adaptation(self, case_base_id: int) -> tuple[int | None, dict[str, Any] | None]:
@@ -535,6 +538,7 @@ class Store:
                 case_base_id=case_base_id,
                 cases=len(parsed.rows),
                 created_at=_now(),
+                command_gaps={str(g): n for g, n in sorted(parsed.gaps.items())} or None,
                 **{**base, "errors": list(parsed.errors)},
             )
             .returning(ImportRecord.id)

@@ -18,6 +18,7 @@ from services.retrieval.schemas import (
     FileReportOut,
     ImportOut,
     Name,
+    PaceOut,
     Problem,
     RuleOut,
     UploadOut,
@@ -77,8 +78,13 @@ async def show_case_base(name: Name, store: StoreDep, team: TeamDep) -> CaseBase
             version=d.adaptation_version,
             rules=[RuleOut(**r) for r in d.adaptation.get("rules", [])],
         )
+    pace = PaceOut(every=d.pace.every, gaps={str(g): n for g, n in d.pace.gaps})
     return CaseBaseDetailOut(
-        **_out(d.case_base).model_dump(), kinds=d.kinds, imports=imports, adaptation=adaptation
+        **_out(d.case_base).model_dump(),
+        kinds=d.kinds,
+        imports=imports,
+        adaptation=adaptation,
+        pace=pace,
     )
 
 

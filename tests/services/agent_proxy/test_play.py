@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from services.agent_proxy.app import planner
+from services.agent_proxy.app import case_base_paces, planner
 from services.agent_proxy.imitator import Imitator
 from services.agent_proxy.retrieval import Retrieval
 from services.agent_proxy.settings import ProxySettings
@@ -391,11 +391,29 @@ async def test_in_synch_mode_a_held_see_is_answered_at_the_think_of_its_cycle(
     assert im.stats.paced == 0 and not im.internal_errors
 
 
-def test_pace_auto_needs_the_originals_logs(tmp_path: Path) -> None:
-    with pytest.raises(ValueError, match="--moves-from"):
-        ProxySettings(mode="play", pace="auto")
-    with pytest.raises(ValueError, match="pace"):
-        ProxySettings(mode="play", pace="0")
+def test_a_pace_is_a_whole_number_of_cycles_or_auto() -> None:
+    for bad in ("0", "1.5", "100", "fast"):
+        with pytest.raises(ValueError, match="pace"):
+            ProxySettings(mode="play", pace=bad)
+
+
+async def test_pace_auto_without_a_log_keeps_its_case_base_s_pace(
+    service: RetrievalProcess,
+) -> None:
+    # the case bases of the built-in Krislet's logs: the service says their pace (2); one it
+    # does not know leaves the player at every see
+    settings = ProxySettings(mode="play", case_base=PATTERN, pace="auto")
+    retrieval = Retrieval.connect(service.url, service.token)
+    try:
+        paces = await case_base_paces(settings, retrieval, [1, 2, 9])
+        assert await retrieval.pace("no-such-base") is None
+    finally:
+        await retrieval.close()
+    assert paces == {"TeamA_1": 2, "TeamA_2": 2}
+    said: list[str] = []
+    plan = planner(settings, said.append, paces)
+    assert (plan(1).pace, plan(9).pace) == (2, 1)
+    assert "case base TeamA_1's logs" in said[0] and "every see" in said[1]
 
 
 def test_pace_auto_learns_each_player_s_pace_from_its_log() -> None:

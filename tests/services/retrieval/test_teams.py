@@ -8,6 +8,7 @@ import httpx
 import pytest
 
 from tests.services.retrieval.conftest import ADMIN, Headers, MakeTeam, upload
+from understudy.cases.pace import log_pace
 
 SEE = "(see 1 ((b) 5.5 -3) ((f c) 20 4))"
 
@@ -88,6 +89,9 @@ async def test_case_base_lifecycle(
     body = r.json()
     assert body["cases"] == sum(body["kinds"].values()) > 0
     assert [i["file_name"] for i in body["imports"]] == [p.name for p in small_logs[:2]]
+    # the original's pace, from the uploaded logs: the built-in Krislet's 200 ms timer
+    pace = log_pace(small_logs[:2])
+    assert body["pace"] == {"every": 2, "gaps": {str(g): n for g, n in pace.gaps}}
     again = await upload(client, loaded, "k", small_logs[:1])
     assert again.status_code == 200
     assert again.json()["files"][0]["status"] == "skipped"
