@@ -12,7 +12,10 @@ in play), is replaced by `understudy.play.live.safe_command` and counted by reas
 with nothing in sight, which is not queried (the service refuses empty scenes). Before kick-off
 and after goals the player sends its `move` (the original's, from its log, or a formation
 position). In synch (fast) mode it answers every `(think)` with `(done)` once the pending query
-is settled.
+is settled. With a pace above 1 (its plan's, `understudy.play.live.Pacer`) a see that comes
+before that many cycles have passed since its last answer is held, a later one replacing it,
+and answered once they have: at the `(think)` in synch mode, at the cycle's start in real
+time; a pace of 1 answers every see.
 
 Nothing a server or the service sends stops the player: a malformed datagram is counted, an
 `(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
