@@ -153,7 +153,8 @@ def plan(s: DemoSettings) -> list[Step]:
             "play the imitators against the original team, shadowed",
             f"{s.players} imitators ({IMITATORS}, `understudy proxy play`, learned weights) "
             f"against the original Krislets for {s.play_cycles} cycles in real time (a query "
-            "per see, answered inside its 100 ms cycle); `understudy proxy shadow` asks the "
+            "per see at the original's pace, learned from its log, each answered inside its "
+            "100 ms cycle); `understudy proxy shadow` asks the "
             "imitator about every see of the originals too: live agreement; each imitator "
             "has the built-in Krislet as its puppet (`--puppet`): live fidelity on its own "
             f"sees; then {s.matches} fast matches of {s.match_cycles} cycles of each team "
