@@ -648,7 +648,9 @@ class World:
             self._set_mode(f"goal_{scorer}_{self.score[scorer]}")
             self._pause = AFTER_GOAL_CYCLES
             self._after_pause = f"kick_off_{'r' if scorer == 'l' else 'l'}"
-            self._reset_ball()
+            # rcssserver (checkGoal: placeBall at the ball's own position) stops the ball where
+            # it crossed, in the goal, for the pause; the kick-off puts it on the centre spot
+            self._reset_ball(bx, by)
             return
         if self.play_mode != "play_on":
             return

@@ -85,10 +85,15 @@ def test_ball_decays_and_a_goal_restarts_with_the_other_kick_off() -> None:
     w.step()
     assert w.score == {"l": 1, "r": 0}
     assert w.play_mode == "goal_l_1"
+    # rcssserver stops the ball where it crossed the line and leaves it in the goal for the
+    # pause (checkGoal's placeBall at the ball's own position); players see it there
+    in_goal = w.ball[:2]
+    assert in_goal[0] > 52.5 and w.ball[2:] == [0.0, 0.0]
     time = w.time
     for _ in range(AFTER_GOAL_CYCLES):
         w.step()
         assert w.time == time and w.play_mode == "goal_l_1"  # the clock stops in the pause
+        assert w.ball[:2] == in_goal
     # as rcssserver 19 (its logs: the goal's sense_body and 50 more at that time, then the
     # kick-off stamped with it, then the next cycle's): the step ending the pause moves on
     w.step()
