@@ -309,11 +309,9 @@ class Imitator(asyncio.DatagramProtocol):
         self.stats.sees += 1
         self.stats.see_arrived(now, self.clock.into_cycle(now))
         see = self.puppet.fidelity.sees if self.puppet is not None else self.stats.sees
-        replaced = self.pacer.held is not None
+        self.stats.paced += self.pacer.held is not None  # a held see this one replaces
         if self.pacer.see(self.clock.landing, (text, see)) is None:
-            self.stats.paced += replaced  # the older held see goes unanswered
             return  # held: answered when the original's pace allows, unless a later see comes
-        self.stats.paced += replaced
         self._ask(text, see, now)
 
     def _release(self, now: float) -> None:

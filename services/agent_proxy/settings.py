@@ -16,7 +16,11 @@ from services.agent_proxy.relay import PeerLimits
 from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
 
-__all__ = ["ProxySettings", "parse_addr"]
+__all__ = ["PACE_PATTERN", "ProxySettings", "parse_addr"]
+
+
+PACE_PATTERN = r"^(auto|[1-9][0-9]?)$"
+"""What `--pace` takes: auto, or 1 to 99 cycles."""
 
 
 def parse_addr(text: str) -> tuple[str, int]:
@@ -125,7 +129,7 @@ class ProxySettings(BaseSettings):
     synch_budget_ms: float = Field(default=40.0, gt=0, description="synch mode: a query's time")
     pace: str = Field(
         default="1",
-        pattern=r"^(auto|[1-9][0-9]?)$",
+        pattern=PACE_PATTERN,
         description="play: at most one body command every N cycles, on the latest see (1: every"
         " see), or auto: each player's original's pace, learned from its --moves-from log, else"
         " from its case base's logs (the service's `pace`)",

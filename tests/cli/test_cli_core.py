@@ -104,3 +104,9 @@ def test_train_pairs_by_answer_when_asked(pitch_logs: list[Path]) -> None:
     assert j["generations"] == 2
     # only the kinds asked for are learned and scored
     assert set(j["test_metrics"]["learned"]["per_action"]) <= {"dash", "turn"}
+
+
+def test_bench_play_refuses_a_bad_pace_before_it_starts_anything() -> None:
+    r = _run("bench", "play", "--pace", "0", "--cycles", "10")
+    assert r.returncode == 2
+    assert "--pace" in r.stderr and "1 to 99" in r.stderr

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 from collections.abc import Callable
 from enum import StrEnum
 from pathlib import Path
@@ -369,9 +370,12 @@ def play(
     imitator its see phase and fallbacks, and per team goals for and against (95 % interval),
     action mix, share of play within 1 m of the ball, distance to it, kicks, kicks toward its
     own goal."""
+    from services.agent_proxy.settings import PACE_PATTERN
     from understudy.benchmarks.play import run_bench
 
     _check_binary(rcssserver)
+    if not re.fullmatch(PACE_PATTERN, pace):
+        raise typer.BadParameter("auto, or 1 to 99 cycles", param_hint="--pace")
     chosen = _krislet_weights(weights)
     if game_log is None and out is not None:
         game_log = out.with_name(f"{out.stem}-games")
