@@ -15,7 +15,7 @@ def test_two_rounds_grow_the_case_bases_and_report_fidelity() -> None:
     assert sorted(logs) == [1, 2] and all(p.name.startswith("TeamA_") for p in logs.values())
     moves = logs[1].parent / "TeamA_{unum}.lsf.gz"
     r = run_rounds(
-        rounds=2, players=2, cycles=200, sources=lambda u: [logs[u]], moves=moves, log=print
+        rounds=2, players=2, cycles=200, sources=lambda u: [logs[u]], moves=[moves], log=print
     )
     first, second = r["rounds"]
     for unum in (1, 2):
@@ -33,7 +33,7 @@ def test_a_team_base_takes_every_imitators_labelled_sees() -> None:
     logs = [p for p in pitch_match() if p.name.startswith("TeamA_")]
     moves = logs[0].parent / "TeamA_{unum}.lsf.gz"
     r = run_rounds(
-        rounds=1, players=2, cycles=150, sources=lambda u: [logs[u - 1]], moves=moves,
+        rounds=1, players=2, cycles=150, sources=lambda u: [logs[u - 1]], moves=[moves],
         case_base="Pitch", log=print,
     )  # fmt: skip
     (only,) = r["rounds"]

@@ -116,3 +116,19 @@ def test_one_team_base_of_every_players_logs_given_in_a_folder(tmp_path: Path) -
     (tmp_path / "TeamA_1.lsf.gz").write_bytes((PITCH_MATCH / "TeamA_1.lsf.gz").read_bytes())
     with pytest.raises(ValueError, match="player 2"):
         bench.run_bench(players=2, cycles=100, logs=tmp_path, log=lambda _: None)
+
+
+def test_each_match_takes_its_kick_off_moves_from_another_recorded_log(tmp_path: Path) -> None:
+    # Krislet moves to a random spot every match: the imitators take the originals' recorded
+    # spots of each log of player 1's in turn, not one set for every match
+    for match in ("m1", "m2"):
+        for unum in (1, 2):
+            (tmp_path / match).mkdir(exist_ok=True)
+            (tmp_path / match / f"TeamA_{unum}.lsf").write_text("(init TeamA)\n")
+    sources, moves = bench.originals(tmp_path)
+    assert [p.relative_to(tmp_path) for p in sources(2)] == [
+        Path("m1/TeamA_2.lsf"),
+        Path("m2/TeamA_2.lsf"),
+    ]
+    assert moves == [tmp_path / "m1" / "TeamA_{unum}.lsf", tmp_path / "m2" / "TeamA_{unum}.lsf"]
+    assert len(bench.kick_off_moves(bench.shared_logs)) == 3  # the shared games, one each

@@ -17,7 +17,7 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -83,7 +83,7 @@ def run_rounds(
     cycles: int = 1000,
     weights: Weights | None = None,
     sources: Callable[[int], list[Path]] = shared_logs,
-    moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
+    moves: Sequence[Path] = (SHARED / "game1" / "Carleton_{unum}.lsf.gz",),
     case_base: str = "Carleton_{unum}",
     original: str = "krislet",
     noise: bool = True,
@@ -100,7 +100,9 @@ def run_rounds(
     all imitators answer from and every imitator's labelled sees go to. The rounds are played on
     the pitch, or with `rcssserver` (a binary) on a real server. The rounds' logs, labelled sees and
     store stay in `folder` when given (its store is made afresh), else in a temporary folder.
-    `pace` is the imitators' (`proxy play --pace`; auto: each its original's, from `moves`)."""
+    `moves` are the patterns of the originals' logs the kick-off moves come from, one a round
+    in turn; `pace` is the imitators' (`proxy play --pace`; auto: each its original's, from
+    the round's `moves` log)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -146,7 +148,7 @@ def run_rounds(
                     True,
                     n,
                     log,
-                    moves=moves,
+                    moves=moves[n % len(moves)],
                     aggregate=pattern,
                     case_base=case_base,
                     original=original,

@@ -66,16 +66,18 @@ def logs_in(folder: Path) -> Callable[[int], list[Path]]:
     return sources
 
 
-def kick_off_moves(sources: Callable[[int], list[Path]]) -> Path:
-    """The originals' logs the imitators take their kick-off moves from (`{unum}` in the name):
-    the first log of player 1's, by its name."""
-    first = sources(1)[0]
-    return first.with_name(first.name.replace("_1.lsf", "_{unum}.lsf", 1))
+def kick_off_moves(sources: Callable[[int], list[Path]]) -> list[Path]:
+    """The originals' logs the imitators take their kick-off moves from (`{unum}` in the name),
+    one pattern per log of player 1's: match m takes the m-th (round robin). Krislet moves to a
+    random spot of its half, so the original team starts from new spots every match; one
+    recorded set for every match would keep the same two imitators on their goal line each time
+    (their distance to the ball, over a match, is their starting spot's)."""
+    return [p.with_name(p.name.replace("_1.lsf", "_{unum}.lsf", 1)) for p in sources(1)]
 
 
-def originals(logs: Path | None) -> tuple[Callable[[int], list[Path]], Path]:
+def originals(logs: Path | None) -> tuple[Callable[[int], list[Path]], list[Path]]:
     """The originals' logs per uniform number (the shared games, or those under `logs`) and
-    the pattern of the logs their kick-off moves come from."""
+    the patterns of the logs their kick-off moves come from, one a match in turn."""
     sources = shared_logs if logs is None else logs_in(logs)
     return sources, kick_off_moves(sources)
 
@@ -301,7 +303,7 @@ def run_bench(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
                     log, reuse=reuse, late=late, server=server,
                     game_log=games / "imitation" if games is not None else None,
-                    case_base=pattern, moves=moves, pace=pace,
+                    case_base=pattern, moves=moves[m % len(moves)], pace=pace,
                 )  # fmt: skip
                 if m == 0:
                     result["imitation"] = figures

@@ -87,7 +87,7 @@ def _live(
     }
     result = run_rounds(
         rounds=1 + dagger, players=players, cycles=cycles, weights=expert_weights(agent),
-        sources=by_unum.__getitem__, moves=recorded[0][0].parent / (team + "_{unum}.lsf"),
+        sources=by_unum.__getitem__, moves=[recorded[0][0].parent / (team + "_{unum}.lsf")],
         case_base=team + "_{unum}", original=_AGENT_OF.get(agent, agent), noise=False,
         folder=out / "live" / agent, log=_quiet,
     )  # fmt: skip
