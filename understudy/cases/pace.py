@@ -26,7 +26,15 @@ from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
 from understudy.cases.lsf import LogEntry, LogReader
 from understudy.protocol import BODY_KINDS, Command, message_kind
 
-__all__ = ["GapCounter", "Pace", "command_gaps", "log_pace", "pace_of", "stored_gaps"]
+__all__ = [
+    "GapCounter",
+    "Pace",
+    "command_gaps",
+    "gaps_json",
+    "log_pace",
+    "pace_of",
+    "stored_gaps",
+]
 
 _PACED = BODY_KINDS - {"move"}
 _SKIM = frozenset({"see", "sense_body", "hear", "server_param", "player_param", "player_type"})
@@ -45,7 +53,7 @@ class Pace:
         return sum(n for _, n in self.gaps)
 
     def to_json(self) -> dict[str, object]:
-        return {"every": self.every, "gaps": {str(g): n for g, n in self.gaps}}
+        return {"every": self.every, "gaps": gaps_json(Counter(dict(self.gaps)))}
 
 
 @dataclass
@@ -105,6 +113,15 @@ def pace_of(gaps: Counter[int]) -> Pace:
             every = max(g, 1)
             break
     return Pace(tuple(sorted(gaps.items())), every)
+
+
+def gaps_json(gaps: Counter[int]) -> dict[str, int]:
+    """Gaps as the store and the API keep them, by gap in order; `stored_gaps` reads them back.
+
+    >>> gaps_json(Counter({2: 90, 1: 10}))
+    {'1': 10, '2': 90}
+    """
+    return {str(g): n for g, n in sorted(gaps.items())}
 
 
 def stored_gaps(stored: Iterable[Mapping[str, int] | None]) -> Counter[int]:

@@ -24,7 +24,7 @@ from sqlalchemy.exc import IntegrityError
 from sqlalchemy.ext.asyncio import AsyncConnection, AsyncEngine
 
 from understudy.cases.limits import DEFAULT_LIMITS, LogLimits
-from understudy.cases.pace import pace_of, stored_gaps
+from understudy.cases.pace import gaps_json, pace_of, stored_gaps
 from understudy.cases.pairing import Pairing
 from understudy.store.engine import make_engine
 from understudy.store.logfiles import CaseTuple, ParsedLog, parse_log
@@ -538,7 +538,7 @@ class Store:
                 case_base_id=case_base_id,
                 cases=len(parsed.rows),
                 created_at=_now(),
-                command_gaps={str(g): n for g, n in sorted(parsed.gaps.items())} or None,
+                command_gaps=gaps_json(parsed.gaps) or None,
                 **{**base, "errors": list(parsed.errors)},
             )
             .returning(ImportRecord.id)

@@ -78,7 +78,7 @@ async def show_case_base(name: Name, store: StoreDep, team: TeamDep) -> CaseBase
             version=d.adaptation_version,
             rules=[RuleOut(**r) for r in d.adaptation.get("rules", [])],
         )
-    pace = PaceOut(every=d.pace.every, gaps={str(g): n for g, n in d.pace.gaps})
+    pace = PaceOut.model_validate(d.pace.to_json())
     return CaseBaseDetailOut(
         **_out(d.case_base).model_dump(),
         kinds=d.kinds,
