@@ -17,7 +17,14 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["ActionScore", "Metrics", "global_f_batch", "score", "score_presence"]
+__all__ = [
+    "ActionScore",
+    "Metrics",
+    "global_f_batch",
+    "global_f_confusion",
+    "score",
+    "score_presence",
+]
 
 
 @dataclass(frozen=True, slots=True)
@@ -91,18 +98,40 @@ def global_f_batch(
     actual = np.asarray(actual)
     predicted = np.atleast_2d(predicted)
     support = np.bincount(actual, minlength=n_kinds).astype(np.float64)
-    present = support > 0
     p = predicted.shape[0]
     offs = (np.arange(p) * n_kinds)[:, None]
     chosen = np.bincount((predicted + offs).ravel(), minlength=p * n_kinds).reshape(p, n_kinds)
     hit = predicted == actual[None, :]
-    correct = np.bincount((np.where(hit, predicted, 0) + offs)[hit], minlength=p * n_kinds)
-    correct = correct.reshape(p, n_kinds).astype(np.float64)
+    hits = np.bincount((np.where(hit, predicted, 0) + offs)[hit], minlength=p * n_kinds)
+    correct = hits.reshape(p, n_kinds).astype(np.float64)
+    return _global_f(correct, chosen, np.broadcast_to(support, (p, n_kinds)))
+
+
+def global_f_confusion(confusion: npt.NDArray[np.integer]) -> npt.NDArray[np.float64]:
+    """The global F of confusion matrices (P, K, K), actual kind by predicted kind.
+
+    >>> global_f_confusion(np.array([[[1, 1, 0], [0, 1, 0], [1, 0, 0]]])).round(3)
+    array([0.389])
+    """
+    c = np.asarray(confusion, dtype=np.float64)
+    correct = np.diagonal(c, axis1=1, axis2=2)
+    return _global_f(correct, c.sum(axis=1), c.sum(axis=2))
+
+
+def _global_f(
+    correct: npt.NDArray[np.float64],
+    chosen: npt.NDArray[np.floating] | npt.NDArray[np.integer],
+    support: npt.NDArray[np.float64],
+) -> npt.NDArray[np.float64]:
+    """The mean F over the kinds present (support above 0) of each row of counts (P, K)."""
     with np.errstate(invalid="ignore", divide="ignore"):
         prec = np.where(chosen > 0, correct / chosen, 0.0)
         rec = np.where(support > 0, correct / support, 0.0)
         f = np.where(prec + rec > 0, 2 * prec * rec / (prec + rec), 0.0)
-    return np.asarray(f[:, present].mean(axis=1) if present.any() else np.zeros(p))
+    present = support > 0
+    n = present.sum(axis=1)
+    total = np.where(present, f, 0.0).sum(axis=1)
+    return np.asarray(np.where(n > 0, total / np.maximum(n, 1), 0.0))
 
 
 def score_presence(

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from understudy.evaluate.metrics import global_f_batch, score
+from understudy.evaluate.metrics import global_f_batch, global_f_confusion, score
 
 
 def test_always_dash_has_high_accuracy_but_low_global_f() -> None:
@@ -39,3 +39,14 @@ def test_batched_global_f_equals_score(pairs: list[tuple[int, int]]) -> None:
     expected = score([names[a] for a in actual], [names[p] for p in predicted]).global_f
     got = global_f_batch(actual, predicted[None, :], 4)[0]
     assert got == pytest.approx(expected)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 3), st.integers(0, 3)), min_size=1, max_size=60))
+def test_global_f_of_a_confusion_matrix_equals_score(pairs: list[tuple[int, int]]) -> None:
+    confusion = np.zeros((1, 4, 4), dtype=np.int64)
+    for a, p in pairs:
+        confusion[0, a, p] += 1
+    names = ["dash", "turn", "kick", "move"]
+    expected = score([names[a] for a, _ in pairs], [names[p] for _, p in pairs]).global_f
+    assert global_f_confusion(confusion)[0] == pytest.approx(expected)
