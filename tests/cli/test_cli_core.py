@@ -110,3 +110,27 @@ def test_bench_play_refuses_a_bad_pace_before_it_starts_anything() -> None:
     r = _run("bench", "play", "--pace", "0", "--cycles", "10")
     assert r.returncode == 2
     assert "--pace" in r.stderr and "1 to 99" in r.stderr
+
+
+def test_sweep_writes_a_weight_set_that_evaluate_takes(
+    pitch_logs: list[Path], tmp_path: Path
+) -> None:
+    out = tmp_path / "swept.json"
+    r = _run("sweep", "--train", *map(str, pitch_logs[:4]), "--feature", "last_action",
+             "--out", str(out), "--json")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    printed = json.loads(r.stdout)
+    assert printed == json.loads(out.read_text())
+    (s,) = printed["sweeps"]
+    assert s["feature"] == "last_action" and s["curve"][0]["from"] == 0.0
+    assert printed["weights"].get("last_action", 0.0) == s["weight"]
+    r = _run("evaluate", "--train", str(pitch_logs[0]), "--test", str(pitch_logs[1]),
+             "--weights", str(out), "--json")  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["weights"].get("last_action", 0.0) == s["weight"]
+
+
+def test_sweep_refuses_a_feature_it_cannot_sweep(pitch_logs: list[Path]) -> None:
+    r = _run("sweep", "--train", str(pitch_logs[0]), "--feature", "body")
+    assert r.returncode == 2
+    assert "--feature 'body'" in r.stderr and "last_action" in r.stderr

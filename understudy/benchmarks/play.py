@@ -250,7 +250,7 @@ def run_bench(
         "cycles": cycles,
         "matches": matches,
         "mode": "fast" if fast else "real time",
-        "weights": weights.to_mapping(),
+        "weights": {**weights.to_mapping(), **weights.feature_mapping()},
         "reuse": reuse,
         "late": late,
         "bases": bases,
@@ -282,7 +282,7 @@ def run_bench(
                     json={
                         "case_base": name,
                         "team": "Understudy",
-                        "weights": list(weights.values),
+                        "weights": [*weights.values, *weights.features],
                         "see": "(see 0 ((b) 10 0) ((f c) 5 -3))",
                     },
                     timeout=600,

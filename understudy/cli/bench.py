@@ -295,7 +295,7 @@ def _emit(result: dict[str, Any], out: Path | None) -> None:
 
 
 def _krislet_weights(weights: str) -> Weights:
-    """`--weights`: expert (Krislet's), equal, or seven numbers."""
+    """`--weights`: expert (Krislet's), equal, or seven (or twelve) numbers."""
     from understudy.learn.expert import expert_weights
 
     w = {"expert": expert_weights("krislet"), "equal": Weights.equal()}.get(weights)
@@ -319,7 +319,9 @@ def play(
     cases: int | None = typer.Option(None, help="repeat each case base to this many cases"),
     baseline: bool = typer.Option(True, help="also play the original Krislet team"),
     weights: str = typer.Option(
-        "expert", help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,..."
+        "expert",
+        help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,... (twelve"
+        " with the context features', as `understudy sweep` writes them)",
     ),
     matches: int = typer.Option(1, min=1, help="matches of each team (noise and seeds vary)"),
     fast: bool = typer.Option(False, "--fast", help="synch mode: no waiting for the clock"),
@@ -467,7 +469,9 @@ def dagger(
     players: int = typer.Option(3, help="imitators, and Krislets on the other side"),
     cycles: int = typer.Option(1000, help="each round's match length in cycles (fast mode)"),
     weights: str = typer.Option(
-        "expert", help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,..."
+        "expert",
+        help="the imitators' weights: expert (Krislet's), equal, or seven numbers a,b,... (twelve"
+        " with the context features', as `understudy sweep` writes them)",
     ),
     rcssserver: Path | None = typer.Option(
         None, "--rcssserver", help="play the rounds on a real rcssserver, this binary"

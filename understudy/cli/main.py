@@ -50,6 +50,7 @@ COMMANDS: dict[str, Callable[[typer.Typer, str], None]] = {
     "db": _group("store", "db_app"),
     "serve": _serve,
     "train": _command("trainer", "train_command"),
+    "sweep": _command("sweep", "sweep_command"),
     "jobs": _group("trainer", "jobs_app"),
     "experiment": _command("experiment", "experiment"),
     "paper": _command("paper", "paper"),
