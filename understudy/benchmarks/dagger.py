@@ -111,7 +111,7 @@ def run_rounds(
     result: dict[str, Any] = {
         "players": players,
         "cycles": cycles,
-        "weights": weights.to_mapping(),
+        "weights": {**weights.to_mapping(), **weights.feature_mapping()},
         "pace": pace,
         "rounds": [],
     }
