@@ -23,7 +23,7 @@ from understudy.cases.context import REMEMBERED, CaseContext
 from understudy.retrieve.similarity import Matching, PairCost
 from understudy.retrieve.weights import FEATURES, TYPE_LABELS, WEIGHT_LABELS
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Selection
+from understudy.reuse.selection import Selection, Vote
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import ObjectType, Scene, SeenObject
 
@@ -363,6 +363,13 @@ class _Settings(RequestBody):
         examples=["paper", WEIGHTS_EXAMPLE],
     )
     selection: Selection = Field(default=Selection.NEAREST, strict=False)
+    vote: Vote = Field(
+        Vote.RANKED,
+        strict=False,
+        description="`ranked`: the nearest of k neighbours votes k, the next k - 1, ..., equal"
+        " distances sharing their ranks' mean (the majority where all are as near); `majority`:"
+        " one vote each (the paper)",
+    )
     reuse: Reuse = Field(
         Reuse.ADAPTED,
         strict=False,

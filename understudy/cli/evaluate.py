@@ -24,7 +24,7 @@ from understudy.evaluate.offline import (
 )
 from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, Similarity
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Selection
+from understudy.reuse.selection import Selection, Vote
 
 __all__ = ["ActionsOpt", "PairingOpt", "evaluate_command", "parse_actions"]
 
@@ -74,6 +74,9 @@ def evaluate_command(
     pair: PairCost = typer.Option(Similarity().pair, help="a matched pair's cost"),
     presence: Presence = typer.Option(Similarity().presence, help=PRESENCE_HELP),
     selection: Selection = typer.Option(Selection.NEAREST, help="action parameters from"),
+    vote: Vote = typer.Option(
+        Vote.RANKED, help="how the k neighbours' kinds count: by rank, or majority (the paper)"
+    ),
     reuse: Reuse = typer.Option(
         Reuse.ADAPTED, help="parameters carried over relative to the scene, or verbatim (paper)"
     ),
@@ -99,6 +102,7 @@ def evaluate_command(
                 presence=presence,
             ),
             selection=selection,
+            vote=vote,
             reuse=reuse,
             actions=parse_actions(actions),
             pairing=pairing,

@@ -25,7 +25,7 @@ from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
 from understudy.reuse.agreement import agree
-from understudy.reuse.selection import Selection, answer_case, select_action
+from understudy.reuse.selection import Selection, Vote, answer_case, select_action
 
 __all__ = [
     "PAPER_ACTIONS",
@@ -54,6 +54,7 @@ class EvaluationSettings:
     k: int = 1
     similarity: Similarity = Similarity()  # noqa: RUF009 - frozen, so sharing is safe
     selection: Selection = Selection.NEAREST
+    vote: Vote = Vote.RANKED
     reuse: Reuse = Reuse.ADAPTED
     actions: tuple[str, ...] | None = PAPER_ACTIONS
     pairing: Pairing = Pairing.EACH_COMMAND
@@ -154,10 +155,12 @@ def predict(
     selection: Selection = Selection.NEAREST,
     progress: Callable[[int], None] | None = None,
     adaptation: CaseAttributes | None = None,
+    vote: Vote = Vote.RANKED,
 ) -> list[Command]:
     """The command the imitator would send for each query case (adapted when the adaptation of
     the index's cases is given, verbatim otherwise)."""
-    return [c for c, _ in _predictions(index, queries, weights, k, selection, progress, adaptation)]
+    chosen = _predictions(index, queries, weights, k, selection, progress, adaptation, vote)
+    return [c for c, _ in chosen]
 
 
 def _predictions(
@@ -168,13 +171,14 @@ def _predictions(
     selection: Selection,
     progress: Callable[[int], None] | None,
     adaptation: CaseAttributes | None,
+    vote: Vote = Vote.RANKED,
 ) -> list[tuple[Command, list[Neighbour]]]:
     """`predict`'s commands, each with the neighbours it was chosen from."""
     out = []
     for i, q in enumerate(queries):
         nb = index.knn(q.scene, weights, k, q.context)
         adapt = adaptation.adapter(q.scene) if adaptation is not None else None
-        out.append((select_action(nb, index.actions, selection, adapt), nb))
+        out.append((select_action(nb, index.actions, selection, adapt, vote), nb))
         if progress is not None:
             progress(i + 1)
     return out
@@ -238,7 +242,7 @@ def evaluate(
     if settings.reuse is Reuse.ADAPTED:
         adapted = CaseAttributes.learn(scenes, actions)
     chosen = _predictions(
-        index, queries, weights, settings.k, settings.selection, progress, adapted
+        index, queries, weights, settings.k, settings.selection, progress, adapted, settings.vote
     )
     predicted = [c for c, _ in chosen]
     truth = [q.action for q in queries]

@@ -25,7 +25,7 @@ from understudy.cases.context import CaseContext
 from understudy.evaluate.metrics import Metrics, global_f_batch, score
 from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.weights import FEATURES, Weights
-from understudy.reuse.selection import select_action
+from understudy.reuse.selection import Vote, select_action
 from understudy.soccer.scene import OBJECT_TYPES, Scene
 
 __all__ = ["BatchedKnn", "DirectKnn", "DistanceTensor"]
@@ -126,9 +126,9 @@ class _Block:
 class BatchedKnn:
     """k-NN classification of every query of a tensor, for many weight sets at once.
 
-    `predict(W)` takes weights (P, 7) and answers kind codes (P, Q): the majority kind of the k
-    nearest base cases (ties in distance: the case stored first; ties in the vote: the closest
-    case's kind), as `CaseIndex.knn` + `select_action` would.
+    `predict(W)` takes weights (P, 7) and answers kind codes (P, Q): the kind the k nearest base
+    cases vote for (`vote`; ties in distance: the case stored first; ties in the vote: the
+    closest case's kind), as `CaseIndex.knn` + `select_action` would.
 
     >>> t = DistanceTensor(np.array([[[0.0, 1.0]], [[1.0, 0.0]]] + [[[0.0, 0.0]]] * 5),
     ...                    np.array([0]), np.array([0, 1]), ("dash", "turn"))
@@ -145,6 +145,7 @@ class BatchedKnn:
         dtype: type[np.floating] = np.float64,
         probes: int = 32,
         block: int = 16,
+        vote: Vote = Vote.RANKED,
     ) -> None:
         if k < 1:
             raise ValueError("k must be at least 1")
@@ -152,6 +153,7 @@ class BatchedKnn:
             raise ValueError("the case base is empty")
         self.tensor = tensor
         self.k = min(k, tensor.base)
+        self.vote = vote
         self.n_kinds = len(tensor.kind_names)
         self.dtype = dtype
         late = tensor.late
@@ -187,7 +189,8 @@ class BatchedKnn:
                 late = np.broadcast_to(b.late, d.shape)
                 order = np.lexsort((d, late), axis=2)[:, :, : self.k]  # stable: storage order
                 nb = kinds[b.cases[np.arange(c)[None, :, None], order]]
-                out[:, b.rows] = _vote(nb, self.n_kinds)
+                near = np.take_along_axis(d, order, 2)
+                out[:, b.rows] = _vote(nb, near, self.n_kinds, self.vote)
             elif self.k == 1:
                 # argmin takes the first of equal minima: the case stored first
                 nearest = b.cases[np.arange(c)[None, :], d.argmin(axis=2)]
@@ -195,7 +198,8 @@ class BatchedKnn:
             else:
                 order = np.argsort(d, axis=2, kind="stable")[:, :, : self.k]
                 nb = kinds[b.cases[np.arange(c)[None, :, None], order]]  # (p, c, k) nearest first
-                out[:, b.rows] = _vote(nb, self.n_kinds)
+                near = np.take_along_axis(d, order, 2)
+                out[:, b.rows] = _vote(nb, near, self.n_kinds, self.vote)
 
     def fitness(self, weights: npt.ArrayLike) -> F64:
         """The global F of each weight set (P,)."""
@@ -208,12 +212,25 @@ class BatchedKnn:
         return score(self.tensor.actual_names(), [names[i] for i in pred])
 
 
-def _vote(nb: I64, n_kinds: int) -> I64:
-    """Majority kind over the last axis (nearest first); a tie goes to the closest's kind."""
-    counts = (nb[..., None] == np.arange(n_kinds)).sum(axis=-2)  # (..., n_kinds)
+def _vote(nb: I64, near: npt.NDArray[np.floating], n_kinds: int, vote: Vote) -> I64:
+    """The voted kind over the last axis (nearest first; `near` their distances), as
+    `select_action` counts it (`vote_weights`); a tie goes to the closest's kind."""
+    k = nb.shape[-1]
+    if vote is Vote.MAJORITY or k == 1:
+        w = np.ones(nb.shape)
+    else:
+        # a run of equal distances shares its ranks' mean: k - (first + last position) / 2
+        pos = np.broadcast_to(np.arange(k), nb.shape)
+        same = near[..., 1:] == near[..., :-1]
+        edge = np.ones((*nb.shape[:-1], 1), dtype=bool)
+        first = np.maximum.accumulate(np.where(np.concatenate([edge, ~same], -1), pos, 0), -1)
+        ends = np.where(np.concatenate([~same, edge], -1), pos, k - 1)
+        last = np.flip(np.minimum.accumulate(np.flip(ends, -1), -1), -1)
+        w = k - (first + last) / 2
+    counts = ((nb[..., None] == np.arange(n_kinds)) * w[..., None]).sum(axis=-2)
     votes = np.take_along_axis(counts, nb, -1)  # each neighbour's kind's vote
-    first = (votes == votes.max(axis=-1, keepdims=True)).argmax(axis=-1)
-    return np.take_along_axis(nb, first[..., None], -1)[..., 0]
+    top = (votes == votes.max(axis=-1, keepdims=True)).argmax(axis=-1)
+    return np.take_along_axis(nb, top[..., None], -1)[..., 0]
 
 
 def _undominated(

@@ -2,11 +2,21 @@
 
 The paper's reuse: a majority vote over the neighbours' action kinds, the parameters taken from
 the nearest neighbour of the chosen kind (or their mean, a setting).
+
+The vote (`Vote`) is by rank by default: the nearest of k neighbours weighs k, the next k - 1,
+down to 1, and neighbours at the same distance share their ranks' mean. Where the neighbours are
+all as near (a dense base: many cases in the query's very cell), that is the majority vote; where
+they are not, the nearer cells decide. The majority counts how often each cell occurs in the
+base, which says nothing about the query where it lies beyond the base: on the imitators' own
+sees of a pitch match (base: the built-in Krislet's two matches, k = 5), a ball 60-90 m off at
+1°, past the base's farthest ball (54.6 m), found two turns at the base's 54.6 m and 1° first
+and three dashes at 54.6 m and 0° after them, and the majority dashed on 66 of the 724 far
+off-centre sees where Krislet turned (live kind .978); by rank, none (1.000). On held-out real
+logs it ties (the README has the figures).
 """
 
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Sequence
 from enum import StrEnum
 from typing import Final
@@ -19,10 +29,42 @@ __all__ = [
     "MAX_NECK_ANGLE",
     "MIN_NECK_ANGLE",
     "Selection",
+    "Vote",
     "adapt_extras",
     "answer_case",
     "select_action",
+    "vote_weights",
 ]
+
+
+class Vote(StrEnum):
+    """How the neighbours' kinds are counted."""
+
+    RANKED = "ranked"  # by rank, nearest first, equal distances sharing (the module doc)
+    MAJORITY = "majority"  # one vote each (the paper's)
+
+
+def vote_weights(distances: Sequence[float], vote: Vote = Vote.RANKED) -> list[float]:
+    """Each neighbour's vote, nearest first: k down to 1 by rank, a run of equal distances
+    sharing its ranks' mean (`Vote.RANKED`), or 1 each (`Vote.MAJORITY`).
+
+    >>> vote_weights([0.1, 0.2, 0.2, 0.5])
+    [4.0, 2.5, 2.5, 1.0]
+    >>> vote_weights([0.3, 0.3, 0.3])
+    [2.0, 2.0, 2.0]
+    """
+    k = len(distances)
+    if vote is Vote.MAJORITY:
+        return [1.0] * k
+    out = []
+    i = 0
+    while i < k:
+        j = i
+        while j + 1 < k and distances[j + 1] == distances[i]:
+            j += 1
+        out.extend([k - (i + j) / 2] * (j - i + 1))
+        i = j + 1
+    return out
 
 
 class Selection(StrEnum):
@@ -37,8 +79,9 @@ def select_action(
     actions: Sequence[Command],
     selection: Selection = Selection.NEAREST,
     adapt: Adapter | None = None,
+    vote: Vote = Vote.RANKED,
 ) -> Command:
-    """Majority vote over the neighbours' action kinds (tie: the closest case's kind).
+    """The kind the neighbours vote for (`vote`; a tie: the closest case's kind).
 
     `adapt` gives a case's command as reused for this query (`adaptation.Adapter`: the nearest
     case of the voted kind that it can carry over, else the nearest), and leaves out of the
@@ -48,10 +91,15 @@ def select_action(
 
     >>> n = [Neighbour(0, 0.1), Neighbour(1, 0.2), Neighbour(2, 0.3)]
     >>> acts = [Command("turn", (30.0,)), Command("dash", (50.0,)), Command("dash", (70.0,))]
-    >>> select_action(n, acts)
+    >>> select_action(n, acts, vote=Vote.MAJORITY)
     Command(kind='dash', args=(50.0,))
-    >>> select_action(n, acts, Selection.MEAN)
+    >>> select_action(n, acts, Selection.MEAN, vote=Vote.MAJORITY)
     Command(kind='dash', args=(60.0,))
+    >>> select_action(n, acts)  # by rank: 3 for the turn, 2 + 1 for the dashes, a tie
+    Command(kind='turn', args=(30.0,))
+    >>> tied = [Neighbour(0, 0.2), Neighbour(1, 0.2), Neighbour(2, 0.2)]
+    >>> select_action(tied, acts).kind  # all as near: the majority
+    'dash'
     """
     if not neighbours:
         raise ValueError("no neighbours to choose from")
@@ -60,7 +108,9 @@ def select_action(
             n for n in neighbours if adapt.applicable(actions[n.index].kind)
         ] or neighbours
     kinds = [actions[n.index].kind for n in neighbours]
-    votes = Counter(kinds)
+    votes: dict[str, float] = {}
+    for k, w in zip(kinds, vote_weights([n.distance for n in neighbours], vote), strict=True):
+        votes[k] = votes.get(k, 0.0) + w
     top = max(votes.values())
     # neighbours come nearest first, so the first kind with the top vote is the closest's
     kind = next(k for k in kinds if votes[k] == top)

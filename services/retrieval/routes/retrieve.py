@@ -178,7 +178,7 @@ def _answer(
     """One query's answer, shaped as `_Answer`."""
     neighbours = index.knn(scene, weights, s.k, context)
     adapt = loaded.adapted.adapter(scene) if s.reuse is Reuse.ADAPTED else None
-    action = select_action(neighbours, index.actions, s.selection, adapt)
+    action = select_action(neighbours, index.actions, s.selection, adapt, s.vote)
     actions, ids = index.actions, loaded.ids
     extras = _extras(loaded, neighbours, action, s, context)
     return {

@@ -18,7 +18,7 @@ from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.knn import knn_reference
 from understudy.retrieve.similarity import PairCost, Presence, Similarity, type_distances
 from understudy.retrieve.weights import Weights
-from understudy.reuse.selection import select_action
+from understudy.reuse.selection import select_action, vote_weights
 
 # exact zeros and small integers on purpose: they make exact ties between distances
 WEIGHT = st.one_of(st.just(0.0), st.floats(0.0, 1.0), st.integers(0, 3).map(float))
@@ -150,7 +150,7 @@ def test_pruning_keeps_every_answer_under_heavy_ties(
     late_share: float,
 ) -> None:
     """Terms drawn from a few values make many exact ties; the pruned, blocked answer must be
-    the plain scan's (stable order by distance, then majority vote, closest kind on a tie).
+    the plain scan's (stable order by distance, then the vote by rank, closest kind on a tie).
     Normalised weights such as thirds once made a tie in the oracle's sums and not in the
     implementation's (seed 1, an 8 x 4 tensor, weights 0,0,0,1,1,1,0): both were right to the
     last bit of their own order of addition, so the ties are kept exact instead."""
@@ -172,8 +172,11 @@ def test_pruning_keeps_every_answer_under_heavy_ties(
             after = np.zeros(b, dtype=bool) if late is None else late[qi]
             nearest = np.lexsort((np.arange(b), d, after))[: min(k, b)]
             kinds = tensor.base_kinds[nearest].tolist()
-            top = max(kinds.count(x) for x in kinds)
-            assert got[pi, qi] == next(x for x in kinds if kinds.count(x) == top)
+            votes: dict[int, float] = {}
+            for x, v in zip(kinds, vote_weights(d[nearest].tolist()), strict=True):
+                votes[x] = votes.get(x, 0.0) + v
+            top = max(votes.values())
+            assert got[pi, qi] == next(x for x in kinds if votes[x] == top)
 
 
 def test_float32_agrees_on_real_data(split: Split) -> None:

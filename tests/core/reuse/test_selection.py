@@ -2,11 +2,22 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
-from understudy.reuse.selection import Selection, adapt_extras, answer_case, select_action
+from understudy.reuse.selection import (
+    Selection,
+    Vote,
+    adapt_extras,
+    answer_case,
+    select_action,
+    vote_weights,
+)
 
 
 def test_vote_tie_goes_to_the_closest_kind() -> None:
@@ -49,3 +60,32 @@ def test_a_turn_neck_aims_where_the_case_looked() -> None:
     # a head angle not known: the case's moment as it is
     assert adapt_extras([neck, view], None, 10.0) == (neck, view)
     assert adapt_extras([neck], 30.0, None) == (neck,)
+
+
+def test_the_nearer_cell_outvotes_a_more_populous_farther_one() -> None:
+    # the imitator's see beyond the base: two turns in the nearest cell, three dashes after
+    acts = [Command("turn", (1.0,))] * 2 + [Command("dash", (60.0,))] * 3
+    nb = [Neighbour(0, 0.85), Neighbour(1, 0.85), Neighbour(2, 0.89), Neighbour(3, 0.89),
+          Neighbour(4, 0.89)]  # fmt: skip
+    assert select_action(nb, acts).kind == "turn"  # 4.5 + 4.5 against 2 + 2 + 2
+    assert select_action(nb, acts, vote=Vote.MAJORITY).kind == "dash"
+
+
+@given(
+    st.lists(st.sampled_from(["dash", "turn", "kick"]), min_size=1, max_size=12),
+    st.floats(0, 1),
+)
+def test_neighbours_all_as_near_vote_by_majority(kinds: list[str], d: float) -> None:
+    acts = [Command(k, (float(i),)) for i, k in enumerate(kinds)]
+    nb = [Neighbour(i, d) for i in range(len(kinds))]
+    assert select_action(nb, acts) == select_action(nb, acts, vote=Vote.MAJORITY)
+
+
+@given(st.lists(st.floats(0, 1), min_size=1, max_size=12))
+def test_rank_votes_sum_as_the_ranks_do(distances: list[float]) -> None:
+    ds = sorted(distances)
+    k = len(ds)
+    w = vote_weights(ds)
+    assert sum(w) == pytest.approx(k * (k + 1) / 2)
+    assert all(a >= b for a, b in itertools.pairwise(w))  # nearer never weighs less
+    assert vote_weights(ds, Vote.MAJORITY) == [1.0] * k

@@ -30,6 +30,7 @@ def _q(**kw: object) -> dict[str, object]:
         (_q(weights={"ball": 1, "nets": 2}), "nets"),
         (_q(matching="best"), "matching"),
         (_q(selection="vote"), "selection"),
+        (_q(vote="loudest"), "vote"),
         (_q(see="(see 1 ((b) 5.5 -3)"), "see"),
         (_q(see="(hear 1 referee kick_off)"), "not a see"),
         (_q(see="(see 1)"), "no objects"),

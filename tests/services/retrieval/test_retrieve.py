@@ -15,7 +15,7 @@ from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.similarity import Matching, PairCost, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import CaseAttributes
-from understudy.reuse.selection import Selection, select_action
+from understudy.reuse.selection import Selection, Vote, select_action
 from understudy.soccer.scene import Scene
 
 
@@ -33,10 +33,11 @@ async def test_retrieve_matches_the_core(
     # the service's similarity (the default), each matching; and the plain pair cost without
     # presence ranking, asked for in the request
     plain = {"pair": PairCost.PLAIN, "presence": False}
-    for matching, extra in [
-        (Matching.GREEDY, {}),
-        (Matching.OPTIMAL, {}),
-        (Matching.GREEDY, plain),
+    # each vote too: the default (by rank) and the paper's majority
+    for matching, extra, vote in [
+        (Matching.GREEDY, {}, Vote.RANKED),
+        (Matching.OPTIMAL, {}, Vote.MAJORITY),
+        (Matching.GREEDY, plain, Vote.MAJORITY),
     ]:
         sim = Similarity(matching=matching, **extra)  # type: ignore[arg-type]
         index = CaseIndex.build([c.scene for c in base], [c.action for c in base], sim)
@@ -52,6 +53,7 @@ async def test_retrieve_matches_the_core(
                     "matching": matching,
                     "weights": list(weights.values),
                     "selection": "mean",
+                    **({} if vote is Vote.RANKED else {"vote": str(vote)}),
                     **extra,
                 },
             )
@@ -64,7 +66,7 @@ async def test_retrieve_matches_the_core(
             ]
             adapted = CaseAttributes.learn([c.scene for c in base], [c.action for c in base])
             adapt = adapted.adapter(parse_see(see, team))
-            action = select_action(expected, index.actions, Selection.MEAN, adapt)
+            action = select_action(expected, index.actions, Selection.MEAN, adapt, vote)
             assert body["action"]["command"] == action.text()
             assert body["case_base_version"] == 1
 
