@@ -47,6 +47,7 @@ def test_evaluate_json_with_multi_value_options(pitch_logs: list[Path]) -> None:
     assert r.returncode == 0, r.stderr
     out = json.loads(r.stdout)
     assert out["base_size"] == 200 and out["test_size"] == 100
+    assert out["vote"] == "ranked"
     assert set(out) >= {"accuracy", "global_f", "per_action", "confusion"}
 
 

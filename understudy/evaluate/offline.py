@@ -108,6 +108,7 @@ class Evaluation:
     reuse: Reuse = Reuse.ADAPTED
     adaptation: Adaptation = field(default_factory=Adaptation)
     answers: AnswerScore | None = None  # under `Pairing.ANSWER`
+    vote: Vote = Vote.RANKED
 
     def to_json(self) -> dict[str, object]:
         out = self.metrics.to_json()
@@ -116,6 +117,7 @@ class Evaluation:
         out["parameter_agreement"] = self.parameter_agreement
         out["parameter_agreement_by_kind"] = self.parameter_agreement_by_kind
         out["reuse"] = str(self.reuse)
+        out["vote"] = str(self.vote)
         out["adaptation"] = self.adaptation.to_json()
         out["base_size"] = self.base_size
         out["test_size"] = self.test_size
@@ -256,7 +258,7 @@ def evaluate(
         parameter_agreement=agreement, parameter_agreement_by_kind=by_kind,
         reuse=settings.reuse,
         adaptation=adapted.adaptation if adapted is not None else Adaptation(),
-        answers=answers,
+        answers=answers, vote=settings.vote,
     )  # fmt: skip
 
 
