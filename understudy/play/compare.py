@@ -87,12 +87,14 @@ def team_figures(
     summaries: list[dict[str, Any]], team: str, fidelity: list[dict[str, Any]] | None = None
 ) -> dict[str, Any]:
     """One team's match-level figures over matches (each a pitch summary): goals for and
-    against (mean, 95 % interval), action mix (shares of its body commands), share of its
+    against (mean, 95 % interval), action mix (shares of its body commands, pooled and per
+    match with its interval), share of its
     player-cycles of play_on within 1 m of the ball (pooled, and per match with its interval),
     mean distance to the ball, kicks per player (that reached the ball, and kick commands), its
     kicks toward its own goal (from each summary's `own_goal_kicks`, where there is one) and
     live fidelity from its puppets."""
     goals_for, goals_against, near_by_match = [], [], []
+    mixes: list[Counter[str]] = []
     own_goal: Counter[str] = Counter()
     mix: Counter[str] = Counter()
     play = near = kicks = kick_commands = 0
@@ -103,17 +105,20 @@ def team_figures(
         goals_for.append(float(s["score"][side]))
         goals_against.append(float(s["score"][1 - side]))
         match_play = match_near = 0
+        match_mix: Counter[str] = Counter()
         own_goal.update(s.get("own_goal_kicks", {}).get(team, {}))
         for p in s["players"]:
             if p["team"] != team:
                 continue
             players += 1
-            mix.update({k: v for k, v in p["commands"].items() if k in BODY_KINDS})
+            match_mix.update({k: v for k, v in p["commands"].items() if k in BODY_KINDS})
             match_play += p.get("play_cycles", 0)
             match_near += p.get("near_ball_cycles", 0)
             distance += (p.get("ball_distance_mean") or 0.0) * p.get("play_cycles", 0)
             kicks += p.get("ball_kicks", 0)
             kick_commands += p["commands"].get("kick", 0)
+        mix.update(match_mix)
+        mixes.append(match_mix)
         play += match_play
         near += match_near
         if match_play:
@@ -124,6 +129,11 @@ def team_figures(
         "goals_for": mean_interval(goals_for),
         "goals_against": mean_interval(goals_against),
         "mix": {k: round(v / total, 4) for k, v in sorted(mix.items())},
+        # each kind's share match by match: the mix moves by several points between matches
+        "mix_by_match": {
+            k: mean_interval([round(m[k] / (sum(m.values()) or 1), 4) for m in mixes])
+            for k in sorted(mix)
+        },
         "near_ball_share": round(near / play, 4) if play else None,
         # a long spin beside a ball nobody else reaches fills one match, so the share swings
         # between matches of the same team; the interval says whether a gap is more than that

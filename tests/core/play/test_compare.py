@@ -37,6 +37,8 @@ def test_team_figures_are_taken_from_the_teams_own_side() -> None:
     g = f["goals_for"]
     assert g["mean"] == 2.0 and g["low"] < 2.0 < g["high"] and g["n"] == 3
     assert f["mix"] == {"dash": 0.6, "kick": 0.1, "turn": 0.3}  # `done` is no action
+    assert f["mix_by_match"]["dash"]["values"] == [0.6, 0.6, 0.6]
+    assert set(f["mix_by_match"]) == {"dash", "kick", "turn"}
     assert f["near_ball_share"] == pytest.approx(4 / 30, abs=1e-4)
     by_match = f["near_ball_by_match"]
     assert by_match["values"] == [0.1, 0.3, 0.0]
@@ -69,3 +71,14 @@ def test_matches_live_fidelity_adds_up_by_situation_and_by_source() -> None:
     assert j["by_situation"]["far_off_centre"] == {"count": 2, "kind": 0.5, "kind_params": 0.5}
     assert j["by_source"]["retrieved"] == {"count": 1, "kind": 1.0, "kind_params": 1.0}
     assert j["by_source"]["fallback"] == {"count": 1, "kind": 0.0, "kind_params": 0.0}
+
+
+def test_the_mix_by_match_shows_how_far_it_moves() -> None:
+    a = summary([1, 0], ["Us", "Them"], near=0, kicks=0)
+    b = summary([1, 0], ["Us", "Them"], near=0, kicks=0)
+    b["players"][0]["commands"] = {"dash": 9, "turn": 1}  # type: ignore[index]
+    f = compare.team_figures([a, b], "Us")
+    dash = f["mix_by_match"]["dash"]
+    assert dash["values"] == [0.6, 0.9]
+    assert dash["low"] < f["mix"]["dash"] < dash["high"]
+    assert f["mix_by_match"]["kick"]["values"] == [0.1, 0.0]
