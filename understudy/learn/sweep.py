@@ -75,7 +75,7 @@ class Sweep:
     steps: tuple[float, ...]
     weight: float  # the chosen weight (0: the feature explains nothing)
     queries: int
-    folds: tuple[tuple[float, float], ...] = ()  # each step's F on each fold's queries
+    folds: tuple[tuple[float, float], ...]  # each step's F on each fold's queries
 
     @property
     def baseline(self) -> float:
@@ -170,8 +170,9 @@ def _choice(actual: str, same: tuple[int, float, int, str] | None,
             other: tuple[int, float, int, str] | None) -> _Choice:  # fmt: skip
     """From the two candidates, each (late, distance, position in the base, kind)."""
     if other is None or same is None:
-        kind = (same or other or (0, 0.0, 0, actual))[3]
-        return _Choice(actual, kind, kind, math.inf)
+        only = same or other
+        assert only is not None  # a fold's base is never empty
+        return _Choice(actual, only[3], only[3], math.inf)
     if same[0] != other[0]:
         kind = same[3] if same[0] < other[0] else other[3]
         return _Choice(actual, kind, kind, math.inf)
@@ -297,13 +298,19 @@ def _sure_gain(
     """Whether `after` beats `before` in global F on all but `1 - CONFIDENCE` of bootstrap
     resamplings of the queries (Poisson weights): a gain of a kick or two, which moves the F a
     lot, is chance unless the queries that carry it are there in nearly every resampling."""
-    w = rng.poisson(1.0, size=(BOOTSTRAP, len(actual))).astype(np.float64)
-    f = []
-    for pred in (before, after):
-        cells = actual * kinds + pred
-        conf = np.stack([np.bincount(cells, weights=r, minlength=kinds * kinds) for r in w])
-        f.append(global_f_confusion(conf.reshape(BOOTSTRAP, kinds, kinds)))
-    return bool(np.mean(f[1] > f[0]) >= CONFIDENCE)
+    wins = 0
+    for _ in range(BOOTSTRAP):  # one resampling at a time: memory stays that of the queries
+        w = rng.poisson(1.0, size=len(actual)).astype(np.float64)
+        f = [
+            global_f_confusion(
+                np.bincount(actual * kinds + pred, weights=w, minlength=kinds * kinds).reshape(
+                    1, kinds, kinds
+                )
+            )[0]
+            for pred in (before, after)
+        ]
+        wins += int(f[1] > f[0])
+    return wins >= CONFIDENCE * BOOTSTRAP
 
 
 def sweep_features(
