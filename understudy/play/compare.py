@@ -88,11 +88,10 @@ def team_figures(
 ) -> dict[str, Any]:
     """One team's match-level figures over matches (each a pitch summary): goals for and
     against (mean, 95 % interval), action mix (shares of its body commands, pooled and per
-    match with its interval), share of its
-    player-cycles of play_on within 1 m of the ball (pooled, and per match with its interval),
-    mean distance to the ball, kicks per player (that reached the ball, and kick commands), its
-    kicks toward its own goal (from each summary's `own_goal_kicks`, where there is one) and
-    live fidelity from its puppets."""
+    match with its interval), share of its player-cycles of play_on within 1 m of the ball
+    (pooled, and per match with its interval), mean distance to the ball, kicks per player
+    (that reached the ball, and kick commands), its kicks toward its own goal (from each
+    summary's `own_goal_kicks`, where there is one) and live fidelity from its puppets."""
     goals_for, goals_against, near_by_match = [], [], []
     mixes: list[Counter[str]] = []
     own_goal: Counter[str] = Counter()
