@@ -229,6 +229,7 @@ def _retrieval(settings: ProxySettings) -> Retrieval:
         k=settings.k,
         weights=parse_weights_option(settings.weights),
         reuse=settings.reuse,
+        vote=settings.vote,
     )
 
 

@@ -66,6 +66,7 @@ class Retrieval:
     k: int = 5
     weights: str | list[float] | None = None
     reuse: str = "adapted"  # or "verbatim": the service's `reuse` setting
+    vote: str = "ranked"  # or "majority": the service's `vote` setting
 
     @classmethod
     def connect(
@@ -76,6 +77,7 @@ class Retrieval:
         k: int = 5,
         weights: str | list[float] | None = None,
         reuse: str = "adapted",
+        vote: str = "ranked",
     ) -> Retrieval:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         # httpx's interface on a lean transport: its default one cost ~2 ms of CPU a request,
@@ -83,7 +85,7 @@ class Retrieval:
         http = httpx.AsyncClient(
             base_url=url.rstrip("/"), headers=headers, timeout=5.0, transport=KeepAliveTransport()
         )
-        return cls(http, k, weights, reuse)
+        return cls(http, k, weights, reuse, vote)
 
     async def warm(self) -> bool:
         """Open a keep-alive connection (and load what the first request loads) before the
@@ -122,6 +124,7 @@ class Retrieval:
         and the extras to send beside it (bounded, module text)."""
         body: dict[str, Any] = {
             "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
+            "vote": self.vote,
         }  # fmt: skip
         if side is not None:
             body["side"] = side

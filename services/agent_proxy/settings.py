@@ -15,6 +15,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from services.agent_proxy.relay import PeerLimits
 from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
+from understudy.reuse.selection import Vote
 
 __all__ = ["PACE_PATTERN", "ProxySettings", "parse_addr"]
 
@@ -101,6 +102,10 @@ class ProxySettings(BaseSettings):
     weights: str | None = Field(default=None, description="a weight set's name, or seven numbers")
     k: int = Field(default=5, ge=1, le=64)
     reuse: Reuse = Field(default=Reuse.ADAPTED, description="adapted, or verbatim (the paper)")
+    vote: Vote = Field(
+        default=Vote.RANKED,
+        description="how the k neighbours vote: ranked, or majority (the paper)",
+    )
     stats: Path | None = Field(default=None, description="the JSON stats go here at the end")
     report_every_s: float = Field(default=10.0, gt=0)
     # play

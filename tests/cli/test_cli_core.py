@@ -135,3 +135,9 @@ def test_sweep_refuses_a_feature_it_cannot_sweep(pitch_logs: list[Path]) -> None
     r = _run("sweep", "--train", str(pitch_logs[0]), "--feature", "body")
     assert r.returncode == 2
     assert "--feature 'body'" in r.stderr and "last_action" in r.stderr
+
+
+def test_bench_play_refuses_a_bad_vote_before_it_starts_anything() -> None:
+    r = _run("bench", "play", "--vote", "loudest", "--cycles", "10")
+    assert r.returncode == 2
+    assert "--vote" in r.stderr

@@ -214,6 +214,7 @@ def run_bench(
     fast: bool = False,
     puppet: bool = True,
     reuse: str = "adapted",
+    vote: str = "ranked",
     late: str = "send",
     rcssserver: Path | None = None,
     keep: Path | None = None,
@@ -252,6 +253,7 @@ def run_bench(
         "mode": "fast" if fast else "real time",
         "weights": {**weights.to_mapping(), **weights.feature_mapping()},
         "reuse": reuse,
+        "vote": vote,
         "late": late,
         "bases": bases,
         "logs": "shared Krislet games" if logs is None else str(logs),
@@ -301,7 +303,7 @@ def run_bench(
                 games = game_logs / f"m{m + 1}" if game_logs is not None else None
                 figures, summary, stats = _imitation_match(
                     tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
-                    log, reuse=reuse, late=late, server=server,
+                    log, reuse=reuse, vote=vote, late=late, server=server,
                     game_log=games / "imitation" if games is not None else None,
                     case_base=pattern, moves=moves[m % len(moves)], pace=pace,
                 )  # fmt: skip
@@ -348,6 +350,7 @@ def _imitation_match(
     moves: Path = SHARED / "game1" / "Carleton_{unum}.lsf.gz",
     aggregate: str | None = None,
     reuse: str = "adapted",
+    vote: str = "ranked",
     late: str = "send",
     server: ServerFactory = PitchServer,
     game_log: Path | None = None,
@@ -386,6 +389,8 @@ def _imitation_match(
                     str(weights),
                     "--reuse",
                     reuse,
+                    "--vote",
+                    vote,
                     "--late",
                     late,
                     "--moves-from",

@@ -20,6 +20,7 @@ from understudy.play.live import LatePolicy
 from understudy.retrieve.similarity import Matching, PairCost, Presence, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
+from understudy.reuse.selection import Vote
 
 app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
 
@@ -331,6 +332,9 @@ def play(
     reuse: Reuse = typer.Option(
         Reuse.ADAPTED, help="the imitators' reuse: adapted, or verbatim (the paper's)"
     ),
+    vote: Vote = typer.Option(
+        Vote.RANKED, help="how the imitators' k neighbours vote: by rank, or majority (the paper's)"
+    ),
     late: LatePolicy = typer.Option(
         LatePolicy.SEND, help="the imitators' late answers: send, or the safe command"
     ),
@@ -391,6 +395,7 @@ def play(
         fast=fast,
         puppet=puppet,
         reuse=str(reuse),
+        vote=str(vote),
         late=str(late),
         rcssserver=rcssserver,
         keep=keep,

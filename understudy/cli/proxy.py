@@ -10,6 +10,7 @@ import typer
 
 from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
+from understudy.reuse.selection import Vote
 
 app = typer.Typer(
     help="Record, shadow or play in a running match (the agent proxy).", no_args_is_help=True
@@ -27,6 +28,11 @@ ReuseOption = typer.Option(
     Reuse.ADAPTED,
     "--reuse",
     help="parameters carried over relative to the scene (adapted) or copied (verbatim, the paper)",
+)
+VoteOption = typer.Option(
+    Vote.RANKED,
+    "--vote",
+    help="how the k neighbours' kinds count: by rank (nearer more), or majority (the paper)",
 )
 Stats = typer.Option(None, "--stats", help="write the JSON stats here at the end")
 Every = typer.Option(10.0, "--report-every", help="seconds between progress lines")
@@ -72,6 +78,7 @@ def shadow(
     token: str | None = Token,
     k: int = K,
     reuse: Reuse = ReuseOption,
+    vote: Vote = VoteOption,
     actions: str = typer.Option("kick,dash,turn", "--actions", help="the command kinds scored"),
     stats: Path | None = Stats,
     report_every: float = Every,
@@ -89,6 +96,7 @@ def shadow(
         token=token,
         k=k,
         reuse=reuse,
+        vote=vote,
         actions=actions,
         stats=stats,
         report_every_s=report_every,
@@ -115,6 +123,7 @@ def play(
     token: str | None = Token,
     k: int = K,
     reuse: Reuse = ReuseOption,
+    vote: Vote = VoteOption,
     moves_from: str | None = typer.Option(
         None,
         "--moves-from",
@@ -180,6 +189,7 @@ def play(
         token=token,
         k=k,
         reuse=reuse,
+        vote=vote,
         moves_from=moves_from,
         log_dir=log_dir,
         margin_ms=margin_ms,

@@ -397,6 +397,12 @@ def test_a_pace_is_a_whole_number_of_cycles_or_auto() -> None:
             ProxySettings(mode="play", pace=bad)
 
 
+def test_a_vote_is_ranked_or_majority() -> None:
+    assert ProxySettings(mode="play", vote="majority").vote == "majority"
+    with pytest.raises(ValueError, match="vote"):
+        ProxySettings(mode="play", vote="loudest")
+
+
 async def test_pace_auto_without_a_log_keeps_its_case_base_s_pace(
     service: RetrievalProcess,
 ) -> None:
@@ -426,3 +432,41 @@ def test_pace_auto_learns_each_player_s_pace_from_its_log() -> None:
     assert plan(1) is plan(1)  # read once
     assert "player 1 keeps a pace of 2 cycle(s)" in said[0]
     assert planner(ProxySettings(mode="play", case_base=PATTERN, pace="3"))(1).pace == 3
+
+
+async def test_the_players_vote_is_the_services_vote_setting(
+    service: RetrievalProcess, small_logs: list[Path]
+) -> None:
+    """`--vote` reaches the service: each setting answers what `POST /retrieve` answers with
+    it, and on some of another player's sees the two votes of 5 neighbours differ."""
+    import httpx
+
+    from understudy.cases.pairing import read_cases
+
+    sees = [c.see_text for c in read_cases(small_logs[-1])[0]][:1024]  # a batch's most
+    name = PATTERN.format(unum=1)
+    answers: dict[str, list[str]] = {}
+    for vote in ("ranked", "majority"):
+        r = httpx.post(
+            service.url + "/retrieve/batch",
+            headers=service.headers,
+            json={
+                "case_base": name,
+                "k": 5,
+                "vote": vote,
+                "queries": [{"see": s, "team": "Imitators", "side": "l"} for s in sees],
+            },
+            timeout=60,
+        )
+        assert r.status_code == 200, r.text
+        answers[vote] = [a["action"]["command"] for a in r.json()["results"]]
+    differ = [i for i, (a, b) in enumerate(zip(*answers.values(), strict=True)) if a != b][:5]
+    assert differ, "no see where the two votes differ: the check below would prove nothing"
+    for vote in ("ranked", "majority"):
+        retrieval = Retrieval.connect(service.url, service.token, k=5, vote=vote)
+        try:
+            for i in differ:
+                got = (await retrieval.answer(name, sees[i], "Imitators", "l", 5.0)).command
+                assert got.text() == answers[vote][i]
+        finally:
+            await retrieval.close()
