@@ -12,7 +12,7 @@ from tests.conftest import pitch_match, shared_path
 from understudy.cases.case import Case
 from understudy.cases.context import CaseContext
 from understudy.evaluate.metrics import score
-from understudy.evaluate.offline import EvaluationSettings, evaluate, load_cases
+from understudy.evaluate.offline import EvaluationSettings, evaluate, load_cases, predict
 from understudy.learn.expert import expert_weights
 from understudy.learn.sweep import (
     CATEGORICAL,
@@ -22,7 +22,9 @@ from understudy.learn.sweep import (
     with_feature,
 )
 from understudy.protocol import Command, parse_see
+from understudy.retrieve.index import CaseIndex
 from understudy.retrieve.knn import knn_reference
+from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 
 BALL = Weights.from_mapping({"ball": 1.0})
@@ -59,6 +61,18 @@ def _reference_f(cases: list[Case], weights: Weights) -> float:
                                contexts=contexts)  # fmt: skip
             actual.append(q.action.kind)
             predicted.append(base[nb[0].index].action.kind)
+    return score(actual, predicted).global_f
+
+
+def _indexed_f(cases: list[Case], weights: Weights) -> float:
+    """`_reference_f` through the case index (fast enough for a whole match's logs)."""
+    a, b = folds_by_match(cases)
+    actual, predicted = [], []
+    for queries, base in ((b, a), (a, b)):
+        index = CaseIndex.build([c.scene for c in base], [c.action for c in base], Similarity(),
+                                [c.context for c in base])  # fmt: skip
+        actual += [q.action.kind for q in queries]
+        predicted += [c.kind for c in predict(index, queries, weights)]
     return score(actual, predicted).global_f
 
 
@@ -151,9 +165,13 @@ def test_the_projects_match_sweeps_to_a_weight_that_predicts_what_it_says() -> N
     s = sweep_feature(cases, expert_weights("krislet"), "last_action")
     assert s.queries == len(cases)
     assert 0 <= s.weight < 1
-    assert s.at(s.weight) == s.best >= s.baseline
     assert list(s.bounds) == sorted(s.bounds)
     assert len(s.folds) == len(s.steps)
+    # what the sweep says of weight 0 and of its weight is what retrieval does with them
+    for weight, said in ((0.0, s.baseline), (s.weight, s.best)):
+        assert said == pytest.approx(
+            _indexed_f(cases, with_feature(expert_weights("krislet"), "last_action", weight))
+        )
 
 
 def test_the_shared_krislet_turns_after_a_kick_and_the_sweep_learns_it() -> None:
