@@ -36,13 +36,12 @@ from services.agent_proxy.retrieval import Retrieval, parse_weights_option
 from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
 from understudy.cases.pace import log_pace
+from understudy.play.agents.runner import JOINED
 from understudy.play.fidelity import LiveFidelity
-from understudy.play.live import formation_move, kickoff_move
+from understudy.play.live import Moves, formation_move, original_moves
 
-__all__ = ["JOINED", "aggregate_path", "case_base_namer", "planner", "run", "run_process"]
+__all__ = ["aggregate_path", "case_base_namer", "planner", "run", "run_process"]
 
-JOINED = "players joined"
-"""play: said (on stderr) once every player has joined the match (after its puppet started)."""
 
 Say = Callable[[str], None]
 T = TypeVar("T")
@@ -95,15 +94,17 @@ def _puppet(settings: ProxySettings, unum: int) -> Puppet | None:
 def planner(
     settings: ProxySettings, say: Say = _say, paces: Mapping[str, int] | None = None
 ) -> Callable[[int], PlayerPlan]:
-    """Each player's case base, kick-off move and pace, from its uniform number (each worked
-    out once). Under `--pace auto` the pace is learned from the player's `--moves-from` log,
-    else it is its case base's in `paces` (what the service says its logs show), else 1."""
+    """Each player's case base, moves and pace, from its uniform number (each worked out
+    once): the moves its `--moves-from` log shows (`original_moves`), else its formation
+    position in every pause. Under `--pace auto` the pace is learned from the player's
+    `--moves-from` log, else it is its case base's in `paces` (what the service says its logs
+    show), else 1."""
     name = case_base_namer(settings.case_base)
     auto = settings.pace == "auto"
 
     @functools.cache
     def plan(unum: int) -> PlayerPlan:
-        move = None
+        moves = None
         case_base = name(settings.team, unum)
         pace = 1 if auto else int(settings.pace)
         source = "no log: every see"
@@ -112,14 +113,14 @@ def planner(
         if settings.moves_from:
             path = Path(settings.moves_from.format(unum=unum, team=settings.team))
             if path.exists():
-                move = kickoff_move(path)
+                moves = original_moves(path)
                 if auto:
                     pace, source = log_pace([path]).every, str(path)
-            if move is None:
+            if moves is None:
                 say(f"no move in {path}; player {unum} takes its formation position")
         if auto:
             say(f"player {unum} keeps a pace of {pace} cycle(s), learned from {source}")
-        return PlayerPlan(case_base, move or formation_move(unum), pace)
+        return PlayerPlan(case_base, moves or Moves(formation_move(unum)), pace)
 
     return plan
 

@@ -10,12 +10,12 @@ in synch mode, its timeout is the time left in the cycle less a margin, at most
 `query_timeout_s`. A query that times out or fails, or answers a `move` (the server refuses it
 in play), is replaced by `understudy.play.live.safe_command` and counted by reason; so is a see
 with nothing in sight, which is not queried (the service refuses empty scenes). Before kick-off
-and after goals the player sends its `move` (the original's, from its log, or a formation
-position). In synch (fast) mode it answers every `(think)` with `(done)` once the pending query
-is settled. With a pace above 1 (its plan's, `understudy.play.live.Pacer`) a see that comes
-before that many cycles have passed since its last answer is held, a later one replacing it,
-and answered once they have: at the `(think)` in synch mode, at the cycle's start in real
-time; a pace of 1 answers every see.
+and after goals the player sends its `move` where its original did (`Moves`: from its log, or
+a formation position in every pause). In synch (fast) mode it answers every `(think)` with
+`(done)` once the pending query is settled. With a pace above 1 (its plan's,
+`understudy.play.live.Pacer`) a see that comes before that many cycles have passed since its
+last answer is held, a later one replacing it, and answered once they have: at the `(think)`
+in synch mode, at the cycle's start in real time; a pace of 1 answers every see.
 
 Nothing a server or the service sends stops the player: a malformed datagram is counted, an
 `(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
@@ -45,6 +45,8 @@ from understudy.cases.lsf import LsfWriter
 from understudy.play.live import (
     CycleClock,
     LatePolicy,
+    Moves,
+    Occasion,
     Pacer,
     PlayerStats,
     PlayState,
@@ -77,11 +79,12 @@ _INIT_RETRY_S = 1.0
 
 @dataclass(frozen=True, slots=True)
 class PlayerPlan:
-    """What a player needs once its uniform number is known: its case base, its kick-off move
-    and its pace (`understudy.play.live.Pacer`: 1, every see)."""
+    """What a player needs once its uniform number is known: its case base, its moves
+    (`understudy.play.live.Moves`: where it goes in each pause the referee gives) and its
+    pace (`understudy.play.live.Pacer`: 1, every see)."""
 
     case_base: str
-    move: Command
+    moves: Moves
     pace: int = 1
 
 
@@ -259,8 +262,9 @@ class Imitator(asyncio.DatagramProtocol):
         elif kind == "hear":
             msg = parse_message(text, self.team)
             if isinstance(msg, Hear) and msg.sender == "referee":
-                if self.state.referee(msg.message):
-                    self._move()
+                occasion = self.state.referee(msg.message)
+                if occasion is not None:
+                    self._move(occasion)
                 if self.state.over:
                     self._leave()
                     self._over.set()
@@ -276,7 +280,7 @@ class Imitator(asyncio.DatagramProtocol):
                 self.state.play_mode = msg.play_mode
                 self.joined.set()
                 if self.state.move_allowed:
-                    self._move()
+                    self._move(Occasion.START)
         elif kind == "server_param":
             msg = parse_message(text)
             if isinstance(msg, ServerParam):
@@ -290,9 +294,10 @@ class Imitator(asyncio.DatagramProtocol):
         elif not kind:
             self.stats.malformed += 1
 
-    def _move(self) -> None:
-        if self.plan is not None:
-            self._send(self.plan.move)
+    def _move(self, occasion: Occasion) -> None:
+        move = self.plan.moves.at(occasion) if self.plan is not None else None
+        if move is not None:
+            self._send(move)
             self.stats.actions["move"] += 1
 
     def _spawn(self, coro: Coroutine[Any, Any, T]) -> asyncio.Task[T]:

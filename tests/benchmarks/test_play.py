@@ -13,6 +13,7 @@ from tests.benchmarks.test_servers import rcssserver, running_binary
 from understudy.benchmarks import play as bench
 from understudy.cases.lsf import LsfWriter
 from understudy.evaluate.situations import SITUATIONS
+from understudy.play.live import original_moves
 
 PITCH_MATCH = Path(__file__).parents[1] / "fixtures" / "pitch-match"
 SEE = "(see 0 ((g l) 30 -40) ((g r) 70 10) ((b) 0.6 0))"
@@ -116,6 +117,32 @@ def test_one_team_base_of_every_players_logs_given_in_a_folder(tmp_path: Path) -
     (tmp_path / "TeamA_1.lsf.gz").write_bytes((PITCH_MATCH / "TeamA_1.lsf.gz").read_bytes())
     with pytest.raises(ValueError, match="player 2"):
         bench.run_bench(players=2, cycles=100, logs=tmp_path, log=lambda _: None)
+
+
+@pytest.mark.slow
+def test_the_imitators_start_from_the_original_teams_spots_and_are_compared_match_by_match(
+    tmp_path: Path,
+) -> None:
+    # the original team plays each match first; the imitators then move to its spots, so the
+    # two matches differ in the team alone and `paired` has their differences match by match
+    r = bench.run_bench(
+        players=2, cycles=150, matches=2, fast=True, bases="team", logs=PITCH_MATCH,
+        keep=tmp_path, log=lambda _: None,
+    )  # fmt: skip
+    assert r["kick_off_spots"] == "the original team's of the same match"
+    for m in ("m0", "m1"):
+        for unum in (1, 2):
+            ours = original_moves(tmp_path / m / "imitation-logs" / f"Understudy_{unum}.lsf")
+            theirs = original_moves(tmp_path / m / "original-logs" / f"Carleton_{unum}.lsf")
+            assert ours is not None and theirs is not None and ours.start == theirs.start
+    paired = r["paired"]
+    assert {"goals_for", "goals_against", "near_ball_share", "ball_distance_mean"} <= set(paired)
+    assert "mix.dash" in paired and paired["mix.dash"]["n"] == 2
+    ours_for = r["teams"]["imitators"]["goals_for"]["values"]
+    theirs_for = r["teams"]["original"]["goals_for"]["values"]
+    assert paired["goals_for"]["values"] == [
+        a - b for a, b in zip(ours_for, theirs_for, strict=True)
+    ]
 
 
 def test_each_match_takes_its_kick_off_moves_from_another_recorded_log(tmp_path: Path) -> None:

@@ -133,9 +133,11 @@ async def test_a_late_joiner_gets_no_backlog_of_sees() -> None:
 class _Player:
     """A client that answers every (think) with (done) and notes what came when."""
 
-    def __init__(self, port: int, team: str) -> None:
+    def __init__(self, port: int, team: str, act: str = "") -> None:
         self.c = Client(port)
         self.team = team
+        self.act = act  # a command sent with each (done)
+        self.acts_under_way = 0  # of those, the ones sent after the kick-off came
         self.events: list[str] = []  # "sb", "see", "think", in arrival order
         self.messages: list[str] = []  # all it got, in order
         self.reply = ""
@@ -159,6 +161,9 @@ class _Player:
                 self.events.append("see")
             elif m == "(think)":
                 self.events.append("think")
+                if self.act:
+                    self.c.send(self.act)
+                    self.acts_under_way += any("referee kick_off" in m for m in self.messages)
                 self.c.send("(done)")
 
 
@@ -176,15 +181,17 @@ async def _close(
     task: asyncio.Future[Any],
     plays: list[asyncio.Future[None]],
     clients: list[_Player],
-) -> None:
+) -> Any:
+    """The server stopped, the players gone: its summary."""
     server.stop()
-    await task
+    summary = await task
     for play in plays:
         play.cancel()
     for p in clients:
         p.c.close()  # before awaiting: a recv being cancelled waits out its timeout
     await asyncio.gather(*plays, return_exceptions=True)
     server.close()
+    return summary
 
 
 def _observed(events: list[str], joined_cycle: int) -> list[tuple[int, str]]:
@@ -316,6 +323,28 @@ async def test_the_referee_speaks_before_the_sense_body() -> None:
         assert msgs[i + 1].startswith(f"(sense_body {t} "), msgs[i - 1 : i + 2]
     finally:
         await _close(server, task, plays, players)
+
+
+async def test_the_summary_counts_apart_the_commands_of_the_wait_before_kick_off() -> None:
+    # a synch-mode server steps through the wait as fast as its clients answer: a team that
+    # answers faster sent more commands there, and the match's action mix took them for play
+    server = PitchServer(World(ServerParams(half_time=30, kick_off_wait=5)), port=0, fast=True)
+    await server.start()
+    task = asyncio.ensure_future(server.run())
+    players = [_Player(server.port, team, act="(turn 10)") for team in ("Alpha", "Beta")]
+    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    try:
+        for p in players:
+            p.join()
+        await until(lambda: players[0].acts_under_way >= 5, 10.0, "no play after kick-off")
+    finally:
+        summary = await _close(server, task, plays, players)
+    alpha = next(p for p in summary["players"] if p["team"] == "Alpha")
+    waiting = players[0].events.count("think") - players[0].acts_under_way
+    # a turn that comes after the server stopped waiting for its (done) lands a step late, so
+    # one answering the last think of the wait may land in the kick-off
+    assert 0 < alpha["commands"]["turn"] - alpha["play_commands"]["turn"] <= waiting
+    assert alpha["play_commands"]["turn"] > 0
 
 
 async def test_error_replies_like_the_real_server() -> None:

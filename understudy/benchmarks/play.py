@@ -14,6 +14,7 @@ are counted (`understudy.evaluate.own_goal`); the imitators' see phases group th
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import os
 import shutil
@@ -28,13 +29,13 @@ from typing import Any, Final
 
 import httpx
 
-from services.agent_proxy.app import JOINED
 from services.agent_proxy.puppet import builtin
 from understudy.benchmarks.servers import PitchServer, RcssServer, ServerFactory
 from understudy.benchmarks.servers import understudy_args as _cli
 from understudy.benchmarks.wakeup import WakeupProbe
 from understudy.evaluate.own_goal import own_goal_kicks
-from understudy.play.compare import team_figures
+from understudy.play.agents.runner import JOINED
+from understudy.play.compare import paired_differences, team_figures
 from understudy.retrieve.weights import Weights
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -134,34 +135,48 @@ def _fill(
 
 
 def _krislets(
-    port: int, team: str, n: int, log_dir: Path, seed: int = 0
+    port: int, team: str, n: int, log_dir: Path, seed: int = 0, *, hold: bool = False
 ) -> subprocess.Popen[bytes]:
-    return subprocess.Popen(
-        _cli(
-            "agent",
-            "krislet",
-            "--server",
-            f"127.0.0.1:{port}",
-            "--team",
-            team,
-            "--num",
-            str(n),
-            "--seed",
-            str(seed),
-            "--log-dir",
-            str(log_dir),
-        ),
-        cwd=ROOT,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
+    """`n` built-in Krislets of `team`; with `hold` they start but join only once `release`d.
+    Their stderr goes to `log_dir/<team>.err`, where they say when all have joined."""
+    log_dir.mkdir(parents=True, exist_ok=True)
+    with (log_dir / f"{team}.err").open("w") as err:
+        return subprocess.Popen(
+            _cli(
+                "agent",
+                "krislet",
+                "--server",
+                f"127.0.0.1:{port}",
+                "--team",
+                team,
+                "--num",
+                str(n),
+                "--seed",
+                str(seed),
+                "--log-dir",
+                str(log_dir),
+                *(["--hold"] if hold else []),
+            ),
+            cwd=ROOT,
+            stdin=subprocess.PIPE if hold else subprocess.DEVNULL,
+            stdout=subprocess.DEVNULL,
+            stderr=err,
+        )
+
+
+def release(team: subprocess.Popen[bytes]) -> None:
+    """Lets a team started with `hold` join."""
+    assert team.stdin is not None
+    with contextlib.suppress(BrokenPipeError):  # it has died: the caller sees it exit
+        team.stdin.write(b"go\n")
+        team.stdin.close()
 
 
 def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
     c: Counter[str] = Counter()
     for p in players:
         if p["team"] == team:
-            c.update(p["commands"])
+            c.update(p["play_commands"])
     return {k: v for k, v in sorted(c.items()) if k in ("dash", "turn", "kick", "move")}
 
 
@@ -230,16 +245,19 @@ def run_bench(
     (the first match's latency figures are `imitation`), or with `fast` in synch mode; on the
     pitch, or with `rcssserver` (a binary) on a real server started for each match; with
     `keep`, each match's folder (every player's log, the proxy's stats, the server's logs) is
-    copied there at the end. The
-    pitch's movement noise and the agents' seeds differ from match to match, the same for both
-    teams; `teams` has the match-level comparison (`team_figures`). With `game_logs` each
+    copied there at the end. The pitch's movement noise and the agents' seeds differ from match
+    to match, the same for both teams; with `baseline` the original team plays each match
+    first and the imitators take their kick-off moves from its logs, so the two teams start
+    from the same spots (without, the moves of the originals' logs in turn). `teams` has the
+    match-level comparison (`team_figures`), `paired` the teams' differences match by match
+    (`paired_differences`). With `game_logs` each
     match's pitch writes its `.rcg` and `.rcl` under it (`m1/imitation/`, `m1/original/`, ...).
     `bases`: `player`, each imitator answers from its uniform number's logs (`Carleton_N`), or
     `team`, all from one base of every player's logs (`Carleton`). `logs`, a folder of player
     logs (`TEAM_UNUM.lsf`, say the built-in Krislet's recorded on the pitch), takes the shared
     games' place: the bases, and the kick-off moves, come from them. `pace` is the imitators'
     (`proxy play --pace`): by default each keeps its original's, learned from the log its
-    kick-off move comes from."""
+    kick-off move comes from (with `baseline`, the built-in Krislet's of the same match)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
@@ -258,6 +276,9 @@ def run_bench(
         "bases": bases,
         "logs": "shared Krislet games" if logs is None else str(logs),
         "pace": pace,
+        "kick_off_spots": (
+            "the original team's of the same match" if baseline else "the originals' logs in turn"
+        ),
     }
     if bases not in BASES:
         raise ValueError(f"bases are one of {', '.join(BASES)}, not {bases!r}")
@@ -301,18 +322,10 @@ def run_bench(
             for m in range(matches):
                 noise = matches > 1
                 games = game_logs / f"m{m + 1}" if game_logs is not None else None
-                figures, summary, stats = _imitation_match(
-                    tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
-                    log, reuse=reuse, vote=vote, late=late, server=server,
-                    game_log=games / "imitation" if games is not None else None,
-                    case_base=pattern, moves=moves[m % len(moves)], pace=pace,
-                )  # fmt: skip
-                if m == 0:
-                    result["imitation"] = figures
-                imitation.append(summary)
-                if "live_fidelity" in stats:
-                    fidelity.append(stats["live_fidelity"])
+                spots = moves[m % len(moves)]
                 if baseline:
+                    # the original team plays first, and the imitators then start from its
+                    # kick-off spots: the two matches differ in the team alone
                     summary = _original_match(
                         tmp / f"m{m}", players, cycles, fast, noise, m, log, server=server,
                         game_log=games / "original" if games is not None else None,
@@ -326,11 +339,26 @@ def run_bench(
                             "own_goal_kicks": summary["own_goal_kicks"],
                         }
                     original.append(summary)
+                    spots = tmp / f"m{m}" / "original-logs" / "Carleton_{unum}.lsf"
+                figures, summary, stats = _imitation_match(
+                    tmp / f"m{m}", url, token, weights, players, cycles, fast, noise, puppet, m,
+                    log, reuse=reuse, vote=vote, late=late, server=server,
+                    game_log=games / "imitation" if games is not None else None,
+                    case_base=pattern, moves=spots, pace=pace,
+                )  # fmt: skip
+                if m == 0:
+                    result["imitation"] = figures
+                imitation.append(summary)
+                if "live_fidelity" in stats:
+                    fidelity.append(stats["live_fidelity"])
                 if keep is not None:
                     shutil.copytree(tmp / f"m{m}", keep / f"m{m}", dirs_exist_ok=True)
     result["teams"] = {"imitators": team_figures(imitation, "Understudy", fidelity)}
     if original:
         result["teams"]["original"] = team_figures(original, "Carleton")
+        result["paired"] = paired_differences(
+            list(zip(imitation, original, strict=True)), "Understudy", "Carleton"
+        )
     return result
 
 
@@ -367,6 +395,12 @@ def _imitation_match(
     logs = tmp / "imitation-logs"
     venue_of = server(tmp, "imitation", cycles, 2 * players, fast, noise, game_log)
     with venue_of as venue, _Children() as kids:
+        # the opponents start with the imitators and join right after them: a synch-mode server
+        # steps as fast as the joined answer, so a team that waited alone for its opponents to
+        # start dashed there for hundreds of cycles, more the faster it answers
+        opponents = kids.add(
+            _krislets(venue.port, "Krislets", players, logs, seed=1000 + seed, hold=True)
+        )
         # its progress goes to a file: a pipe read only at the end would block the player once
         # a long match's reports and warnings filled it
         play_err = (tmp / "play.err").open("w")
@@ -417,7 +451,7 @@ def _imitation_match(
             )
         )
         _wait_joined(tmp / "play.err", play)
-        opponents = kids.add(_krislets(venue.port, "Krislets", players, logs, seed=1000 + seed))
+        release(opponents)
         venue.kick_off(2 * players)
         log(f"imitation match {seed + 1} running ({cycles} cycles{', fast' if fast else ''})")
         if fast:
@@ -481,13 +515,13 @@ class _Children:
             stop(p)
 
 
-def _wait_joined(err: Path, play: subprocess.Popen[bytes]) -> None:
-    """Until the proxy says its players have joined (with puppets, seconds: each program
-    starts first), so that they play on the left."""
+def _wait_joined(err: Path, team: subprocess.Popen[bytes]) -> None:
+    """Until a team's program says on `err` that its players have joined (the proxy, with
+    puppets, takes seconds: each program starts first), so that they play on the left."""
     deadline = time.monotonic() + 120
     while JOINED not in err.read_text(errors="replace"):
-        if play.poll() is not None or time.monotonic() > deadline:
-            return  # the caller reports the proxy's failure
+        if team.poll() is not None or time.monotonic() > deadline:
+            return  # the caller reports the failure
         time.sleep(0.05)  # polling for a condition, bounded by the deadline
 
 
@@ -508,9 +542,14 @@ def _original_match(
     logs = tmp / "original-logs"
     venue_of = server(tmp, "original", cycles, 2 * players, fast, noise, game_log)
     with venue_of as venue, _Children() as kids:
+        # as in the imitators' match: the opponents join right after the team, so both wait
+        # for the kick-off alike
+        opponents = kids.add(
+            _krislets(venue.port, "Krislets", players, logs, seed=1000 + seed, hold=True)
+        )
         originals = kids.add(_krislets(venue.port, "Carleton", players, logs, seed=seed))
-        venue.joined(players)  # they join first, so they play on the left
-        opponents = kids.add(_krislets(venue.port, "Krislets", players, logs, seed=1000 + seed))
+        _wait_joined(logs / "Carleton.err", originals)  # they join first: they play on the left
+        release(opponents)
         venue.kick_off(2 * players)
         log(f"original Krislet match {seed + 1} running")
         venue.wait()

@@ -3,7 +3,9 @@ practice pitch's (`understudy pitch --summary`), so that a match on either is co
 same code (`understudy.play.compare.team_figures`).
 
 - the score and the teams (left, right): the game log's last `team` record;
-- per player, its commands by kind (the command log's, `init` and synch mode's `done` left out);
+- per player, its commands by kind (the command log's, `init` and synch mode's `done` left out),
+  and of those the ones sent with the match under way (`understudy.soccer.play_modes`: the
+  referee's decisions in the command log say when);
 - from the game log's frames of `play_on` (one per cycle): the player's cycles on the field, the
   ones it ended within `NEAR_BALL` of the ball, its mean distance to the ball;
 - its kicks that reached the ball: the server's kick counter, which counts only those (a kick
@@ -19,8 +21,9 @@ from pathlib import Path
 from typing import Any
 
 from understudy.cases.rcg import GameLog, PlayModeRecord, ShowRecord, TeamRecord
-from understudy.cases.rcl import ClientCommand, CommandLog
+from understudy.cases.rcl import ClientCommand, CommandLog, RefereeDecision
 from understudy.pitch.world import NEAR_BALL
+from understudy.soccer.play_modes import under_way
 
 __all__ = ["game_summary"]
 
@@ -32,6 +35,7 @@ class _Player:
     side: str
     unum: int
     commands: Counter[str] = field(default_factory=Counter)
+    play_commands: Counter[str] = field(default_factory=Counter)
     play_cycles: int = 0
     near_ball_cycles: int = 0
     distance_sum: float = 0.0
@@ -70,11 +74,17 @@ def game_summary(rcg: str | Path, rcl: str | Path) -> dict[str, Any]:
                 p.near_ball_cycles += d <= NEAR_BALL
                 p.distance_sum += d
     side_of = {name: side for side, name in teams.items() if name}
+    decided = "before_kick_off"  # the referee's latest decision, in the command log's order
     for c in CommandLog(rcl):
+        if isinstance(c, RefereeDecision):
+            decided = c.message
         if not isinstance(c, ClientCommand) or c.unum is None or c.team not in side_of:
             continue  # a referee's decision, a coach's command, a team not on the field
         if c.command.kind not in _NOT_PLAY:
-            player(side_of[c.team], c.unum).commands[c.command.kind] += 1
+            p = player(side_of[c.team], c.unum)
+            p.commands[c.command.kind] += 1
+            if under_way(decided):
+                p.play_commands[c.command.kind] += 1
     return {
         "score": score,
         "teams": [teams["l"], teams["r"]],
@@ -87,6 +97,7 @@ def game_summary(rcg: str | Path, rcl: str | Path) -> dict[str, Any]:
                 "unum": p.unum,
                 "side": p.side,
                 "commands": dict(sorted(p.commands.items())),
+                "play_commands": dict(sorted(p.play_commands.items())),
                 "play_cycles": p.play_cycles,
                 "near_ball_cycles": p.near_ball_cycles,
                 "ball_distance_mean": (

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import json
 import signal
+import sys
 from pathlib import Path
 
 import typer
@@ -13,7 +14,7 @@ from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
 from understudy.play.agents import AGENTS, make_agent
-from understudy.play.agents.runner import AgentRunner
+from understudy.play.agents.runner import JOINED, AgentRunner
 from understudy.play.match import parse_team_spec, play_match
 
 __all__ = ["agent", "match", "pitch"]
@@ -78,8 +79,15 @@ def agent(
     version: int = typer.Option(9, help="protocol version"),
     log_dir: Path | None = typer.Option(None, help="write one .lsf per player here"),
     seed: int = typer.Option(0, help="seed for agents that draw random numbers"),
+    hold: bool = typer.Option(
+        False,
+        "--hold",
+        help="start, then join only once a line (or the end) comes on standard input: a harness"
+        " lets both teams join together, so that neither waits longer for the kick-off",
+    ),
 ) -> None:
-    """Play reference agents against a pitch or a real rcssserver, unchanged."""
+    """Play reference agents against a pitch or a real rcssserver, unchanged; says "N players
+    joined" on stderr once all have."""
     host, _, port_text = server.rpartition(":")
     try:
         policies = [make_agent(name, seed=seed + i) for i in range(num)]
@@ -99,7 +107,16 @@ def agent(
             )
             for i, p in enumerate(policies)
         ]
+        if hold:
+            await asyncio.to_thread(sys.stdin.readline)
+
+        async def announce() -> None:
+            await asyncio.gather(*(r.joined.wait() for r in runners))
+            print(f"agent: {len(runners)} {JOINED}", file=sys.stderr, flush=True)
+
+        announcer = asyncio.ensure_future(announce())
         results = await asyncio.gather(*(r.run() for r in runners))
+        announcer.cancel()  # a player refused at init never joins
         return [vars(r) for r in results]
 
     typer.echo(json.dumps(asyncio.run(play()), indent=2))

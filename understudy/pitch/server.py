@@ -59,6 +59,7 @@ from understudy.protocol import (
     split_commands,
 )
 from understudy.protocol.messages import message_kind
+from understudy.soccer.play_modes import under_way
 
 __all__ = ["PitchServer"]
 
@@ -78,6 +79,7 @@ class _Client:
     errors: int = 0
     connected: bool = True
     commands: Counter[str] = field(default_factory=Counter)
+    play_commands: Counter[str] = field(default_factory=Counter)  # with the match under way
 
     def send(self, text: str) -> None:
         if self.connected and not self.transport.is_closing():
@@ -443,6 +445,8 @@ class PitchServer:
             return
         c.commands[cmd.kind] += 1
         w = self.world
+        if under_way(w.play_mode) and cmd.kind != "done":
+            c.play_commands[cmd.kind] += 1
         if cmd.kind == "done":
             c.uses_done = True
             c.dones += 1
@@ -475,9 +479,11 @@ class PitchServer:
     # -- the result -------------------------------------------------------------------------
 
     def summary(self) -> dict[str, Any]:
-        """Score, cycles, and per player its command counts, refused commands, and from its
-        true position each cycle of play_on: those cycles, the ones it ended within 1 m of the
-        ball (`NEAR_BALL`), its mean distance to the ball and its kicks that reached it."""
+        """Score, cycles, and per player its command counts (all, and `play_commands`: those
+        sent with the match under way, `understudy.soccer.play_modes`), refused commands, and
+        from its true position each cycle of play_on: those cycles, the ones it ended within
+        1 m of the ball (`NEAR_BALL`), its mean distance to the ball and its kicks that
+        reached it."""
         w = self.world
         players = []
         for (side, unum), c in sorted(self.records.items()):
@@ -487,6 +493,7 @@ class PitchServer:
                     "unum": unum,
                     "side": side,
                     "commands": {k: v for k, v in sorted(c.commands.items()) if k != "done"},
+                    "play_commands": dict(sorted(c.play_commands.items())),
                     "errors": c.errors,
                     "play_cycles": c.body.play_cycles,
                     "near_ball_cycles": c.body.near_ball_cycles,

@@ -1,23 +1,26 @@
 """Teams compared at match level, over several matches against the same opponent.
 
-From the pitch's summaries (`understudy pitch --summary`: score, per player its commands and,
-from its true positions during play_on, the cycles within 1 m of the ball, its distance to the
-ball and the kicks that reached it) and the imitators' live fidelity (`proxy play --puppet`):
+From the pitch's summaries (`understudy pitch --summary`: score, per player its commands (those
+sent with the match under way count) and, from its true positions during play_on, the cycles
+within 1 m of the ball, its distance to the ball and the kicks that reached it) and the
+imitators' live fidelity (`proxy play --puppet`):
 
 - `mean_interval`: a mean and its 95 % interval (Student's t), as goals are reported;
 - `fidelity_sum`: the live fidelity of several matches together, from their JSON;
 - `team_figures`: one team's goals for and against, action mix, share of play near the ball,
-  distance to the ball, kicks per player and live fidelity.
+  distance to the ball, kicks per player and live fidelity;
+- `paired_differences`: two teams' figures match by match, each difference with its interval,
+  for matches played in pairs (the same opponent, seeds and kick-off spots).
 """
 
 from __future__ import annotations
 
 from collections import Counter
-from typing import Any
+from typing import Any, Final
 
 from understudy.play.fidelity import BODY_KINDS
 
-__all__ = ["fidelity_sum", "mean_interval", "team_figures"]
+__all__ = ["fidelity_sum", "mean_interval", "paired_differences", "team_figures"]
 
 
 def mean_interval(values: list[float], confidence: float = 0.95) -> dict[str, Any]:
@@ -87,11 +90,12 @@ def team_figures(
     summaries: list[dict[str, Any]], team: str, fidelity: list[dict[str, Any]] | None = None
 ) -> dict[str, Any]:
     """One team's match-level figures over matches (each a pitch summary): goals for and
-    against (mean, 95 % interval), action mix (shares of its body commands, pooled and per
-    match with its interval), share of its player-cycles of play_on within 1 m of the ball
-    (pooled, and per match with its interval), mean distance to the ball, kicks per player
-    (that reached the ball, and kick commands), its kicks toward its own goal (from each
-    summary's `own_goal_kicks`, where there is one) and live fidelity from its puppets."""
+    against (mean, 95 % interval), action mix (shares of its body commands sent with the match
+    under way, pooled and per match with its interval), share of its player-cycles of play_on
+    within 1 m of the ball (pooled, and per match with its interval), mean distance to the
+    ball, kicks per player (that reached the ball, and kick commands), its kicks toward its own
+    goal (from each summary's `own_goal_kicks`, where there is one) and live fidelity from its
+    puppets."""
     goals_for, goals_against, near_by_match = [], [], []
     mixes: list[Counter[str]] = []
     own_goal: Counter[str] = Counter()
@@ -110,12 +114,14 @@ def team_figures(
             if p["team"] != team:
                 continue
             players += 1
-            match_mix.update({k: v for k, v in p["commands"].items() if k in BODY_KINDS})
+            # the commands of the waits before kick-off say how long the team waited to start
+            played = p["play_commands"]
+            match_mix.update({k: v for k, v in played.items() if k in BODY_KINDS})
             match_play += p.get("play_cycles", 0)
             match_near += p.get("near_ball_cycles", 0)
             distance += (p.get("ball_distance_mean") or 0.0) * p.get("play_cycles", 0)
             kicks += p.get("ball_kicks", 0)
-            kick_commands += p["commands"].get("kick", 0)
+            kick_commands += played.get("kick", 0)
         mix.update(match_mix)
         mixes.append(match_mix)
         play += match_play
@@ -143,3 +149,38 @@ def team_figures(
         "own_goal_kicks": dict(own_goal) or None,
         "live_fidelity": fidelity_sum(fidelity or []),
     }
+
+
+_PAIRED: Final = ("goals_for", "goals_against", "near_ball_share", "ball_distance_mean")
+
+
+def paired_differences(
+    pairs: list[tuple[dict[str, Any], dict[str, Any]]], team: str, other: str
+) -> dict[str, Any]:
+    """Per figure, `team`'s minus `other`'s match by match (mean, 95 % interval): goals for and
+    against, each action's share, the share of play within 1 m of the ball and the distance to
+    it. `pairs` are (summary of `team`'s match, of `other`'s): matches played alike, so that
+    the differences lose the variation the two share and an interval says whether a gap is
+    the teams'.
+
+    >>> def match(team, goals): return {"score": [goals, 0], "teams": [team, "X"], "players": []}
+    >>> pairs = [(match("A", 2), match("B", 1)), (match("A", 0), match("B", 0))]
+    >>> paired_differences(pairs, "A", "B")["goals_for"]["values"]
+    [1.0, 0.0]
+    """
+    diffs: dict[str, list[float]] = {}
+    for ours, theirs in pairs:
+        f, g = team_figures([ours], team), team_figures([theirs], other)
+        values = {k: (_single(f[k]), _single(g[k])) for k in _PAIRED}
+        for kind in sorted(set(f["mix"]) | set(g["mix"])):
+            values[f"mix.{kind}"] = (f["mix"].get(kind, 0.0), g["mix"].get(kind, 0.0))
+        for k, (x, y) in values.items():
+            if x is not None and y is not None:
+                diffs.setdefault(k, []).append(round(x - y, 4))
+    return {k: mean_interval(v) for k, v in sorted(diffs.items())}
+
+
+def _single(figure: Any) -> float | None:
+    # a figure of one match: a goals interval's mean, or a share or distance as it is
+    value = figure["mean"] if isinstance(figure, dict) else figure
+    return None if value is None else float(value)

@@ -11,7 +11,8 @@
 - `answer_commands`: the commands of one answer datagram, the body command and the extras the
   retrieval service returned beside it (bounded: one of each kind, `MAX_ANSWER_BYTES`).
 - `LatePolicy`: what a player does with an answer that would land after the cycle ends.
-- `kickoff_move`: the `move` an original made before kick-off, read from its log.
+- `Moves`, `original_moves`: where an original moved when the referee let it (before the
+  kick-off, at half time, after a goal), read from its log.
 - `PlayerStats`: per player, sees, queries, see→command latency, deadline misses, late answers
   sent, fallbacks, the action mix and its see phase (`see_phase`), and with a puppet its live
   fidelity (`understudy.play.fidelity`); `to_json()` is the stable shape of `understudy proxy
@@ -40,7 +41,7 @@ from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import Pairing
 from understudy.evaluate.metrics import Metrics, score
 from understudy.play.fidelity import LiveFidelity
-from understudy.protocol import ACTION_KINDS, BODY_KINDS, Command, format_command
+from understudy.protocol import ACTION_KINDS, BODY_KINDS, Command, Hear, Init, format_command
 from understudy.soccer.scene import ObjectType, Scene
 
 __all__ = [
@@ -50,13 +51,15 @@ __all__ = [
     "SAFE_TURN",
     "CycleClock",
     "LatePolicy",
+    "Moves",
+    "Occasion",
     "Pacer",
     "PlayState",
     "PlayerStats",
     "ShadowScore",
     "answer_commands",
     "formation_move",
-    "kickoff_move",
+    "original_moves",
     "percentiles_ms",
     "safe_command",
     "see_period",
@@ -222,15 +225,24 @@ class Pacer(Generic[T]):
         self.last = cycle
 
 
+class Occasion(StrEnum):
+    """A pause in which the server takes a `move`: before the first kick-off, before the
+    second half's, and after a goal."""
+
+    START = "start"
+    HALF_TIME = "half_time"
+    AFTER_GOAL = "after_goal"
+
+
 @dataclass
 class PlayState:
     """What the referee said: the play mode, the score, half time and time over.
 
     >>> s = PlayState()
     >>> s.referee("goal_l_1"), s.score, s.move_allowed
-    (True, {'l': 1, 'r': 0}, True)
+    (<Occasion.AFTER_GOAL: 'after_goal'>, {'l': 1, 'r': 0}, True)
     >>> s.referee("play_on"), s.move_allowed
-    (False, False)
+    (None, False)
     """
 
     play_mode: str = "before_kick_off"
@@ -243,8 +255,8 @@ class PlayState:
         """The server takes `move` only before kick-off and in the pause after a goal."""
         return self.play_mode.startswith(MOVE_MODES)
 
-    def referee(self, message: str) -> bool:
-        """Take a referee message; True when the player should move to its position now."""
+    def referee(self, message: str) -> Occasion | None:
+        """Take a referee message; the occasion when a pause for moving begins with it."""
         before = self.move_allowed
         self.play_mode = message
         if message.startswith("goal_"):
@@ -255,7 +267,12 @@ class PlayState:
             self.half_times += 1
         elif message == "time_over":
             self.over = True
-        return self.move_allowed and (not before or message.startswith("goal_"))
+        if not self.move_allowed:
+            return None
+        if message.startswith("goal_"):
+            return Occasion.AFTER_GOAL
+        # before_kick_off again: the only way back to it is half time
+        return None if before else Occasion.HALF_TIME
 
 
 class LatePolicy(StrEnum):
@@ -314,12 +331,57 @@ def formation_move(unum: int) -> Command:
     return Command("move", (x, y))
 
 
-def kickoff_move(log: str | Path) -> Command | None:
-    """The first `move` the player of a log sent (its kick-off position), or None."""
+@dataclass(frozen=True, slots=True)
+class Moves:
+    """Where an original moved when the referee let it: `start`, before the first kick-off,
+    and `later`, for each other occasion its log met, its first move then (None: it stayed).
+
+    >>> spot = Command("move", (-20.0, 5.0))
+    >>> m = Moves(spot, ((Occasion.AFTER_GOAL, None),))
+    >>> m.at(Occasion.AFTER_GOAL) is None, m.at(Occasion.HALF_TIME) == spot
+    (True, True)
+    """
+
+    start: Command
+    later: tuple[tuple[Occasion, Command | None], ...] = ()
+
+    def at(self, occasion: Occasion) -> Command | None:
+        """The move for `occasion`; one the log never met takes the kick-off spot."""
+        for o, cmd in self.later:
+            if o is occasion:
+                return cmd
+        return self.start
+
+
+def original_moves(log: str | Path) -> Moves | None:
+    """The moves of the player of a log (`Moves`), or None when it never moved.
+
+    Krislet moves once, before the first kick-off, and keeps chasing the ball from wherever a
+    goal left it; a team with a formation, Pyrus2D, moves back to its spot in every pause. An
+    imitator that moves in every pause would stand back at its kick-off spot after each goal
+    while the original plays on from the middle of the field."""
+    state = PlayState()
+    occasion: Occasion | None = Occasion.START
+    met: dict[Occasion, Command | None] = {}
     for e in LogReader(log):
-        if isinstance(e.item, Command) and e.item.kind == "move":
-            return e.item
-    return None
+        item = e.item
+        if isinstance(item, Init):
+            state.play_mode = item.play_mode
+            occasion = Occasion.START if state.move_allowed else None
+        elif isinstance(item, Hear) and item.sender == "referee":
+            began = state.referee(item.message)
+            if began is not None:
+                occasion = began
+            elif not state.move_allowed:
+                occasion = None
+        if occasion is not None:
+            met.setdefault(occasion, None)
+            if isinstance(item, Command) and item.kind == "move" and met[occasion] is None:
+                met[occasion] = item
+    start = met.pop(Occasion.START, None) or next((m for m in met.values() if m), None)
+    if start is None:
+        return None
+    return Moves(start, tuple(met.items()))
 
 
 def percentiles_ms(latencies_s: Iterable[float]) -> tuple[float | None, float | None]:

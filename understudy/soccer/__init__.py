@@ -4,7 +4,8 @@
   kicking reach;
 - `angles`: degrees folded the way the server folds them;
 - `scene`: what a player sees, as values: the seven object types, a seen object, a scene;
-- `sides`: scenes named as a left-side viewer names them, whichever side the viewer plays on.
+- `sides`: scenes named as a left-side viewer names them, whichever side the viewer plays on;
+- `play_modes`: the play modes in which the match is under way.
 
 Layer 0 of the core: imports nothing of Understudy (the standard library only).
 """

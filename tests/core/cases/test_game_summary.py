@@ -48,6 +48,8 @@ def test_summary_of_a_small_match(tmp_path: Path) -> None:
     rcl = tmp_path / "m.rcl"
     rcl.write_text(
         "0,0\tRecv A_1: (init A (version 9))\n"
+        "0,0\tRecv A_1: (dash 80)\n"  # waiting for the kick-off: not played
+        "0,5\t(referee kick_off_l)\n"
         "1,0\tRecv A_1: (dash 50)\n"
         "1,0\tRecv A_1: (kick 100 0)\n"
         "1,0\tRecv B_1: (turn 30)\n"
@@ -59,10 +61,11 @@ def test_summary_of_a_small_match(tmp_path: Path) -> None:
     assert s["score"] == [1, 0] and s["teams"] == ["A", "B"] and s["play_mode"] == "goal_l_1"
     a, b = s["players"]
     assert (a["team"], a["side"], a["unum"]) == ("A", "l", 1)
-    assert a["commands"] == {"dash": 1, "kick": 1}
+    assert a["commands"] == {"dash": 2, "kick": 1}
+    assert a["play_commands"] == {"dash": 1, "kick": 1}
     assert (a["play_cycles"], a["near_ball_cycles"], a["ball_kicks"]) == (2, 2, 1)
     assert a["ball_distance_mean"] == pytest.approx(0.5)
-    assert b["commands"] == {"turn": 1}
+    assert b["commands"] == b["play_commands"] == {"turn": 1}
     assert (b["play_cycles"], b["near_ball_cycles"], b["ball_kicks"]) == (2, 0, 0)
     assert b["ball_distance_mean"] == pytest.approx(
         (3.5**2 + 16) ** 0.5 / 2 + (2.5**2 + 16) ** 0.5 / 2, abs=1e-3

@@ -12,7 +12,9 @@ from understudy.protocol import Command
 
 def summary(score: list[int], teams: list[str], near: int, kicks: int) -> dict[str, object]:
     player = {
-        "commands": {"dash": 6, "turn": 3, "kick": 1, "done": 9},
+        # 20 dashes while it waited for the kick-off: they are no part of the mix
+        "commands": {"dash": 26, "turn": 3, "kick": 1},
+        "play_commands": {"dash": 6, "turn": 3, "kick": 1, "done": 9},
         "play_cycles": 10,
         "near_ball_cycles": near,
         "ball_distance_mean": 2.0,
@@ -76,7 +78,7 @@ def test_matches_live_fidelity_adds_up_by_situation_and_by_source() -> None:
 def test_the_mix_by_match_shows_how_far_it_moves() -> None:
     a = summary([1, 0], ["Us", "Them"], near=0, kicks=0)
     b = summary([1, 0], ["Us", "Them"], near=0, kicks=0)
-    b["players"][0]["commands"] = {"dash": 9, "turn": 1}  # type: ignore[index]
+    b["players"][0]["play_commands"] = {"dash": 9, "turn": 1}  # type: ignore[index]
     f = compare.team_figures([a, b], "Us")
     dash = f["mix_by_match"]["dash"]
     assert dash["values"] == [0.6, 0.9]

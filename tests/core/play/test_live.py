@@ -15,12 +15,13 @@ from understudy.play.live import (
     MAX_ANSWER_BYTES,
     SAFE_TURN,
     CycleClock,
+    Occasion,
     PlayerStats,
     PlayState,
     ShadowScore,
     answer_commands,
     formation_move,
-    kickoff_move,
+    original_moves,
     percentiles_ms,
     safe_command,
     see_phase,
@@ -94,12 +95,12 @@ def test_clock_counts_cycles_and_time_left() -> None:
 def test_play_state_from_the_referee() -> None:
     s = PlayState()
     assert s.move_allowed
-    assert not s.referee("kick_off_l")
-    assert not s.referee("play_on")
-    assert s.referee("goal_r_1") and s.score == {"l": 0, "r": 1}
-    assert not s.referee("kick_off_l")
-    assert not s.referee("half_time") and s.half_times == 1
-    assert s.referee("before_kick_off")
+    assert s.referee("kick_off_l") is None
+    assert s.referee("play_on") is None
+    assert s.referee("goal_r_1") is Occasion.AFTER_GOAL and s.score == {"l": 0, "r": 1}
+    assert s.referee("kick_off_l") is None
+    assert s.referee("half_time") is None and s.half_times == 1
+    assert s.referee("before_kick_off") is Occasion.HALF_TIME
     s.referee("time_over")
     assert s.over
 
@@ -118,12 +119,53 @@ def test_safe_command(see: str, expected: Command) -> None:
     assert safe_command(parse_see(see)) == expected
 
 
-def test_kickoff_move_from_a_recorded_log(krislet_logs_anywhere: list[Path]) -> None:
-    move = kickoff_move(krislet_logs_anywhere[0])
-    assert move is not None and move.kind == "move"
-    x, y = move.numbers
+def test_krislet_moves_before_the_kick_off_alone(krislet_logs_anywhere: list[Path]) -> None:
+    # it chases the ball from wherever a goal left it: an imitator moving back to its spot
+    # after each goal stood far from the play the original was in
+    moves = original_moves(krislet_logs_anywhere[0])
+    assert moves is not None and moves.start.kind == "move"
+    x, y = moves.start.numbers
     assert -52.5 <= x <= 0 and -34 <= y <= 34
+    assert moves.at(Occasion.START) == moves.start
+    assert moves.at(Occasion.AFTER_GOAL) is None and moves.at(Occasion.HALF_TIME) is None
     assert formation_move(1) == Command("move", (-50.0, 0.0))
+
+
+def _log(path: Path, lines: list[str]) -> Path:
+    path.write_text("\n".join(["(init T (version 9))", "(init l 3 before_kick_off)", *lines]))
+    return path
+
+
+def test_a_player_with_a_formation_moves_in_every_pause(tmp_path: Path) -> None:
+    log = _log(
+        tmp_path / "T_3.lsf",
+        [
+            "(move -10 0)",
+            "(hear 0 referee kick_off_l)",
+            "(dash 50)",
+            "(hear 40 referee goal_r_1)",
+            "(move -12 3)",
+            "(hear 40 referee kick_off_l)",
+            "(move -30 0)",  # refused in play: no move of a pause
+            "(hear 50 referee half_time)",
+            "(hear 50 referee before_kick_off)",
+            "(move -14 4)",
+            "(hear 51 referee goal_l_1)",
+            "(move -16 5)",  # not the first after a goal
+        ],
+    )
+    moves = original_moves(log)
+    assert moves is not None
+    assert moves.at(Occasion.START) == Command("move", (-10.0, 0.0))
+    assert moves.at(Occasion.AFTER_GOAL) == Command("move", (-12.0, 3.0))
+    assert moves.at(Occasion.HALF_TIME) == Command("move", (-14.0, 4.0))
+
+
+def test_a_pause_the_log_never_met_takes_the_kick_off_spot(tmp_path: Path) -> None:
+    log = _log(tmp_path / "T_3.lsf", ["(move -10 0)", "(hear 0 referee kick_off_l)"])
+    moves = original_moves(log)
+    assert moves is not None and moves.at(Occasion.AFTER_GOAL) == moves.start
+    assert original_moves(_log(tmp_path / "still.lsf", ["(dash 10)"])) is None
 
 
 def test_stats_shape() -> None:

@@ -22,6 +22,7 @@ from services.processes import stop
 from understudy.pitch.params import ServerParams
 from understudy.pitch.server import PitchServer
 from understudy.pitch.world import World
+from understudy.play.live import Moves
 from understudy.protocol import Command
 
 Addr = tuple[str, int]
@@ -72,11 +73,15 @@ async def raw_client() -> RawClient:
 
 @contextlib.asynccontextmanager
 async def joined_imitator(
-    retrieval: Retrieval, case_base: str, pace: int = 1, **settings: Any
+    retrieval: Retrieval,
+    case_base: str,
+    pace: int = 1,
+    moves: Moves = Moves(Command("move", (-10.0, 0.0))),
+    **settings: Any,
 ) -> AsyncIterator[tuple[Imitator, RawClient]]:
-    """One imitator of `case_base` (team Imitators, its plan's `pace`, `settings` for the
-    rest), joined in play to a raw client as its server; it leaves on exit (its stats then
-    final)."""
+    """One imitator of `case_base` (team Imitators, its plan's `pace` and `moves`, `settings`
+    for the rest), joined in play to a raw client as its server; it leaves on exit (its stats
+    then final)."""
     from tests.waiting import until
 
     server = await raw_client()
@@ -84,7 +89,7 @@ async def joined_imitator(
         team="Imitators",
         server=("127.0.0.1", server.port),
         retrieval=retrieval,
-        plan=lambda _: PlayerPlan(case_base, Command("move", (-10.0, 0.0)), pace),
+        plan=lambda _: PlayerPlan(case_base, moves, pace),
         query_timeout_s=5.0,
         **settings,
     )

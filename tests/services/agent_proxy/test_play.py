@@ -33,7 +33,7 @@ from tests.waiting import until
 from understudy.cases.lsf import LogReader
 from understudy.play.agents import make_agent
 from understudy.play.agents.runner import AgentRunner
-from understudy.play.live import LatePolicy, safe_command
+from understudy.play.live import LatePolicy, Moves, Occasion, safe_command
 from understudy.protocol import Command, See, parse_see
 
 PLAYERS = 3
@@ -307,6 +307,31 @@ async def test_the_players_reuse_is_the_services_reuse_setting(
             assert cmd.text() == r.json()["action"]["command"]
         answers[reuse] = got
     assert answers["adapted"] != answers["verbatim"]
+
+
+async def test_the_imitator_moves_in_the_pauses_its_original_moved_in() -> None:
+    """Krislet moves before the first kick-off alone; a formation player in every pause. The
+    imitator follows its `Moves`: here none after a goal, one at half time."""
+    spot = Command("move", (-14.0, 4.0))
+    moves = Moves(Command("move", (-10.0, 0.0)), ((Occasion.AFTER_GOAL, None),))
+    moves = Moves(moves.start, (*moves.later, (Occasion.HALF_TIME, spot)))
+    retrieval = Retrieval.connect("http://127.0.0.1:9", "unused: no see is sent")
+    try:
+        async with joined_imitator(retrieval, "TeamA_1", moves=moves) as (im, server):
+            here = ("127.0.0.1", server.port)
+            for msg in (
+                "(hear 40 referee goal_l_1)",
+                "(hear 40 referee kick_off_r)",
+                "(hear 50 referee half_time)",
+                "(hear 50 referee before_kick_off)",
+            ):
+                im.datagram_received(msg.encode() + b"\x00", here)
+            # the first move to come is the half time's: none went out after the goal
+            data, _ = await server.get()
+            assert data.rstrip(b"\x00").decode() == spot.text()
+            assert im.stats.actions["move"] == 1
+    finally:
+        await retrieval.close()
 
 
 BALL_ASIDE = "(see 2 ((b) 10 30) ((f c) 5 27) ((g r) 40 40))"

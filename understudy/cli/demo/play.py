@@ -12,11 +12,11 @@ from typing import Any
 
 import httpx
 
-from services.agent_proxy.app import JOINED
 from services.agent_proxy.puppet import builtin
 from services.processes import free_port
 from understudy.cli.demo.processes import json_out, wait_exit
 from understudy.cli.demo.run import DemoRun, fmt, read_json
+from understudy.play.agents.runner import JOINED
 from understudy.play.compare import team_figures
 from understudy.report.demo import CASE_BASE, IMITATORS, ORIGINALS, SPARRING, imitation_summary
 from understudy.retrieve.weights import Weights

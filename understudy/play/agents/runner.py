@@ -33,7 +33,11 @@ from understudy.protocol import (
 )
 from understudy.protocol.messages import message_kind
 
-__all__ = ["AgentRunner", "RunResult"]
+__all__ = ["JOINED", "AgentRunner", "RunResult"]
+
+JOINED = "players joined"
+"""Said on stderr by a program whose players have all joined the match (`understudy agent`,
+`understudy proxy play`): a harness that starts the other team waits for it."""
 
 
 @dataclass
@@ -90,6 +94,7 @@ class AgentRunner:
         self._thought_at = -1
         self._over = False
         self._seen_think = False  # the server runs in synch mode: think on (think)
+        self.joined = asyncio.Event()  # set by the server's init reply
 
     async def run(self) -> RunResult:
         loop = asyncio.get_running_loop()
@@ -160,6 +165,7 @@ class AgentRunner:
         if isinstance(msg, Init):
             p.side, p.unum, p.play_mode = msg.side, msg.unum, msg.play_mode
             self.result.side, self.result.unum = msg.side, msg.unum
+            self.joined.set()
             self._think()
         elif isinstance(msg, Reconnect):
             p.side, p.play_mode = msg.side, msg.play_mode
