@@ -13,9 +13,10 @@ with nothing in sight, which is not queried (the service refuses empty scenes). 
 and after goals the player sends its `move` where its original did (`Moves`: from its log, or
 a formation position in every pause). In synch (fast) mode it answers every `(think)` with
 `(done)` once the pending query is settled. With a pace above 1 (its plan's,
-`understudy.play.live.Pacer`) a see that comes before that many cycles have passed since its
-last answer is held, a later one replacing it, and answered once they have: at the `(think)`
-in synch mode, at the cycle's start in real time; a pace of 1 answers every see.
+`understudy.play.live.Pacer`) every see is held, a later one replacing it, and the latest is
+answered at a cycle's start once that many cycles have passed since the last answer: at the
+`(think)` in synch mode, at the `sense_body` in real time, as the original's own timer
+decides; a pace of 1 answers every see as it comes.
 
 Nothing a server or the service sends stops the player: a malformed datagram is counted, an
 `(error ...)` is counted, the service down or slow means fallbacks. It leaves on `time_over`,
@@ -315,8 +316,8 @@ class Imitator(asyncio.DatagramProtocol):
         self.stats.see_arrived(now, self.clock.into_cycle(now))
         see = self.puppet.fidelity.sees if self.puppet is not None else self.stats.sees
         self.stats.paced += self.pacer.held is not None  # a held see this one replaces
-        if self.pacer.see(self.clock.landing, (text, see)) is None:
-            return  # held: answered when the original's pace allows, unless a later see comes
+        if self.pacer.see((text, see)) is None:
+            return  # held: answered at a cycle's start once the pace allows, unless replaced
         self._ask(text, see, now)
 
     def _release(self, now: float) -> None:

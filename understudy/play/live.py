@@ -173,23 +173,31 @@ class CycleClock:
 
 @dataclass
 class Pacer(Generic[T]):
-    """The original's pace kept live: a see that comes before `every` cycles have passed since
-    the last body command is held, the latest replacing an older one, and answered once they
-    have; `every=1` answers every see (a see-driven original's pace, and the default).
+    """The original's pace kept live: with `every` above 1 each see is held, the latest
+    replacing an older one, and answered at a cycle's start (`due`) once `every` cycles have
+    passed since the last body command; `every=1` answers every see as it comes (a see-driven
+    original's pace, and the default).
+
+    An original that leaves sees unanswered decides on a timer of its own, not as a see comes:
+    the built-in Krislet as each cycle starts, on the latest see; a Java Krislet every 200 ms,
+    in no step with the server, to which the cycle's start is as near as any moment and nearer
+    than a see's arrival. Answered on arrival, the imitator acted a cycle before its original
+    would, on sees the original never answers (live, in real time, half of them went unpaired
+    with its puppet's). The ones a later see replaced go unanswered, as that original leaves
+    them.
 
     Cycles are the ones the commands land in (`CycleClock.cycles`, one more for a see after the
-    `(done)` in synch mode). A held see is answered late, as the original answers its latest
-    see on its own timer; the ones it replaced go unanswered, as that original leaves them.
+    `(done)` in synch mode, where a cycle's start is its `(think)`).
 
     >>> p: Pacer[str] = Pacer(every=2)
-    >>> p.see(1, "see A"), p.answering(1)
-    ('see A', None)
-    >>> p.see(2, "see B"), p.see(2, "see C"), p.due(2), p.due(3)  # C replaces B, due at 3
+    >>> p.see("see A"), p.due(1), p.answering(1)
+    (None, 'see A', None)
+    >>> p.see("see B"), p.see("see C"), p.due(2), p.due(3)  # C replaces B, due at 3
     (None, None, None, 'see C')
-    >>> p.answering(3), p.due(4), p.see(5, "see D")
-    (None, None, 'see D')
+    >>> p.answering(3), p.due(4), p.see("see D"), p.due(5)
+    (None, None, None, 'see D')
     >>> every: Pacer[str] = Pacer()
-    >>> every.see(1, "see A"), every.answering(1), every.see(1, "see B")
+    >>> every.see("see A"), every.answering(1), every.see("see B")
     ('see A', None, 'see B')
     """
 
@@ -202,13 +210,12 @@ class Pacer(Generic[T]):
             raise ValueError(f"a pace is at least 1 cycle, not {self.every}")
 
     def _ready(self, cycle: int) -> bool:
-        # pace 1 answers every see, two of one cycle too (the server carries out the first)
-        return self.every == 1 or self.last is None or cycle - self.last >= self.every
+        return self.last is None or cycle - self.last >= self.every
 
-    def see(self, cycle: int, see: T) -> T | None:
-        """A see whose answer would land in `cycle`: itself to answer now, or None (held)."""
-        if self._ready(cycle):
-            self.held = None
+    def see(self, see: T) -> T | None:
+        """A see as it comes: itself to answer now (every see, at pace 1), or None (held for
+        `due`)."""
+        if self.every == 1:
             return see
         self.held = see
         return None

@@ -366,18 +366,20 @@ async def paced_player(
 async def test_a_paced_player_answers_its_latest_see_once_its_pace_allows(
     service: RetrievalProcess,
 ) -> None:
-    """Real time, a pace of 2: a see in the cycle after a command is held, a later see of
-    that cycle replaces it (`paced`: the original leaves it unanswered), and the latest is
-    answered at the next cycle's start."""
+    """Real time, a pace of 2: every see waits for a cycle's start, as the original's timer
+    decides then on its latest see; a later see replaces a held one (`paced`: the original
+    leaves it unanswered), and the cycle after an answer answers nothing."""
     async with paced_player(service) as (im, send, sent, retrieval):
         send("(sense_body 1 (view_mode high normal))")
         send(WARM_SEE)
-        await until(lambda: im.stats.answered == 1)
+        assert im.stats.queries == 0  # held, not answered as it comes
         send("(sense_body 2)")
+        await until(lambda: im.stats.answered == 1)
         send(BALL_ASIDE)
         send(BALL_AHEAD)
-        assert (im.stats.answered, im.stats.queries, im.stats.paced) == (1, 1, 1)
         send("(sense_body 3)")
+        assert (im.stats.answered, im.stats.queries, im.stats.paced) == (1, 1, 1)
+        send("(sense_body 4)")
         await until(lambda: im.stats.answered == 2)
         ahead = await retrieval.answer("TeamA_1", BALL_AHEAD, "Imitators", "l", 5.0)
         aside = await retrieval.answer("TeamA_1", BALL_ASIDE, "Imitators", "l", 5.0)
