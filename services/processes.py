@@ -1,7 +1,8 @@
 """Our child processes: a free local port for one, the retrieval service started as one, a
 process's children, and stopping one (asked first with SIGTERM, killed if it does not go in
 time); `start_bound` starts one that dies with us (its own process group, killed by the kernel
-when we die, even by SIGKILL) and `stop_group` stops it with its group. The tests, the
+when we die, even by SIGKILL) and `stop_group` stops it with its group; `release` lets a
+program started to wait on its stdin (`understudy agent --hold`) go on. The tests, the
 benchmarks, the demo and the agent proxy's puppets share these."""
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ __all__ = [
     "cpu_seconds",
     "free_port",
     "proc_stat",
+    "release",
     "rss_bytes",
     "running_server",
     "start_bound",
@@ -113,6 +115,14 @@ def stop_group(proc: subprocess.Popen[bytes], grace_s: float = 5.0) -> None:
             os.killpg(proc.pid, signal.SIGKILL)  # what it left behind in its group
         return
     proc.wait()
+
+
+def release(proc: subprocess.Popen[bytes]) -> None:
+    """Lets a program that waits for a line on its stdin (started with `stdin=PIPE`) go on."""
+    assert proc.stdin is not None
+    with contextlib.suppress(BrokenPipeError):  # it has died: its caller sees it exit
+        proc.stdin.write(b"go\n")
+        proc.stdin.close()
 
 
 def free_port(kind: int = socket.SOCK_STREAM) -> int:

@@ -14,7 +14,6 @@ are counted (`understudy.evaluate.own_goal`); the imitators' see phases group th
 from __future__ import annotations
 
 import asyncio
-import contextlib
 import json
 import os
 import shutil
@@ -30,6 +29,7 @@ from typing import Any, Final
 import httpx
 
 from services.agent_proxy.puppet import builtin
+from services.processes import release
 from understudy.benchmarks.servers import PitchServer, RcssServer, ServerFactory
 from understudy.benchmarks.servers import understudy_args as _cli
 from understudy.benchmarks.wakeup import WakeupProbe
@@ -137,7 +137,8 @@ def _fill(
 def _krislets(
     port: int, team: str, n: int, log_dir: Path, seed: int = 0, *, hold: bool = False
 ) -> subprocess.Popen[bytes]:
-    """`n` built-in Krislets of `team`; with `hold` they start but join only once `release`d.
+    """`n` built-in Krislets of `team`; with `hold` they start but join only once
+    `services.processes.release`d.
     Their stderr goes to `log_dir/<team>.err`, where they say when all have joined."""
     log_dir.mkdir(parents=True, exist_ok=True)
     with (log_dir / f"{team}.err").open("w") as err:
@@ -162,14 +163,6 @@ def _krislets(
             stdout=subprocess.DEVNULL,
             stderr=err,
         )
-
-
-def release(team: subprocess.Popen[bytes]) -> None:
-    """Lets a team started with `hold` join."""
-    assert team.stdin is not None
-    with contextlib.suppress(BrokenPipeError):  # it has died: the caller sees it exit
-        team.stdin.write(b"go\n")
-        team.stdin.close()
 
 
 def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:

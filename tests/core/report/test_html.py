@@ -13,7 +13,8 @@ from understudy.report.replay import SCRIPT
 
 def pitch_summary(score: list[int], teams: list[str]) -> dict[str, object]:
     player = {
-        "commands": {"dash": 6, "turn": 3, "kick": 1},
+        "commands": {"dash": 8, "turn": 3, "kick": 1},
+        "play_commands": {"dash": 6, "turn": 3, "kick": 1},
         "play_cycles": 10,
         "near_ball_cycles": 1,
         "ball_distance_mean": 2.0,

@@ -13,7 +13,7 @@ from typing import Any
 import httpx
 
 from services.agent_proxy.puppet import builtin
-from services.processes import free_port
+from services.processes import free_port, release
 from understudy.cli.demo.processes import json_out, wait_exit
 from understudy.cli.demo.run import DemoRun, fmt, read_json
 from understudy.play.agents.runner import JOINED
@@ -190,6 +190,14 @@ def _fast_match(
     target, pitch = run.target(f"pitch-{name}", summary_path, s.match_cycles, True, noise=True)
     assert pitch is not None
     stats_path = run.out / "matches" / f"{name}-play.json"
+    # the sparring team starts with the team and joins right after it: a synch-mode pitch
+    # steps as fast as the joined answer, so a team left waiting alone for its opponents'
+    # program dashes there, the more the faster it answers (`bench play` does the same)
+    opponents = run.procs.start(
+        f"agents-{SPARRING}-{name}",
+        [*_krislets(target, SPARRING, s.players, 1000 + 100 * n), "--hold"],
+        stdin=True,
+    )
     if team == IMITATORS:
         side = run.procs.start(
             f"imitators-{name}",
@@ -205,11 +213,8 @@ def _fast_match(
             f"agents-{name}",
             [*_krislets(target, team, s.players, 100 * n), "--log-dir", str(joined)],
         )
-        run.procs.wait_files(joined, s.players, side)  # they join first: the left side
-    opponents = run.procs.start(
-        f"agents-{SPARRING}-{name}",
-        _krislets(target, SPARRING, s.players, 1000 + 100 * n),
-    )
+        run.procs.wait_line(side, JOINED)  # they join first: the left side
+    release(opponents.popen)
     run.follow_match(summary_path, [pitch], f"{name}: fast match", s.match_cycles)
     wait_exit(side, 60)
     wait_exit(opponents, 60)

@@ -57,13 +57,18 @@ class Processes:
     def __iter__(self) -> Iterator[Proc]:
         return iter(self.started)
 
-    def start(self, name: str, args: list[str], env: dict[str, str] | None = None) -> Proc:
+    def start(
+        self, name: str, args: list[str], env: dict[str, str] | None = None, stdin: bool = False
+    ) -> Proc:
+        """`understudy ARGS` as process `name`; with `stdin`, its stdin a pipe (for
+        `services.processes.release`)."""
         self.folder.mkdir(parents=True, exist_ok=True)
         log, out = self.folder / f"{name}.log", self.folder / f"{name}.out"
         path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
         with open(log, "wb") as err, open(out, "wb") as std:
             popen = subprocess.Popen(
                 [sys.executable, "-m", "understudy.cli.main", *args],
+                stdin=subprocess.PIPE if stdin else subprocess.DEVNULL,
                 stdout=std,
                 stderr=err,
                 env={**os.environ, **(env or {}), "PYTHONPATH": path},
