@@ -7,6 +7,10 @@ time T, e.g. before kick-off or during a goal pause):
     303,50\tRecv TeamA_1: (dash 67.0)
     303,51\t(referee kick_off_l)
 
+A line holds one datagram, so a client that sends a cycle's commands together (agent2d-style
+teams: `(turn 60.00)(change_view wide)(turn_neck 0.0)(done)`) gets them on one line; each is a
+`ClientCommand` of its own, as the server carries each out.
+
 A command received at `T,S` arrived after the cycle `T,S` was simulated and takes effect in the
 next one. A malformed line is collected in `errors` (with its line number) and skipped.
 """
@@ -20,7 +24,7 @@ from pathlib import Path
 from typing import Final
 
 from understudy.cases.limits import GAME_LIMITS, LogLimits, note_malformed, read_lines
-from understudy.protocol import Command, ProtocolError, parse_command
+from understudy.protocol import Command, ProtocolError, parse_command, split_commands
 
 __all__ = ["ClientCommand", "CommandLog", "RefereeDecision"]
 
@@ -77,18 +81,20 @@ class CommandLog:
             r = _RECV.fullmatch(body)
             if r is None:
                 continue  # what the server sent or said (Send ..., hear): not a command
-            team, who, text = r.group(1), r.group(2), r.group(3).strip()
-            try:
-                command = parse_command(text)
-            except ProtocolError as e:
-                note_malformed(self.errors, e.located(source=source, line=number), self.limits)
-                continue
-            yield ClientCommand(
-                number,
-                time,
-                stoppage,
-                team,
-                None if who == "Coach" else int(who),
-                text,
-                command,
-            )
+            team, who, datagram = r.group(1), r.group(2), r.group(3).strip()
+            for text in split_commands(datagram):
+                try:
+                    command = parse_command(text)
+                except ProtocolError as e:
+                    located = e.located(source=source, line=number)
+                    note_malformed(self.errors, located, self.limits)
+                    continue
+                yield ClientCommand(
+                    number,
+                    time,
+                    stoppage,
+                    team,
+                    None if who == "Coach" else int(who),
+                    text,
+                    command,
+                )

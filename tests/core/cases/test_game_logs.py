@@ -123,6 +123,13 @@ def test_rcl_reader(tmp_path: Path) -> None:
     got = list(cl)
     assert [(c.time, c.unum) for c in got if isinstance(c, ClientCommand)] == [(1, 1), (3, None)]
     assert [e.line for e in cl.errors] == [2, 3]
+    # rcssserver logs a datagram a line: Pyrus2D's cycle of commands is one
+    many = tmp_path / "many.rcl"
+    many.write_text("0,64\tRecv P_2: (turn 60.00)(change_view wide)(turn_neck 0.0)(done) x\n")
+    cl = CommandLog(many)
+    kinds = [c.command.kind for c in cl if isinstance(c, ClientCommand)]
+    assert kinds == ["turn", "change_view", "turn_neck", "done"]
+    assert [e.line for e in cl.errors] == [1]  # the junk after them, reported
 
 
 def test_see_schedule_is_two_cycles_in_three() -> None:
