@@ -104,6 +104,8 @@ _MAX_SEE_PATTERN: Final = 4  # narrow view: a see every 3/4 of a cycle, the fine
 _BALL_TOLERANCE: Final = 10.0  # degrees off the ball before the safe command turns to it
 
 MOVE_MODES: Final = ("before_kick_off", "goal_")
+# what `original_moves` needs of a log is its commands, the init reply and the referee
+_NOT_READ_FOR_MOVES: Final = frozenset({"see", "sense_body", "server_param", "player_param"})
 
 
 @dataclass
@@ -370,7 +372,7 @@ def original_moves(log: str | Path) -> Moves | None:
     state = PlayState()
     occasion: Occasion | None = Occasion.START
     met: dict[Occasion, Command | None] = {}
-    for e in LogReader(log):
+    for e in LogReader(log, skim=_NOT_READ_FOR_MOVES):
         item = e.item
         if isinstance(item, Init):
             state.play_mode = item.play_mode
