@@ -17,7 +17,7 @@ from understudy.cases.lsf import LogReader
 from understudy.cases.pairing import read_cases, summarise
 from understudy.pitch.params import PlayerParams, ServerParams, server_param_message
 from understudy.pitch.see_timer import SeeTimer
-from understudy.pitch.server import PitchServer
+from understudy.pitch.server import MAX_CYCLES_MISSED, PitchServer
 from understudy.pitch.world import World
 from understudy.play.agents.base import locate
 from understudy.play.match import TeamSpec, play_match
@@ -345,6 +345,29 @@ async def test_the_summary_counts_apart_the_commands_of_the_wait_before_kick_off
     # one answering the last think of the wait may land in the kick-off
     assert 0 < alpha["commands"]["turn"] - alpha["play_commands"]["turn"] <= waiting
     assert alpha["play_commands"]["turn"] > 0
+
+
+async def test_a_client_gone_silent_ends_a_synch_match_as_rcssserver_does() -> None:
+    # a Pyrus2D player died on its own bug without a (bye): the pitch waited out every later
+    # cycle's think timeout; rcssserver exits after more than 20 such cycles in a row
+    world = World(ServerParams(half_time=300, kick_off_wait=2))
+    server = PitchServer(world, port=0, fast=True, think_timeout=0.02, give_up_s=0.3)
+    await server.start()
+    task = asyncio.ensure_future(server.run())
+    players = [_Player(server.port, team) for team in ("Alpha", "Beta")]
+    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    try:
+        for p in players:
+            p.join()
+        await until(lambda: world.time > 5, 10.0, "no kick-off")
+        plays[1].cancel()  # Beta stops answering, and says nothing
+        summary = await asyncio.wait_for(asyncio.shield(task), 30.0)
+    finally:
+        await _close(server, task, plays, players)
+    assert summary["gave_up"] is not None and summary["gave_up"].startswith("clients missed")
+    assert not summary["finished"] and summary["time"] < 600
+    missed = int(summary["gave_up"].split()[2])
+    assert missed > MAX_CYCLES_MISSED
 
 
 async def test_error_replies_like_the_real_server() -> None:

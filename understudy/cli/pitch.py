@@ -58,6 +58,8 @@ def pitch(
             loop.add_signal_handler(sig, server.stop)
         try:
             result = await server.run()
+            if server.gave_up is not None:
+                typer.echo(f"pitch: match ended early: {server.gave_up}", err=True)
         finally:
             server.close()
         if server.game_logs is not None:

@@ -11,7 +11,11 @@ Two clocks:
 - real time: a cycle every `simulator_step` ms.
 - fast (rcssserver's synch mode): after a cycle's messages every client gets `(think)`; the next
   cycle starts as soon as every client has answered `(done)` (a client that never sends done
-  counts as done once it sent any command that cycle), or after `think_timeout` seconds.
+  counts as done once it sent any command that cycle), or after `think_timeout` seconds. Like
+  rcssserver, which exits once more than 20 cycles in a row went without every `(done)` (of
+  1.25 s each), the pitch ends a match that has waited so for more than `MAX_CYCLES_MISSED`
+  cycles and `give_up_s` seconds in a row: a client that died without a `(bye)` would
+  otherwise cost every later cycle its whole wait.
 
 Sees come when rcssserver would send them (`understudy.pitch.see_timer`): up to protocol 17 a
 see every `send_step` ms (150 ms in normal view, half in narrow, twice in wide, half again in
@@ -32,7 +36,7 @@ import random
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, cast
+from typing import Any, Final, cast
 
 from understudy.pitch.game_log import GameLogWriter
 from understudy.pitch.params import (
@@ -61,7 +65,10 @@ from understudy.protocol import (
 from understudy.protocol.messages import message_kind
 from understudy.soccer.play_modes import under_way
 
-__all__ = ["PitchServer"]
+__all__ = ["MAX_CYCLES_MISSED", "PitchServer"]
+
+MAX_CYCLES_MISSED: Final = 20
+"""rcssserver's: cycles in a row in synch mode without every client's `(done)` it tolerates."""
 
 
 @dataclass
@@ -127,6 +134,7 @@ class PitchServer:
         noise: bool = False,
         seed: int | None = None,
         game_log: str | Path | None = None,
+        give_up_s: float = 25.0,
     ) -> None:
         self.world = world if world is not None else World()
         if fast and not self.world.params.num("synch_mode"):
@@ -137,6 +145,9 @@ class PitchServer:
         self.port = port
         self.fast = fast
         self.think_timeout = think_timeout
+        self.give_up_s = give_up_s  # rcssserver: 20 missed waits of 1.25 s
+        self.gave_up: str | None = None  # why the match ended before its time
+        self._missed: tuple[int, float] = (0, 0.0)  # incomplete waits in a row, their seconds
         self.rng = random.Random(seed) if noise else None
         if noise and self.world.rng is None:
             self.world.rng = random.Random(seed)
@@ -192,7 +203,10 @@ class PitchServer:
         next_t = self._cycle_t + step_s
         while not self._stop.is_set():
             if self.fast and self.clients:
-                await self._wait_for_done()
+                t0 = loop.time()
+                complete = await self._wait_for_done()
+                if self._missing(complete, loop.time() - t0):
+                    break
             else:
                 with contextlib.suppress(TimeoutError):
                     await asyncio.wait_for(self._stop.wait(), max(0.0, next_t - loop.time()))
@@ -226,7 +240,9 @@ class PitchServer:
 
     # -- the cycle --------------------------------------------------------------------------
 
-    async def _wait_for_done(self) -> None:
+    async def _wait_for_done(self) -> bool:
+        """Until every client sent a think has answered, or the think timeout: whether all did
+        (a stop counts as all)."""
         loop = asyncio.get_running_loop()
         deadline = loop.time() + self.think_timeout
         while not self._stop.is_set():
@@ -236,13 +252,27 @@ class PitchServer:
                 for c in self.clients.values()
                 if c.thinks
             ):
-                break
+                return True
             left = deadline - loop.time()
             if left <= 0:
-                break
+                return False
             self._wake.clear()
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(self._wake.wait(), left)
+        return True
+
+    def _missing(self, complete: bool, waited_s: float) -> bool:
+        """Count an incomplete wait (once the clock runs, as rcssserver); True once the match
+        has waited too long in a row to go on."""
+        if complete or self.world.time <= 0:
+            self._missed = (0, 0.0) if complete else self._missed
+            return False
+        n, s = self._missed[0] + 1, self._missed[1] + waited_s
+        self._missed = (n, s)
+        if n > MAX_CYCLES_MISSED and s >= self.give_up_s:
+            self.gave_up = f"clients missed {n} cycles in a row ({s:.1f} s without every (done))"
+            return True
+        return False
 
     def _cycle(self, loop: asyncio.AbstractEventLoop) -> None:
         w = self.world
@@ -483,7 +513,7 @@ class PitchServer:
         sent with the match under way, `understudy.soccer.play_modes`), refused commands, and
         from its true position each cycle of play_on: those cycles, the ones it ended within
         1 m of the ball (`NEAR_BALL`), its mean distance to the ball and its kicks that
-        reached it."""
+        reached it; `gave_up` says why a synch-mode match ended early (None: it did not)."""
         w = self.world
         players = []
         for (side, unum), c in sorted(self.records.items()):
@@ -513,6 +543,7 @@ class PitchServer:
             "time": w.time,
             "play_mode": w.play_mode,
             "finished": w.finished,
+            "gave_up": self.gave_up,
             "players": players,
             "garbage_datagrams": self.garbage,
             "internal_errors": self.internal_errors[:10],
