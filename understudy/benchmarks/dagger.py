@@ -19,12 +19,15 @@ import tempfile
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from functools import partial
 from pathlib import Path
 from typing import Any
 
 import httpx
 
 from understudy.benchmarks.play import ADMIN, SHARED, _fill, _imitation_match, shared_logs, venue
+from understudy.benchmarks.servers import PitchServer
+from understudy.cases.pairing import Pairing
 from understudy.retrieve.weights import Weights
 
 __all__ = ["run_rounds"]
@@ -90,6 +93,10 @@ def run_rounds(
     folder: Path | None = None,
     rcssserver: Path | None = None,
     pace: str = "auto",
+    puppet: str | None = None,
+    pairing: Pairing = Pairing.EACH_COMMAND,
+    proxy_args: Sequence[str] = (),
+    think_timeout: float | None = None,
     log: Callable[[str], None] = print,
 ) -> dict[str, Any]:
     """`rounds` rounds of a fast match (`cycles`, `players` a side) and the import of its
@@ -102,24 +109,35 @@ def run_rounds(
     store stay in `folder` when given (its store is made afresh), else in a temporary folder.
     `moves` are the patterns of the originals' logs the kick-off moves come from, one a round
     in turn; `pace` is the imitators' (`proxy play --pace`; auto: each its original's, from
-    the round's `moves` log)."""
+    the round's `moves` log).
+
+    Another original than a built-in agent: `puppet`, the command that starts it (`proxy play
+    --puppet`, `{host}`, `{port}`, `{team}`, `{unum}` filled in), with its cases read and its
+    labelled sees imported under `pairing` (`answer` for a player that sends a cycle's
+    commands together, Pyrus2D), `proxy_args` for the imitators (`--goalie`, `--version 18`,
+    ...) and `think_timeout`, the pitch's wait for every `(done)` (Pyrus2D's needs
+    rcssserver's 1.25 s)."""
     from services.processes import running_server
     from understudy.learn.expert import expert_weights
 
     weights = weights or expert_weights("krislet")
     server, cycles = venue(rcssserver, cycles, log)
+    if rcssserver is None and think_timeout is not None:
+        server = partial(PitchServer, think_timeout=think_timeout)
     result: dict[str, Any] = {
         "players": players,
         "cycles": cycles,
         "weights": {**weights.to_mapping(), **weights.feature_mapping()},
         "pace": pace,
+        "puppet": puppet or f"built-in {original}",
+        "pairing": pairing.value,
         "rounds": [],
     }
     with _workdir(folder) as tmp:
         (tmp / "dagger.db").unlink(missing_ok=True)
         shutil.rmtree(tmp / "aggregate", ignore_errors=True)  # an earlier run's labelled sees
         db = f"sqlite+aiosqlite:///{tmp}/dagger.db"
-        token = _fill(db, players, None, log, sources, name=case_base)
+        token = _fill(db, players, None, log, sources, name=case_base, pairing=pairing)
         headers = {"Authorization": f"Bearer {token}"}
         # a worker per core, as `bench play`: the imitators' queries arrive together
         workers = os.cpu_count() or 1
@@ -154,6 +172,8 @@ def run_rounds(
                     original=original,
                     server=server,
                     pace=pace,
+                    program=puppet,
+                    proxy_args=proxy_args,
                 )
                 fidelity = stats.get("live_fidelity")
                 added, sizes = {}, {}
@@ -166,6 +186,7 @@ def run_rounds(
                 for name, paths in uploads.items():
                     r = httpx.post(
                         url + f"/case-bases/{name}/logs",
+                        params={"pairing": pairing.value},
                         headers=headers,
                         files=[("files", (p.name, p.read_bytes())) for _, p in paths],
                         timeout=600,

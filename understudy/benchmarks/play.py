@@ -21,7 +21,7 @@ import subprocess
 import tempfile
 import time
 from collections import Counter
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from functools import partial
 from pathlib import Path
 from typing import Any, Final
@@ -33,6 +33,7 @@ from services.processes import release
 from understudy.benchmarks.servers import PitchServer, RcssServer, ServerFactory
 from understudy.benchmarks.servers import understudy_args as _cli
 from understudy.benchmarks.wakeup import WakeupProbe
+from understudy.cases.pairing import Pairing
 from understudy.evaluate.own_goal import own_goal_kicks
 from understudy.play.agents.runner import JOINED
 from understudy.play.compare import paired_differences, team_figures
@@ -103,10 +104,11 @@ def _fill(
     log: Callable[[str], None],
     sources: Callable[[int], list[Path]] = shared_logs,
     name: str = "Carleton_{unum}",
+    pairing: Pairing = Pairing.EACH_COMMAND,
 ) -> str:
     """A migrated store at `db` with a team and, per uniform number, case base `name` of that
-    player's logs (`sources`), repeated up to `cases` when given; the team's token. A `name`
-    without `{unum}` is one case base of every player's logs."""
+    player's logs (`sources`, their cases under `pairing`), repeated up to `cases` when given;
+    the team's token. A `name` without `{unum}` is one case base of every player's logs."""
     from understudy.store.engine import migrate
     from understudy.store.logfiles import parse_log
     from understudy.store.repository import Store
@@ -121,7 +123,7 @@ def _fill(
             for unum in range(1, players + 1):
                 bases.setdefault(name.format(unum=unum), []).extend(sources(unum))
             for base, paths in bases.items():
-                rows = [r for path in paths for r in parse_log(path).rows]
+                rows = [r for path in paths for r in parse_log(path, pairing=pairing).rows]
                 if cases is not None:
                     rows = [rows[i % len(rows)] for i in range(cases)]
                 cb = await store.create_case_base(team.id, base)
@@ -378,9 +380,13 @@ def _imitation_match(
     case_base: str = "Carleton_{unum}",
     original: str = "krislet",
     pace: str = "1",
+    program: str | None = None,
+    proxy_args: Sequence[str] = (),
 ) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
     """One match of the imitators (each answering from `case_base`, with the built-in agent
-    `original` as its puppet) against Krislets: (figures, server summary, proxy stats);
+    `original` as its puppet, or the one `program` starts: `proxy play --puppet`; more
+    `proxy play` options in `proxy_args`) against Krislets: (figures, server summary, proxy
+    stats);
     `moves` is the originals' logs for the kick-off moves (and with `pace` auto their pace),
     `aggregate` and `pace` go to `proxy play`,
     `server` plays it (the pitch by default), writing its game logs into `game_log`."""
@@ -431,11 +437,17 @@ def _imitation_match(
                     "--log-dir",
                     str(logs),
                     *(
-                        ["--puppet", builtin(original), "--puppet-logs", str(tmp / "puppets")]
+                        [
+                            "--puppet",
+                            program or builtin(original),
+                            "--puppet-logs",
+                            str(tmp / "puppets"),
+                        ]
                         if puppet
                         else []
                     ),
                     *(["--aggregate", aggregate] if aggregate is not None else []),
+                    *proxy_args,
                 ),
                 cwd=ROOT,
                 env={**os.environ, "UNDERSTUDY_TOKEN": token},

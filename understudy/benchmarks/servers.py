@@ -126,6 +126,7 @@ class PitchServer:
     fast: bool = False
     noise: bool = False
     game_log: Path | None = None
+    think_timeout: float | None = None  # fast mode: the wait for every (done); None: the pitch's
     port: int = 0
     _proc: subprocess.Popen[bytes] | None = field(default=None, init=False, repr=False)
 
@@ -139,6 +140,7 @@ class PitchServer:
                 *understudy_args("pitch", "--port", str(self.port), "--players", str(self.players)),
                 *("--cycles", str(self.cycles), "--summary", str(self._summary_path)),
                 *(["--fast"] if self.fast else []),
+                *(["--think-timeout", str(self.think_timeout)] if self.think_timeout else []),
                 *(["--noise"] if self.noise else []),
                 *(["--game-log", str(self.game_log)] if self.game_log is not None else []),
             ],

@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from understudy.cases.pairing import Pairing
 from understudy.cli.argv import PRESENCE_HELP
 from understudy.cli.progress import progress
 from understudy.play.live import LatePolicy
@@ -487,12 +488,30 @@ def dagger(
     logs: Path | None = typer.Option(
         None, help="start from the player logs in this folder (TEAM_UNUM.lsf) instead of the shared"
     ),
+    puppet: str | None = typer.Option(
+        None,
+        help="the original's program instead of the built-in Krislet, as `proxy play --puppet`"
+        " takes it ('CMD ... {host} {port} {team} {unum}'); its logs in --logs",
+    ),
+    pairing: Pairing = typer.Option(
+        Pairing.EACH_COMMAND, help="how the logs' and the labelled sees' commands make cases"
+    ),
+    goalie: bool = typer.Option(False, "--goalie", help="the first imitator is the goalie"),
+    version: int = typer.Option(9, help="the imitators' protocol version (Pyrus2D: 18)"),
+    think_timeout: float | None = typer.Option(
+        None,
+        min=0.001,
+        max=60.0,
+        help="the pitch's wait for every (done), seconds; the imitators' synch budget follows"
+        " it (Pyrus2D needs rcssserver's 1.25)",
+    ),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
     """DAgger rounds on the pitch (or a real rcssserver): imitators play a fast match with the
-    built-in Krislet as each one's puppet, their sees labelled with its answers are imported
-    into their case bases, and they play again; each round's live fidelity and case base sizes."""
+    original (the built-in Krislet, or `--puppet`'s program) as each one's puppet, their sees
+    labelled with its answers are imported into their case bases, and they play again; each
+    round's live fidelity and case base sizes."""
     from understudy.benchmarks.dagger import run_rounds
     from understudy.benchmarks.play import BASES, originals
 
@@ -508,6 +527,14 @@ def dagger(
         moves=moves,
         case_base=BASES[str(bases)],
         rcssserver=rcssserver,
+        puppet=puppet,
+        pairing=pairing,
+        proxy_args=[
+            *(["--goalie"] if goalie else []),
+            *("--version", str(version)),
+            *(["--synch-budget-ms", str(1000 * think_timeout)] if think_timeout else []),
+        ],
+        think_timeout=think_timeout,
         log=_progress(as_json),
     )
     _emit(result, out)
