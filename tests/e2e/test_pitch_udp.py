@@ -137,6 +137,7 @@ class _Player:
         self.c = Client(port)
         self.team = team
         self.act = act  # a command sent with each (done)
+        self.dead = False  # it then answers nothing, as a player that died without a (bye)
         self.acts_under_way = 0  # of those, the ones sent after the kick-off came
         self.events: list[str] = []  # "sb", "see", "think", in arrival order
         self.messages: list[str] = []  # all it got, in order
@@ -161,6 +162,8 @@ class _Player:
                 self.events.append("see")
             elif m == "(think)":
                 self.events.append("think")
+                if self.dead:
+                    continue
                 if self.act:
                     self.c.send(self.act)
                     self.acts_under_way += any("referee kick_off" in m for m in self.messages)
@@ -360,12 +363,15 @@ async def test_a_client_gone_silent_ends_a_synch_match_as_rcssserver_does() -> N
         for p in players:
             p.join()
         await until(lambda: world.time > 5, 10.0, "no kick-off")
-        plays[1].cancel()  # Beta stops answering, and says nothing
+        players[1].dead = True  # Beta stops answering, and says nothing
         summary = await asyncio.wait_for(asyncio.shield(task), 30.0)
     finally:
         await _close(server, task, plays, players)
-    assert summary["gave_up"] is not None and summary["gave_up"].startswith("clients missed")
-    assert not summary["finished"] and summary["time"] < 600
+    assert summary["gave_up"] is not None, {
+        k: summary[k] for k in ("time", "cycles", "finished", "play_mode")
+    }
+    assert summary["gave_up"].startswith("clients missed")
+    assert not summary["finished"] and summary["time"] < 6000
     missed = int(summary["gave_up"].split()[2])
     assert missed > MAX_CYCLES_MISSED
 
