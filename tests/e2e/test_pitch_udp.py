@@ -197,6 +197,20 @@ async def _close(
     return summary
 
 
+async def _pair_joined(
+    server: PitchServer, act: str = ""
+) -> tuple[asyncio.Future[dict[str, Any]], list[_Player], list[asyncio.Future[None]]]:
+    """`server` running, and two players (Alpha, Beta) joined that answer every think (with
+    `act` before their done): the match's task, the players and their tasks."""
+    await server.start()
+    task = asyncio.ensure_future(server.run())
+    players = [_Player(server.port, team, act=act) for team in ("Alpha", "Beta")]
+    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    for p in players:
+        p.join()
+    return task, players, plays
+
+
 def _observed(events: list[str], joined_cycle: int) -> list[tuple[int, str]]:
     out = []
     cycle, thought = joined_cycle, True  # it joined while the server waited for (done)
@@ -305,13 +319,8 @@ async def test_the_referee_speaks_before_the_sense_body() -> None:
     # rcssserver: the kick-off (and any change of the step) comes stamped with the new cycle
     # before its sense_body; the pitch sent it after, and Pyrus2D then decided twice a cycle
     server = PitchServer(World(ServerParams(half_time=30, kick_off_wait=2)), port=0, fast=True)
-    await server.start()
-    task = asyncio.ensure_future(server.run())
-    players = [_Player(server.port, team) for team in ("Alpha", "Beta")]
-    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    task, players, plays = await _pair_joined(server)
     try:
-        for p in players:
-            p.join()
         kick_off = "(hear {} referee kick_off_l)"
         msgs = players[0].messages
 
@@ -332,13 +341,8 @@ async def test_the_summary_counts_apart_the_commands_of_the_wait_before_kick_off
     # a synch-mode server steps through the wait as fast as its clients answer: a team that
     # answers faster sent more commands there, and the match's action mix took them for play
     server = PitchServer(World(ServerParams(half_time=30, kick_off_wait=5)), port=0, fast=True)
-    await server.start()
-    task = asyncio.ensure_future(server.run())
-    players = [_Player(server.port, team, act="(turn 10)") for team in ("Alpha", "Beta")]
-    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    task, players, plays = await _pair_joined(server, act="(turn 10)")
     try:
-        for p in players:
-            p.join()
         await until(lambda: players[0].acts_under_way >= 5, 10.0, "no play after kick-off")
     finally:
         summary = await _close(server, task, plays, players)
@@ -355,13 +359,8 @@ async def test_a_client_gone_silent_ends_a_synch_match_as_rcssserver_does() -> N
     # cycle's think timeout; rcssserver exits after more than 20 such cycles in a row
     world = World(ServerParams(half_time=300, kick_off_wait=2))
     server = PitchServer(world, port=0, fast=True, think_timeout=0.02, give_up_s=0.3)
-    await server.start()
-    task = asyncio.ensure_future(server.run())
-    players = [_Player(server.port, team) for team in ("Alpha", "Beta")]
-    plays = [asyncio.ensure_future(p.play(10**6)) for p in players]
+    task, players, plays = await _pair_joined(server)
     try:
-        for p in players:
-            p.join()
         await until(lambda: world.time > 5, 10.0, "no kick-off")
         players[1].dead = True  # Beta stops answering, and says nothing
         summary = await asyncio.wait_for(asyncio.shield(task), 30.0)
