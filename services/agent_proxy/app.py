@@ -231,6 +231,7 @@ def _retrieval(settings: ProxySettings) -> Retrieval:
         weights=parse_weights_option(settings.weights),
         reuse=settings.reuse,
         vote=settings.vote,
+        neck=settings.neck,
     )
 
 

@@ -67,6 +67,7 @@ class Retrieval:
     weights: str | list[float] | None = None
     reuse: str = "adapted"  # or "verbatim": the service's `reuse` setting
     vote: str = "ranked"  # or "majority": the service's `vote` setting
+    neck: str = "verbatim"  # or "aimed": the service's `neck` setting
 
     @classmethod
     def connect(
@@ -78,6 +79,7 @@ class Retrieval:
         weights: str | list[float] | None = None,
         reuse: str = "adapted",
         vote: str = "ranked",
+        neck: str = "verbatim",
     ) -> Retrieval:
         headers = {"Authorization": f"Bearer {token}"} if token else {}
         # httpx's interface on a lean transport: its default one cost ~2 ms of CPU a request,
@@ -85,7 +87,7 @@ class Retrieval:
         http = httpx.AsyncClient(
             base_url=url.rstrip("/"), headers=headers, timeout=5.0, transport=KeepAliveTransport()
         )
-        return cls(http, k, weights, reuse, vote)
+        return cls(http, k, weights, reuse, vote, neck)
 
     async def warm(self) -> bool:
         """Open a keep-alive connection (and load what the first request loads) before the
@@ -124,7 +126,7 @@ class Retrieval:
         and the extras to send beside it (bounded, module text)."""
         body: dict[str, Any] = {
             "case_base": case_base, "see": see, "team": team, "k": self.k, "reuse": self.reuse,
-            "vote": self.vote,
+            "vote": self.vote, "neck": self.neck,
         }  # fmt: skip
         if side is not None:
             body["side"] = side

@@ -15,7 +15,7 @@ from pydantic_settings import BaseSettings, SettingsConfigDict
 from services.agent_proxy.relay import PeerLimits
 from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Vote
+from understudy.reuse.selection import NeckReuse, Vote
 
 __all__ = ["PACE_PATTERN", "ProxySettings", "parse_addr"]
 
@@ -105,6 +105,10 @@ class ProxySettings(BaseSettings):
     vote: Vote = Field(
         default=Vote.RANKED,
         description="how the k neighbours vote: ranked, or majority (the paper)",
+    )
+    neck: NeckReuse = Field(
+        default=NeckReuse.VERBATIM,
+        description="a reused turn_neck: verbatim, or aimed at the head angle the case's ended at",
     )
     stats: Path | None = Field(default=None, description="the JSON stats go here at the end")
     report_every_s: float = Field(default=10.0, gt=0)

@@ -23,7 +23,7 @@ from understudy.cases.context import REMEMBERED, CaseContext
 from understudy.retrieve.similarity import Matching, PairCost
 from understudy.retrieve.weights import FEATURES, TYPE_LABELS, WEIGHT_LABELS
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Selection, Vote
+from understudy.reuse.selection import NeckReuse, Selection, Vote
 from understudy.soccer.field import FLAGS, GOALS, LINES
 from understudy.soccer.scene import ObjectType, Scene, SeenObject
 
@@ -375,6 +375,13 @@ class _Settings(RequestBody):
         strict=False,
         description="`adapted`: each parameter carried over relative to the scene attribute it"
         " follows (learned of the case base); `verbatim`: the neighbour's numbers (the paper)",
+    )
+    neck: NeckReuse = Field(
+        NeckReuse.VERBATIM,
+        strict=False,
+        description="under adapted reuse, the `turn_neck` of the `extras`: `verbatim`, the turn"
+        " the reused case sent; `aimed`, the turn that reaches the head angle the case's turn"
+        " ended at (from the query's `context.body.head_angle`)",
     )
 
     @field_validator("weights")

@@ -13,7 +13,14 @@ option in ALIASES becomes what it stands for.
 
 from __future__ import annotations
 
-__all__ = ["ALIASES", "MULTI_VALUE", "PRESENCE_HELP", "expand_aliases", "expand_multi_value"]
+__all__ = [
+    "ALIASES",
+    "MULTI_VALUE",
+    "NECK_HELP",
+    "PRESENCE_HELP",
+    "expand_aliases",
+    "expand_multi_value",
+]
 
 MULTI_VALUE = frozenset({"--train", "--test"})
 
@@ -23,6 +30,11 @@ ALIASES = {"--no-presence": ("--presence", "none")}
 PRESENCE_HELP = (
     "cases that differ from the query in seeing the ball or a goal rank last: all, at_ball (the "
     "goals count only with the ball within kicking reach) or none (--no-presence)"
+)
+
+NECK_HELP = (
+    "a reused answer's turn_neck: verbatim (the turn as the case sent it), or aimed (the turn to "
+    "the head angle the case's turn ended at)"
 )
 
 

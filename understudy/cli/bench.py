@@ -15,13 +15,13 @@ from rich.console import Console
 from rich.table import Table
 
 from understudy.cases.pairing import Pairing
-from understudy.cli.argv import PRESENCE_HELP
+from understudy.cli.argv import NECK_HELP, PRESENCE_HELP
 from understudy.cli.progress import progress
 from understudy.play.live import LatePolicy
 from understudy.retrieve.similarity import Matching, PairCost, Presence, Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Vote
+from understudy.reuse.selection import NeckReuse, Vote
 
 app = typer.Typer(help="Benchmarks (figures, never assertions).", no_args_is_help=True)
 
@@ -505,6 +505,7 @@ def dagger(
         help="the pitch's wait for every (done), seconds; the imitators' synch budget follows"
         " it (Pyrus2D needs rcssserver's 1.25)",
     ),
+    neck: NeckReuse = typer.Option(NeckReuse.VERBATIM, help=NECK_HELP),
     as_json: bool = typer.Option(False, "--json", help="print only the JSON result"),
     out: Path | None = typer.Option(None, help="write the JSON result here"),
 ) -> None:
@@ -533,6 +534,7 @@ def dagger(
             *(["--goalie"] if goalie else []),
             *("--version", str(version)),
             *(["--synch-budget-ms", str(1000 * think_timeout)] if think_timeout else []),
+            *("--neck", str(neck)),
         ],
         think_timeout=think_timeout,
         log=_progress(as_json),

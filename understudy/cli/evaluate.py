@@ -11,7 +11,7 @@ from rich.progress import Progress
 from rich.table import Table
 
 from understudy.cases.pairing import Pairing
-from understudy.cli.argv import PRESENCE_HELP
+from understudy.cli.argv import NECK_HELP, PRESENCE_HELP
 from understudy.cli.weights import resolve_weights
 from understudy.evaluate.offline import (
     PAPER_ACTIONS,
@@ -24,7 +24,7 @@ from understudy.evaluate.offline import (
 )
 from understudy.retrieve.similarity import Form, Matching, PairCost, Presence, Similarity
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Selection, Vote
+from understudy.reuse.selection import NeckReuse, Selection, Vote
 
 __all__ = ["ActionsOpt", "PairingOpt", "evaluate_command", "parse_actions"]
 
@@ -82,6 +82,7 @@ def evaluate_command(
     ),
     actions: str = ActionsOpt,
     pairing: Pairing = PairingOpt,
+    neck: NeckReuse = typer.Option(NeckReuse.VERBATIM, help=NECK_HELP),
     seed: int = typer.Option(0, help="sampling seed"),
     cv: bool = typer.Option(False, "--cv", help="leave-one-log-out over all given logs"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object"),
@@ -106,6 +107,7 @@ def evaluate_command(
             reuse=reuse,
             actions=parse_actions(actions),
             pairing=pairing,
+            neck=neck,
             seed=seed,
         )
     except ValueError as e:
@@ -167,11 +169,15 @@ def _print(result: Evaluation | CrossValidation) -> None:
         console.print(
             f"answers: body kind and every extra kind right in {result.answers.exact:.4f}"
         )
-        extras = Table("beside the body command", "precision", "recall", "F1", "support")
+        extras = Table(
+            "beside the body command", "precision", "recall", "F1", "support", "effect agrees"
+        )
         for kind, s in result.answers.extras.items():
+            agreed = result.answers.agreement.get(kind)
             extras.add_row(
-                kind, f"{s.precision:.3f}", f"{s.recall:.3f}", f"{s.f1:.3f}", str(s.support)
-            )
+                kind, f"{s.precision:.3f}", f"{s.recall:.3f}", f"{s.f1:.3f}", str(s.support),
+                "" if agreed is None else f"{agreed:.3f}",
+            )  # fmt: skip
         console.print(extras)
     for rule in result.adaptation.rules:
         console.print(f"adapts: {rule.describe()}")

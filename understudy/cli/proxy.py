@@ -8,9 +8,10 @@ from typing import Any
 
 import typer
 
+from understudy.cli.argv import NECK_HELP
 from understudy.play.live import LatePolicy
 from understudy.reuse.adaptation import Reuse
-from understudy.reuse.selection import Vote
+from understudy.reuse.selection import NeckReuse, Vote
 
 app = typer.Typer(
     help="Record, shadow or play in a running match (the agent proxy).", no_args_is_help=True
@@ -34,6 +35,7 @@ VoteOption = typer.Option(
     "--vote",
     help="how the k neighbours' kinds count: by rank (nearer more), or majority (the paper)",
 )
+NeckOption = typer.Option(NeckReuse.VERBATIM, "--neck", help=NECK_HELP)
 Stats = typer.Option(None, "--stats", help="write the JSON stats here at the end")
 Every = typer.Option(10.0, "--report-every", help="seconds between progress lines")
 ClientTimeout = typer.Option(30.0, "--client-timeout", help="a silent client's session closes")
@@ -79,6 +81,7 @@ def shadow(
     k: int = K,
     reuse: Reuse = ReuseOption,
     vote: Vote = VoteOption,
+    neck: NeckReuse = NeckOption,
     actions: str = typer.Option("kick,dash,turn", "--actions", help="the command kinds scored"),
     stats: Path | None = Stats,
     report_every: float = Every,
@@ -97,6 +100,7 @@ def shadow(
         k=k,
         reuse=reuse,
         vote=vote,
+        neck=neck,
         actions=actions,
         stats=stats,
         report_every_s=report_every,
@@ -124,6 +128,7 @@ def play(
     k: int = K,
     reuse: Reuse = ReuseOption,
     vote: Vote = VoteOption,
+    neck: NeckReuse = NeckOption,
     moves_from: str | None = typer.Option(
         None,
         "--moves-from",
@@ -190,6 +195,7 @@ def play(
         k=k,
         reuse=reuse,
         vote=vote,
+        neck=neck,
         moves_from=moves_from,
         log_dir=log_dir,
         margin_ms=margin_ms,

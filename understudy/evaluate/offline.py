@@ -25,7 +25,15 @@ from understudy.retrieve.similarity import Similarity
 from understudy.retrieve.weights import Weights
 from understudy.reuse.adaptation import Adaptation, CaseAttributes, Reuse
 from understudy.reuse.agreement import agree
-from understudy.reuse.selection import Selection, Vote, answer_case, select_action
+from understudy.reuse.selection import (
+    NeckReuse,
+    Selection,
+    Vote,
+    adapt_extras,
+    answer_case,
+    head_aim,
+    select_action,
+)
 
 __all__ = [
     "PAPER_ACTIONS",
@@ -58,6 +66,7 @@ class EvaluationSettings:
     reuse: Reuse = Reuse.ADAPTED
     actions: tuple[str, ...] | None = PAPER_ACTIONS
     pairing: Pairing = Pairing.EACH_COMMAND
+    neck: NeckReuse = NeckReuse.VERBATIM  # how a reused answer's turn_neck is carried over
     seed: int = 0
 
 
@@ -67,6 +76,9 @@ class AnswerScore:
 
     extras: dict[str, ActionScore]  # per extra kind: its presence in the answer predicted
     exact: float  # the share of answers whose body kind and set of extra kinds are both right
+    # per extra kind, the share of the answers holding one whose predicted answer holds one of
+    # the same effect (`agree`; a turn_neck by the head angle it ends at)
+    agreement: dict[str, float] = field(default_factory=dict)
 
     @classmethod
     def of(
@@ -82,16 +94,48 @@ class AnswerScore:
             q.action.kind == p.kind and a == g
             for q, p, a, g in zip(queries, predicted, actual, guessed, strict=True)
         )
-        return cls(score_presence(actual, guessed), hits / len(queries) if queries else 0.0)
+        agreed: dict[str, list[bool]] = {}
+        for q, e in zip(queries, extras, strict=True):
+            head = _head(q)
+            mine = {c.kind: c for c in e}
+            for c in q.extras:
+                p = mine.get(c.kind)
+                agreed.setdefault(c.kind, []).append(
+                    p is not None and agree(_effect(p, head), _effect(c, head))
+                )
+        return cls(
+            score_presence(actual, guessed),
+            hits / len(queries) if queries else 0.0,
+            {k: sum(v) / len(v) for k, v in sorted(agreed.items())},
+        )
 
     def to_json(self) -> dict[str, object]:
         return {
             "exact": self.exact,
             "extras": {
-                k: {"precision": v.precision, "recall": v.recall, "f1": v.f1, "support": v.support}
+                k: {
+                    "precision": v.precision,
+                    "recall": v.recall,
+                    "f1": v.f1,
+                    "support": v.support,
+                    "agreement": self.agreement.get(k),
+                }
                 for k, v in self.extras.items()
             },
         }
+
+
+def _head(case: Case) -> float | None:
+    body = None if case.context is None else case.context.body
+    return None if body is None else body.head_angle
+
+
+def _effect(c: Command, head: float | None) -> Command:
+    """A turn_neck as the head angle it ends at (from `head`, where known): turns from other
+    head angles that end at one angle have one effect."""
+    if c.kind != "turn_neck" or head is None or not c.numbers:
+        return c
+    return Command("turn_neck", (head_aim(c.numbers[0], head),))
 
 
 @dataclass(frozen=True)
@@ -187,15 +231,21 @@ def _predictions(
 
 
 def predict_extras(
-    base: Sequence[Case], predicted: Sequence[tuple[Command, list[Neighbour]]]
+    base: Sequence[Case],
+    predicted: Sequence[tuple[Command, list[Neighbour]]],
+    queries: Sequence[Case],
+    neck: NeckReuse = NeckReuse.VERBATIM,
 ) -> list[tuple[Command, ...]]:
     """The extras (`Case.extras`) reused with each predicted body command: those of the nearest
-    neighbour of the predicted kind, the case whose answer the imitator would send."""
+    neighbour of the predicted kind, the case whose answer the imitator would send, carried
+    over to the query as `adapt_extras` does under `neck`."""
     actions = [c.action for c in base]
     out = []
-    for command, nb in predicted:
+    for q, (command, nb) in zip(queries, predicted, strict=True):
         i = answer_case(nb, actions, command)
-        out.append(() if i is None else base[i].extras)
+        out.append(
+            () if i is None else adapt_extras(base[i].extras, _head(base[i]), _head(q), neck)
+        )
     return out
 
 
@@ -252,7 +302,9 @@ def evaluate(
     agreement, by_kind = parameter_agreement(truth, predicted)
     answers = None
     if settings.pairing is Pairing.ANSWER:
-        answers = AnswerScore.of(queries, predicted, predict_extras(base, chosen))
+        answers = AnswerScore.of(
+            queries, predicted, predict_extras(base, chosen, queries, settings.neck)
+        )
     return Evaluation(
         metrics, len(base), len(queries), weights,
         parameter_agreement=agreement, parameter_agreement_by_kind=by_kind,

@@ -28,10 +28,12 @@ from understudy.reuse.adaptation import Adapter
 __all__ = [
     "MAX_NECK_ANGLE",
     "MIN_NECK_ANGLE",
+    "NeckReuse",
     "Selection",
     "Vote",
     "adapt_extras",
     "answer_case",
+    "head_aim",
     "select_action",
     "vote_weights",
 ]
@@ -155,19 +157,41 @@ MAX_NECK_ANGLE: Final = 90.0
 """rcssserver's `minneckang` and `maxneckang`: the head angle's range, relative to the body."""
 
 
+class NeckReuse(StrEnum):
+    """How a reused answer's `turn_neck` is carried over to the query."""
+
+    # the relative turn as the case sent it: Pyrus2D holds its neck (turn_neck 0) in 60 % of its
+    # answers, and a hold reused is a hold; held out at eleven a side the verbatim turn reaches
+    # the original's head angle within 10° in 61-63 % of answers, the aimed one in 43-45 %
+    VERBATIM = "verbatim"
+    AIMED = "aimed"  # the head angle the case's turn aimed at, less the query's head angle
+
+
+def head_aim(turn: float, head: float) -> float:
+    """The head angle a `turn_neck` of `turn` from `head` ends at: the neck's range bounds it.
+
+    >>> head_aim(30.0, 80.0), head_aim(-20.0, 10.0)
+    (90.0, -10.0)
+    """
+    return min(MAX_NECK_ANGLE, max(MIN_NECK_ANGLE, head + turn))
+
+
 def adapt_extras(
-    extras: Sequence[Command], case_head: float | None, query_head: float | None
+    extras: Sequence[Command],
+    case_head: float | None,
+    query_head: float | None,
+    neck: NeckReuse = NeckReuse.VERBATIM,
 ) -> tuple[Command, ...]:
-    """The extras with a `turn_neck` carried over as the head angle it aimed at: the case's
-    head angle plus its turn, within the neck's range, less the query's head angle. A
-    turn_neck is relative, so the case's own moment, reused as it is, walks the neck to its
-    stops. Unchanged where either head angle is not known."""
-    if case_head is None or query_head is None:
+    """The extras as reused for the query: verbatim, or (`NeckReuse.AIMED`) with a
+    `turn_neck` carried over as the head angle it aimed at, the case's head angle plus its
+    turn within the neck's range, less the query's head angle (unchanged where either head
+    angle is not known)."""
+    if neck is NeckReuse.VERBATIM or case_head is None or query_head is None:
         return tuple(extras)
     out = []
     for c in extras:
         if c.kind == "turn_neck" and c.numbers:
-            aim = min(MAX_NECK_ANGLE, max(MIN_NECK_ANGLE, case_head + c.numbers[0]))
+            aim = head_aim(c.numbers[0], case_head)
             c = Command("turn_neck", (round(aim - query_head, 2),))
         out.append(c)
     return tuple(out)

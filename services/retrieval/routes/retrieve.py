@@ -156,15 +156,15 @@ def _extras(
     s: _Settings,
     context: CaseContext | None,
 ) -> tuple[Command, ...]:
-    """The reused case's extras; under adapted reuse a turn_neck aims at the head angle the
-    case's did (`adapt_extras`)."""
+    """The reused case's extras, carried over as `s.neck` says under adapted reuse
+    (`adapt_extras`)."""
     i = answer_case(neighbours, loaded.index.actions, action)
     if i is None or not loaded.extras[i]:
         return ()
     if s.reuse is not Reuse.ADAPTED:
         return loaded.extras[i]
     head = None if context is None or context.body is None else context.body.head_angle
-    return adapt_extras(loaded.extras[i], loaded.head_angles[i], head)
+    return adapt_extras(loaded.extras[i], loaded.head_angles[i], head, s.neck)
 
 
 def _answer(

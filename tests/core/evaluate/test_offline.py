@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from understudy.cases.case import Case
 from understudy.evaluate.offline import (
     EvaluationSettings,
     cross_validate,
@@ -17,6 +18,7 @@ from understudy.evaluate.offline import (
 from understudy.learn.expert import expert_agents, expert_entry, expert_weights
 from understudy.retrieve.weights import TYPE_LABELS, Weights
 from understudy.reuse.adaptation import Reuse
+from understudy.reuse.selection import NeckReuse
 
 
 @pytest.fixture
@@ -175,3 +177,37 @@ def test_answers_are_scored_by_body_command_and_by_each_extra(tmp_path: Path) ->
         EvaluationSettings(base_size=None, test_size=None, actions=None),
     )
     assert plain.answers is None and "answers" not in plain.to_json()
+
+
+def test_each_extra_is_scored_by_its_effect_and_a_neck_by_the_head_angle_it_reaches(
+    tmp_path: Path,
+) -> None:
+    from understudy.cases.pairing import Pairing
+
+    def log(name: str, head: float, view: str) -> Path:
+        lines = ["(init P (version 18))", "(init l 2 before_kick_off)"]
+        for t in range(3):
+            lines.append(f"(sense_body {t} (view_mode high normal) (head_angle {head}))")
+            lines.append(f"(see {t} ((b) {10 + t} 0) ((g r) 40 0))")
+            lines.append(f"(dash 80)(turn_neck 0)(change_view {view})")
+        p = tmp_path / name
+        p.write_text("\n".join(lines) + "\n")
+        return p
+
+    def load(p: Path) -> list[Case]:
+        return load_cases([p], actions=None, pairing=Pairing.ANSWER)[0]
+
+    train, test = load(log("a.lsf", 30.0, "wide")), load(log("b.lsf", -20.0, "normal"))
+    by_neck = {}
+    for neck in NeckReuse:
+        settings = EvaluationSettings(
+            base_size=None, test_size=None, actions=None, pairing=Pairing.ANSWER, neck=neck
+        )
+        answers = evaluate(train, test, Weights.equal(), settings).answers
+        assert answers is not None
+        # every answer holds a change_view, but of another width
+        assert answers.extras["change_view"].f1 == 1.0 and answers.agreement["change_view"] == 0
+        by_neck[neck] = answers.agreement["turn_neck"]
+    # the original held its head at -20; the case's hold, reused as it was, holds it there too,
+    # where aimed at the case's head angle (30) it turns the head away
+    assert by_neck == {NeckReuse.VERBATIM: 1.0, NeckReuse.AIMED: 0.0}

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 from understudy.protocol import Command
 from understudy.retrieve.knn import Neighbour
 from understudy.reuse.selection import (
+    NeckReuse,
     Selection,
     Vote,
     adapt_extras,
@@ -51,15 +52,23 @@ def test_the_extras_are_the_nearest_case_of_the_chosen_kind() -> None:
     assert answer_case([], actions, Command("turn", (12.0,))) is None
 
 
-def test_a_turn_neck_aims_where_the_case_looked() -> None:
+def test_an_aimed_turn_neck_aims_where_the_case_looked() -> None:
     neck, view = Command("turn_neck", (40.0,)), Command("change_view", ("wide",))
+    aimed = NeckReuse.AIMED
     # the case's head at 30 turned 40 to look at 70; a head at -20 turns 90 to look there too
-    assert adapt_extras([neck, view], 30.0, -20.0) == (Command("turn_neck", (90.0,)), view)
+    assert adapt_extras([neck, view], 30.0, -20.0, aimed) == (Command("turn_neck", (90.0,)), view)
     # past the neck's stop (90) it aims at the stop
-    assert adapt_extras([neck], 80.0, 0.0) == (Command("turn_neck", (90.0,)),)
+    assert adapt_extras([neck], 80.0, 0.0, aimed) == (Command("turn_neck", (90.0,)),)
     # a head angle not known: the case's moment as it is
-    assert adapt_extras([neck, view], None, 10.0) == (neck, view)
-    assert adapt_extras([neck], 30.0, None) == (neck,)
+    assert adapt_extras([neck, view], None, 10.0, aimed) == (neck, view)
+    assert adapt_extras([neck], 30.0, None, aimed) == (neck,)
+
+
+def test_a_turn_neck_is_reused_verbatim_by_default() -> None:
+    hold, view = Command("turn_neck", (0.0,)), Command("change_view", ("wide",))
+    # a hold stays a hold whatever the two heads: aimed, it would turn the head to the case's
+    assert adapt_extras([hold, view], 30.0, -20.0) == (hold, view)
+    assert adapt_extras([hold], 30.0, -20.0, NeckReuse.AIMED) == (Command("turn_neck", (50.0,)),)
 
 
 def test_the_nearer_cell_outvotes_a_more_populous_farther_one() -> None:

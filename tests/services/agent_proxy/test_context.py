@@ -78,3 +78,17 @@ async def test_the_shadow_sends_each_see_the_context_a_case_gets() -> None:
     pairs = [(got, want) for got, want in zip(recorder.contexts, expected, strict=True) if want]
     assert len(pairs) > 100
     assert all(got == want for got, want in pairs)
+
+
+async def test_the_query_names_how_the_neck_is_reused() -> None:
+    bodies: list[dict[str, Any]] = []
+
+    def answer(request: httpx.Request) -> httpx.Response:
+        bodies.append(json.loads(request.content))
+        return httpx.Response(200, json={"action": {"command": "(dash 50)"}})
+
+    http = httpx.AsyncClient(base_url="http://x", transport=httpx.MockTransport(answer))
+    for r in (Retrieval(http), Retrieval(http, neck="aimed")):
+        await r.answer("k", "(see 0 ((b) 1 0))", "A", "l", 1.0)
+    await http.aclose()
+    assert [b["neck"] for b in bodies] == ["verbatim", "aimed"]

@@ -336,7 +336,7 @@ async def test_answers_return_the_extras_of_the_reused_case(
     assert r.status_code == 200 and r.json()["extras"] == []
 
 
-async def test_adapted_reuse_aims_a_turn_neck_where_the_case_looked(
+async def test_a_turn_neck_is_reused_as_sent_or_aimed_where_the_case_looked(
     client: httpx.AsyncClient, loaded: Headers, tmp_path: Path
 ) -> None:
     log = tmp_path / "Pyrus_2.lsf"
@@ -357,11 +357,13 @@ async def test_adapted_reuse_aims_a_turn_neck_where_the_case_looked(
         assert r.status_code == 200, r.text
         return list(r.json()["extras"])
 
-    # the case's head at 30 turned 40, to 70; a head at -20 turns 90 to look there too
-    assert await extras(context=head) == ["(turn_neck 90.0)", "(change_view wide)"]
+    as_sent = ["(turn_neck 40.0)", "(change_view wide)"]
+    # by default the turn as the case sent it
+    assert await extras(context=head) == as_sent
+    # aimed: the case's head at 30 turned 40, to 70; a head at -20 turns 90 to look there too
+    assert await extras(context=head, neck="aimed") == ["(turn_neck 90.0)", "(change_view wide)"]
     # verbatim reuse, or no head angle known: the case's moment as it is
-    assert await extras(context=head, reuse="verbatim") == [
-        "(turn_neck 40.0)",
-        "(change_view wide)",
-    ]
-    assert await extras() == ["(turn_neck 40.0)", "(change_view wide)"]
+    assert await extras(context=head, neck="aimed", reuse="verbatim") == as_sent
+    assert await extras(neck="aimed") == as_sent
+    r = await client.post("/retrieve", headers=loaded, json={**q, "neck": "sideways"})
+    assert r.status_code == 422 and "neck" in r.text
