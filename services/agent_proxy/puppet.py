@@ -60,6 +60,7 @@ __all__ = ["MAX_HELD", "Puppet", "builtin", "check_template"]
 
 Addr = tuple[str, int]
 MAX_HELD: Final = 2000
+EXIT_POLL_S: Final = 0.05  # how often a wait for the puppet's (done) looks whether it still runs
 _FIELDS: Final = frozenset({"host", "port", "team", "unum"})
 
 
@@ -204,10 +205,25 @@ class Puppet(asyncio.DatagramProtocol):
             self._writer.write(text)
 
     async def answered(self, timeout: float) -> None:
-        """Until the puppet's `(done)` for the latest `(think)` (at most `timeout` s)."""
-        if self._peer is not None and not self._done.is_set() and timeout > 0:
+        """Until the puppet's `(done)` for the latest `(think)` (at most `timeout` s), or until
+        its program has exited: a dead puppet (a Pyrus2D player dies of its own bugs now and
+        then) would otherwise cost every later cycle of a synch match the whole wait."""
+        deadline = time.monotonic() + timeout
+        while self._peer is not None and not self._done.is_set() and not self._exited():
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return
             with contextlib.suppress(TimeoutError):
-                await asyncio.wait_for(self._done.wait(), timeout)
+                # in slices, to notice the program's exit while it is awaited
+                await asyncio.wait_for(self._done.wait(), min(left, EXIT_POLL_S))
+
+    def _exited(self) -> bool:
+        """The program has exited (said once in `error`)."""
+        if self.proc is None or self.proc.poll() is None:
+            return False
+        if self.error is None:
+            self.error = f"the puppet exited with {self.proc.returncode} during the match"
+        return True
 
     def _send(self, data: bytes) -> None:
         t = self._transport

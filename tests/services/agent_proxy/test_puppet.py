@@ -213,3 +213,36 @@ async def test_a_flooding_puppet_costs_counting_only(tmp_path: Path) -> None:
     finally:
         await puppet.stop()
     assert puppet.proc is not None and not alive(puppet.proc.pid)
+
+
+DIES_AT_THINK = """
+import socket, sys
+s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+s.sendto(b"(init A (version 9))", (sys.argv[1], int(sys.argv[2])))
+while b"think" not in s.recv(65536):
+    pass
+sys.exit(3)  # dies without its (done)
+"""
+
+
+async def test_a_puppet_that_died_is_not_waited_for(tmp_path: Path) -> None:
+    """In synch mode the imitator waits for its puppet's (done); once the program has exited,
+    it no longer does, and the stats say so."""
+    script = tmp_path / "dies.py"
+    script.write_text(DIES_AT_THINK)
+    puppet = Puppet(f"{shlex.quote(sys.executable)} {script} {{host}} {{port}}", team="A", unum=1)
+    init = Command("init", ("A", 9.0, False))
+    try:
+        assert await puppet.start(timeout=60), puppet.error
+        puppet.server_message(
+            b"(init l 1 before_kick_off)", "(init l 1 before_kick_off)", "init", init
+        )
+        puppet.server_message(b"(think)", "(think)", "think", init)
+        # without the exit noticed this waits the whole hour
+        await asyncio.wait_for(puppet.answered(3600.0), 120)
+        assert puppet.error == "the puppet exited with 3 during the match"
+        # and every later cycle goes on at once
+        puppet.server_message(b"(think)", "(think)", "think", init)
+        await asyncio.wait_for(puppet.answered(3600.0), 120)
+    finally:
+        await puppet.stop()
