@@ -83,15 +83,17 @@ def start_bound(
     stderr: int | IO[Any] | None,
     env: Mapping[str, str] | None = None,
     cwd: Path | None = None,
+    stdin: int | IO[Any] | None = subprocess.DEVNULL,
 ) -> subprocess.Popen[bytes]:
     """Start `args` (no shell) in its own process group, killed (SIGKILL) by the kernel when
     this process dies, however it dies (Linux's PR_SET_PDEATHSIG). A program that forks keeps
     its children in the group, which `stop_group` stops; only the one started is bound to us.
     The kernel binds it to the calling thread: call this from one that lives as long as the
-    child (the event loop's). `env`: its environment (default: ours); `cwd`: its folder."""
+    child (the event loop's). `env`: its environment (default: ours); `cwd`: its folder;
+    `stdin`: nothing, or a pipe for `release`."""
     return subprocess.Popen(
         args,
-        stdin=subprocess.DEVNULL,
+        stdin=stdin,
         stdout=stdout,
         stderr=stderr,
         env=env,
@@ -150,7 +152,8 @@ def running_server(
     # a file, not a pipe: a pipe nobody reads while the server runs would block the server
     # once its warnings filled it
     with tempfile.TemporaryFile("w+") as err:
-        proc = subprocess.Popen(
+        # bound: a benchmark killed in its midst leaves no server behind
+        proc = start_bound(
             [
                 sys.executable,
                 "-m",
@@ -169,7 +172,6 @@ def running_server(
             env={**os.environ, **(env or {}), "UNDERSTUDY_ADMIN_TOKEN": admin_token},
             stdout=subprocess.DEVNULL,
             stderr=err,
-            text=True,
         )
         on_start(proc.pid)
         url = f"http://127.0.0.1:{port}"

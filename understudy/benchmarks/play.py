@@ -29,7 +29,7 @@ from typing import Any, Final
 import httpx
 
 from services.agent_proxy.puppet import builtin
-from services.processes import release
+from services.processes import release, start_bound
 from understudy.benchmarks.servers import PitchServer, RcssServer, ServerFactory
 from understudy.benchmarks.servers import understudy_args as _cli
 from understudy.benchmarks.wakeup import WakeupProbe
@@ -144,7 +144,7 @@ def _krislets(
     Their stderr goes to `log_dir/<team>.err`, where they say when all have joined."""
     log_dir.mkdir(parents=True, exist_ok=True)
     with (log_dir / f"{team}.err").open("w") as err:
-        return subprocess.Popen(
+        return start_bound(
             _cli(
                 "agent",
                 "krislet",
@@ -164,7 +164,7 @@ def _krislets(
             stdin=subprocess.PIPE if hold else subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=err,
-        )
+        )  # bound, as every process of a bench: a bench killed in its midst leaves none
 
 
 def _mix(players: list[dict[str, Any]], team: str) -> dict[str, int]:
@@ -404,7 +404,7 @@ def _imitation_match(
         # a long match's reports and warnings filled it
         play_err = (tmp / "play.err").open("w")
         play = kids.add(
-            subprocess.Popen(
+            start_bound(
                 _cli(
                     "proxy",
                     "play",

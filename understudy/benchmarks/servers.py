@@ -131,11 +131,11 @@ class PitchServer:
     _proc: subprocess.Popen[bytes] | None = field(default=None, init=False, repr=False)
 
     def __enter__(self) -> PitchServer:
-        from services.processes import free_port
+        from services.processes import free_port, start_bound
 
         self.folder.mkdir(parents=True, exist_ok=True)
         self.port = free_port()
-        self._proc = subprocess.Popen(
+        self._proc = start_bound(
             [
                 *understudy_args("pitch", "--port", str(self.port), "--players", str(self.players)),
                 *("--cycles", str(self.cycles), "--summary", str(self._summary_path)),

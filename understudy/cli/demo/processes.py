@@ -17,6 +17,7 @@ from typing import Any
 import httpx
 
 import understudy
+from services.processes import start_bound
 
 __all__ = ["DemoFailed", "Proc", "Processes", "json_out", "wait_exit"]
 
@@ -66,14 +67,13 @@ class Processes:
         log, out = self.folder / f"{name}.log", self.folder / f"{name}.out"
         path = os.pathsep.join(p for p in (str(ROOT), os.environ.get("PYTHONPATH")) if p)
         with open(log, "wb") as err, open(out, "wb") as std:
-            popen = subprocess.Popen(
+            popen = start_bound(
                 [sys.executable, "-m", "understudy.cli.main", *args],
                 stdin=subprocess.PIPE if stdin else subprocess.DEVNULL,
                 stdout=std,
                 stderr=err,
                 env={**os.environ, **(env or {}), "PYTHONPATH": path},
-                start_new_session=True,
-            )  # Ctrl-C reaches the demo, which stops them in order
+            )  # Ctrl-C reaches the demo, which stops them in order; if it dies, the kernel does
         p = Proc(name, popen, log, out)
         self.started.append(p)
         return p
