@@ -35,7 +35,7 @@ from services.agent_proxy.relay import PeerCounts, RecordProxy
 from services.agent_proxy.retrieval import Retrieval, parse_weights_option
 from services.agent_proxy.settings import ProxySettings, parse_addr
 from services.agent_proxy.shadow import Shadow
-from understudy.cases.pace import log_pace
+from understudy.cases.pace import Pace, log_pace
 from understudy.play.agents.runner import JOINED
 from understudy.play.fidelity import LiveFidelity
 from understudy.play.live import Moves, formation_move, original_moves
@@ -92,7 +92,7 @@ def _puppet(settings: ProxySettings, unum: int) -> Puppet | None:
 
 
 def planner(
-    settings: ProxySettings, say: Say = _say, paces: Mapping[str, int] | None = None
+    settings: ProxySettings, say: Say = _say, paces: Mapping[str, Pace] | None = None
 ) -> Callable[[int], PlayerPlan]:
     """Each player's case base, moves and pace, from its uniform number (each worked out
     once): the moves its `--moves-from` log shows (`original_moves`), else its formation
@@ -106,7 +106,7 @@ def planner(
     def plan(unum: int) -> PlayerPlan:
         moves = None
         case_base = name(settings.team, unum)
-        pace = 1 if auto else int(settings.pace)
+        pace = Pace(every=1 if auto else int(settings.pace))
         source = "no log: every see"
         if auto and paces is not None and case_base in paces:
             pace, source = paces[case_base], f"case base {case_base}'s logs"
@@ -115,27 +115,28 @@ def planner(
             if path.exists():
                 moves = original_moves(path)
                 if auto:
-                    pace, source = log_pace([path]).every, str(path)
+                    pace, source = log_pace([path]), str(path)
             if moves is None:
                 say(f"no move in {path}; player {unum} takes its formation position")
         if auto:
-            say(f"player {unum} keeps a pace of {pace} cycle(s), learned from {source}")
-        return PlayerPlan(case_base, moves or Moves(formation_move(unum)), pace)
+            steady = " (steady: its latest see again if no new one came)" if pace.steady else ""
+            say(f"player {unum} keeps a pace of {pace.every} cycle(s){steady}, from {source}")
+        return PlayerPlan(case_base, moves or Moves(formation_move(unum)), pace.every, pace.steady)
 
     return plan
 
 
 async def case_base_paces(
     settings: ProxySettings, retrieval: Retrieval, unums: Iterable[int]
-) -> dict[str, int]:
+) -> dict[str, Pace]:
     """What the service says of the players' case bases' paces (`--pace auto` without a log);
     the ones it does not say are left out."""
     name = case_base_namer(settings.case_base)
     paces = {}
     for case_base in dict.fromkeys(name(settings.team, u) for u in unums):
-        every = await retrieval.pace(case_base)
-        if every is not None:
-            paces[case_base] = every
+        pace = await retrieval.pace(case_base)
+        if pace is not None:
+            paces[case_base] = pace
     return paces
 
 

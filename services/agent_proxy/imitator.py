@@ -87,6 +87,7 @@ class PlayerPlan:
     case_base: str
     moves: Moves
     pace: int = 1
+    steady: bool = False  # the original acts at its pace whether a new see came or not
 
 
 Planner = Callable[[int], PlayerPlan]
@@ -276,7 +277,7 @@ class Imitator(asyncio.DatagramProtocol):
                 self.side = msg.side
                 self.stats.unum = msg.unum
                 self.plan = self.planner(msg.unum)
-                self.pacer = Pacer(every=self.plan.pace)
+                self.pacer = Pacer(every=self.plan.pace, steady=self.plan.steady)
                 self.stats.pace = self.plan.pace
                 self.state.play_mode = msg.play_mode
                 self.joined.set()
@@ -316,7 +317,7 @@ class Imitator(asyncio.DatagramProtocol):
         self.stats.see_arrived(now, self.clock.into_cycle(now))
         see = self.puppet.fidelity.sees if self.puppet is not None else self.stats.sees
         self.stats.paced += self.pacer.held is not None  # a held see this one replaces
-        if self.pacer.see((text, see)) is None:
+        if self.pacer.see((text, see), self.clock.landing) is None:
             return  # held: answered at a cycle's start once the pace allows, unless replaced
         self._ask(text, see, now)
 
@@ -325,8 +326,10 @@ class Imitator(asyncio.DatagramProtocol):
         `(think)`, once the cycle's sees are in; in real time at the cycle's start, where no
         later see of the cycle is known to come (a see-driven original's every see, a timer's
         any moment)."""
+        again = self.pacer.held is None  # what comes is the latest see, answered again
         due = self.pacer.due(self.clock.landing)
         if due is not None and not self._over.is_set():
+            self.stats.again += again
             self._ask(due[0], due[1], now)
 
     def _ask(self, text: str, see: int, now: float) -> None:

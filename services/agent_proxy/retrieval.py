@@ -14,6 +14,7 @@ import httpx
 
 from services.keepalive import KeepAliveTransport
 from understudy.cases.context import CaseContext
+from understudy.cases.pace import Pace, stored_gaps
 from understudy.play.live import EXTRA_KINDS, MAX_ANSWER_BYTES, answer_commands
 from understudy.protocol import Command, ProtocolError, parse_command
 
@@ -102,15 +103,21 @@ class Retrieval:
     async def close(self) -> None:
         await self.http.aclose()
 
-    async def pace(self, case_base: str) -> int | None:
-        """The pace the case base's logs show (`GET /case-bases/{name}`: `pace.every`), or
-        None when the service does not say (down, no such case base, an older service)."""
+    async def pace(self, case_base: str) -> Pace | None:
+        """The pace the case base's logs show (`GET /case-bases/{name}`: `pace`, its `every`
+        and its gaps), or None when the service does not say (down, no such case base, an older
+        service)."""
         try:
             r = await self.http.get(f"/case-bases/{case_base}", timeout=5.0)
-            every = r.json()["pace"]["every"] if r.status_code == 200 else None
-        except (httpx.HTTPError, ValueError, KeyError, TypeError):
+            if r.status_code != 200:
+                return None
+            pace = r.json()["pace"]
+            every, gaps = pace["every"], stored_gaps([pace.get("gaps") or {}])
+        except (httpx.HTTPError, ValueError, KeyError, TypeError, AttributeError):
             return None
-        return every if isinstance(every, int) and 1 <= every <= MAX_PACE else None
+        if not isinstance(every, int) or not 1 <= every <= MAX_PACE:
+            return None
+        return Pace(tuple(sorted(gaps.items())), every)
 
     async def answer(
         self,

@@ -617,6 +617,12 @@ class PaceOut(BaseModel):
         " gaps were kept add none",
         examples=[{"1": 120, "2": 2400, "3": 60}],
     )
+    steady: bool = Field(
+        False,
+        description="the original keeps its pace in at least three gaps of four, as a timer"
+        " does: an imitator acts when its time comes, answering its latest see again if no new"
+        " one came (`proxy play --pace auto`)",
+    )
 
 
 class CaseBaseDetailOut(CaseBaseOut):

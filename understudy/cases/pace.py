@@ -13,6 +13,13 @@ it, are not counted. `Pace.every` is the gaps' lower quartile: the gap the origi
 least three times in four. That reads through a program's own timer drifting against the
 server's (a Java Krislet's 200 ms make a gap of 1 cycle in 3-16 % of its commands on the shared
 logs) while a see-driven player's alternating 1 and 2 stays at 1.
+
+An original is `steady` when it keeps its pace in three gaps of four, as a timer does (Krislet's
+2 cycles, Pyrus2D's every cycle: 90-100 % of their gaps) and a see-driven player does not (its
+1s and 2s at about half each). A steady original acts when its time comes whether or not a new
+see came since its last command: Pyrus2D, seeing every second cycle in protocol 18, acts in the
+cycles between on what it last saw (its world model), and the imitator answers its latest see
+again there (`understudy.play.live.Pacer`).
 """
 
 from __future__ import annotations
@@ -52,8 +59,22 @@ class Pace:
     def commands(self) -> int:
         return sum(n for _, n in self.gaps)
 
+    @property
+    def steady(self) -> bool:
+        """The original keeps its pace in at least three gaps of four, as a timer does.
+
+        >>> Pace(((1, 10), (2, 90)), 2).steady, Pace(((1, 50), (2, 50)), 1).steady
+        (True, False)
+        """
+        at = sum(n for g, n in self.gaps if g == self.every)
+        return self.commands > 0 and 4 * at >= 3 * self.commands
+
     def to_json(self) -> dict[str, object]:
-        return {"every": self.every, "gaps": gaps_json(Counter(dict(self.gaps)))}
+        return {
+            "every": self.every,
+            "steady": self.steady,
+            "gaps": gaps_json(Counter(dict(self.gaps))),
+        }
 
 
 @dataclass

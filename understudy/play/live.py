@@ -188,24 +188,36 @@ class Pacer(Generic[T]):
     with its puppet's). The ones a later see replaced go unanswered, as that original leaves
     them.
 
+    A `steady` original (`understudy.cases.pace.Pace.steady`: a timer's pace) acts when its time
+    comes whether a new see came or not: there the latest see is answered again, with what the
+    player knows now (its body sense, its last command), and at pace 1 a see that comes in a
+    cycle already answered waits for the next.
+
     Cycles are the ones the commands land in (`CycleClock.cycles`, one more for a see after the
     `(done)` in synch mode, where a cycle's start is its `(think)`).
 
     >>> p: Pacer[str] = Pacer(every=2)
-    >>> p.see("see A"), p.due(1), p.answering(1)
+    >>> p.see("see A", 1), p.due(1), p.answering(1)
     (None, 'see A', None)
-    >>> p.see("see B"), p.see("see C"), p.due(2), p.due(3)  # C replaces B, due at 3
+    >>> p.see("see B", 2), p.see("see C", 2), p.due(2), p.due(3)  # C replaces B, due at 3
     (None, None, None, 'see C')
-    >>> p.answering(3), p.due(4), p.see("see D"), p.due(5)
+    >>> p.answering(3), p.due(4), p.see("see D", 4), p.due(5)
     (None, None, None, 'see D')
     >>> every: Pacer[str] = Pacer()
-    >>> every.see("see A"), every.answering(1), every.see("see B")
+    >>> every.see("see A", 1), every.answering(1), every.see("see B", 1)
     ('see A', None, 'see B')
+    >>> timer: Pacer[str] = Pacer(steady=True)  # Pyrus2D: every cycle, a see every second
+    >>> timer.see("see A", 1), timer.answering(1), timer.due(2)  # no see at 2: A again
+    ('see A', None, 'see A')
+    >>> timer.answering(2), timer.see("see B", 2), timer.due(3)  # B came late in cycle 2
+    (None, None, 'see B')
     """
 
     every: int = 1
+    steady: bool = False
     last: int | None = None  # the cycle the last body command landed in
     held: T | None = None
+    latest: T | None = None  # the last see answered (a steady original's to answer again)
 
     def __post_init__(self) -> None:
         if self.every < 1:
@@ -214,19 +226,24 @@ class Pacer(Generic[T]):
     def _ready(self, cycle: int) -> bool:
         return self.last is None or cycle - self.last >= self.every
 
-    def see(self, see: T) -> T | None:
-        """A see as it comes: itself to answer now (every see, at pace 1), or None (held for
-        `due`)."""
-        if self.every == 1:
+    def see(self, see: T, cycle: int) -> T | None:
+        """A see as it comes in `cycle`: itself to answer now (every see, at pace 1), or None
+        (held for `due`)."""
+        if self.every == 1 and not (self.steady and self.last == cycle):
+            self.latest = see
             return see
         self.held = see
         return None
 
     def due(self, cycle: int) -> T | None:
-        """At a new cycle: the held see to answer now, if its time has come."""
-        if self.held is None or not self._ready(cycle):
+        """At a new cycle: the see to answer now, if its time has come (the held one, or for a
+        steady original the latest again)."""
+        if not self._ready(cycle):
             return None
+        if self.held is None:
+            return self.latest if self.steady else None
         see, self.held = self.held, None
+        self.latest = see
         return see
 
     def answering(self, cycle: int) -> None:
@@ -452,7 +469,8 @@ class PlayerStats:
     `queries` counts retrieval requests; every see is `answered` by one command, either the
     service's answer or the safe command (a fallback, counted by reason), but for the `paced`
     ones: held to keep the original's pace (`pace`, `Pacer`) and replaced by a later see before
-    their turn came, as the original leaves them unanswered. A deadline miss is a
+    their turn came, as the original leaves them unanswered; `again` more answer the latest see
+    a second time (a steady original's pace, when no new see came). A deadline miss is a
     command sent after the next cycle had started; `late_sent` counts those that were the
     service's answer all the same (not fallbacks). `see_offsets_ms` holds each see's offset
     into its cycle (from the latest sense_body), `see_gaps_ms` the time between consecutive
@@ -466,6 +484,7 @@ class PlayerStats:
     answered: int = 0
     pace: int = 1
     paced: int = 0
+    again: int = 0  # a steady original's latest see answered again, no new one having come
     deadline_misses: int = 0
     late_sent: int = 0
     fallbacks: Counter[str] = field(default_factory=Counter)
@@ -520,6 +539,7 @@ class PlayerStats:
             "answered": self.answered,
             "pace": self.pace,
             "paced": self.paced,
+            "again": self.again,
             "p50_ms": p50,
             "p99_ms": p99,
             "deadline_misses": self.deadline_misses,

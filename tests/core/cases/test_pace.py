@@ -21,7 +21,7 @@ def test_a_krislet_keeps_two_cycles_between_its_commands(source: str) -> None:
     # rcssserver 19: each acts on its own 200 ms timer, whatever its timer's jitter
     for log in LOG_SOURCES[source]()[:2]:
         pace = log_pace([log])
-        assert pace.every == 2, (log, pace)
+        assert pace.every == 2 and pace.steady, (log, pace)
         assert pace.commands > 500
 
 
@@ -38,7 +38,9 @@ def test_a_player_that_answers_every_see_keeps_the_see_s_pace(tmp_path: Path) ->
     pace = log_pace([log])
     assert pace.every == 1
     assert dict(pace.gaps) == {1: 100, 2: 99}
-    assert pace.to_json() == {"every": 1, "gaps": {"1": 100, "2": 99}}
+    # a see-driven player is no timer: the imitator answers its new sees only
+    assert not pace.steady
+    assert pace.to_json() == {"every": 1, "steady": False, "gaps": {"1": 100, "2": 99}}
 
 
 def test_the_clock_is_the_sense_body_count_and_moves_do_not_count() -> None:

@@ -77,11 +77,12 @@ async def joined_imitator(
     case_base: str,
     pace: int = 1,
     moves: Moves = Moves(Command("move", (-10.0, 0.0))),
+    steady: bool = False,
     **settings: Any,
 ) -> AsyncIterator[tuple[Imitator, RawClient]]:
-    """One imitator of `case_base` (team Imitators, its plan's `pace` and `moves`, `settings`
-    for the rest), joined in play to a raw client as its server; it leaves on exit (its stats
-    then final)."""
+    """One imitator of `case_base` (team Imitators, its plan's `pace`, `moves` and `steady`,
+    `settings` for the rest), joined in play to a raw client as its server; it leaves on exit
+    (its stats then final)."""
     from tests.waiting import until
 
     server = await raw_client()
@@ -89,7 +90,7 @@ async def joined_imitator(
         team="Imitators",
         server=("127.0.0.1", server.port),
         retrieval=retrieval,
-        plan=lambda _: PlayerPlan(case_base, moves, pace),
+        plan=lambda _: PlayerPlan(case_base, moves, pace, steady),
         query_timeout_s=5.0,
         **settings,
     )

@@ -340,15 +340,18 @@ BALL_AHEAD = "(see 2 ((b) 10 0) ((f c) 5 -3) ((g r) 40 10))"
 
 @contextlib.asynccontextmanager
 async def paced_player(
-    service: RetrievalProcess,
+    service: RetrievalProcess, pace: int = 2, steady: bool = False
 ) -> AsyncIterator[tuple[Imitator, Callable[[str], None], Callable[[], list[str]], Retrieval]]:
-    """One imitator of TeamA_1's case base with a pace of 2 cycles, joined to a raw client:
-    a way to send it the server's messages, and the commands it has sent so far (no init, no
-    move)."""
+    """One imitator of TeamA_1's case base with a pace of 2 cycles (or `pace`, `steady`),
+    joined to a raw client: a way to send it the server's messages, and the commands it has
+    sent so far (no init, no move)."""
     retrieval = Retrieval.connect(service.url, service.token)
     assert await retrieval.warm()
     try:
-        async with joined_imitator(retrieval, "TeamA_1", pace=2) as (im, server):
+        async with joined_imitator(retrieval, "TeamA_1", pace=pace, steady=steady) as (
+            im,
+            server,
+        ):
             here = ("127.0.0.1", server.port)
 
             def send(msg: str) -> None:
@@ -418,6 +421,34 @@ async def test_in_synch_mode_a_held_see_is_answered_at_the_think_of_its_cycle(
     assert im.stats.paced == 0 and not im.internal_errors
 
 
+@pytest.mark.parametrize("steady", [True, False])
+async def test_a_steady_player_acts_every_cycle_of_its_pace_on_its_latest_see(
+    service: RetrievalProcess, steady: bool
+) -> None:
+    """Synch mode, a pace of 1 and a see every second cycle, as Pyrus2D plays protocol 18: a
+    steady original (a timer) acts in the cycles between its sees too, and the imitator answers
+    its latest see again there; a see-driven one answers its sees only."""
+    async with paced_player(service, pace=1, steady=steady) as (im, send, sent, retrieval):
+        for cycle in range(1, 5):
+            send(f"(sense_body {cycle} (view_mode high normal))")
+            if cycle % 2:
+                send(BALL_AHEAD if cycle == 1 else BALL_ASIDE)
+            send("(think)")
+            await until(lambda n=cycle: sent().count("(done)") == n)  # type: ignore[misc]
+        ahead = await retrieval.answer("TeamA_1", BALL_AHEAD, "Imitators", "l", 5.0)
+        aside = await retrieval.answer("TeamA_1", BALL_ASIDE, "Imitators", "l", 5.0)
+        commands = sent()
+    body = [c for c in commands if c != "(done)"]
+    if steady:
+        assert body == [ahead.command.text()] * 2 + [aside.command.text()] * 2
+        assert [c == "(done)" for c in commands] == [False, True] * 4
+        assert im.stats.again == 2
+    else:
+        assert body == [ahead.command.text(), aside.command.text()]
+        assert im.stats.again == 0
+    assert not im.internal_errors
+
+
 def test_a_pace_is_a_whole_number_of_cycles_or_auto() -> None:
     for bad in ("0", "1.5", "100", "fast"):
         with pytest.raises(ValueError, match="pace"):
@@ -442,10 +473,14 @@ async def test_pace_auto_without_a_log_keeps_its_case_base_s_pace(
         assert await retrieval.pace("no-such-base") is None
     finally:
         await retrieval.close()
-    assert paces == {"TeamA_1": 2, "TeamA_2": 2}
+    # the built-in Krislet acts on a timer: steady, every 2 cycles
+    assert {n: (p.every, p.steady) for n, p in paces.items()} == {
+        "TeamA_1": (2, True),
+        "TeamA_2": (2, True),
+    }
     said: list[str] = []
     plan = planner(settings, said.append, paces)
-    assert (plan(1).pace, plan(9).pace) == (2, 1)
+    assert (plan(1).pace, plan(1).steady, plan(9).pace, plan(9).steady) == (2, True, 1, False)
     assert "case base TeamA_1's logs" in said[0] and "every see" in said[1]
 
 
@@ -457,8 +492,9 @@ def test_pace_auto_learns_each_player_s_pace_from_its_log() -> None:
     plan = planner(settings, said.append)
     assert [plan(u).pace for u in (1, 2)] == [2, 2]
     assert plan(1) is plan(1)  # read once
-    assert "player 1 keeps a pace of 2 cycle(s)" in said[0]
-    assert planner(ProxySettings(mode="play", case_base=PATTERN, pace="3"))(1).pace == 3
+    assert "player 1 keeps a pace of 2 cycle(s) (steady" in said[0]
+    given = planner(ProxySettings(mode="play", case_base=PATTERN, pace="3"))(1)
+    assert (given.pace, given.steady) == (3, False)
 
 
 async def test_the_players_vote_is_the_services_vote_setting(

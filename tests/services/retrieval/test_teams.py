@@ -91,7 +91,7 @@ async def test_case_base_lifecycle(
     assert [i["file_name"] for i in body["imports"]] == [p.name for p in small_logs[:2]]
     # the original's pace, from the uploaded logs: the built-in Krislet's 200 ms timer
     pace = log_pace(small_logs[:2])
-    assert body["pace"] == {"every": 2, "gaps": {str(g): n for g, n in pace.gaps}}
+    assert body["pace"] == {"every": 2, "steady": True, "gaps": {str(g): n for g, n in pace.gaps}}
     again = await upload(client, loaded, "k", small_logs[:1])
     assert again.status_code == 200
     assert again.json()["files"][0]["status"] == "skipped"
