@@ -44,7 +44,7 @@ from understudy.pitch.params import PlayerParams, PlayerType, ServerParams, hete
 from understudy.pitch.vision import BallState, PlayerState, Snapshot, ViewMode
 from understudy.protocol import BODY_KINDS, Command
 from understudy.soccer.angles import norm_deg
-from understudy.soccer.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH
+from understudy.soccer.field import GOAL_WIDTH, PITCH_HALF_LENGTH, PITCH_HALF_WIDTH, PITCH_MARGIN
 
 __all__ = ["AFTER_GOAL_CYCLES", "NEAR_BALL", "Body", "CommandRefused", "World"]
 
@@ -559,6 +559,7 @@ class World:
         self.time += 1
         if self.play_mode != "play_on":
             self._keep_distance()
+            self._place_in_field()
             if self.cycles - self._mode_since >= int(self.params.num("drop_ball_time")):
                 self.events.append("drop_ball")
                 self.referee.append((self.time, "drop_ball"))
@@ -621,6 +622,15 @@ class World:
                     if d == 0.0:
                         b.x, b.y, d = sign, 0.0, 1.0
                     b.x, b.y = b.x / d * r, b.y / d * r
+
+    def _place_in_field(self) -> None:
+        # rcssserver (Stadium::placePlayersInField, from FreeKickRef every step of a set piece
+        # and at a drop ball): a player more than the margin past a line goes to that edge. In
+        # play a player may run as far off as it likes (imitators of Pyrus2D saw landmarks
+        # 150-200 m off, which Pyrus2D's own distance table, up to 151 m, dies of)
+        hl, hw = PITCH_HALF_LENGTH + PITCH_MARGIN, PITCH_HALF_WIDTH + PITCH_MARGIN
+        for b in self.players.values():
+            b.x, b.y = _clip(b.x, -hl, hl), _clip(b.y, -hw, hw)
 
     def _keep_distance(self) -> None:
         side = self.play_mode.rsplit("_", 1)[-1]

@@ -20,12 +20,14 @@ __all__ = [
     "NAMED_OBJECTS",
     "PITCH_HALF_LENGTH",
     "PITCH_HALF_WIDTH",
+    "PITCH_MARGIN",
 ]
 
 FIELD_LENGTH: Final = 105.0
 FIELD_WIDTH: Final = 68.0
 PITCH_HALF_LENGTH: Final = FIELD_LENGTH / 2
 PITCH_HALF_WIDTH: Final = FIELD_WIDTH / 2
+PITCH_MARGIN: Final = 5.0  # rcssserver's: how far past the lines a set piece lets a player be
 GOAL_WIDTH: Final = 14.02
 PENALTY_AREA_LENGTH: Final = 16.5
 PENALTY_AREA_WIDTH: Final = 40.32

@@ -355,3 +355,19 @@ def test_the_end_is_announced_as_time_up_then_time_over() -> None:
     while not w.finished:
         w.step()
     assert w.referee == [(20, "time_up"), (20, "time_over")] and w.play_mode == "time_over"
+
+
+def test_a_set_piece_puts_a_player_far_off_the_field_back_on_its_edge() -> None:
+    # rcssserver's placePlayersInField: 5 m past the lines at most, in a set piece only
+    w = started()
+    far = w.players[("l", 1)]
+    w.players[("r", 1)].x = 40.0
+    w.play_mode = "play_on"
+    far.x, far.y = -20.0, -90.0
+    w.step()
+    assert far.y < -80.0  # in play it may be anywhere
+    w.ball = [10.0, 33.5, 0.0, 1.0]
+    w.step()  # the ball goes out: a kick-in
+    assert w.play_mode == "kick_in_r"
+    w.step()
+    assert far.y == -(34.0 + 5.0) and far.x == pytest.approx(-20.0, abs=1.0)
