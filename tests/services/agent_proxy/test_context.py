@@ -18,14 +18,19 @@ from understudy.cases.pairing import read_cases
 from understudy.protocol import Command
 
 
-async def test_the_query_body_holds_the_context() -> None:
+def recording_service() -> tuple[httpx.AsyncClient, list[dict[str, Any]]]:
+    """A client whose service answers every query with a dash and keeps each query's body."""
     bodies: list[dict[str, Any]] = []
 
     def answer(request: httpx.Request) -> httpx.Response:
         bodies.append(json.loads(request.content))
         return httpx.Response(200, json={"action": {"command": "(dash 50)"}})
 
-    http = httpx.AsyncClient(base_url="http://x", transport=httpx.MockTransport(answer))
+    return httpx.AsyncClient(base_url="http://x", transport=httpx.MockTransport(answer)), bodies
+
+
+async def test_the_query_body_holds_the_context() -> None:
+    http, bodies = recording_service()
     r = Retrieval(http)
     context = CaseContext(play_mode="play_on", last_action=Command("turn", (30.0,)))
     assert (await r.answer("k", "(see 0 ((b) 1 0))", "A", "l", 1.0, context)).command == Command(
@@ -81,13 +86,7 @@ async def test_the_shadow_sends_each_see_the_context_a_case_gets() -> None:
 
 
 async def test_the_query_names_how_the_neck_is_reused() -> None:
-    bodies: list[dict[str, Any]] = []
-
-    def answer(request: httpx.Request) -> httpx.Response:
-        bodies.append(json.loads(request.content))
-        return httpx.Response(200, json={"action": {"command": "(dash 50)"}})
-
-    http = httpx.AsyncClient(base_url="http://x", transport=httpx.MockTransport(answer))
+    http, bodies = recording_service()
     for r in (Retrieval(http), Retrieval(http, neck="aimed")):
         await r.answer("k", "(see 0 ((b) 1 0))", "A", "l", 1.0)
     await http.aclose()

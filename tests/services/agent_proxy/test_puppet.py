@@ -4,6 +4,7 @@ its commands captured and never sent; live fidelity in the stats; no process lef
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import os
 import shlex
@@ -11,7 +12,7 @@ import signal
 import subprocess
 import sys
 from collections import Counter
-from collections.abc import Iterator
+from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
 
 import pytest
@@ -191,27 +192,36 @@ FLOOD = (
 )
 
 
-async def test_a_flooding_puppet_costs_counting_only(tmp_path: Path) -> None:
-    """A program that sends nothing but commands, as fast as it can: counted, nothing kept."""
-    script = tmp_path / "flood.py"
-    script.write_text(FLOOD)
+INIT = Command("init", ("A", 9.0, False))
+
+
+@contextlib.asynccontextmanager
+async def joined_puppet(program: str, tmp_path: Path) -> AsyncIterator[Puppet]:
+    """A puppet running `program` (Python source, given the puppet's host and port), started
+    and sent its imitator's init reply; stopped on exit."""
+    script = tmp_path / "puppet.py"
+    script.write_text(program)
     puppet = Puppet(f"{shlex.quote(sys.executable)} {script} {{host}} {{port}}", team="A", unum=1)
-    init = Command("init", ("A", 9.0, False))
     try:
         assert await puppet.start(timeout=60), puppet.error
-        puppet.server_message(
-            b"(init l 1 before_kick_off)", "(init l 1 before_kick_off)", "init", init
-        )
+        reply = "(init l 1 before_kick_off)"
+        puppet.server_message(reply.encode(), reply, "init", INIT)
+        yield puppet
+    finally:
+        await puppet.stop()
+
+
+async def test_a_flooding_puppet_costs_counting_only(tmp_path: Path) -> None:
+    """A program that sends nothing but commands, as fast as it can: counted, nothing kept."""
+    async with joined_puppet(FLOOD, tmp_path) as puppet:
         for n in range(MAX_HELD + MAX_OPEN * 4):
             see = f"(see {n} ((b) 10 0))"
-            puppet.server_message(see.encode(), see, "see", init)
+            puppet.server_message(see.encode(), see, "see", INIT)
             if n % 500 == 0:
                 await asyncio.sleep(0)
         await until(lambda: puppet.fidelity.original_commands["dash"] > 10_000, timeout=60)
         assert len(puppet.fidelity._open) <= MAX_OPEN
         assert len(puppet._held) == 0
-    finally:
-        await puppet.stop()
     assert puppet.proc is not None and not alive(puppet.proc.pid)
 
 
@@ -228,21 +238,11 @@ sys.exit(3)  # dies without its (done)
 async def test_a_puppet_that_died_is_not_waited_for(tmp_path: Path) -> None:
     """In synch mode the imitator waits for its puppet's (done); once the program has exited,
     it no longer does, and the stats say so."""
-    script = tmp_path / "dies.py"
-    script.write_text(DIES_AT_THINK)
-    puppet = Puppet(f"{shlex.quote(sys.executable)} {script} {{host}} {{port}}", team="A", unum=1)
-    init = Command("init", ("A", 9.0, False))
-    try:
-        assert await puppet.start(timeout=60), puppet.error
-        puppet.server_message(
-            b"(init l 1 before_kick_off)", "(init l 1 before_kick_off)", "init", init
-        )
-        puppet.server_message(b"(think)", "(think)", "think", init)
+    async with joined_puppet(DIES_AT_THINK, tmp_path) as puppet:
+        puppet.server_message(b"(think)", "(think)", "think", INIT)
         # without the exit noticed this waits the whole hour
         await asyncio.wait_for(puppet.answered(3600.0), 120)
         assert puppet.error == "the puppet exited with 3 during the match"
         # and every later cycle goes on at once
-        puppet.server_message(b"(think)", "(think)", "think", init)
+        puppet.server_message(b"(think)", "(think)", "think", INIT)
         await asyncio.wait_for(puppet.answered(3600.0), 120)
-    finally:
-        await puppet.stop()
