@@ -259,6 +259,12 @@ class Imitator(asyncio.DatagramProtocol):
                 self._release(now)
         elif kind == "think":
             self.clock.think(now)
+            # a steady original's stale see is answered again in synch mode only: there the
+            # cycle's sees are in by its think, where in real time a cycle's start cannot tell
+            # whether its see is still to come (answering the last one again at the sense_body,
+            # the demo's real-time imitators agreed with their Krislet puppets on .976 of kinds,
+            # against 1.000)
+            self.pacer.steady = self.plan is not None and self.plan.steady
             self._release(now)  # the cycle's sees are in: the latest is answered, as at a timer
             self._spawn(self._think())
         elif kind == "hear":
@@ -277,7 +283,7 @@ class Imitator(asyncio.DatagramProtocol):
                 self.side = msg.side
                 self.stats.unum = msg.unum
                 self.plan = self.planner(msg.unum)
-                self.pacer = Pacer(every=self.plan.pace, steady=self.plan.steady)
+                self.pacer = Pacer(every=self.plan.pace)  # steady from the first think on
                 self.stats.pace = self.plan.pace
                 self.state.play_mode = msg.play_mode
                 self.joined.set()

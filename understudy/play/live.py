@@ -191,7 +191,8 @@ class Pacer(Generic[T]):
     A `steady` original (`understudy.cases.pace.Pace.steady`: a timer's pace) acts when its time
     comes whether a new see came or not: there the latest see is answered again, with what the
     player knows now (its body sense, its last command), and at pace 1 a see that comes in a
-    cycle already answered waits for the next.
+    cycle already answered waits for the next. (The imitator keeps it so in synch mode only,
+    where a cycle's sees are in by its `(think)`.)
 
     Cycles are the ones the commands land in (`CycleClock.cycles`, one more for a see after the
     `(done)` in synch mode, where a cycle's start is its `(think)`).

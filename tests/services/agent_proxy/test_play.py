@@ -449,6 +449,25 @@ async def test_a_steady_player_acts_every_cycle_of_its_pace_on_its_latest_see(
     assert not im.internal_errors
 
 
+async def test_in_real_time_a_steady_player_answers_its_new_sees_only(
+    service: RetrievalProcess,
+) -> None:
+    """Real time: a cycle's start cannot tell whether its see is still to come, so the latest
+    see is not answered again there."""
+    async with paced_player(service, pace=1, steady=True) as (im, send, sent, retrieval):
+        send("(sense_body 1 (view_mode high normal))")
+        send(BALL_AHEAD)
+        await until(lambda: im.stats.answered == 1)
+        send("(sense_body 2)")
+        send("(sense_body 3)")
+        send(BALL_ASIDE)
+        await until(lambda: im.stats.answered == 2)
+        aside = await retrieval.answer("TeamA_1", BALL_ASIDE, "Imitators", "l", 5.0)
+        commands = sent()
+    assert im.stats.again == 0 and commands[-1] == aside.command.text()
+    assert not im.internal_errors
+
+
 def test_a_pace_is_a_whole_number_of_cycles_or_auto() -> None:
     for bad in ("0", "1.5", "100", "fast"):
         with pytest.raises(ValueError, match="pace"):
