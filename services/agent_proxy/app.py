@@ -119,7 +119,9 @@ def planner(
             if moves is None:
                 say(f"no move in {path}; player {unum} takes its formation position")
         if auto:
-            steady = " (steady: its latest see again if no new one came)" if pace.steady else ""
+            steady = (
+                " (steady: in synch mode its latest see again if none came)" if pace.steady else ""
+            )
             say(f"player {unum} keeps a pace of {pace.every} cycle(s){steady}, from {source}")
         return PlayerPlan(case_base, moves or Moves(formation_move(unum)), pace.every, pace.steady)
 
