@@ -17,6 +17,7 @@ import numpy as np
 import numpy.typing as npt
 
 from services.retrieval.metrics import Metrics
+from understudy.cases.context import head_angle
 from understudy.evaluate.conflicts import ConflictReport, Observed, context_values, find_conflicts
 from understudy.protocol import Command
 from understudy.retrieve.index import CaseIndex
@@ -146,9 +147,7 @@ class IndexCache:
                 for s, a, c in zip(loaded.scenes, loaded.actions, loaded.contexts, strict=True)
             ]
             conflicts = find_conflicts(observed)
-            heads = [
-                None if c is None or c.body is None else c.body.head_angle for c in loaded.contexts
-            ]
+            heads = [head_angle(c) for c in loaded.contexts]
             return LoadedIndex(
                 case_base_id, version, loaded.ids, index, adapted, conflicts, loaded.extras, heads
             )

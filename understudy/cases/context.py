@@ -58,7 +58,7 @@ from understudy.soccer.scene import SeenObject
 if TYPE_CHECKING:  # lsf imports case, which imports this module
     from understudy.cases.lsf import LogEntry
 
-__all__ = ["REMEMBERED", "Body", "CaseContext", "ContextTracker", "Remembered"]
+__all__ = ["REMEMBERED", "Body", "CaseContext", "ContextTracker", "Remembered", "head_angle"]
 
 REMEMBERED: Final = ("b", "g l", "g r")
 """The objects a context remembers when out of view: the ball and the two goals."""
@@ -186,6 +186,15 @@ class CaseContext:
         if len({m.name for m in seen}) != len(seen):
             raise ValueError("context memory: an object is remembered twice")
         return cls(b, _text(data.get("play_mode"), "play_mode"), last, tuple(seen))
+
+
+def head_angle(context: CaseContext | None) -> float | None:
+    """The head angle the body sense gave, relative to the body; None where it is not known.
+
+    >>> head_angle(CaseContext(body=Body(head_angle=30.0))), head_angle(None)
+    (30.0, None)
+    """
+    return None if context is None or context.body is None else context.body.head_angle
 
 
 def _finite(v: object) -> float | None:

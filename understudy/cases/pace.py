@@ -19,7 +19,7 @@ An original is `steady` when it keeps its pace in three gaps of four, as a timer
 1s and 2s at about half each). A steady original acts when its time comes whether or not a new
 see came since its last command: Pyrus2D, seeing every second cycle in protocol 18, acts in the
 cycles between on what it last saw (its world model), and the imitator answers its latest see
-again there (`understudy.play.live.Pacer`).
+again there, in synch mode (`understudy.play.live.Pacer`).
 """
 
 from __future__ import annotations

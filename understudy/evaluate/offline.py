@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from understudy.cases.case import Case
+from understudy.cases.context import head_angle
 from understudy.cases.pairing import LogSummary, Pairing, read_cases
 from understudy.evaluate.metrics import ActionScore, Metrics, score, score_presence
 from understudy.protocol import Command
@@ -96,7 +97,7 @@ class AnswerScore:
         )
         agreed: dict[str, list[bool]] = {}
         for q, e in zip(queries, extras, strict=True):
-            head = _head(q)
+            head = head_angle(q.context)
             mine = {c.kind: c for c in e}
             for c in q.extras:
                 p = mine.get(c.kind)
@@ -123,11 +124,6 @@ class AnswerScore:
                 for k, v in self.extras.items()
             },
         }
-
-
-def _head(case: Case) -> float | None:
-    body = None if case.context is None else case.context.body
-    return None if body is None else body.head_angle
 
 
 def _effect(c: Command, head: float | None) -> Command:
@@ -244,7 +240,11 @@ def predict_extras(
     for q, (command, nb) in zip(queries, predicted, strict=True):
         i = answer_case(nb, actions, command)
         out.append(
-            () if i is None else adapt_extras(base[i].extras, _head(base[i]), _head(q), neck)
+            ()
+            if i is None
+            else adapt_extras(
+                base[i].extras, head_angle(base[i].context), head_angle(q.context), neck
+            )
         )
     return out
 

@@ -161,8 +161,8 @@ class NeckReuse(StrEnum):
     """How a reused answer's `turn_neck` is carried over to the query."""
 
     # the relative turn as the case sent it: Pyrus2D holds its neck (turn_neck 0) in 60 % of its
-    # answers, and a hold reused is a hold; held out at eleven a side the verbatim turn reaches
-    # the original's head angle within 10° in 61-63 % of answers, the aimed one in 43-45 %
+    # answers, and a hold reused is a hold; held out at eleven a side the verbatim turn ends at
+    # the original's head angle (within 1°) in .52-.55 of answers, the aimed one in .28-.30
     VERBATIM = "verbatim"
     AIMED = "aimed"  # the head angle the case's turn aimed at, less the query's head angle
 

@@ -36,7 +36,7 @@ from services.retrieval.schemas import (
     _Settings,
 )
 from services.retrieval.settings import Settings
-from understudy.cases.context import CaseContext
+from understudy.cases.context import CaseContext, head_angle
 from understudy.protocol import Command, ProtocolError, format_command, parse_see
 from understudy.retrieve import cost
 from understudy.retrieve.index import CaseIndex
@@ -163,8 +163,7 @@ def _extras(
         return ()
     if s.reuse is not Reuse.ADAPTED:
         return loaded.extras[i]
-    head = None if context is None or context.body is None else context.body.head_angle
-    return adapt_extras(loaded.extras[i], loaded.head_angles[i], head, s.neck)
+    return adapt_extras(loaded.extras[i], loaded.head_angles[i], head_angle(context), s.neck)
 
 
 def _answer(
